@@ -1,0 +1,1 @@
+"""lgraph: linear graphs of physical systems to state equations, symbolically and fast."""

@@ -1,0 +1,441 @@
+"""`StateEquations`: the frozen result of formulating a linear graph.
+
+``x' = f(x, z, u, u', t)`` with algebraic unknowns ``z`` defined block by block by residuals
+``0 = g(x, z, u, t)`` (block lower triangular order: a block's residuals use only its own
+unknowns and those of earlier blocks), plus output expressions for every element variable.
+Input derivatives ``u'`` appear only where physics puts them (dependent energy storage driven by
+a source); they are separate symbols named ``<input>_dot``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+import sympy as sp
+
+from .errors import FormulationError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .derivation import Derivation
+
+__all__ = ["AlgebraicBlock", "LinearMatrices", "Output", "State", "StateEquations"]
+
+#: The time symbol used in every expression.
+t = sp.Symbol("t")
+
+
+@dataclass(frozen=True)
+class State:
+    """A state variable and where it comes from.
+
+    Attributes
+    ----------
+    symbol : sympy.Symbol
+        The state, e.g. ``P_C1``.
+    element : str
+        The element (or displacement declaration) that owns it.
+    variable : str
+        ``"across"`` (A-type in the tree), ``"through"`` (T-type link) or ``"displacement"``.
+    domain : str
+        The element's domain.
+    unit : str
+        SI unit of the state.
+    """
+
+    symbol: sp.Symbol
+    element: str
+    variable: str
+    domain: str
+    unit: str
+
+    @property
+    def name(self) -> str:
+        """The state's symbol name."""
+        return self.symbol.name
+
+
+@dataclass(frozen=True)
+class Output:
+    """An element variable available as an output.
+
+    Attributes
+    ----------
+    symbol : sympy.Symbol
+        The variable's symbol, e.g. ``Q_R1``.
+    element : str
+        Owning element.
+    variable : str
+        ``"across"`` or ``"through"``.
+    port : int or None
+        1 or 2 for a two-port, ``None`` for a one-port.
+    expr : sympy.Expr
+        Its value in terms of states, algebraic unknowns, inputs (and input derivatives), time.
+    unit : str
+        SI unit.
+    """
+
+    symbol: sp.Symbol
+    element: str
+    variable: str
+    port: int | None
+    expr: sp.Expr
+    unit: str
+
+
+@dataclass(frozen=True)
+class AlgebraicBlock:
+    """One block of algebraic unknowns solved together: ``0 = residuals(unknowns, ...)``.
+
+    Attributes
+    ----------
+    unknowns : tuple of sympy.Symbol
+        The block's unknowns ``z`` (element variables kept implicit).
+    residuals : tuple of sympy.Expr
+        As many residuals as unknowns; they may use states, inputs, time, the block's
+        unknowns and unknowns of earlier blocks.
+    elements : tuple of str
+        Elements whose laws make up the block.
+    """
+
+    unknowns: tuple[sp.Symbol, ...]
+    residuals: tuple[sp.Expr, ...]
+    elements: tuple[str, ...] = ()
+
+    @property
+    def size(self) -> int:
+        """Number of unknowns."""
+        return len(self.unknowns)
+
+    def jacobian(self) -> sp.Matrix:
+        """Symbolic Jacobian ``d residuals / d unknowns``."""
+        return sp.Matrix(self.residuals).jacobian(sp.Matrix(self.unknowns))
+
+
+@dataclass(frozen=True)
+class LinearMatrices:
+    """Matrices of a linear model ``x' = A x + B u + E u'``, ``y = C x + D u + F u'``.
+
+    Attributes
+    ----------
+    A, B, C, D, E, F : sympy.ImmutableSparseMatrix or numpy.ndarray
+        Symbolic, or numeric arrays once every parameter has a value.
+    states, inputs, outputs : tuple of str
+        Row/column names.
+    """
+
+    A: Any
+    B: Any
+    C: Any
+    D: Any
+    E: Any
+    F: Any
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+
+def _linear_coefficients(expr: sp.Expr, variables: list[sp.Symbol]) -> dict[int, sp.Expr] | None:
+    """Coefficients of ``expr`` in ``variables`` if ``expr`` is linear in them, else ``None``."""
+    index = {v: i for i, v in enumerate(variables)}
+    present = [v for v in expr.free_symbols if v in index]
+    coeffs: dict[int, sp.Expr] = {}
+    for v in present:
+        c = sp.diff(expr, v)
+        if c.free_symbols & index.keys() or c.has(sp.Derivative):
+            return None
+        if c != 0:
+            coeffs[index[v]] = c
+    offset = expr.xreplace(dict.fromkeys(present, sp.S.Zero))
+    if offset != 0 and sp.simplify(offset) != 0:
+        return None
+    return coeffs
+
+
+@dataclass(frozen=True)
+class StateEquations:
+    """State equations of a linear graph, with provenance.
+
+    Produced by :func:`lgraph.formulate` (or ``LinearGraph.formulate()``); never built by hand
+    except in tests of downstream layers.
+
+    Attributes
+    ----------
+    name : str
+        Name of the graph.
+    states : tuple of State
+    rhs : tuple of sympy.Expr
+        ``x'`` in state order.
+    inputs : tuple of sympy.Symbol
+    input_derivatives : dict
+        Input symbol -> symbol of its time derivative, for inputs whose derivative appears.
+    parameters : tuple of sympy.Symbol
+        Free symbols that are neither states, inputs, algebraic unknowns nor time.
+    algebraic : tuple of AlgebraicBlock
+        In solving order.
+    outputs : tuple of Output
+        Every element's across and through variable.
+    derivation : Derivation or None
+        The step-by-step record (normal tree, primary/secondary variables, equations).
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> g = lgraph.LinearGraph("RC")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    >>> eqs = g.formulate()
+    >>> eqs.derivative("V_C")
+    (-V_C + V_s)/(C*R)
+    """
+
+    name: str
+    states: tuple[State, ...]
+    rhs: tuple[sp.Expr, ...]
+    inputs: tuple[sp.Symbol, ...]
+    input_derivatives: Mapping[sp.Symbol, sp.Symbol]
+    parameters: tuple[sp.Symbol, ...]
+    algebraic: tuple[AlgebraicBlock, ...]
+    outputs: tuple[Output, ...]
+    derivation: Derivation | None = field(default=None, compare=False, repr=False)
+    time: sp.Symbol = t
+
+    # ------------------------------------------------------------------ access
+    @property
+    def order(self) -> int:
+        """Number of states."""
+        return len(self.states)
+
+    @property
+    def state_symbols(self) -> tuple[sp.Symbol, ...]:
+        """State symbols in order."""
+        return tuple(s.symbol for s in self.states)
+
+    @property
+    def algebraic_symbols(self) -> tuple[sp.Symbol, ...]:
+        """All algebraic unknowns, block after block."""
+        return tuple(z for b in self.algebraic for z in b.unknowns)
+
+    @property
+    def input_derivative_symbols(self) -> tuple[sp.Symbol, ...]:
+        """Symbols of input derivatives that appear, in input order."""
+        return tuple(self.input_derivatives[u] for u in self.inputs if u in self.input_derivatives)
+
+    def derivative(self, state: str | sp.Symbol) -> sp.Expr:
+        """Right-hand side of the state named ``state``."""
+        name = str(state)
+        for s, f in zip(self.states, self.rhs, strict=True):
+            if s.name == name:
+                return f
+        raise KeyError(f"no state {name!r}; states are {[s.name for s in self.states]}")
+
+    def output(self, name: str) -> sp.Expr:
+        """Expression of the output (element variable) named ``name``, e.g. ``"Q_R1"``."""
+        for o in self.outputs:
+            if o.symbol.name == name:
+                return o.expr
+        raise KeyError(f"no output {name!r}; outputs are {[o.symbol.name for o in self.outputs]}")
+
+    def element_variable(self, element: str, variable: str, port: int | None = None) -> sp.Expr:
+        """Expression of ``element``'s ``"across"`` or ``"through"`` variable (port 1/2)."""
+        for o in self.outputs:
+            if o.element == element and o.variable == variable and o.port == port:
+                return o.expr
+        raise KeyError(f"element {element!r} has no {variable} variable at port {port}")
+
+    # ---------------------------------------------------------------- linear
+    @property
+    def linear(self) -> bool:
+        """True if there are no algebraic unknowns and rhs and outputs are linear (no offset)."""
+        if self.algebraic:
+            return False
+        variables = [*self.state_symbols, *self.inputs, *self.input_derivative_symbols]
+        exprs = [*self.rhs, *(o.expr for o in self.outputs)]
+        return all(
+            self.time not in e.free_symbols and _linear_coefficients(e, variables) is not None
+            for e in exprs
+        )
+
+    def to_matrices(self, values: Mapping[str | sp.Symbol, Any] | None = None) -> LinearMatrices:
+        """Return ``A, B, C, D, E, F`` of ``x' = A x + B u + E u'``, ``y = C x + D u + F u'``.
+
+        Parameters
+        ----------
+        values : mapping, optional
+            Parameter values (by name or symbol). If every parameter gets a number, the matrices
+            are numpy arrays; otherwise sympy sparse matrices.
+
+        Raises
+        ------
+        FormulationError
+            If the equations are not linear; the message names the offending state or output.
+        """
+        eqs = self.subs(values) if values else self
+        x, u = list(eqs.state_symbols), list(eqs.inputs)
+        ud = [eqs.input_derivatives.get(s, sp.Symbol(f"{s.name}_dot")) for s in u]
+        nx, nu = len(x), len(u)
+        variables = [*x, *u, *ud]
+        problems = []
+        if eqs.algebraic:
+            problems.append(
+                "the equations keep algebraic unknowns "
+                f"{[z.name for z in eqs.algebraic_symbols]} (nonlinear resistive laws)"
+            )
+
+        def rows(exprs, names):
+            out = []
+            for e, n in zip(exprs, names, strict=True):
+                c = None if eqs.time in e.free_symbols else _linear_coefficients(e, variables)
+                if c is None:
+                    problems.append(f"{n} = {e} is not linear in states and inputs")
+                    c = {}
+                out.append(c)
+            return out
+
+        rx = rows(eqs.rhs, [f"d{s}/dt" for s in x])
+        ry = rows([o.expr for o in eqs.outputs], [o.symbol.name for o in eqs.outputs])
+        if problems:
+            raise FormulationError(["to_matrices() needs linear equations:", *problems])
+
+        def block(rs, c0, c1):
+            data = {(i, j - c0): v for i, r in enumerate(rs) for j, v in r.items() if c0 <= j < c1}
+            return sp.ImmutableSparseMatrix(len(rs), c1 - c0, data)
+
+        mats = {
+            "A": block(rx, 0, nx),
+            "B": block(rx, nx, nx + nu),
+            "E": block(rx, nx + nu, nx + 2 * nu),
+            "C": block(ry, 0, nx),
+            "D": block(ry, nx, nx + nu),
+            "F": block(ry, nx + nu, nx + 2 * nu),
+        }
+        if not eqs.parameters:
+            import numpy as np
+
+            mats = {k: np.array(m.tolist(), dtype=float).reshape(m.shape) for k, m in mats.items()}
+        return LinearMatrices(
+            **mats,
+            states=tuple(s.name for s in x),
+            inputs=tuple(s.name for s in u),
+            outputs=tuple(o.symbol.name for o in eqs.outputs),
+        )
+
+    # ----------------------------------------------------------- substitution
+    def subs(self, values: Mapping[str | sp.Symbol, Any]) -> StateEquations:
+        """Return a copy with parameters replaced by ``values`` (names or symbols).
+
+        Raises
+        ------
+        KeyError
+            If a name is not a parameter of these equations.
+        """
+        by_name = {p.name: p for p in self.parameters}
+        rep: dict[sp.Symbol, sp.Expr] = {}
+        unknown = []
+        for k, v in values.items():
+            key = k.name if isinstance(k, sp.Symbol) else str(k)
+            if key not in by_name:
+                unknown.append(key)
+                continue
+            rep[by_name[key]] = sp.sympify(v)
+        if unknown:
+            raise KeyError(
+                f"not parameters of {self.name!r}: {unknown}; "
+                f"parameters are {sorted(by_name)}"
+            )
+
+        def s(e):
+            return e.xreplace(rep)
+
+        return replace(
+            self,
+            rhs=tuple(s(e) for e in self.rhs),
+            algebraic=tuple(
+                replace(b, residuals=tuple(s(r) for r in b.residuals)) for b in self.algebraic
+            ),
+            outputs=tuple(replace(o, expr=s(o.expr)) for o in self.outputs),
+            parameters=tuple(p for p in self.parameters if p not in rep),
+        )
+
+    # ---------------------------------------------------------------- display
+    def __str__(self) -> str:
+        lines = [f"StateEquations {self.name!r}: order {self.order}"]
+        lines.append(
+            "states: "
+            + ", ".join(f"{s.name} ({s.element} {s.variable})" for s in self.states)
+        )
+        lines.append("inputs: " + (", ".join(u.name for u in self.inputs) or "none"))
+        lines.append("parameters: " + (", ".join(p.name for p in self.parameters) or "none"))
+        for s, f in zip(self.states, self.rhs, strict=True):
+            lines.append(f"  d{s.name}/dt = {f}")
+        for b in self.algebraic:
+            zs = ", ".join(z.name for z in b.unknowns)
+            for r in b.residuals:
+                lines.append(f"  0 = {r}    [solve for {zs}]")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (
+            f"<StateEquations {self.name!r}: {self.order} states, {len(self.inputs)} inputs, "
+            f"{len(self.algebraic_symbols)} algebraic unknowns>"
+        )
+
+    def latex(self) -> str:
+        """LaTeX ``aligned`` environment with the state and algebraic equations."""
+        rows = [
+            rf"\dot{{{sp.latex(s.symbol)}}} &= {sp.latex(f)}"
+            for s, f in zip(self.states, self.rhs, strict=True)
+        ]
+        for b in self.algebraic:
+            rows += [rf"0 &= {sp.latex(r)}" for r in b.residuals]
+        return "\\begin{aligned}\n" + " \\\\\n".join(rows) + "\n\\end{aligned}"
+
+    def _repr_latex_(self) -> str:
+        return "$$" + self.latex() + "$$"
+
+    def report(self, fmt: str = "markdown") -> str:
+        """Step-by-step derivation report (normal tree, variables, equations, eliminations).
+
+        Parameters
+        ----------
+        fmt : {"markdown", "latex"}
+            Markdown with LaTeX math, or a standalone LaTeX body.
+        """
+        if self.derivation is None:
+            raise FormulationError("these equations carry no derivation record")
+        return self.derivation.report(self, fmt=fmt)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the ``lgraph equations --format json`` payload)."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "order": self.order,
+            "states": [
+                {"symbol": s.name, "element": s.element, "variable": s.variable}
+                for s in self.states
+            ],
+            "inputs": [u.name for u in self.inputs],
+            "input_derivatives": {u.name: d.name for u, d in self.input_derivatives.items()},
+            "parameters": [p.name for p in self.parameters],
+            "rhs": [str(f) for f in self.rhs],
+            "algebraic": [
+                {"symbol": z.name, "residual": str(r), "block": i}
+                for i, b in enumerate(self.algebraic)
+                for z, r in zip(b.unknowns, b.residuals, strict=True)
+            ],
+            "outputs": {o.symbol.name: str(o.expr) for o in self.outputs},
+            "linear": self.linear,
+        }
+        if out["linear"]:
+            m = self.to_matrices()
+            out["matrices"] = {
+                k: [[str(v) for v in row] for row in _as_rows(getattr(m, k))]
+                for k in ("A", "B", "C", "D", "E")
+            }
+        return out
+
+
+def _as_rows(m) -> list[list[Any]]:
+    return m.tolist() if hasattr(m, "tolist") else list(m)
