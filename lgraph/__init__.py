@@ -1,1 +1,62 @@
-"""lgraph: linear graphs of physical systems to state equations, symbolically and fast."""
+"""lgraph: linear graphs of physical systems to state equations, symbolically and fast.
+
+The pipeline is ``LinearGraph`` -> ``NormalTree`` -> ``StateEquations`` (-> numerics).
+
+Examples
+--------
+>>> import lgraph
+>>> g = lgraph.LinearGraph("RC")
+>>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+>>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+>>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+>>> g.formulate().rhs
+((-V_C + V_s)/(C*R),)
+"""
+
+from .domains import DOMAINS, Domain
+from .elements import KINDS, Edge, Element
+from .equations import AlgebraicBlock, LinearMatrices, Output, State, StateEquations, t
+from .errors import (
+    ElementError,
+    FormulationError,
+    LGraphError,
+    NetlistError,
+    TopologyError,
+    ValidationError,
+)
+from .expressions import ACROSS as across
+from .expressions import THROUGH as through
+from .expressions import parse_value
+from .formulate import formulate
+from .graph import Displacement, LinearGraph
+from .tree import NormalTree, normal_tree
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DOMAINS",
+    "KINDS",
+    "AlgebraicBlock",
+    "Displacement",
+    "Domain",
+    "Edge",
+    "Element",
+    "ElementError",
+    "FormulationError",
+    "LGraphError",
+    "LinearGraph",
+    "LinearMatrices",
+    "NetlistError",
+    "NormalTree",
+    "Output",
+    "State",
+    "StateEquations",
+    "TopologyError",
+    "ValidationError",
+    "across",
+    "formulate",
+    "normal_tree",
+    "parse_value",
+    "t",
+    "through",
+]

@@ -1,0 +1,243 @@
+"""Block lower triangular solution of the algebraic part of a formulation.
+
+Equations and unknowns form a bipartite graph; a maximum matching (Hopcroft-Karp) pairs each
+equation with an unknown, and the strongly connected components of the resulting dependency
+graph, in topological order, are the smallest blocks that must be solved together (the
+Dulmage-Mendelsohn fine decomposition, unique whatever the matching). Each block is then
+
+- *explicit*: one unknown that enters its equation linearly, solved by division;
+- *linear*: a small linear system, solved symbolically (LU of the block only);
+- *nonlinear*: torn. Unknowns that enter some equation of the block linearly are eliminated
+  one by one; the rest (tear variables, across variables preferred, state derivatives never)
+  stay as algebraic unknowns ``z`` with residuals ``0 = g(z, ...)``. Where an equation comes
+  from a D-type whose law is known in both forms, the residual uses the admittance form, so
+  that a valve node gives its flow balance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+import sympy as sp
+
+from .errors import FormulationError
+
+__all__ = ["Block", "Equation", "Solution", "solve_blocks"]
+
+
+@dataclass
+class Equation:
+    """A law ``residual = 0`` contributed by an element, explicit in its owner where possible.
+
+    Attributes
+    ----------
+    element : str
+    owner : sympy.Symbol or None
+        The unknown this equation defines in the normal-tree reading.
+    role : str
+        What kind of law it is (for the derivation record).
+    rhs : sympy.Expr or None
+        When given, the law is ``owner = rhs`` (``owner`` not in ``rhs``).
+    residual : sympy.Expr or None
+        The law as ``residual = 0`` when it is not explicit (computed from ``rhs`` otherwise).
+    alt : sympy.Expr or None
+        The same law in its other form (admittance for an impedance and vice versa).
+    """
+
+    element: str
+    owner: sp.Symbol | None
+    role: str
+    rhs: sp.Expr | None = None
+    residual: sp.Expr | None = None
+    alt: sp.Expr | None = None
+
+    @property
+    def expr(self) -> sp.Expr:
+        """The law as a residual."""
+        if self.residual is None:
+            self.residual = self.owner - self.rhs
+        return self.residual
+
+    @property
+    def symbols(self) -> set:
+        """Free symbols of the law."""
+        if self.rhs is not None:
+            return self.rhs.free_symbols | {self.owner}
+        return self.expr.free_symbols
+
+
+@dataclass
+class Block:
+    """An implicit block: unknowns kept as ``z`` and their residuals."""
+
+    unknowns: list[sp.Symbol]
+    residuals: list[sp.Expr]
+    elements: list[str]
+
+
+@dataclass
+class Solution:
+    """Result of :func:`solve_blocks`."""
+
+    values: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
+    implicit: list[Block] = field(default_factory=list)
+    steps: list[tuple[str, list[sp.Symbol], list[str]]] = field(default_factory=list)
+
+
+def _linear_solution(expr: sp.Expr, v: sp.Symbol) -> sp.Expr | None:
+    """``v`` from ``expr = 0`` if ``expr`` is linear in ``v``, else ``None``."""
+    c = sp.diff(expr, v)
+    if c == 0 or v in c.free_symbols:
+        return None
+    return -expr.xreplace({v: sp.S.Zero}) / c
+
+
+def _tidy(expr: sp.Expr) -> sp.Expr:
+    """Cancel nested fractions of a modest expression; leave big ones alone."""
+    if sp.count_ops(expr) > 200:
+        return expr
+    return sp.factor_terms(sp.cancel(sp.together(expr)))
+
+
+def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
+                 never_tear: set[sp.Symbol], prefer_tear: set[sp.Symbol]) -> Solution:
+    """Sort ``equations`` into blocks and solve them in order (see module docstring).
+
+    Raises
+    ------
+    FormulationError
+        If the system is structurally singular; names the elements involved.
+    """
+    uset = set(unknowns)
+    if len(equations) != len(unknowns):
+        raise FormulationError(
+            f"internal: {len(equations)} equations for {len(unknowns)} unknowns"
+        )
+    inc = [e.symbols & uset for e in equations]
+    bip = nx.Graph()
+    eq_nodes = [("e", i) for i in range(len(equations))]
+    bip.add_nodes_from(eq_nodes)
+    bip.add_nodes_from(("u", u) for u in unknowns)
+    for i, vs in enumerate(inc):
+        owner = equations[i].owner
+        if owner in vs:  # the owner first: Hopcroft-Karp then tends to keep it
+            bip.add_edge(("e", i), ("u", owner))
+        bip.add_edges_from((("e", i), ("u", v)) for v in vs if v != owner)
+    matching = nx.bipartite.hopcroft_karp_matching(bip, top_nodes=eq_nodes)
+    unmatched = [i for i in range(len(equations)) if ("e", i) not in matching]
+    if unmatched:
+        free = [u for u in unknowns if ("u", u) not in matching]
+        els = sorted({equations[i].element for i in unmatched})
+        raise FormulationError(
+            "the equations are structurally singular: the laws of "
+            f"{', '.join(els)} over-determine some variables while "
+            f"{', '.join(sorted(map(str, free)))} stay undetermined. Typical causes: two "
+            "transformers or gyrators closing a loop, an element shorted by an across source; "
+            "check those elements' connections"
+        )
+    var_of = {i: matching[("e", i)][1] for i in range(len(equations))}
+    eq_of = {v: i for i, v in var_of.items()}
+    dep = nx.DiGraph()
+    dep.add_nodes_from(range(len(equations)))
+    for i, vs in enumerate(inc):
+        for v in vs:
+            if v != var_of[i]:
+                dep.add_edge(eq_of[v], i)
+    cond = nx.condensation(dep)
+    sol = Solution()
+    values = sol.values
+    for c in nx.topological_sort(cond):
+        members = sorted(cond.nodes[c]["members"])
+        _solve_block([equations[i] for i in members], [var_of[i] for i in members],
+                     values, sol, never_tear, prefer_tear)
+    return sol
+
+
+def _solve_block(eqs, vars_, values, sol, never_tear, prefer_tear) -> None:
+    if len(eqs) == 1 and eqs[0].rhs is not None and eqs[0].owner == vars_[0]:
+        values[vars_[0]] = eqs[0].rhs.xreplace(values)
+        sol.steps.append(("explicit", list(vars_), [eqs[0].element]))
+        return
+    exprs = [e.expr.xreplace(values) for e in eqs]
+    els = sorted({e.element for e in eqs})
+    if len(eqs) == 1:
+        s = _linear_solution(exprs[0], vars_[0])
+        if s is not None:
+            values[vars_[0]] = s
+            sol.steps.append(("explicit", list(vars_), els))
+            return
+    alts = [e.alt.xreplace(values) if e.alt is not None else None for e in eqs]
+    local, tears, residuals = _tear(eqs, exprs, alts, vars_, never_tear, prefer_tear, els)
+    linear = all(
+        v not in sp.diff(r, w).free_symbols for r in residuals for w in tears for v in tears
+    )
+    if tears and linear:
+        a, b = sp.linear_eq_to_matrix(residuals, tears)
+        try:
+            x = a.LUsolve(b)
+        except (ValueError, ZeroDivisionError):
+            raise FormulationError(
+                f"the laws of {', '.join(els)} are linear but singular in "
+                f"{', '.join(map(str, vars_))}; check for redundant or contradictory elements"
+            ) from None
+        rep = dict(zip(tears, x, strict=True))
+        block = {**rep, **{v: ex.xreplace(rep) for v, ex in local.items()}}
+        if len(vars_) <= 6:  # small coupled blocks (dependent storage): tidy nested fractions
+            block = {v: _tidy(ex) for v, ex in block.items()}
+        values.update(block)
+        sol.steps.append(("linear block", list(vars_), els))
+        return
+    values.update(local)
+    sol.implicit.append(Block(tears, residuals, els))
+    if local:
+        sol.steps.append(("explicit in tear variables", list(local), els))
+    sol.steps.append(("implicit (algebraic unknowns)", list(tears), els))
+
+
+def _tear(eqs, exprs, alts, vars_, never_tear, prefer_tear, els):
+    """Eliminate what is explicit; return (assignments, tear variables, residuals)."""
+    owners = [e.owner for e in eqs]
+    remaining = list(range(len(eqs)))
+    unsolved = list(vars_)
+    tears: list[sp.Symbol] = []
+    local: dict[sp.Symbol, sp.Expr] = {}
+    while unsolved:
+        progress = False
+        for i in remaining:
+            present = [v for v in unsolved if v in exprs[i].free_symbols]
+            if len(present) != 1:
+                continue
+            v = present[0]
+            s = _linear_solution(exprs[i], v)
+            if s is None:
+                continue
+            local[v] = s
+            rep = {v: s}
+            exprs = [ex.xreplace(rep) for ex in exprs]
+            alts = [a.xreplace(rep) if a is not None else None for a in alts]
+            remaining.remove(i)
+            unsolved.remove(v)
+            progress = True
+            break
+        if progress:
+            continue
+        candidates = [v for v in unsolved if v not in never_tear]
+        if not candidates:
+            raise FormulationError(
+                f"state derivatives {', '.join(map(str, unsolved))} enter the nonlinear laws of "
+                f"{', '.join(els)} implicitly; this is not supported"
+            )
+
+        def score(v):
+            uses = sum(v in exprs[i].free_symbols for i in remaining)
+            return (v in prefer_tear, uses, -vars_.index(v))
+
+        v = max(candidates, key=score)
+        tears.append(v)
+        unsolved.remove(v)
+    residuals = []
+    for i in remaining:
+        use_alt = alts[i] is not None and owners[i] in tears and owners[i] in prefer_tear
+        residuals.append(alts[i] if use_alt else exprs[i])
+    return local, tears, residuals

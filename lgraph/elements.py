@@ -1,0 +1,252 @@
+"""Element kinds of a linear graph and their edges.
+
+A one-port element is one oriented edge ``a -> b`` of one domain: across = v_a - v_b, the through
+variable flows from ``a`` to ``b`` inside the element, power in = across * through.
+
+==================  ===========================================  =================
+kind                elemental law                                value
+==================  ===========================================  =================
+``A``               through = C d(across)/dt                     C (may use across,
+                                                                 states, inputs)
+``T``               across = L d(through)/dt                     L
+``D``               across = R through, or ``law``               R
+                    across = g(through), or ``admittance``
+                    through = h(across)
+``across_source``   across = value                               value
+``through_source``  through = value                              value
+``transformer``     across2 = N across1, through2 = -through1/N  N
+``gyrator``         through2 = -G across1, across2 = through1/G  G
+==================  ===========================================  =================
+
+Two-ports have one edge per port; each port's through variable enters at its first node, so
+power flows in at both ports and the ideal two-port is lossless (across1 through1 + across2
+through2 = 0).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from .domains import DOMAINS, REFERENCE, Domain, reference_node
+from .expressions import ACROSS, THROUGH, ValueProblem, parse_value
+
+__all__ = ["KINDS", "ONE_PORT_KINDS", "TWO_PORT_KINDS", "Edge", "Element", "make_element"]
+
+ONE_PORT_KINDS = ("A", "T", "D", "across_source", "through_source")
+TWO_PORT_KINDS = ("transformer", "gyrator")
+KINDS = ONE_PORT_KINDS + TWO_PORT_KINDS
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_POSITIVE = {"A": "capacitance", "T": "inductance", "D": "resistance"}
+_NONZERO = {"transformer": "ratio", "gyrator": "modulus"}
+
+
+@dataclass(frozen=True)
+class Edge:
+    """One oriented edge of the graph (a one-port, or one port of a two-port).
+
+    Attributes
+    ----------
+    id : str
+        ``"R1"`` for a one-port, ``"X1.1"`` / ``"X1.2"`` for the ports of a two-port.
+    element : str
+        Owning element's name.
+    kind : str
+        The element's kind.
+    port : int or None
+        1 or 2 for a two-port, ``None`` otherwise.
+    domain : Domain
+    a, b : str
+        Internal node keys (reference nodes are ``"ground@<domain>"``).
+    across, through : sympy.Symbol
+        The edge's variables, e.g. ``P_C1`` / ``Q_C1`` or ``P_X1_1`` / ``Q_X1_1``.
+    """
+
+    id: str
+    element: str
+    kind: str
+    port: int | None
+    domain: Domain
+    a: str
+    b: str
+    across: sp.Symbol
+    through: sp.Symbol
+
+
+@dataclass(frozen=True)
+class Element:
+    """An element of a linear graph (use :class:`lgraph.LinearGraph` to create them).
+
+    Attributes
+    ----------
+    name : str
+    kind : str
+        One of :data:`KINDS`.
+    edges : tuple of Edge
+        One edge, or two for a two-port.
+    value : sympy.Expr or None
+        C, L, R, the source value, the ratio or the modulus (``across``/``through`` replaced by
+        the element's own variables).
+    law : sympy.Expr or None
+        D-type impedance: across as a function of ``through`` (own variables substituted).
+    admittance : sympy.Expr or None
+        D-type admittance: through as a function of ``across``.
+    info : dict
+        Free-form provenance (e.g. the component class that made the element).
+    """
+
+    name: str
+    kind: str
+    edges: tuple[Edge, ...]
+    value: sp.Expr | None = None
+    law: sp.Expr | None = None
+    admittance: sp.Expr | None = None
+    info: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def edge(self) -> Edge:
+        """The single edge of a one-port."""
+        return self.edges[0]
+
+    @property
+    def is_two_port(self) -> bool:
+        """True for transformers and gyrators."""
+        return len(self.edges) == 2
+
+
+def _node_key(node: object, domain: str) -> str:
+    name = str(node)
+    return reference_node(domain) if name == REFERENCE else name
+
+
+def make_element(
+    name: object,
+    kind: object,
+    domain: object,
+    nodes: object,
+    value: object = None,
+    *,
+    law: object = None,
+    admittance: object = None,
+    info: dict | None = None,
+) -> tuple[Element | None, list[str]]:
+    """Build an element, returning it and the list of its problems (all of them).
+
+    Returns ``(None, problems)`` when the element cannot be built. See
+    :meth:`lgraph.LinearGraph.add_element` for the meaning of the arguments.
+    """
+    problems: list[str] = []
+    label = f"element {name!r}"
+    if not isinstance(name, str) or not _NAME.match(name):
+        problems.append(
+            f"{label}: a name must start with a letter and use only letters, digits and '_'"
+        )
+    if kind not in KINDS:
+        problems.append(f"{label}: unknown kind {kind!r}; use one of {', '.join(KINDS)}")
+        return None, problems
+    two = kind in TWO_PORT_KINDS
+    domains = _read_domains(label, domain, two, problems)
+    ports = _read_nodes(label, nodes, two, problems)
+    if problems:
+        return None, problems
+
+    edges = []
+    for i, (dom, (a, b)) in enumerate(zip(domains, ports, strict=True)):
+        suffix = f"_{i + 1}" if two else ""
+        eid = f"{name}.{i + 1}" if two else name
+        ka, kb = _node_key(a, dom.name), _node_key(b, dom.name)
+        if ka == kb:
+            problems.append(
+                f"{label}: both terminals{f' of port {i + 1}' if two else ''} are node {a!r}; "
+                "an element must join two different nodes"
+            )
+        edges.append(Edge(eid, name, kind, i + 1 if two else None, dom, ka, kb,
+                          sp.Symbol(f"{dom.across}_{name}{suffix}"),
+                          sp.Symbol(f"{dom.through}_{name}{suffix}")))
+
+    own = {ACROSS: edges[0].across, THROUGH: edges[0].through} if not two else {}
+    exprs: dict[str, sp.Expr | None] = {}
+    for key, raw in (("value", value), ("law", law), ("admittance", admittance)):
+        if raw is None:
+            exprs[key] = None
+            continue
+        try:
+            e = parse_value(raw)
+        except ValueProblem as exc:
+            problems.append(f"{label}: {key} {exc}")
+            continue
+        if two and e.free_symbols & {ACROSS, THROUGH}:
+            problems.append(f"{label}: a two-port {key} cannot use 'across'/'through'; "
+                            "name the port variables instead, e.g. "
+                            f"{edges[0].across} or {edges[1].through}")
+        exprs[key] = e.xreplace(own)
+    _check_values(label, kind, exprs, value, law, admittance, problems)
+    if problems:
+        return None, problems
+    return Element(name, kind, tuple(edges), exprs.get("value"), exprs.get("law"),
+                   exprs.get("admittance"), dict(info or {})), []
+
+
+def _read_domains(label, domain, two, problems) -> list[Domain]:
+    raw = list(domain) if two and isinstance(domain, list | tuple) else [domain] * (2 if two else 1)
+    if not two and isinstance(domain, list | tuple):
+        problems.append(f"{label}: a one-port has one domain, got {domain!r}")
+        return []
+    if len(raw) != (2 if two else 1):
+        problems.append(f"{label}: a two-port needs one domain or two, got {domain!r}")
+        return []
+    out = []
+    for d in raw:
+        dom = DOMAINS.get(d) if isinstance(d, str) else None
+        if dom is None:
+            problems.append(f"{label}: unknown domain {d!r}; use one of {', '.join(DOMAINS)}")
+        else:
+            out.append(dom)
+    return out
+
+
+def _read_nodes(label, nodes, two, problems) -> list[tuple[object, object]]:
+    def pair(p):
+        if isinstance(p, list | tuple) and len(p) == 2 and all(
+            isinstance(n, str | int) and not isinstance(n, bool) for n in p
+        ):
+            return (str(p[0]), str(p[1]))
+        return None
+
+    if two:
+        ok = isinstance(nodes, list | tuple) and len(nodes) == 2
+        ports = [pair(p) for p in nodes] if ok else [None]
+    else:
+        ports = [pair(nodes)]
+    if any(p is None for p in ports):
+        shape = '[["a1", "b1"], ["a2", "b2"]]' if two else '["a", "b"]'
+        problems.append(f"{label}: nodes must be {shape}, got {nodes!r}")
+        return []
+    return ports
+
+
+def _check_values(label, kind, exprs, value, law, admittance, problems) -> None:
+    v = exprs.get("value")
+    if kind == "D":
+        raw_given = [k for k, r in (("value", value), ("law", law), ("admittance", admittance))
+                     if r is not None]
+        if not raw_given:
+            problems.append(f"{label}: a D-type needs value (R), law (across = g(through)) or "
+                            "admittance (through = h(across))")
+        if value is not None and (law is not None or admittance is not None):
+            problems.append(f"{label}: give either value (linear R) or law/admittance, not both")
+    else:
+        if law is not None or admittance is not None:
+            problems.append(f"{label}: law/admittance are only for D-types; {kind} takes value")
+        if value is None:
+            what = _POSITIVE.get(kind) or _NONZERO.get(kind) or "source value"
+            problems.append(f"{label}: missing value ({what})")
+    if v is None or not v.is_number:
+        return
+    if kind in _POSITIVE and not (v > 0):
+        problems.append(f"{label}: {_POSITIVE[kind]} must be positive, got {v}; "
+                        f"a zero or negative {_POSITIVE[kind]} is not physical")
+    if kind in _NONZERO and v == 0:
+        problems.append(f"{label}: {_NONZERO[kind]} must not be zero")

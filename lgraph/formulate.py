@@ -1,0 +1,381 @@
+"""From a normal tree to state equations: elemental, compatibility and continuity laws.
+
+Primary variables are the across variables of branches and the through variables of links;
+compatibility (fundamental loops) gives each link's across variable, continuity (fundamental
+cutsets) each branch's through variable, both as sums of primaries. Each element contributes its
+law written in primaries:
+
+- A-type branch (state ``x = across``): ``C x' = through``; T-type link (state ``x = through``):
+  ``L x' = across``.
+- Dependent storage (an A-type link, a T-type branch): ``through = C d(across)/dt`` with
+  ``across`` the loop sum, differentiated in time through the defining laws of its terms; this
+  brings state derivatives (a mass-matrix coupling, solved as a small linear block) and input
+  derivatives ``u'`` (symbols ``<u>_dot``) into the equations.
+- D-types: the impedance form in the tree, the admittance form as a link, when given.
+- Sources fix their primary; two-ports contribute their two laws.
+
+The unknowns (state derivatives and algebraic primaries) and equations are then sorted into
+block lower triangular form (:mod:`lgraph.blt`) and solved block by block; nothing global is
+ever inverted.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+import sympy as sp
+
+from .blt import Equation, solve_blocks
+from .derivation import Derivation
+from .elements import Edge, Element
+from .equations import AlgebraicBlock, Output, State, StateEquations, t
+from .errors import FormulationError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .graph import LinearGraph
+    from .tree import NormalTree
+
+__all__ = ["formulate"]
+
+
+def _insert_numbers(expr: sp.Expr, nums: dict, memo: dict) -> sp.Expr:
+    """Replace placeholders by numbers, evaluating everything except a number times a sum
+    (``(Q_1 - Q_2)/2.0e-13`` stays as written: distributing it is slow and less readable)."""
+    if expr in memo:
+        return memo[expr]
+    if expr in nums:
+        out = nums[expr]
+    elif not expr.args or not (expr.free_symbols & nums.keys()):
+        out = expr
+    else:
+        args = [_insert_numbers(a, nums, memo) for a in expr.args]
+        if isinstance(expr, sp.Mul) and any(isinstance(a, sp.Add) for a in args):
+            num = [a for a in args if a.is_Number]
+            rest = [a for a in args if not a.is_Number]
+            coeff = sp.Mul(*num) if num else sp.S.One
+            rest_expr = sp.Mul(*rest, evaluate=False) if len(rest) > 1 else rest[0]
+            out = rest_expr if coeff == 1 else sp.Mul(coeff, rest_expr, evaluate=False)
+        else:
+            out = expr.func(*args)
+    memo[expr] = out
+    return out
+
+
+def _signed_sum(terms) -> sp.Expr:
+    """Sum of ``c * x`` for integer coefficients, without multiplying by +-1."""
+    out = []
+    for c, x in terms:
+        out.append(x if c == 1 else -x if c == -1 else c * x)
+    return sp.Add(*out)
+
+
+class _Formulation:
+    def __init__(self, graph: LinearGraph, tree: NormalTree, parameters):
+        self.graph = graph
+        self.tree = tree
+        self.inputs = graph.inputs(parameters)
+        self.input_set = set(self.inputs)
+        self.input_dots: dict[sp.Symbol, sp.Symbol] = {}
+        self.known: dict[sp.Symbol, sp.Expr] = {}
+        self.states: list[State] = []
+        self.xdot: dict[sp.Symbol, sp.Symbol] = {}
+        self.xdot_set: set[sp.Symbol] = set()
+        self._across: dict[str, sp.Expr] = {}
+        self._through: dict[str, sp.Expr] = {}
+        self.placeholders: dict[str, sp.Dummy] = {}
+        self.numbers: dict[sp.Dummy, sp.Expr] = {}
+        self.unknowns: list[sp.Symbol] = []
+        self.equations: list[Equation] = []
+        self.owner: dict[sp.Symbol, Equation] = {}
+        self.dependent: list[str] = []
+        self._deriv_memo: dict[sp.Symbol, sp.Expr] = {}
+        self._deriv_busy: set[sp.Symbol] = set()
+        self.branch_across = {tree.edges[b].across for b in tree.branches}
+
+    # --------------------------------------------------------- variables
+    def primary(self, e: Edge) -> sp.Symbol:
+        return e.across if self.tree.is_branch(e.id) else e.through
+
+    def across(self, e: Edge) -> sp.Expr:
+        """Across variable of ``e`` in primaries (compatibility for a link)."""
+        if self.tree.is_branch(e.id):
+            return self.known.get(e.across, e.across)
+        if e.id not in self._across:
+            edges = self.tree.edges
+            self._across[e.id] = _signed_sum(
+                (c, self.across(edges[b])) for b, c in self.tree.loops[e.id].items())
+        return self._across[e.id]
+
+    def through(self, e: Edge) -> sp.Expr:
+        """Through variable of ``e`` in primaries (continuity for a branch)."""
+        if not self.tree.is_branch(e.id):
+            return self.known.get(e.through, e.through)
+        if e.id not in self._through:
+            edges = self.tree.edges
+            self._through[e.id] = _signed_sum(
+                (c, self.through(edges[k])) for k, c in self.tree.cutsets[e.id].items())
+        return self._through[e.id]
+
+    def add_state(self, sym: sp.Symbol, element: str, variable: str, domain, unit: str):
+        self.states.append(State(sym, element, variable, domain, unit))
+        self.xdot[sym] = sp.Dummy(f"d{sym.name}")
+        self.xdot_set.add(self.xdot[sym])
+        self.unknowns.append(self.xdot[sym])
+        return self.xdot[sym]
+
+    def add_eq(self, element, owner, role, *, rhs=None, residual=None, alt=None):
+        eq = Equation(element, owner, role, rhs=rhs, residual=residual, alt=alt)
+        self.equations.append(eq)
+        if owner is not None and owner not in self.xdot_set:
+            self.owner[owner] = eq
+        return eq
+
+    # ------------------------------------------------------ derivatives
+    def input_dot(self, u: sp.Symbol) -> sp.Symbol:
+        if u not in self.input_dots:
+            self.input_dots[u] = sp.Symbol(f"{u.name}_dot")
+        return self.input_dots[u]
+
+    def dt(self, expr: sp.Expr, why: str) -> sp.Expr:
+        """Total time derivative of ``expr`` (in primaries, states, inputs, time)."""
+        out = sp.diff(expr, t)
+        for s in expr.free_symbols:
+            if s == t:
+                continue
+            d = self.deriv(s, why)
+            if d != 0:
+                out += sp.diff(expr, s) * d
+        return out
+
+    def deriv(self, s: sp.Symbol, why: str) -> sp.Expr:
+        if s in self.xdot:
+            return self.xdot[s]
+        if s in self.input_set:
+            return self.input_dot(s)
+        if s in self._deriv_memo:
+            return self._deriv_memo[s]
+        eq = self.owner.get(s)
+        if eq is None:
+            if s in self.xdot_set:
+                raise FormulationError(
+                    f"{why}: needs a second time derivative of a state; dependent storage "
+                    "coupled to dependent storage is not supported"
+                )
+            return sp.S.Zero  # a parameter
+        coeff = sp.diff(eq.expr, s) if eq.rhs is None else sp.S.One
+        if s in self._deriv_busy or s in coeff.free_symbols or coeff == 0:
+            raise FormulationError(
+                f"{why}: the time derivative of {s} is needed but {s} is defined implicitly "
+                f"by element {eq.element!r}; give that element's law in explicit form"
+            )
+        self._deriv_busy.add(s)
+        sol = eq.rhs if eq.rhs is not None else -eq.expr.xreplace({s: sp.S.Zero}) / coeff
+        value = self.dt(sol, why)
+        self._deriv_busy.discard(s)
+        self._deriv_memo[s] = value
+        return value
+
+    # ---------------------------------------------------------- elements
+    def value(self, el: Element) -> sp.Expr | None:
+        """The element's value; a number is replaced by a placeholder until the end, since
+        sympy arithmetic on numbers (distributing a coefficient over a sum, assumption queries)
+        is ten times slower than on symbols. The numbers go in unevaluated at the end, so a
+        capacitor reads ``(Q_1 - Q_2)/2.0e-13``."""
+        v = el.value
+        if v is None or not v.is_Number or v in (0, 1, -1):
+            return v
+        if el.name not in self.placeholders:
+            ph = sp.Dummy(f"{el.name}_value")
+            self.placeholders[el.name] = ph
+            self.numbers[ph] = v
+        return self.placeholders[el.name]
+
+    def element_laws(self, el: Element) -> None:
+        kind = el.kind
+        value = self.value(el)
+        if el.is_two_port:
+            return self.two_port(el)
+        e = el.edge
+        a, f = e.across, e.through
+        branch = self.tree.is_branch(e.id)
+        own = {a: self.across(e), f: self.through(e)}
+        dom = e.domain
+        if kind == "across_source":
+            self.known[a] = value
+        elif kind == "through_source":
+            self.known[f] = value
+        elif kind == "A":
+            if branch:
+                xd = self.add_state(a, el.name, "across", dom.name, dom.across_unit)
+                self.add_eq(el.name, xd, "A-type branch", rhs=own[f] / value)
+            else:
+                why = f"A-type {el.name!r} (dependent storage: its across is fixed by a loop)"
+                self.dependent.append(f"{el.name}: A-type forced into a link; "
+                                      f"{a} = {own[a]} is not a state")
+                self.unknowns.append(f)
+                c = value.xreplace(own)
+                self.add_eq(el.name, f, "dependent A-type", rhs=c * self.dt(own[a], why))
+        elif kind == "T":
+            if not branch:
+                xd = self.add_state(f, el.name, "through", dom.name, dom.through_unit)
+                self.add_eq(el.name, xd, "T-type link", rhs=own[a] / value)
+            else:
+                why = f"T-type {el.name!r} (dependent storage: its through is fixed by a cutset)"
+                self.dependent.append(f"{el.name}: T-type forced into the tree; "
+                                      f"{f} = {own[f]} is not a state")
+                self.unknowns.append(a)
+                ll = value.xreplace(own)
+                self.add_eq(el.name, a, "dependent T-type", rhs=ll * self.dt(own[f], why))
+        elif kind == "D":
+            self.resistor(el, e, branch, own, value)
+        else:  # pragma: no cover - kinds are validated
+            raise FormulationError(f"element {el.name!r}: unknown kind {kind!r}")
+
+    def resistor(self, el: Element, e: Edge, branch: bool, own, value) -> None:
+        a, f = e.across, e.through
+        imp = value * f if value is not None else el.law
+        adm = a / value if value is not None else el.admittance
+        prim = self.primary(e)
+        self.unknowns.append(prim)
+        role = "D-type " + ("branch" if branch else "link")
+        # the explicit form for the placement, the other form kept as an alternative
+        exp_, other = (imp, adm) if branch else (adm, imp)
+        sec = own[f] if branch else own[a]  # the secondary variable
+        if exp_ is not None:
+            alt = sec - other.xreplace(own) if other is not None else None
+            self.add_eq(el.name, prim, role, rhs=exp_.xreplace(own), alt=alt)
+        else:  # only the implicit form exists: the block solver keeps it implicit if needed
+            self.add_eq(el.name, prim, role, residual=sec - other.xreplace(own))
+
+    def two_port(self, el: Element) -> None:
+        e1, e2 = el.edges
+        m = self.value(el)
+        a1, a2, f1, f2 = self.across(e1), self.across(e2), self.through(e1), self.through(e2)
+        p1, p2 = self.primary(e1), self.primary(e2)
+        self.unknowns += [p1, p2]
+        across_owner = e1.across if self.tree.is_branch(e1.id) else e2.across
+        if el.kind == "transformer":
+            in1 = self.tree.is_branch(e1.id)
+            # across2 = N across1; through2 = -through1/N, each solved for its primary
+            self.add_eq(el.name, across_owner, "transformer across law",
+                        rhs=a2 / m if in1 else m * a1)
+            self.add_eq(el.name, e2.through if in1 else e1.through, "transformer through law",
+                        rhs=-f1 / m if in1 else -m * f2)
+        else:
+            # through2 = -G across1; across2 = through1/G
+            if self.tree.is_branch(e1.id):
+                self.add_eq(el.name, e1.across, "gyrator law 1", rhs=-f2 / m)
+                self.add_eq(el.name, e2.across, "gyrator law 2", rhs=f1 / m)
+            else:
+                self.add_eq(el.name, e2.through, "gyrator law 1", rhs=-m * a1)
+                self.add_eq(el.name, e1.through, "gyrator law 2", rhs=m * a2)
+
+    def displacement(self, d) -> None:
+        from .domains import DOMAINS
+
+        dom = DOMAINS[d.domain]
+        sym = d.symbol
+        xd = self.add_state(sym, d.name, "displacement", d.domain, dom.displacement_unit)
+        edges = self.tree.edges
+        v = sp.Add(*(c * self.across(edges[b]) for b, c in self.tree.potential(d.a, d.b).items()))
+        self.add_eq(d.name, xd, "displacement", rhs=v)
+
+    # ------------------------------------------------------------- run
+    def run(self) -> StateEquations:
+        elements = self.graph.elements
+        # sources first so that primaries they fix are known everywhere
+        for el in sorted(elements, key=lambda x: x.kind not in ("across_source", "through_source")):
+            if el.kind in ("across_source", "through_source"):
+                self.element_laws(el)
+        # states next so that dependent storage can refer to them
+        for el in elements:
+            if el.kind in ("A", "T") and self._is_independent(el):
+                self.element_laws(el)
+        for d in self.graph.displacements:
+            self.displacement(d)
+        for el in elements:
+            if el.kind in ("D", "transformer", "gyrator"):
+                self.element_laws(el)
+        for el in elements:
+            if el.kind in ("A", "T") and not self._is_independent(el):
+                self.element_laws(el)
+
+        state_syms = [s.symbol for s in self.states]
+        solution = solve_blocks(
+            self.equations, self.unknowns,
+            never_tear=set(self.xdot.values()),
+            prefer_tear=self.branch_across,
+        )
+        sub = solution.values
+        nums = self.numbers
+
+        memo: dict = {}
+
+        def fin(ex):
+            return _insert_numbers(ex, nums, memo) if nums else ex
+
+        rhs = []
+        for s in self.states:
+            xd = self.xdot[s.symbol]
+            if xd not in sub:
+                raise FormulationError(f"the derivative of state {s.name} could not be made "
+                                       "explicit (it enters a nonlinear law)")
+            rhs.append(fin(sub[xd]))
+        outputs = []
+        for e in self.graph.edges:
+            dom = e.domain
+            for var, sym, expr, unit in (
+                ("across", e.across, self.across(e), dom.across_unit),
+                ("through", e.through, self.through(e), dom.through_unit),
+            ):
+                outputs.append(Output(sym, e.element, var, e.port, fin(expr.xreplace(sub)), unit))
+        blocks = tuple(AlgebraicBlock(tuple(b.unknowns), tuple(fin(r) for r in b.residuals),
+                                     tuple(b.elements))
+                       for b in solution.implicit)
+        zs = {z for b in blocks for z in b.unknowns}
+        used = set()
+        for ex in (*rhs, *(o.expr for o in outputs), *(r for b in blocks for r in b.residuals)):
+            used |= ex.free_symbols
+        dots = {u: d for u, d in self.input_dots.items() if d in used}
+        skip = set(state_syms) | self.input_set | set(dots.values()) | zs | {t}
+        params = tuple(sorted((s for s in used if s not in skip), key=lambda s: s.name))
+        derivation = Derivation(
+            tree=self.tree, elements=self.graph.elements,
+            displacements=self.graph.displacements,
+            compatibility=[(self.tree.edges[k].across, self.across(self.tree.edges[k]))
+                           for k in self.tree.links],
+            continuity=[(self.tree.edges[b].through, self.through(self.tree.edges[b]))
+                        for b in self.tree.branches],
+            dependent=list(self.dependent), steps=solution.steps,
+            xdot={v: k for k, v in self.xdot.items()},
+        )
+        return StateEquations(
+            name=self.graph.name, states=tuple(self.states), rhs=tuple(rhs),
+            inputs=self.inputs, input_derivatives=dots, parameters=params,
+            algebraic=blocks, outputs=tuple(outputs), derivation=derivation,
+        )
+
+    def _is_independent(self, el: Element) -> bool:
+        branch = self.tree.is_branch(el.edge.id)
+        return branch if el.kind == "A" else not branch
+
+
+def formulate(graph: LinearGraph, tree: NormalTree, *,
+              parameters: Mapping[str, object] | None = None) -> StateEquations:
+    """Derive the state equations of ``graph`` over its normal tree ``tree``.
+
+    Parameters
+    ----------
+    graph : LinearGraph
+        A validated graph.
+    tree : NormalTree
+        Its normal tree (``graph.normal_tree()``).
+    parameters : mapping, optional
+        Names that are parameters, not inputs, even when a source value is that symbol.
+
+    Returns
+    -------
+    StateEquations
+    """
+    return _Formulation(graph, tree, parameters).run()

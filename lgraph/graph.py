@@ -1,0 +1,310 @@
+"""`LinearGraph`: the mutable builder of a system's linear graph."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import sympy as sp
+
+from .domains import DOMAINS, REFERENCE
+from .elements import Edge, Element, make_element
+from .errors import ElementError, TopologyError, raise_collected
+from .validate import topology_problems
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .equations import StateEquations
+    from .tree import NormalTree
+
+__all__ = ["Displacement", "LinearGraph"]
+
+
+@dataclass(frozen=True)
+class Displacement:
+    """A displacement state ``d(name)/dt = v_a - v_b`` (position, angle, volume, flux linkage).
+
+    Attributes
+    ----------
+    name : str
+        The state's symbol name, e.g. ``"x_p"``.
+    domain : str
+    a, b : str
+        Internal node keys.
+    """
+
+    name: str
+    domain: str
+    a: str
+    b: str
+
+    @property
+    def symbol(self) -> sp.Symbol:
+        """The state symbol."""
+        return sp.Symbol(self.name)
+
+
+class LinearGraph:
+    """A linear graph of physical elements, built element by element.
+
+    Parameters
+    ----------
+    name : str
+        A label used in reports and errors.
+
+    Examples
+    --------
+    A pressure source feeding a tank through a line resistance:
+
+    >>> g = LinearGraph("tank")
+    >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), "R")
+    >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+    >>> g.formulate().derivative("P_C1")
+    (-P_C1 + P_s)/(C*R)
+    """
+
+    def __init__(self, name: str = "graph"):
+        self.name = str(name)
+        self._elements: dict[str, Element] = {}
+        self._displacements: dict[str, Displacement] = {}
+        self._inputs: list[str] = []
+
+    # ------------------------------------------------------------ building
+    def add_element(
+        self,
+        name: str,
+        kind: str,
+        domain: str | Iterable[str],
+        nodes: Iterable,
+        value: object = None,
+        *,
+        law: object = None,
+        admittance: object = None,
+        info: dict | None = None,
+    ) -> Element:
+        """Add an element of any kind.
+
+        Parameters
+        ----------
+        name : str
+            Unique name (letters, digits, ``_``; starts with a letter).
+        kind : str
+            ``"A"``, ``"T"``, ``"D"``, ``"across_source"``, ``"through_source"``,
+            ``"transformer"`` or ``"gyrator"``.
+        domain : str or pair of str
+            ``"hydraulic"``, ``"translational"``, ``"rotational"`` or ``"electrical"``; a
+            two-port takes one domain for both ports or a pair.
+        nodes : pair, or pair of pairs for a two-port
+            ``(a, b)``: across = v_a - v_b, through flows a -> b. ``"ground"`` is the domain's
+            reference node.
+        value : number, str or sympy.Expr, optional
+            C, L, R, source value, transformer ratio N or gyrator modulus G.
+        law, admittance : str or sympy.Expr, optional
+            Nonlinear D-type law ``across = law(through)`` and/or ``through = admittance(across)``.
+        info : dict, optional
+            Provenance stored on the element (component class, parameters).
+
+        Returns
+        -------
+        Element
+
+        Raises
+        ------
+        ElementError
+            Listing every problem of this element (name, kind, domain, nodes, values).
+        """
+        el, problems = make_element(name, kind, domain, nodes, value, law=law,
+                                    admittance=admittance, info=info)
+        if isinstance(name, str) and (name in self._elements or name in self._displacements):
+            problems.append(f"element {name!r}: the name is already used; names must be unique")
+        if problems:
+            raise ElementError(problems)
+        assert el is not None
+        self._elements[el.name] = el
+        return el
+
+    def add_A(self, name: str, domain: str, nodes: Iterable, C: object) -> Element:
+        """Add an A-type (capacitance, mass, inertia): through = C d(across)/dt."""
+        return self.add_element(name, "A", domain, nodes, C)
+
+    def add_T(self, name: str, domain: str, nodes: Iterable, L: object) -> Element:
+        """Add a T-type (inductance, spring compliance 1/K, fluid inertance): across = L d(through)/dt."""
+        return self.add_element(name, "T", domain, nodes, L)
+
+    def add_D(
+        self,
+        name: str,
+        domain: str,
+        nodes: Iterable,
+        R: object = None,
+        *,
+        law: object = None,
+        admittance: object = None,
+    ) -> Element:
+        """Add a D-type: across = R through, or a nonlinear ``law`` / ``admittance``.
+
+        Give the law in the form(s) you have: ``law`` (across as a function of ``through``)
+        and/or ``admittance`` (through as a function of ``across``). When both are given they
+        must be inverses of each other; the normal tree uses whichever is explicit.
+        """
+        return self.add_element(name, "D", domain, nodes, R, law=law, admittance=admittance)
+
+    def add_across_source(self, name: str, domain: str, nodes: Iterable, value: object) -> Element:
+        """Add an across source (pressure, velocity, speed, voltage): across = value."""
+        return self.add_element(name, "across_source", domain, nodes, value)
+
+    def add_through_source(self, name: str, domain: str, nodes: Iterable, value: object) -> Element:
+        """Add a through source (flow, force, torque, current): through = value."""
+        return self.add_element(name, "through_source", domain, nodes, value)
+
+    def add_transformer(self, name: str, domains: str | Iterable[str], nodes: Iterable,
+                        ratio: object) -> Element:
+        """Add a transformer: across2 = N across1, through2 = -through1/N."""
+        return self.add_element(name, "transformer", _two(domains), nodes, ratio)
+
+    def add_gyrator(self, name: str, domains: str | Iterable[str], nodes: Iterable,
+                    modulus: object) -> Element:
+        """Add a gyrator: through2 = -G across1, across2 = through1/G (piston: F = A P, v = Q/A)."""
+        return self.add_element(name, "gyrator", _two(domains), nodes, modulus)
+
+    def add_displacement(self, name: str, domain: str, nodes: Iterable) -> Displacement:
+        """Declare a displacement state ``d(name)/dt = v_a - v_b`` between two nodes.
+
+        Use it for positions (translational), angles (rotational), volumes (hydraulic) or flux
+        linkages (electrical); element values may then depend on ``name``.
+        """
+        problems = []
+        nodes = tuple(nodes)
+        if not isinstance(name, str) or not name.isidentifier():
+            problems.append(f"displacement {name!r}: the name must be an identifier")
+        if name in self._elements or name in self._displacements:
+            problems.append(f"displacement {name!r}: the name is already used")
+        if domain not in DOMAINS:
+            problems.append(f"displacement {name!r}: unknown domain {domain!r}")
+        if len(nodes) != 2:
+            problems.append(f"displacement {name!r}: nodes must be a pair (a, b)")
+        if problems:
+            raise ElementError(problems)
+        key = [f"{REFERENCE}@{domain}" if str(n) == REFERENCE else str(n) for n in nodes]
+        d = Displacement(name, domain, key[0], key[1])
+        self._displacements[name] = d
+        return d
+
+    def declare_inputs(self, *names: str) -> None:
+        """Declare symbols that are model inputs although no source value is exactly them
+        (a valve current modulating an orifice, a time-varying set-point in an expression)."""
+        for n in names:
+            if n not in self._inputs:
+                self._inputs.append(str(n))
+
+    def remove(self, name: str) -> None:
+        """Remove an element or a displacement by name."""
+        if name in self._elements:
+            del self._elements[name]
+        elif name in self._displacements:
+            del self._displacements[name]
+        else:
+            raise KeyError(f"no element or displacement named {name!r}")
+
+    # ------------------------------------------------------------- queries
+    @property
+    def elements(self) -> tuple[Element, ...]:
+        """Elements in insertion order."""
+        return tuple(self._elements.values())
+
+    @property
+    def displacements(self) -> tuple[Displacement, ...]:
+        """Declared displacement states."""
+        return tuple(self._displacements.values())
+
+    @property
+    def edges(self) -> tuple[Edge, ...]:
+        """All edges (two per two-port) in insertion order."""
+        return tuple(e for el in self._elements.values() for e in el.edges)
+
+    @property
+    def declared_inputs(self) -> tuple[str, ...]:
+        """Names declared with :meth:`declare_inputs`."""
+        return tuple(self._inputs)
+
+    def element(self, name: str) -> Element:
+        """The element called ``name``."""
+        try:
+            return self._elements[name]
+        except KeyError:
+            raise KeyError(f"no element {name!r} in graph {self.name!r}") from None
+
+    def inputs(self, parameters: Mapping[str, object] | None = None) -> tuple[sp.Symbol, ...]:
+        """Model inputs: source values that are bare symbols (not in ``parameters``) and
+        declared inputs, in insertion order."""
+        params = set(parameters or ())
+        out: list[sp.Symbol] = []
+        for el in self._elements.values():
+            if el.kind in ("across_source", "through_source") and isinstance(el.value, sp.Symbol):
+                if el.value.name not in params and el.value not in out and el.value.name != "t":
+                    out.append(el.value)
+        for n in self._inputs:
+            s = sp.Symbol(n)
+            if s not in out:
+                out.append(s)
+        return tuple(out)
+
+    def __repr__(self) -> str:
+        return (f"<LinearGraph {self.name!r}: {len(self._elements)} elements, "
+                f"{len(self._displacements)} displacements>")
+
+    # ------------------------------------------------------------ pipeline
+    def validate(self) -> None:
+        """Check the graph; raise once with every problem found.
+
+        Raises
+        ------
+        TopologyError
+            Loops of across sources, cutsets of through sources, nodes in two domains,
+            dangling nodes, parts without a reference node.
+        ValidationError
+            Problems of several families at once.
+        """
+        found = [(TopologyError, p) for p in topology_problems(self)]
+        found += [(ElementError, p) for p in self._input_problems()]
+        raise_collected(found)
+
+    def _input_problems(self) -> list[str]:
+        used: set[sp.Symbol] = set()
+        for el in self._elements.values():
+            for e in (el.value, el.law, el.admittance):
+                if e is not None:
+                    used |= e.free_symbols
+        return [f"input {n!r} is declared but no element value or law uses it; "
+                "remove the declaration or use the symbol"
+                for n in self._inputs if sp.Symbol(n) not in used]
+
+    def normal_tree(self) -> NormalTree:
+        """Validate and return the normal tree (see :class:`lgraph.tree.NormalTree`)."""
+        from .tree import normal_tree
+
+        self.validate()
+        return normal_tree(self)
+
+    def formulate(self, *, parameters: Mapping[str, object] | None = None) -> StateEquations:
+        """Validate, build the normal tree and derive the state equations.
+
+        Parameters
+        ----------
+        parameters : mapping, optional
+            Names that are parameters even where a source value is exactly that symbol (they
+            are then not inputs). Values are not substituted: use ``StateEquations.subs``.
+
+        Returns
+        -------
+        StateEquations
+        """
+        from .formulate import formulate
+
+        return formulate(self, self.normal_tree(), parameters=parameters)
+
+
+def _two(domains: str | Iterable[str]) -> str | list[str]:
+    return domains if isinstance(domains, str) else list(domains)
+

@@ -1,0 +1,424 @@
+"""Generate one Python source module of scalar functions from symbolic model pieces.
+
+A generated function is a straight-line program of *stages*: the prologue unpacks time, states
+and inputs into locals; each algebraic block is a Newton loop (warm-started from the block's last
+solution, kept in the module global ``_Z``); assignment stages introduce derived quantities
+(implicit-function derivatives ``dz/dx``); the epilogue returns the requested expressions.
+Common subexpressions are eliminated over the whole function at once and every temporary is
+emitted at the earliest stage where its operands exist (inside a Newton loop only when it
+depends on that loop's unknowns). Subexpressions that depend on parameters alone are hoisted out
+of every function into constants computed once per parameter vector (``_prepare``), so changing
+a parameter value never regenerates or recompiles code.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from .printer import ScalarPrinter, VectorPrinter
+
+__all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton"]
+
+#: Newton stops when a step is below RTOL*|z| or a residual below RRES*(sum of its |terms|).
+RTOL = 1e-11
+RRES = 1e-14
+#: Newton iterations before the fallback (bracketing for scalar blocks, damped Newton else).
+MAXIT = 20
+
+
+@dataclass
+class Newton:
+    """Solve block ``index``: ``residuals(unknowns) = 0`` with Jacobian ``jacobian``."""
+
+    index: int
+    unknowns: list[sp.Symbol]
+    residuals: list[sp.Expr]
+    jacobian: list[list[sp.Expr]]
+    scales: list[sp.Expr]
+    earlier: list[sp.Symbol]  # unknowns of earlier blocks (passed to the fallback)
+
+    def exprs(self) -> list[sp.Expr]:
+        return [*self.residuals, *(e for row in self.jacobian for e in row), *self.scales]
+
+    def targets(self) -> list[sp.Symbol]:
+        return list(self.unknowns)
+
+
+@dataclass
+class Assign:
+    """``targets[i] = exprs[i]``."""
+
+    targets: list[sp.Symbol]
+    exprs_: list[sp.Expr]
+
+    def exprs(self) -> list[sp.Expr]:
+        return list(self.exprs_)
+
+
+@dataclass
+class LinSolve:
+    """``targets`` (n x m, row-major) = ``J^-1 M`` for a small dense ``J`` (n x n)."""
+
+    targets: list[list[sp.Symbol]]
+    J: list[list[sp.Expr]]
+    M: list[list[sp.Expr]]
+
+    def exprs(self) -> list[sp.Expr]:
+        return [e for row in self.J for e in row] + [e for row in self.M for e in row]
+
+    def flat_targets(self) -> list[sp.Symbol]:
+        return [s for row in self.targets for s in row]
+
+
+Step = Newton | Assign | LinSolve
+
+
+class Namer:
+    """Give every symbol a unique, readable Python identifier."""
+
+    def __init__(self, reserved: Iterable[str] = ()):
+        self.names: dict[sp.Symbol, str] = {}
+        self.used: set[str] = set(reserved)
+
+    def add(self, sym: sp.Symbol, prefix: str, name: str | None = None) -> str:
+        if sym in self.names:
+            return self.names[sym]
+        base = re.sub(r"\W", "_", name if name is not None else sym.name)
+        ident = f"{prefix}{base}"
+        k = 1
+        while ident in self.used or not ident.isidentifier():
+            ident = f"{prefix}{base}_{k}"
+            k += 1
+        self.used.add(ident)
+        self.names[sym] = ident
+        return ident
+
+
+class Hoister:
+    """Replace subexpressions that depend on parameters alone by constants ``_k<n>``."""
+
+    def __init__(self, parameters: Iterable[sp.Symbol], namer: Namer):
+        self.parameters = set(parameters)
+        self.namer = namer
+        self.constants: list[tuple[sp.Symbol, sp.Expr]] = []
+        self._memo: dict[sp.Expr, sp.Symbol] = {}
+        self._cache: dict[sp.Expr, sp.Expr] = {}
+
+    def _const(self, e: sp.Expr) -> sp.Symbol:
+        s = self._memo.get(e)
+        if s is None:
+            s = sp.Dummy(f"k{len(self.constants)}")
+            self.namer.add(s, "_k", str(len(self.constants)))
+            self.constants.append((s, e))
+            self._memo[e] = s
+        return s
+
+    def __call__(self, e):
+        if not isinstance(e, sp.Basic) or e.is_Atom:
+            return e
+        hit = self._cache.get(e)
+        if hit is not None:
+            return hit
+        out = self._hoist(e)
+        self._cache[e] = out
+        return out
+
+    def _param_only(self, e) -> bool:
+        fs = e.free_symbols
+        return bool(fs) and fs <= self.parameters and not e.is_Relational and e.is_Atom is False
+
+    def _hoist(self, e):
+        if isinstance(e, sp.Expr) and self._param_only(e):
+            return self._const(e)
+        if e.is_Add or e.is_Mul:
+            fixed, rest = [], []
+            for a in e.args:
+                fs = a.free_symbols
+                (fixed if (fs <= self.parameters) else rest).append(a)
+            if len(fixed) >= 2 or (fixed and not fixed[0].is_Atom):
+                grouped = e.func(*fixed)
+                fixed = [self._const(grouped)] if grouped.free_symbols else [grouped]
+            return e.func(*fixed, *(self(a) for a in rest))
+        if not e.args:
+            return e
+        return e.func(*(self(a) for a in e.args))
+
+
+@dataclass
+class CodeModule:
+    """Source text of the generated module, built function by function."""
+
+    namer: Namer
+    hoister: Hoister
+    vector: bool = False
+    lines: list[str] = field(default_factory=list)
+
+    @property
+    def printer(self) -> ScalarPrinter:
+        cls = VectorPrinter if self.vector else ScalarPrinter
+        return cls(self.namer.names)
+
+    def source(self) -> str:
+        return "\n".join(self.lines) + "\n"
+
+    # ------------------------------------------------------------------ prepare
+    def add_prepare(self, parameters: Sequence[sp.Symbol]) -> None:
+        """``_prepare(p)``: the hoisted constants from the parameter vector ``p``."""
+        names = self.namer.names
+        lines = ["def _prepare(p):"]
+        if parameters:
+            lines.append("    " + ", ".join(names[s] for s in parameters) + ", = p")
+        syms = [s for s, _ in self.hoister.constants]
+        exprs = [e for _, e in self.hoister.constants]
+        if exprs:
+            reps, red = sp.cse(exprs, symbols=_temps(self.namer, "_q"), order="none")
+            pr = self.printer
+            for s, e in reps:
+                lines.append(f"    {names[s]} = {pr.doprint(e)}")
+            for s, e in zip(syms, red, strict=True):
+                lines.append(f"    {names[s]} = {pr.doprint(e)}")
+        lines.append("    return [" + ", ".join(names[s] for s in syms) + "]")
+        self.lines += [*lines, ""]
+
+    # ---------------------------------------------------------------- functions
+    def add_function(
+        self,
+        name: str,
+        args: str,
+        prologue: list[str],
+        steps: Sequence[Step],
+        final: list[sp.Expr],
+        *,
+        shape: tuple[int, ...] | None = None,
+        finite_check: str | None = None,
+    ) -> None:
+        """Emit ``def name(args)``: prologue lines, the stages, ``return final``.
+
+        ``shape`` (rows, cols) returns a nested list; ``finite_check`` names a helper called as
+        ``helper(t, x, u, values)`` when a returned value is NaN or infinite.
+        """
+        h = self.hoister
+        steps = [_hoist_step(s, h) for s in steps]
+        final = [h(e) for e in final]
+        names = self.namer.names
+        pr = self.printer
+
+        # ---- one cse over every expression of the function
+        groups: list[list[sp.Expr]] = [s.exprs() for s in steps] + [final]
+        flat = [e for g in groups for e in g]
+        nonzero = [i for i, e in enumerate(flat) if not (e.is_Number or e.is_Atom)]
+        reps, red = sp.cse(
+            [flat[i] for i in nonzero], symbols=_temps(self.namer, "_t"), order="none"
+        )
+        flat = list(flat)
+        for i, e in zip(nonzero, red, strict=True):
+            flat[i] = e
+        it = iter(flat)
+        groups = [[next(it) for _ in g] for g in groups]
+
+        # ---- levels: 0 prologue, k+1 the targets of step k; temps take the max of operands
+        level: dict[sp.Symbol, int] = {}
+        for k, s in enumerate(steps):
+            for sym in _step_targets(s):
+                level[sym] = k + 1
+        temp_deps: dict[sp.Symbol, set[sp.Symbol]] = {}
+        temp_level: dict[sp.Symbol, int] = {}
+        for s, e in reps:
+            fs = e.free_symbols
+            temp_deps[s] = {f for f in fs if f in temp_deps}
+            temp_level[s] = max(
+                [temp_level[f] if f in temp_level else level.get(f, 0) for f in fs] or [0]
+            )
+        order = [s for s, _ in reps]
+        rep_of = dict(reps)
+        closure_memo: dict[sp.Symbol, frozenset] = {}
+
+        def closure(exprs: Iterable[sp.Expr]) -> set[sp.Symbol]:
+            out: set[sp.Symbol] = set()
+            for e in exprs:
+                for f in getattr(e, "free_symbols", ()):
+                    if f in temp_deps:
+                        out |= _closure_one(f, temp_deps, closure_memo)
+            return out
+
+        needed_after: list[set[sp.Symbol]] = [set() for _ in steps]
+        acc = closure(groups[-1])
+        for k in range(len(steps) - 1, -1, -1):
+            needed_after[k] = set(acc)
+            acc |= closure(groups[k])
+
+        body: list[str] = [f"def {name}({args}):", *("    " + p for p in prologue)]
+
+        def emit(temps: Iterable[sp.Symbol], indent: str) -> None:
+            wanted = set(temps)
+            for s in order:
+                if s in wanted:
+                    body.append(f"{indent}{names[s]} = {pr.doprint(rep_of[s])}")
+
+        emit([s for s in order if temp_level[s] == 0], "    ")
+        for k, (step, exprs) in enumerate(zip(steps, groups, strict=False)):
+            mine = [s for s in order if temp_level[s] == k + 1]
+            if isinstance(step, Newton):
+                inner = [s for s in closure(exprs) if temp_level[s] == k + 1]
+                self._newton(body, step, exprs, inner, emit)
+                emit([s for s in mine if s in needed_after[k]], "    ")
+            elif isinstance(step, Assign):
+                for sym, e in zip(step.targets, exprs, strict=True):
+                    body.append(f"    {names[sym]} = {pr.doprint(e)}")
+                emit(mine, "    ")
+            else:
+                n = len(step.J)
+                jj = [exprs[i * n : (i + 1) * n] for i in range(n)]
+                m = len(step.targets[0])
+                mm = [exprs[n * n + i * m : n * n + (i + 1) * m] for i in range(n)]
+                tg = ", ".join(names[s] for s in step.flat_targets())
+                body.append(f"    {tg}, = _lsolve_m({_nested(pr, jj)}, {_nested(pr, mm)})")
+                emit(mine, "    ")
+
+        fin = groups[-1]
+        if shape is None:
+            vals = [pr.doprint(e) for e in fin]
+            if finite_check:
+                tmp = [f"_f{i}" for i in range(len(vals))]
+                for tname, v in zip(tmp, vals, strict=True):
+                    body.append(f"    {tname} = {v}")
+                check = " + ".join(tmp) if tmp else "0.0"
+                body.append(f"    _c = {check}")
+                body.append("    if _c - _c != 0.0:")
+                body.append(f"        {finite_check}(t, x, u, [{', '.join(tmp)}])")
+                vals = tmp
+            body.append(f"    return [{', '.join(vals)}]")
+        else:
+            rows, cols = shape
+            mat = [fin[i * cols : (i + 1) * cols] for i in range(rows)]
+            if finite_check:
+                nz = [
+                    f"_j{i}_{j}"
+                    for i in range(rows)
+                    for j in range(cols)
+                    if not mat[i][j].is_zero
+                ]
+                txt = [[pr.doprint(e) if not e.is_zero else "0.0" for e in r] for r in mat]
+                for i in range(rows):
+                    for j in range(cols):
+                        if not mat[i][j].is_zero:
+                            body.append(f"    _j{i}_{j} = {txt[i][j]}")
+                            txt[i][j] = f"_j{i}_{j}"
+                body.append(f"    _c = {' + '.join(nz) if nz else '0.0'}")
+                body.append("    if _c - _c != 0.0:")
+                body.append(f"        {finite_check}(t, x, u, [{', '.join(nz)}])")
+                body.append("    return [" + ", ".join("[" + ", ".join(r) + "]" for r in txt) + "]")
+            else:
+                body.append(f"    return {_nested(pr, mat)}")
+        self.lines += [*body, ""]
+
+    def _newton(self, body, step: Newton, exprs, inner, emit) -> None:
+        names = self.namer.names
+        pr = self.printer
+        n = len(step.unknowns)
+        zs = [names[z] for z in step.unknowns]
+        res = exprs[:n]
+        jac = [exprs[n + i * n : n + (i + 1) * n] for i in range(n)]
+        scales = exprs[n + n * n :]
+        earlier = "[" + ", ".join(names[z] for z in step.earlier) + "]"
+        b = step.index
+        if n == 1:
+            z = zs[0]
+            body.append(f"    {z} = _Z[{b}]")
+            body.append("    try:")
+            body.append("        for _it in _ITER:")
+            emit(inner, "            ")
+            body.append(f"            _r = {pr.doprint(res[0])}")
+            body.append(f"            _s = _r/({pr.doprint(jac[0][0])})")
+            body.append(f"            {z} -= _s")
+            body.append(
+                f"            if abs(_s) <= _RTOL*abs({z}) or "
+                f"abs(_r) <= _RRES*({pr.doprint(scales[0])}):"
+            )
+            body.append("                break")
+            body.append("        else:")
+            body.append("            raise _NotConverged")
+            body.append("    except _RECOVER:")
+            body.append(f"        {z} = _fallback({b}, t, x, u, {earlier})")
+            body.append(f"    _Z[{b}] = {z}")
+            return
+        body.append(f"    {', '.join(zs)}, = _Z[{b}]")
+        body.append("    try:")
+        body.append("        for _it in _ITER:")
+        emit(inner, "            ")
+        body.append(f"            _r = [{', '.join(pr.doprint(r) for r in res)}]")
+        body.append(f"            _s = _lsolve({_nested(pr, jac)}, _r)")
+        for i, z in enumerate(zs):
+            body.append(f"            {z} -= _s[{i}]")
+        conds = [
+            f"(abs(_s[{i}]) <= _RTOL*abs({z}) or abs(_r[{i}]) <= _RRES*({pr.doprint(scales[i])}))"
+            for i, z in enumerate(zs)
+        ]
+        body.append(f"            if {' and '.join(conds)}:")
+        body.append("                break")
+        body.append("        else:")
+        body.append("            raise _NotConverged")
+        body.append("    except _RECOVER:")
+        body.append(f"        {', '.join(zs)}, = _fallback({b}, t, x, u, {earlier})")
+        body.append(f"    _Z[{b}] = [{', '.join(zs)}]")
+
+
+def _nested(pr: ScalarPrinter, rows) -> str:
+    return "[" + ", ".join("[" + ", ".join(pr.doprint(e) for e in r) + "]" for r in rows) + "]"
+
+
+def _closure_one(s, deps, memo) -> frozenset:
+    hit = memo.get(s)
+    if hit is not None:
+        return hit
+    out = {s}
+    stack = [s]
+    while stack:
+        for d in deps[stack.pop()]:
+            if d not in out:
+                got = memo.get(d)
+                if got is not None:
+                    out |= got
+                else:
+                    out.add(d)
+                    stack.append(d)
+    fs = frozenset(out)
+    memo[s] = fs
+    return fs
+
+
+def _step_targets(s: Step) -> list[sp.Symbol]:
+    if isinstance(s, Newton):
+        return list(s.unknowns)
+    if isinstance(s, Assign):
+        return list(s.targets)
+    return s.flat_targets()
+
+
+def _hoist_step(s: Step, h: Hoister) -> Step:
+    if isinstance(s, Newton):
+        return Newton(
+            s.index,
+            s.unknowns,
+            [h(e) for e in s.residuals],
+            [[h(e) for e in r] for r in s.jacobian],
+            [h(e) for e in s.scales],
+            s.earlier,
+        )
+    if isinstance(s, Assign):
+        return Assign(s.targets, [h(e) for e in s.exprs_])
+    return LinSolve(s.targets, [[h(e) for e in r] for r in s.J], [[h(e) for e in r] for r in s.M])
+
+
+def _temps(namer: Namer, prefix: str):
+    """Infinite generator of fresh dummies registered with ``namer``."""
+    k = 0
+    while True:
+        d = sp.Dummy(f"{prefix}{k}")
+        namer.add(d, prefix, str(k))
+        k += 1
+        yield d

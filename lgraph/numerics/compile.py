@@ -1,0 +1,413 @@
+"""``compile(equations, parameters)``: StateEquations -> NumericModel (issue 3, item 1).
+
+Code is generated once per set of equations: a module of scalar Python functions (right-hand
+side with the algebraic blocks solved inside, the analytic Jacobian including the implicit
+derivatives ``dz/dx`` of the blocks, the block residuals for the fallbacks) plus a numpy module
+for the outputs over a whole time grid. Parameters are a run-time vector: constants derived
+from them are recomputed by ``_prepare`` when a value changes, never the code.
+"""
+
+from __future__ import annotations
+
+import builtins
+import keyword
+import time as _time
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import sympy as sp
+
+from ..equations import StateEquations
+from .blocks import BlockInfo
+from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton
+from .errors import CompileError, ParameterError
+from .printer import runtime_helpers
+from .regularize import DEFAULT_TRANSITION, regularize as _regularize
+
+__all__ = ["Spec", "compile", "implicit_derivative"]
+
+_RUNTIME = {
+    "_lsolve",
+    "_lsolve_m",
+    "_NotConverged",
+    "_RECOVER",
+    "_ITER",
+    "_RTOL",
+    "_RRES",
+    "_Z",
+    "_fallback",
+    "_nonfinite_rhs",
+    "_nonfinite_jac",
+    "_prepare",
+    "rhs",
+    "jac",
+    "zsolve",
+    "outputs",
+}
+
+
+@dataclass
+class Spec:
+    """Everything generated for one set of equations; shared by models that differ only in
+    parameter values."""
+
+    name: str
+    equations: StateEquations  # as given
+    numeric: StateEquations  # regularised (the ones compiled)
+    states: tuple[str, ...]
+    units: tuple[str, ...]
+    inputs: tuple[str, ...]
+    input_derivatives: tuple[str, ...]  # <u>_dot names of the derivative slots, input order
+    derivative_of: tuple[int, ...]  # index of the input of each derivative slot
+    algebraic: tuple[str, ...]
+    outputs: tuple[Any, ...]  # Output records
+    parameters: tuple[str, ...]
+    blocks: tuple[BlockInfo, ...]
+    block_sizes: tuple[int, ...]
+    scalar_source: str
+    vector_source: str
+    scalar_code: Any
+    vector_code: Any
+    constants: tuple[str, ...]  # generated names of the hoisted constants, _prepare order
+    parameter_idents: tuple[str, ...]
+    regularized: bool
+    transition: float | None
+    compile_time: float
+    namer: Namer = field(repr=False)
+    symbols: dict[str, Any] = field(repr=False, default_factory=dict)
+    cache: dict[str, Any] = field(repr=False, default_factory=dict)
+
+
+def _resolve_parameters(
+    eqs: StateEquations, parameters: Mapping | None, ignore_unknown: bool
+) -> dict[str, float]:
+    given: dict[str, Any] = {}
+    for k, v in (parameters or {}).items():
+        given[k.name if isinstance(k, sp.Symbol) else str(k)] = v
+    names = [p.name for p in eqs.parameters]
+    missing = [n for n in names if n not in given]
+    unknown = sorted(set(given) - set(names))
+    problems = []
+    if missing:
+        problems.append(
+            f"parameters without a value in {eqs.name!r}: {', '.join(missing)}; give them with "
+            f"compile(eqs, parameters={{{', '.join(repr(m) + ': ...' for m in missing[:3])}}})"
+        )
+    if unknown and not ignore_unknown:
+        problems.append(
+            f"not parameters of {eqs.name!r}: {', '.join(unknown)} (parameters are "
+            f"{', '.join(names) or 'none'}); pass ignore_unknown=True to allow extra names"
+        )
+    values: dict[str, float] = {}
+    for n in names:
+        if n not in given:
+            continue
+        try:
+            v = sp.sympify(given[n])
+            v = complex(v) if not isinstance(given[n], int | float) else given[n]
+            if complex(v).imag != 0:
+                raise TypeError
+            values[n] = float(complex(v).real)
+        except (TypeError, ValueError, sp.SympifyError):
+            problems.append(f"parameter {n} = {given[n]!r} is not a real number")
+    if problems:
+        raise ParameterError(problems)
+    return values
+
+
+def _regularized_equations(eqs: StateEquations, transition: float) -> StateEquations:
+    def r(e):
+        return _regularize(e, transition)
+
+    return replace(
+        eqs,
+        rhs=tuple(r(e) for e in eqs.rhs),
+        algebraic=tuple(
+            replace(b, residuals=tuple(r(e) for e in b.residuals)) for b in eqs.algebraic
+        ),
+        outputs=tuple(replace(o, expr=r(o.expr)) for o in eqs.outputs),
+    )
+
+
+def _scale(expr: sp.Expr) -> sp.Expr:
+    """Sum of the absolute values of the top-level terms (residual scale for convergence)."""
+    return sp.Add(*(sp.Abs(a) for a in sp.Add.make_args(expr)))
+
+
+def implicit_derivative(blocks, targets, variables, *, symbolic: bool = False):
+    """Total derivatives of ``targets`` w.r.t. ``variables`` through the algebraic ``blocks``.
+
+    Parameters
+    ----------
+    blocks : sequence of (unknowns, residuals)
+    targets : sequence of sympy.Expr
+    variables : sequence of sympy.Symbol
+    symbolic : bool
+        If true, return ``(None, matrix)`` with ``dz/dv`` substituted symbolically (small block
+        inverses); else ``(steps, matrix)`` where ``steps`` compute ``dz/dv`` into dummies.
+
+    Returns
+    -------
+    steps, rows
+        ``rows[i][j] = d targets[i] / d variables[j]``.
+    """
+    D: dict[sp.Symbol, list[sp.Expr]] = {}
+    steps: list = []
+    vset = set(variables)
+    vindex = {v: j for j, v in enumerate(variables)}
+
+    def total(expr) -> list[sp.Expr]:
+        row = [sp.S.Zero] * len(variables)
+        fs = expr.free_symbols
+        for v in fs & vset:
+            row[vindex[v]] = sp.diff(expr, v)
+        for z in (f for f in fs if f in D):
+            dz = D[z]
+            if all(d == 0 for d in dz):
+                continue
+            c = sp.diff(expr, z)
+            if c == 0:
+                continue
+            for j, d in enumerate(dz):
+                if d != 0:
+                    row[j] = row[j] + c * d
+        return row
+
+    for zs, gs in blocks:
+        zs, gs = list(zs), list(gs)
+        n = len(zs)
+        J = [[sp.diff(g, z) for z in zs] for g in gs]
+        M = [total(g) for g in gs]
+        cols = [j for j in range(len(variables)) if any(M[i][j] != 0 for i in range(n))]
+        if symbolic:
+            if cols:
+                sol = -sp.Matrix(J).LUsolve(sp.Matrix([[M[i][j] for j in cols] for i in range(n)]))
+            for i, z in enumerate(zs):
+                D[z] = [sp.S.Zero] * len(variables)
+                for k, j in enumerate(cols):
+                    D[z][j] = sol[i, k]
+            continue
+        if not cols:
+            for z in zs:
+                D[z] = [sp.S.Zero] * len(variables)
+            continue
+        tg = [[sp.Dummy(f"d{z.name}_{variables[j].name}") for j in cols] for z in zs]
+        if n == 1:
+            steps.append(Assign(tg[0], [-M[0][j] / J[0][0] for j in cols]))
+        else:
+            steps.append(LinSolve(tg, J, [[-M[i][j] for j in cols] for i in range(n)]))
+        for i, z in enumerate(zs):
+            D[z] = [sp.S.Zero] * len(variables)
+            for k, j in enumerate(cols):
+                D[z][j] = tg[i][k]
+    rows = [total(f) for f in targets]
+    return (None if symbolic else steps), rows
+
+
+def compile(  # noqa: A001  (the issue names it so)
+    equations: StateEquations,
+    parameters: Mapping[str | sp.Symbol, Any] | None = None,
+    *,
+    regularize: bool = True,
+    transition: float = DEFAULT_TRANSITION,
+    algebraic_guess: Mapping[str, float] | None = None,
+    ignore_unknown: bool = False,
+):
+    """Compile state equations into a fast :class:`NumericModel`.
+
+    Parameters
+    ----------
+    equations : StateEquations
+        From ``LinearGraph.formulate()``.
+    parameters : mapping, optional
+        A value for every parameter (by name or symbol). Values can be changed later without
+        recompiling (:meth:`NumericModel.with_parameters`).
+    regularize : bool
+        Replace ``signed_sqrt`` and ``sign(a)*sqrt(Abs(a))`` by ``reg_signed_sqrt(a, transition)``
+        (default) so the Jacobian stays finite when a flow reverses; ``False`` keeps the exact
+        law.
+    transition : float
+        Half-width of the laminar band of the regularised root, in the units of the root's
+        argument (Pa for orifices). Default 1e3 Pa; see :mod:`lgraph.numerics.regularize`.
+    algebraic_guess : mapping, optional
+        Starting values of algebraic unknowns (default 0); later solves warm-start from the last
+        solution.
+    ignore_unknown : bool
+        Accept parameter names that the equations do not use.
+
+    Returns
+    -------
+    NumericModel
+
+    Raises
+    ------
+    ParameterError
+        Naming every parameter without a value (and every unknown name).
+    CompileError
+        If an expression cannot be turned into numeric code.
+    """
+    from .model import NumericModel
+
+    if not isinstance(equations, StateEquations):
+        raise CompileError(f"compile() needs StateEquations, got {type(equations).__name__}")
+    values = _resolve_parameters(equations, parameters, ignore_unknown)
+    key = ("spec", bool(regularize), float(transition) if regularize else None)
+    cache = _SPEC_CACHE.setdefault(id(equations), (equations, {}))
+    if cache[0] is not equations:  # id reused by a new object
+        cache = _SPEC_CACHE[id(equations)] = (equations, {})
+    spec = cache[1].get(key)
+    if spec is None:
+        spec = build_spec(equations, regularize=regularize, transition=transition)
+        cache[1][key] = spec
+    return NumericModel(spec, values, algebraic_guess=algebraic_guess)
+
+
+_SPEC_CACHE: dict[int, tuple[StateEquations, dict]] = {}
+
+
+def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> Spec:
+    """Generate and compile the code for ``eqs`` (see :func:`compile`)."""
+    start = _time.perf_counter()
+    num = _regularized_equations(eqs, transition) if regularize else eqs
+    t = eqs.time
+    xs = list(num.state_symbols)
+    us = list(num.inputs)
+    ud_pairs = [(i, num.input_derivatives[u]) for i, u in enumerate(us) if u in num.input_derivatives]
+    uds = [d for _, d in ud_pairs]
+    zs = list(num.algebraic_symbols)
+    ps = list(num.parameters)
+
+    known = {t, *xs, *us, *uds, *zs, *ps}
+    problems = []
+    seen: set[sp.Symbol] = {t, *xs, *us, *uds, *ps}
+    for b, blk in enumerate(num.algebraic):
+        seen |= set(blk.unknowns)
+        for r in blk.residuals:
+            extra = r.free_symbols - seen
+            if extra:
+                problems.append(
+                    f"residual of algebraic block {b} uses {sorted(map(str, extra))}, which are "
+                    "neither states, inputs, parameters nor unknowns of this or earlier blocks"
+                )
+    for name, e in [(f"d{s.name}/dt", f) for s, f in zip(num.states, num.rhs, strict=True)] + [
+        (o.symbol.name, o.expr) for o in num.outputs
+    ]:
+        extra = e.free_symbols - known
+        if extra:
+            problems.append(f"{name} uses unknown symbols {sorted(map(str, extra))}")
+    if problems:
+        raise CompileError(problems)
+
+    reserved = set(keyword.kwlist) | set(dir(builtins)) | set(runtime_helpers()) | _RUNTIME
+    reserved |= {"t", "x", "u", "z", "zb", "zp", "p", "math"}
+    namer = Namer(reserved)
+    namer.names[t] = "t"
+    for s in xs:
+        namer.add(s, "x_")
+    for s in [*us, *uds]:
+        namer.add(s, "u_")
+    for s in zs:
+        namer.add(s, "z_")
+    for s in ps:
+        namer.add(s, "p_")
+    hoister = Hoister(ps, namer)
+    mod = CodeModule(namer, hoister)
+    names = namer.names
+
+    prologue = []
+    if xs:
+        prologue.append(", ".join(names[s] for s in xs) + ", = x")
+    if us:
+        prologue.append(", ".join(names[s] for s in [*us, *uds]) + ", = u")
+
+    newton: list[Newton] = []
+    earlier: list[sp.Symbol] = []
+    for b, blk in enumerate(num.algebraic):
+        newton.append(
+            Newton(
+                b,
+                list(blk.unknowns),
+                list(blk.residuals),
+                [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals],
+                [_scale(r) for r in blk.residuals],
+                list(earlier),
+            )
+        )
+        earlier += list(blk.unknowns)
+    blocks_sym = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
+
+    mod.add_function("rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs")
+    dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
+    n = len(xs)
+    mod.add_function(
+        "jac",
+        "t, x, u",
+        prologue,
+        [*newton, *dsteps],
+        [e for row in dfdx for e in row],
+        shape=(n, n),
+        finite_check="_nonfinite_jac",
+    )
+    mod.add_function("zsolve", "t, x, u", prologue, newton, zs)
+    for step in newton:
+        pro = list(prologue)
+        pro.append(", ".join(names[z] for z in step.unknowns) + ", = zb")
+        if step.earlier:
+            pro.append(", ".join(names[z] for z in step.earlier) + ", = zp")
+        mod.add_function(f"_g{step.index}", "zb, t, x, u, zp", pro, [], step.exprs())
+
+    vmod = CodeModule(namer, hoister, vector=True)
+    vpro = list(prologue)
+    if zs:
+        vpro.append(", ".join(names[z] for z in zs) + ", = z")
+    vmod.add_function("outputs", "t, x, u, z", vpro, [], [o.expr for o in num.outputs])
+    mod.add_prepare(ps)
+
+    scalar_source = mod.source()
+    vector_source = vmod.source()
+    try:
+        scalar_code = builtins.compile(scalar_source, f"<lgraph {eqs.name}: scalar>", "exec")
+        vector_code = builtins.compile(vector_source, f"<lgraph {eqs.name}: vector>", "exec")
+    except (SyntaxError, RecursionError, MemoryError) as exc:  # pragma: no cover
+        raise CompileError(f"generated code for {eqs.name!r} does not compile: {exc}") from exc
+
+    out_units = {o.symbol: o.unit for o in num.outputs}
+    return Spec(
+        name=eqs.name,
+        equations=eqs,
+        numeric=num,
+        states=tuple(s.name for s in num.states),
+        units=tuple(s.unit for s in num.states),
+        inputs=tuple(u.name for u in us),
+        input_derivatives=tuple(d.name for d in uds),
+        derivative_of=tuple(i for i, _ in ud_pairs),
+        algebraic=tuple(z.name for z in zs),
+        outputs=tuple(num.outputs),
+        parameters=tuple(p.name for p in ps),
+        blocks=tuple(
+            BlockInfo(b, [z.name for z in blk.unknowns], blk.elements)
+            for b, blk in enumerate(num.algebraic)
+        ),
+        block_sizes=tuple(blk.size for blk in num.algebraic),
+        scalar_source=scalar_source,
+        vector_source=vector_source,
+        scalar_code=scalar_code,
+        vector_code=vector_code,
+        constants=tuple(names[s] for s, _ in hoister.constants),
+        parameter_idents=tuple(names[p] for p in ps),
+        regularized=bool(regularize),
+        transition=float(transition) if regularize else None,
+        compile_time=_time.perf_counter() - start,
+        namer=namer,
+        symbols={
+            "t": t,
+            "x": xs,
+            "u": us,
+            "ud": uds,
+            "z": zs,
+            "p": ps,
+            "units": out_units,
+            "prologue": prologue,
+        },
+    )

@@ -1,0 +1,332 @@
+"""Print sympy expressions as plain-float Python scalar code (``math`` functions, no numpy).
+
+For the small dense systems of lumped physics, scalar code on Python floats is several times
+faster per call than numpy array code. The printer maps every symbol through a name table, prints
+numbers as float literals, integer powers as products, ``sqrt`` as ``sqrt`` and other fractional
+powers through ``math.pow`` (which raises on a negative base instead of silently returning a
+complex number as ``**`` would).
+"""
+
+from __future__ import annotations
+
+import math
+
+import sympy as sp
+
+from .. import functions as lf
+from .errors import CompileError
+
+__all__ = ["ScalarPrinter", "VectorPrinter", "runtime_helpers", "vector_helpers"]
+
+#: sympy function class -> name of the helper or math function in the generated module.
+_FUNCTIONS: dict[type, str] = {
+    sp.sin: "sin",
+    sp.cos: "cos",
+    sp.tan: "tan",
+    sp.asin: "asin",
+    sp.acos: "acos",
+    sp.atan: "atan",
+    sp.atan2: "atan2",
+    sp.sinh: "sinh",
+    sp.cosh: "cosh",
+    sp.tanh: "tanh",
+    sp.asinh: "asinh",
+    sp.acosh: "acosh",
+    sp.atanh: "atanh",
+    sp.exp: "exp",
+    sp.Abs: "abs",
+    sp.sign: "_sign",
+    sp.floor: "floor",
+    sp.ceiling: "ceil",
+    sp.Min: "min",
+    sp.Max: "max",
+    sp.erf: "erf",
+    sp.erfc: "erfc",
+    sp.Heaviside: "_heaviside",
+    lf.signed_sqrt: "_ssqrt",
+    lf.signed_square: "_ssq",
+    lf.reg_signed_sqrt: "_rss",
+    lf.reg_signed_sqrt_slope: "_rss_slope",
+}
+
+_RELATIONS = {"<": "<", "<=": "<=", ">": ">", ">=": ">=", "==": "==", "!=": "!="}
+
+
+def _sign(x):
+    return (x > 0.0) - (x < 0.0)
+
+
+def _heaviside(x, h0=0.5):
+    return 1.0 if x > 0.0 else (0.0 if x < 0.0 else h0)
+
+
+def _ssqrt(x):
+    return math.copysign(math.sqrt(abs(x)), x)
+
+
+def _ssq(x):
+    return x * abs(x)
+
+
+def _rss(x, d):
+    a = abs(x)
+    if a >= d:
+        return math.copysign(math.sqrt(a), x)
+    s = x / d
+    s2 = s * s
+    return math.sqrt(d) * s * (45.0 + s2 * (-18.0 + 5.0 * s2)) * 0.03125
+
+
+def _rss_slope(x, d):
+    a = abs(x)
+    if a >= d:
+        return 0.5 / math.sqrt(a)
+    s2 = (x / d) ** 2
+    return (45.0 + s2 * (-54.0 + 25.0 * s2)) * 0.03125 / math.sqrt(d)
+
+
+def _log(x, base=None):
+    return math.log(x) if base is None else math.log(x, base)
+
+
+def runtime_helpers() -> dict[str, object]:
+    """Names available to generated code (math functions and the helpers above)."""
+    names = {
+        n: getattr(math, n)
+        for n in (
+            "sin cos tan asin acos atan atan2 sinh cosh tanh asinh acosh atanh exp sqrt "
+            "floor ceil erf erfc"
+        ).split()
+    }
+    names.update(
+        _sign=_sign,
+        _heaviside=_heaviside,
+        _ssqrt=_ssqrt,
+        _ssq=_ssq,
+        _rss=_rss,
+        _rss_slope=_rss_slope,
+        _log=_log,
+        _pow=math.pow,
+        _nan=math.nan,
+        _inf=math.inf,
+    )
+    return names
+
+
+class ScalarPrinter:
+    """Print expressions whose symbols are all in ``names`` (symbol -> Python identifier)."""
+
+    def __init__(self, names: dict[sp.Symbol, str]):
+        self.names = names
+
+    # -------------------------------------------------------------- helpers
+    def atom(self, e) -> str:
+        """Print ``e`` so that it can be an operand of any operator."""
+        s = self.doprint(e)
+        if s.isidentifier() or (s[0].isdigit() and s.replace(".", "").replace("e-", "").isdigit()):
+            return s
+        return f"({s})"
+
+    @staticmethod
+    def number(value) -> str:
+        v = complex(value)
+        if v.imag != 0:
+            raise CompileError(f"complex constant {value} in a real model")
+        return repr(float(v.real))
+
+    # -------------------------------------------------------------- printing
+    def doprint(self, e) -> str:
+        if isinstance(e, bool | sp.logic.boolalg.BooleanAtom):
+            return "True" if bool(e) else "False"
+        if isinstance(e, sp.Symbol):
+            try:
+                return self.names[e]
+            except KeyError:
+                raise CompileError(f"symbol {e} has no value in the generated code") from None
+        if e.is_Number or (e.is_number and not e.free_symbols and not e.is_Relational):
+            if e is sp.nan:
+                return "_nan"
+            if e in (sp.oo, -sp.oo):
+                return "_inf" if e is sp.oo else "(-_inf)"
+            if e.is_Number:
+                return self.number(e)
+            try:
+                return self.number(sp.N(e, 17))
+            except (TypeError, CompileError):
+                pass
+        if e.is_Add:
+            return self._add(e)
+        if e.is_Mul:
+            return self._mul(e)
+        if e.is_Pow:
+            return self._pow(e.base, e.exp)
+        if isinstance(e, sp.Piecewise):
+            return self._piecewise(e)
+        if e.is_Relational:
+            op = _RELATIONS.get(e.rel_op)
+            if op is None:
+                raise CompileError(f"unsupported relation {e}")
+            return f"({self.atom(e.lhs)} {op} {self.atom(e.rhs)})"
+        if isinstance(e, sp.And):
+            return "(" + " and ".join(self.doprint(a) for a in e.args) + ")"
+        if isinstance(e, sp.Or):
+            return "(" + " or ".join(self.doprint(a) for a in e.args) + ")"
+        if isinstance(e, sp.Not):
+            return f"(not {self.doprint(e.args[0])})"
+        if isinstance(e, sp.log):
+            return f"_log({', '.join(self.doprint(a) for a in e.args)})"
+        if isinstance(e, sp.Function):
+            name = _FUNCTIONS.get(type(e))
+            if name is None:
+                for cls, n in _FUNCTIONS.items():
+                    if isinstance(e, cls):
+                        name = n
+                        break
+            if name is None:
+                raise CompileError(
+                    f"function {type(e).__name__} in {e} has no numeric implementation; use "
+                    "math functions or those of lgraph.functions"
+                )
+            return f"{name}({', '.join(self.doprint(a) for a in e.args)})"
+        raise CompileError(f"cannot generate numeric code for {e!r} ({type(e).__name__})")
+
+    def _add(self, e) -> str:
+        terms = list(e.args)
+        # numbers last reads better and keeps a constant offset in one place
+        terms.sort(key=lambda a: a.is_Number)
+        out = ""
+        for i, a in enumerate(terms):
+            neg = a.could_extract_minus_sign()
+            body = self.doprint(-a) if neg else self.doprint(a)
+            if i == 0:
+                out = f"-{body}" if neg else body
+            else:
+                out += f" - {body}" if neg else f" + {body}"
+        return out
+
+    def _mul(self, e) -> str:
+        coeff, rest = e.as_coeff_Mul()
+        num: list[str] = []
+        den: list[str] = []
+        for f in sp.Mul.make_args(rest):
+            if f.is_Pow and f.exp.is_Number and f.exp < 0:
+                den.append(self._pow(f.base, -f.exp))
+            else:
+                num.append(self.atom(f))
+        sign = ""
+        if coeff == -1:
+            sign = "-"
+        elif coeff != 1:
+            if coeff < 0:
+                sign = "-"
+                coeff = -coeff
+            num.insert(0, self.number(coeff))
+        body = "*".join(num) if num else "1.0"
+        if den:
+            d = den[0] if len(den) == 1 else "(" + "*".join(den) + ")"
+            body = f"{body}/{d}"
+        return f"{sign}{body}"
+
+    def _pow(self, base, exp) -> str:
+        if exp.is_Integer:
+            n = int(exp)
+            if n == 1:
+                return self.atom(base)
+            if n < 0:
+                return f"(1.0/{self._pow(base, -exp)})"
+            b = self.atom(base)
+            if n <= 3 and (isinstance(base, sp.Symbol) or b.isidentifier()):
+                return "(" + "*".join([b] * n) + ")"
+            return f"({b}**{n})"
+        if exp == sp.S.Half:
+            return f"sqrt({self.doprint(base)})"
+        if exp == -sp.S.Half:
+            return f"(1.0/sqrt({self.doprint(base)}))"
+        return f"_pow({self.doprint(base)}, {self.doprint(exp)})"
+
+    def _piecewise(self, e) -> str:
+        out = "_nan"
+        for expr, cond in reversed(e.args):
+            if cond is sp.true:
+                out = self.doprint(expr)
+            else:
+                out = f"({self.doprint(expr)} if {self.doprint(cond)} else {out})"
+        return out
+
+
+class VectorPrinter(ScalarPrinter):
+    """Like :class:`ScalarPrinter`, for numpy arrays (evaluated over a whole time grid)."""
+
+    def _piecewise(self, e) -> str:
+        out = "_nan"
+        for expr, cond in reversed(e.args):
+            if cond is sp.true:
+                out = self.doprint(expr)
+            else:
+                out = f"_where({self.doprint(cond)}, {self.doprint(expr)}, {out})"
+        return out
+
+    def doprint(self, e) -> str:
+        if isinstance(e, sp.And | sp.Or):
+            fn = "_and" if isinstance(e, sp.And) else "_or"
+            return f"{fn}({', '.join(self.doprint(a) for a in e.args)})"
+        if isinstance(e, sp.Not):
+            return f"_not({self.doprint(e.args[0])})"
+        return super().doprint(e)
+
+
+def _vmin(*a):
+    import numpy as np
+
+    return np.minimum.reduce(np.broadcast_arrays(*a))
+
+
+def _vmax(*a):
+    import numpy as np
+
+    return np.maximum.reduce(np.broadcast_arrays(*a))
+
+
+def vector_helpers() -> dict[str, object]:
+    """numpy versions of every name :func:`runtime_helpers` provides."""
+    import numpy as np
+    from scipy import special
+
+    def log(x, base=None):
+        return np.log(x) if base is None else np.log(x) / np.log(base)
+
+    names = {
+        n: getattr(np, n)
+        for n in (
+            "sin cos tan sinh cosh tanh exp sqrt floor ceil".split()
+        )
+    }
+    names.update(
+        asin=np.arcsin,
+        acos=np.arccos,
+        atan=np.arctan,
+        atan2=np.arctan2,
+        asinh=np.arcsinh,
+        acosh=np.arccosh,
+        atanh=np.arctanh,
+        erf=special.erf,
+        erfc=special.erfc,
+        abs=np.abs,
+        min=_vmin,
+        max=_vmax,
+        _sign=np.sign,
+        _heaviside=lambda x, h0=0.5: np.heaviside(x, h0),
+        _ssqrt=lf.signed_sqrt._imp_,
+        _ssq=lf.signed_square._imp_,
+        _rss=lf.reg_signed_sqrt._imp_,
+        _rss_slope=lf.reg_signed_sqrt_slope._imp_,
+        _log=log,
+        _pow=np.power,
+        _nan=math.nan,
+        _inf=math.inf,
+        _where=np.where,
+        _and=np.logical_and,
+        _or=np.logical_or,
+        _not=np.logical_not,
+    )
+    return names
