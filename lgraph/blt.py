@@ -195,6 +195,26 @@ def _solve_block(eqs, vars_, values, sol, never_tear, prefer_tear) -> None:
     sol.steps.append(("implicit (algebraic unknowns)", list(tears), els))
 
 
+def _cascade(v, unsolved, remaining, exprs) -> int:
+    """Number of unknowns made explicit, one after the other, if ``v`` becomes known."""
+    known = {v}
+    left = [u for u in unsolved if u != v]
+    rows = list(remaining)
+    count, progress = 0, True
+    while progress:
+        progress = False
+        for i in rows:
+            present = [u for u in left if u in exprs[i].free_symbols]
+            if len(present) == 1 and _linear_solution(exprs[i], present[0]) is not None:
+                known.add(present[0])
+                left.remove(present[0])
+                rows.remove(i)
+                count += 1
+                progress = True
+                break
+    return count
+
+
 def _tear(eqs, exprs, alts, vars_, never_tear, prefer_tear, els):
     """Eliminate what is explicit; return (assignments, tear variables, residuals)."""
     owners = [e.owner for e in eqs]
@@ -230,8 +250,9 @@ def _tear(eqs, exprs, alts, vars_, never_tear, prefer_tear, els):
             )
 
         def score(v):
-            uses = sum(v in exprs[i].free_symbols for i in remaining)
-            return (v in prefer_tear, uses, -vars_.index(v))
+            # how many unknowns become explicit once v is torn (greedy look-ahead)
+            return (_cascade(v, unsolved, remaining, exprs), v in prefer_tear,
+                    -vars_.index(v))
 
         v = max(candidates, key=score)
         tears.append(v)

@@ -1,0 +1,232 @@
+"""Netlist files: a circuit written in TOML (format in ``docs/netlist.md``).
+
+Examples
+--------
+>>> from lgraph import netlist
+>>> nl = netlist.loads('''
+... name = "tank"
+... [parameters]
+... R1 = 5.0e8
+... [[element]]
+... name = "Ps"
+... kind = "across_source"
+... domain = "hydraulic"
+... nodes = ["s", "ground"]
+... value = "P_s"
+... [[element]]
+... name = "Rout"
+... kind = "D"
+... domain = "hydraulic"
+... nodes = ["s", "ground"]
+... value = "R1"
+... ''')
+>>> nl.graph.formulate().inputs
+(P_s,)
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+from .elements import KINDS
+from .errors import (
+    ElementError,
+    LGraphError,
+    NetlistError,
+    TopologyError,
+    ValidationError,
+    raise_collected,
+)
+from .graph import LinearGraph
+from .validate import topology_problems
+
+__all__ = ["Netlist", "component_kinds", "load", "loads", "parse"]
+
+TOP_KEYS = {"name", "description", "inputs", "parameters", "element", "displacement"}
+ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
+DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
+COMPONENT_GROUP = "lgraph.components"
+
+
+@dataclass
+class Netlist:
+    """A netlist read into a graph.
+
+    Attributes
+    ----------
+    name : str
+    graph : LinearGraph
+    parameters : dict
+        Numeric parameter values by name (from ``[parameters]``).
+    description : str
+    """
+
+    name: str
+    graph: LinearGraph
+    parameters: dict[str, float] = field(default_factory=dict)
+    description: str = ""
+
+    def formulate(self):
+        """State equations with the ``[parameters]`` values substituted."""
+        eqs = self.graph.formulate(parameters=self.parameters)
+        used = {p.name for p in eqs.parameters}
+        return eqs.subs({k: v for k, v in self.parameters.items() if k in used})
+
+
+def component_kinds() -> dict[str, Any]:
+    """Component kinds registered under the ``lgraph.components`` entry-point group."""
+    return {ep.name: ep for ep in entry_points(group=COMPONENT_GROUP)}
+
+
+def load(path: str | Path) -> Netlist:
+    """Read a netlist file.
+
+    Raises
+    ------
+    NetlistError
+        If the file is missing or not valid TOML (with the line and column).
+    ValidationError
+        Listing every element and topology problem.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise NetlistError(f"cannot read netlist {str(p)!r}: {exc.strerror}") from None
+    return loads(text, source=str(p))
+
+
+def loads(text: str, *, source: str = "<string>") -> Netlist:
+    """Read a netlist from TOML text (see :func:`load`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise NetlistError(f"{source}: not valid TOML: {exc}") from None
+    return parse(data, source=source)
+
+
+def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
+    """Build a :class:`Netlist` from a mapping shaped like the TOML file.
+
+    Every problem (unknown keys, bad elements, bad parameters, topology) is collected and
+    raised once.
+    """
+    problems: list[tuple[type[ValidationError], str]] = []
+
+    def bad(msg: str, cls: type[ValidationError] = NetlistError) -> None:
+        problems.append((cls, f"{source}: {msg}"))
+
+    if not isinstance(data, Mapping):
+        raise NetlistError(f"{source}: a netlist is a table, got {type(data).__name__}")
+    for k in sorted(set(data) - TOP_KEYS):
+        bad(f"unknown top-level key {k!r}; allowed: {', '.join(sorted(TOP_KEYS))}")
+    name = str(data.get("name", Path(source).stem))
+    graph = LinearGraph(name)
+    params = _parameters(data.get("parameters", {}), bad)
+    inputs = data.get("inputs", [])
+    if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
+        bad(f"inputs must be a list of names, got {inputs!r}")
+        inputs = []
+
+    elements = data.get("element", [])
+    if not isinstance(elements, list):
+        bad("[[element]] must be an array of tables")
+        elements = []
+    if not elements:
+        bad("no [[element]] entries; a netlist needs at least one element")
+    kinds = None
+    for i, spec in enumerate(elements):
+        where = f"element #{i + 1}"
+        if not isinstance(spec, Mapping):
+            bad(f"{where} must be a table")
+            continue
+        label = f"element {spec.get('name', where)!r}"
+        kind = spec.get("kind")
+        if isinstance(kind, str) and "." in kind:
+            kinds = component_kinds() if kinds is None else kinds
+            _add_component(graph, spec, kind, kinds, label, bad)
+            continue
+        for k in sorted(set(spec) - ELEMENT_KEYS):
+            bad(f"{label}: unknown key {k!r}; allowed: {', '.join(sorted(ELEMENT_KEYS))}",
+                NetlistError)
+        missing = [k for k in ("name", "kind", "domain", "nodes") if k not in spec]
+        if missing:
+            bad(f"{label}: missing {', '.join(missing)}")
+            continue
+        if kind not in KINDS:
+            bad(f"{label}: unknown kind {kind!r}; use one of {', '.join(KINDS)} or a "
+                "component kind such as 'hydraulic.Orifice'", ElementError)
+            continue
+        try:
+            graph.add_element(spec["name"], kind, spec["domain"], spec["nodes"],
+                              spec.get("value"), law=spec.get("law"),
+                              admittance=spec.get("admittance"))
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+
+    disps = data.get("displacement", [])
+    for i, spec in enumerate(disps if isinstance(disps, list) else []):
+        label = f"displacement {spec.get('name', i + 1)!r}" if isinstance(spec, Mapping) else ""
+        if not isinstance(spec, Mapping) or not {"name", "domain", "nodes"} <= set(spec):
+            bad(f"displacement #{i + 1} needs name, domain and nodes")
+            continue
+        for k in sorted(set(spec) - DISPLACEMENT_KEYS):
+            bad(f"{label}: unknown key {k!r}")
+        try:
+            graph.add_displacement(spec["name"], spec["domain"], spec["nodes"])
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+    graph.declare_inputs(*inputs)
+
+    if not problems:
+        used = set()
+        for el in graph.elements:
+            for e in (el.value, el.law, el.admittance):
+                if e is not None:
+                    used |= {s.name for s in e.free_symbols}
+        for p in params:
+            if p not in used:
+                bad(f"parameter {p!r} is not used by any element; remove it or fix its name")
+        problems += [(TopologyError, f"{source}: {p}") for p in topology_problems(graph)]
+        problems += [(ElementError, f"{source}: {p}") for p in graph._input_problems()]
+    raise_collected(problems)
+    return Netlist(name, graph, params, str(data.get("description", "")))
+
+
+def _parameters(raw, bad) -> dict[str, float]:
+    if not isinstance(raw, Mapping):
+        bad("[parameters] must be a table of name = number")
+        return {}
+    out = {}
+    for k, v in raw.items():
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+            bad(f"parameter {k!r} must be a finite number, got {v!r}")
+        elif not str(k).isidentifier():
+            bad(f"parameter name {k!r} is not an identifier")
+        else:
+            out[str(k)] = float(v)
+    return out
+
+
+def _add_component(graph, spec, kind, kinds, label, bad) -> None:
+    ep = kinds.get(kind)
+    if ep is None:
+        known = ", ".join(sorted(kinds)) or "none installed"
+        bad(f"{label}: unknown component kind {kind!r}; registered component kinds: {known}")
+        return
+    try:
+        cls = ep.load()
+        cls.from_netlist(graph, spec)
+    except LGraphError as exc:
+        for p in exc.problems:
+            bad(f"{label}: {p}" if not p.startswith(label) else p, type(exc))
+    except Exception as exc:  # a broken third-party component must not give a traceback
+        bad(f"{label}: component {kind!r} failed: {type(exc).__name__}: {exc}")
+
