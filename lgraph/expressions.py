@@ -64,7 +64,8 @@ def _names(text: str) -> set[str]:
             if tok.type == tokenize.NAME and not keyword.iskeyword(tok.string):
                 out.add(tok.string)
     except (tokenize.TokenError, IndentationError, SyntaxError) as exc:
-        raise ValueProblem(f"cannot tokenize: {exc}") from None
+        reason = exc.args[0] if exc.args else exc
+        raise ValueProblem(f"cannot read {text!r}: incomplete expression ({reason})") from None
     return out
 
 
