@@ -110,6 +110,7 @@ def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
         If the system is structurally singular; names the elements involved.
     """
     uset = set(unknowns)
+    rank = {u: k for k, u in enumerate(unknowns)}
     if len(equations) != len(unknowns):
         raise FormulationError(
             f"internal: {len(equations)} equations for {len(unknowns)} unknowns"
@@ -123,7 +124,8 @@ def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
         owner = equations[i].owner
         if owner in vs:  # the owner first: Hopcroft-Karp then tends to keep it
             bip.add_edge(("e", i), ("u", owner))
-        bip.add_edges_from((("e", i), ("u", v)) for v in vs if v != owner)
+        bip.add_edges_from((("e", i), ("u", v)) for v in sorted(vs, key=rank.__getitem__)
+                           if v != owner)  # a fixed order: results never depend on hashing
     matching = nx.bipartite.hopcroft_karp_matching(bip, top_nodes=eq_nodes)
     unmatched = [i for i in range(len(equations)) if ("e", i) not in matching]
     if unmatched:
@@ -141,7 +143,7 @@ def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
     dep = nx.DiGraph()
     dep.add_nodes_from(range(len(equations)))
     for i, vs in enumerate(inc):
-        for v in vs:
+        for v in sorted(vs, key=rank.__getitem__):
             if v != var_of[i]:
                 dep.add_edge(eq_of[v], i)
     cond = nx.condensation(dep)

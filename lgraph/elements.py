@@ -32,6 +32,7 @@ import sympy as sp
 
 from .domains import DOMAINS, REFERENCE, Domain, reference_node
 from .expressions import ACROSS, THROUGH, ValueProblem, parse_value
+from .inverse import invert_law
 
 __all__ = ["KINDS", "ONE_PORT_KINDS", "TWO_PORT_KINDS", "Edge", "Element", "make_element"]
 
@@ -185,8 +186,21 @@ def make_element(
     _check_values(label, kind, exprs, value, law, admittance, problems)
     if problems:
         return None, problems
+    info = dict(info or {})
+    if kind == "D" and (exprs["law"] is None) != (exprs["admittance"] is None):
+        a, f = edges[0].across, edges[0].through
+        if exprs["law"] is not None:
+            inv = invert_law(exprs["law"], f, a)
+            if inv is not None:
+                exprs["admittance"] = inv
+                info["derived"] = "admittance (exact inverse of law)"
+        else:
+            inv = invert_law(exprs["admittance"], a, f)
+            if inv is not None:
+                exprs["law"] = inv
+                info["derived"] = "law (exact inverse of admittance)"
     return Element(name, kind, tuple(edges), exprs.get("value"), exprs.get("law"),
-                   exprs.get("admittance"), dict(info or {})), []
+                   exprs.get("admittance"), info), []
 
 
 def _read_domains(label, domain, two, problems) -> list[Domain]:

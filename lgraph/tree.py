@@ -120,7 +120,7 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
     forced_out = {e.id for e in edges.values() if e.kind == "through_source"}
     two_ports = [el for el in elements if el.is_two_port]
     tried_neither: set[str] = set()
-    nodes = {n for e in edges.values() for n in (e.a, e.b)}
+    nodes = list(dict.fromkeys(n for e in edges.values() for n in (e.a, e.b)))  # ordered
 
     for _ in range(4 * len(two_ports) + 2):
         tree = _kruskal(nodes, edges, weight, forced_in, forced_out)

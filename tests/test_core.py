@@ -55,17 +55,45 @@ def test_tree_priorities_across_A_D_T_and_through_sources_links():
 
 
 def test_tree_places_explicit_nonlinear_laws():
-    # two D-types in series between a source and a capacitor: only one can be a branch.
+    # two D-types in series between a source and a capacitor: only one can be a branch; the
+    # one known only as an impedance must be it (laws that lgraph cannot invert).
     g = lgraph.LinearGraph()
     g.add_across_source("Ps", H, ("s", "ground"), "P_s")
-    g.add_D("Radm", H, ("s", "m"), admittance="k*sign(across)*sqrt(Abs(across))")
-    g.add_D("Rimp", H, ("m", "n"), law="c*through*Abs(through)")
+    g.add_D("Radm", H, ("s", "m"), admittance="k*tanh(across/p0)")
+    g.add_D("Rimp", H, ("m", "n"), law="c*through**3 + d*through")
     g.add_A("C", H, ("n", "ground"), 1.0)
     tree = g.normal_tree()
     assert "Rimp" in tree.branches and "Radm" in tree.links
     eqs = g.formulate()
-    assert eqs.algebraic, "a series pair of orifices with no node capacity is an implicit block"
+    assert [b.size for b in eqs.algebraic] == [1], "no node capacity: one implicit unknown"
+
+
+def test_orifice_laws_are_inverted_exactly():
+    # the same series pair with orifice laws: both forms are known (one given, one inverted);
+    # the pair is still one scalar implicit block, whose root gives the hand-computed flow
+    g = lgraph.LinearGraph()
+    g.add_across_source("Ps", H, ("s", "ground"), "P_s")
+    g.add_D("R1", H, ("s", "m"), law="c1*through*Abs(through)")
+    g.add_D("R2", H, ("m", "n"), admittance="k2*sign(across)*sqrt(Abs(across))")
+    g.add_A("C", H, ("n", "ground"), "C")
+    eqs = g.formulate()
     assert [b.size for b in eqs.algebraic] == [1]
+    assert g.element("R1").admittance is not None and g.element("R2").law is not None
+    import numpy as np
+    from scipy.optimize import brentq
+
+    c1, k2, C, P_s, P = 2.0, 0.7, 3.0, 10.0, 4.0
+
+    def pair(q):  # drop over R1 plus drop over R2 equals P_s - P
+        return c1 * q * abs(q) + (q / k2) ** 2 * np.sign(q) - (P_s - P)
+
+    q = brentq(pair, -10, 10, xtol=1e-14)
+    (z,), (res,) = eqs.algebraic[0].unknowns, eqs.algebraic[0].residuals
+    vals = dict(zip(sp.symbols("c1 k2 C P_s P_C"), (c1, k2, C, P_s, P), strict=True))
+    g_res = sp.lambdify(z, res.xreplace(vals).rewrite(sp.Abs))
+    zs = brentq(g_res, -(P_s - P) - 1, P_s - P + 1, xtol=1e-14)
+    rhs = float(eqs.derivative("P_C").xreplace({**vals, z: zs}).rewrite(sp.Abs))
+    assert abs(rhs - q / C) < 1e-9
 
 
 def test_transformer_has_one_edge_in_tree_and_gyrator_zero_or_two():

@@ -25,7 +25,7 @@ __all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton"]
 
 #: Newton stops when a step is below RTOL*|z| or a residual below RRES*(sum of its |terms|).
 RTOL = 1e-11
-RRES = 1e-14
+RRES = 1e-12
 #: Newton iterations before the fallback (bracketing for scalar blocks, damped Newton else).
 MAXIT = 20
 
@@ -202,6 +202,10 @@ class CodeModule:
         ``helper(t, x, u, values)`` when a returned value is NaN or infinite.
         """
         h = self.hoister
+        for st in steps:
+            for sym in _step_targets(st):
+                if sym not in self.namer.names:
+                    self.namer.add(sym, "_d")
         steps = [_hoist_step(s, h) for s in steps]
         final = [h(e) for e in final]
         names = self.namer.names
@@ -264,8 +268,11 @@ class CodeModule:
             mine = [s for s in order if temp_level[s] == k + 1]
             if isinstance(step, Newton):
                 inner = [s for s in closure(exprs) if temp_level[s] == k + 1]
-                self._newton(body, step, exprs, inner, emit)
-                emit([s for s in mine if s in needed_after[k]], "    ")
+                later = [s for s in mine if s in needed_after[k]]
+                inner_set = set(inner)
+                redo = [s for s in later if s in inner_set]
+                self._newton(body, step, exprs, inner, redo, emit)
+                emit([s for s in later if s not in inner_set], "    ")
             elif isinstance(step, Assign):
                 for sym, e in zip(step.targets, exprs, strict=True):
                     body.append(f"    {names[sym]} = {pr.doprint(e)}")
@@ -316,7 +323,10 @@ class CodeModule:
                 body.append(f"    return {_nested(pr, mat)}")
         self.lines += [*body, ""]
 
-    def _newton(self, body, step: Newton, exprs, inner, emit) -> None:
+    def _newton(self, body, step: Newton, exprs, inner, redo, emit) -> None:
+        """Newton loop that always ends with an evaluation at the accepted iterate, so the
+        temporaries computed in the loop are valid after it (``redo``: those needed later,
+        recomputed only after a fallback)."""
         names = self.namer.names
         pr = self.printer
         n = len(step.unknowns)
@@ -326,44 +336,48 @@ class CodeModule:
         scales = exprs[n + n * n :]
         earlier = "[" + ", ".join(names[z] for z in step.earlier) + "]"
         b = step.index
+        i8, i12 = " " * 8, " " * 12
         if n == 1:
             z = zs[0]
             body.append(f"    {z} = _Z[{b}]")
+            body.append("    _cv = False")
             body.append("    try:")
-            body.append("        for _it in _ITER:")
-            emit(inner, "            ")
-            body.append(f"            _r = {pr.doprint(res[0])}")
-            body.append(f"            _s = _r/({pr.doprint(jac[0][0])})")
-            body.append(f"            {z} -= _s")
-            body.append(
-                f"            if abs(_s) <= _RTOL*abs({z}) or "
-                f"abs(_r) <= _RRES*({pr.doprint(scales[0])}):"
-            )
-            body.append("                break")
-            body.append("        else:")
-            body.append("            raise _NotConverged")
+            body.append(f"{i8}for _it in _ITER:")
+            emit(inner, i12)
+            body.append(f"{i12}_r = {pr.doprint(res[0])}")
+            body.append(f"{i12}if _cv or abs(_r) <= _RRES*({pr.doprint(scales[0])}):")
+            body.append(f"{i12}    break")
+            body.append(f"{i12}_s = _r/({pr.doprint(jac[0][0])})")
+            body.append(f"{i12}{z} -= _s")
+            body.append(f"{i12}_cv = abs(_s) <= _RTOL*abs({z})")
+            body.append(f"{i8}else:")
+            body.append(f"{i8}    raise _NotConverged")
             body.append("    except _RECOVER:")
-            body.append(f"        {z} = _fallback({b}, t, x, u, {earlier})")
+            body.append(f"{i8}{z} = _fallback({b}, t, x, u, {earlier})")
+            emit(redo, i8)
             body.append(f"    _Z[{b}] = {z}")
             return
         body.append(f"    {', '.join(zs)}, = _Z[{b}]")
+        body.append("    _cv = False")
         body.append("    try:")
-        body.append("        for _it in _ITER:")
-        emit(inner, "            ")
-        body.append(f"            _r = [{', '.join(pr.doprint(r) for r in res)}]")
-        body.append(f"            _s = _lsolve({_nested(pr, jac)}, _r)")
+        body.append(f"{i8}for _it in _ITER:")
+        emit(inner, i12)
+        body.append(f"{i12}_r = [{', '.join(pr.doprint(r) for r in res)}]")
+        small = " and ".join(
+            f"abs(_r[{i}]) <= _RRES*({pr.doprint(scales[i])})" for i in range(n)
+        )
+        body.append(f"{i12}if _cv or ({small}):")
+        body.append(f"{i12}    break")
+        body.append(f"{i12}_s = _lsolve({_nested(pr, jac)}, _r)")
         for i, z in enumerate(zs):
-            body.append(f"            {z} -= _s[{i}]")
-        conds = [
-            f"(abs(_s[{i}]) <= _RTOL*abs({z}) or abs(_r[{i}]) <= _RRES*({pr.doprint(scales[i])}))"
-            for i, z in enumerate(zs)
-        ]
-        body.append(f"            if {' and '.join(conds)}:")
-        body.append("                break")
-        body.append("        else:")
-        body.append("            raise _NotConverged")
+            body.append(f"{i12}{z} -= _s[{i}]")
+        steps = " and ".join(f"abs(_s[{i}]) <= _RTOL*abs({z})" for i, z in enumerate(zs))
+        body.append(f"{i12}_cv = {steps}")
+        body.append(f"{i8}else:")
+        body.append(f"{i8}    raise _NotConverged")
         body.append("    except _RECOVER:")
-        body.append(f"        {', '.join(zs)}, = _fallback({b}, t, x, u, {earlier})")
+        body.append(f"{i8}{', '.join(zs)}, = _fallback({b}, t, x, u, {earlier})")
+        emit(redo, i8)
         body.append(f"    _Z[{b}] = [{', '.join(zs)}]")
 
 

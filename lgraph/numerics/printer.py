@@ -116,8 +116,50 @@ def runtime_helpers() -> dict[str, object]:
 class ScalarPrinter:
     """Print expressions whose symbols are all in ``names`` (symbol -> Python identifier)."""
 
+    #: inline the hot piecewise helpers (a Python call costs more than their arithmetic)
+    inline = True
+
     def __init__(self, names: dict[sp.Symbol, str]):
         self.names = names
+        self._walrus = 0
+
+    def _bind(self, e) -> tuple[str, str]:
+        """``(first, again)``: code that evaluates ``e`` once and names its value."""
+        s = self.doprint(e)
+        if s.isidentifier():
+            return s, s
+        w = f"_w{self._walrus}"
+        self._walrus += 1
+        return f"({w} := {s})", w
+
+    def _inlined(self, e) -> str | None:
+        f = type(e)
+        if f is sp.sign:
+            a, w = self._bind(e.args[0])
+            return f"(1.0 if {a} > 0.0 else (-1.0 if {w} < 0.0 else 0.0))"
+        if f is lf.signed_sqrt:
+            a, w = self._bind(e.args[0])
+            return f"(sqrt({w}) if {a} >= 0.0 else -sqrt(-{w}))"
+        if f is lf.signed_square:
+            a, w = self._bind(e.args[0])
+            return f"({a}*abs({w}))"
+        if f in (lf.reg_signed_sqrt, lf.reg_signed_sqrt_slope) and e.args[1].is_Number:
+            d = float(e.args[1])
+            if not d > 0.0:
+                raise CompileError(f"{e}: the transition must be > 0")
+            a, w = self._bind(e.args[0])
+            sd, dd = math.sqrt(d), repr(d)
+            if f is lf.reg_signed_sqrt:
+                c1, c3, c5 = 45 / (32 * sd), -18 / (32 * sd * d**2), 5 / (32 * sd * d**4)
+                poly = f"{w}*({c1!r} + {w}*{w}*({c3!r} + {c5!r}*{w}*{w}))"
+                return f"(sqrt({w}) if {a} >= {dd} else (-sqrt(-{w}) if {w} <= -{dd} else {poly}))"
+            c0, c2, c4 = 45 / (32 * sd), -54 / (32 * sd * d**2), 25 / (32 * sd * d**4)
+            poly = f"{c0!r} + {w}*{w}*({c2!r} + {c4!r}*{w}*{w})"
+            return (
+                f"(0.5/sqrt({w}) if {a} >= {dd} else (0.5/sqrt(-{w}) if {w} <= -{dd} "
+                f"else {poly}))"
+            )
+        return None
 
     # -------------------------------------------------------------- helpers
     def atom(self, e) -> str:
@@ -173,9 +215,16 @@ class ScalarPrinter:
             return "(" + " or ".join(self.doprint(a) for a in e.args) + ")"
         if isinstance(e, sp.Not):
             return f"(not {self.doprint(e.args[0])})"
+        if isinstance(e, sp.Min | sp.Max):
+            fn = "min" if isinstance(e, sp.Min) else "max"
+            return f"{fn}({', '.join(self.doprint(a) for a in e.args)})"
         if isinstance(e, sp.log):
             return f"_log({', '.join(self.doprint(a) for a in e.args)})"
         if isinstance(e, sp.Function):
+            if self.inline:
+                got = self._inlined(e)
+                if got is not None:
+                    return got
             name = _FUNCTIONS.get(type(e))
             if name is None:
                 for cls, n in _FUNCTIONS.items():
@@ -257,6 +306,8 @@ class ScalarPrinter:
 class VectorPrinter(ScalarPrinter):
     """Like :class:`ScalarPrinter`, for numpy arrays (evaluated over a whole time grid)."""
 
+    inline = False
+
     def _piecewise(self, e) -> str:
         out = "_nan"
         for expr, cond in reversed(e.args):
@@ -325,8 +376,8 @@ def vector_helpers() -> dict[str, object]:
         _nan=math.nan,
         _inf=math.inf,
         _where=np.where,
-        _and=np.logical_and,
-        _or=np.logical_or,
+        _and=lambda *a: np.logical_and.reduce(np.broadcast_arrays(*a)),
+        _or=lambda *a: np.logical_or.reduce(np.broadcast_arrays(*a)),
         _not=np.logical_not,
     )
     return names

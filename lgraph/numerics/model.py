@@ -1,0 +1,469 @@
+"""``NumericModel``: compiled state equations with a run-time parameter vector."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .blocks import RECOVER, BlockSolver, NotConverged, lsolve, lsolve_m
+from .codegen import MAXIT, RRES, RTOL
+from .errors import InputError, NonFiniteError, ParameterError
+from .printer import runtime_helpers, vector_helpers
+from .signals import InputSet
+
+__all__ = ["NumericModel"]
+
+#: Exceptions that generated code raises for non-finite arithmetic.
+MATH_ERRORS = (ArithmeticError, ValueError)
+
+
+def _fmt(names: Sequence[str], values: Sequence[float], limit: int = 24) -> str:
+    items = [f"{n} = {v:.6g}" for n, v in zip(names, values, strict=False)]
+    if len(items) > limit:
+        items = [*items[:limit], f"... ({len(items) - limit} more)"]
+    return ", ".join(items)
+
+
+class NumericModel:
+    """State equations compiled to fast scalar code.
+
+    Built by :func:`lgraph.numerics.compile`. The right-hand side solves the algebraic blocks
+    inside (closed form or warm-started Newton), and :meth:`jacobian` is analytic, including the
+    implicit-function derivatives of the blocks.
+
+    Attributes
+    ----------
+    name : str
+    states, inputs, algebraic : tuple of str
+        Names in vector order.
+    input_derivatives : tuple of str
+        ``<u>_dot`` names, for inputs whose derivative appears in the equations.
+    outputs : tuple of str
+        Every element variable (``P_C1``, ``Q_R1`` ...).
+    parameters : dict
+        Current parameter values (a copy).
+    equations : StateEquations
+        The equations as given (exact laws); :attr:`numeric_equations` are the regularised ones.
+    source : str
+        The generated scalar code (for inspection).
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> from lgraph.numerics import compile
+    >>> g = lgraph.LinearGraph("RC")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    >>> m = compile(g.formulate(), {"R": 1e3, "C": 1e-6})
+    >>> m.rhs(0.0, [0.0], {"V_s": 1.0})
+    array([1000.])
+    """
+
+    def __init__(self, spec, values: Mapping[str, float], *, algebraic_guess=None, _z=None):
+        self._spec = spec
+        self._values = {n: float(values[n]) for n in spec.parameters}
+        ns: dict[str, Any] = runtime_helpers()
+        z0 = _initial_z(spec, algebraic_guess) if _z is None else [list(b) if isinstance(b, list)
+                                                                   else b for b in _z]
+        ns.update(
+            _lsolve=lsolve,
+            _lsolve_m=lsolve_m,
+            _NotConverged=NotConverged,
+            _RECOVER=RECOVER,
+            _ITER=range(MAXIT),
+            _RTOL=RTOL,
+            _RRES=RRES,
+            _Z=z0,
+            _nonfinite_rhs=self._nonfinite_rhs,
+            _nonfinite_jac=self._nonfinite_jac,
+        )
+        self._solver = BlockSolver(ns, spec.blocks, spec.states)
+        ns["_fallback"] = self._solver.fallback
+        exec(spec.scalar_code, ns)  # noqa: S102 - our own generated code
+        vns: dict[str, Any] = vector_helpers()
+        exec(spec.vector_code, vns)  # noqa: S102
+        self._ns, self._vns = ns, vns
+        self._install()
+        self._rhs = ns["rhs"]
+        self._jac = ns["jac"]
+        self._zsolve = ns["zsolve"]
+        self._outputs_vec = vns["outputs"]
+
+    # ------------------------------------------------------------- parameters
+    def _install(self) -> None:
+        spec = self._spec
+        p = [self._values[n] for n in spec.parameters]
+        try:
+            consts = self._ns["_prepare"](p)
+        except MATH_ERRORS as exc:
+            zero = [n for n, v in self._values.items() if v == 0.0]
+            raise ParameterError(
+                [
+                    f"parameter values of {spec.name!r} make a derived constant undefined ({exc})",
+                    f"zero-valued parameters: {', '.join(zero) or 'none'}",
+                ]
+            ) from exc
+        bad = [c for c in consts if not math.isfinite(c)]
+        if bad:
+            raise ParameterError(
+                f"parameter values of {spec.name!r} give non-finite derived constants; "
+                f"check {_fmt(list(self._values), list(self._values.values()))}"
+            )
+        upd = dict(zip(spec.parameter_idents, p, strict=True))
+        upd.update(zip(spec.constants, consts, strict=True))
+        self._ns.update(upd)
+        self._vns.update(upd)
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """Current parameter values (a copy)."""
+        return dict(self._values)
+
+    @property
+    def parameter_vector(self) -> np.ndarray:
+        """Parameter values in :attr:`parameter_names` order."""
+        return np.array([self._values[n] for n in self._spec.parameters], dtype=float)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return self._spec.parameters
+
+    def with_parameters(self, values: Mapping[str, float] | Sequence[float] | None = None,
+                        **kwargs: float) -> NumericModel:
+        """A model with some parameter values changed; shares the compiled code (no recompile).
+
+        ``values`` is a mapping by name or a full vector in :attr:`parameter_names` order.
+        """
+        new = dict(self._values)
+        if values is not None and not isinstance(values, Mapping):
+            vec = [float(v) for v in values]
+            if len(vec) != len(self._spec.parameters):
+                raise ParameterError(
+                    f"parameter vector has {len(vec)} values, the model has "
+                    f"{len(self._spec.parameters)}: {', '.join(self._spec.parameters)}"
+                )
+            values = dict(zip(self._spec.parameters, vec, strict=True))
+        given = {**(values or {}), **kwargs}
+        given = {(k.name if hasattr(k, "name") and not isinstance(k, str) else str(k)): v
+                 for k, v in given.items()}
+        unknown = sorted(set(given) - set(new))
+        if unknown:
+            raise ParameterError(
+                f"not parameters of {self.name!r}: {', '.join(unknown)}; "
+                f"parameters are {', '.join(self._spec.parameters) or 'none'}"
+            )
+        for k, v in given.items():
+            try:
+                new[k] = float(v)
+            except (TypeError, ValueError):
+                raise ParameterError(f"parameter {k} = {v!r} is not a number") from None
+        return NumericModel(self._spec, new, _z=self._ns["_Z"])
+
+    # ------------------------------------------------------------- metadata
+    @property
+    def name(self) -> str:
+        return self._spec.name
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        return self._spec.states
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        return self._spec.units
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        return self._spec.inputs
+
+    @property
+    def input_derivatives(self) -> tuple[str, ...]:
+        return self._spec.input_derivatives
+
+    @property
+    def algebraic(self) -> tuple[str, ...]:
+        return self._spec.algebraic
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        return tuple(o.symbol.name for o in self._spec.outputs)
+
+    @property
+    def output_info(self) -> tuple[Any, ...]:
+        """The :class:`lgraph.Output` records (element, variable, port, unit) in order."""
+        return self._spec.outputs
+
+    @property
+    def equations(self):
+        return self._spec.equations
+
+    @property
+    def numeric_equations(self):
+        return self._spec.numeric
+
+    @property
+    def regularized(self) -> bool:
+        return self._spec.regularized
+
+    @property
+    def transition(self) -> float | None:
+        return self._spec.transition
+
+    @property
+    def source(self) -> str:
+        return self._spec.scalar_source
+
+    @property
+    def n_states(self) -> int:
+        return len(self._spec.states)
+
+    @property
+    def compile_time(self) -> float:
+        """Seconds spent generating and compiling code."""
+        return self._spec.compile_time
+
+    @property
+    def fallback_calls(self) -> int:
+        """How many times Newton on a block gave way to the robust fallback."""
+        return self._solver.calls
+
+    def __repr__(self) -> str:
+        return (
+            f"<NumericModel {self.name!r}: {self.n_states} states, {len(self.inputs)} inputs, "
+            f"{len(self.algebraic)} algebraic unknowns in {len(self._spec.blocks)} blocks, "
+            f"{len(self._spec.parameters)} parameters"
+            + (f", regularised (transition {self.transition:g})" if self.regularized else "")
+            + ">"
+        )
+
+    def state_index(self, name: str) -> int:
+        try:
+            return self._spec.states.index(name)
+        except ValueError:
+            raise KeyError(f"no state {name!r}; states are {list(self.states)}") from None
+
+    # ------------------------------------------------------------- evaluation
+    def state_vector(self, x) -> list[float]:
+        """A state vector (list of floats) from a sequence or a mapping by name (others 0)."""
+        n = self.n_states
+        if isinstance(x, Mapping):
+            unknown = sorted(str(k) for k in x if str(k) not in self._spec.states)
+            if unknown:
+                raise InputError(
+                    f"not states of {self.name!r}: {', '.join(unknown)}; "
+                    f"states are {', '.join(self.states)}"
+                )
+            vec = [0.0] * n
+            for k, v in x.items():
+                vec[self._spec.states.index(str(k))] = float(v)
+            return vec
+        vec = [float(v) for v in np.asarray(x, dtype=float).ravel()]
+        if len(vec) != n:
+            raise InputError(
+                f"state vector of length {len(vec)}; {self.name!r} has {n} states "
+                f"({', '.join(self.states)})"
+            )
+        return vec
+
+    def input_vector(self, u=None, t: float = 0.0) -> list[float]:
+        """Input values then input derivatives, from a mapping (name -> number or signal) or a
+        sequence (values, optionally followed by the derivatives; missing derivatives are 0)."""
+        nu, nd = len(self.inputs), len(self.input_derivatives)
+        if u is None:
+            u = {}
+        if isinstance(u, Mapping):
+            deriv = {k: float(v) for k, v in u.items() if str(k) in self.input_derivatives}
+            rest = {k: v for k, v in u.items() if str(k) not in self.input_derivatives}
+            vec = InputSet(self, rest).vector(t)
+            vec = list(vec)
+            for i, name in enumerate(self.input_derivatives):
+                if name in deriv:
+                    vec[nu + i] = deriv[name]
+            return vec
+        vec = [float(v) for v in np.asarray(u, dtype=float).ravel()]
+        if len(vec) == nu:
+            vec += [0.0] * nd
+        if len(vec) != nu + nd:
+            raise InputError(
+                f"input vector of length {len(vec)}; {self.name!r} has inputs "
+                f"{list(self.inputs)} and input derivatives {list(self.input_derivatives)}"
+            )
+        return vec
+
+    def rhs(self, t: float, x, u=None) -> np.ndarray:
+        """State derivatives ``x'`` at ``(t, x, u)``."""
+        xv, uv = self.state_vector(x), self.input_vector(u, t)
+        try:
+            return np.array(self._rhs(float(t), xv, uv), dtype=float)
+        except MATH_ERRORS as exc:
+            raise self.math_error(exc, t, xv, uv, "the right-hand side") from exc
+
+    def jacobian(self, t: float, x, u=None) -> np.ndarray:
+        """Analytic ``d x' / d x`` (including ``dz/dx`` of the algebraic blocks)."""
+        xv, uv = self.state_vector(x), self.input_vector(u, t)
+        try:
+            return np.array(self._jac(float(t), xv, uv), dtype=float).reshape(
+                self.n_states, self.n_states
+            )
+        except MATH_ERRORS as exc:
+            raise self.math_error(exc, t, xv, uv, "the Jacobian") from exc
+
+    def algebraic_values(self, t: float, x, u=None) -> dict[str, float]:
+        """Solve the algebraic blocks at ``(t, x, u)``."""
+        xv, uv = self.state_vector(x), self.input_vector(u, t)
+        return dict(zip(self.algebraic, self._zsolve(float(t), xv, uv), strict=True))
+
+    def evaluate(self, t: float, x, u=None) -> dict[str, float]:
+        """Every state, algebraic unknown and output (element variable) at one point."""
+        xv, uv = self.state_vector(x), self.input_vector(u, t)
+        z = self._zsolve(float(t), xv, uv)
+        out = dict(zip(self.states, xv, strict=True))
+        out.update(zip(self.algebraic, z, strict=True))
+        y = self.outputs_on_grid(
+            np.array([float(t)]), np.array([xv]), np.array([uv]), np.array([z])
+        )
+        out.update({k: float(v[0]) for k, v in y.items()})
+        return out
+
+    def outputs_on_grid(self, t, X, U, Z) -> dict[str, np.ndarray]:
+        """Output arrays over a time grid (``X``: n_t x n_x, ``U``: n_t x n_u, ``Z``)."""
+        t = np.asarray(t, dtype=float)
+        n = t.shape[0]
+        with np.errstate(all="ignore"):
+            vals = self._outputs_vec(t, np.asarray(X, float).T, np.asarray(U, float).T,
+                                     np.asarray(Z, float).T)
+        return {
+            name: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+            for name, v in zip(self.outputs, vals, strict=True)
+        }
+
+    # ------------------------------------------------------------- diagnostics
+    def _point_report(self, t, x, u) -> list[str]:
+        lines = ["states: " + _fmt(self.states, x)]
+        names = [*self.inputs, *self.input_derivatives]
+        if names:
+            lines.append("inputs: " + _fmt(names, u))
+        try:
+            z = list(self._ns["_Z"])
+            flat = [v for b in z for v in (b if isinstance(b, list) else [b])]
+            if flat:
+                lines.append("algebraic (last solve): " + _fmt(self.algebraic, flat))
+            with np.errstate(all="ignore"):
+                y = self.outputs_on_grid(np.array([t]), np.array([x]), np.array([u]),
+                                         np.array([flat]))
+            bad = {k: float(v[0]) for k, v in y.items() if not np.isfinite(v[0])}
+            if bad:
+                lines.append("non-finite element variables: " + _fmt(list(bad), list(bad.values())))
+        except Exception:  # noqa: BLE001 - diagnostics must not mask the real error
+            pass
+        return lines
+
+    def _nonfinite_rhs(self, t, x, u, vals):
+        bad = [(f"d{n}/dt", v) for n, v in zip(self.states, vals, strict=True)
+               if not math.isfinite(v)]
+        badx = [(n, v) for n, v in zip(self.states, x, strict=True) if not math.isfinite(v)]
+        lines = [
+            f"non-finite right-hand side of {self.name!r} at t = {t:.9g}: "
+            + ", ".join(f"{n} = {v}" for n, v in bad)
+        ]
+        if badx:
+            lines.append("non-finite states: " + ", ".join(n for n, _ in badx))
+        lines += self._point_report(t, x, u)
+        lines.append(
+            "check parameter values (a zero capacitance or inertance divides by zero) and "
+            "inputs; an exact square-root law (regularize=False) has an infinite slope at zero"
+        )
+        raise NonFiniteError(lines, time=t, variables=dict(bad + badx))
+
+    def _nonfinite_jac(self, t, x, u, vals):
+        lines = [
+            f"non-finite Jacobian of {self.name!r} at t = {t:.9g}",
+            *self._point_report(t, x, u),
+            "an exact square-root law (compile(..., regularize=False)) has an infinite "
+            "derivative where its argument is zero: keep the default regularisation",
+        ]
+        raise NonFiniteError(lines, time=t, variables=dict(zip(self.states, x, strict=True)))
+
+    def math_error(self, exc: Exception, t, x, u, where: str) -> NonFiniteError:
+        """Turn a math exception of generated code into a :class:`NonFiniteError`."""
+        kind = {
+            ZeroDivisionError: "division by zero",
+            OverflowError: "overflow",
+        }.get(type(exc), str(exc))
+        if "math domain error" in str(exc):
+            kind = "math domain error (square root, log or power of a negative number)"
+        lines = [f"{kind} in {where} of {self.name!r} at t = {float(t):.9g}"]
+        lines += self._point_report(float(t), list(x), list(u))
+        return NonFiniteError(lines, time=float(t), variables=dict(zip(self.states, x,
+                                                                       strict=False)))
+
+    # ------------------------------------------------------------- integrator plumbing
+    def ode_functions(self, inputs: InputSet):
+        """``(fun(t, y), jac(t, y))`` for any integrator; ``y`` a numpy array."""
+        rhs, jac = self._rhs, self._jac
+        err = self.math_error
+        U = inputs.constant
+        if U is not None:
+            def fun(t, y):
+                try:
+                    return rhs(t, y.tolist(), U)
+                except MATH_ERRORS as exc:
+                    raise err(exc, t, y.tolist(), U, "the right-hand side") from exc
+
+            def dfun(t, y):
+                try:
+                    return jac(t, y.tolist(), U)
+                except MATH_ERRORS as exc:
+                    raise err(exc, t, y.tolist(), U, "the Jacobian") from exc
+        else:
+            vec = inputs.vector
+
+            def fun(t, y):
+                try:
+                    return rhs(t, y.tolist(), vec(t))
+                except MATH_ERRORS as exc:
+                    raise err(exc, t, y.tolist(), vec(t), "the right-hand side") from exc
+
+            def dfun(t, y):
+                try:
+                    return jac(t, y.tolist(), vec(t))
+                except MATH_ERRORS as exc:
+                    raise err(exc, t, y.tolist(), vec(t), "the Jacobian") from exc
+        return fun, dfun
+
+
+def _initial_z(spec, guess) -> list:
+    guess = dict(guess or {})
+    unknown = sorted(set(guess) - set(spec.algebraic))
+    if unknown:
+        raise ParameterError(
+            f"algebraic_guess names {', '.join(unknown)}, which are not algebraic unknowns "
+            f"(they are {', '.join(spec.algebraic) or 'none'})"
+        )
+    out: list = []
+    k = 0
+    for size in spec.block_sizes:
+        vals = [float(guess.get(spec.algebraic[k + i], 0.0)) for i in range(size)]
+        out.append(vals[0] if size == 1 else vals)
+        k += size
+    return out
+
+
+def check_finite_grid(model: NumericModel, t, data: Mapping[str, np.ndarray]) -> None:
+    """Raise :class:`NonFiniteError` if any array in ``data`` has NaN or inf."""
+    bad = {k: v for k, v in data.items() if not np.all(np.isfinite(v))}
+    if not bad:
+        return
+    first = min(int(np.argmax(~np.isfinite(v))) for v in bad.values())
+    raise NonFiniteError(
+        [
+            f"non-finite values in the result of {model.name!r} from t = {t[first]:.9g}: "
+            + ", ".join(sorted(bad)),
+        ],
+        time=float(t[first]),
+        variables={k: float(v[first]) for k, v in bad.items()},
+    )

@@ -1,0 +1,284 @@
+"""``SimulationResult``: every signal of a run by name, plus the solver's record."""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ElementSignals", "SimulationResult", "SolverRecord", "VariableInfo"]
+
+
+@dataclass(frozen=True)
+class SolverRecord:
+    """What the integrator did.
+
+    Attributes
+    ----------
+    method : str
+        ``"odeint"`` (LSODA, Fortran loop) or the ``solve_ivp`` method name.
+    success : bool
+    message : str
+    n_steps, n_rhs, n_jac, n_lu : int
+        Accepted steps, right-hand-side calls, Jacobian evaluations, LU factorisations
+        (-1 when the method does not report it).
+    wall_time : float
+        Seconds spent in the integrator (outputs excluded).
+    output_time : float
+        Seconds spent evaluating algebraic unknowns and element variables on the grid.
+    rtol, atol : float or array
+    stiff_fraction : float or None
+        Share of steps LSODA took with its stiff (BDF) method.
+    """
+
+    method: str
+    success: bool
+    message: str
+    n_steps: int
+    n_rhs: int
+    n_jac: int
+    n_lu: int
+    wall_time: float
+    output_time: float
+    rtol: Any
+    atol: Any
+    stiff_fraction: float | None = None
+
+    def __str__(self) -> str:
+        stiff = "" if self.stiff_fraction is None else f", {self.stiff_fraction:.0%} stiff steps"
+        return (
+            f"{self.method}: {'ok' if self.success else 'FAILED'}, {self.n_steps} steps, "
+            f"{self.n_rhs} rhs calls, {self.n_jac} Jacobians{stiff}, "
+            f"{self.wall_time * 1e3:.1f} ms (+{self.output_time * 1e3:.1f} ms outputs)"
+        )
+
+
+@dataclass(frozen=True)
+class VariableInfo:
+    """Where a result column comes from."""
+
+    name: str
+    kind: str  # "state" | "algebraic" | "output" | "input"
+    unit: str = ""
+    element: str | None = None
+    variable: str | None = None  # "across" | "through" | "displacement"
+    port: int | None = None
+
+
+@dataclass(frozen=True)
+class ElementSignals:
+    """An element's across and through variables over time (one port of a two-port)."""
+
+    element: str
+    port: int | None
+    across: np.ndarray
+    through: np.ndarray
+    across_name: str
+    through_name: str
+    across_unit: str = ""
+    through_unit: str = ""
+
+    @property
+    def power(self) -> np.ndarray:
+        """Power into the element, ``across * through`` [W]."""
+        return self.across * self.through
+
+
+@dataclass
+class SimulationResult:
+    """Time history of every state, algebraic unknown, input and element variable.
+
+    ``res["P_C1"]`` is an array over ``res.t``; ``res.element("Orifice1").through`` the flow
+    through an element. ``res.solver`` records the integrator's work.
+    """
+
+    t: np.ndarray
+    data: dict[str, np.ndarray]
+    info: dict[str, VariableInfo]
+    solver: SolverRecord
+    model_name: str = ""
+    states: tuple[str, ...] = ()
+    inputs: tuple[str, ...] = ()
+    algebraic: tuple[str, ...] = ()
+    outputs: tuple[str, ...] = ()
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ access
+    @property
+    def time(self) -> np.ndarray:
+        return self.t
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name in ("t", "time"):
+            return self.t
+        try:
+            return self.data[name]
+        except KeyError:
+            close = [n for n in self.data if n.lower() == str(name).lower()]
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise KeyError(
+                f"no signal {name!r} in the result{hint}; states are {list(self.states)}, "
+                "see .names for all"
+            ) from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.data or name in ("t", "time")
+
+    @property
+    def names(self) -> list[str]:
+        """Every signal name: states, algebraic unknowns, inputs, element variables."""
+        return list(self.data)
+
+    @property
+    def x(self) -> np.ndarray:
+        """States as an array (n_t x n_states)."""
+        return np.column_stack([self.data[s] for s in self.states]) if self.states else (
+            np.zeros((len(self.t), 0))
+        )
+
+    def final(self) -> dict[str, float]:
+        """Final value of every state."""
+        return {s: float(self.data[s][-1]) for s in self.states}
+
+    def at(self, time: float) -> dict[str, float]:
+        """Every signal linearly interpolated at ``time``."""
+        return {n: float(np.interp(time, self.t, v)) for n, v in self.data.items()}
+
+    def element(self, name: str, port: int | None = None) -> ElementSignals:
+        """Across and through variables of element ``name`` (``port`` 1/2 for a two-port)."""
+        found: dict[tuple[int | None, str], VariableInfo] = {}
+        for v in self.info.values():
+            if v.element == name and v.variable in ("across", "through"):
+                found[(v.port, v.variable)] = v
+        if not found:
+            elements = sorted({v.element for v in self.info.values() if v.element})
+            raise KeyError(f"no element {name!r}; elements are {elements}")
+        ports = sorted({p for p, _ in found}, key=lambda p: -1 if p is None else p)
+        if port is None and None not in ports:
+            raise KeyError(f"element {name!r} is a two-port: give port=1 or port=2")
+        if port not in ports:
+            raise KeyError(f"element {name!r} has ports {ports}, not {port}")
+        a, th = found.get((port, "across")), found.get((port, "through"))
+        if a is None or th is None:
+            raise KeyError(f"element {name!r} lacks an across or through variable")
+        return ElementSignals(
+            name, port, self.data[a.name], self.data[th.name], a.name, th.name, a.unit, th.unit
+        )
+
+    @property
+    def elements(self) -> list[str]:
+        """Names of the elements whose variables are in the result."""
+        seen: dict[str, None] = {}
+        for v in self.info.values():
+            if v.element and v.variable in ("across", "through"):
+                seen[v.element] = None
+        return list(seen)
+
+    def __repr__(self) -> str:
+        return (
+            f"<SimulationResult {self.model_name!r}: {len(self.t)} points, "
+            f"t = {self.t[0]:g}..{self.t[-1]:g} s, {len(self.states)} states, "
+            f"{len(self.data)} signals; {self.solver}>"
+        )
+
+    # ------------------------------------------------------------------ export
+    def columns(self) -> list[str]:
+        """CSV column order: states, then element variables (not repeated), then algebraic
+        unknowns and inputs that are not element variables."""
+        cols: dict[str, None] = dict.fromkeys(self.states)
+        for n in [*self.outputs, *self.algebraic, *self.inputs]:
+            cols.setdefault(n, None)
+        return list(cols)
+
+    def to_csv(self, path: str | Path | None = None, *, columns: Sequence[str] | None = None,
+               delimiter: str = ",") -> str | None:
+        """Write ``time`` then one column per state and per element variable.
+
+        Returns the text when ``path`` is ``None``.
+        """
+        cols = list(columns) if columns is not None else self.columns()
+        buf = io.StringIO()
+        w = csv.writer(buf, delimiter=delimiter, lineterminator="\n")
+        w.writerow(["time", *cols])
+        arrays = [self.t, *(self[c] for c in cols)]
+        for row in zip(*arrays, strict=True):
+            w.writerow([repr(float(v)) for v in row])
+        text = buf.getvalue()
+        if path is None:
+            return text
+        Path(path).write_text(text)
+        return None
+
+    def to_pandas(self, columns: Sequence[str] | None = None):
+        """A ``pandas.DataFrame`` indexed by time (needs the optional pandas extra)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError(
+                "to_pandas() needs pandas: pip install 'lgraph[pandas]'"
+            ) from exc
+        cols = list(columns) if columns is not None else self.columns()
+        df = pd.DataFrame({c: self[c] for c in cols}, index=pd.Index(self.t, name="time"))
+        df.attrs["units"] = {c: self.info[c].unit for c in cols if c in self.info}
+        return df
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready payload: time, signals, units and the solver record."""
+        return {
+            "model": self.model_name,
+            "time": self.t.tolist(),
+            "signals": {c: self[c].tolist() for c in self.columns()},
+            "units": {c: self.info[c].unit for c in self.columns() if c in self.info},
+            "solver": {
+                k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                for k, v in self.solver.__dict__.items()
+            },
+        }
+
+    def plot(self, *names: str, ax=None, title: str | None = None):
+        """Plot signals against time; one subplot per unit (matplotlib, imported lazily).
+
+        Parameters
+        ----------
+        *names : str
+            Signal names; default: every state.
+        ax : matplotlib Axes, optional
+            Draw everything there instead of one subplot per unit.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        try:
+            import matplotlib.pyplot as plt
+        except ImportError as exc:  # pragma: no cover - depends on the environment
+            raise ImportError("plot() needs matplotlib: pip install 'lgraph[plot]'") from exc
+        names = names or self.states
+        for n in names:
+            self[n]  # noqa: B018 - raises a helpful KeyError
+        groups: dict[str, list[str]] = {}
+        for n in names:
+            groups.setdefault(self.info[n].unit if n in self.info else "", []).append(n)
+        if ax is not None:
+            axes: Mapping[str, Any] = dict.fromkeys(groups, ax)
+            fig = ax.figure
+        else:
+            fig, axs = plt.subplots(len(groups), 1, sharex=True, squeeze=False,
+                                    figsize=(7, 2.2 + 1.8 * len(groups)))
+            axes = {u: a for u, a in zip(groups, axs[:, 0], strict=True)}
+        for unit, ns in groups.items():
+            a = axes[unit]
+            for n in ns:
+                a.plot(self.t, self[n], label=n)
+            a.set_ylabel(f"[{unit}]" if unit else "")
+            a.legend(loc="best", fontsize="small")
+            a.grid(True, alpha=0.3)
+        last = list(axes.values())[-1]
+        last.set_xlabel("time [s]")
+        fig.suptitle(title or self.model_name)
+        return fig
