@@ -251,12 +251,9 @@ def _tear(eqs, exprs, alts, vars_, never_tear, prefer_tear, els):
                 f"{', '.join(els)} implicitly; this is not supported"
             )
 
-        def score(v):
-            # how many unknowns become explicit once v is torn (greedy look-ahead)
-            return (_cascade(v, unsolved, remaining, exprs), v in prefer_tear,
-                    -vars_.index(v))
-
-        v = max(candidates, key=score)
+        # tear the unknown that makes the most others explicit (greedy look-ahead)
+        v = max(candidates, key=lambda c: (_cascade(c, unsolved, remaining, exprs),
+                                           c in prefer_tear, -vars_.index(c)))
         tears.append(v)
         unsolved.remove(v)
     residuals = []

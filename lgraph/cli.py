@@ -82,7 +82,7 @@ def cmd_equations(args) -> int:
 def _linear_model(args):
     from . import numerics
 
-    nl, eqs = _load(args.file)
+    _, eqs = _load(args.file)
     _need_numbers(eqs, f"lgraph {args.command}")
     inputs = _check_inputs(eqs, _inputs(args.input))
     model = numerics.compile(eqs)
@@ -132,7 +132,7 @@ def _eig_key(z):
 def cmd_simulate(args) -> int:
     from . import numerics
 
-    eqs, model, inputs = _linear_model(args)
+    _, model, inputs = _linear_model(args)
     if not args.t_end > 0:
         raise CLIError(f"--t-end must be positive, got {args.t_end}")
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=args.x0)

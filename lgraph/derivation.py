@@ -95,7 +95,7 @@ class Derivation:
         md = fmt == "markdown"
 
         def m(expr) -> str:
-            return f"${sp.latex(expr)}$" if md else f"${sp.latex(expr)}$"
+            return f"${sp.latex(expr)}$"
 
         def eq(lhs, rhs) -> str:
             return f"${sp.latex(lhs)} = {sp.latex(rhs)}$"

@@ -201,6 +201,9 @@ class StateEquations:
     outputs: tuple[Output, ...]
     derivation: Derivation | None = field(default=None, compare=False, repr=False)
     time: sp.Symbol = t
+    #: Names of every symbol the graph's elements use (a parameter may cancel out of the
+    #: equations, e.g. parallel capacitors with no source; ``subs`` still accepts its name).
+    graph_symbols: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
 
     # ------------------------------------------------------------------ access
     @property
@@ -329,7 +332,8 @@ class StateEquations:
         Raises
         ------
         KeyError
-            If a name is not a parameter of these equations.
+            If a name is neither a parameter of these equations nor a symbol of the graph's
+            elements (a parameter that cancelled out is accepted and has no effect).
         """
         by_name = {p.name: p for p in self.parameters}
         rep: dict[sp.Symbol, sp.Expr] = {}
@@ -337,7 +341,8 @@ class StateEquations:
         for k, v in values.items():
             key = k.name if isinstance(k, sp.Symbol) else str(k)
             if key not in by_name:
-                unknown.append(key)
+                if key not in self.graph_symbols:
+                    unknown.append(key)
                 continue
             rep[by_name[key]] = sp.sympify(v)
         if unknown:

@@ -90,7 +90,7 @@ class _Formulation:
         self.owner: dict[sp.Symbol, Equation] = {}
         self.dependent: list[str] = []
         self._deriv_memo: dict[sp.Symbol, sp.Expr] = {}
-        self._deriv_busy: set[sp.Symbol] = set()
+        self._derivs: set[sp.Symbol] = set()
         self.branch_across = {tree.edges[b].across for b in tree.branches}
 
     # --------------------------------------------------------- variables
@@ -125,6 +125,8 @@ class _Formulation:
         return self.xdot[sym]
 
     def add_eq(self, element, owner, role, *, rhs=None, residual=None, alt=None):
+        if rhs is not None and owner in rhs.free_symbols:  # e.g. a two-port closing on itself
+            rhs, residual = None, owner - rhs
         eq = Equation(element, owner, role, rhs=rhs, residual=residual, alt=alt)
         self.equations.append(eq)
         if owner is not None and owner not in self.xdot_set:
@@ -149,34 +151,40 @@ class _Formulation:
         return out
 
     def deriv(self, s: sp.Symbol, why: str) -> sp.Expr:
+        """Time derivative of a variable: ``x'`` for a state, ``u_dot`` for an input, zero for
+        a parameter, and for an algebraic variable a new unknown defined by the time
+        derivative of the law that defines it (added to the system, so loops of two-ports
+        and nonlinear laws are handled like any other block)."""
         if s in self.xdot:
             return self.xdot[s]
         if s in self.input_set:
             return self.input_dot(s)
         if s in self._deriv_memo:
             return self._deriv_memo[s]
+        if s in self.xdot_set or s in self._derivs:
+            raise FormulationError(
+                f"{why}: needs a second time derivative; dependent storage driven through "
+                "other dependent storage is not supported"
+            )
         eq = self.owner.get(s)
         if eq is None:
-            if s in self.xdot_set:
-                raise FormulationError(
-                    f"{why}: needs a second time derivative of a state; dependent storage "
-                    "coupled to dependent storage is not supported"
-                )
             return sp.S.Zero  # a parameter
-        coeff = sp.diff(eq.expr, s) if eq.rhs is None else sp.S.One
-        if s in self._deriv_busy or s in coeff.free_symbols or coeff == 0:
+        if eq.role.startswith("dependent"):
             raise FormulationError(
-                f"{why}: the time derivative of {s} is needed but {s} is defined implicitly "
-                f"by element {eq.element!r}; give that element's law in explicit form"
+                f"{why}: needs the time derivative of {s}, itself a dependent storage "
+                f"variable of {eq.element!r} (an index > 2 system); add a small resistance "
+                "or capacitance to decouple them"
             )
-        self._deriv_busy.add(s)
-        sol = eq.rhs if eq.rhs is not None else -eq.expr.xreplace({s: sp.S.Zero}) / coeff
-        value = self.dt(sol, why)
-        self._deriv_busy.discard(s)
-        self._deriv_memo[s] = value
-        return value
+        sd = sp.Dummy(f"d{s.name}")
+        self._deriv_memo[s] = sd
+        self._derivs.add(sd)
+        self.unknowns.append(sd)
+        if eq.rhs is not None:
+            self.add_eq(eq.element, sd, f"d/dt of {eq.role}", rhs=self.dt(eq.rhs, why))
+        else:
+            self.add_eq(eq.element, sd, f"d/dt of {eq.role}", residual=self.dt(eq.expr, why))
+        return sd
 
-    # ---------------------------------------------------------- elements
     def value(self, el: Element) -> sp.Expr | None:
         """The element's value; a number is replaced by a placeholder until the end, since
         sympy arithmetic on numbers (distributing a coefficient over a sum, assumption queries)
@@ -196,16 +204,14 @@ class _Formulation:
         value = self.value(el)
         if el.is_two_port:
             return self.two_port(el)
+        if kind in ("across_source", "through_source"):
+            return None  # fixed their primary in run()
         e = el.edge
         a, f = e.across, e.through
         branch = self.tree.is_branch(e.id)
         own = {a: self.across(e), f: self.through(e)}
         dom = e.domain
-        if kind == "across_source":
-            self.known[a] = value
-        elif kind == "through_source":
-            self.known[f] = value
-        elif kind == "A":
+        if kind == "A":
             if branch:
                 xd = self.add_state(a, el.name, "across", dom.name, dom.across_unit)
                 self.add_eq(el.name, xd, "A-type branch", rhs=own[f] / value)
@@ -284,10 +290,12 @@ class _Formulation:
     # ------------------------------------------------------------- run
     def run(self) -> StateEquations:
         elements = self.graph.elements
-        # sources first so that primaries they fix are known everywhere
-        for el in sorted(elements, key=lambda x: x.kind not in ("across_source", "through_source")):
-            if el.kind in ("across_source", "through_source"):
-                self.element_laws(el)
+        # sources first, before any loop or cutset sum is formed (those sums are cached)
+        for el in elements:
+            if el.kind == "across_source":
+                self.known[el.edge.across] = self.value(el)
+            elif el.kind == "through_source":
+                self.known[el.edge.through] = self.value(el)
         # states next so that dependent storage can refer to them
         for el in elements:
             if el.kind in ("A", "T") and self._is_independent(el):
@@ -354,6 +362,10 @@ class _Formulation:
             name=self.graph.name, states=tuple(self.states), rhs=tuple(rhs),
             inputs=self.inputs, input_derivatives=dots, parameters=params,
             algebraic=blocks, outputs=tuple(outputs), derivation=derivation,
+            graph_symbols=frozenset(
+                s.name for el in self.graph.elements
+                for ex in (el.value, el.law, el.admittance) if ex is not None
+                for s in ex.free_symbols),
         )
 
     def _is_independent(self, el: Element) -> bool:

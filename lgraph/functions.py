@@ -41,7 +41,7 @@ def _is_num(*args) -> bool:
     return all(a.is_Number for a in args)
 
 
-class signed_sqrt(sp.Function):  # noqa: N801  (sympy function names are lower case)
+class signed_sqrt(sp.Function):
     """``signed_sqrt(x) = sign(x) * sqrt(|x|)``, exact (turbulent orifice law).
 
     Examples
@@ -98,7 +98,7 @@ class signed_sqrt(sp.Function):  # noqa: N801  (sympy function names are lower c
         return np.sign(x) * np.sqrt(np.abs(x))
 
 
-class signed_square(sp.Function):  # noqa: N801
+class signed_square(sp.Function):
     """``signed_square(x) = x * |x|`` (turbulent pressure drop ``dp = C_R Q |Q|``).
 
     Examples
@@ -159,7 +159,7 @@ def _quintic_slope(s):
     return (45 - 54 * s**2 + 25 * s**4) / 32
 
 
-class reg_signed_sqrt(sp.Function):  # noqa: N801
+class reg_signed_sqrt(sp.Function):
     """Regularised signed square root: exact above ``|x| = delta``, laminar below.
 
     ``reg_signed_sqrt(x, delta) = signed_sqrt(x)`` for ``|x| >= delta``, else
@@ -240,7 +240,7 @@ class reg_signed_sqrt(sp.Function):  # noqa: N801
         return np.where(np.abs(x) >= delta, np.sign(x) * np.sqrt(np.abs(x)), inner)
 
 
-class reg_signed_sqrt_slope(sp.Function):  # noqa: N801
+class reg_signed_sqrt_slope(sp.Function):
     """Derivative of :class:`reg_signed_sqrt` with respect to ``x`` (used by Jacobians).
 
     ``1/(2 sqrt(|x|))`` for ``|x| >= delta``, else ``(45 - 54 s**2 + 25 s**4)/(32 sqrt(delta))``.

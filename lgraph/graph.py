@@ -129,7 +129,8 @@ class LinearGraph:
         return self.add_element(name, "A", domain, nodes, C)
 
     def add_T(self, name: str, domain: str, nodes: Iterable, L: object) -> Element:
-        """Add a T-type (inductance, spring compliance 1/K, fluid inertance): across = L d(through)/dt."""
+        """Add a T-type (inductance, fluid inertance, spring compliance 1/K):
+        across = L d(through)/dt."""
         return self.add_element(name, "T", domain, nodes, L)
 
     def add_D(

@@ -7,12 +7,13 @@ impedance (across = g(through)) are preferred as branches and those given only a
 (through = h(across)) as links, so that each law is used where it is explicit.
 
 The tree is a minimum spanning forest (networkx Kruskal with forced inclusion and exclusion,
-``EdgePartition``) over kind weights; two-port rules are enforced by re-running it with edges
-forced in or out until every transformer has one branch and every gyrator zero or two.
+``EdgePartition``) over kind weights; the two-port rules are met by forcing each two-port's
+ports in or out, trying the admissible placements and keeping the best feasible tree.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -108,71 +109,112 @@ class NormalTree:
 def normal_tree(graph: LinearGraph) -> NormalTree:
     """Compute the normal tree of a validated graph.
 
+    Each two-port has two admissible placements (a transformer: port 1 or port 2 in the tree;
+    a gyrator: both ports in or both out). Every combination (or, beyond
+    ``2**_EXHAUSTIVE`` combinations, a greedy choice one two-port at a time) is tried with
+    Kruskal's algorithm, and the feasible tree with the most A-types, then the fewest T-types,
+    then the best-placed D-types is kept.
+
     Raises
     ------
     FormulationError
-        If the two-port rules cannot be met (names the two-ports).
+        If no placement of the two-ports gives a spanning tree (names the two-ports).
     """
     elements = graph.elements
     edges = {e.id: e for e in graph.edges}
     weight = {e.id: _weight(el) for el in elements for e in el.edges}
-    forced_in = {e.id for e in edges.values() if e.kind == "across_source"}
-    forced_out = {e.id for e in edges.values() if e.kind == "through_source"}
-    two_ports = [el for el in elements if el.is_two_port]
-    tried_neither: set[str] = set()
     nodes = list(dict.fromkeys(n for e in edges.values() for n in (e.a, e.b)))  # ordered
+    base_in = {e.id for e in edges.values() if e.kind == "across_source"}
+    base_out = {e.id for e in edges.values() if e.kind == "through_source"}
+    two_ports = [el for el in elements if el.is_two_port]
+    target = _tree_size(nodes, edges, base_out)
 
-    for _ in range(4 * len(two_ports) + 2):
-        tree = _kruskal(nodes, edges, weight, forced_in, forced_out)
-        changed = False
-        for el in two_ports:
-            e1, e2 = (e.id for e in el.edges)
-            inside = [x for x in (e1, e2) if x in tree]
-            if el.kind == "transformer" and len(inside) == 2:
-                forced_out.add(e2 if e2 not in forced_in else e1)
-                changed = True
-            elif el.kind == "transformer" and not inside:
-                pick = _forceable(el, edges, forced_in)
-                if pick is None:
-                    raise FormulationError(
-                        f"transformer {el.name!r}: neither port can enter the normal tree "
-                        "(each is closed by a loop of across sources); remove a source or add "
-                        "an impedance"
-                    )
-                forced_in.add(pick)
-                forced_out.discard(pick)
-                changed = True
-            elif el.kind == "gyrator" and len(inside) == 1:
-                if el.name not in tried_neither and inside[0] not in forced_in:
-                    tried_neither.add(el.name)
-                    forced_out.add(inside[0])
-                else:
-                    forced_out.difference_update((e1, e2))
-                    forced_in.update((e1, e2))
-                changed = True
-        if not changed and _spans(nodes, edges, tree):
-            break
-        if not changed:
-            # an exclusion broke spanning: give up excluding gyrator edges
-            for el in two_ports:
-                if el.kind == "gyrator":
-                    ids = {e.id for e in el.edges}
-                    if ids & forced_out:
-                        forced_out -= ids
-                        forced_in |= ids
-                        changed = True
-            if not changed:
+    def options(el):
+        e1, e2 = (e.id for e in el.edges)
+        if el.kind == "transformer":
+            return [({e1}, {e2}), ({e2}, {e1})]
+        return [({e1, e2}, set()), (set(), {e1, e2})]
+
+    def attempt(choice):
+        f_in, f_out = set(base_in), set(base_out)
+        for inc, exc in choice:
+            f_in |= inc
+            f_out |= exc
+        if not _acyclic(f_in, edges):
+            return None
+        tree = _kruskal(nodes, edges, weight, f_in, f_out)
+        return tree if len(tree) == target else None
+
+    best, best_cost = None, None
+    if len(two_ports) <= _EXHAUSTIVE:
+        for choice in itertools.product(*(options(el) for el in two_ports)):
+            tree = attempt(choice)
+            if tree is not None:
+                cost = _cost(tree, edges, elements)
+                if best_cost is None or cost < best_cost:
+                    best, best_cost = tree, cost
+    else:  # greedy: fix one two-port at a time, the others free (two-port weight 1.5)
+        chosen: list = []
+        for k, el in enumerate(two_ports):
+            scored = []
+            for opt in options(el):
+                f_in, f_out = set(base_in), set(base_out)
+                for inc, exc in [*chosen, opt]:
+                    f_in |= inc
+                    f_out |= exc
+                if not _acyclic(f_in, edges):
+                    continue
+                tree = _kruskal(nodes, edges, weight, f_in, f_out)
+                if len(tree) == target:
+                    scored.append((_cost(tree, edges, elements), k, opt))
+            if not scored:
                 break
-    else:
+            chosen.append(min(scored, key=lambda c: c[0])[2])
+        best = attempt(chosen) if len(chosen) == len(two_ports) else None
+    if best is None:
         raise FormulationError(
-            "no normal tree satisfies the two-port rules (one edge of each transformer, both "
-            "or neither of each gyrator) for "
+            "no normal tree satisfies the two-port rules (one port of each transformer in the "
+            "tree, both or neither port of each gyrator) for "
             + ", ".join(el.name for el in two_ports)
+            + ": the two-ports close a loop or a cutset among themselves and the sources; "
+            "add an impedance (e.g. a resistor) between them"
         )
-    bad = _two_port_violations(two_ports, tree)
-    if bad:
-        raise FormulationError(bad)
-    return _build(graph, edges, tree)
+    return _build(graph, edges, best)
+
+
+_EXHAUSTIVE = 10
+
+
+def _tree_size(nodes, edges, excluded) -> int:
+    g = nx.MultiGraph()
+    g.add_nodes_from(nodes)
+    g.add_edges_from((e.a, e.b) for e in edges.values() if e.id not in excluded)
+    return len(nodes) - nx.number_connected_components(g)
+
+
+def _acyclic(ids, edges) -> bool:
+    uf = UnionFind()
+    for eid in sorted(ids):
+        e = edges[eid]
+        if uf[e.a] == uf[e.b]:
+            return False
+        uf.union(e.a, e.b)
+    return True
+
+
+def _cost(tree, edges, elements) -> tuple:
+    """Lexicographic tree quality: most A-types, fewest T-types, D laws best placed."""
+    by_name = {el.name: el for el in elements}
+    n_a = n_t = d_pref = 0
+    for eid in tree:
+        el = by_name[edges[eid].element]
+        if el.kind == "A":
+            n_a += 1
+        elif el.kind == "T":
+            n_t += 1
+        elif el.kind == "D":
+            d_pref += {2.0: -1, 3.0: 1}.get(_weight(el), 0)
+    return (-n_a, n_t, d_pref)
 
 
 def _kruskal(nodes, edges, weight, forced_in, forced_out) -> set[str]:
@@ -184,34 +226,6 @@ def _kruskal(nodes, edges, weight, forced_in, forced_out) -> set[str]:
         g.add_edge(e.a, e.b, key=eid, weight=weight[eid], partition=part)
     return {k for _, _, k in kruskal_mst_edges(g, True, weight="weight", keys=True, data=False,
                                                 partition="partition")}
-
-
-def _spans(nodes, edges, tree) -> bool:
-    g = nx.MultiGraph()
-    g.add_nodes_from(nodes)
-    g.add_edges_from((e.a, e.b) for e in edges.values() if e.kind != "through_source")
-    return len(tree) == len(nodes) - nx.number_connected_components(g)
-
-
-def _forceable(el: Element, edges, forced_in) -> str | None:
-    uf = UnionFind()
-    for eid in forced_in:
-        uf.union(edges[eid].a, edges[eid].b)
-    for e in el.edges:
-        if uf[e.a] != uf[e.b]:
-            return e.id
-    return None
-
-
-def _two_port_violations(two_ports, tree) -> list[str]:
-    out = []
-    for el in two_ports:
-        n = sum(e.id in tree for e in el.edges)
-        if el.kind == "transformer" and n != 1:
-            out.append(f"transformer {el.name!r} has {n} edges in the normal tree (needs 1)")
-        if el.kind == "gyrator" and n == 1:
-            out.append(f"gyrator {el.name!r} has 1 edge in the normal tree (needs 0 or 2)")
-    return out
 
 
 def _build(graph: LinearGraph, edges: Mapping[str, Edge], tree: set[str]) -> NormalTree:

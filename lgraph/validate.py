@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections import defaultdict
 from typing import TYPE_CHECKING
 
@@ -16,7 +17,9 @@ __all__ = ["edge_multigraph", "topology_problems"]
 
 
 def _show(node: str) -> str:
-    return f"'{REFERENCE}' ({node.split('@')[1]})" if node.startswith(REFERENCE + "@") else repr(node)
+    if node.startswith(REFERENCE + "@"):
+        return f"'{REFERENCE}' ({node.split('@')[1]})"
+    return repr(node)
 
 
 def edge_multigraph(graph: LinearGraph, *, skip_kinds: tuple[str, ...] = ()) -> nx.MultiGraph:
@@ -92,7 +95,7 @@ def _across_source_loops(graph: LinearGraph) -> list[str]:
             continue
         if forest.has_node(e.a) and forest.has_node(e.b) and nx.has_path(forest, e.a, e.b):
             path = nx.shortest_path(forest, e.a, e.b)
-            loop = [forest.edges[u, v]["element"] for u, v in zip(path, path[1:], strict=False)]
+            loop = [forest.edges[u, v]["element"] for u, v in itertools.pairwise(path)]
             loop.append(e.element)
             problems.append(
                 f"across sources {', '.join(loop)} form a loop (they fix the same across "

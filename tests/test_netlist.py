@@ -1,4 +1,5 @@
 """Netlist files: the fixed minimum format, extensions, and collected errors."""
+# ruff: noqa: E501  (MINIMUM is the issue's text verbatim, long comments included)
 
 import textwrap
 

@@ -37,7 +37,11 @@ __all__ = [
     "regularize",
 ]
 
-from .result import ElementSignals, SimulationResult, SolverRecord  # noqa: E402
-from .simulate import simulate  # noqa: E402
+from .result import ElementSignals, SimulationResult, SolverRecord
+from .simulate import simulate
 
 __all__ += ["ElementSignals", "SimulationResult", "SolverRecord", "simulate"]
+from .linearize import LinearModel, linearize  # noqa: E402
+from .steady import OperatingPoint, steady_state  # noqa: E402
+
+__all__ += ["LinearModel", "OperatingPoint", "linearize", "steady_state"]

@@ -235,7 +235,8 @@ class BlockSolver:
                 lam *= 0.5
             else:
                 break
-            if max(abs(s) * lam / (abs(zi) + 1e-300) for s, zi in zip(step, z, strict=True)) < 1e-13:
+            rel = (abs(s) * lam / (abs(zi) + 1e-300) for s, zi in zip(step, z, strict=True))
+            if max(rel) < 1e-13:
                 return z
         return self._hybr(evaluate, z, t, x, info)
 

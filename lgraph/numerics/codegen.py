@@ -166,10 +166,10 @@ class CodeModule:
         return "\n".join(self.lines) + "\n"
 
     # ------------------------------------------------------------------ prepare
-    def add_prepare(self, parameters: Sequence[sp.Symbol]) -> None:
-        """``_prepare(p)``: the hoisted constants from the parameter vector ``p``."""
+    def add_prepare(self, parameters: Sequence[sp.Symbol], name: str = "_prepare") -> None:
+        """``name(p)``: the hoisted constants from the parameter vector ``p``."""
         names = self.namer.names
-        lines = ["def _prepare(p):"]
+        lines = [f"def {name}(p):"]
         if parameters:
             lines.append("    " + ", ".join(names[s] for s in parameters) + ", = p")
         syms = [s for s, _ in self.hoister.constants]

@@ -23,7 +23,8 @@ from .blocks import BlockInfo
 from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton
 from .errors import CompileError, ParameterError
 from .printer import runtime_helpers
-from .regularize import DEFAULT_TRANSITION, regularize as _regularize
+from .regularize import DEFAULT_TRANSITION
+from .regularize import regularize as _regularize
 
 __all__ = ["Spec", "compile", "implicit_derivative"]
 
@@ -205,7 +206,7 @@ def implicit_derivative(blocks, targets, variables, *, symbolic: bool = False):
     return (None if symbolic else steps), rows
 
 
-def compile(  # noqa: A001  (the issue names it so)
+def compile(
     equations: StateEquations,
     parameters: Mapping[str | sp.Symbol, Any] | None = None,
     *,
@@ -273,7 +274,9 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     t = eqs.time
     xs = list(num.state_symbols)
     us = list(num.inputs)
-    ud_pairs = [(i, num.input_derivatives[u]) for i, u in enumerate(us) if u in num.input_derivatives]
+    ud_pairs = [
+        (i, num.input_derivatives[u]) for i, u in enumerate(us) if u in num.input_derivatives
+    ]
     uds = [d for _, d in ud_pairs]
     zs = list(num.algebraic_symbols)
     ps = list(num.parameters)
@@ -337,7 +340,9 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         earlier += list(blk.unknowns)
     blocks_sym = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
 
-    mod.add_function("rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs")
+    mod.add_function(
+        "rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs"
+    )
     dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
     n = len(xs)
     mod.add_function(
@@ -362,6 +367,12 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     if zs:
         vpro.append(", ".join(names[z] for z in zs) + ", = z")
     vmod.add_function("outputs", "t, x, u, z", vpro, [], [o.expr for o in num.outputs])
+    for step in newton:
+        pro = list(prologue)
+        pro.append(", ".join(names[z] for z in step.unknowns) + ", = zb")
+        if step.earlier:
+            pro.append(", ".join(names[z] for z in step.earlier) + ", = zp")
+        vmod.add_function(f"_vg{step.index}", "zb, t, x, u, zp", pro, [], step.exprs())
     mod.add_prepare(ps)
 
     scalar_source = mod.source()

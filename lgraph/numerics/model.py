@@ -83,9 +83,9 @@ class NumericModel:
         )
         self._solver = BlockSolver(ns, spec.blocks, spec.states)
         ns["_fallback"] = self._solver.fallback
-        exec(spec.scalar_code, ns)  # noqa: S102 - our own generated code
+        exec(spec.scalar_code, ns)
         vns: dict[str, Any] = vector_helpers()
-        exec(spec.vector_code, vns)  # noqa: S102
+        exec(spec.vector_code, vns)
         self._ns, self._vns = ns, vns
         self._install()
         self._rhs = ns["rhs"]
@@ -329,6 +329,53 @@ class NumericModel:
         out.update({k: float(v[0]) for k, v in y.items()})
         return out
 
+    def algebraic_on_grid(self, t, X, U) -> np.ndarray:
+        """Algebraic unknowns at every grid point (n_t x n_z), by vectorised Newton from
+        interpolated scalar solutions; points that do not converge are solved one by one."""
+        t = np.asarray(t, dtype=float)
+        X, U = np.asarray(X, dtype=float), np.asarray(U, dtype=float)
+        n, spec = len(t), self._spec
+        nz = len(spec.algebraic)
+        if nz == 0:
+            return np.zeros((n, 0))
+        zs = self._zsolve
+        idx = np.unique(np.linspace(0, n - 1, min(n, 65)).round().astype(int))
+        Zs = np.array([zs(float(t[i]), X[i].tolist(), U[i].tolist()) for i in idx])
+        Z = np.empty((n, nz))
+        for j in range(nz):
+            Z[:, j] = np.interp(t, t[idx], Zs[:, j]) if len(idx) > 1 else Zs[0, j]
+        Xt, Ut = X.T, U.T
+        ok = np.ones(n, dtype=bool)
+        col = 0
+        with np.errstate(all="ignore"):
+            for b, size in enumerate(spec.block_sizes):
+                g = self._vns[f"_vg{b}"]
+                cols = slice(col, col + size)
+                zp = Z[:, :col].T
+                z = Z[:, cols].T.copy()
+                conv = np.zeros(n, dtype=bool)
+                for _ in range(25):
+                    out = g(list(z), t, Xt, Ut, list(zp))
+                    out = [np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in out]
+                    r = np.array(out[:size])
+                    J = np.array(out[size: size + size * size]).reshape(size, size, n)
+                    sc = np.array(out[size + size * size:])
+                    conv = np.all(np.abs(r) <= RRES * sc, axis=0)
+                    if conv.all():
+                        break
+                    if size == 1:
+                        step = r / J[0]
+                    else:
+                        step = np.linalg.solve(np.moveaxis(J, 2, 0),
+                                               r.T[..., None])[..., 0].T
+                    z = np.where(conv, z, z - step)
+                ok &= conv & np.all(np.isfinite(z), axis=0)
+                Z[:, cols] = z.T
+                col += size
+        for i in np.flatnonzero(~ok):
+            Z[i] = zs(float(t[i]), X[i].tolist(), U[i].tolist())
+        return Z
+
     def outputs_on_grid(self, t, X, U, Z) -> dict[str, np.ndarray]:
         """Output arrays over a time grid (``X``: n_t x n_x, ``U``: n_t x n_u, ``Z``)."""
         t = np.asarray(t, dtype=float)
@@ -358,7 +405,7 @@ class NumericModel:
             bad = {k: float(v[0]) for k, v in y.items() if not np.isfinite(v[0])}
             if bad:
                 lines.append("non-finite element variables: " + _fmt(list(bad), list(bad.values())))
-        except Exception:  # noqa: BLE001 - diagnostics must not mask the real error
+        except Exception:
             pass
         return lines
 

@@ -260,7 +260,7 @@ class SimulationResult:
             raise ImportError("plot() needs matplotlib: pip install 'lgraph[plot]'") from exc
         names = names or self.states
         for n in names:
-            self[n]  # noqa: B018 - raises a helpful KeyError
+            self[n]
         groups: dict[str, list[str]] = {}
         for n in names:
             groups.setdefault(self.info[n].unit if n in self.info else "", []).append(n)

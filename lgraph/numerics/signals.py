@@ -5,10 +5,12 @@ lgraph provide exact derivatives); it may also have ``breakpoints``, an iterable
 it is discontinuous, which the integrator then steps to exactly instead of stumbling over them.
 
 Input derivatives are needed only when the equations contain ``<u>_dot`` symbols (dependent
-energy storage driven by a source). For a plain callable the derivative is then a central
-difference with step ``h = cbrt(eps) * max(1, |t|)`` (about ``6e-6 max(1, |t|)`` s, the step that
-balances truncation and rounding errors; relative accuracy about 1e-10 for smooth signals). Give
-``(value, derivative)`` callables or a :class:`Signal` to have exact derivatives.
+energy storage driven by a source). For a plain callable the derivative is then the fourth-order
+central difference ``(8 (f(t+h) - f(t-h)) - (f(t+2h) - f(t-2h))) / (12 h)`` with
+``h = 2e-6 * max(1, |t|)`` s: truncation error ``(w h)^4 / 30`` for a component of angular
+frequency ``w`` (below 1e-13 relative up to 1e3 rad/s) and rounding error about ``1e-10 |f|/|f'|``.
+Give ``(value, derivative)`` callables or a :class:`Signal` to have exact derivatives (a step
+has no derivative a difference can find).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from .errors import InputError
 
 __all__ = ["Constant", "FunctionSignal", "InputSet", "Signal", "as_signal"]
 
-_H = 2.220446049250313e-16 ** (1.0 / 3.0)
+_H = 2e-6
 
 
 @runtime_checkable
@@ -64,7 +66,7 @@ class FunctionSignal:
     derivative : callable, optional
         ``f'(t)``; if omitted, a central difference with step ``step``.
     step : float, optional
-        Differentiation step; default ``cbrt(eps) * max(1, |t|)``.
+        Differentiation step; default ``2e-6 * max(1, |t|)`` (fourth-order differences).
     breakpoints : iterable of float, optional
         Times where ``f`` is discontinuous.
     """
@@ -86,7 +88,8 @@ class FunctionSignal:
 
     def derivative(self, t: float) -> float:
         h = self.step if self.step is not None else _H * max(1.0, abs(t))
-        return (self.value(t + h) - self.value(t - h)) / (2.0 * h)
+        f = self.value
+        return (8.0 * (f(t + h) - f(t - h)) - (f(t + 2.0 * h) - f(t - 2.0 * h))) / (12.0 * h)
 
     def __repr__(self) -> str:
         return f"FunctionSignal({self.value!r})"

@@ -11,6 +11,7 @@ class; implicit ones get the analytic Jacobian.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time as _time
 import warnings
@@ -269,7 +270,7 @@ def _ivp(model, fun, dfun, y0, te, t0, tf, method, rtol, atol, max_step, first_s
     counts = {"n_steps": 0, "n_rhs": 0, "n_jac": 0, "n_lu": 0}
     edges = [t0, *bps, tf]
     msg = ""
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         solver = cls(fun, a, y, b, **kwargs)
         while solver.status == "running":
             msg = solver.step() or ""
@@ -326,15 +327,10 @@ def _assemble(model: NumericModel, te: np.ndarray, Y: np.ndarray, inp: InputSet
     n = len(te)
     U = (np.tile(np.asarray(inp.constant, dtype=float), (n, 1)) if inp.constant is not None
          else np.array([inp.vector(float(ti)) for ti in te], dtype=float).reshape(n, -1))
-    if model.algebraic:
-        zs = model._zsolve
-        try:
-            Z = np.array([zs(float(te[i]), Y[i].tolist(), U[i].tolist()) for i in range(n)],
-                         dtype=float)
-        except MATH_ERRORS as exc:
-            raise model.math_error(exc, te[0], Y[0], U[0], "the algebraic blocks") from exc
-    else:
-        Z = np.zeros((n, 0))
+    try:
+        Z = model.algebraic_on_grid(te, Y, U)
+    except MATH_ERRORS as exc:
+        raise model.math_error(exc, te[0], Y[0], U[0], "the algebraic blocks") from exc
     Yout = model.outputs_on_grid(te, Y, U, Z)
     data: dict[str, np.ndarray] = {}
     info: dict[str, VariableInfo] = {}

@@ -104,19 +104,25 @@ class _Problem:
         return v if np.all(np.isfinite(v)) else None
 
 
-def _lstsq_step(J: np.ndarray, f: np.ndarray) -> np.ndarray:
-    col = np.linalg.norm(J, axis=0)
+def _lstsq_step(J: np.ndarray, f: np.ndarray, free: np.ndarray | None = None) -> np.ndarray:
+    """Minimum-norm least-squares Newton correction on the ``free`` states (others 0)."""
+    Jf = J if free is None else J[:, free]
+    col = np.linalg.norm(Jf, axis=0)
     col[col == 0.0] = 1.0
-    Js = J / col
-    step, *_ = np.linalg.lstsq(Js, f, rcond=1e-13)
-    return step / col
+    step, *_ = np.linalg.lstsq(Jf / col, f, rcond=1e-13)
+    if free is None:
+        return step / col
+    out = np.zeros(J.shape[1])
+    out[free] = step / col
+    return out
 
 
 def _converged(dx: np.ndarray, x: np.ndarray, rtol: float, atol: np.ndarray) -> bool:
     return bool(np.all(np.abs(dx) <= rtol * np.abs(x) + atol))
 
 
-def _newton(p: _Problem, x: np.ndarray, rtol, atol, max_iter) -> tuple[np.ndarray, bool, int]:
+def _newton(p: _Problem, x: np.ndarray, rtol, atol, max_iter, free=None
+            ) -> tuple[np.ndarray, bool, int]:
     f = p.f(x)
     if f is None:
         return x, False, 0
@@ -124,7 +130,7 @@ def _newton(p: _Problem, x: np.ndarray, rtol, atol, max_iter) -> tuple[np.ndarra
         J = p.J(x)
         if J is None:
             return x, False, k
-        dx = _lstsq_step(J, f)
+        dx = _lstsq_step(J, f, free)
         if not np.all(np.isfinite(dx)):
             return x, False, k
         if _converged(dx, x, rtol, atol):
@@ -135,7 +141,7 @@ def _newton(p: _Problem, x: np.ndarray, rtol, atol, max_iter) -> tuple[np.ndarra
             xt = x - lam * dx
             ft = p.f(xt)
             if ft is not None:
-                dxt = _lstsq_step(J, ft)
+                dxt = _lstsq_step(J, ft, free)
                 norm1 = np.linalg.norm(dxt / (np.abs(x) + atol + np.abs(dx)))
                 if norm1 <= (1.0 - lam / 4.0) * norm0 or norm1 < 1e-14:
                     break
@@ -146,7 +152,7 @@ def _newton(p: _Problem, x: np.ndarray, rtol, atol, max_iter) -> tuple[np.ndarra
     return x, False, max_iter
 
 
-def _pseudo_transient(p: _Problem, x: np.ndarray, rtol, atol, max_iter
+def _pseudo_transient(p: _Problem, x: np.ndarray, rtol, atol, max_iter, free
                       ) -> tuple[np.ndarray, bool, int]:
     f = p.f(x)
     if f is None:
@@ -154,21 +160,23 @@ def _pseudo_transient(p: _Problem, x: np.ndarray, rtol, atol, max_iter
     J = p.J(x)
     if J is None:
         return x, False, 0
-    lam = np.max(np.abs(np.linalg.eigvals(J))) if J.size else 1.0
+    Jff = J[np.ix_(free, free)]
+    lam = np.max(np.abs(np.linalg.eigvals(Jff))) if Jff.size else 1.0
     h = 1.0 / max(lam, 1e-12)  # start with the fastest time scale
-    n = len(x)
-    w = np.abs(x) + atol
+    n = len(free)
+    w = (np.abs(x) + atol)[free]
 
     def norm(v):
-        return float(np.linalg.norm(v / w))
+        return float(np.linalg.norm(v[free] / w))
 
     fn = norm(f)
     for k in range(1, max_iter + 1):
         J = p.J(x)
         if J is None:
             return x, False, k
+        dx = np.zeros_like(x)
         try:
-            dx = np.linalg.solve(np.eye(n) / h - J, f)
+            dx[free] = np.linalg.solve(np.eye(n) / h - J[np.ix_(free, free)], f[free])
         except np.linalg.LinAlgError:
             h *= 0.1
             continue
@@ -178,12 +186,12 @@ def _pseudo_transient(p: _Problem, x: np.ndarray, rtol, atol, max_iter
             h *= 0.1
             continue
         x, f = xt, ft
-        w = np.abs(x) + atol
+        w = (np.abs(x) + atol)[free]
         fn_new = norm(f)
         h = min(h * max(0.1, min(fn / max(fn_new, 1e-300), 1e3)), 1e12)
         fn = fn_new
         if h >= 1e6 or _converged(dx, x, 1e-3, atol * 1e3):
-            xn, ok, kn = _newton(p, x, rtol, atol, 30)
+            xn, ok, kn = _newton(p, x, rtol, atol, 30, free)
             if ok:
                 return xn, True, k + kn
     return x, False, max_iter
@@ -198,6 +206,7 @@ def steady_state(
     rtol: float = 1e-10,
     atol: float | np.ndarray = 1e-12,
     max_iter: int = 100,
+    hold=None,
 ) -> OperatingPoint:
     """Find an equilibrium ``f(x, u) = 0`` for constant inputs.
 
@@ -214,6 +223,12 @@ def steady_state(
         Convergence: every Newton correction below ``rtol*|x| + atol``.
     max_iter : int
         Newton iterations (the pseudo-transient phase gets ten times as many).
+    hold : iterable of str, optional
+        States kept at their guess while solving. Default: the displacement states (a piston
+        position is free at rest; holding it keeps it where ``x_guess`` puts it instead of
+        letting Newton trade it against chamber volumes, which it can make infinite to stop a
+        drift). Pass ``hold=()`` to solve for them too (a spring whose force is a function of a
+        position).
 
     Returns
     -------
@@ -228,15 +243,26 @@ def steady_state(
     x = np.array(model.state_vector(x_guess) if x_guess is not None else [0.0] * model.n_states)
     at = np.broadcast_to(np.asarray(atol, dtype=float), x.shape).copy()
     p = _Problem(model, float(t), u)
+    if hold is None:
+        hold = [s.name for s in model.numeric_equations.states if s.variable == "displacement"]
+    held = [model.state_index(str(h)) for h in hold]
+    free = np.array([i for i in range(model.n_states) if i not in held], dtype=int)
     method = "newton"
-    if model.n_states == 0:
-        xs, ok, its = x, True, 0
-    else:
-        xs, ok, its = _newton(p, x.copy(), rtol, at, max_iter)
+    xs, ok, its = x, model.n_states == 0, 0
+    for fr in [free]:
+        method = "newton"
+        xs, ok, its1 = _newton(p, x.copy(), rtol, at, max_iter, fr)
+        its += its1
         if not ok:
             method = "pseudo-transient"
-            xs, ok, its2 = _pseudo_transient(p, x.copy(), rtol, at, 10 * max_iter)
+            xs, ok, its2 = _pseudo_transient(p, x.copy(), rtol, at, 10 * max_iter, fr)
             its += its2
+        if ok and len(fr) < model.n_states:
+            # an equilibrium only if the full (all states free) Newton correction vanishes
+            J = p.J(xs)
+            f0 = p.f(xs)
+            ok = J is not None and f0 is not None and _converged(
+                _lstsq_step(J, f0), xs, max(rtol, 1e-8), at * 1e3)
     f = p.f(xs) if model.n_states else np.zeros(0)
     if not ok or f is None:
         f = p.f(xs)
@@ -249,6 +275,11 @@ def steady_state(
                 f"no operating point found for {model.name!r} with inputs "
                 f"{dict(zip(model.inputs, u, strict=False))} after {its} iterations",
                 f"largest remaining derivatives: {show or 'not computable'}",
+                *(
+                    [f"held at their guess: {', '.join(model.states[i] for i in held)} "
+                     "(pass hold=() to solve for them too)"]
+                    if held else []
+                ),
                 "the system may have no equilibrium for these inputs (a cylinder moving at "
                 "constant velocity, an unbounded integrator); otherwise give x_guess={...} "
                 "near the expected point",
