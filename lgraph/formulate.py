@@ -356,7 +356,8 @@ class _Formulation:
             continuity=[(self.tree.edges[b].through, self.through(self.tree.edges[b]))
                         for b in self.tree.branches],
             dependent=list(self.dependent), steps=solution.steps,
-            xdot={v: k for k, v in self.xdot.items()},
+            xdot={**{v: k for k, v in self.xdot.items()},
+                  **{v: k for k, v in self._deriv_memo.items()}},
         )
         return StateEquations(
             name=self.graph.name, states=tuple(self.states), rhs=tuple(rhs),
