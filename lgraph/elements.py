@@ -262,5 +262,5 @@ def _check_values(label, kind, exprs, value, law, admittance, problems) -> None:
     if kind in _POSITIVE and not (v > 0):
         problems.append(f"{label}: {_POSITIVE[kind]} must be positive, got {v}; "
                         f"a zero or negative {_POSITIVE[kind]} is not physical")
-    if kind in _NONZERO and v == 0:
+    if kind in _NONZERO and v.is_zero:  # (sympy: Float(0.0) == 0 is False)
         problems.append(f"{label}: {_NONZERO[kind]} must not be zero")

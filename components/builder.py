@@ -1,0 +1,73 @@
+"""Collecting what a component adds to a graph, and writing TOML values."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from lgraph import LinearGraph
+
+    from .base import Component
+
+__all__ = ["Builder", "toml_value"]
+
+
+class Builder:
+    """Collects what a component adds, so that ``add_to`` is all-or-nothing.
+
+    A component's ``build(b)`` calls :meth:`element` and :meth:`displacement`; ``add_to``
+    then checks the names against the graph, tries everything on a scratch graph and only
+    then applies it. Elements carry ``info = {"component": kind, "instance": name}``.
+    """
+
+    def __init__(self, component: Component):
+        self.component = component
+        self.elements: list[tuple[str, str, Any, Any, dict]] = []
+        self.displacements: list[tuple[str, str, tuple[str, str]]] = []
+        self.inputs: list[str] = []
+
+    def element(self, local: str | None, kind: str, domain, nodes, value=None, *,
+                law=None, admittance=None) -> str:
+        """Add an element named ``<component>_<local>`` (``local=None``: the component's own
+        name); arguments as :meth:`lgraph.LinearGraph.add_element`. Returns the name."""
+        name = self.component.name if local is None else self.component.internal(local)
+        law_args = {"law": law, "admittance": admittance}
+        self.elements.append((name, kind, domain, nodes, {"value": value, **law_args}))
+        return name
+
+    def displacement(self, name: str, domain: str, nodes: tuple[str, str]) -> str:
+        """Declare a displacement state ``d(name)/dt = v_a - v_b``; returns ``name``."""
+        self.displacements.append((name, domain, tuple(nodes)))
+        return name
+
+    def declare_input(self, name: str) -> None:
+        """Declare ``name`` a model input of the graph."""
+        if name not in self.inputs:
+            self.inputs.append(name)
+
+    def apply(self, graph: LinearGraph) -> None:
+        """Add everything collected to ``graph``."""
+        info = {"component": self.component.kind, "instance": self.component.name}
+        for d in self.displacements:
+            graph.add_displacement(*d)
+        for name, kind, domain, nodes, vals in self.elements:
+            graph.add_element(name, kind, domain, nodes, vals["value"], law=vals["law"],
+                              admittance=vals["admittance"], info=info)
+        graph.declare_inputs(*self.inputs)
+
+
+def toml_value(v: Any) -> str:
+    """A TOML value: string, integer, float, array or inline table."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, Mapping):
+        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
+    return "[" + ", ".join(toml_value(x) for x in v) + "]"

@@ -1,0 +1,42 @@
+"""Fluid inertance of a line (the mass of the fluid column)."""
+
+from __future__ import annotations
+
+from ..base import OnePort, Parameter, params
+
+__all__ = ["Inertance"]
+
+
+class Inertance(OnePort):
+    """Fluid inertance of a column of fluid in a line (T-type).
+
+    Law
+    ---
+    ``P_a - P_b = I dQ/dt`` with ``I = rho L/A`` [kg/m^4] (``A`` the flow area; for a round
+    line ``A = pi d^2/4``).
+
+    Sign convention
+    ---------------
+    ``Q`` flows from ``a`` to ``b``; a positive ``P_a - P_b`` accelerates it.
+
+    Examples
+    --------
+    >>> from components.hydraulic import Inertance
+    >>> f"{float(Inertance('I1', ('a', 'b'), rho=870, L=1.0, A=2.0106e-4).value):.4g}"
+    '4.327e+06'
+    """
+
+    kind = "hydraulic.Inertance"
+    domain = "hydraulic"
+    element_kind = "T"
+    parameters = (
+        Parameter("rho", "fluid density", "kg/m^3", constraint="positive"),
+        Parameter("L", "line length", "m", constraint="positive"),
+        Parameter("A", "flow area", "m^2", constraint="positive"),
+    )
+    example_nodes = ("a", "b")
+    example_values = params(rho=870.0, L=1.0, A=2.0106e-4)
+
+    @property
+    def value(self):
+        return self.rho * self.L / self.A

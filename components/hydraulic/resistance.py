@@ -1,0 +1,76 @@
+"""Linear hydraulic resistances: laminar line friction and internal leakage."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from ..base import OnePort, Parameter, params
+
+__all__ = ["LaminarResistance", "Leakage"]
+
+
+class LaminarResistance(OnePort):
+    """Laminar (Hagen-Poiseuille) resistance of a round line (D-type).
+
+    Law
+    ---
+    ``P_a - P_b = R Q`` with ``R = 128 mu L/(pi d^4)`` [Pa s/m^3]. Valid for fully developed
+    laminar flow, Reynolds number ``Re = 4 rho |Q|/(pi d mu)`` below about 2300.
+
+    Sign convention
+    ---------------
+    ``Q`` flows from ``a`` to ``b``; a positive pressure drop ``P_a - P_b`` drives it.
+
+    Examples
+    --------
+    >>> from components.hydraulic import LaminarResistance
+    >>> R = LaminarResistance("R1", ("a", "b"), mu=0.02784, L=1.0, d=0.016)
+    >>> f"{float(R.value):.4g}"
+    '1.731e+07'
+    """
+
+    kind = "hydraulic.LaminarResistance"
+    domain = "hydraulic"
+    element_kind = "D"
+    parameters = (
+        Parameter("mu", "dynamic viscosity", "Pa s", constraint="positive"),
+        Parameter("L", "line length", "m", constraint="positive"),
+        Parameter("d", "inner diameter", "m", constraint="positive"),
+    )
+    example_nodes = ("a", "b")
+    example_values = params(mu=0.02784, L=1.0, d=0.016)
+
+    @property
+    def value(self):
+        return 128 * self.mu * self.L / (sp.pi * self.d**4)
+
+
+class Leakage(OnePort):
+    """Internal (laminar) leakage through a clearance, e.g. across a piston seal (D-type).
+
+    Law
+    ---
+    ``Q = G_lk (P_a - P_b)`` with leakage conductance ``G_lk`` [m^3/(s Pa)], i.e. a linear
+    resistance ``R = 1/G_lk``.
+
+    Sign convention
+    ---------------
+    ``Q`` leaks from ``a`` to ``b`` when ``P_a > P_b``.
+
+    Examples
+    --------
+    >>> from components.hydraulic import Leakage
+    >>> Leakage("Lk", ("A", "B"), G_lk=1e-13).value
+    10000000000000.0
+    """
+
+    kind = "hydraulic.Leakage"
+    domain = "hydraulic"
+    element_kind = "D"
+    parameters = (Parameter("G_lk", "leakage conductance", "m^3/(s Pa)", constraint="positive"),)
+    example_nodes = ("A", "B")
+    example_values = params(G_lk=1.0e-13)
+
+    @property
+    def value(self):
+        return 1 / self.G_lk
