@@ -91,13 +91,15 @@ def parse_value(value: object) -> sp.Expr:
     if isinstance(value, sp.Basic):
         if not isinstance(value, sp.Expr):
             raise ValueProblem(f"expected an expression, got {type(value).__name__} {value}")
+        if value.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
+            raise ValueProblem(f"{value} is not finite")
         return value
     if isinstance(value, numbers.Real):
         if not math.isfinite(float(value)):
-            raise ValueProblem(f"value {value!r} is not finite")
+            raise ValueProblem(f"{value!r} is not finite")
         return sp.Integer(value) if isinstance(value, numbers.Integral) else sp.Float(value)
     if isinstance(value, numbers.Number):
-        raise ValueProblem(f"value {value!r} is not a real number")
+        raise ValueProblem(f"{value!r} is not a real number")
     if not isinstance(value, str):
         raise ValueProblem(f"expected a number or an expression string, got {type(value).__name__}")
     text = value.strip()
