@@ -330,6 +330,15 @@ class _Formulation:
                 raise FormulationError(f"the derivative of state {s.name} could not be made "
                                        "explicit (it enters a nonlinear law)")
             rhs.append(fin(sub[xd]))
+            if rhs[-1].has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+                by_ph = {v: k for k, v in self.placeholders.items()}
+                els = sorted(by_ph[p] for p in sub[xd].free_symbols if p in by_ph)
+                raise FormulationError(
+                    f"d{s.name}/dt is infinite with the given element values (a division by "
+                    f"zero): the values of {', '.join(els) or 'the elements'} make the graph "
+                    "degenerate (e.g. a transformer of ratio 1 shorting a capacitor); change "
+                    "them, or formulate with symbols and substitute values afterwards"
+                )
         outputs = []
         for e in self.graph.edges:
             dom = e.domain
