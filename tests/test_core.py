@@ -257,3 +257,19 @@ def test_element_errors_list_every_problem_of_an_element():
     g.add_A("C", H, ("a", "ground"), 1e-12)
     with pytest.raises(ElementError, match="already used"):
         g.add_D("C", H, ("a", "ground"), 1.0)
+
+
+def test_degenerate_values_give_a_named_error():
+    # with N = 1 the transformer shorts C1 (the structure is regular for N != 1)
+    g = lgraph.LinearGraph()
+    g.add_A("C1", EL, ("e1", "ground"), 1.0)
+    g.add_D("R1", EL, ("e3", "ground"), 1.0)
+    g.add_transformer("TF1", EL, (("e3", "ground"), ("e3", "e1")), 1.0)
+    with pytest.raises(lgraph.FormulationError, match="TF1"):
+        g.formulate()
+    h = lgraph.LinearGraph()
+    h.add_A("C1", EL, ("e1", "ground"), 1.0)
+    h.add_D("R1", EL, ("e3", "ground"), 1.0)
+    h.add_transformer("TF1", EL, (("e3", "ground"), ("e3", "e1")), "N")
+    N, V = sp.symbols("N V_C1")
+    assert sp.simplify(h.formulate().rhs[0] + V / (N - 1) ** 2) == 0
