@@ -95,21 +95,23 @@ def cmd_linearize(args) -> int:
     from . import numerics
 
     eqs, model, inputs = _linear_model(args)
-    x0 = numerics.steady_state(model, inputs=inputs)
-    lin = numerics.linearize(model, x0, inputs)
-    eig = np.linalg.eigvals(np.asarray(lin.A, dtype=float)) if eqs.order else np.array([])
-    states = [s.name for s in eqs.states]
+    op = numerics.steady_state(model, inputs)
+    lin = numerics.linearize(model, op, inputs)
+    a = np.asarray(lin.A, dtype=float).reshape(len(lin.states), len(lin.states))
+    eig = np.linalg.eigvals(a) if eqs.order else np.array([])
     out = {
-        "states": states,
-        "inputs": inputs,
-        "operating_point": dict(zip(states, map(float, np.ravel(x0)), strict=True)),
-        "A": np.asarray(lin.A, dtype=float).tolist(),
+        "states": list(lin.states),
+        "inputs": dict(op.u),
+        "operating_point": {k: float(v) for k, v in op.x.items()},
+        "A": a.tolist(),
         "B": np.asarray(lin.B, dtype=float).tolist(),
         "C": np.asarray(lin.C, dtype=float).tolist(),
         "D": np.asarray(lin.D, dtype=float).tolist(),
-        "outputs": list(getattr(lin, "outputs", ())),
+        "outputs": list(lin.outputs),
         "eigenvalues": [[float(z.real), float(z.imag)] for z in sorted(eig, key=_eig_key)],
     }
+    if op.undetermined:
+        out["undetermined"] = list(op.undetermined)
     if args.format == "json":
         print(json.dumps(out, indent=2))
         return 0
@@ -138,10 +140,9 @@ def cmd_simulate(args) -> int:
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=args.x0)
     if args.output:
         res.to_csv(args.output)
-        print(f"wrote {len(res.t)} rows x {len(res.names) + 1} columns to {args.output}",
-              file=sys.stderr)
+        print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
     else:
-        res.to_csv(sys.stdout)
+        sys.stdout.write(res.to_csv())
     return 0
 
 

@@ -54,3 +54,31 @@ def test_missing_parameter_values_are_named(tmp_path):
     f.write_text(text)
     r = run("linearize", f)
     assert r.returncode == 2 and "C_tank" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_linearize_json_operating_point_is_the_hand_steady_state():
+    r = run("linearize", EXAMPLE, "--input", "P_s=7e6", "--format", "json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert {"states", "operating_point", "A", "B", "C", "D", "eigenvalues"} <= set(d)
+    # steady state by hand: P_s - P = R Q and Q = G sqrt(P)  =>  x^2 + R G x - P_s = 0, x = sqrt(P)
+    R, G, Ps = 4.53e8, 1.0e-7, 7e6
+    x = (-R * G + (R * G * R * G + 4 * Ps) ** 0.5) / 2
+    op = d["operating_point"]
+    assert abs(op["P_Ctank"] - x * x) < 1e-6 * Ps
+    assert abs(op["Q_Iline"] - G * x) < 1e-9 * G * x * 1e3
+    # the linearised tank row: dP'/dP = -G/(2 sqrt(P)) / C, and dP'/dQ = 1/C
+    C = 2.0e-12
+    a = d["A"][d["states"].index("P_Ctank")]
+    assert abs(a[d["states"].index("Q_Iline")] - 1 / C) < 1e-9 / C
+    assert abs(a[d["states"].index("P_Ctank")] + G / (2 * x) / C) < 1e-6 * G / (2 * x) / C
+    assert all(len(e) == 2 and e[0] < 0 for e in d["eigenvalues"])
+
+
+def test_simulate_csv_columns(tmp_path):
+    out = tmp_path / "run.csv"
+    r = run("simulate", EXAMPLE, "--t-end", "0.01", "--input", "P_s=7e6", "--output", out)
+    assert r.returncode == 0, r.stderr
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[0] == "time"
+    assert {"Q_Iline", "P_Ctank", "P_Drain", "Q_Drain", "P_Rline", "Q_Rline"} <= set(header)
