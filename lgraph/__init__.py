@@ -13,6 +13,7 @@ Examples
 ((-V_C + V_s)/(C*R),)
 """
 
+from . import functions, numerics
 from .domains import DOMAINS, Domain
 from .elements import KINDS, Edge, Element
 from .equations import AlgebraicBlock, LinearMatrices, Output, State, StateEquations, t
@@ -29,6 +30,23 @@ from .expressions import THROUGH as through
 from .expressions import parse_value
 from .formulate import formulate
 from .graph import Displacement, LinearGraph
+from .numerics import (
+    CompileError,
+    ConvergenceError,
+    InputError,
+    LinearModel,
+    NonFiniteError,
+    NumericModel,
+    OperatingPoint,
+    ParameterError,
+    SimulationError,
+    SimulationResult,
+    SolverError,
+    compile,
+    linearize,
+    simulate,
+    steady_state,
+)
 from .tree import NormalTree, normal_tree
 
 __version__ = "0.1.0"
@@ -37,26 +55,43 @@ __all__ = [
     "DOMAINS",
     "KINDS",
     "AlgebraicBlock",
+    "CompileError",
+    "ConvergenceError",
     "Displacement",
     "Domain",
     "Edge",
     "Element",
     "ElementError",
     "FormulationError",
+    "InputError",
     "LGraphError",
     "LinearGraph",
     "LinearMatrices",
+    "LinearModel",
     "NetlistError",
+    "NonFiniteError",
     "NormalTree",
+    "NumericModel",
+    "OperatingPoint",
     "Output",
+    "ParameterError",
+    "SimulationError",
+    "SimulationResult",
+    "SolverError",
     "State",
     "StateEquations",
     "TopologyError",
     "ValidationError",
     "across",
+    "compile",
     "formulate",
+    "functions",
+    "linearize",
     "normal_tree",
+    "numerics",
     "parse_value",
+    "simulate",
+    "steady_state",
     "t",
     "through",
 ]

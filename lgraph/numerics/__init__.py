@@ -3,6 +3,19 @@
 ``compile(eqs, parameters)`` -> :class:`NumericModel`; ``simulate(model, t_span, ...)`` ->
 :class:`SimulationResult`; ``steady_state(model, inputs)`` -> :class:`OperatingPoint`;
 ``linearize(model_or_equations, x0, u0)`` -> :class:`LinearModel`.
+
+Examples
+--------
+>>> import lgraph
+>>> from lgraph.numerics import compile, simulate
+>>> g = lgraph.LinearGraph("RC")
+>>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+>>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+>>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+>>> model = compile(g.formulate(), {"R": 1e3, "C": 1e-6})
+>>> res = simulate(model, 5e-3, inputs={"V_s": 1.0})
+>>> round(float(res["V_C"][-1]), 4)
+0.9933
 """
 
 from .compile import compile
@@ -15,33 +28,36 @@ from .errors import (
     SimulationError,
     SolverError,
 )
+from .linearize import LinearModel, linearize
 from .model import NumericModel
 from .regularize import DEFAULT_TRANSITION, regularize
+from .result import ElementSignals, SimulationResult, SolverRecord
 from .signals import Constant, FunctionSignal, Signal, as_signal
+from .simulate import simulate
+from .steady import OperatingPoint, steady_state
 
 __all__ = [
     "DEFAULT_TRANSITION",
     "CompileError",
     "Constant",
     "ConvergenceError",
+    "ElementSignals",
     "FunctionSignal",
     "InputError",
+    "LinearModel",
     "NonFiniteError",
     "NumericModel",
+    "OperatingPoint",
     "ParameterError",
     "Signal",
     "SimulationError",
+    "SimulationResult",
     "SolverError",
+    "SolverRecord",
     "as_signal",
     "compile",
+    "linearize",
     "regularize",
+    "simulate",
+    "steady_state",
 ]
-
-from .result import ElementSignals, SimulationResult, SolverRecord
-from .simulate import simulate
-
-__all__ += ["ElementSignals", "SimulationResult", "SolverRecord", "simulate"]
-from .linearize import LinearModel, linearize  # noqa: E402
-from .steady import OperatingPoint, steady_state  # noqa: E402
-
-__all__ += ["LinearModel", "OperatingPoint", "linearize", "steady_state"]

@@ -143,18 +143,19 @@ class BlockSolver:
             return r, jac, sc
 
         if n == 1:
-            z = self._scalar(evaluate, warm[0], t, x, info)
-            return z
+            res: Callable = self.ns[f"_r{b}"]
+
+            def residual(z: float) -> float:
+                try:
+                    return res([z], t, x, u, zp)[0]
+                except (ArithmeticError, ValueError):
+                    return math.nan
+
+            return self._scalar(evaluate, residual, warm[0], t, x, info)
         return self._vector(evaluate, warm, t, x, info)
 
     # ---------------------------------------------------------------- scalar
-    def _scalar(self, evaluate, z0: float, t, x, info: BlockInfo) -> float:
-        def f(z):
-            got = evaluate([z])
-            if got is None:
-                return math.nan
-            return got[0][0]
-
+    def _scalar(self, evaluate, f, z0: float, t, x, info: BlockInfo) -> float:
         r0 = f(z0)
         if r0 == 0.0:
             return z0

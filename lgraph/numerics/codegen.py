@@ -267,12 +267,18 @@ class CodeModule:
         for k, (step, exprs) in enumerate(zip(steps, groups, strict=False)):
             mine = [s for s in order if temp_level[s] == k + 1]
             if isinstance(step, Newton):
-                inner = [s for s in closure(exprs) if temp_level[s] == k + 1]
+                nu = len(step.unknowns)
+                res_part = exprs[:nu] + exprs[nu + nu * nu:]
+                inner_r = [s for s in closure(res_part) if temp_level[s] == k + 1]
+                rset = set(inner_r)
+                inner_d = [s for s in closure(exprs) if temp_level[s] == k + 1 and s not in rset]
+                if nu > 1:  # full Newton: everything every iteration
+                    inner_r, inner_d = inner_r + inner_d, []
+                    rset = set(inner_r)
                 later = [s for s in mine if s in needed_after[k]]
-                inner_set = set(inner)
-                redo = [s for s in later if s in inner_set]
-                self._newton(body, step, exprs, inner, redo, emit)
-                emit([s for s in later if s not in inner_set], "    ")
+                redo = [s for s in later if s in rset]
+                self._newton(body, step, exprs, inner_r, inner_d, redo, emit)
+                emit([s for s in later if s not in rset], "    ")
             elif isinstance(step, Assign):
                 for sym, e in zip(step.targets, exprs, strict=True):
                     body.append(f"    {names[sym]} = {pr.doprint(e)}")
@@ -323,10 +329,12 @@ class CodeModule:
                 body.append(f"    return {_nested(pr, mat)}")
         self.lines += [*body, ""]
 
-    def _newton(self, body, step: Newton, exprs, inner, redo, emit) -> None:
+    def _newton(self, body, step: Newton, exprs, inner, inner_d, redo, emit) -> None:
         """Newton loop that always ends with an evaluation at the accepted iterate, so the
         temporaries computed in the loop are valid after it (``redo``: those needed later,
-        recomputed only after a fallback)."""
+        recomputed only after a fallback). Scalar blocks refresh the derivative on even
+        iterations only (Newton-chord: from a warm start the second step reuses the first
+        derivative, which is as good as exact there; ``inner_d``: its temporaries)."""
         names = self.namer.names
         pr = self.printer
         n = len(step.unknowns)
@@ -345,9 +353,12 @@ class CodeModule:
             body.append(f"{i8}for _it in _ITER:")
             emit(inner, i12)
             body.append(f"{i12}_r = {pr.doprint(res[0])}")
-            body.append(f"{i12}if _cv or abs(_r) <= _RRES*({pr.doprint(scales[0])}):")
+            body.append(f"{i12}if _cv or abs(_r) <= _RRES*({pr.doprint(scales[0])}) < _inf:")
             body.append(f"{i12}    break")
-            body.append(f"{i12}_s = _r/({pr.doprint(jac[0][0])})")
+            body.append(f"{i12}if not _it & 1:")
+            emit(inner_d, i12 + "    ")
+            body.append(f"{i12}    _d = {pr.doprint(jac[0][0])}")
+            body.append(f"{i12}_s = _r/_d")
             body.append(f"{i12}{z} -= _s")
             body.append(f"{i12}_cv = abs(_s) <= _RTOL*abs({z})")
             body.append(f"{i8}else:")
@@ -364,7 +375,7 @@ class CodeModule:
         emit(inner, i12)
         body.append(f"{i12}_r = [{', '.join(pr.doprint(r) for r in res)}]")
         small = " and ".join(
-            f"abs(_r[{i}]) <= _RRES*({pr.doprint(scales[i])})" for i in range(n)
+            f"abs(_r[{i}]) <= _RRES*({pr.doprint(scales[i])}) < _inf" for i in range(n)
         )
         body.append(f"{i12}if _cv or ({small}):")
         body.append(f"{i12}    break")

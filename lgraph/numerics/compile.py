@@ -119,7 +119,7 @@ def _resolve_parameters(
 
 def _regularized_equations(eqs: StateEquations, transition: float) -> StateEquations:
     def r(e):
-        return _regularize(e, transition)
+        return _regularize(e, transition, eqs.parameters)
 
     return replace(
         eqs,
@@ -129,6 +129,38 @@ def _regularized_equations(eqs: StateEquations, transition: float) -> StateEquat
         ),
         outputs=tuple(replace(o, expr=r(o.expr)) for o in eqs.outputs),
     )
+
+
+def realify(eqs: StateEquations) -> tuple[StateEquations, dict]:
+    """The same equations over real symbols (so ``d|x|/dx = sign(x)``, not ``re``/``im``
+    terms); returns them and the map real symbol -> original symbol."""
+    syms: set[sp.Symbol] = {eqs.time, *eqs.state_symbols, *eqs.inputs, *eqs.parameters,
+                            *eqs.input_derivatives.values(), *eqs.algebraic_symbols}
+    for e in [*eqs.rhs, *(o.expr for o in eqs.outputs),
+              *(r for b in eqs.algebraic for r in b.residuals)]:
+        syms |= {f for f in e.free_symbols if isinstance(f, sp.Symbol)}
+    rep = {s: sp.Symbol(s.name, real=True) for s in syms if not s.is_real}
+    back = {v: k for k, v in rep.items()}
+
+    def r(e):
+        return e.xreplace(rep)
+
+    real = replace(
+        eqs,
+        states=tuple(replace(s, symbol=r(s.symbol)) for s in eqs.states),
+        rhs=tuple(r(e) for e in eqs.rhs),
+        inputs=tuple(r(u) for u in eqs.inputs),
+        input_derivatives={r(k): r(v) for k, v in eqs.input_derivatives.items()},
+        parameters=tuple(r(p) for p in eqs.parameters),
+        algebraic=tuple(
+            replace(b, unknowns=tuple(r(z) for z in b.unknowns),
+                    residuals=tuple(r(e) for e in b.residuals))
+            for b in eqs.algebraic
+        ),
+        outputs=tuple(replace(o, expr=r(o.expr)) for o in eqs.outputs),
+        time=r(eqs.time),
+    )
+    return real, back
 
 
 def _scale(expr: sp.Expr) -> sp.Expr:
@@ -270,8 +302,9 @@ _SPEC_CACHE: dict[int, tuple[StateEquations, dict]] = {}
 def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> Spec:
     """Generate and compile the code for ``eqs`` (see :func:`compile`)."""
     start = _time.perf_counter()
-    num = _regularized_equations(eqs, transition) if regularize else eqs
-    t = eqs.time
+    shown = _regularized_equations(eqs, transition) if regularize else eqs
+    num, _ = realify(shown)
+    t = num.time
     xs = list(num.state_symbols)
     us = list(num.inputs)
     ud_pairs = [
@@ -361,6 +394,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         if step.earlier:
             pro.append(", ".join(names[z] for z in step.earlier) + ", = zp")
         mod.add_function(f"_g{step.index}", "zb, t, x, u, zp", pro, [], step.exprs())
+        mod.add_function(f"_r{step.index}", "zb, t, x, u, zp", pro, [], list(step.residuals))
 
     vmod = CodeModule(namer, hoister, vector=True)
     vpro = list(prologue)
@@ -387,7 +421,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     return Spec(
         name=eqs.name,
         equations=eqs,
-        numeric=num,
+        numeric=shown,
         states=tuple(s.name for s in num.states),
         units=tuple(s.unit for s in num.states),
         inputs=tuple(u.name for u in us),
@@ -420,5 +454,6 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
             "p": ps,
             "units": out_units,
             "prologue": prologue,
+            "real": num,
         },
     )

@@ -20,7 +20,7 @@ import sympy as sp
 
 from ..equations import LinearMatrices, StateEquations
 from .codegen import CodeModule, Hoister
-from .compile import implicit_derivative
+from .compile import implicit_derivative, realify
 from .errors import InputError, SimulationError
 from .model import MATH_ERRORS, NumericModel
 
@@ -138,7 +138,7 @@ def _lin_code(model: NumericModel):
     if hit is not None:
         return hit
     sy = spec.symbols
-    num = spec.numeric
+    num = sy["real"]
     names = spec.namer.names
     hoister = Hoister(sy["p"], spec.namer)
     mod = CodeModule(spec.namer, hoister)
@@ -245,7 +245,7 @@ def _algebraic_rows(model: NumericModel):
     hit = spec.cache.get("linz")
     if hit is None:
         sy = spec.symbols
-        num = spec.numeric
+        num = sy["real"]
         hoister = Hoister(sy["p"], spec.namer)
         mod = CodeModule(spec.namer, hoister)
         from .codegen import Newton
@@ -273,9 +273,23 @@ def _algebraic_rows(model: NumericModel):
 
 
 # ------------------------------------------------------------------------------ symbolic
+def _tidy(e):
+    """Drop ``DiracDelta`` terms (derivatives of ``sign`` away from its jump) and write
+    ``sign(-a)`` as ``-sign(a)``, ``sign(a)**2`` as 1 (valid where the law is smooth)."""
+    if not isinstance(e, sp.Basic) or e.is_Atom:
+        return e
+    e = e.replace(lambda q: isinstance(q, sp.DiracDelta), lambda q: sp.S.Zero)
+    e = e.replace(lambda q: isinstance(q, sp.sign) and q.args[0].could_extract_minus_sign(),
+                  lambda q: -sp.sign(-q.args[0]))
+    e = e.replace(lambda q: q.is_Pow and isinstance(q.base, sp.sign) and q.exp.is_even,
+                  lambda q: sp.S.One)
+    return e
+
+
 def _symbolic(eqs: StateEquations, x0, u0, z0, parameters, outputs) -> LinearModel:
     if parameters:
         eqs = eqs.subs(parameters)
+    eqs, back = realify(eqs)
     xs, us = list(eqs.state_symbols), list(eqs.inputs)
     uds = [eqs.input_derivatives[u] for u in us if u in eqs.input_derivatives]
     deriv_of = [i for i, u in enumerate(us) if u in eqs.input_derivatives]
@@ -308,6 +322,7 @@ def _symbolic(eqs: StateEquations, x0, u0, z0, parameters, outputs) -> LinearMod
     M = sp.Matrix(rows)
     if point:
         M = M.xreplace(point)
+    M = M.xreplace(back).applyfunc(_tidy)
     n, nu = len(xs), len(us)
     ny = len(exprs)
 

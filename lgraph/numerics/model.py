@@ -354,13 +354,13 @@ class NumericModel:
                 zp = Z[:, :col].T
                 z = Z[:, cols].T.copy()
                 conv = np.zeros(n, dtype=bool)
-                for _ in range(25):
+                for _ in range(6):
                     out = g(list(z), t, Xt, Ut, list(zp))
                     out = [np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in out]
                     r = np.array(out[:size])
                     J = np.array(out[size: size + size * size]).reshape(size, size, n)
                     sc = np.array(out[size + size * size:])
-                    conv = np.all(np.abs(r) <= RRES * sc, axis=0)
+                    conv = np.all((np.abs(r) <= RRES * sc) & np.isfinite(sc), axis=0)
                     if conv.all():
                         break
                     if size == 1:
@@ -445,6 +445,12 @@ class NumericModel:
             kind = "math domain error (square root, log or power of a negative number)"
         lines = [f"{kind} in {where} of {self.name!r} at t = {float(t):.9g}"]
         lines += self._point_report(float(t), list(x), list(u))
+        hint = "check parameters and states that divide (a zero capacitance, volume or mass)"
+        if self.regularized:
+            lines.append(hint)
+        else:
+            lines.append(hint + "; exact square-root laws (compile(..., regularize=False)) have "
+                         "an infinite slope at zero: keep the default regularisation")
         return NonFiniteError(lines, time=float(t), variables=dict(zip(self.states, x,
                                                                        strict=False)))
 

@@ -215,6 +215,8 @@ class ScalarPrinter:
             return "(" + " or ".join(self.doprint(a) for a in e.args) + ")"
         if isinstance(e, sp.Not):
             return f"(not {self.doprint(e.args[0])})"
+        if isinstance(e, sp.DiracDelta):
+            return "0.0"  # derivative of sign/Heaviside away from their jump
         if isinstance(e, sp.Min | sp.Max):
             fn = "min" if isinstance(e, sp.Min) else "max"
             return f"{fn}({', '.join(self.doprint(a) for a in e.args)})"

@@ -19,6 +19,11 @@ and the laminar conductance it introduces, ``1.41 G/sqrt(delta)``, gives chamber
 of about -6e4 1/s for that valve on a 0.13 nl/Pa chamber, inside the band the stiff solver handles
 anyway (a 1 Pa transition would put them near -2e6 1/s). The argument of the square root is
 whatever the law says; for non-hydraulic uses pass a ``transition`` in the argument's units.
+
+Constant factors are taken out of the argument first, with the exact identity
+``signed_sqrt(c*a) = sign(c) sqrt(|c|) signed_sqrt(a)`` for ``c`` made of parameters and numbers:
+the core writes an inverted pipe law ``dp = C_R Q|Q|`` as ``Q = signed_sqrt(dp/C_R)``, and the
+transition must apply to the pressure drop ``dp``, not to ``dp/C_R``.
 """
 
 from __future__ import annotations
@@ -42,7 +47,18 @@ def _same_or_negated(a: sp.Expr, b: sp.Expr) -> int:
     return 0
 
 
-def _regularize_mul(e: sp.Mul, delta) -> sp.Expr:
+def _reg(a: sp.Expr, delta, constants: frozenset) -> sp.Expr:
+    """``reg_signed_sqrt`` of ``a`` with constant factors taken out exactly."""
+    if constants and a.is_Mul:
+        c = sp.Mul(*(f for f in a.args if f.free_symbols <= constants))
+        if c != 1:
+            rest = sp.Mul(*(f for f in a.args if not f.free_symbols <= constants))
+            if rest.free_symbols:
+                return sp.sign(c) * sp.sqrt(sp.Abs(c)) * reg_signed_sqrt(rest, delta)
+    return reg_signed_sqrt(a, delta)
+
+
+def _regularize_mul(e: sp.Mul, delta, constants: frozenset = frozenset()) -> sp.Expr:
     args = list(e.args)
     signs = [i for i, a in enumerate(args) if isinstance(a, sp.sign)]
     if not signs:
@@ -57,7 +73,7 @@ def _regularize_mul(e: sp.Mul, delta) -> sp.Expr:
                 continue
             s = _same_or_negated(a, f.base.args[0])
             if s:
-                args[i] = reg_signed_sqrt(a, delta)
+                args[i] = _reg(a, delta, constants)
                 args[j] = None
                 changed = True
                 break
@@ -66,14 +82,22 @@ def _regularize_mul(e: sp.Mul, delta) -> sp.Expr:
     return sp.Mul(*(a for a in args if a is not None))
 
 
-def regularize(expr: sp.Expr, transition: float | sp.Expr = DEFAULT_TRANSITION) -> sp.Expr:
+def regularize(
+    expr: sp.Expr,
+    transition: float | sp.Expr = DEFAULT_TRANSITION,
+    constants=(),
+) -> sp.Expr:
     """Replace exact signed square roots in ``expr`` by :class:`reg_signed_sqrt`.
 
     Parameters
     ----------
     expr : sympy.Expr
     transition : float or sympy.Expr
-        ``delta``, the half-width of the laminar band, in the units of the root's argument.
+        ``delta``, the half-width of the laminar band, in the units of the root's argument
+        (after constant factors are taken out).
+    constants : iterable of sympy.Symbol
+        Symbols that are constants (parameters): factors made of them are taken out of the
+        argument before the transition applies.
 
     Examples
     --------
@@ -86,6 +110,7 @@ def regularize(expr: sp.Expr, transition: float | sp.Expr = DEFAULT_TRANSITION) 
     if delta.is_number and not delta.is_positive:
         raise ValueError(f"the regularisation transition must be > 0, got {transition}")
     memo: dict[sp.Basic, sp.Basic] = {}
+    consts = frozenset(constants)
 
     def walk(e):
         if e.is_Atom:
@@ -96,9 +121,9 @@ def regularize(expr: sp.Expr, transition: float | sp.Expr = DEFAULT_TRANSITION) 
         args = [walk(a) for a in e.args]
         new = e.func(*args) if any(a is not b for a, b in zip(args, e.args, strict=True)) else e
         if isinstance(new, signed_sqrt):
-            new = reg_signed_sqrt(new.args[0], delta)
+            new = _reg(new.args[0], delta, consts)
         elif new.is_Mul:
-            new = _regularize_mul(new, delta)
+            new = _regularize_mul(new, delta, consts)
         memo[e] = new
         return new
 

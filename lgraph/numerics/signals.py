@@ -166,6 +166,14 @@ class InputSet:
             self.signals[i].derivative for i in self.derivative_of
         ]
         self._fns = fns
+        if self.constant is not None:
+            const = self.constant
+            self.vector = lambda t: const  # type: ignore[method-assign]
+        else:
+            # one small closure per input layout: no loop, no method lookups per call
+            env = {f"_f{i}": f for i, f in enumerate(fns)}
+            src = "lambda t: [" + ", ".join(f"_f{i}(t)" for i in range(len(fns))) + "]"
+            self.vector = eval(src, env)  # type: ignore[method-assign]
 
     def vector(self, t: float) -> list[float]:
         """Input values, then the needed derivatives, at ``t``."""

@@ -169,7 +169,11 @@ def simulate(
     bps = [b for b in inp.breakpoints if t0 < b < tf]
 
     start = _time.perf_counter()
-    if method is None or (isinstance(method, str) and method.lower() == "odeint"):
+    if model.n_states == 0:  # purely algebraic: nothing to integrate
+        Y = np.zeros((len(te), 0))
+        rec = dict(method="none", success=True, message="no states", n_steps=0, n_rhs=0,
+                   n_jac=0, n_lu=0, stiff_fraction=None)
+    elif method is None or (isinstance(method, str) and method.lower() == "odeint"):
         Y, rec = _odeint(model, fun, dfun if jacobian else None, y0, te, t0, rtol, at, max_step,
                          first_step, bps, inp)
     else:

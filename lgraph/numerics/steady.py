@@ -257,12 +257,13 @@ def steady_state(
             method = "pseudo-transient"
             xs, ok, its2 = _pseudo_transient(p, x.copy(), rtol, at, 10 * max_iter, fr)
             its += its2
-        if ok and len(fr) < model.n_states:
-            # an equilibrium only if the full (all states free) Newton correction vanishes
+        if ok:
+            # a least-squares point (held states) is an equilibrium only if every derivative
+            # is negligible against the terms that make it up: |f_i| << sum_j |J_ij| |x_j|
             J = p.J(xs)
             f0 = p.f(xs)
-            ok = J is not None and f0 is not None and _converged(
-                _lstsq_step(J, f0), xs, max(rtol, 1e-8), at * 1e3)
+            ok = J is not None and f0 is not None and bool(np.all(
+                np.abs(f0) <= 1e-6 * (np.abs(J) @ (np.abs(xs) + at)) + 1e-300))
     f = p.f(xs) if model.n_states else np.zeros(0)
     if not ok or f is None:
         f = p.f(xs)

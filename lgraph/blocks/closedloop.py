@@ -1,0 +1,327 @@
+"""``ClosedLoop`` (symbolic, from :meth:`Diagram.build`) and ``ClosedLoopModel`` (compiled).
+
+The closed-loop :class:`~lgraph.StateEquations` are the plant's with every graph input replaced
+by the expression of the block output driving it, every block input by the expression of its
+signal, and the states of the symbolic blocks appended (provenance: element = block name,
+variable ``"block"``, domain ``"signal"``). Algebraic unknowns stay unknowns (their residuals now
+see the controller). Its outputs are the plant's element variables, every symbolic block output
+``<block>.<port>``, expressions declared on the plant ``<plant>.<name>``, and the inputs of
+discrete and Python blocks. Its inputs are what the compiled code cannot compute itself: numeric
+sources ``<source>.y``, held discrete outputs, Python block outputs and exposed inputs.
+
+:meth:`ClosedLoop.compile` gives one :class:`~lgraph.numerics.NumericModel`; a loop of symbolic
+blocks simulates through :func:`lgraph.numerics.simulate`, a loop with discrete or Python
+blocks through :mod:`lgraph.blocks.runtime`. Either way the result has every block output,
+state and input by name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import sympy as sp
+
+from ..numerics import compile as _compile
+from ..numerics import simulate as _simulate
+from ..numerics.errors import InputError, ParameterError
+from ..numerics.regularize import DEFAULT_TRANSITION
+from ..numerics.result import SimulationResult
+from .assemble import Assembly
+from .runtime import add_signals, run_shell
+
+__all__ = ["ClosedLoop", "ClosedLoopModel"]
+
+
+def _name(k: object) -> str:
+    return k.name if isinstance(k, sp.Symbol) else str(k)
+
+
+class ClosedLoop:
+    """A checked diagram: the closed-loop equations and what feeds the compiled model.
+
+    Attributes
+    ----------
+    name : str
+    diagram : Diagram
+    equations : StateEquations
+        The continuous closed loop (symbolic; ``.to_matrices()`` for a linear loop).
+    assembly : Assembly
+        Internals (signal graph, shell blocks).
+    """
+
+    def __init__(self, diagram, assembly: Assembly):
+        self.name = diagram.name
+        self.diagram = diagram
+        self.assembly = assembly
+        self.equations = assembly.equations
+        g = nx.DiGraph()
+        outs = {s: sb.block.name for sb in assembly.shell for s in sb.outputs}
+        for sb in assembly.shell:
+            g.add_node(sb.block.name)
+            for p in sb.inputs:
+                for a in nx.ancestors(assembly.graph, p) if p in assembly.graph else ():
+                    if a in outs and outs[a] != sb.block.name:
+                        g.add_edge(outs[a], sb.block.name)
+        #: Shell block -> shell blocks that read its outputs at the same instant.
+        self.shell_graph = g
+
+    # ---------------------------------------------------------------- inspection
+    @property
+    def inputs(self) -> dict[str, str]:
+        """Inputs of the compiled model and their kind (``"signal"``, ``"external"``,
+        ``"held"``, ``"python"``)."""
+        return {s.name: e.kind for s, e in self.assembly.exo.items()}
+
+    @property
+    def external_inputs(self) -> list[str]:
+        """Exposed inputs, to be given at simulation."""
+        return [n for n, k in self.inputs.items() if k == "external"]
+
+    @property
+    def symbolic(self) -> bool:
+        """True if every block is symbolic (the compiled model needs no runtime shell)."""
+        return not self.assembly.shell
+
+    @property
+    def sample_times(self) -> dict[str, float]:
+        """Discrete block -> sample time."""
+        return {sb.block.name: sb.block.sample_time for sb in self.assembly.shell
+                if sb.block.kind == "discrete"}
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """Every parameter that needs a value at compilation (plant and blocks)."""
+        names = {p.name for p in self.assembly.numeric.parameters}
+        for sb in self.assembly.shell:
+            names |= {p.name for p in getattr(sb.block, "parameters", ())}
+        for e in self.assembly.initial.values():
+            names |= {s.name for s in e.free_symbols}
+        return tuple(sorted(names))
+
+    @property
+    def signal_graph(self) -> nx.DiGraph:
+        """Which signal needs which (edges from a dependency to its user)."""
+        return self.assembly.graph
+
+    def __repr__(self) -> str:
+        eqs = self.equations
+        return (f"<ClosedLoop {self.name!r}: {eqs.order} states, {len(self.inputs)} inputs of "
+                f"the compiled model, {len(self.assembly.shell)} discrete/Python blocks>")
+
+    def __str__(self) -> str:
+        lines = [str(self.equations)]
+        for sb in self.assembly.shell:
+            b = sb.block
+            when = (f"every {b.sample_time:g} s" if b.kind == "discrete" else "Python")
+            lines.append(f"  [{when}] {b!r}: reads {[s.name for s in sb.inputs]}")
+        return "\n".join(lines)
+
+    # ---------------------------------------------------------------- numerics
+    def compile(self, parameters: Mapping[str | sp.Symbol, float] | None = None, *,
+                regularize: bool = True, transition: float = DEFAULT_TRANSITION,
+                ignore_unknown: bool = False) -> ClosedLoopModel:
+        """Compile the closed loop into one :class:`~lgraph.numerics.NumericModel`.
+
+        Parameters
+        ----------
+        parameters : mapping
+            A value for every parameter of the plant and the blocks (by name or symbol).
+        regularize, transition
+            As :func:`lgraph.numerics.compile`.
+        ignore_unknown : bool
+            Accept names that are not parameters of the closed loop.
+
+        Raises
+        ------
+        ParameterError
+            Naming every parameter without a value and every unknown name.
+        """
+        values = _values(self, parameters, ignore_unknown)
+        cont = {p.name: values[p.name] for p in self.assembly.numeric.parameters}
+        model = _compile(self.assembly.numeric, cont, regularize=regularize,
+                         transition=transition)
+        return ClosedLoopModel(self, model, values)
+
+    def simulate(self, t_span, *, parameters: Mapping[str | sp.Symbol, float] | None = None,
+                 ignore_unknown: bool = False, x0: Any = None,
+                 inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
+                 method: Any = None, rtol: float = 1e-6, atol: Any = 1e-9,
+                 max_step: float | None = None) -> SimulationResult:
+        """``compile(parameters).simulate(...)``; see :meth:`ClosedLoopModel.simulate`."""
+        model = self.compile(parameters, ignore_unknown=ignore_unknown)
+        return model.simulate(t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
+                              rtol=rtol, atol=atol, max_step=max_step)
+
+
+def _values(cl: ClosedLoop, parameters, ignore_unknown: bool = False) -> dict[str, float]:
+    given: dict[str, Any] = {_name(k): v for k, v in (parameters or {}).items()}
+    needed = set(cl.parameters)
+    problems = []
+    missing = sorted(needed - set(given))
+    if missing:
+        problems.append(f"parameters without a value in {cl.name!r}: {missing}; give them with "
+                        "compile(parameters={...})")
+    allowed = needed | set(cl.equations.graph_symbols)
+    unknown = sorted(set(given) - allowed)
+    if unknown and not ignore_unknown:
+        problems.append(f"not parameters of {cl.name!r}: {unknown}; parameters are "
+                        f"{sorted(needed)}; pass ignore_unknown=True to allow extra names")
+    values = {}
+    for k, v in given.items():
+        try:
+            values[k] = float(v)
+        except (TypeError, ValueError):
+            problems.append(f"parameter {k} = {v!r} is not a number")
+    if problems:
+        raise ParameterError(problems)
+    return values
+
+
+class ClosedLoopModel:
+    """A compiled closed loop: the :class:`~lgraph.numerics.NumericModel` plus its shell.
+
+    Attributes
+    ----------
+    closed_loop : ClosedLoop
+    model : NumericModel
+        The continuous closed loop (with pseudo-states ``probe:<block>.<input>`` when discrete
+        or Python blocks read signals).
+    values : dict
+        Parameter values.
+    """
+
+    def __init__(self, closed_loop: ClosedLoop, model, values: Mapping[str, float]):
+        self.closed_loop, self.model, self.values = closed_loop, model, dict(values)
+        self.name = closed_loop.name
+
+    @property
+    def input_signals(self) -> dict[str, Any]:
+        """Signals of the numeric sources, by model input name (to drive :attr:`model`
+        directly with :func:`lgraph.numerics.simulate`)."""
+        return {s.name: e.signal for s, e in self.closed_loop.assembly.exo.items()
+                if e.kind == "signal"}
+
+    def with_parameters(self, values: Mapping[str | sp.Symbol, float]) -> ClosedLoopModel:
+        """A copy with some parameter values changed (no recompilation)."""
+        new = dict(self.values)
+        new.update({_name(k): v for k, v in values.items()})
+        vals = _values(self.closed_loop, new, ignore_unknown=True)
+        cont = {p.name: vals[p.name] for p in self.closed_loop.assembly.numeric.parameters}
+        return ClosedLoopModel(self.closed_loop, self.model.with_parameters(cont), vals)
+
+    def __repr__(self) -> str:
+        return f"<ClosedLoopModel {self.name!r}: {self.model!r}>"
+
+    # ------------------------------------------------------------------ states
+    def state_names(self, shell=None) -> list[str]:
+        """Continuous states, then Python block states (``<block>.<state>``)."""
+        names = [s.name for s in self.closed_loop.equations.states]
+        if shell is not None:
+            names += [f"{b.name}.{s}" for b in shell.python for s in b.state_names]
+        return names
+
+    def _defaults(self, shell) -> dict[str, float]:
+        sub = {sp.Symbol(k): v for k, v in self.values.items()}
+        out = {n: 0.0 for n in self.state_names(shell)}
+        for k, e in self.closed_loop.assembly.initial.items():
+            out[k] = float(e.xreplace(sub))
+        if shell is not None:
+            for b in shell.python:
+                for s, v in zip(b.state_names, b.initial, strict=True):
+                    out[f"{b.name}.{s}"] = v
+        return out
+
+    def initial_vector(self, x0, shell=None) -> list[float]:
+        """The initial state: block defaults, overridden by ``x0`` (mapping or sequence)."""
+        vals = self._defaults(shell)
+        names = list(vals)
+        if x0 is None:
+            return list(vals.values())
+        if isinstance(x0, Mapping):
+            disc = {}
+            if shell is not None:
+                disc = {f"{b.name}.{s}": (b.name, i) for b in shell.discrete
+                        for i, s in enumerate(b.state_names)}
+            unknown = sorted(str(k) for k in x0 if str(k) not in vals and str(k) not in disc)
+            if unknown:
+                raise InputError(f"not states of {self.name!r}: {unknown}; states are "
+                                 f"{names + list(disc)}")
+            for k, v in x0.items():
+                k = str(k)
+                if k in disc:
+                    shell.dstate[disc[k][0]][disc[k][1]] = float(v)
+                else:
+                    vals[k] = float(v)
+            return list(vals.values())
+        vec = [float(v) for v in np.asarray(x0, dtype=float).ravel()]
+        if len(vec) != len(names):
+            raise InputError(f"x0 has {len(vec)} values; {self.name!r} has {len(names)} states "
+                             f"({names})")
+        return vec
+
+    def tolerance_vector(self, atol, shell) -> Any:
+        names = self.state_names(shell)
+        if isinstance(atol, Mapping):
+            vec = np.full(len(names), float(atol.get("default", 1e-9)))
+            for k, v in atol.items():
+                if k != "default":
+                    if k not in names:
+                        raise InputError(f"atol names {k!r}, not a state; states are {names}")
+                    vec[names.index(k)] = float(v)
+            return vec
+        if np.ndim(atol) == 0:
+            return float(atol)
+        vec = np.asarray(atol, dtype=float).ravel()
+        if vec.size != len(names):
+            raise InputError(f"atol has {vec.size} entries for {len(names)} states")
+        return vec
+
+    # -------------------------------------------------------------- simulation
+    def simulate(self, t_span, *, x0: Any = None, inputs: Mapping[str, Any] | None = None,
+                 t_eval: Any = None, method: Any = None, rtol: float = 1e-6,
+                 atol: Any = 1e-9, max_step: float | None = None) -> SimulationResult:
+        """Simulate the closed loop.
+
+        Parameters
+        ----------
+        t_span : float or (float, float)
+        x0 : mapping, sequence or "steady", optional
+            Initial states by name (plant states, ``<block>.<state>`` of every block, discrete
+            ones included); unnamed states start at the block's initial value or 0. A sequence
+            gives every continuous and Python-block state. ``"steady"`` (symbolic loops only):
+            the equilibrium for the inputs at ``t0``.
+        inputs : mapping, optional
+            Values (numbers, callables of t, signals) of the exposed inputs.
+        t_eval : array or int, optional
+            Output times (default 1001 points).
+        method : str, optional
+            ``None``: LSODA (odeint); or a :func:`scipy.integrate.solve_ivp` method.
+        rtol, atol, max_step
+            Integrator settings (``atol`` may be a mapping by state name).
+
+        Returns
+        -------
+        SimulationResult
+            Every state, block output, input and plant variable by name.
+        """
+        if not self.closed_loop.symbolic or not self.model.n_states:
+            if isinstance(x0, str):
+                raise InputError("x0='steady' needs a loop of symbolic blocks only; give values")
+            return run_shell(self, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
+                             rtol=rtol, atol=atol, max_step=max_step)
+        mapping = dict(self.input_signals)
+        given = {str(k): v for k, v in (inputs or {}).items()}
+        ext = set(self.closed_loop.external_inputs)
+        bad = sorted(set(given) - ext)
+        if bad:
+            raise InputError(f"not inputs of the closed loop {self.name!r}: {bad}; external "
+                             f"inputs are {sorted(ext)}")
+        mapping.update(given)
+        start = x0 if isinstance(x0, str) else self.initial_vector(x0)
+        res = _simulate(self.model, t_span, x0=start, inputs=mapping, t_eval=t_eval,
+                        method=method, rtol=rtol, atol=atol, max_step=max_step)
+        return add_signals(res, self.closed_loop.assembly.extra_signals)
+
