@@ -13,7 +13,8 @@ Examples
 ((-V_C + V_s)/(C*R),)
 """
 
-from . import functions, numerics
+from . import blocks, functions, numerics
+from .blocks import BlockError, ClosedLoop, ClosedLoopModel, Diagram, Plant
 from .domains import DOMAINS, Domain
 from .elements import KINDS, Edge, Element
 from .equations import AlgebraicBlock, LinearMatrices, Output, State, StateEquations, t
@@ -55,8 +56,12 @@ __all__ = [
     "DOMAINS",
     "KINDS",
     "AlgebraicBlock",
+    "BlockError",
+    "ClosedLoop",
+    "ClosedLoopModel",
     "CompileError",
     "ConvergenceError",
+    "Diagram",
     "Displacement",
     "Domain",
     "Edge",
@@ -75,6 +80,7 @@ __all__ = [
     "OperatingPoint",
     "Output",
     "ParameterError",
+    "Plant",
     "SimulationError",
     "SimulationResult",
     "SolverError",
@@ -83,6 +89,7 @@ __all__ = [
     "TopologyError",
     "ValidationError",
     "across",
+    "blocks",
     "compile",
     "formulate",
     "functions",

@@ -395,19 +395,19 @@ class SymbolicBlock(Block):
         if any((e.free_symbols & ud) or T in e.free_symbols for e in [*f, *h]):
             return None
         xu = [*x, *u]
-        mats = []
-        for m, cols in ((f, x), (f, u), (h, x), (h, u)):
-            mats.append(m.jacobian(cols) if len(cols) and m.shape[0] else sp.zeros(m.shape[0],
-                                                                                    len(cols)))
-        for m in mats:
-            if any(e.free_symbols & set(xu) for e in m):
-                return None
+
+        def jac(m, cols):
+            return m.jacobian(cols) if cols and m.shape[0] else sp.zeros(m.shape[0], len(cols))
+
+        mats = [jac(f, x), jac(f, u), jac(h, x), jac(h, u)]
+        if any(e.free_symbols & set(xu) for m in mats for e in m):
+            return None
         zero = dict.fromkeys(xu, 0)
         if any(sp.simplify(e.xreplace(zero)) != 0 for e in [*f, *h]):
             return None
         return tuple(mats)
 
-    def equations_text(self) -> str:
+    def __str__(self) -> str:
         lines = [repr(self)]
         for s, f in zip(self.states, self.rhs, strict=True):
             lines.append(f"  d{s}/dt = {f}")
@@ -415,6 +415,3 @@ class SymbolicBlock(Block):
             for n, e in zip(self.port(port).element_names(), exprs, strict=True):
                 lines.append(f"  {n} = {e}")
         return "\n".join(lines)
-
-    def __str__(self) -> str:
-        return self.equations_text()

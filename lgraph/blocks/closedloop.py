@@ -50,6 +50,18 @@ class ClosedLoop:
         The continuous closed loop (symbolic; ``.to_matrices()`` for a linear loop).
     assembly : Assembly
         Internals (signal graph, shell blocks).
+
+    Examples
+    --------
+    >>> from lgraph.blocks import Diagram, LowPass, Step
+    >>> d = Diagram("filter")
+    >>> d.connect(Step("s", 1.0), LowPass("f", "tau"))
+    >>> cl = d.build()
+    >>> cl.equations.rhs, cl.parameters
+    (((-f.x + Piecewise((0.0, t < 0), (1.0, True)))/tau,), ('tau',))
+    >>> res = cl.compile({"tau": 0.1}).simulate(0.1, rtol=1e-10, atol=1e-12)
+    >>> round(float(res["f.y"][-1]), 6)  # 1 - exp(-1)
+    0.632121
     """
 
     def __init__(self, diagram, assembly: Assembly):

@@ -12,7 +12,6 @@ missing derivatives), raises once with every problem, and returns the
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from typing import Any, ClassVar
 
 import sympy as sp
@@ -358,7 +357,7 @@ class Diagram:
                     out.append(p)
         return out
 
-    def build(self):
+    def build(self) -> Any:
         """Check the diagram and return its :class:`~lgraph.blocks.ClosedLoop`.
 
         Raises
@@ -376,6 +375,3 @@ class Diagram:
         return (f"<Diagram {self.name!r}: {len(self.plants)} plants, {len(self.blocks)} blocks, "
                 f"{len(self._driver)} connections>")
 
-
-def describe(ports: Iterable[Port]) -> str:
-    return ", ".join(p.path for p in ports)

@@ -465,6 +465,8 @@ class DiscreteFunction(DiscreteBlock):
                  output: Callable, update: Callable | None = None,
                  states: Mapping[str, float] | Sequence[str] | None = None,
                  feedthrough: bool = True, offset: float = 0.0):
+        if states and update is None:
+            raise BlockError(f"discrete function {name!r}: states need update=f(t, x, u)")
         fb = FunctionBlock(name, inputs=inputs, outputs=outputs, output=output,
                            derivative=update, states=states, feedthrough=feedthrough)
         super().__init__(name, sample_time=sample_time, offset=offset,
@@ -480,7 +482,7 @@ class DiscreteFunction(DiscreteBlock):
         fb = self.function
 
         def step(t, x, u):
-            return fb.evaluate_output(t, x, u), fb.evaluate_derivative(t, x, u)
+            return fb.evaluate_output(t, x, u), fb.evaluate_derivative(t, x, u, what="update")
 
         return Stepper(fb.initial, step,
                        lambda t, x: fb.evaluate_output(t, x, [0.0] * fb.n_in))

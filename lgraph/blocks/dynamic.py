@@ -30,7 +30,32 @@ def _state_name(base: str, n: int, i: int) -> str:
     return base if n == 1 else f"{base}{i}"
 
 
-class LowPass(SymbolicBlock):
+class _FirstOrder(SymbolicBlock):
+    """Element-wise first-order block: a state ``x`` per element and ``_law(u, x, gain, tau)
+    -> (x', y)``."""
+
+    def __init__(self, name: str, tau: object, *, gain: object = 1, initial: object = 0.0,
+                 size: int = 1):
+        n = _size(size, name)
+        super().__init__(name, inputs={"u": n}, outputs={"y": n})
+        taus = broadcast(tau, n, block=name, what="tau")
+        ks = broadcast(gain, n, block=name, what="gain")
+        x0 = broadcast(initial, n, block=name, what="initial")
+        ys = []
+        for i, u in enumerate(self.input_symbols("u")):
+            _positive(name, "tau", taus[i])
+            x = self.new_state(_state_name("x", n, i), x0[i])
+            dx, y = self._law(u, x, ks[i], taus[i])
+            self.set_derivative(x, dx)
+            ys.append(y)
+        self.set_output("y", ys)
+
+    @staticmethod
+    def _law(u, x, k, tau):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class LowPass(_FirstOrder):
     """First-order filter ``tau y' = gain u - y`` (state ``x`` = ``y``, no feedthrough).
 
     Examples
@@ -40,21 +65,9 @@ class LowPass(SymbolicBlock):
     ((100.0*f.u - 100.0*f.x,), (f.x,))
     """
 
-    def __init__(self, name: str, tau: object, *, gain: object = 1, initial: object = 0.0,
-                 size: int = 1):
-        n = _size(size, name)
-        super().__init__(name, inputs={"u": n}, outputs={"y": n})
-        taus = broadcast(tau, n, block=name, what="tau")
-        ks = broadcast(gain, n, block=name, what="gain")
-        x0 = broadcast(initial, n, block=name, what="initial")
-        u = self.input_symbols("u")
-        ys = []
-        for i in range(n):
-            _positive(name, "tau", taus[i])
-            x = self.new_state(_state_name("x", n, i), x0[i])
-            self.set_derivative(x, (ks[i] * u[i] - x) / taus[i])
-            ys.append(x)
-        self.set_output("y", ys)
+    @staticmethod
+    def _law(u, x, k, tau):
+        return (k * u - x) / tau, x
 
 
 def _positive(name: str, what: str, v: sp.Expr) -> None:
@@ -62,7 +75,7 @@ def _positive(name: str, what: str, v: sp.Expr) -> None:
         raise BlockError(f"block {name!r}: {what} must be > 0, got {v}")
 
 
-class FilteredDerivative(SymbolicBlock):
+class FilteredDerivative(_FirstOrder):
     """``y = gain s/(tau s + 1) u``: ``x' = (u - x)/tau``, ``y = gain (u - x)/tau``.
 
     Examples
@@ -71,21 +84,9 @@ class FilteredDerivative(SymbolicBlock):
     ((d.u - d.x)/tau_d,)
     """
 
-    def __init__(self, name: str, tau: object, *, gain: object = 1, initial: object = 0.0,
-                 size: int = 1):
-        n = _size(size, name)
-        super().__init__(name, inputs={"u": n}, outputs={"y": n})
-        taus = broadcast(tau, n, block=name, what="tau")
-        ks = broadcast(gain, n, block=name, what="gain")
-        x0 = broadcast(initial, n, block=name, what="initial")
-        u = self.input_symbols("u")
-        ys = []
-        for i in range(n):
-            _positive(name, "tau", taus[i])
-            x = self.new_state(_state_name("x", n, i), x0[i])
-            self.set_derivative(x, (u[i] - x) / taus[i])
-            ys.append(ks[i] * (u[i] - x) / taus[i])
-        self.set_output("y", ys)
+    @staticmethod
+    def _law(u, x, k, tau):
+        return (u - x) / tau, k * (u - x) / tau
 
 
 class Derivative(SymbolicBlock):

@@ -16,7 +16,7 @@ import numpy as np
 import sympy as sp
 
 from .base import BlockError, Exogenous, SymbolicBlock
-from .sources import PORTS, _check_order, _order_name
+from .sources import PORTS, _check_order, derivative_name
 
 __all__ = ["FunctionSource", "RandomSignal", "SignalSource", "TableSource"]
 
@@ -50,10 +50,12 @@ class SignalSource(SymbolicBlock):
         for k, port in enumerate(PORTS):
             self.set_output(port, self.add_exogenous(self.exogenous_signal(k)))
 
-    def exogenous_signal(self, order: int) -> Exogenous:
-        """The :class:`Exogenous` of the ``order``-th derivative."""
-        return Exogenous(sp.Symbol(_order_name(self.name, order)), _Derived(self, order),
-                         lambda: self.exogenous_signal(order + 1))
+    def exogenous_signal(self, order: int, symbol: str | None = None) -> Exogenous:
+        """The :class:`Exogenous` of the ``order``-th derivative, as symbol
+        ``derivative_name(symbol, order)`` (default symbol ``<name>.y``)."""
+        base = symbol or f"{self.name}.y"
+        return Exogenous(sp.Symbol(derivative_name(base, order)), _Derived(self, order),
+                         lambda: self.exogenous_signal(order + 1, base))
 
     @property
     def breakpoints(self) -> tuple[float, ...]:

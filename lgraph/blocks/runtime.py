@@ -111,11 +111,9 @@ class _Shell:
     """The hybrid right-hand side and the sampling of one run."""
 
     def __init__(self, clm, inputs: Mapping[str, Any] | None):
-        self.clm = clm
         cl = clm.closed_loop
         asm = cl.assembly
         model = clm.model
-        self.model = model
         self.nc = len(asm.equations.states)
         self.n_full = model.n_states
         self.slots: dict[str, Slot] = {}
@@ -158,11 +156,11 @@ class _Shell:
         for b in self.python:
             self.py_offsets[b.name] = (k, k + len(b.state_names))
             k += len(b.state_names)
-        self.n_y = k
         self.graph = cl.shell_graph
         self.py_free = [b for b in self.python if not b.has_feedthrough]
         self.py_gens = _generations(self.graph, [b for b in self.python if b.has_feedthrough])
         self._plans: dict[frozenset, list[list]] = {}
+        self.direct = {b.name: any(b.feedthrough().values()) for b in self.discrete}
         self.steppers = {b.name: b.prepare(clm.values) for b in self.discrete}
         self.dstate = {n: list(s.initial) for n, s in self.steppers.items()}
         self.zeros = [0.0] * (self.n_full - self.nc)
@@ -175,13 +173,14 @@ class _Shell:
         lo, hi = self.py_offsets[b.name]
         return np.asarray(y[lo:hi], dtype=float)
 
-    def _python_outputs(self, t, y, yf, gens) -> list:
+    def _python_outputs(self, t, y, yf, gens) -> None:
+        """Set the outputs of Python blocks (and of the discrete blocks in ``gens``), in
+        signal order: one compiled call per generation gives the inputs it reads."""
         for b in self.py_free:
             for s, v in zip(self.info[b.name][1], b.evaluate_output(t, self._x(b, y),
                                                                     np.zeros(b.n_in)),
                             strict=True):
                 s.v = v
-        vals = None
         for gen in gens:
             vals = self.fun_c(t, yf)
             for b in gen:
@@ -194,7 +193,6 @@ class _Shell:
                                                                         u)
                 for s, v in zip(outs, ys, strict=True):
                     s.v = v
-        return vals
 
     def rhs(self, t, y):
         yf = self.full(y)
@@ -219,9 +217,9 @@ class _Shell:
         plan = self._plans.get(key)
         if plan is None:
             ft = [b for b in self.python if b.has_feedthrough]
-            direct = [b for b in acting if any(b.feedthrough().values())]
+            direct = [b for b in acting if self.direct[b.name]]
             plan = self._plans[key] = _generations(self.graph, [*ft, *direct])
-        delayed = [b for b in acting if not any(b.feedthrough().values())]
+        delayed = [b for b in acting if not self.direct[b.name]]
         for b in delayed:
             ys = self.steppers[b.name].output(t, self.dstate[b.name], b.n_in)
             for s, v in zip(self.info[b.name][1], ys, strict=True):

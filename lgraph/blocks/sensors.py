@@ -30,10 +30,10 @@ from collections.abc import Mapping
 import numpy as np
 import sympy as sp
 
-from .base import BlockError, Exogenous, Port, SymbolicBlock, parse
+from .base import BlockError, Port, SymbolicBlock, parse
 from .discrete import DiscreteBlock, Stepper
 from .dynamic import normalized, pade, realize
-from .numeric import RandomSignal, _Derived
+from .numeric import RandomSignal
 
 __all__ = ["SampledSensor", "Sensor"]
 
@@ -43,12 +43,6 @@ def _positive(name: str, what: str, v: object) -> float | sp.Expr:
     if e.is_number and not e > 0:
         raise BlockError(f"sensor {name!r}: {what} must be > 0, got {v!r}")
     return e
-
-
-def _noise_exo(sensor: str, source: RandomSignal, order: int = 0) -> Exogenous:
-    suffix = "" if order == 0 else "_dot" if order == 1 else f"_d{order}"
-    return Exogenous(sp.Symbol(f"{sensor}.noise{suffix}"), _Derived(source, order),
-                     lambda: _noise_exo(sensor, source, order + 1))
 
 
 def _attach(block, measure: Port | None) -> None:
@@ -117,7 +111,7 @@ class Sensor(SymbolicBlock):
             src = RandomSignal(f"{name}_noise", rms=noise, bandwidth=noise_bandwidth,
                                period=noise_period, seed=seed)
             self.noise_source = src
-            v = v + self.add_exogenous(_noise_exo(name, src))
+            v = v + self.add_exogenous(src.exogenous_signal(0, f"{name}.noise"))
         if quantization is not None:
             q = _positive(name, "quantization", quantization)
             v = q * sp.floor(v / q + sp.Rational(1, 2))

@@ -30,8 +30,9 @@ __all__ = ["Chirp", "Constant", "Multisine", "Ramp", "Sine", "Source", "Step"]
 PORTS = ("y", "y_dot", "y_ddot")
 
 
-def _order_name(base: str, order: int) -> str:
-    return f"{base}.{PORTS[order]}" if order < len(PORTS) else f"{base}.y_d{order}"
+def derivative_name(signal: str, order: int) -> str:
+    """``signal``, ``signal_dot``, ``signal_ddot``, then ``signal_d<order>``."""
+    return signal + ("", "_dot", "_ddot")[order] if order < 3 else f"{signal}_d{order}"
 
 
 def _check_order(order: object) -> int:

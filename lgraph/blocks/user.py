@@ -179,12 +179,12 @@ class FunctionBlock(Block):
         y = self.output_fn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float))
         return self._checked(y, self.n_out, "output")
 
-    def evaluate_derivative(self, t: float, x, u) -> list[float]:
-        """``derivative(t, x, u)`` as a list of floats."""
+    def evaluate_derivative(self, t: float, x, u, *, what: str = "derivative") -> list[float]:
+        """``derivative(t, x, u)`` as a list of floats (``what`` names it in errors)."""
         if not self.state_names:
             return []
         dx = self.derivative_fn(t, np.asarray(x, dtype=float), np.asarray(u, dtype=float))
-        return self._checked(dx, len(self.state_names), "derivative")
+        return self._checked(dx, len(self.state_names), what)
 
     def _checked(self, v, n: int, what: str) -> list[float]:
         try:
