@@ -3,12 +3,12 @@ runs."""
 
 from __future__ import annotations
 
-import doctest
 import importlib
 import importlib.util
 from pathlib import Path
 
 import pytest
+from doctest_util import run_doctests
 
 import components
 
@@ -42,6 +42,6 @@ def test_reference_covers_every_component():
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
-    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    result = run_doctests(mod)
     assert result.failed == 0, f"{result.failed} failing example(s) in {name}"
     assert result.attempted > 0 or name == "components.parameters"

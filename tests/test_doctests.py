@@ -1,10 +1,10 @@
 """Every docstring example of the core runs (python-control's docstrings_test idea)."""
 
-import doctest
 import importlib
 import pkgutil
 
 import pytest
+from doctest_util import run_doctests
 
 import lgraph
 
@@ -17,5 +17,5 @@ CORE = sorted(
 @pytest.mark.parametrize("name", CORE)
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
-    result = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    result = run_doctests(mod)
     assert result.failed == 0, f"{result.failed} failing example(s) in {name}"
