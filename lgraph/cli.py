@@ -79,7 +79,7 @@ def cmd_equations(args) -> int:
     return 0
 
 
-def _linear_model(args):
+def _numeric_model(args):
     from . import numerics
 
     _, eqs = _load(args.file)
@@ -94,7 +94,7 @@ def cmd_linearize(args) -> int:
 
     from . import numerics
 
-    eqs, model, inputs = _linear_model(args)
+    eqs, model, inputs = _numeric_model(args)
     op = numerics.steady_state(model, inputs)
     lin = numerics.linearize(model, op, inputs)
     a = np.asarray(lin.A, dtype=float).reshape(len(lin.states), len(lin.states))
@@ -134,7 +134,7 @@ def _eig_key(z):
 def cmd_simulate(args) -> int:
     from . import numerics
 
-    _, model, inputs = _linear_model(args)
+    _, model, inputs = _numeric_model(args)
     if not args.t_end > 0:
         raise CLIError(f"--t-end must be positive, got {args.t_end}")
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=args.x0)

@@ -372,10 +372,7 @@ class _Formulation:
             name=self.graph.name, states=tuple(self.states), rhs=tuple(rhs),
             inputs=self.inputs, input_derivatives=dots, parameters=params,
             algebraic=blocks, outputs=tuple(outputs), derivation=derivation,
-            graph_symbols=frozenset(
-                s.name for el in self.graph.elements
-                for ex in (el.value, el.law, el.admittance) if ex is not None
-                for s in ex.free_symbols),
+            graph_symbols=frozenset(s.name for s in self.graph.symbols()),
         )
 
     def _is_independent(self, el: Element) -> bool:

@@ -267,19 +267,25 @@ class LinearGraph:
         ValidationError
             Problems of several families at once.
         """
-        found = [(TopologyError, p) for p in topology_problems(self)]
-        found += [(ElementError, p) for p in self._input_problems()]
-        raise_collected(found)
+        raise_collected(self.problems())
 
-    def _input_problems(self) -> list[str]:
+    def problems(self) -> list[tuple[type, str]]:
+        """Every graph-level problem as ``(error family, message)`` (empty if well posed)."""
+        found: list[tuple[type, str]] = [(TopologyError, p) for p in topology_problems(self)]
+        used = self.symbols()
+        found += [(ElementError, f"input {n!r} is declared but no element value or law uses "
+                                 "it; remove the declaration or use the symbol")
+                  for n in self._inputs if sp.Symbol(n) not in used]
+        return found
+
+    def symbols(self) -> set[sp.Symbol]:
+        """Every symbol used in the elements' values and laws."""
         used: set[sp.Symbol] = set()
         for el in self._elements.values():
             for e in (el.value, el.law, el.admittance):
                 if e is not None:
                     used |= e.free_symbols
-        return [f"input {n!r} is declared but no element value or law uses it; "
-                "remove the declaration or use the symbol"
-                for n in self._inputs if sp.Symbol(n) not in used]
+        return used
 
     def normal_tree(self) -> NormalTree:
         """Validate and return the normal tree (see :class:`lgraph.tree.NormalTree`)."""

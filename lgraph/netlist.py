@@ -40,12 +40,10 @@ from .errors import (
     ElementError,
     LGraphError,
     NetlistError,
-    TopologyError,
     ValidationError,
     raise_collected,
 )
 from .graph import LinearGraph
-from .validate import topology_problems
 
 __all__ = ["Netlist", "component_kinds", "load", "loads", "parse"]
 
@@ -186,16 +184,11 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     graph.declare_inputs(*inputs)
 
     if not problems:
-        used = set()
-        for el in graph.elements:
-            for e in (el.value, el.law, el.admittance):
-                if e is not None:
-                    used |= {s.name for s in e.free_symbols}
+        used = {s.name for s in graph.symbols()}
         for p in params:
             if p not in used:
                 bad(f"parameter {p!r} is not used by any element; remove it or fix its name")
-        problems += [(TopologyError, f"{source}: {p}") for p in topology_problems(graph)]
-        problems += [(ElementError, f"{source}: {p}") for p in graph._input_problems()]
+        problems += [(cls, f"{source}: {p}") for cls, p in graph.problems()]
     raise_collected(problems)
     return Netlist(name, graph, params, str(data.get("description", "")))
 

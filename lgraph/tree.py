@@ -89,18 +89,7 @@ class NormalTree:
 
     def potential(self, a: str, b: str) -> dict[str, int]:
         """Coefficients of branch across variables in ``v_a - v_b`` (nodes by internal key)."""
-        coeffs: dict[str, int] = {}
-        da, db = self._depth[a], self._depth[b]
-        while a != b:
-            if da >= db:
-                parent, eid, s = self._parent[a]  # type: ignore[misc]
-                coeffs[eid] = coeffs.get(eid, 0) + s
-                a, da = parent, da - 1
-            else:
-                parent, eid, s = self._parent[b]  # type: ignore[misc]
-                coeffs[eid] = coeffs.get(eid, 0) - s
-                b, db = parent, db - 1
-        return {k: v for k, v in coeffs.items() if v}
+        return _path(self._parent, self._depth, a, b)
 
     def __str__(self) -> str:
         return f"branches: {', '.join(self.branches)}\nlinks: {', '.join(self.links)}"
@@ -228,6 +217,23 @@ def _kruskal(nodes, edges, weight, forced_in, forced_out) -> set[str]:
                                                 partition="partition")}
 
 
+def _path(parent, depth, a: str, b: str) -> dict[str, int]:
+    """Coefficients of branch across variables in ``v_a - v_b``, walking up to the common
+    ancestor (``parent[n] = (parent node, edge id, s)`` with ``v_n = v_parent + s across``)."""
+    coeffs: dict[str, int] = {}
+    da, db = depth[a], depth[b]
+    while a != b:
+        if da >= db:
+            up, eid, s = parent[a]
+            coeffs[eid] = coeffs.get(eid, 0) + s
+            a, da = up, da - 1
+        else:
+            up, eid, s = parent[b]
+            coeffs[eid] = coeffs.get(eid, 0) - s
+            b, db = up, db - 1
+    return {k: v for k, v in coeffs.items() if v}
+
+
 def _build(graph: LinearGraph, edges: Mapping[str, Edge], tree: set[str]) -> NormalTree:
     adj: dict[str, list[tuple[str, str]]] = {}
     for eid in tree:
@@ -252,14 +258,10 @@ def _build(graph: LinearGraph, edges: Mapping[str, Edge], tree: set[str]) -> Nor
     order = list(edges)
     branches = tuple(eid for eid in order if eid in tree)
     links = tuple(eid for eid in order if eid not in tree)
-    nt = NormalTree(branches, links, dict(edges), {}, {}, parent, depth)
     loops: dict[str, dict[str, int]] = {}
     cutsets: dict[str, dict[str, int]] = {b: {} for b in branches}
     for lid in links:
-        e = edges[lid]
-        loops[lid] = nt.potential(e.a, e.b)
+        loops[lid] = _path(parent, depth, edges[lid].a, edges[lid].b)
         for bid, c in loops[lid].items():
-            cutsets[bid][lid] = -c
-    object.__setattr__(nt, "loops", loops)
-    object.__setattr__(nt, "cutsets", cutsets)
-    return nt
+            cutsets[bid][lid] = -c  # continuity is the transpose of compatibility, negated
+    return NormalTree(branches, links, dict(edges), loops, cutsets, parent, depth)
