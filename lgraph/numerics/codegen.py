@@ -195,11 +195,15 @@ class CodeModule:
         *,
         shape: tuple[int, ...] | None = None,
         finite_check: str | None = None,
+        predict: bool = False,
     ) -> None:
         """Emit ``def name(args)``: prologue lines, the stages, ``return final``.
 
         ``shape`` (rows, cols) returns a nested list; ``finite_check`` names a helper called as
-        ``helper(t, x, u, values)`` when a returned value is NaN or infinite.
+        ``helper(t, x, u, values)`` when a returned value is NaN or infinite. ``predict``: the
+        Newton loops start from the last solution extrapolated linearly in time (for functions
+        an integrator calls along a trajectory); otherwise from the last solution, and the
+        extrapolation is switched off for the next call.
         """
         h = self.hoister
         for st in steps:
@@ -277,7 +281,7 @@ class CodeModule:
                     rset = set(inner_r)
                 later = [s for s in mine if s in needed_after[k]]
                 redo = [s for s in later if s in rset]
-                self._newton(body, step, exprs, inner_r, inner_d, redo, emit)
+                self._newton(body, step, exprs, inner_r, inner_d, redo, emit, predict)
                 emit([s for s in later if s not in rset], "    ")
             elif isinstance(step, Assign):
                 for sym, e in zip(step.targets, exprs, strict=True):
@@ -329,12 +333,18 @@ class CodeModule:
                 body.append(f"    return {_nested(pr, mat)}")
         self.lines += [*body, ""]
 
-    def _newton(self, body, step: Newton, exprs, inner, inner_d, redo, emit) -> None:
+    def _newton(self, body, step: Newton, exprs, inner, inner_d, redo, emit,
+                predict: bool) -> None:
         """Newton loop that always ends with an evaluation at the accepted iterate, so the
         temporaries computed in the loop are valid after it (``redo``: those needed later,
         recomputed only after a fallback). Scalar blocks refresh the derivative on even
         iterations only (Newton-chord: from a warm start the second step reuses the first
-        derivative, which is as good as exact there; ``inner_d``: its temporaries)."""
+        derivative, which is as good as exact there; ``inner_d``: its temporaries).
+
+        Warm start: ``_Z[b]`` is the block's last solution, found at time ``_ZT[b]``; ``_ZS[b]``
+        the slope between its last two solutions at distinct times and ``_ZH[b]`` four times
+        their spacing. With ``predict`` the start is ``_Z + _ZS (t - _ZT)`` when ``t`` is new
+        and within ``_ZH`` of ``_ZT`` (an integrator's next step), else ``_Z``."""
         names = self.namer.names
         pr = self.printer
         n = len(step.unknowns)
@@ -348,6 +358,10 @@ class CodeModule:
         if n == 1:
             z = zs[0]
             body.append(f"    {z} = _Z[{b}]")
+            if predict:
+                body.append(f"    _zdt = t - _ZT[{b}]")
+                body.append(f"    if 0.0 < abs(_zdt) <= _ZH[{b}]:")
+                body.append(f"        {z} += _ZS[{b}]*_zdt")
             body.append("    _cv = False")
             body.append("    try:")
             body.append(f"{i8}for _it in _ITER:")
@@ -366,9 +380,22 @@ class CodeModule:
             body.append("    except _RECOVER:")
             body.append(f"{i8}{z} = _fallback({b}, t, x, u, {earlier})")
             emit(redo, i8)
+            if predict:
+                body.append("    if _zdt:")
+                body.append(f"        _ZS[{b}] = ({z} - _Z[{b}])/_zdt")
+                body.append(f"        _ZT[{b}] = t")
+                body.append(f"        _ZH[{b}] = 4.0*abs(_zdt)")
+            else:
+                body.append(f"    _ZT[{b}] = _nan")
             body.append(f"    _Z[{b}] = {z}")
             return
         body.append(f"    {', '.join(zs)}, = _Z[{b}]")
+        if predict:
+            body.append(f"    _zdt = t - _ZT[{b}]")
+            body.append(f"    if 0.0 < abs(_zdt) <= _ZH[{b}]:")
+            body.append(f"        _zs = _ZS[{b}]")
+            for i, z in enumerate(zs):
+                body.append(f"        {z} += _zs[{i}]*_zdt")
         body.append("    _cv = False")
         body.append("    try:")
         body.append(f"{i8}for _it in _ITER:")
@@ -389,6 +416,15 @@ class CodeModule:
         body.append("    except _RECOVER:")
         body.append(f"{i8}{', '.join(zs)}, = _fallback({b}, t, x, u, {earlier})")
         emit(redo, i8)
+        if predict:
+            body.append("    if _zdt:")
+            body.append(f"        _zw = _Z[{b}]")
+            slopes = ", ".join(f"({z} - _zw[{i}])/_zdt" for i, z in enumerate(zs))
+            body.append(f"        _ZS[{b}] = [{slopes}]")
+            body.append(f"        _ZT[{b}] = t")
+            body.append(f"        _ZH[{b}] = 4.0*abs(_zdt)")
+        else:
+            body.append(f"    _ZT[{b}] = _nan")
         body.append(f"    _Z[{b}] = [{', '.join(zs)}]")
 
 

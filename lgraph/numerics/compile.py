@@ -37,6 +37,9 @@ _RUNTIME = {
     "_RTOL",
     "_RRES",
     "_Z",
+    "_ZT",
+    "_ZS",
+    "_ZH",
     "_fallback",
     "_nonfinite_rhs",
     "_nonfinite_jac",
@@ -374,7 +377,8 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     blocks_sym = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
 
     mod.add_function(
-        "rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs"
+        "rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
+        predict=True,
     )
     dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
     n = len(xs)
@@ -386,6 +390,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         [e for row in dfdx for e in row],
         shape=(n, n),
         finite_check="_nonfinite_jac",
+        predict=True,
     )
     mod.add_function("zsolve", "t, x, u", prologue, newton, zs)
     for step in newton:

@@ -67,8 +67,8 @@ class NumericModel:
         self._spec = spec
         self._values = {n: float(values[n]) for n in spec.parameters}
         ns: dict[str, Any] = runtime_helpers()
-        z0 = _initial_z(spec, algebraic_guess) if _z is None else [list(b) if isinstance(b, list)
-                                                                   else b for b in _z]
+        z0 = _initial_z(spec, algebraic_guess) if _z is None else _z
+        self._z_start = [list(b) if isinstance(b, list) else b for b in z0]
         ns.update(
             _lsolve=lsolve,
             _lsolve_m=lsolve_m,
@@ -77,7 +77,10 @@ class NumericModel:
             _ITER=range(MAXIT),
             _RTOL=RTOL,
             _RRES=RRES,
-            _Z=z0,
+            _Z=[],
+            _ZT=[],
+            _ZS=[],
+            _ZH=[],
             _nonfinite_rhs=self._nonfinite_rhs,
             _nonfinite_jac=self._nonfinite_jac,
         )
@@ -88,10 +91,25 @@ class NumericModel:
         exec(spec.vector_code, vns)
         self._ns, self._vns = ns, vns
         self._install()
+        self.reset_warm_start()
         self._rhs = ns["rhs"]
         self._jac = ns["jac"]
         self._zsolve = ns["zsolve"]
         self._outputs_vec = vns["outputs"]
+
+    def reset_warm_start(self) -> None:
+        """Start the algebraic blocks' Newton iterations from the initial guess again.
+
+        The right-hand side starts each block from its last solution (extrapolated in time
+        along a trajectory), so results would depend on earlier calls; :func:`simulate` calls
+        this first, which makes every run reproducible.
+        """
+        ns = self._ns
+        ns["_Z"][:] = [list(b) if isinstance(b, list) else b for b in self._z_start]
+        ns["_ZT"][:] = [math.nan] * len(self._z_start)
+        ns["_ZS"][:] = [0.0 if not isinstance(b, list) else [0.0] * len(b)
+                        for b in self._z_start]
+        ns["_ZH"][:] = [0.0] * len(self._z_start)
 
     # ------------------------------------------------------------- parameters
     def _install(self) -> None:
@@ -329,9 +347,14 @@ class NumericModel:
         out.update({k: float(v[0]) for k, v in y.items()})
         return out
 
-    def algebraic_on_grid(self, t, X, U) -> np.ndarray:
-        """Algebraic unknowns at every grid point (n_t x n_z), by vectorised Newton from
-        interpolated scalar solutions; points that do not converge are solved one by one."""
+    def algebraic_on_grid(self, t, X, U, guess=None) -> np.ndarray:
+        """Algebraic unknowns at every grid point (n_t x n_z) by vectorised Newton.
+
+        ``guess`` (n_t x n_z), e.g. from a :class:`~lgraph.numerics.warmstart.GridRecorder`;
+        without it the start is interpolated between scalar solutions at up to 65 points.
+        Each iteration works on the points not yet converged; points that do not converge
+        are solved one by one (with the scalar solver's fallback).
+        """
         t = np.asarray(t, dtype=float)
         X, U = np.asarray(X, dtype=float), np.asarray(U, dtype=float)
         n, spec = len(t), self._spec
@@ -339,40 +362,47 @@ class NumericModel:
         if nz == 0:
             return np.zeros((n, 0))
         zs = self._zsolve
-        idx = np.unique(np.linspace(0, n - 1, min(n, 65)).round().astype(int))
-        Zs = np.array([zs(float(t[i]), X[i].tolist(), U[i].tolist()) for i in idx])
-        Z = np.empty((n, nz))
-        for j in range(nz):
-            Z[:, j] = np.interp(t, t[idx], Zs[:, j]) if len(idx) > 1 else Zs[0, j]
+        if guess is not None:
+            Z = np.array(guess, dtype=float).reshape(n, nz)
+        else:
+            idx = np.unique(np.linspace(0, n - 1, min(n, 65)).round().astype(int))
+            Zs = np.array([zs(float(t[i]), X[i].tolist(), U[i].tolist()) for i in idx])
+            Z = np.empty((n, nz))
+            for j in range(nz):
+                Z[:, j] = np.interp(t, t[idx], Zs[:, j]) if len(idx) > 1 else Zs[0, j]
         Xt, Ut = X.T, U.T
-        ok = np.ones(n, dtype=bool)
+        bad = np.zeros(n, dtype=bool)
         col = 0
         with np.errstate(all="ignore"):
             for b, size in enumerate(spec.block_sizes):
                 g = self._vns[f"_vg{b}"]
-                cols = slice(col, col + size)
+                z = Z[:, col: col + size].T.copy()
                 zp = Z[:, :col].T
-                z = Z[:, cols].T.copy()
-                conv = np.zeros(n, dtype=bool)
-                for _ in range(6):
-                    out = g(list(z), t, Xt, Ut, list(zp))
-                    out = [np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in out]
+                act = np.arange(n)
+                for _ in range(8):
+                    out = g(list(z[:, act]), t[act], Xt[:, act], Ut[:, act], list(zp[:, act]))
+                    m = act.size
+                    out = [np.broadcast_to(np.asarray(v, dtype=float), (m,)) for v in out]
                     r = np.array(out[:size])
-                    J = np.array(out[size: size + size * size]).reshape(size, size, n)
+                    J = np.array(out[size: size + size * size]).reshape(size, size, m)
                     sc = np.array(out[size + size * size:])
                     conv = np.all((np.abs(r) <= RRES * sc) & np.isfinite(sc), axis=0)
                     if conv.all():
+                        act = act[:0]
                         break
+                    keep = ~conv
+                    r, J = r[:, keep], J[:, :, keep]
                     if size == 1:
                         step = r / J[0]
                     else:
-                        step = np.linalg.solve(np.moveaxis(J, 2, 0),
-                                               r.T[..., None])[..., 0].T
-                    z = np.where(conv, z, z - step)
-                ok &= conv & np.all(np.isfinite(z), axis=0)
-                Z[:, cols] = z.T
+                        step = np.linalg.solve(np.moveaxis(J, 2, 0), r.T[..., None])[..., 0].T
+                    act = act[keep]
+                    z[:, act] -= step
+                bad[act] = True
+                bad |= ~np.all(np.isfinite(z), axis=0)
+                Z[:, col: col + size] = z.T
                 col += size
-        for i in np.flatnonzero(~ok):
+        for i in np.flatnonzero(bad):
             Z[i] = zs(float(t[i]), X[i].tolist(), U[i].tolist())
         return Z
 
@@ -455,12 +485,32 @@ class NumericModel:
                                                                        strict=False)))
 
     # ------------------------------------------------------------- integrator plumbing
-    def ode_functions(self, inputs: InputSet):
-        """``(fun(t, y), jac(t, y))`` for any integrator; ``y`` a numpy array."""
+    def ode_functions(self, inputs: InputSet, recorder=None):
+        """``(fun(t, y), jac(t, y))`` for any integrator; ``y`` a numpy array.
+
+        ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
+        """
         rhs, jac = self._rhs, self._jac
         err = self.math_error
         U = inputs.constant
-        if U is not None:
+        if recorder is not None:
+            vec = (lambda t: U) if U is not None else inputs.vector
+
+            def fun(t, y):
+                try:
+                    f = rhs(t, y.tolist(), vec(t))
+                except MATH_ERRORS as exc:
+                    raise err(exc, t, y.tolist(), vec(t), "the right-hand side") from exc
+                if t >= recorder.next:
+                    recorder.take(t)
+                return f
+
+            def dfun(t, y):
+                try:
+                    return jac(t, y.tolist(), vec(t))
+                except MATH_ERRORS as exc:
+                    raise err(exc, t, y.tolist(), vec(t), "the Jacobian") from exc
+        elif U is not None:
             def fun(t, y):
                 try:
                     return rhs(t, y.tolist(), U)

@@ -24,6 +24,7 @@ from .errors import InputError, NonFiniteError, SimulationError, SolverError
 from .model import MATH_ERRORS, NumericModel, check_finite_grid
 from .result import SimulationResult, SolverRecord, VariableInfo
 from .signals import InputSet
+from .warmstart import GridRecorder
 
 __all__ = ["DEFAULT_POINTS", "simulate"]
 
@@ -158,6 +159,7 @@ def simulate(
     if parameters:
         model = model.with_parameters(parameters)
     t0, tf = _t_span(t_span)
+    model.reset_warm_start()
     inp = InputSet(model, inputs)
     te = _t_eval(t_eval, t0, tf)
     y0 = _initial_state(model, x0, inp, t0)
@@ -165,7 +167,8 @@ def simulate(
     if bad:
         raise InputError(f"initial state is not finite: {', '.join(bad)}")
     at = _atol(model, atol)
-    fun, dfun = model.ode_functions(inp)
+    recorder = GridRecorder(model._ns, te)
+    fun, dfun = model.ode_functions(inp, recorder)
     bps = [b for b in inp.breakpoints if t0 < b < tf]
 
     start = _time.perf_counter()
@@ -182,7 +185,7 @@ def simulate(
     wall = _time.perf_counter() - start
 
     start = _time.perf_counter()
-    result = _assemble(model, te, Y, inp)
+    result = _assemble(model, te, Y, inp, recorder.guesses(len(model.algebraic)))
     out_time = _time.perf_counter() - start
     result.solver = SolverRecord(**rec, wall_time=wall, output_time=out_time, rtol=rtol, atol=at)
     return result
@@ -326,13 +329,13 @@ def _failure(model, method, t, y, y0, inp, msg, atol):
 
 
 # ---------------------------------------------------------------------------- results
-def _assemble(model: NumericModel, te: np.ndarray, Y: np.ndarray, inp: InputSet
-              ) -> SimulationResult:
+def _assemble(model: NumericModel, te: np.ndarray, Y: np.ndarray, inp: InputSet,
+              guess: np.ndarray | None = None) -> SimulationResult:
     n = len(te)
     U = (np.tile(np.asarray(inp.constant, dtype=float), (n, 1)) if inp.constant is not None
          else np.array([inp.vector(float(ti)) for ti in te], dtype=float).reshape(n, -1))
     try:
-        Z = model.algebraic_on_grid(te, Y, U)
+        Z = model.algebraic_on_grid(te, Y, U, guess)
     except MATH_ERRORS as exc:
         raise model.math_error(exc, te[0], Y[0], U[0], "the algebraic blocks") from exc
     Yout = model.outputs_on_grid(te, Y, U, Z)

@@ -1,0 +1,72 @@
+"""Snapshots of the algebraic blocks' warm starts along a run, as guesses on the output grid.
+
+The right-hand side keeps each block's last solution ``_Z``, the time ``_ZT`` it was found at
+and its slope ``_ZS`` in time (see :mod:`lgraph.numerics.codegen`). A :class:`GridRecorder`
+looks at them at the first right-hand-side call at or after each output time, so that after
+the run every output point has a guess of second order in the step size; the vectorised
+Newton of :meth:`NumericModel.algebraic_on_grid` then needs one or two iterations instead of
+solving the grid from scratch. Memory: one snapshot per output time at most.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+
+import numpy as np
+
+__all__ = ["GridRecorder"]
+
+
+def _flat(blocks) -> list[float]:
+    return [v for b in blocks for v in (b if isinstance(b, list) else (b,))]
+
+
+class GridRecorder:
+    """Record the warm starts of a model namespace at the output times ``t_eval``.
+
+    Parameters
+    ----------
+    namespace : dict
+        The generated module's globals (``_Z``, ``_ZT``, ``_ZS``).
+    t_eval : array
+        Output times, increasing.
+
+    Examples
+    --------
+    >>> rec = GridRecorder({"_Z": [1.0], "_ZT": [0.0], "_ZS": [2.0]}, np.array([0.0, 1.0]))
+    >>> rec.take(0.0); rec.next
+    1.0
+    >>> rec.guesses(1).tolist()
+    [[1.0], [3.0]]
+    """
+
+    def __init__(self, namespace: dict, t_eval: np.ndarray):
+        self._ns = namespace
+        self._te = [float(v) for v in t_eval]
+        self._k = 0
+        self.next = self._te[0] if self._te else math.inf
+        self._snaps: list[tuple[int, float, list[float], list[float]]] = []
+
+    def take(self, t: float) -> None:
+        """Snapshot at time ``t`` (called when ``t >= self.next``)."""
+        ns = self._ns
+        self._snaps.append((self._k, t, _flat(ns["_Z"]), _flat(ns["_ZS"])))
+        self._k = bisect.bisect_right(self._te, t, self._k)
+        self.next = self._te[self._k] if self._k < len(self._te) else math.inf
+
+    def guesses(self, nz: int) -> np.ndarray | None:
+        """``(n_t, nz)`` guesses, or None when there are no usable snapshots."""
+        snaps = self._snaps
+        if not snaps or nz == 0:
+            return None
+        te = np.asarray(self._te)
+        first = np.array([k for k, _, _, _ in snaps])
+        ts = np.array([t for _, t, _, _ in snaps])
+        z = np.array([v for _, _, v, _ in snaps], dtype=float).reshape(len(snaps), nz)
+        zs = np.array([v for _, _, _, v in snaps], dtype=float).reshape(len(snaps), nz)
+        j = np.searchsorted(first, np.arange(te.size), side="right") - 1
+        if j[0] < 0:
+            return None
+        out = z[j] + np.nan_to_num(zs[j]) * (te - ts[j])[:, None]
+        return out if np.all(np.isfinite(out)) else None
