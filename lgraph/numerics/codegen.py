@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from .printer import ScalarPrinter, VectorPrinter
+from .warmcode import WarmLayout, WarmText, two_root_start
 
-__all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton"]
+__all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton", "WarmLayout"]
 
 #: Newton stops when a step is below RTOL*|z| or a residual below RRES*(sum of its |terms|).
 RTOL = 1e-11
@@ -40,8 +41,15 @@ class Newton:
     jacobian: list[list[sp.Expr]]
     scales: list[sp.Expr]
     earlier: list[sp.Symbol]  # unknowns of earlier blocks (passed to the fallback)
+    #: ``[c0, a1, s1, b1, a2, s2, b2]`` of a two-root scalar block (see ``roots.py``): the
+    #: iteration starts from the closed-form root.
+    closed: list[sp.Expr] | None = None
 
     def exprs(self) -> list[sp.Expr]:
+        return [*self.residual_exprs(), *(self.closed or ())]
+
+    def residual_exprs(self) -> list[sp.Expr]:
+        """Residuals, their Jacobian (row-major) and the residuals' scales."""
         return [*self.residuals, *(e for row in self.jacobian for e in row), *self.scales]
 
     def targets(self) -> list[sp.Symbol]:
@@ -156,6 +164,8 @@ class CodeModule:
     hoister: Hoister
     vector: bool = False
     lines: list[str] = field(default_factory=list)
+    #: set for the numba flavour (warm starts in the array ``W``, status codes, no exceptions)
+    layout: WarmLayout | None = None
 
     @property
     def printer(self) -> ScalarPrinter:
@@ -297,6 +307,19 @@ class CodeModule:
                 emit(mine, "    ")
 
         fin = groups[-1]
+        if self.layout is not None:  # numba flavour: results into F, status as return value
+            if shape is not None:
+                raise ValueError("the numba flavour generates vector functions only")
+            tmp = [f"_f{i}" for i in range(len(fin))]
+            body += [f"    {t_} = {pr.doprint(e)}" for t_, e in zip(tmp, fin, strict=True)]
+            if finite_check:
+                body.append(f"    _c = {' + '.join(tmp) if tmp else '0.0'}")
+                body.append("    if _c - _c != 0.0:")
+                body.append("        return -1")
+            body += [f"    F[{i}] = {t_}" for i, t_ in enumerate(tmp)]
+            body.append("    return 0")
+            self.lines += [*body, ""]
+            return
         if shape is None:
             vals = [pr.doprint(e) for e in fin]
             if finite_check:
@@ -344,88 +367,77 @@ class CodeModule:
         Warm start: ``_Z[b]`` is the block's last solution, found at time ``_ZT[b]``; ``_ZS[b]``
         the slope between its last two solutions at distinct times and ``_ZH[b]`` four times
         their spacing. With ``predict`` the start is ``_Z + _ZS (t - _ZT)`` when ``t`` is new
-        and within ``_ZH`` of ``_ZT`` (an integrator's next step), else ``_Z``."""
+        and within ``_ZH`` of ``_ZT`` (an integrator's next step), else ``_Z``. A two-root
+        block starts from its closed-form root instead. The ``numba`` flavour keeps the same
+        numbers in the array ``W`` (layout :class:`WarmLayout`) and returns the status
+        ``b + 1`` where the Python code calls the fallback solver."""
         names = self.namer.names
         pr = self.printer
         n = len(step.unknowns)
         zs = [names[z] for z in step.unknowns]
         res = exprs[:n]
         jac = [exprs[n + i * n : n + (i + 1) * n] for i in range(n)]
-        scales = exprs[n + n * n :]
-        earlier = "[" + ", ".join(names[z] for z in step.earlier) + "]"
+        scales = exprs[n + n * n : n + n * n + n]
+        closed = exprs[n + n * n + n :]
         b = step.index
+        w = WarmText(b, n, self.layout)
         i8, i12 = " " * 8, " " * 12
+        body += [f"    {line}" for line in w.load(zs)]
+        if predict:
+            body.append(f"    _zdt = t - {w.zt}")
+            if not closed:
+                body.append(f"    if 0.0 < abs(_zdt) <= {w.zh}:")
+                body += [f"        {z} += {w.slope(i)}*_zdt" for i, z in enumerate(zs)]
+        if closed:
+            body += two_root_start(zs[0], [pr.doprint(e) for e in closed])
+        body.append("    _cv = False")
+        inner_ind = i12 if self.layout is None else i8
+        loop = i8 if self.layout is None else "    "
+        if self.layout is None:
+            body.append("    try:")
+        body.append(f"{loop}for _it in {'_ITER' if self.layout is None else f'range({MAXIT})'}:")
+        emit(inner, inner_ind)
         if n == 1:
             z = zs[0]
-            body.append(f"    {z} = _Z[{b}]")
-            if predict:
-                body.append(f"    _zdt = t - _ZT[{b}]")
-                body.append(f"    if 0.0 < abs(_zdt) <= _ZH[{b}]:")
-                body.append(f"        {z} += _ZS[{b}]*_zdt")
-            body.append("    _cv = False")
-            body.append("    try:")
-            body.append(f"{i8}for _it in _ITER:")
-            emit(inner, i12)
-            body.append(f"{i12}_r = {pr.doprint(res[0])}")
-            body.append(f"{i12}if _cv or abs(_r) <= _RRES*({pr.doprint(scales[0])}) < _inf:")
-            body.append(f"{i12}    break")
-            body.append(f"{i12}if not _it & 1:")
-            emit(inner_d, i12 + "    ")
-            body.append(f"{i12}    _d = {pr.doprint(jac[0][0])}")
-            body.append(f"{i12}_s = _r/_d")
-            body.append(f"{i12}{z} -= _s")
-            body.append(f"{i12}_cv = abs(_s) <= _RTOL*abs({z})")
-            body.append(f"{i8}else:")
-            body.append(f"{i8}    raise _NotConverged")
+            body.append(f"{inner_ind}_r = {pr.doprint(res[0])}")
+            body.append(f"{inner_ind}if _cv or abs(_r) <= _RRES*({pr.doprint(scales[0])}) "
+                        "< _inf:")
+            body.append(f"{inner_ind}    break")
+            body.append(f"{inner_ind}if not _it & 1:")
+            emit(inner_d, inner_ind + "    ")
+            body.append(f"{inner_ind}    _d = {pr.doprint(jac[0][0])}")
+            body.append(f"{inner_ind}_s = _r/_d")
+            body.append(f"{inner_ind}{z} -= _s")
+            body.append(f"{inner_ind}_cv = abs(_s) <= _RTOL*abs({z})")
+        else:
+            body.append(f"{inner_ind}_r = [{', '.join(pr.doprint(r) for r in res)}]")
+            small = " and ".join(
+                f"abs(_r[{i}]) <= _RRES*({pr.doprint(scales[i])}) < _inf" for i in range(n)
+            )
+            body.append(f"{inner_ind}if _cv or ({small}):")
+            body.append(f"{inner_ind}    break")
+            body.append(f"{inner_ind}_s = _lsolve({_nested(pr, jac)}, _r)")
+            body += [f"{inner_ind}{z} -= _s[{i}]" for i, z in enumerate(zs)]
+            steps = " and ".join(f"abs(_s[{i}]) <= _RTOL*abs({z})" for i, z in enumerate(zs))
+            body.append(f"{inner_ind}_cv = {steps}")
+        body.append(f"{loop}else:")
+        if self.layout is None:
+            earlier = "[" + ", ".join(names[z] for z in step.earlier) + "]"
+            body.append(f"{loop}    raise _NotConverged")
             body.append("    except _RECOVER:")
-            body.append(f"{i8}{z} = _fallback({b}, t, x, u, {earlier})")
+            target = zs[0] if n == 1 else ", ".join(zs) + ","
+            body.append(f"{i8}{target} = _fallback({b}, t, x, u, {earlier})")
             emit(redo, i8)
-            if predict:
-                body.append("    if _zdt:")
-                body.append(f"        _ZS[{b}] = ({z} - _Z[{b}])/_zdt")
-                body.append(f"        _ZT[{b}] = t")
-                body.append(f"        _ZH[{b}] = 4.0*abs(_zdt)")
-            else:
-                body.append(f"    _ZT[{b}] = _nan")
-            body.append(f"    _Z[{b}] = {z}")
-            return
-        body.append(f"    {', '.join(zs)}, = _Z[{b}]")
-        if predict:
-            body.append(f"    _zdt = t - _ZT[{b}]")
-            body.append(f"    if 0.0 < abs(_zdt) <= _ZH[{b}]:")
-            body.append(f"        _zs = _ZS[{b}]")
-            for i, z in enumerate(zs):
-                body.append(f"        {z} += _zs[{i}]*_zdt")
-        body.append("    _cv = False")
-        body.append("    try:")
-        body.append(f"{i8}for _it in _ITER:")
-        emit(inner, i12)
-        body.append(f"{i12}_r = [{', '.join(pr.doprint(r) for r in res)}]")
-        small = " and ".join(
-            f"abs(_r[{i}]) <= _RRES*({pr.doprint(scales[i])}) < _inf" for i in range(n)
-        )
-        body.append(f"{i12}if _cv or ({small}):")
-        body.append(f"{i12}    break")
-        body.append(f"{i12}_s = _lsolve({_nested(pr, jac)}, _r)")
-        for i, z in enumerate(zs):
-            body.append(f"{i12}{z} -= _s[{i}]")
-        steps = " and ".join(f"abs(_s[{i}]) <= _RTOL*abs({z})" for i, z in enumerate(zs))
-        body.append(f"{i12}_cv = {steps}")
-        body.append(f"{i8}else:")
-        body.append(f"{i8}    raise _NotConverged")
-        body.append("    except _RECOVER:")
-        body.append(f"{i8}{', '.join(zs)}, = _fallback({b}, t, x, u, {earlier})")
-        emit(redo, i8)
+        else:
+            body.append(f"{loop}    return {b + 1}")
         if predict:
             body.append("    if _zdt:")
-            body.append(f"        _zw = _Z[{b}]")
-            slopes = ", ".join(f"({z} - _zw[{i}])/_zdt" for i, z in enumerate(zs))
-            body.append(f"        _ZS[{b}] = [{slopes}]")
-            body.append(f"        _ZT[{b}] = t")
-            body.append(f"        _ZH[{b}] = 4.0*abs(_zdt)")
+            body += [f"        {line}" for line in w.store_slopes(zs)]
+            body.append(f"        {w.zt} = t")
+            body.append(f"        {w.zh} = 4.0*abs(_zdt)")
         else:
-            body.append(f"    _ZT[{b}] = _nan")
-        body.append(f"    _Z[{b}] = [{', '.join(zs)}]")
+            body.append(f"    {w.zt} = _nan")
+        body += [f"    {line}" for line in w.store(zs)]
 
 
 def _nested(pr: ScalarPrinter, rows) -> str:
@@ -469,6 +481,7 @@ def _hoist_step(s: Step, h: Hoister) -> Step:
             [[h(e) for e in r] for r in s.jacobian],
             [h(e) for e in s.scales],
             s.earlier,
+            None if s.closed is None else [h(e) for e in s.closed],
         )
     if isinstance(s, Assign):
         return Assign(s.targets, [h(e) for e in s.exprs_])

@@ -20,13 +20,17 @@ import sympy as sp
 
 from ..equations import StateEquations
 from .blocks import BlockInfo
-from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton
+from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton, WarmLayout
 from .errors import CompileError, ParameterError
 from .printer import runtime_helpers
 from .regularize import DEFAULT_TRANSITION
 from .regularize import regularize as _regularize
+from .roots import two_root_form
 
 __all__ = ["Spec", "compile", "implicit_derivative"]
+
+#: placeholder line in the numba prologue, replaced by loads of every hoisted constant
+_K_LOADS = "#K"
 
 _RUNTIME = {
     "_lsolve",
@@ -40,6 +44,7 @@ _RUNTIME = {
     "_ZT",
     "_ZS",
     "_ZH",
+    "_two_root",
     "_fallback",
     "_nonfinite_rhs",
     "_nonfinite_jac",
@@ -71,6 +76,8 @@ class Spec:
     block_sizes: tuple[int, ...]
     scalar_source: str
     vector_source: str
+    jit_source: str  # numba flavour of ``rhs`` (see :mod:`lgraph.numerics.jit`)
+    jit_layout: Any
     scalar_code: Any
     vector_code: Any
     constants: tuple[str, ...]  # generated names of the hoisted constants, _prepare order
@@ -249,6 +256,7 @@ def compile(
     transition: float = DEFAULT_TRANSITION,
     algebraic_guess: Mapping[str, float] | None = None,
     ignore_unknown: bool = False,
+    backend: str = "auto",
 ):
     """Compile state equations into a fast :class:`NumericModel`.
 
@@ -271,6 +279,12 @@ def compile(
         solution.
     ignore_unknown : bool
         Accept parameter names that the equations do not use.
+    backend : {"auto", "python", "numba"}
+        Right-hand side used by :func:`simulate`: the generated Python code, the same code
+        compiled by numba (optional extra ``fast``: several times cheaper per call; seconds of
+        compilation once per model, then cached on disk; see :mod:`lgraph.numerics.jit`), or
+        (default) numba when it is installed, unless the environment variable
+        ``LGRAPH_BACKEND`` says ``python`` or ``numba``. Results are the same to rounding.
 
     Returns
     -------
@@ -296,7 +310,7 @@ def compile(
     if spec is None:
         spec = build_spec(equations, regularize=regularize, transition=transition)
         cache[1][key] = spec
-    return NumericModel(spec, values, algebraic_guess=algebraic_guess)
+    return NumericModel(spec, values, algebraic_guess=algebraic_guess, backend=backend)
 
 
 _SPEC_CACHE: dict[int, tuple[StateEquations, dict]] = {}
@@ -339,7 +353,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         raise CompileError(problems)
 
     reserved = set(keyword.kwlist) | set(dir(builtins)) | set(runtime_helpers()) | _RUNTIME
-    reserved |= {"t", "x", "u", "z", "zb", "zp", "p", "math"}
+    reserved |= {"t", "x", "u", "z", "zb", "zp", "p", "math", "P", "K", "W", "F"}
     namer = Namer(reserved)
     namer.names[t] = "t"
     for s in xs:
@@ -371,6 +385,8 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
                 [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals],
                 [_scale(r) for r in blk.residuals],
                 list(earlier),
+                two_root_form(blk.residuals[0], blk.unknowns[0]) if len(blk.unknowns) == 1
+                else None,
             )
         )
         earlier += list(blk.unknowns)
@@ -398,7 +414,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         pro.append(", ".join(names[z] for z in step.unknowns) + ", = zb")
         if step.earlier:
             pro.append(", ".join(names[z] for z in step.earlier) + ", = zp")
-        mod.add_function(f"_g{step.index}", "zb, t, x, u, zp", pro, [], step.exprs())
+        mod.add_function(f"_g{step.index}", "zb, t, x, u, zp", pro, [], step.residual_exprs())
         mod.add_function(f"_r{step.index}", "zb, t, x, u, zp", pro, [], list(step.residuals))
 
     vmod = CodeModule(namer, hoister, vector=True)
@@ -411,8 +427,22 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         pro.append(", ".join(names[z] for z in step.unknowns) + ", = zb")
         if step.earlier:
             pro.append(", ".join(names[z] for z in step.earlier) + ", = zp")
-        vmod.add_function(f"_vg{step.index}", "zb, t, x, u, zp", pro, [], step.exprs())
+        vmod.add_function(f"_vg{step.index}", "zb, t, x, u, zp", pro, [],
+                          step.residual_exprs())
+    # the numba flavour of the right-hand side (compiled only when a model asks for it)
+    offsets, k = [], 0
+    for blk in num.algebraic:
+        offsets.append(k)
+        k += blk.size
+    jmod = CodeModule(namer, hoister, layout=WarmLayout(tuple(offsets), k))
+    jpro = [*prologue, *(f"{names[p]} = P[{i}]" for i, p in enumerate(ps)), _K_LOADS]
+    jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
+                      finite_check="_", predict=True)
     mod.add_prepare(ps)
+    loads = [f"    {names[c]} = K[{i}]" for i, (c, _) in enumerate(hoister.constants)]
+    jit_source = "\n".join(
+        ln for line in jmod.lines for ln in (loads if line.strip() == _K_LOADS else [line])
+    ) + "\n"
 
     scalar_source = mod.source()
     vector_source = vmod.source()
@@ -442,6 +472,8 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         block_sizes=tuple(blk.size for blk in num.algebraic),
         scalar_source=scalar_source,
         vector_source=vector_source,
+        jit_source=jit_source,
+        jit_layout=jmod.layout,
         scalar_code=scalar_code,
         vector_code=vector_code,
         constants=tuple(names[s] for s, _ in hoister.constants),

@@ -8,13 +8,19 @@ from typing import Any
 
 import numpy as np
 
+from . import jit
 from .blocks import RECOVER, BlockSolver, NotConverged, lsolve, lsolve_m
 from .codegen import MAXIT, RRES, RTOL
 from .errors import InputError, NonFiniteError, ParameterError
+from .odefun import WarmStarts, ode_functions
 from .printer import runtime_helpers, vector_helpers
+from .roots import two_root
 from .signals import InputSet
 
-__all__ = ["NumericModel"]
+__all__ = ["BACKENDS", "NumericModel"]
+
+#: Right-hand-side backends: generated Python, numba-compiled, numba when importable.
+BACKENDS = ("python", "numba", "auto")
 
 #: Exceptions that generated code raises for non-finite arithmetic.
 MATH_ERRORS = (ArithmeticError, ValueError)
@@ -63,12 +69,12 @@ class NumericModel:
     array([1000.])
     """
 
-    def __init__(self, spec, values: Mapping[str, float], *, algebraic_guess=None, _z=None):
+    def __init__(self, spec, values: Mapping[str, float], *, algebraic_guess=None, _z=None,
+                 backend: str = "python"):
         self._spec = spec
         self._values = {n: float(values[n]) for n in spec.parameters}
         ns: dict[str, Any] = runtime_helpers()
         z0 = _initial_z(spec, algebraic_guess) if _z is None else _z
-        self._z_start = [list(b) if isinstance(b, list) else b for b in z0]
         ns.update(
             _lsolve=lsolve,
             _lsolve_m=lsolve_m,
@@ -81,6 +87,7 @@ class NumericModel:
             _ZT=[],
             _ZS=[],
             _ZH=[],
+            _two_root=two_root,
             _nonfinite_rhs=self._nonfinite_rhs,
             _nonfinite_jac=self._nonfinite_jac,
         )
@@ -90,8 +97,14 @@ class NumericModel:
         vns: dict[str, Any] = vector_helpers()
         exec(spec.vector_code, vns)
         self._ns, self._vns = ns, vns
+        if backend not in BACKENDS:
+            raise ParameterError(f"backend {backend!r}: use one of {', '.join(BACKENDS)}")
+        if backend == "auto":
+            backend = jit.auto_backend()
+        self._backend = backend
+        self._jit = jit.jit_rhs(spec) if backend == "numba" else None
+        self._warm = WarmStarts(ns, z0, spec.jit_layout if self._jit is not None else None)
         self._install()
-        self.reset_warm_start()
         self._rhs = ns["rhs"]
         self._jac = ns["jac"]
         self._zsolve = ns["zsolve"]
@@ -104,12 +117,12 @@ class NumericModel:
         along a trajectory), so results would depend on earlier calls; :func:`simulate` calls
         this first, which makes every run reproducible.
         """
-        ns = self._ns
-        ns["_Z"][:] = [list(b) if isinstance(b, list) else b for b in self._z_start]
-        ns["_ZT"][:] = [math.nan] * len(self._z_start)
-        ns["_ZS"][:] = [0.0 if not isinstance(b, list) else [0.0] * len(b)
-                        for b in self._z_start]
-        ns["_ZH"][:] = [0.0] * len(self._z_start)
+        self._warm.reset()
+
+    @property
+    def backend(self) -> str:
+        """``"python"`` or ``"numba"`` (the right-hand side used by :func:`simulate`)."""
+        return self._backend
 
     # ------------------------------------------------------------- parameters
     def _install(self) -> None:
@@ -131,6 +144,8 @@ class NumericModel:
                 f"parameter values of {spec.name!r} give non-finite derived constants; "
                 f"check {_fmt(list(self._values), list(self._values.values()))}"
             )
+        self._P = np.array(p, dtype=float)
+        self._K = np.array(consts, dtype=float)
         upd = dict(zip(spec.parameter_idents, p, strict=True))
         upd.update(zip(spec.constants, consts, strict=True))
         self._ns.update(upd)
@@ -179,7 +194,7 @@ class NumericModel:
                 new[k] = float(v)
             except (TypeError, ValueError):
                 raise ParameterError(f"parameter {k} = {v!r} is not a number") from None
-        return NumericModel(self._spec, new, _z=self._ns["_Z"])
+        return NumericModel(self._spec, new, _z=self._ns["_Z"], backend=self._backend)
 
     # ------------------------------------------------------------- metadata
     @property
@@ -490,53 +505,7 @@ class NumericModel:
 
         ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
         """
-        rhs, jac = self._rhs, self._jac
-        err = self.math_error
-        U = inputs.constant
-        if recorder is not None:
-            vec = (lambda t: U) if U is not None else inputs.vector
-
-            def fun(t, y):
-                try:
-                    f = rhs(t, y.tolist(), vec(t))
-                except MATH_ERRORS as exc:
-                    raise err(exc, t, y.tolist(), vec(t), "the right-hand side") from exc
-                if t >= recorder.next:
-                    recorder.take(t)
-                return f
-
-            def dfun(t, y):
-                try:
-                    return jac(t, y.tolist(), vec(t))
-                except MATH_ERRORS as exc:
-                    raise err(exc, t, y.tolist(), vec(t), "the Jacobian") from exc
-        elif U is not None:
-            def fun(t, y):
-                try:
-                    return rhs(t, y.tolist(), U)
-                except MATH_ERRORS as exc:
-                    raise err(exc, t, y.tolist(), U, "the right-hand side") from exc
-
-            def dfun(t, y):
-                try:
-                    return jac(t, y.tolist(), U)
-                except MATH_ERRORS as exc:
-                    raise err(exc, t, y.tolist(), U, "the Jacobian") from exc
-        else:
-            vec = inputs.vector
-
-            def fun(t, y):
-                try:
-                    return rhs(t, y.tolist(), vec(t))
-                except MATH_ERRORS as exc:
-                    raise err(exc, t, y.tolist(), vec(t), "the right-hand side") from exc
-
-            def dfun(t, y):
-                try:
-                    return jac(t, y.tolist(), vec(t))
-                except MATH_ERRORS as exc:
-                    raise err(exc, t, y.tolist(), vec(t), "the Jacobian") from exc
-        return fun, dfun
+        return ode_functions(self, inputs, recorder, self._warm, self._jit)
 
 
 def _initial_z(spec, guess) -> list:

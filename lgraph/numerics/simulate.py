@@ -167,7 +167,7 @@ def simulate(
     if bad:
         raise InputError(f"initial state is not finite: {', '.join(bad)}")
     at = _atol(model, atol)
-    recorder = GridRecorder(model._ns, te)
+    recorder = GridRecorder(model._warm.flat, te)
     fun, dfun = model.ode_functions(inp, recorder)
     bps = [b for b in inp.breakpoints if t0 < b < tf]
 

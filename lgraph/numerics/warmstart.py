@@ -18,31 +18,27 @@ import numpy as np
 __all__ = ["GridRecorder"]
 
 
-def _flat(blocks) -> list[float]:
-    return [v for b in blocks for v in (b if isinstance(b, list) else (b,))]
-
-
 class GridRecorder:
     """Record the warm starts of a model namespace at the output times ``t_eval``.
 
     Parameters
     ----------
-    namespace : dict
-        The generated module's globals (``_Z``, ``_ZT``, ``_ZS``).
+    state : callable
+        ``state() -> (values, slopes)`` of every unknown (``WarmStarts.flat``).
     t_eval : array
         Output times, increasing.
 
     Examples
     --------
-    >>> rec = GridRecorder({"_Z": [1.0], "_ZT": [0.0], "_ZS": [2.0]}, np.array([0.0, 1.0]))
+    >>> rec = GridRecorder(lambda: ([1.0], [2.0]), np.array([0.0, 1.0]))
     >>> rec.take(0.0); rec.next
     1.0
     >>> rec.guesses(1).tolist()
     [[1.0], [3.0]]
     """
 
-    def __init__(self, namespace: dict, t_eval: np.ndarray):
-        self._ns = namespace
+    def __init__(self, state, t_eval: np.ndarray):
+        self._state = state
         self._te = [float(v) for v in t_eval]
         self._k = 0
         self.next = self._te[0] if self._te else math.inf
@@ -50,8 +46,8 @@ class GridRecorder:
 
     def take(self, t: float) -> None:
         """Snapshot at time ``t`` (called when ``t >= self.next``)."""
-        ns = self._ns
-        self._snaps.append((self._k, t, _flat(ns["_Z"]), _flat(ns["_ZS"])))
+        z, zs = self._state()
+        self._snaps.append((self._k, t, z, zs))
         self._k = bisect.bisect_right(self._te, t, self._k)
         self.next = self._te[self._k] if self._k < len(self._te) else math.inf
 

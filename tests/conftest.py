@@ -1,0 +1,11 @@
+"""Test-session settings.
+
+``backend="auto"`` (the default of ``compile``) means numba when it is installed; the suite
+pins it to the Python right-hand side so that it behaves the same with or without the optional
+``fast`` extra (``LGRAPH_BACKEND=numba python -m pytest`` runs everything compiled). Tests of
+the numba backend ask for it by name.
+"""
+
+import os
+
+os.environ.setdefault("LGRAPH_BACKEND", "python")
