@@ -13,6 +13,10 @@ The hand-written model implements the same equations (regularised orifice law, t
 1e3 Pa) with its own warm-started Newton for both nodes and its own analytic Jacobian including
 the implicit derivatives; it is checked against lgraph's right-hand side and Jacobian first.
 
+Both right-hand-side backends are measured: the generated Python code and, when numba (the
+optional extra ``fast``) is installed, the same code compiled by numba; ``backend="auto"``,
+compile()'s default, picks numba when it is installed.
+
 Run: ``python benchmarks/simulate.py`` (``--repeat N``, ``--quick``). Prints one table.
 """
 
@@ -34,7 +38,7 @@ import sympy as sp
 
 import lgraph
 from lgraph.functions import signed_sqrt
-from lgraph.numerics import compile, simulate
+from lgraph.numerics import compile, jit, simulate
 from lgraph.numerics.signals import InputSet
 
 P = dict(
@@ -225,9 +229,15 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     eqs = servo_graph().formulate(parameters=P)
     t_form = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    model = compile(eqs, P)
-    t_comp = time.perf_counter() - t0
+    backends = ["python", "numba"] if jit.available() else ["python"]
+    models, t_comp = {}, {}
+    for b in backends:
+        t0 = time.perf_counter()
+        models[b] = compile(eqs, P, backend=b)
+        if b == "numba":
+            jit.jit_rhs(models[b]._spec)  # numba compiles (or loads its cache) here
+        t_comp[b] = time.perf_counter() - t0
+    model = models["python"]
     assert model.states == STATES, model.states
     inputs = {"u_sv": u_of_t}
     fun, dfun = model.ode_functions(InputSet(model, inputs))
@@ -247,65 +257,77 @@ def main(argv=None) -> int:
             worst_f = max(worst_f, float(np.max(np.abs(f(tt, y) - f1) / (np.abs(f1) + 1e-9))))
             rel = np.abs(j(tt, y) - j1) / (np.abs(j1) + 1e-6 * np.abs(j1).max())
             worst_j = max(worst_j, float(np.max(rel)))
-    print(f"servo10: formulate {t_form:.2f} s, compile {t_comp:.2f} s; hand vs lgraph: rhs "
+    comp = ", ".join(f"{b} {v:.2f} s" for b, v in t_comp.items())
+    print(f"servo10: formulate {t_form:.2f} s, compile {comp}; hand vs lgraph: rhs "
           f"rel. diff {worst_f:.1e}, Jacobian {worst_j:.1e}")
 
-    yk = simulate(model, 1.0, x0=X0, inputs=inputs, t_eval=te).x[500]
+    ref = simulate(model, 1.0, x0=X0, inputs=inputs, t_eval=te)
+    yk = np.array([ref[s][500] for s in STATES])
     cost = {}
     n = 20000
-    cost["lgraph"] = timeit.timeit(lambda: fun(0.5, yk), number=n) / n
+    for b, m in models.items():
+        f_b, _ = m.ode_functions(InputSet(m, inputs))
+        f_b(0.5, yk)
+        cost[f"lgraph {b}"] = timeit.timeit(lambda f_b=f_b: f_b(0.5, yk), number=n) / n
     for s, (f, _) in hand.items():
         cost[f"hand ({s})"] = timeit.timeit(lambda f=f: f(0.5, yk), number=n) / n
 
     methods = ["odeint", "LSODA"] if args.quick else ["odeint", "LSODA", "BDF", "Radau"]
     rows = []
     for meth in methods:
-        times = {}
-        stats = {}
+        for b, m in models.items():
+            times: dict = {}
+            stats: dict = {}
 
-        def run_lgraph(meth=meth, stats=stats, times=times):
-            r = simulate(model, 1.0, x0=X0, inputs=inputs, t_eval=te,
-                         method=None if meth == "odeint" else meth)
-            stats["lgraph"] = r.solver
-            times.setdefault("lgraph_int", []).append(r.solver.wall_time)
+            def run_lgraph(meth=meth, stats=stats, times=times, m=m, b=b):
+                r = simulate(m, 1.0, x0=X0, inputs=inputs, t_eval=te,
+                             method=None if meth == "odeint" else meth)
+                stats["lgraph"] = r.solver
+                times.setdefault("lgraph_int", []).append(r.solver.wall_time)
+                dev = max(float(np.max(np.abs(r[s] - ref[s])) / np.max(np.abs(ref[s])))
+                          for s in STATES) if meth == "odeint" else 0.0
+                stats["dev"] = max(stats.get("dev", 0.0), dev)
 
-        def run_hand(style, meth=meth, stats=stats):
-            f, j = hand[style]
-            if meth == "odeint":
-                _, info = odeint(f, y0, te, Dfun=j, tfirst=True, full_output=True, rtol=1e-6,
-                                 atol=1e-9, mxstep=1_000_000)
-                stats[style] = (int(info["nst"][-1]), int(info["nfe"][-1]))
-            else:
-                sol = solve_ivp(f, (0.0, 1.0), y0, method=meth, t_eval=te, jac=j, rtol=1e-6,
-                                atol=1e-9)
-                stats[style] = (len(sol.t), sol.nfev)
+            def run_hand(style, meth=meth, stats=stats):
+                f, j = hand[style]
+                if meth == "odeint":
+                    _, info = odeint(f, y0, te, Dfun=j, tfirst=True, full_output=True,
+                                     rtol=1e-6, atol=1e-9, mxstep=1_000_000)
+                    stats[style] = (int(info["nst"][-1]), int(info["nfe"][-1]))
+                else:
+                    sol = solve_ivp(f, (0.0, 1.0), y0, method=meth, t_eval=te, jac=j,
+                                    rtol=1e-6, atol=1e-9)
+                    stats[style] = (len(sol.t), sol.nfev)
 
-        for _ in range(args.repeat):  # interleave, keep the best of each
-            times.setdefault("lgraph", []).append(_best(run_lgraph, 1))
-            for s in hand:
-                times.setdefault(s, []).append(_best(lambda s=s: run_hand(s), 1))
-        best = {k: min(v) for k, v in times.items()}
-        rows.append((meth, best, stats))
+            for _ in range(args.repeat):  # interleave, keep the best of each
+                times.setdefault("lgraph", []).append(_best(run_lgraph, 1))
+                for s in hand:
+                    times.setdefault(s, []).append(_best(lambda s=s: run_hand(s), 1))
+            best = {k: min(v) for k, v in times.items()}
+            rows.append((meth, b, best, stats))
 
     print()
-    hdr = (f"{'method':8s} {'lgraph s':>9s} {'(integr.)':>9s} {'RT x':>6s} {'steps':>6s} "
-           f"{'rhs':>6s} | {'hand np s':>9s} {'RT x':>6s} {'ratio':>6s} | {'hand math s':>11s} "
-           f"{'RT x':>6s} {'ratio':>6s}")
+    hdr = (f"{'method':8s} {'backend':7s} {'lgraph s':>9s} {'(integr.)':>9s} {'RT x':>6s} "
+           f"{'steps':>6s} {'rhs':>6s} | {'hand np s':>9s} {'RT x':>6s} {'ratio':>6s} | "
+           f"{'hand math s':>11s} {'RT x':>6s} {'ratio':>6s}")
     print(hdr)
     print("-" * len(hdr))
-    for meth, best, stats in rows:
+    for meth, b, best, stats in rows:
         s = stats["lgraph"]
         lg, lgi = best["lgraph"], best["lgraph_int"]
         hn, hm = best["numpy"], best["math"]
-        print(f"{meth:8s} {lg:9.3f} {lgi:9.3f} {1 / lg:6.1f} {s.n_steps:6d} {s.n_rhs:6d} | "
-              f"{hn:9.3f} {1 / hn:6.1f} {lgi / hn:6.2f} | {hm:11.3f} {1 / hm:6.1f} "
-              f"{lgi / hm:6.2f}")
+        print(f"{meth:8s} {b:7s} {lg:9.3f} {lgi:9.3f} {1 / lg:6.1f} {s.n_steps:6d} "
+              f"{s.n_rhs:6d} | {hn:9.3f} {1 / hn:6.1f} {lgi / hn:6.2f} | {hm:11.3f} "
+              f"{1 / hm:6.1f} {lgi / hm:6.2f}")
     print()
-    print("right-hand side cost per call: " + ", ".join(
+    print("right-hand side cost per call (at a fixed point, warm): " + ", ".join(
         f"{k} {v * 1e6:.1f} us" for k, v in cost.items()))
+    devs = ", ".join(f"{b} {st['dev']:.1e}" for meth, b, _, st in rows if meth == "odeint")
+    print(f"odeint runs vs the first python run (max rel. deviation over states): {devs}")
     print("RT x = real-time factor for 1 s of simulated time (lgraph: whole simulate() call, "
           "including outputs); ratio = lgraph integration time / hand-written, same solver, "
-          "rtol 1e-6, atol 1e-9, analytic Jacobians; odeint = lgraph's default")
+          "rtol 1e-6, atol 1e-9, analytic Jacobians; odeint = lgraph's default method; "
+          f"compile()'s default backend 'auto' is {jit.auto_backend()!r} here")
     return 0
 
 

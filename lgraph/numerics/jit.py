@@ -1,10 +1,11 @@
 """The numba backend: the right-hand side compiled to machine code (optional extra ``fast``).
 
-``compile(equations, parameters, backend="numba")`` makes :class:`NumericModel` evaluate the
-right-hand side with a numba-compiled version of the generated code (the numba flavour in
-:mod:`lgraph.numerics.codegen`: parameters, hoisted constants and warm starts are arrays, results
-go into an output array, and where the Python code would call a fallback solver or report a
-non-finite value the compiled code returns a status). A nonzero status hands that one call to
+``compile(equations, parameters, backend="numba")`` makes :func:`simulate` evaluate the
+right-hand side with a numba-compiled version of the generated code, compiled at the first
+simulation of the model (the numba flavour in :mod:`lgraph.numerics.codegen`: parameters,
+hoisted constants and warm starts are arrays, results go into an output array, and where the
+Python code would call a fallback solver or report a non-finite value the compiled code
+returns a status). A nonzero status hands that one call to
 the Python right-hand side, which runs the bracketing fallback or raises the usual error, so
 results and messages are those of the Python backend. The Jacobian, the output grid and
 steady states stay in Python (they are called far less often).
@@ -28,7 +29,7 @@ from . import printer, roots
 from .codegen import MAXIT, RRES, RTOL
 from .errors import CompileError
 
-__all__ = ["ENV", "auto_backend", "available", "cache_dir", "jit_rhs", "namespace"]
+__all__ = ["ENV", "auto_backend", "available", "cache_dir", "jit_rhs", "missing", "namespace"]
 
 #: Environment variable that fixes what ``backend="auto"`` means ("python" or "numba").
 ENV = "LGRAPH_BACKEND"
@@ -39,6 +40,14 @@ _REGISTERED = False
 def available() -> bool:
     """True if numba can be imported."""
     return importlib.util.find_spec("numba") is not None
+
+
+def missing() -> CompileError:
+    """The error for backend "numba" without numba."""
+    return CompileError(
+        "backend='numba' needs numba: pip install 'lgraph[fast]' (or numba), or use "
+        "backend='python'"
+    )
 
 
 def auto_backend() -> str:
@@ -116,10 +125,7 @@ def jit_rhs(spec):
     if hit is not None:
         return hit
     if not available():
-        raise CompileError(
-            "backend='numba' needs numba: pip install 'lgraph[fast]' (or numba), or use "
-            "backend='python'"
-        )
+        raise missing()
     import numba
 
     module, in_file = _load(spec.jit_source, spec.name)

@@ -101,9 +101,10 @@ class NumericModel:
             raise ParameterError(f"backend {backend!r}: use one of {', '.join(BACKENDS)}")
         if backend == "auto":
             backend = jit.auto_backend()
+        if backend == "numba" and not jit.available():
+            raise jit.missing()
         self._backend = backend
-        self._jit = jit.jit_rhs(spec) if backend == "numba" else None
-        self._warm = WarmStarts(ns, z0, spec.jit_layout if self._jit is not None else None)
+        self._warm = WarmStarts(ns, z0, spec.jit_layout if backend == "numba" else None)
         self._install()
         self._rhs = ns["rhs"]
         self._jac = ns["jac"]
@@ -505,7 +506,8 @@ class NumericModel:
 
         ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
         """
-        return ode_functions(self, inputs, recorder, self._warm, self._jit)
+        fn = jit.jit_rhs(self._spec) if self._backend == "numba" else None  # compiled once
+        return ode_functions(self, inputs, recorder, self._warm, fn)
 
 
 def _initial_z(spec, guess) -> list:
