@@ -52,7 +52,13 @@ def missing() -> CompileError:
 
 def auto_backend() -> str:
     """What ``backend="auto"`` resolves to: ``$LGRAPH_BACKEND`` if set, else ``"numba"`` when
-    numba is installed, else ``"python"``."""
+    numba is installed, else ``"python"``.
+
+    Examples
+    --------
+    >>> auto_backend() in ("python", "numba")
+    True
+    """
     env = os.environ.get(ENV, "").strip().lower()
     if env:
         if env not in ("python", "numba"):
