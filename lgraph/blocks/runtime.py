@@ -273,6 +273,7 @@ def _integrate(fun, jac, y, times, *, method, rtol, atol, max_step, tcrit):
 def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step
               ) -> SimulationResult:
     """Simulate a closed loop with discrete or Python blocks (see the module notes)."""
+    clm.model.reset_warm_start()  # reproducible: the block solves start from the initial guess
     sh = _Shell(clm, inputs)
     t0, tf, te = time_grid(t_span, t_eval)
     y = np.array(clm.initial_vector(x0, sh), dtype=float)
