@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from test_numerics_blocks import vector_block_equations
 from test_numerics_nonlinear import BRIDGE, bridge_graph
 
 import lgraph
@@ -117,3 +118,77 @@ def test_backend_choice_and_messages(monkeypatch):
     with pytest.raises(CompileError, match=r"pip install 'lgraph\[fast\]'"):
         compile(eqs, BRIDGE, backend="numba")
     assert compile(eqs, BRIDGE).backend == "python"
+
+
+def same(a, b, names):
+    for name in names:
+        scale = np.max(np.abs(a[name])) + 1e-300
+        assert np.max(np.abs(a[name] - b[name])) <= 1e-12 * scale, name
+
+
+@numba_missing
+def test_two_unknown_blocks_compile_and_agree():
+    eqs = vector_block_equations()
+    runs = [simulate(compile(eqs, {"k": 0.1}, backend=b), 2.0, x0=[1.5, 0.0], rtol=1e-10,
+                     atol=1e-12, t_eval=41) for b in ("python", "numba")]
+    same(*runs, ("x", "y", "z1", "z2", "w"))
+
+
+@numba_missing
+def test_kink_start_with_exact_laws_goes_to_the_fallback_like_python():
+    # the warm start 0 sits on the kink of exact square roots: an infinite Newton slope
+    eqs, p = three_orifice_node()
+    runs = []
+    for backend in ("python", "numba"):
+        m = compile(eqs, p, backend=backend, regularize=False)
+        runs.append(simulate(m, 1e-3, x0={"Q_L": 1e-6}, t_eval=21))
+    same(*runs, ("Q_L", "P_C0", "P_C1", "P_C2"))
+
+
+@numba_missing
+def test_numerical_jacobian_with_strided_states():
+    eqs = bridge_graph().formulate(parameters=BRIDGE)
+    runs = [run(compile(eqs, BRIDGE, backend=b), method="BDF", jacobian=False)
+            for b in ("python", "numba")]
+    same(*runs, ("P_CA", "P_CB"))
+
+
+def test_runs_with_parameters_are_reproducible():
+    eqs, p = three_orifice_node()
+    m = compile(eqs, p, backend="python")
+
+    def go():
+        return simulate(m, 0.005, x0={"Q_L": 1e-6}, t_eval=51, parameters={"G0": 2e-8})
+
+    a = go()
+    simulate(m, 0.005, x0={"Q_L": 3e-6}, t_eval=51)
+    b = go()
+    assert a.solver.n_steps == b.solver.n_steps
+    assert np.array_equal(a["P_C0"], b["P_C0"])
+
+
+@numba_missing
+def test_generated_modules_load_safely_from_threads(tmp_path, monkeypatch):
+    import threading
+
+    jit = lgraph.numerics.jit
+    monkeypatch.setenv("LGRAPH_CACHE_DIR", str(tmp_path))
+    src = "def rhs(t, x, u, P, K, W, F):\n    return 0\n"
+    got, errors = [], []
+
+    def load():
+        try:
+            module, in_file = jit._load(src, "t")
+            got.append((hasattr(module, "rhs"), in_file))
+        except Exception as exc:  # collected, asserted below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=load) for _ in range(8)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not errors
+    assert got == [(True, True)] * 8
+    assert len(list((tmp_path / "numba").glob("*.py"))) == 1
+    assert not list((tmp_path / "numba").glob("*.tmp"))

@@ -158,3 +158,32 @@ def test_three_orifice_node_keeps_newton():
     res = simulate(m, 0.01, x0={"Q_L": 1e-6}, t_eval=11)
     q = res.element("O0").through + res.element("O1").through + res.element("O2").through
     assert np.allclose(q, res["Q_L"], rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("closed", ["O1", "O2"])
+def test_a_law_with_zero_slope_is_a_constant(closed):
+    # exact laws with a conductance inside the root, one of them closed (G2 = 0): the block is
+    # two-root in form, but at run time only one law depends on the node pressure
+    g = lgraph.LinearGraph("closed land")
+    g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    g.add_T("L", "hydraulic", ("s", "v"), "L")
+    g.add_D("O1", "hydraulic", ("v", "a"), admittance="signed_sqrt(G1*across)")
+    g.add_D("O2", "hydraulic", ("v", "b"), admittance="signed_sqrt(G2*across)")
+    for node in ("a", "b"):
+        g.add_A(f"C{node}", "hydraulic", (node, "ground"), "C")
+        g.add_D(f"R{node}", "hydraulic", (node, "ground"), "R")
+    p = {"P_s": 1e6, "L": 1e6, "G1": 1e-16, "G2": 1e-16, "C": 1e-12, "R": 1e11}
+    p["G" + closed[1]] = 0.0
+    open_ = "O2" if closed == "O1" else "O1"
+    eqs = g.formulate(parameters=p)
+    blk = eqs.algebraic[0]
+    assert two_root_form(blk.residuals[0], blk.unknowns[0]) is not None
+    m = compile(eqs, p, regularize=False, backend="python")
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        q, pa, pb = rng.uniform(-1e-5, 1e-5), rng.uniform(0, 5e6), rng.uniform(0, 5e6)
+        vals = m.evaluate(0.0, [q, pa, pb])  # the rhs (exact laws: the Jacobian is 0/0 here)
+        drop = vals[f"P_{open_}"]
+        assert math.copysign(math.sqrt(1e-16 * abs(drop)), drop) == pytest.approx(q, rel=1e-12)
+        assert vals[f"Q_{closed}"] == 0.0
+    assert m.fallback_calls == 0

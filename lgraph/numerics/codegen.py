@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .printer import ScalarPrinter, VectorPrinter
+from .printer import JitPrinter, ScalarPrinter, VectorPrinter
 from .warmcode import WarmLayout, WarmText, two_root_start
 
 __all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton", "WarmLayout"]
@@ -169,6 +169,8 @@ class CodeModule:
 
     @property
     def printer(self) -> ScalarPrinter:
+        if self.layout is not None:
+            return JitPrinter(self.namer.names)
         cls = VectorPrinter if self.vector else ScalarPrinter
         return cls(self.namer.names)
 
@@ -392,6 +394,7 @@ class CodeModule:
             body += two_root_start(zs[0], [pr.doprint(e) for e in closed])
         body.append("    _cv = False")
         inner_ind = i12 if self.layout is None else i8
+        fail = "raise _NotConverged" if self.layout is None else f"return {b + 1}"
         loop = i8 if self.layout is None else "    "
         if self.layout is None:
             body.append("    try:")
@@ -406,9 +409,11 @@ class CodeModule:
             body.append(f"{inner_ind}if not _it & 1:")
             emit(inner_d, inner_ind + "    ")
             body.append(f"{inner_ind}    _d = {pr.doprint(jac[0][0])}")
+            body.append(f"{inner_ind}    if not 0.0 < abs(_d) < _inf:")  # no usable slope
+            body.append(f"{inner_ind}        {fail}")
             body.append(f"{inner_ind}_s = _r/_d")
             body.append(f"{inner_ind}{z} -= _s")
-            body.append(f"{inner_ind}_cv = abs(_s) <= _RTOL*abs({z})")
+            body.append(f"{inner_ind}_cv = abs(_s) <= _RTOL*abs({z}) < _inf")
         else:
             body.append(f"{inner_ind}_r = [{', '.join(pr.doprint(r) for r in res)}]")
             small = " and ".join(
@@ -418,12 +423,13 @@ class CodeModule:
             body.append(f"{inner_ind}    break")
             body.append(f"{inner_ind}_s = _lsolve({_nested(pr, jac)}, _r)")
             body += [f"{inner_ind}{z} -= _s[{i}]" for i, z in enumerate(zs)]
-            steps = " and ".join(f"abs(_s[{i}]) <= _RTOL*abs({z})" for i, z in enumerate(zs))
+            steps = " and ".join(f"abs(_s[{i}]) <= _RTOL*abs({z}) < _inf"
+                                 for i, z in enumerate(zs))
             body.append(f"{inner_ind}_cv = {steps}")
         body.append(f"{loop}else:")
         if self.layout is None:
             earlier = "[" + ", ".join(names[z] for z in step.earlier) + "]"
-            body.append(f"{loop}    raise _NotConverged")
+            body.append(f"{loop}    {fail}")
             body.append("    except _RECOVER:")
             target = zs[0] if n == 1 else ", ".join(zs) + ","
             body.append(f"{i8}{target} = _fallback({b}, t, x, u, {earlier})")

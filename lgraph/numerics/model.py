@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -11,7 +12,7 @@ import numpy as np
 from . import jit
 from .blocks import RECOVER, BlockSolver, NotConverged, lsolve, lsolve_m
 from .codegen import MAXIT, RRES, RTOL
-from .errors import InputError, NonFiniteError, ParameterError
+from .errors import CompileError, InputError, NonFiniteError, ParameterError
 from .odefun import WarmStarts, ode_functions
 from .printer import runtime_helpers, vector_helpers
 from .roots import two_root
@@ -99,6 +100,7 @@ class NumericModel:
         self._ns, self._vns = ns, vns
         if backend not in BACKENDS:
             raise ParameterError(f"backend {backend!r}: use one of {', '.join(BACKENDS)}")
+        self._requested = backend
         if backend == "auto":
             backend = jit.auto_backend()
         if backend == "numba" and not jit.available():
@@ -195,7 +197,7 @@ class NumericModel:
                 new[k] = float(v)
             except (TypeError, ValueError):
                 raise ParameterError(f"parameter {k} = {v!r} is not a number") from None
-        return NumericModel(self._spec, new, _z=self._ns["_Z"], backend=self._backend)
+        return NumericModel(self._spec, new, _z=self._warm.start, backend=self._requested)
 
     # ------------------------------------------------------------- metadata
     @property
@@ -408,11 +410,15 @@ class NumericModel:
                         break
                     keep = ~conv
                     r, J = r[:, keep], J[:, :, keep]
+                    act = act[keep]
                     if size == 1:
                         step = r / J[0]
                     else:
-                        step = np.linalg.solve(np.moveaxis(J, 2, 0), r.T[..., None])[..., 0].T
-                    act = act[keep]
+                        try:
+                            step = np.linalg.solve(np.moveaxis(J, 2, 0),
+                                                   r.T[..., None])[..., 0].T
+                        except np.linalg.LinAlgError:  # a singular point: solve one by one
+                            break
                     z[:, act] -= step
                 bad[act] = True
                 bad |= ~np.all(np.isfinite(z), axis=0)
@@ -506,7 +512,16 @@ class NumericModel:
 
         ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
         """
-        fn = jit.jit_rhs(self._spec) if self._backend == "numba" else None  # compiled once
+        fn = None
+        if self._backend == "numba":
+            try:
+                fn = jit.jit_rhs(self._spec)  # compiled once per spec
+            except CompileError as exc:
+                if self._requested != "auto":
+                    raise
+                warnings.warn(f"{exc}; simulating {self.name!r} with the Python right-hand side",
+                              RuntimeWarning, stacklevel=3)
+                self._backend = "python"
         return ode_functions(self, inputs, recorder, self._warm, fn)
 
 

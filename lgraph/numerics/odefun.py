@@ -65,7 +65,7 @@ class WarmStarts:
         ns, lay, W = self.ns, self.layout, self.W
         n, nb = lay.n_unknowns, lay.n_blocks
         z, zs = W[:n].tolist(), W[n + nb: 2 * n + nb].tolist()
-        ends = [*lay.offsets[1:], n]
+        ends = [*lay.offsets[1:], n] if lay.offsets else []
         for b, (lo, hi) in enumerate(zip(lay.offsets, ends, strict=True)):
             ns["_Z"][b] = z[lo] if hi - lo == 1 else z[lo:hi]
             ns["_ZS"][b] = zs[lo] if hi - lo == 1 else zs[lo:hi]

@@ -16,7 +16,7 @@ import sympy as sp
 from .. import functions as lf
 from .errors import CompileError
 
-__all__ = ["ScalarPrinter", "VectorPrinter", "runtime_helpers", "vector_helpers"]
+__all__ = ["JitPrinter", "ScalarPrinter", "VectorPrinter", "runtime_helpers", "vector_helpers"]
 
 #: sympy function class -> name of the helper or math function in the generated module.
 _FUNCTIONS: dict[type, str] = {
@@ -303,6 +303,69 @@ class ScalarPrinter:
             else:
                 out = f"({self.doprint(expr)} if {self.doprint(cond)} else {out})"
         return out
+
+
+def _sign_i(a):
+    return 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
+
+
+def _ssqrt_i(a):
+    return math.sqrt(a) if a >= 0.0 else -math.sqrt(-a)
+
+
+def _ssq_i(a):
+    return a * abs(a)
+
+
+def _rss_i(a, d, c1, c3, c5):
+    if a >= d:
+        return math.sqrt(a)
+    if a <= -d:
+        return -math.sqrt(-a)
+    return a * (c1 + a * a * (c3 + c5 * a * a))
+
+
+def _rss_slope_i(a, d, c0, c2, c4):
+    if a >= d:
+        return 0.5 / math.sqrt(a)
+    if a <= -d:
+        return 0.5 / math.sqrt(-a)
+    return c0 + a * a * (c2 + c4 * a * a)
+
+
+#: Functions with the arithmetic of :meth:`ScalarPrinter._inlined`, for the numba flavour.
+INLINE_AS_CALLS = {"_sign_i": _sign_i, "_ssqrt_i": _ssqrt_i, "_ssq_i": _ssq_i, "_rss_i": _rss_i,
+                   "_rss_slope_i": _rss_slope_i}
+
+
+class JitPrinter(ScalarPrinter):
+    """Like :class:`ScalarPrinter`, for the numba flavour: what the Python flavour inlines is
+    a call to a function with the very same arithmetic (numba compiles and inlines it; the
+    inlined text needs ``:=``, which numba rejects), so both flavours round alike."""
+
+    def _bind(self, e) -> tuple[str, str]:
+        s = self.doprint(e)
+        return s, s
+
+    def _inlined(self, e) -> str | None:
+        f = type(e)
+        if f is sp.sign:
+            return f"_sign_i({self.doprint(e.args[0])})"
+        if f is lf.signed_sqrt:
+            return f"_ssqrt_i({self.doprint(e.args[0])})"
+        if f is lf.signed_square:
+            return f"_ssq_i({self.doprint(e.args[0])})"
+        if f in (lf.reg_signed_sqrt, lf.reg_signed_sqrt_slope) and e.args[1].is_Number:
+            d = float(e.args[1])
+            if not d > 0.0:
+                raise CompileError(f"{e}: the transition must be > 0")
+            sd, a = math.sqrt(d), self.doprint(e.args[0])
+            if f is lf.reg_signed_sqrt:
+                c = 45 / (32 * sd), -18 / (32 * sd * d**2), 5 / (32 * sd * d**4)
+                return f"_rss_i({a}, {d!r}, {c[0]!r}, {c[1]!r}, {c[2]!r})"
+            c = 45 / (32 * sd), -54 / (32 * sd * d**2), 25 / (32 * sd * d**4)
+            return f"_rss_slope_i({a}, {d!r}, {c[0]!r}, {c[1]!r}, {c[2]!r})"
+        return None
 
 
 class VectorPrinter(ScalarPrinter):

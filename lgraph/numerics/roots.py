@@ -139,13 +139,13 @@ def _kink_signs(c0, a1, s1, b1, a2, s2, b2, m1):
 
 
 def _one_law(c0, a1, s1, b1, a2, s2, b2, z_warm):
-    """Invert the one law that is on (a closed valve land), else keep ``z_warm``."""
-    if a1 * s1 == 0.0 and a2 * s2 != 0.0:
-        v = -c0 / a2
-        z = (v * abs(v) - b2) / s2
-    elif a2 * s2 == 0.0 and a1 * s1 != 0.0:
-        v = -c0 / a1
-        z = (v * abs(v) - b1) / s1
-    else:
+    """Invert the one law that depends on ``z`` (a closed valve land, or a law whose slope
+    ``s`` is zero and which is then a constant), else keep ``z_warm``."""
+    on1, on2 = a1 * s1 != 0.0, a2 * s2 != 0.0
+    if on1 == on2:
         return z_warm
+    c = c0 + (a1 * _phi(b1) if s1 == 0.0 else 0.0) + (a2 * _phi(b2) if s2 == 0.0 else 0.0)
+    a, s, b = (a1, s1, b1) if on1 else (a2, s2, b2)
+    v = -c / a
+    z = (v * abs(v) - b) / s
     return z if math.isfinite(z) else z_warm

@@ -305,6 +305,7 @@ def _ivp(model, fun, dfun, y0, te, t0, tf, method, rtol, atol, max_step, first_s
 
 
 def _failure(model, method, t, y, y0, inp, msg, atol):
+    model._warm.to_namespace()  # the diagnostics below run the Python right-hand side
     y = np.asarray(y, dtype=float)
     scale = np.abs(np.asarray(y0, dtype=float)) + np.broadcast_to(np.asarray(atol), y.shape)
     lines = [f"{method} failed at t = {t:.9g} s: {msg.strip() or 'no message'}"]

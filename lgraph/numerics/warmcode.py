@@ -92,27 +92,28 @@ def two_root_start(z: str, coeffs: list[str]) -> list[str]:
     names = ["_rt_c0", "_rt_a1", "_rt_s1", "_rt_b1", "_rt_a2", "_rt_s2", "_rt_b2"]
     lines = [f"    {n} = {c}" for n, c in zip(names, coeffs, strict=True)]
     lines += [
-        f"    _rt_g1 = 1.0 if _rt_s1*{z} + _rt_b1 >= 0.0 else -1.0",
-        f"    _rt_g2 = 1.0 if _rt_s2*{z} + _rt_b2 >= 0.0 else -1.0",
-        "    _rt_A1 = _rt_a1*_rt_g1",
-        "    _rt_A2 = _rt_a2*_rt_g2",
-        "    _rt_k = _rt_s2/_rt_s1",
-        "    _rt_qa = _rt_A1*_rt_A1 - _rt_g1*_rt_g2*_rt_k*_rt_A2*_rt_A2",
-        "    _rt_qb = 2.0*_rt_c0*_rt_A1",
-        "    _rt_qc = _rt_c0*_rt_c0 - _rt_g2*(_rt_b2 - _rt_k*_rt_b1)*_rt_A2*_rt_A2",
-        "    _rt_d = _rt_qb*_rt_qb - 4.0*_rt_qa*_rt_qc",
         "    _rt_z = _nan",
-        "    if _rt_d >= 0.0 and _rt_a1*_rt_s1*_rt_a2*_rt_s2 > 0.0:",
-        "        _rt_q = -0.5*(_rt_qb + sqrt(_rt_d)) if _rt_qb >= 0.0 else "
+        "    if _rt_a1*_rt_s1*_rt_a2*_rt_s2 > 0.0:",
+        f"        _rt_g1 = 1.0 if _rt_s1*{z} + _rt_b1 >= 0.0 else -1.0",
+        f"        _rt_g2 = 1.0 if _rt_s2*{z} + _rt_b2 >= 0.0 else -1.0",
+        "        _rt_A1 = _rt_a1*_rt_g1",
+        "        _rt_A2 = _rt_a2*_rt_g2",
+        "        _rt_k = _rt_s2/_rt_s1",
+        "        _rt_qa = _rt_A1*_rt_A1 - _rt_g1*_rt_g2*_rt_k*_rt_A2*_rt_A2",
+        "        _rt_qb = 2.0*_rt_c0*_rt_A1",
+        "        _rt_qc = _rt_c0*_rt_c0 - _rt_g2*(_rt_b2 - _rt_k*_rt_b1)*_rt_A2*_rt_A2",
+        "        _rt_d = _rt_qb*_rt_qb - 4.0*_rt_qa*_rt_qc",
+        "        if _rt_d >= 0.0:",
+        "            _rt_q = -0.5*(_rt_qb + sqrt(_rt_d)) if _rt_qb >= 0.0 else "
         "-0.5*(_rt_qb - sqrt(_rt_d))",
-        "        if _rt_q != 0.0:",
-        "            _rt_w = _rt_qc/_rt_q",
-        "            _rt_v = _rt_c0 + _rt_A1*_rt_w",
-        "            if _rt_w >= 0.0 and (_rt_v <= 0.0 if _rt_A2 > 0.0 else _rt_v >= 0.0):",
-        "                _rt_z = (_rt_g1*_rt_w*_rt_w - _rt_b1)/_rt_s1",
-        "                if not _rt_g1*(_rt_s1*_rt_z + _rt_b1) >= 0.0 <= "
+        "            if _rt_q != 0.0:",
+        "                _rt_w = _rt_qc/_rt_q",
+        "                _rt_v = _rt_c0 + _rt_A1*_rt_w",
+        "                if _rt_w >= 0.0 and (_rt_v <= 0.0 if _rt_A2 > 0.0 else _rt_v >= 0.0):",
+        "                    _rt_z = (_rt_g1*_rt_w*_rt_w - _rt_b1)/_rt_s1",
+        "                    if not _rt_g1*(_rt_s1*_rt_z + _rt_b1) >= 0.0 <= "
         "_rt_g2*(_rt_s2*_rt_z + _rt_b2):",
-        "                    _rt_z = _nan",
+        "                        _rt_z = _nan",
         f"    {z} = _rt_z if _rt_z == _rt_z else _two_root({', '.join(names)}, {z})",
     ]
     return lines
