@@ -40,7 +40,11 @@ class PressureControlledValve(OnePort):
 
     def flow(self, dp: float) -> float:
         """Flow [m^3/s] at a pressure drop ``dp`` [Pa] (numeric parameters only)."""
-        return float(self.admittance.subs(across, dp))
+        law = self.admittance
+        fn = self.__dict__.get("_flow_fn")
+        if fn is None or fn[0] != law:  # the law is compiled once (parameters may change)
+            fn = self.__dict__["_flow_fn"] = (law, sp.lambdify(across, law, "math"))
+        return float(fn[1](dp))
 
 
 def _common(G_lk_default: float) -> tuple[Parameter, ...]:

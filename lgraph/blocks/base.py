@@ -155,7 +155,35 @@ class Exogenous:
         return f"Exogenous({self.symbol}, {self.signal!r})"
 
 
-class Block:
+class HasPorts:
+    """Port lookup shared by blocks and plants: ``_ports`` maps names to :class:`Port`, and
+    ``_no_port(name)`` makes the error for a name that is not there."""
+
+    _ports: dict[str, Port]
+
+    @property
+    def input_ports(self) -> tuple[Port, ...]:
+        return tuple(p for p in self._ports.values() if p.direction == "input")
+
+    @property
+    def output_ports(self) -> tuple[Port, ...]:
+        return tuple(p for p in self._ports.values() if p.direction == "output")
+
+    def port(self, name: str) -> Port:
+        """The input or output port called ``name``."""
+        try:
+            return self._ports[name]
+        except KeyError:
+            raise self._no_port(name) from None
+
+    def __getitem__(self, name: str) -> Port:
+        return self.port(name)
+
+    def _no_port(self, name: str) -> BlockError:
+        return BlockError(f"no port {name!r}")
+
+
+class Block(HasPorts):
     """Base of every signal block: a name and named ports.
 
     Subclasses: :class:`SymbolicBlock` (continuous, sympy), :class:`~lgraph.blocks.FunctionBlock`
@@ -190,27 +218,12 @@ class Block:
         self.pending: dict[str, Port] = {}
 
     # ------------------------------------------------------------------ ports
-    @property
-    def input_ports(self) -> tuple[Port, ...]:
-        return tuple(p for p in self._ports.values() if p.direction == "input")
-
-    @property
-    def output_ports(self) -> tuple[Port, ...]:
-        return tuple(p for p in self._ports.values() if p.direction == "output")
-
-    def port(self, name: str) -> Port:
-        """The port called ``name`` (input or output)."""
-        try:
-            return self._ports[name]
-        except KeyError:
-            raise BlockError(
-                f"block {self.name!r} has no port {name!r}; inputs "
-                f"{[p.name for p in self.input_ports]}, outputs "
-                f"{[p.name for p in self.output_ports]}"
-            ) from None
-
-    def __getitem__(self, name: str) -> Port:
-        return self.port(name)
+    def _no_port(self, name: str) -> BlockError:
+        return BlockError(
+            f"block {self.name!r} has no port {name!r}; inputs "
+            f"{[p.name for p in self.input_ports]}, outputs "
+            f"{[p.name for p in self.output_ports]}"
+        )
 
     @property
     def out(self) -> Port:

@@ -18,12 +18,12 @@ import sympy as sp
 
 from ..equations import StateEquations
 from ..equations import t as T
-from .base import Block, BlockError, Port, check_name, parse
+from .base import Block, BlockError, HasPorts, Port, check_name, parse
 
 __all__ = ["Diagram", "Plant"]
 
 
-class Plant:
+class Plant(HasPorts):
     """State equations of a linear graph as a node of a diagram.
 
     Parameters
@@ -76,29 +76,14 @@ class Plant:
             self._ports[name] = Port(self, name, "output", 1, unit)
             self.expressions[name] = expr
 
-    @property
-    def input_ports(self) -> tuple[Port, ...]:
-        return tuple(p for p in self._ports.values() if p.direction == "input")
-
-    @property
-    def output_ports(self) -> tuple[Port, ...]:
-        return tuple(p for p in self._ports.values() if p.direction == "output")
-
-    def port(self, name: str) -> Port:
-        """The input or output called ``name``."""
-        try:
-            return self._ports[name]
-        except KeyError:
-            raise BlockError(
-                f"plant {self.name!r} has no port {name!r}; inputs "
-                f"{[p.name for p in self.input_ports]}, outputs: states "
-                f"{[s.name for s in self.equations.states]} and element variables (e.g. "
-                f"{[o.symbol.name for o in self.equations.outputs[:6]]}); use "
-                "plant.output('expression', name=...) for an expression"
-            ) from None
-
-    def __getitem__(self, name: str) -> Port:
-        return self.port(name)
+    def _no_port(self, name: str) -> BlockError:
+        return BlockError(
+            f"plant {self.name!r} has no port {name!r}; inputs "
+            f"{[p.name for p in self.input_ports]}, outputs: states "
+            f"{[s.name for s in self.equations.states]} and element variables (e.g. "
+            f"{[o.symbol.name for o in self.equations.outputs[:6]]}); use "
+            "plant.output('expression', name=...) for an expression"
+        )
 
     def output(self, what: str | sp.Expr, *, name: str | None = None, unit: str = "") -> Port:
         """An output port: an existing variable by name, or an expression of plant variables.
