@@ -285,3 +285,40 @@ def test_initial_states_by_name_and_block_defaults():
     assert res["f.y"][0] == -1.0
     with pytest.raises(InputError, match=r"not states of 'init': \['g.x'\]"):
         cl.simulate(0.3, x0={"g.x": 1.0})
+
+
+def test_a_plant_with_algebraic_node_blocks_closes_without_a_false_loop():
+    """The servovalve bridge's nodes are algebraic blocks inside the plant: a block's residual
+    uses its own unknown, which is not a loop; feeding a node pressure back to the valve
+    current through a gain is one."""
+    from test_numerics_nonlinear import BRIDGE, bridge_graph
+
+    from lgraph.numerics import compile
+
+    eqs = bridge_graph().formulate(parameters=BRIDGE)
+    d = Diagram("pl")
+    plant = d.plant(eqs)
+    e, k = Sum("e", "+-"), Gain("k", "k_c")
+    d.connect(Constant("r", 1e6), e["u1"])
+    d.connect(plant.output("P_CA - P_CB", name="P_L"), e["u2"])
+    d.connect(e, k)
+    d.connect(k, plant["i_v"])
+    cl = d.build()
+    assert [b.size for b in cl.equations.algebraic] == [1, 1]
+    # the closed loop is the plant with i_v = k_c (r - P_L), at random states
+    kc = 2e-7
+    closed = compile(cl.equations, {**BRIDGE, "k_c": kc}, backend="python")
+    open_ = compile(eqs, BRIDGE, backend="python")
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        x = [rng.uniform(-3e-5, 3e-5), rng.uniform(-3e-5, 3e-5), rng.uniform(1e6, 6e6),
+             rng.uniform(1e6, 6e6)]
+        i = kc * (1e6 - (x[2] - x[3]))
+        assert np.allclose(closed.rhs(0.0, x), open_.rhs(0.0, x, {"i_v": i}), rtol=1e-10)
+    # a node pressure (an algebraic unknown) straight back to the current: a real loop
+    d2 = Diagram("pl")
+    plant = d2.plant(eqs)
+    d2.connect(plant["P_O1"], Gain("g", 1e-7))
+    d2.connect("g", plant["i_v"])
+    with pytest.raises(BlockError, match="algebraic loop"):
+        d2.build()

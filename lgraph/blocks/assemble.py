@@ -117,8 +117,10 @@ class _Resolver:
                 rep[f] = self.value(f)
                 self.graph.add_edge(f, node)
             elif f in self.zblock:
-                self.z_residuals(self.zblock[f])
-                self.graph.add_edge(f, node)
+                k = self.zblock[f]
+                if node != ("zblock", k):  # a block's residuals use its own unknowns
+                    self.z_residuals(k)
+                    self.graph.add_edge(f, node)
             elif f in self.exo and self.exo[f].kind in ("held", "python"):
                 self.graph.add_edge(f, node)
             elif f in self.unused:
