@@ -86,7 +86,11 @@ def ode_functions(model, inputs, recorder=None, warm: WarmStarts | None = None, 
     rhs, jac = model._rhs, model._jac
     err = model.math_error
     U = inputs.constant
-    vec = (lambda t: U) if U is not None else inputs.vector
+    if U is not None:
+        def vec(t):
+            return U
+    else:
+        vec = inputs.vector
     rec_next = recorder is not None
 
     def dfun_py(t, y):
@@ -105,8 +109,11 @@ def ode_functions(model, inputs, recorder=None, warm: WarmStarts | None = None, 
         if not rec_next:
             return python_rhs, dfun_py
 
-        def fun(t, y):
-            f = python_rhs(t, y)
+        def fun(t, y):  # python_rhs written out: one call less on the hot path
+            try:
+                f = rhs(t, y.tolist(), vec(t))
+            except MATH_ERRORS as exc:
+                raise err(exc, t, y.tolist(), vec(t), "the right-hand side") from exc
             if t >= recorder.next:
                 recorder.take(t)
             return f
