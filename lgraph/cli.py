@@ -85,7 +85,7 @@ def _numeric_model(args):
     _, eqs = _load(args.file)
     _need_numbers(eqs, f"lgraph {args.command}")
     inputs = _check_inputs(eqs, _inputs(args.input))
-    model = numerics.compile(eqs)
+    model = numerics.compile(eqs, backend=getattr(args, "backend", "auto"))
     return eqs, model, inputs
 
 
@@ -174,6 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--output", help="CSV file (default: standard output)")
             s.add_argument("--x0", choices=("zero", "steady"), default="zero",
                            help="initial state: all zero (default) or the operating point")
+            s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
+                           help="right-hand side: numba if installed (auto, default), the "
+                           "generated Python code, or numba")
         s.set_defaults(func=func)
     return p
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+import lgraph.numerics
+
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "line_tank.toml"
 
@@ -82,3 +84,18 @@ def test_simulate_csv_columns(tmp_path):
     header = out.read_text().splitlines()[0].split(",")
     assert header[0] == "time"
     assert {"Q_Iline", "P_Ctank", "P_Drain", "Q_Drain", "P_Rline", "Q_Rline"} <= set(header)
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"])
+def test_simulate_backends_write_the_same_csv(tmp_path, backend):
+    if backend == "numba" and not lgraph.numerics.jit.available():
+        pytest.skip("numba (optional extra 'fast') not installed")
+    ref, out = tmp_path / "ref.csv", tmp_path / "out.csv"
+    common = ("--t-end", "0.01", "--input", "P_s=7e6")
+    assert run("simulate", EXAMPLE, *common, "--output", ref, "--backend", "python"
+               ).returncode == 0
+    r = run("simulate", EXAMPLE, *common, "--output", out, "--backend", backend)
+    assert r.returncode == 0, r.stderr
+    assert out.read_text() == ref.read_text()
+    bad = run("simulate", EXAMPLE, *common, "--backend", "fortran")
+    assert bad.returncode != 0 and "--backend" in bad.stderr
