@@ -14,8 +14,9 @@ cancellation-free form. The signs come from the warm start and are checked; if t
 
 :func:`two_root_form` recognises such a residual symbolically; the generated right-hand side
 then starts its Newton iteration from :func:`two_root`, and the iteration usually ends at its
-first residual test: the start is exact for the exact law, and for a regularised law outside
-its laminar band; inside the band Newton finishes the job from there.
+first residual test: the start is the root to rounding for the exact law and for a regularised
+law outside its laminar band (about 1e-9 relative when one conductance is 1e-7 of the other,
+where the quadratic is nearly a double root); inside the band Newton finishes from there.
 """
 
 from __future__ import annotations
