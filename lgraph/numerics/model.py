@@ -273,7 +273,7 @@ class NumericModel:
             f"{len(self.algebraic)} algebraic unknowns in {len(self._spec.blocks)} blocks, "
             f"{len(self._spec.parameters)} parameters"
             + (f", regularised (transition {self.transition:g})" if self.regularized else "")
-            + ">"
+            + f", {self._backend} right-hand side>"
         )
 
     def state_index(self, name: str) -> int:
