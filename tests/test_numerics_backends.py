@@ -192,3 +192,76 @@ def test_generated_modules_load_safely_from_threads(tmp_path, monkeypatch):
     assert got == [(True, True)] * 8
     assert len(list((tmp_path / "numba").glob("*.py"))) == 1
     assert not list((tmp_path / "numba").glob("*.tmp"))
+
+
+def _one_state(rhs, block=None, inputs=()):
+    """x' = rhs (sympy, in x, z, u, k), with an optional scalar block 0 = block(z)."""
+    import sympy as sp
+
+    from lgraph.equations import AlgebraicBlock, State, StateEquations
+
+    x, z, k = sp.symbols("x z k")
+    blocks = (AlgebraicBlock((z,), (block,), ("e",)),) if block is not None else ()
+    return StateEquations("one", (State(x, "C", "across", "electrical", "V"),), (rhs,),
+                          tuple(inputs), {}, (k,), blocks, ())
+
+
+@numba_missing
+def test_integer_powers_round_alike():
+    import sympy as sp
+
+    from lgraph.numerics.signals import InputSet
+
+    x, z, k = sp.symbols("x z k")
+    eqs = _one_state(sp.cos(3 * x) - z**4 - x - (x + 1) ** 7 / 10, z + k * z**5 - x)
+    funs = []
+    for b in ("python", "numba"):
+        m = compile(eqs, {"k": 0.3}, backend=b)
+        funs.append(m.ode_functions(InputSet(m, {}))[0])
+    rng = np.random.default_rng(4)
+    for v in rng.uniform(-3.0, 3.0, 2000):
+        y = np.array([v])
+        assert np.asarray(funs[0](0.0, y))[0] == np.asarray(funs[1](0.0, y))[0], v
+
+
+@numba_missing
+def test_floor_of_a_huge_input_and_errors_hidden_by_later_arithmetic():
+    import sympy as sp
+
+    x, u = sp.symbols("x u")
+    eqs = _one_state(-x + sp.floor(u) * 1e-300, inputs=(u,))
+    got = [simulate(compile(eqs, {"k": 1.0}, backend=b, ignore_unknown=True), 1.0, x0=[0.0],
+                    inputs={"u": 1e300}, t_eval=5)["x"] for b in ("python", "numba")]
+    assert np.array_equal(*got) and got[0][-1] == pytest.approx(1 - math.exp(-1), rel=1e-6)
+    # sqrt of a negative state under Min (and a log under Heaviside): Python raises, so must
+    # the compiled code, although Min and Heaviside would turn NaN into a finite number
+    for expr in (-1 + 1e-9 * sp.Min(sp.sqrt(x), 0.5), -1 + 1e-9 * sp.Heaviside(sp.log(x))):
+        errors = []
+        for backend in ("python", "numba"):
+            m = compile(_one_state(expr), {"k": 1.0}, backend=backend, ignore_unknown=True)
+            with pytest.raises(NonFiniteError) as info:
+                simulate(m, 2.0, x0=[1.0])
+            errors.append(info.value)
+        assert errors[0].time == errors[1].time
+        assert str(errors[0]) == str(errors[1])
+
+
+@numba_missing
+def test_auto_falls_back_to_python_when_numba_cannot_compile(monkeypatch):
+    jit = lgraph.numerics.jit
+    eqs = bridge_graph().formulate(parameters=BRIDGE)
+
+    def refuse(spec):
+        raise CompileError("numba cannot compile (test)")
+
+    monkeypatch.delenv(jit.ENV, raising=False)
+    monkeypatch.setattr(jit, "_compile", refuse)
+    m = compile(eqs, BRIDGE, backend="auto")
+    with pytest.warns(RuntimeWarning, match="with the Python right-hand side"):
+        got = run(m)
+    assert m.backend == "python"
+    want = run(compile(eqs, BRIDGE, backend="python"))
+    for name in ("P_CA", "P_O1", "P_O4"):
+        assert np.array_equal(got[name], want[name]), name
+    with pytest.raises(CompileError, match="test"):  # asked for by name: no fallback
+        run(compile(bridge_graph().formulate(parameters=BRIDGE), BRIDGE, backend="numba"))

@@ -41,6 +41,10 @@ class PressureControlledValve(OnePort):
     def flow(self, dp: float) -> float:
         """Flow [m^3/s] at a pressure drop ``dp`` [Pa] (numeric parameters only)."""
         law = self.admittance
+        symbolic = sorted(str(f) for f in law.free_symbols - {across})
+        if symbolic:
+            raise TypeError(f"{self.name}.flow() needs numeric parameters; {symbolic} are "
+                            "symbolic")
         fn = self.__dict__.get("_flow_fn")
         if fn is None or fn[0] != law:  # the law is compiled once (parameters may change)
             fn = self.__dict__["_flow_fn"] = (law, sp.lambdify(across, law, "math"))

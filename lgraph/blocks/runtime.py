@@ -339,6 +339,7 @@ def _assemble(clm, sh: _Shell, t, Y, U, D) -> SimulationResult:
     n = len(t)
     Xf = np.hstack([Y[:, : sh.nc], np.zeros((n, sh.n_full - sh.nc))])
     U = U.reshape(n, -1)
+    model._warm.to_namespace()  # the grid's scalar solves start from the run's last solutions
     Z = model.algebraic_on_grid(t, Xf, U)
     out = model.outputs_on_grid(t, Xf, U, Z)
     data: dict[str, np.ndarray] = {}

@@ -422,6 +422,8 @@ class CodeModule:
             body.append(f"{inner_ind}if _cv or ({small}):")
             body.append(f"{inner_ind}    break")
             body.append(f"{inner_ind}_s = _lsolve({_nested(pr, jac)}, _r)")
+            body.append(f"{inner_ind}if not abs(_s[0]) < _inf:")  # singular (NaN) or overflow
+            body.append(f"{inner_ind}    {fail}")
             body += [f"{inner_ind}{z} -= _s[{i}]" for i, z in enumerate(zs)]
             steps = " and ".join(f"abs(_s[{i}]) <= _RTOL*abs({z}) < _inf"
                                  for i, z in enumerate(zs))

@@ -43,16 +43,10 @@ _REGISTERED = False
 _LOCK = threading.Lock()
 
 
-@functools.cache
 def available() -> bool:
-    """True if numba imports (not only installed: a numba built for another NumPy fails)."""
-    if importlib.util.find_spec("numba") is None:
-        return False
-    try:
-        import numba  # noqa: F401
-    except Exception:  # any import failure means: not usable
-        return False
-    return True
+    """True if numba is installed (cheap: it is imported only when a model is compiled; a
+    numba that fails to import then raises a CompileError, and ``"auto"`` uses Python)."""
+    return importlib.util.find_spec("numba") is not None
 
 
 def missing() -> CompileError:
@@ -127,13 +121,15 @@ def namespace() -> dict[str, Any]:
     if not _REGISTERED:
         for fn in (printer._sign, printer._heaviside, printer._ssqrt, printer._ssq, printer._rss,
                    printer._rss_slope, roots._phi, roots._kink_signs, roots._one_law,
-                   roots.two_root, _lsolve_jit, *printer.INLINE_AS_CALLS.values()):
+                   roots.two_root, _lsolve_jit, printer._overflow,
+                   *printer.INLINE_AS_CALLS.values(), *printer.CHECKED.values()):
             register_jitable(fn)
         _REGISTERED = True
     ns = dict(printer.runtime_helpers())
     ns.update(printer.INLINE_AS_CALLS)
-    ns.update(_log=math.log, _two_root=roots.two_root, _lsolve=_lsolve_jit, _RRES=RRES,
+    ns.update(_two_root=roots.two_root, _lsolve=_lsolve_jit, _RRES=RRES,
               _RTOL=RTOL, _MAXIT=MAXIT, _nan=math.nan, _inf=math.inf)
+    ns.update(printer.CHECKED)
     return ns
 
 
@@ -172,9 +168,14 @@ def _load(source: str, name: str):
         path = folder / f"{mod_name}.py"
         if not path.exists() or path.read_text() != text:
             fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")  # unique: threads, processes
-            with os.fdopen(fd, "w") as fh:
-                fh.write(text)
-            os.replace(tmp, path)  # atomic: a reader sees the old file or the whole new one
+            try:
+                with os.fdopen(fd, "w") as fh:
+                    fh.write(text)
+                os.chmod(tmp, 0o644)  # mkstemp makes it private; the cache may be shared
+                os.replace(tmp, path)  # atomic: a reader sees the old or the whole new file
+            except OSError:
+                Path(tmp).unlink(missing_ok=True)
+                raise
         spec = importlib.util.spec_from_file_location(mod_name, path)
         module = importlib.util.module_from_spec(spec)
         sys.modules[mod_name] = module
@@ -190,28 +191,37 @@ def _load(source: str, name: str):
 
 def jit_rhs(spec):
     """The numba-compiled ``rhs(t, x, u, P, K, W, F) -> status`` of a model spec (cached;
-    one compilation per spec even when threads ask at once)."""
+    one compilation per spec even when threads ask at once; a failure is remembered)."""
     hit = spec.cache.get("jit_rhs")
-    if hit is not None:
-        return hit
-    with _LOCK:
-        hit = spec.cache.get("jit_rhs")
-        if hit is None:
-            hit = spec.cache["jit_rhs"] = _compile(spec)
+    if hit is None:
+        with _LOCK:
+            hit = spec.cache.get("jit_rhs")
+            if hit is None:
+                try:
+                    hit = _compile(spec)
+                except CompileError as exc:
+                    hit = exc
+                spec.cache["jit_rhs"] = hit
+    if isinstance(hit, CompileError):
+        raise hit
     return hit
 
 
 def _compile(spec):
     if not available():
         raise missing()
-    import numba
+    try:
+        import numba
+    except Exception as exc:  # installed but broken (e.g. built for another NumPy)
+        raise CompileError(f"numba is installed but does not import ({exc}); use "
+                           "backend='python' or repair the installation") from exc
 
     module, in_file = _load(spec.jit_source, spec.name)
     any_ = numba.float64[:]  # states and inputs may be strided (scipy's numerical Jacobian)
     vec = numba.float64[::1]
     try:
         fn = numba.njit(numba.int64(numba.float64, any_, any_, vec, vec, vec, vec),
-                        cache=in_file, error_model="numpy")(module.rhs)
+                        cache=in_file, error_model="python")(module.rhs)
     except Exception as exc:  # pragma: no cover - depends on numba's coverage of the code
         raise CompileError(
             f"numba cannot compile the right-hand side of {spec.name!r}: {exc}; "

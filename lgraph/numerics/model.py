@@ -522,6 +522,7 @@ class NumericModel:
                 warnings.warn(f"{exc}; simulating {self.name!r} with the Python right-hand side",
                               RuntimeWarning, stacklevel=3)
                 self._backend = "python"
+                self._warm.W = self._warm.layout = None  # the namespace holds the warm starts
         return ode_functions(self, inputs, recorder, self._warm, fn)
 
 

@@ -127,7 +127,11 @@ def ode_functions(model, inputs, recorder=None, warm: WarmStarts | None = None, 
     def fun(t, y):
         F = np.empty(n)
         u = Uc if Uc is not None else np.asarray(vec(t), dtype=float)
-        if jit(t, y, u, P, K, W, F):  # a fallback solve or a non-finite value: Python's turn
+        try:
+            status = jit(t, y, u, P, K, W, F)
+        except MATH_ERRORS:  # a domain or range error where Python raises too
+            status = -1
+        if status:  # a fallback solve, a non-finite value or an error: Python's turn
             warm.to_namespace()
             F = python_rhs(t, y)
             warm.to_array()

@@ -333,6 +333,97 @@ def _rss_slope_i(a, d, c0, c2, c4):
     return c0 + a * a * (c2 + c4 * a * a)
 
 
+def _overflow(r, x):
+    return (r == math.inf or r == -math.inf) and x - x == 0.0
+
+
+def _c_sqrt(x):
+    if not x >= 0.0:
+        raise ValueError("math domain error")
+    return math.sqrt(x)
+
+
+def _c_log(x, base=0.0):
+    if not x > 0.0 or base < 0.0 or base == 1.0:
+        raise ValueError("math domain error")
+    return math.log(x) if base == 0.0 else math.log(x) / math.log(base)
+
+
+def _c_exp(x):
+    r = math.exp(x)
+    if _overflow(r, x):
+        raise OverflowError("math range error")
+    return r
+
+
+def _c_sinh(x):
+    r = math.sinh(x)
+    if _overflow(r, x):
+        raise OverflowError("math range error")
+    return r
+
+
+def _c_cosh(x):
+    r = math.cosh(x)
+    if _overflow(r, x):
+        raise OverflowError("math range error")
+    return r
+
+
+def _c_asin(x):
+    if not -1.0 <= x <= 1.0:
+        raise ValueError("math domain error")
+    return math.asin(x)
+
+
+def _c_acos(x):
+    if not -1.0 <= x <= 1.0:
+        raise ValueError("math domain error")
+    return math.acos(x)
+
+
+def _c_acosh(x):
+    if not x >= 1.0:
+        raise ValueError("math domain error")
+    return math.acosh(x)
+
+
+def _c_atanh(x):
+    if not -1.0 < x < 1.0:
+        raise ValueError("math domain error")
+    return math.atanh(x)
+
+
+def _c_floor(x):
+    if not x - x == 0.0:
+        raise ValueError("cannot floor a non-finite value")
+    return float(math.floor(x)) if abs(x) < 4.5e15 else x
+
+
+def _c_ceil(x):
+    if not x - x == 0.0:
+        raise ValueError("cannot ceil a non-finite value")
+    return float(math.ceil(x)) if abs(x) < 4.5e15 else x
+
+
+def _c_pow(b, e):
+    if b == 0.0 and e < 0.0:
+        raise ZeroDivisionError("0.0 cannot be raised to a negative power")
+    if b < 0.0 and e != math.floor(e):
+        raise ValueError("math domain error")  # Python gives a complex number
+    r = b**e
+    if (r == math.inf or r == -math.inf) and b - b == 0.0 and e - e == 0.0:
+        raise OverflowError("math range error")
+    return r
+
+
+#: What the numba flavour calls for the math functions that raise in Python on a domain or
+#: range error (numba would return NaN or infinity, which later arithmetic can hide): the
+#: compiled code raises too, and the call is handed to the Python code.
+CHECKED = {"sqrt": _c_sqrt, "_log": _c_log, "exp": _c_exp, "sinh": _c_sinh, "cosh": _c_cosh,
+           "asin": _c_asin, "acos": _c_acos, "acosh": _c_acosh, "atanh": _c_atanh,
+           "floor": _c_floor, "ceil": _c_ceil, "_pow": _c_pow}
+
 #: Functions with the arithmetic of :meth:`ScalarPrinter._inlined`, for the numba flavour.
 INLINE_AS_CALLS = {"_sign_i": _sign_i, "_ssqrt_i": _ssqrt_i, "_ssq_i": _ssq_i, "_rss_i": _rss_i,
                    "_rss_slope_i": _rss_slope_i}
@@ -346,6 +437,16 @@ class JitPrinter(ScalarPrinter):
     def _bind(self, e) -> tuple[str, str]:
         s = self.doprint(e)
         return s, s
+
+    def _pow(self, base, exp) -> str:
+        # integer powers above 3 through pow() with a float exponent, as CPython computes
+        # ``x**5`` (numba multiplies out integer literals: other rounding)
+        if exp.is_Integer and (abs(int(exp)) > 3 or not self.atom(base).isidentifier()):
+            n = int(exp)
+            if n < 0:
+                return f"(1.0/{self._pow(base, -exp)})"
+            return f"_pow({self.doprint(base)}, {float(n)!r})"
+        return super()._pow(base, exp)
 
     def _inlined(self, e) -> str | None:
         f = type(e)
