@@ -121,7 +121,7 @@ def namespace() -> dict[str, Any]:
     if not _REGISTERED:
         for fn in (printer._sign, printer._heaviside, printer._ssqrt, printer._ssq, printer._rss,
                    printer._rss_slope, roots._phi, roots._kink_signs, roots._one_law,
-                   roots.two_root, _lsolve_jit, printer._overflow,
+                   roots.two_root, _lsolve_jit, printer._ranged,
                    *printer.INLINE_AS_CALLS.values(), *printer.CHECKED.values()):
             register_jitable(fn)
         _REGISTERED = True

@@ -333,8 +333,12 @@ def _rss_slope_i(a, d, c0, c2, c4):
     return c0 + a * a * (c2 + c4 * a * a)
 
 
-def _overflow(r, x):
-    return (r == math.inf or r == -math.inf) and x - x == 0.0
+def _ranged(r, x):
+    """``r`` (a function's value at finite or infinite ``x``), or OverflowError as Python's
+    math module raises for a finite ``x`` whose value overflows."""
+    if (r == math.inf or r == -math.inf) and x - x == 0.0:
+        raise OverflowError("math range error")
+    return r
 
 
 def _c_sqrt(x):
@@ -350,24 +354,15 @@ def _c_log(x, base=0.0):
 
 
 def _c_exp(x):
-    r = math.exp(x)
-    if _overflow(r, x):
-        raise OverflowError("math range error")
-    return r
+    return _ranged(math.exp(x), x)
 
 
 def _c_sinh(x):
-    r = math.sinh(x)
-    if _overflow(r, x):
-        raise OverflowError("math range error")
-    return r
+    return _ranged(math.sinh(x), x)
 
 
 def _c_cosh(x):
-    r = math.cosh(x)
-    if _overflow(r, x):
-        raise OverflowError("math range error")
-    return r
+    return _ranged(math.cosh(x), x)
 
 
 def _c_asin(x):
