@@ -128,7 +128,7 @@ def namespace() -> dict[str, Any]:
     ns = dict(printer.runtime_helpers())
     ns.update(printer.INLINE_AS_CALLS)
     ns.update(_two_root=roots.two_root, _lsolve=_lsolve_jit, _RRES=RRES,
-              _RTOL=RTOL, _MAXIT=MAXIT, _nan=math.nan, _inf=math.inf)
+              _RTOL=RTOL, _nan=math.nan, _inf=math.inf)
     ns.update(printer.CHECKED)
     return ns
 

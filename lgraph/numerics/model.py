@@ -13,7 +13,7 @@ from . import jit
 from .blocks import RECOVER, BlockSolver, NotConverged, lsolve, lsolve_m
 from .codegen import MAXIT, RRES, RTOL
 from .errors import CompileError, InputError, NonFiniteError, ParameterError
-from .odefun import WarmStarts, ode_functions
+from .odefun import MATH_ERRORS, WarmStarts, ode_functions
 from .printer import runtime_helpers, vector_helpers
 from .roots import two_root
 from .signals import InputSet
@@ -23,8 +23,6 @@ __all__ = ["BACKENDS", "NumericModel"]
 #: Right-hand-side backends: generated Python, numba-compiled, numba when importable.
 BACKENDS = ("python", "numba", "auto")
 
-#: Exceptions that generated code raises for non-finite arithmetic.
-MATH_ERRORS = (ArithmeticError, ValueError)
 
 
 def _fmt(names: Sequence[str], values: Sequence[float], limit: int = 24) -> str:

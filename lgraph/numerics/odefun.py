@@ -15,6 +15,7 @@ import numpy as np
 
 __all__ = ["WarmStarts", "ode_functions"]
 
+#: Exceptions that generated code raises for non-finite arithmetic.
 MATH_ERRORS = (ArithmeticError, ValueError)
 
 

@@ -113,6 +113,19 @@ def runtime_helpers() -> dict[str, object]:
     return names
 
 
+def _band(e) -> tuple[float, tuple[float, float, float]]:
+    """Transition ``d`` of a regularised root (or its slope) and the coefficients of its
+    laminar-band polynomial in ``x``: ``x (c1 + x^2 (c3 + c5 x^2))`` for the root,
+    ``c0 + x^2 (c2 + c4 x^2)`` for the slope (see :mod:`lgraph.functions`)."""
+    d = float(e.args[1])
+    if not d > 0.0:
+        raise CompileError(f"{e}: the transition must be > 0")
+    sd = math.sqrt(d)
+    if type(e) is lf.reg_signed_sqrt:
+        return d, (45 / (32 * sd), -18 / (32 * sd * d**2), 5 / (32 * sd * d**4))
+    return d, (45 / (32 * sd), -54 / (32 * sd * d**2), 25 / (32 * sd * d**4))
+
+
 class ScalarPrinter:
     """Print expressions whose symbols are all in ``names`` (symbol -> Python identifier)."""
 
@@ -144,17 +157,13 @@ class ScalarPrinter:
             a, w = self._bind(e.args[0])
             return f"({a}*abs({w}))"
         if f in (lf.reg_signed_sqrt, lf.reg_signed_sqrt_slope) and e.args[1].is_Number:
-            d = float(e.args[1])
-            if not d > 0.0:
-                raise CompileError(f"{e}: the transition must be > 0")
+            d, (c1, c3, c5) = _band(e)
             a, w = self._bind(e.args[0])
-            sd, dd = math.sqrt(d), repr(d)
+            dd = repr(d)
             if f is lf.reg_signed_sqrt:
-                c1, c3, c5 = 45 / (32 * sd), -18 / (32 * sd * d**2), 5 / (32 * sd * d**4)
                 poly = f"{w}*({c1!r} + {w}*{w}*({c3!r} + {c5!r}*{w}*{w}))"
                 return f"(sqrt({w}) if {a} >= {dd} else (-sqrt(-{w}) if {w} <= -{dd} else {poly}))"
-            c0, c2, c4 = 45 / (32 * sd), -54 / (32 * sd * d**2), 25 / (32 * sd * d**4)
-            poly = f"{c0!r} + {w}*{w}*({c2!r} + {c4!r}*{w}*{w})"
+            poly = f"{c1!r} + {w}*{w}*({c3!r} + {c5!r}*{w}*{w})"
             return (
                 f"(0.5/sqrt({w}) if {a} >= {dd} else (0.5/sqrt(-{w}) if {w} <= -{dd} "
                 f"else {poly}))"
@@ -452,15 +461,9 @@ class JitPrinter(ScalarPrinter):
         if f is lf.signed_square:
             return f"_ssq_i({self.doprint(e.args[0])})"
         if f in (lf.reg_signed_sqrt, lf.reg_signed_sqrt_slope) and e.args[1].is_Number:
-            d = float(e.args[1])
-            if not d > 0.0:
-                raise CompileError(f"{e}: the transition must be > 0")
-            sd, a = math.sqrt(d), self.doprint(e.args[0])
-            if f is lf.reg_signed_sqrt:
-                c = 45 / (32 * sd), -18 / (32 * sd * d**2), 5 / (32 * sd * d**4)
-                return f"_rss_i({a}, {d!r}, {c[0]!r}, {c[1]!r}, {c[2]!r})"
-            c = 45 / (32 * sd), -54 / (32 * sd * d**2), 25 / (32 * sd * d**4)
-            return f"_rss_slope_i({a}, {d!r}, {c[0]!r}, {c[1]!r}, {c[2]!r})"
+            d, c = _band(e)
+            helper = "_rss_i" if f is lf.reg_signed_sqrt else "_rss_slope_i"
+            return f"{helper}({self.doprint(e.args[0])}, {d!r}, {c[0]!r}, {c[1]!r}, {c[2]!r})"
         return None
 
 
