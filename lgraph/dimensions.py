@@ -1,0 +1,179 @@
+"""Physical dimensions of expressions, term by term (a units check).
+
+A unit is written as a string of SI unit names (``"Pa*s/m**3"``, ``"m**3/(s*Pa**(1/2))"``); it
+is read by the safe expression parser and mapped onto :mod:`sympy.physics.units`, whose SI
+dimension system gives its base dimensions. :func:`dimension_problems` walks an expression
+whose symbols have units and reports every sum whose terms disagree and every function whose
+argument is not dimensionless.
+
+Examples
+--------
+>>> import sympy as sp
+>>> P, R, Q = sp.symbols("P R Q")
+>>> units = {"P": "Pa", "R": "Pa*s/m**3", "Q": "m**3/s"}
+>>> format_dimension(dimension_of(P / R, units))
+'m^3 s^-1'
+>>> dimension_problems(Q - R * P, units)
+['terms of -P*R + Q differ in dimension: Q is m^3 s^-1, -P*R is kg^2 m^-5 s^-3']
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import cache
+
+import sympy as sp
+from sympy.physics import units as u
+from sympy.physics.units.systems.si import SI, dimsys_SI
+
+from .expressions import ValueProblem, parse_value
+
+__all__ = ["DimensionError", "dimension_of", "dimension_problems", "format_dimension",
+           "unit_dimension"]
+
+#: Unit names accepted in unit strings.
+UNIT_NAMES: dict[str, object] = {
+    "m": u.meter, "kg": u.kilogram, "s": u.second, "A": u.ampere, "K": u.kelvin,
+    "mol": u.mole, "cd": u.candela, "N": u.newton, "Pa": u.pascal, "J": u.joule, "W": u.watt,
+    "V": u.volt, "Ohm": u.ohm, "F": u.farad, "H": u.henry, "C": u.coulomb, "Hz": u.hertz,
+    "rad": 1, "deg": 1, "1": 1,
+}
+_BASE = ("mass", "length", "time", "current", "temperature", "amount_of_substance",
+         "luminous_intensity")
+_SHORT = {"mass": "kg", "length": "m", "time": "s", "current": "A", "temperature": "K",
+          "amount_of_substance": "mol", "luminous_intensity": "cd"}
+
+Dim = tuple[tuple[str, sp.Rational], ...]
+DIMENSIONLESS: Dim = ()
+
+
+class DimensionError(ValueError):
+    """A unit string could not be read."""
+
+
+def _normal(deps: Mapping) -> Dim:
+    out = {}
+    for k, v in deps.items():
+        name = str(k.name) if hasattr(k, "name") else str(k)
+        name = name.replace("Dimension(", "").rstrip(")").split(",")[0].strip()
+        if v != 0:
+            out[name] = sp.Rational(v)
+    return tuple(sorted(out.items()))
+
+
+@cache
+def unit_dimension(unit: str) -> Dim:
+    """Base dimensions of a unit string, e.g. ``"Pa"`` -> mass 1, length -1, time -2.
+
+    Raises
+    ------
+    DimensionError
+        If the string names a unit that is not in :data:`UNIT_NAMES` or is not an expression.
+    """
+    text = unit.strip() or "1"
+    try:
+        expr = parse_value(text)
+    except ValueProblem as exc:
+        raise DimensionError(f"unit {unit!r}: {exc}") from None
+    unknown = sorted(s.name for s in expr.free_symbols if s.name not in UNIT_NAMES)
+    if unknown:
+        raise DimensionError(f"unit {unit!r}: unknown unit name(s) {unknown}; known: "
+                             f"{sorted(UNIT_NAMES)}")
+    q = expr.xreplace({s: UNIT_NAMES[s.name] for s in expr.free_symbols})
+    if not isinstance(q, sp.Expr) or q.is_number:
+        return DIMENSIONLESS
+    dim = SI.get_dimensional_expr(q)
+    return _normal(dimsys_SI.get_dimensional_dependencies(dim))
+
+
+def _mul(a: Dim, b: Dim, k=1) -> Dim:
+    out = dict(a)
+    for name, v in b:
+        out[name] = out.get(name, 0) + k * v
+    return tuple(sorted((n, v) for n, v in out.items() if v != 0))
+
+
+def _scale(a: Dim, k) -> Dim:
+    return tuple((n, v * k) for n, v in a if v * k != 0)
+
+
+def format_dimension(dim: Dim) -> str:
+    """``kg m^-1 s^-2`` style text (``1`` for a dimensionless quantity)."""
+    if not dim:
+        return "1"
+    order = {n: i for i, n in enumerate(_BASE)}
+    parts = []
+    for name, v in sorted(dim, key=lambda nv: order.get(nv[0], 99)):
+        parts.append(_SHORT.get(name, name) + ("" if v == 1 else f"^{v}"))
+    return " ".join(parts)
+
+
+class _Walker:
+    def __init__(self, units: Mapping[str, str]):
+        self.units = units
+        self.problems: list[str] = []
+
+    def dim(self, e: sp.Expr) -> Dim:
+        if e.is_Number or e in (sp.pi, sp.E):
+            return DIMENSIONLESS
+        if e.is_Symbol:
+            if e.name not in self.units:
+                raise DimensionError(f"no unit known for {e.name!r}")
+            return unit_dimension(self.units[e.name])
+        if e.is_Add:
+            dims = [(a, self.dim(a)) for a in e.args]
+            first = dims[0][1]
+            if any(d != first for _, d in dims):
+                desc = ", ".join(f"{a} is {format_dimension(d)}" for a, d in dims)
+                self.problems.append(f"terms of {e} differ in dimension: {desc}")
+            return first
+        if e.is_Mul:
+            out = DIMENSIONLESS
+            for a in e.args:
+                out = _mul(out, self.dim(a))
+            return out
+        if e.is_Pow:
+            base, ex = e.args
+            if not ex.is_number:
+                self._dimensionless(ex, e)
+                self._dimensionless(base, e)
+                return DIMENSIONLESS
+            return _scale(self.dim(base), sp.Rational(ex))
+        if isinstance(e, (sp.Abs, sp.Max, sp.Min)) or type(e).__name__ in (
+                "signed_sqrt", "reg_signed_sqrt"):
+            dims = [self.dim(a) for a in e.args]
+            if type(e).__name__ in ("signed_sqrt", "reg_signed_sqrt"):
+                return _scale(dims[0], sp.Rational(1, 2))
+            if any(d != dims[0] for d in dims):
+                self.problems.append(f"arguments of {e} differ in dimension")
+            return dims[0]
+        if isinstance(e, sp.sign):
+            self.dim(e.args[0])
+            return DIMENSIONLESS
+        if isinstance(e, sp.Function):
+            for a in e.args:
+                self._dimensionless(a, e)
+            return DIMENSIONLESS
+        raise DimensionError(f"cannot check the dimension of {e} ({type(e).__name__})")
+
+    def _dimensionless(self, a, where) -> None:
+        d = self.dim(a)
+        if d:
+            self.problems.append(f"argument {a} of {where} is {format_dimension(d)}, "
+                                 "not dimensionless")
+
+
+def dimension_of(expr: sp.Expr, units: Mapping[str, str]) -> Dim:
+    """Dimension of ``expr`` given the unit of every symbol (by name).
+
+    Sums take the dimension of their first term (see :func:`dimension_problems` for the check).
+    """
+    return _Walker(units).dim(sp.sympify(expr))
+
+
+def dimension_problems(expr: sp.Expr, units: Mapping[str, str]) -> list[str]:
+    """Every sum with terms of different dimensions and every transcendental function of a
+    dimensioned argument in ``expr``; empty when the expression is consistent."""
+    w = _Walker(units)
+    w.dim(sp.sympify(expr))
+    return w.problems
