@@ -31,6 +31,7 @@ from .expressions import THROUGH as through
 from .expressions import parse_value
 from .formulate import formulate
 from .graph import Displacement, LinearGraph
+from .naming import NamingError
 from .numerics import (
     CompileError,
     ConvergenceError,
@@ -73,6 +74,7 @@ __all__ = [
     "LinearGraph",
     "LinearMatrices",
     "LinearModel",
+    "NamingError",
     "NetlistError",
     "NonFiniteError",
     "NormalTree",

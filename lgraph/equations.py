@@ -364,6 +364,50 @@ class StateEquations:
             parameters=tuple(p for p in self.parameters if p not in rep),
         )
 
+    # ---------------------------------------------------------------- naming
+    def rename(self, mapping: Mapping[str | sp.Symbol, str]) -> StateEquations:
+        """Return a copy with variables renamed to the names of one's own model.
+
+        The renaming reaches everything: states, right-hand sides, algebraic unknowns and
+        residuals, outputs, the derivation record (so :meth:`report` and :meth:`latex`), the
+        JSON of :meth:`to_dict`, and whatever is compiled or simulated from the result (state
+        and output columns use the new names). Units, owning elements and variable kinds stay
+        with the renamed symbol. Renames are simultaneous, so two names may be swapped.
+
+        Parameters
+        ----------
+        mapping : mapping
+            Old name (or symbol) -> new name, for states, algebraic unknowns and element
+            variables (the names listed in :attr:`outputs`). New names are identifiers;
+            ``t`` and ``time`` are reserved.
+
+        Returns
+        -------
+        StateEquations
+
+        Raises
+        ------
+        lgraph.naming.NamingError
+            Listing every refused entry: an unknown name, a parameter or input (they keep the
+            names the element values give them), an invalid new name, or a new name that is
+            already a symbol of the equations (parameter, input, another variable) or is given
+            twice.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> eqs = g.formulate().rename({"V_C": "u_C", "I_R": "i"})
+        >>> eqs.rhs, eqs.output("i")
+        (((V_s - u_C)/(C*R),), (V_s - u_C)/R)
+        """
+        from .naming import rename_equations
+
+        return rename_equations(self, mapping)
+
     # ---------------------------------------------------------------- display
     def __str__(self) -> str:
         lines = [f"StateEquations {self.name!r}: order {self.order}"]

@@ -396,5 +396,8 @@ def formulate(graph: LinearGraph, tree: NormalTree, *,
     Returns
     -------
     StateEquations
+        With the names given by ``graph.name_variables`` applied.
     """
-    return _Formulation(graph, tree, parameters).run()
+    eqs = _Formulation(graph, tree, parameters).run()
+    names = graph.variable_names
+    return eqs.rename(names) if names else eqs

@@ -69,6 +69,7 @@ class LinearGraph:
         self._elements: dict[str, Element] = {}
         self._displacements: dict[str, Displacement] = {}
         self._inputs: list[str] = []
+        self._names: dict[str, str] = {}
 
     # ------------------------------------------------------------ building
     def add_element(
@@ -198,6 +199,48 @@ class LinearGraph:
         for n in names:
             if n not in self._inputs:
                 self._inputs.append(str(n))
+
+    def name_variables(self, mapping: Mapping[str, str]) -> None:
+        """Give states, algebraic unknowns and element variables the names of one's model.
+
+        The names are applied to the derived equations by :meth:`formulate` (see
+        :meth:`lgraph.StateEquations.rename`, which checks them: an unknown variable or a name
+        that clashes with a parameter, an input or another variable is refused there, all
+        problems at once). Later calls add to (or override) earlier ones.
+
+        Parameters
+        ----------
+        mapping : mapping
+            Variable name as derived (e.g. ``"P_cyl_C1"``) -> new name (e.g. ``"P_1"``).
+
+        Raises
+        ------
+        lgraph.naming.NamingError
+            If a new name is not an identifier or is reserved (``t``, ``time``).
+
+        Examples
+        --------
+        >>> g = LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), "R")
+        >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+        >>> g.name_variables({"P_C1": "P_1", "Q_R1": "Q_in"})
+        >>> g.formulate().states[0].name
+        'P_1'
+        """
+        from .naming import NamingError, check_new_name
+
+        problems = [f"graph {self.name!r}: cannot rename {k!r} to {v!r}: {bad}"
+                    for k, v in dict(mapping).items()
+                    if (bad := check_new_name(v)) is not None]
+        if problems:
+            raise NamingError(problems)
+        self._names.update({str(k): v for k, v in dict(mapping).items()})
+
+    @property
+    def variable_names(self) -> dict[str, str]:
+        """Names given with :meth:`name_variables` (derived name -> new name)."""
+        return dict(self._names)
 
     def remove(self, name: str) -> None:
         """Remove an element or a displacement by name."""

@@ -47,7 +47,7 @@ from .graph import LinearGraph
 
 __all__ = ["Netlist", "component_kinds", "load", "loads", "parse"]
 
-TOP_KEYS = {"name", "description", "inputs", "parameters", "element", "displacement"}
+TOP_KEYS = {"name", "description", "inputs", "parameters", "element", "displacement", "names"}
 ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
 COMPONENT_GROUP = "lgraph.components"
@@ -182,6 +182,14 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
     graph.declare_inputs(*inputs)
+    names = data.get("names", {})
+    if not isinstance(names, Mapping) or not all(isinstance(v, str) for v in names.values()):
+        bad(f"[names] must be a table of derived name = \"new name\", got {names!r}")
+    else:
+        try:
+            graph.name_variables(names)
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
     if not problems:
         used = {s.name for s in graph.symbols()}
