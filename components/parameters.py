@@ -31,6 +31,7 @@ __all__ = [
     "Parameter",
     "Port",
     "describe_constraint",
+    "numeric",
     "read_parameter",
     "to_plain",
 ]
@@ -216,3 +217,19 @@ def to_plain(value: object) -> object:
             return float(value)
         return str(value)
     return value
+
+
+def numeric(expr: object) -> sp.Expr:
+    """``expr`` evaluated to a float when it has no free symbols (so a derived value such as
+    ``128 mu L/(pi d^4)`` of numbers prints as a number, not with a symbolic ``pi``);
+    expressions with symbols are returned unchanged.
+
+    Examples
+    --------
+    >>> numeric(sp.pi / 4)
+    0.785398163397448
+    >>> numeric(sp.pi * sp.Symbol("d") ** 2 / 4)
+    pi*d**2/4
+    """
+    expr = sp.sympify(expr)
+    return expr.evalf() if expr.is_number else expr

@@ -7,6 +7,7 @@ from itertools import pairwise
 
 import numpy as np
 import pytest
+import sympy as sp
 
 import lgraph
 from components.hydraulic import Line, PressureSource
@@ -89,3 +90,93 @@ def test_sections_add_up_to_the_whole_line(config, n):
     assert tot["T"] == pytest.approx(RHO * L / A)
     assert tot["A"] == pytest.approx(A * L / BETA)
     assert all(el.name.startswith("L1_") for el in g.elements)
+
+
+S = sp.Symbol
+
+
+def _supply_return(config, nodes, **values):
+    """The line between two pressure sources (P_a at ``a``; ``b`` at P_b or the tank)."""
+    g = lgraph.LinearGraph()
+    PressureSource("Pa", ("a", "ground"), p="P_a").add_to(g)
+    if nodes[1] != "ground":
+        PressureSource("Pb", ("b", "ground"), p="P_b").add_to(g)
+    Line("L1", nodes, N=1, config=config, **values).add_to(g)
+    return g.formulate()
+
+
+def test_rci_is_the_papers_supply_line_eqs_6_7():
+    """R-C-I from the supply: C P_CL' = (P_s - P_CL)/R - Q_L, I Q_L' = P_CL - P_b."""
+    eqs = _supply_return("RCI", ("a", "b"), R="R_L1", C="C_L1", I="I_L1")
+    assert sorted(s.name for s in eqs.states) == ["P_L1_C1", "Q_L1_I1"]
+    P, Q, R, C, In = S("P_L1_C1"), S("Q_L1_I1"), S("R_L1"), S("C_L1"), S("I_L1")
+    assert sp.simplify(eqs.derivative("P_L1_C1") - ((S("P_a") - P) / R - Q) / C) == 0
+    assert sp.simplify(eqs.derivative("Q_L1_I1") - (P - S("P_b")) / In) == 0
+
+
+def test_icr_is_the_papers_return_line_eqs_10_11():
+    """I-C-R from the valve outlet to the tank: I Q_L' = P_a - P_CL, C P_CL' = Q_L - P_CL/R."""
+    eqs = _supply_return("ICR", ("a", "ground"), R="R_L2", C="C_L2", I="I_L2")
+    assert sorted(s.element for s in eqs.states) == ["L1_C1", "L1_I1"]
+    P, Q, R, C, In = S("P_L1_C1"), S("Q_L1_I1"), S("R_L2"), S("C_L2"), S("I_L2")
+    assert sp.simplify(eqs.derivative("Q_L1_I1") - (S("P_a") - P) / In) == 0
+    assert sp.simplify(eqs.derivative("P_L1_C1") - (Q - P / R) / C) == 0
+
+
+@pytest.mark.parametrize("config", ["T", "Pi", "RCI", "ICR"])
+@pytest.mark.parametrize("n", [1, 3])
+def test_lumped_values_equal_geometry(config, n):
+    """R, C, I given directly build the same elements as the geometry that gives them."""
+    geo = Line("L1", ("a", "b"), L=L, d=D, rho=RHO, mu=MU, beta=BETA, N=n, config=config)
+    lumped = Line("L1", ("a", "b"), R=float(geo.resistance), C=float(geo.capacitance),
+                  I=float(geo.inertance), N=n, config=config)
+    e1, e2 = geo.graph().elements, lumped.graph().elements
+    assert [(e.name, e.kind, tuple((x.a, x.b) for x in e.edges)) for e in e1] == \
+        [(e.name, e.kind, tuple((x.a, x.b) for x in e.edges)) for e in e2]
+    for a, b in zip(e1, e2, strict=True):
+        assert float(a.value) == pytest.approx(float(b.value), rel=1e-12)
+    # a lossless line has no resistors either way
+    assert not [e for e in Line("L0", ("a", "b"), R=0.0, C=1e-13, I=1e6, N=n,
+                                config=config).graph().elements if e.kind == "D"]
+
+
+def test_numeric_geometry_evaluates_pi_symbolic_keeps_it():
+    g = Line("L1", ("a", "b"), L=L, d=D, rho=RHO, mu=MU, beta=BETA, N=1, config="RCI").graph()
+    for el in g.elements:
+        assert el.value.is_Float, el.value
+    assert float(g.element("L1_R1").value) == pytest.approx(128 * MU * L / (math.pi * D**4))
+    sym = Line("L1", ("a", "b"), L="L_1", d="d_1", rho="rho", mu="mu", beta="beta", N=1,
+               config="RCI")
+    assert sym.resistance == 128 * S("L_1") * S("mu") / (sp.pi * S("d_1") ** 4)
+    assert sp.simplify(sym.inertance - 4 * S("rho") * S("L_1") / (sp.pi * S("d_1") ** 2)) == 0
+
+
+def test_geometry_and_lumped_values_are_mutually_exclusive():
+    with pytest.raises(lgraph.ElementError, match=r"'L1' \(hydraulic.Line\): give only one of "
+                       r"L, d, rho, mu, beta or R, C, I"):
+        Line("L1", ("a", "b"), L=L, d=D, rho=RHO, mu=MU, beta=BETA, R=1e7, C=1e-13, I=1e6)
+    with pytest.raises(lgraph.ElementError, match=r"missing parameter 'C', 'I'"):
+        Line("L1", ("a", "b"), R=1e7)
+    with pytest.raises(lgraph.ElementError, match=r"missing parameter 'beta'"):
+        Line("L1", ("a", "b"), L=L, d=D, rho=RHO, mu=MU)
+    with pytest.raises(lgraph.ElementError, match="give L, d, rho, mu, beta or R, C, I"):
+        Line("L1", ("a", "b"))
+    with pytest.raises(lgraph.ElementError, match="include the wall compliance in C"):
+        Line("L1", ("a", "b"), R=1e7, C=1e-13, I=1e6, E_wall=2e11, s_wall=2e-3)
+    with pytest.raises(ValueError, match="needs the line's geometry"):
+        _ = Line("L1", ("a", "b"), R=1e7, C=1e-13, I=1e6).wave_speed
+
+
+def test_resistance_and_inertance_take_values_directly():
+    from components.hydraulic import Inertance, LaminarResistance
+
+    assert LaminarResistance("R1", ("a", "b"), R="R_L1").value == S("R_L1")
+    assert LaminarResistance("R1", ("a", "b"), R=2e7).value == pytest.approx(2e7)
+    geo = LaminarResistance("R1", ("a", "b"), mu=MU, L=L, d=D).value
+    assert geo.is_Float and float(geo) == pytest.approx(128 * MU * L / (math.pi * D**4))
+    assert LaminarResistance("R1", ("a", "b"), mu="mu", L="L_1", d="d_1").value.has(sp.pi)
+    assert Inertance("I1", ("a", "b"), I="I_L1").value == S("I_L1")
+    for cls, extra in ((LaminarResistance, {"R": 1.0, "mu": MU}), (Inertance, {"I": 1.0,
+                                                                                "rho": RHO})):
+        with pytest.raises(lgraph.ElementError, match="give only one of"):
+            cls("X", ("a", "b"), **extra)

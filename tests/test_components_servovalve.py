@@ -181,3 +181,55 @@ def test_non_physical_parameters_are_named():
         Servovalve.from_datasheet("SV", PORTS, **{**DATASHEET, "Q_lk": 0.0})
     with pytest.raises(lgraph.ElementError, match="port 'B'"):
         Servovalve("SV", {"P": "p", "T": "t", "A": "a"}, i_N=0.04, G_0=2e-9, K_m=4e-6, K_l=2e-8)
+
+
+def _holding_rig(switching):
+    """Supply at P, tank at T, cylinder (M 105 kg, gravity on a 30 degree incline)."""
+    from components.hydraulic import Cylinder
+    from components.mechanical import Gravity
+
+    g = lgraph.LinearGraph("hold")
+    PressureSource("Ps", ("p", "ground"), p=PS).add_to(g)
+    sv = Servovalve.from_datasheet("SV", PORTS, **DATASHEET, switching=switching)
+    sv.add_to(g)
+    Cylinder("cyl", {"A": "a", "B": "b", "rod": "r"}, D=0.05, d=0.035, L=0.2, V_01=3e-5,
+             V_02=3e-5, beta=1e9, M_p=105.0, x="x_p", B_p=1000.0).add_to(g)
+    Gravity("Fg", ["r"], m=105.0, theta=math.pi / 6).add_to(g)
+    return sv, g.formulate()
+
+
+def test_piecewise_switching_is_eq_17_exactly_holding_current_in_closed_form():
+    """At rest both load ports carry no flow: G_PA sqrt(P_s - P1) = G_PB sqrt(P1) and
+    G_PB sqrt(P_s - P2) = G_PA sqrt(P2), so P1 = P_s/(1 + r), P2 = r P_s/(1 + r) with
+    r = (G_PB/G_PA)^2 = (A1 P_s - F)/(A2 P_s + F). With Eq. (17) for i < 0
+    (G_PA = G_0 + K_l i, G_PB = G_0 - K_m i) the holding current is
+    i = G_0 (1 - sqrt(r))/(K_m + sqrt(r) K_l). The piecewise valve holds the load at exactly
+    that current, simulated with the compiled model; the smooth valve is several percent off."""
+    A1, A2 = math.pi * 0.05**2 / 4, math.pi * (0.05**2 - 0.035**2) / 4
+    F = 105.0 * 9.81 * 0.5
+    rho = math.sqrt((A1 * PS - F) / (A2 * PS + F))
+    found = {}
+    for switching in ("piecewise", "smooth"):
+        sv, eqs = _holding_rig(switching)
+        G0, Km, Kl = float(sv.G_0), float(sv.K_m), float(sv.K_l)
+        i_hold = G0 * (1 - rho) / (Km + rho * Kl)
+        m = lgraph.compile(eqs, backend="python")
+
+        def residual(y, m=m):
+            x = {"P_cyl_C1": y[0] * PS, "P_cyl_C2": y[1] * PS, "v_cyl_M": 0.0, "x_p": 0.1}
+            d = m.rhs(0.0, [x[s] for s in m.states], {"i_sv": y[2] * 1e-4})
+            return [d[0] * 1e-12, d[1] * 1e-12, d[2]]
+
+        y = fsolve(residual, [0.5, 0.5, 0.0], xtol=1e-14)
+        found[switching] = y[2] * 1e-4
+        if switching == "piecewise":
+            assert found[switching] == pytest.approx(i_hold, rel=1e-9)
+            assert y[0] * PS == pytest.approx(PS / (1 + rho**2), rel=1e-9)
+            # usable in simulation: held at rest from the closed-form state
+            x0 = {"P_cyl_C1": PS / (1 + rho**2), "P_cyl_C2": rho**2 * PS / (1 + rho**2),
+                  "v_cyl_M": 0.0, "x_p": 0.1}
+            res = lgraph.simulate(m, (0.0, 0.2), x0=x0, inputs={"i_sv": i_hold}, t_eval=5)
+            assert np.max(np.abs(res["v_cyl_M"])) < 1e-7
+            assert res["x_p"][-1] == pytest.approx(0.1, abs=1e-7)
+    shift = found["smooth"] / found["piecewise"] - 1
+    assert 0.01 < abs(shift) < 0.1  # the smoothing band (i_N/200) moves the holding current

@@ -7,6 +7,7 @@ import sympy as sp
 from lgraph import across
 
 from ..base import Macro, Parameter, Port, TwoPort, params
+from ..parameters import numeric
 from ..smooth import ramp, step
 
 __all__ = ["Cylinder", "Piston"]
@@ -71,7 +72,7 @@ class Cylinder(Macro):
       smooth contact indicator ``step(-x) + step(x - L)``.
 
     Give the areas ``A_1``, ``A_2`` [m^2] or the bore and rod diameters ``D``, ``d`` [m]
-    (``A_1 = pi D^2/4``, ``A_2 = pi (D^2 - d^2)/4``).
+    (``A_1 = pi D^2/4``, ``A_2 = pi (D^2 - d^2)/4``, evaluated when the diameters are numbers).
 
     Sign convention
     ---------------
@@ -148,12 +149,12 @@ class Cylinder(Macro):
     @property
     def head_area(self) -> sp.Expr:
         """``A_1`` [m^2]."""
-        return self.A_1 if self.given("A_1") else sp.pi * self.D**2 / 4
+        return self.A_1 if self.given("A_1") else numeric(sp.pi * self.D**2 / 4)
 
     @property
     def annulus_area(self) -> sp.Expr:
         """``A_2`` [m^2]."""
-        return self.A_2 if self.given("A_2") else sp.pi * (self.D**2 - self.d**2) / 4
+        return self.A_2 if self.given("A_2") else numeric(sp.pi * (self.D**2 - self.d**2) / 4)
 
     @property
     def area_ratio(self) -> sp.Expr:

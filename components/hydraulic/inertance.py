@@ -12,8 +12,8 @@ class Inertance(OnePort):
 
     Law
     ---
-    ``P_a - P_b = I dQ/dt`` with ``I = rho L/A`` [kg/m^4] (``A`` the flow area; for a round
-    line ``A = pi d^2/4``).
+    ``P_a - P_b = I dQ/dt``: give ``I`` [kg/m^4] directly, or the fluid density, the column
+    length and its flow area for ``I = rho L/A`` (for a round line ``A = pi d^2/4``).
 
     Sign convention
     ---------------
@@ -24,19 +24,26 @@ class Inertance(OnePort):
     >>> from components.hydraulic import Inertance
     >>> f"{float(Inertance('I1', ('a', 'b'), rho=870, L=1.0, A=2.0106e-4).value):.4g}"
     '4.327e+06'
+    >>> Inertance("I2", ("a", "b"), I="I_L1").value
+    I_L1
     """
 
     kind = "hydraulic.Inertance"
     domain = "hydraulic"
     element_kind = "T"
     parameters = (
-        Parameter("rho", "fluid density", "kg/m^3", constraint="positive"),
-        Parameter("L", "line length", "m", constraint="positive"),
-        Parameter("A", "flow area", "m^2", constraint="positive"),
+        Parameter("I", "inertance, instead of rho, L, A", "kg/m^4", default=None,
+                  constraint="positive"),
+        Parameter("rho", "fluid density", "kg/m^3", default=None, constraint="positive"),
+        Parameter("L", "line length", "m", default=None, constraint="positive"),
+        Parameter("A", "flow area", "m^2", default=None, constraint="positive"),
     )
+    alternatives = ((("I",), ("rho", "L", "A")),)
     example_nodes = ("a", "b")
     example_values = params(rho=870.0, L=1.0, A=2.0106e-4)
 
     @property
     def value(self):
+        if self.given("I"):
+            return self.I
         return self.rho * self.L / self.A

@@ -1,12 +1,16 @@
-"""Fluid line of N lumped sections (T, Pi, or the paper's R-C-I)."""
+"""Fluid line of N lumped sections (T, Pi, or the paper's R-C-I and I-C-R)."""
 
 from __future__ import annotations
 
 import sympy as sp
 
 from ..base import Macro, Parameter, Port, params
+from ..parameters import numeric
 
 __all__ = ["Line"]
+
+_GEOMETRY = ("L", "d", "rho", "mu", "beta")
+_LUMPED = ("R", "C", "I")
 
 
 class Line(Macro):
@@ -14,23 +18,30 @@ class Line(Macro):
 
     Law
     ---
-    The whole line has laminar resistance ``R = 128 mu L/(pi d^4)`` [Pa s/m^3], inertance
-    ``I = rho L/A`` [kg/m^4] and capacitance ``C = A L/beta_e`` [m^3/Pa], ``A = pi d^2/4``.
-    The effective bulk modulus includes the wall (thin-walled tube of Young's modulus
-    ``E_wall`` and thickness ``s_wall``): ``1/beta_e = 1/beta + d/(E_wall s_wall)``; a rigid
-    wall if they are absent. Each of the ``N`` sections carries ``R/N``, ``I/N``, ``C/N``:
+    Give the geometry and the fluid, or the lumped totals ``R``, ``C``, ``I`` directly (not
+    both). From geometry the whole line has laminar resistance ``R = 128 mu L/(pi d^4)``
+    [Pa s/m^3], inertance ``I = rho L/A`` [kg/m^4] and capacitance ``C = A L/beta_e``
+    [m^3/Pa], ``A = pi d^2/4`` (``pi`` is evaluated when the values are numbers; symbolic
+    values keep it). The effective bulk modulus includes the wall (thin-walled tube of Young's
+    modulus ``E_wall`` and thickness ``s_wall``): ``1/beta_e = 1/beta + d/(E_wall s_wall)``; a
+    rigid wall if they are absent. Each of the ``N`` sections carries ``R/N``, ``I/N``,
+    ``C/N``:
 
     - ``config = "T"``: series ``R/2N + I/2N``, shunt ``C/N``, series ``R/2N + I/2N``
       (halves merge between sections, so there are N-1 full series elements inside);
     - ``config = "Pi"``: shunt ``C/2N``, series ``R/N + I/N``, shunt ``C/2N``;
-    - ``config = "RCI"``: series ``R/N``, shunt ``C/N``, series ``I/N`` (the paper's lumping of
-      its supply line, Eqs. 6-7; the return line is the same with the ports swapped).
+    - ``config = "RCI"``: series ``R/N``, shunt ``C/N``, series ``I/N`` from ``a`` to ``b``
+      (the paper's supply line, Eqs. 6-7: ``C P_CL' = (P_s - P_CL)/R - Q_L``,
+      ``I Q_L' = P_CL - P_b``);
+    - ``config = "ICR"``: series ``I/N``, shunt ``C/N``, series ``R/N`` from ``a`` to ``b``
+      (the paper's return line, Eqs. 10-11, with ``a`` at the valve and ``b`` at the tank:
+      ``I Q_L' = P_a - P_CL``, ``C P_CL' = Q_L - P_CL/R``).
 
     The lumped line is a discretised wave equation with wave speed ``c = sqrt(beta_e/rho)``:
     a line closed at one end has its first resonance at ``c/(4 L)``; N sections reproduce it
     within a fraction of a percent at N = 20 (and the line is usable below about ``N c/(8 L)``).
-    ``mu = 0`` gives a lossless line. A shunt capacitance that would sit on a port connected
-    to ``"ground"`` is omitted (it is shorted).
+    ``mu = 0`` (or ``R = 0``) gives a lossless line. A shunt capacitance that would sit on a
+    port connected to ``"ground"`` is omitted (it is shorted).
 
     Sign convention
     ---------------
@@ -48,20 +59,35 @@ class Line(Macro):
     >>> g = line.graph()
     >>> [el.name for el in g.elements]
     ['L1_R1', 'L1_I1', 'L1_C1', 'L1_R2', 'L1_I2', 'L1_C2', 'L1_R3', 'L1_I3']
+    >>> Line("L_1", ["s", "p"], L="L_1", d="d_1", rho="rho", mu="mu", beta="beta").resistance
+    128*L_1*mu/(pi*d_1**4)
+
+    The paper's return line from lumped values, inertance at the valve side:
+
+    >>> ret = Line("L2", ["t", "ground"], R="R_L2", C="C_L2", I="I_L2", config="ICR")
+    >>> [(el.name, el.kind, el.value) for el in ret.graph().elements]
+    [('L2_I1', 'T', I_L2), ('L2_C1', 'A', C_L2), ('L2_R1', 'D', R_L2)]
     """
 
     kind = "hydraulic.Line"
     ports = (Port("a", "hydraulic", "line inlet"), Port("b", "hydraulic", "line outlet"))
     parameters = (
-        Parameter("L", "line length", "m", constraint="positive"),
-        Parameter("d", "inner diameter", "m", constraint="positive"),
-        Parameter("rho", "fluid density", "kg/m^3", constraint="positive"),
-        Parameter("mu", "dynamic viscosity (0: lossless line)", "Pa s", constraint="nonnegative"),
-        Parameter("beta", "fluid bulk modulus", "Pa", constraint="positive"),
+        Parameter("L", "line length", "m", default=None, constraint="positive"),
+        Parameter("d", "inner diameter", "m", default=None, constraint="positive"),
+        Parameter("rho", "fluid density", "kg/m^3", default=None, constraint="positive"),
+        Parameter("mu", "dynamic viscosity (0: lossless line)", "Pa s", default=None,
+                  constraint="nonnegative"),
+        Parameter("beta", "fluid bulk modulus", "Pa", default=None, constraint="positive"),
+        Parameter("R", "total laminar resistance, instead of geometry (0: lossless line)",
+                  "Pa s/m^3", default=None, constraint="nonnegative"),
+        Parameter("C", "total capacitance, instead of geometry", "m^3/Pa", default=None,
+                  constraint="positive"),
+        Parameter("I", "total inertance, instead of geometry", "kg/m^4", default=None,
+                  constraint="positive"),
         Parameter("N", "number of lumped sections", "1", default=1, type="integer",
                   constraint="positive"),
         Parameter("config", "section layout", "", default="T", type="choice",
-                  choices=("T", "Pi", "RCI")),
+                  choices=("T", "Pi", "RCI", "ICR")),
         Parameter("E_wall", "Young's modulus of the wall (absent: rigid wall)", "Pa",
                   default=None, constraint="positive"),
         Parameter("s_wall", "wall thickness (absent: rigid wall)", "m", default=None,
@@ -70,48 +96,76 @@ class Line(Macro):
     example_nodes = ("s", "p")
     example_values = params(L=1.0, d=0.016, rho=870.0, mu=0.02784, beta=1.0e9, N=2)
 
+    alternatives = ((_GEOMETRY, _LUMPED),)
+
     def check(self) -> list[str]:
         if self.given("E_wall") != self.given("s_wall"):
             return ["give both E_wall and s_wall (an elastic wall) or neither (a rigid wall)"]
+        if self.given("E_wall") and self.given("C"):
+            return ["E_wall and s_wall apply to a line given by geometry; with C given "
+                    "directly include the wall compliance in C"]
         return []
+
+    @property
+    def geometric(self) -> bool:
+        """True if the line is given by geometry and fluid, False if by ``R``, ``C``, ``I``."""
+        return not self.given("C")
+
+    def _need_geometry(self, what: str) -> None:
+        if not self.geometric:
+            raise ValueError(f"{self.label}: the {what} needs the line's geometry and fluid "
+                             "(L, d, rho, beta); this line was given by R, C, I")
 
     # ------------------------------------------------------------- properties
     @property
     def area(self) -> sp.Expr:
-        """Flow area ``pi d^2/4`` [m^2]."""
-        return sp.pi * self.d**2 / 4
+        """Flow area ``pi d^2/4`` [m^2] (geometry only)."""
+        self._need_geometry("flow area")
+        return numeric(sp.pi * self.d**2 / 4)
 
     @property
     def effective_bulk_modulus(self) -> sp.Expr:
-        """``beta_e`` [Pa], including wall compliance."""
+        """``beta_e`` [Pa], including wall compliance (geometry only)."""
+        self._need_geometry("effective bulk modulus")
         if not self.given("E_wall"):
             return self.beta
         return 1 / (1 / self.beta + self.d / (self.E_wall * self.s_wall))
 
     @property
     def wave_speed(self) -> sp.Expr:
-        """``c = sqrt(beta_e/rho)`` [m/s]."""
+        """``c = sqrt(beta_e/rho)`` [m/s] (geometry only)."""
         return sp.sqrt(self.effective_bulk_modulus / self.rho)
 
     @property
     def resistance(self) -> sp.Expr:
-        """Total laminar resistance [Pa s/m^3]."""
-        return 128 * self.mu * self.L / (sp.pi * self.d**4)
+        """Total laminar resistance [Pa s/m^3]: ``R``, or ``128 mu L/(pi d^4)``."""
+        if not self.geometric:
+            return self.R
+        return numeric(128 * self.mu * self.L / (sp.pi * self.d**4))
 
     @property
     def inertance(self) -> sp.Expr:
-        """Total inertance [kg/m^4]."""
-        return self.rho * self.L / self.area
+        """Total inertance [kg/m^4]: ``I``, or ``rho L/A``."""
+        if not self.geometric:
+            return self.I
+        return numeric(self.rho * self.L / self.area)
 
     @property
     def capacitance(self) -> sp.Expr:
-        """Total capacitance [m^3/Pa]."""
-        return self.area * self.L / self.effective_bulk_modulus
+        """Total capacitance [m^3/Pa]: ``C``, or ``A L/beta_e``."""
+        if not self.geometric:
+            return self.C
+        return numeric(self.area * self.L / self.effective_bulk_modulus)
+
+    @property
+    def lossy(self) -> bool:
+        """True if the line has resistance (``mu`` or ``R`` not zero)."""
+        return self.active("mu") if self.geometric else self.active("R")
 
     # ------------------------------------------------------------------ build
     def _series(self, b, k: int, left: str, right: str, frac) -> None:
         """Resistance then inertance from ``left`` to ``right`` (fraction ``frac`` of the line)."""
-        if self.active("mu"):
+        if self.lossy:
             mid = self.internal(f"m{k}")
             b.element(f"R{k}", "D", "hydraulic", (left, mid), self.resistance * frac)
             left = mid
@@ -138,13 +192,23 @@ class Line(Macro):
             for k in range(1, n + 1):
                 self._series(b, k, nodes[k - 1], nodes[k], full)
                 self._shunt(b, k, nodes[k], half if k == n else full)
-        else:  # RCI
+        elif self.config == "RCI":
             nodes = [a, *(self.internal(f"n{k}") for k in range(1, n)), z]
             for k in range(1, n + 1):
                 left = nodes[k - 1]
-                if self.active("mu"):
+                if self.lossy:
                     mid = self.internal(f"m{k}")
                     b.element(f"R{k}", "D", "hydraulic", (left, mid), self.resistance * full)
                     left = mid
                 self._shunt(b, k, left, full)
                 b.element(f"I{k}", "T", "hydraulic", (left, nodes[k]), self.inertance * full)
+        else:  # ICR
+            nodes = [a, *(self.internal(f"n{k}") for k in range(1, n)), z]
+            for k in range(1, n + 1):
+                right = self.internal(f"m{k}") if self.lossy else nodes[k]
+                b.element(f"I{k}", "T", "hydraulic", (nodes[k - 1], right),
+                          self.inertance * full)
+                self._shunt(b, k, right, full)
+                if self.lossy:
+                    b.element(f"R{k}", "D", "hydraulic", (right, nodes[k]),
+                              self.resistance * full)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sympy as sp
 
 from ..base import OnePort, Parameter, params
+from ..parameters import numeric
 
 __all__ = ["LaminarResistance", "Leakage"]
 
@@ -14,8 +15,10 @@ class LaminarResistance(OnePort):
 
     Law
     ---
-    ``P_a - P_b = R Q`` with ``R = 128 mu L/(pi d^4)`` [Pa s/m^3]. Valid for fully developed
-    laminar flow, Reynolds number ``Re = 4 rho |Q|/(pi d mu)`` below about 2300.
+    ``P_a - P_b = R Q``: give ``R`` [Pa s/m^3] directly, or the line's viscosity, length and
+    diameter for ``R = 128 mu L/(pi d^4)`` (``pi`` is evaluated when the values are numbers;
+    symbolic values keep it). Valid for fully developed laminar flow, Reynolds number
+    ``Re = 4 rho |Q|/(pi d mu)`` below about 2300.
 
     Sign convention
     ---------------
@@ -27,22 +30,31 @@ class LaminarResistance(OnePort):
     >>> R = LaminarResistance("R1", ("a", "b"), mu=0.02784, L=1.0, d=0.016)
     >>> f"{float(R.value):.4g}"
     '1.731e+07'
+    >>> LaminarResistance("R2", ("a", "b"), mu="mu", L="L_1", d="d_1").value
+    128*L_1*mu/(pi*d_1**4)
+    >>> LaminarResistance("R3", ("a", "b"), R="R_L1").value
+    R_L1
     """
 
     kind = "hydraulic.LaminarResistance"
     domain = "hydraulic"
     element_kind = "D"
     parameters = (
-        Parameter("mu", "dynamic viscosity", "Pa s", constraint="positive"),
-        Parameter("L", "line length", "m", constraint="positive"),
-        Parameter("d", "inner diameter", "m", constraint="positive"),
+        Parameter("R", "resistance, instead of mu, L, d", "Pa s/m^3", default=None,
+                  constraint="positive"),
+        Parameter("mu", "dynamic viscosity", "Pa s", default=None, constraint="positive"),
+        Parameter("L", "line length", "m", default=None, constraint="positive"),
+        Parameter("d", "inner diameter", "m", default=None, constraint="positive"),
     )
+    alternatives = ((("R",), ("mu", "L", "d")),)
     example_nodes = ("a", "b")
     example_values = params(mu=0.02784, L=1.0, d=0.016)
 
     @property
     def value(self):
-        return 128 * self.mu * self.L / (sp.pi * self.d**4)
+        if self.given("R"):
+            return self.R
+        return numeric(128 * self.mu * self.L / (sp.pi * self.d**4))
 
 
 class Leakage(OnePort):

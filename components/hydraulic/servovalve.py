@@ -40,8 +40,12 @@ class Servovalve(Macro):
     Switching (``switching``): ``"smooth"`` (default) uses ``ramp(s) = s (1 + tanh(s/i_eps))/2``
     and a smooth ``clip``, analytic everywhere (exact to ``exp(-2|s|/i_eps)``);
     ``"piecewise"`` uses the exact ``Max``/``Min`` of Eq. (17) (kinked at ``s = 0`` and at
-    ``±i_max``). Either way the null pressure gain ``dP_L/di = P_s (K_m + K_l)/G_0`` holds on
-    each side of null outside the smoothing band.
+    ``±i_max``; compiled and simulated like any other law, the integrator takes more steps at
+    the kinks). Either way the null pressure gain ``dP_L/di = P_s (K_m + K_l)/G_0`` holds on
+    each side of null outside the smoothing band. Near null the two differ: a load held at
+    rest needs a current of the order of the smoothing band, and the smooth form moves that
+    holding current by a few percent (about 5 % for a G761-class valve holding 500 N); use
+    ``"piecewise"`` where the valve must be the paper's Eq. (17) exactly.
 
     Spool dynamics (optional, ``f_n`` given): ``s'' + 2 zeta w s' + w^2 s = w^2 clip(i)``,
     ``w = 2 pi f_n``, modelled as a normalised translational mass (1, in units of current) with
