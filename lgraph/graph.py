@@ -70,6 +70,7 @@ class LinearGraph:
         self._displacements: dict[str, Displacement] = {}
         self._inputs: list[str] = []
         self._names: dict[str, str] = {}
+        self._preference: dict[str, bool] = {}
 
     # ------------------------------------------------------------ building
     def add_element(
@@ -242,8 +243,76 @@ class LinearGraph:
         """Names given with :meth:`name_variables` (derived name -> new name)."""
         return dict(self._names)
 
+    def prefer_in_tree(self, *names: str) -> None:
+        """State that these elements should be branches of the normal tree.
+
+        Among elements the normal-tree rules treat alike (two equivalent resistors, two
+        capacitors of which one must be dependent), the preferred ones go into the tree first;
+        ties are otherwise broken by name, never by build order. A preference never overrides
+        a rule: across sources first, as many A-types as possible, the two-port rules, D-types
+        before T-types. Where the rules make a preference impossible, :meth:`normal_tree`
+        raises a :class:`FormulationError` naming the element and the branches that already
+        join its nodes.
+
+        Parameters
+        ----------
+        *names : str
+            Names of A-, D- or T-type elements already in the graph.
+
+        Raises
+        ------
+        ElementError
+            If a name is not an element of the graph, or is a source or a two-port (their
+            placement is fixed by the rules).
+
+        Examples
+        --------
+        Two resistors in series between a source and a capacitor: one is a branch, the other
+        a link (its current is the capacitor's), whichever was added first.
+
+        >>> g = LinearGraph()
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("Ra", "hydraulic", ("s", "m"), "R_a")
+        >>> _ = g.add_D("Rb", "hydraulic", ("m", "n"), "R_b")
+        >>> _ = g.add_A("C", "hydraulic", ("n", "ground"), "C")
+        >>> g.normal_tree().branches
+        ('Ps', 'Ra', 'C')
+        >>> g.prefer_in_tree("Rb")
+        >>> g.normal_tree().branches
+        ('Ps', 'Rb', 'C')
+        """
+        self._set_preference(names, True)
+
+    def prefer_as_link(self, *names: str) -> None:
+        """State that these elements should be links (the opposite of :meth:`prefer_in_tree`,
+        with the same rules and errors)."""
+        self._set_preference(names, False)
+
+    def _set_preference(self, names, in_tree: bool) -> None:
+        from .tree import PREFERABLE_KINDS
+
+        problems = []
+        for n in names:
+            el = self._elements.get(n)
+            if el is None:
+                problems.append(f"cannot prefer {n!r}: no element of that name in graph "
+                                f"{self.name!r} (add the element first)")
+            elif el.kind not in PREFERABLE_KINDS:
+                problems.append(f"cannot prefer element {n!r} ({el.kind}): the placement of "
+                                "sources and two-ports is fixed by the normal-tree rules; "
+                                "state preferences for A-, D- or T-type elements")
+        if problems:
+            raise ElementError(problems)
+        self._preference.update(dict.fromkeys(names, in_tree))
+
+    @property
+    def tree_preferences(self) -> dict[str, bool]:
+        """Element name -> True (preferred branch) or False (preferred link)."""
+        return dict(self._preference)
+
     def remove(self, name: str) -> None:
-        """Remove an element or a displacement by name."""
+        """Remove an element or a displacement by name (and any tree preference for it)."""
+        self._preference.pop(name, None)
         if name in self._elements:
             del self._elements[name]
         elif name in self._displacements:

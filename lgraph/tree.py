@@ -9,6 +9,14 @@ impedance (across = g(through)) are preferred as branches and those given only a
 The tree is a minimum spanning forest (networkx Kruskal with forced inclusion and exclusion,
 ``EdgePartition``) over kind weights; the two-port rules are met by forcing each two-port's
 ports in or out, trying the admissible placements and keeping the best feasible tree.
+
+Ties (two equivalent resistors, two capacitors in parallel) are broken by element name, never
+by build order, so the same elements give the same tree whatever order they were added in.
+A user's preference (:meth:`LinearGraph.prefer_in_tree`, :meth:`LinearGraph.prefer_as_link`)
+moves an element to the front (or back) of its kind: it decides among elements the rules treat
+alike, and never overrides a rule (sources, as many A-types as possible, the two-port rules,
+then D-types before T-types). A preference that the rules make impossible is an error that
+names the element and the branches that already join its nodes.
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ from .errors import FormulationError
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
 
-__all__ = ["NormalTree", "normal_tree"]
+__all__ = ["PREFERABLE_KINDS", "NormalTree", "normal_tree"]
 
 
 def _weight(el: Element) -> float:
@@ -47,6 +55,28 @@ def _weight(el: Element) -> float:
     if el.kind == "T":
         return 4.0
     return 9.0  # through source (always excluded)
+
+
+#: Weight of a preferred element (tree: first of its kind; link: last of its kind).
+_PREFERRED = {("A", True): 0.9, ("A", False): 1.1, ("D", True): 1.9, ("D", False): 3.5,
+              ("T", True): 3.9, ("T", False): 4.5}
+
+#: Element kinds whose placement a preference may choose.
+PREFERABLE_KINDS = ("A", "D", "T")
+
+
+def _weights(elements, edges, preference: Mapping[str, bool]) -> dict[str, float]:
+    """Kruskal weight of every edge: the kind's band (or the preferred band), plus a tie-break
+    below 0.01 by edge id, so that the order of construction never decides."""
+    rank = {eid: k for k, eid in enumerate(sorted(edges))}
+    scale = 0.01 / (len(rank) + 1)
+    out = {}
+    for el in elements:
+        pref = preference.get(el.name)
+        band = _weight(el) if pref is None else _PREFERRED[(el.kind, pref)]
+        for e in el.edges:
+            out[e.id] = band + scale * rank[e.id]
+    return out
 
 
 @dataclass(frozen=True)
@@ -110,12 +140,13 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
         If no placement of the two-ports gives a spanning tree (names the two-ports).
     """
     elements = graph.elements
+    preference = graph.tree_preferences
     edges = {e.id: e for e in graph.edges}
-    weight = {e.id: _weight(el) for el in elements for e in el.edges}
-    nodes = list(dict.fromkeys(n for e in edges.values() for n in (e.a, e.b)))  # ordered
+    weight = _weights(elements, edges, preference)
+    nodes = sorted({n for e in edges.values() for n in (e.a, e.b)})
     base_in = {e.id for e in edges.values() if e.kind == "across_source"}
     base_out = {e.id for e in edges.values() if e.kind == "through_source"}
-    two_ports = [el for el in elements if el.is_two_port]
+    two_ports = sorted((el for el in elements if el.is_two_port), key=lambda el: el.name)
     target = _tree_size(nodes, edges, base_out)
 
     def options(el):
@@ -139,7 +170,7 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
         for choice in itertools.product(*(options(el) for el in two_ports)):
             tree = attempt(choice)
             if tree is not None:
-                cost = _cost(tree, edges, elements)
+                cost = _cost(tree, edges, elements, preference)
                 if best_cost is None or cost < best_cost:
                     best, best_cost = tree, cost
     else:  # greedy: fix one two-port at a time, the others free (two-port weight 1.5)
@@ -155,7 +186,7 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
                     continue
                 tree = _kruskal(nodes, edges, weight, f_in, f_out)
                 if len(tree) == target:
-                    scored.append((_cost(tree, edges, elements), k, opt))
+                    scored.append((_cost(tree, edges, elements, preference), k, opt))
             if not scored:
                 break
             chosen.append(min(scored, key=lambda c: c[0])[2])
@@ -168,10 +199,57 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
             + ": the two-ports close a loop or a cutset among themselves and the sources; "
             "add an impedance (e.g. a resistor) between them"
         )
+    _check_preferences(graph, edges, best, preference)
     return _build(graph, edges, best)
 
 
 _EXHAUSTIVE = 10
+
+
+def _check_preferences(graph, edges, tree: set[str], preference: Mapping[str, bool]) -> None:
+    """Raise if a stated preference could not be met, naming the element and why."""
+    if not preference:
+        return
+    problems = []
+    uf_parent: dict[str, list[tuple[str, str]]] = {}
+    for eid in tree:
+        e = edges[eid]
+        uf_parent.setdefault(e.a, []).append((e.b, eid))
+        uf_parent.setdefault(e.b, []).append((e.a, eid))
+
+    def path(a, b):  # branches joining a and b in the tree (breadth first)
+        prev = {a: None}
+        queue = deque([a])
+        while queue:
+            n = queue.popleft()
+            if n == b:
+                break
+            for m, eid in uf_parent.get(n, ()):
+                if m not in prev:
+                    prev[m] = (n, eid)
+                    queue.append(m)
+        out = []
+        while b in prev and prev[b] is not None:
+            b, eid = prev[b]
+            out.append(eid)
+        return sorted(out)
+
+    for name, in_tree in sorted(preference.items()):
+        el = graph.element(name)
+        e = el.edge
+        if in_tree and e.id not in tree:
+            problems.append(
+                f"element {name!r} is preferred in the tree but cannot be a branch: its nodes "
+                f"are already joined by the branches {', '.join(path(e.a, e.b))}, which the "
+                "normal-tree rules (across sources, A-types, two-ports) or other preferences "
+                "place first; prefer another element of that loop, or drop the preference")
+        elif not in_tree and e.id in tree:
+            problems.append(
+                f"element {name!r} is preferred as a link but must be a branch: without it the "
+                "tree cannot span its nodes by elements the rules rank before it; prefer "
+                "another element, or drop the preference")
+    if problems:
+        raise FormulationError(problems)
 
 
 def _tree_size(nodes, edges, excluded) -> int:
@@ -191,9 +269,11 @@ def _acyclic(ids, edges) -> bool:
     return True
 
 
-def _cost(tree, edges, elements) -> tuple:
-    """Lexicographic tree quality: most A-types, fewest T-types, D laws best placed."""
+def _cost(tree, edges, elements, preference: Mapping[str, bool] | None = None) -> tuple:
+    """Lexicographic tree quality: most A-types, fewest T-types, most preferences met, D laws
+    best placed, then the branch names (a deterministic tie-break)."""
     by_name = {el.name: el for el in elements}
+    preference = preference or {}
     n_a = n_t = d_pref = 0
     for eid in tree:
         el = by_name[edges[eid].element]
@@ -203,13 +283,15 @@ def _cost(tree, edges, elements) -> tuple:
             n_t += 1
         elif el.kind == "D":
             d_pref += {2.0: -1, 3.0: 1}.get(_weight(el), 0)
-    return (-n_a, n_t, d_pref)
+    missed = sum(1 for name, in_tree in preference.items()
+                 if (by_name[name].edge.id in tree) != in_tree)
+    return (-n_a, n_t, missed, d_pref, tuple(sorted(tree)))
 
 
 def _kruskal(nodes, edges, weight, forced_in, forced_out) -> set[str]:
     g = nx.MultiGraph()
     g.add_nodes_from(nodes)
-    for eid, e in edges.items():
+    for eid, e in sorted(edges.items()):
         part = (EdgePartition.INCLUDED if eid in forced_in
                 else EdgePartition.EXCLUDED if eid in forced_out else EdgePartition.OPEN)
         g.add_edge(e.a, e.b, key=eid, weight=weight[eid], partition=part)

@@ -170,8 +170,10 @@ def test_holding_a_load_pressures_set_by_area_ratio_and_load():
     P1 = (F + A2 P_s)/(A1 + A2), P2 = (A1 P_s - F)/(A1 + A2), whatever the valve gains."""
     M_L, theta = 100.0, math.pi / 6
     F = (M_L + 5.0) * 9.81 * math.sin(theta)
+    # the load mass sits on the rod: one of the two masses is dependent; keep the piston's
     eqs = servo_rig(lambda g: (Mass("ML", ["r"], M=M_L).add_to(g),
-                               Gravity("Fg", ["r"], m=M_L + 5.0, theta=theta).add_to(g)))
+                               Gravity("Fg", ["r"], m=M_L + 5.0, theta=theta).add_to(g),
+                               g.prefer_in_tree("cyl_M")))
     xs = [s.name for s in eqs.state_symbols]
     order = [xs.index(n) for n in ("P_cyl_C1", "P_cyl_C2", "v_cyl_M")]
     z = sp.symbols("z0:3")  # P1/P_s, P2/P_s, i/(1e-4 A)
