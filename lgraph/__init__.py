@@ -47,6 +47,7 @@ from .numerics import (
     linearize,
     simulate,
     steady_state,
+    trim,
 )
 from .tree import NormalTree, normal_tree
 
@@ -101,4 +102,5 @@ __all__ = [
     "steady_state",
     "t",
     "through",
+    "trim",
 ]

@@ -2,6 +2,8 @@
 
 ``compile(eqs, parameters)`` -> :class:`NumericModel`; ``simulate(model, t_span, ...)`` ->
 :class:`SimulationResult`; ``steady_state(model, inputs)`` -> :class:`OperatingPoint`;
+``trim(model, inputs, fix=..., solve_for=...)`` -> :class:`OperatingPoint` (states prescribed,
+inputs solved for);
 ``linearize(model_or_equations, x0, u0)`` -> :class:`LinearModel`.
 
 Examples
@@ -35,6 +37,7 @@ from .result import ElementSignals, SimulationResult, SolverRecord
 from .signals import Constant, FunctionSignal, Signal, as_signal
 from .simulate import simulate
 from .steady import OperatingPoint, steady_state
+from .trim import trim
 
 __all__ = [
     "DEFAULT_TRANSITION",
@@ -60,4 +63,5 @@ __all__ = [
     "regularize",
     "simulate",
     "steady_state",
+    "trim",
 ]

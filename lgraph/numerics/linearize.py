@@ -131,37 +131,55 @@ def _nonzero(m) -> bool:
 
 
 # ------------------------------------------------------------------------------ numeric
-def _lin_code(model: NumericModel):
-    """Generate (once per equations) ``_linmat(t, x, u)``: d[f; y]/d[x, u, u']."""
-    spec = model._spec
-    hit = spec.cache.get("lin")
-    if hit is not None:
-        return hit
-    sy = spec.symbols
-    num = sy["real"]
-    names = spec.namer.names
-    hoister = Hoister(sy["p"], spec.namer)
-    mod = CodeModule(spec.namer, hoister)
-    from .codegen import Newton
-    from .compile import _scale
+def derivative_function(model: NumericModel, key: str, targets, variables):
+    """``name(t, x, u)`` -> d targets / d variables (row-major), through the algebraic blocks.
 
-    newton, earlier = [], []
-    for b, blk in enumerate(num.algebraic):
-        newton.append(Newton(b, list(blk.unknowns), list(blk.residuals),
-                             [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals],
-                             [_scale(r) for r in blk.residuals], list(earlier)))
-        earlier += list(blk.unknowns)
-    blocks = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
-    targets = [*num.rhs, *(o.expr for o in num.outputs)]
-    variables = [*sy["x"], *sy["u"], *sy["ud"]]
-    steps, rows = implicit_derivative(blocks, targets, variables)
-    mod.add_function("_linmat", "t, x, u", sy["prologue"], [*newton, *steps],
-                     [e for r in rows for e in r], shape=(len(targets), len(variables)))
-    mod.add_prepare(sy["p"], name="_prepare_lin")
-    code = compile(mod.source(), f"<lgraph {spec.name}: linear>", "exec")
-    consts = tuple(names[s] for s, _ in hoister.constants)
-    spec.cache["lin"] = (code, consts)
-    return code, consts
+    Generated once per equations (cached on the compiled spec under ``key``) and installed in
+    the model's namespace. ``targets`` and ``variables`` are callables of the spec's symbol
+    table (``sy["real"]`` the regularised equations, ``sy["x"]``, ``sy["u"]``, ``sy["ud"]``,
+    ``sy["z"]``) returning sympy expressions and symbols.
+    """
+    ns = model._ns
+    name = f"_d_{key}"
+    if name in ns:
+        return ns[name]
+    spec = model._spec
+    hit = spec.cache.get(key)
+    if hit is None:
+        from .codegen import Newton
+        from .compile import _scale
+
+        sy = spec.symbols
+        num = sy["real"]
+        hoister = Hoister(sy["p"], spec.namer)
+        mod = CodeModule(spec.namer, hoister)
+        newton, earlier = [], []
+        for b, blk in enumerate(num.algebraic):
+            newton.append(Newton(b, list(blk.unknowns), list(blk.residuals),
+                                 [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals],
+                                 [_scale(r) for r in blk.residuals], list(earlier)))
+            earlier += list(blk.unknowns)
+        blocks = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
+        tg, vs = list(targets(sy)), list(variables(sy))
+        steps, rows = implicit_derivative(blocks, tg, vs)
+        mod.add_function(name, "t, x, u", sy["prologue"], [*newton, *steps],
+                         [e for r in rows for e in r], shape=(len(tg), len(vs)))
+        mod.add_prepare(sy["p"], name=f"_prepare{name}")
+        code = compile(mod.source(), f"<lgraph {spec.name}: {key}>", "exec")
+        hit = (code, tuple(spec.namer.names[s] for s, _ in hoister.constants))
+        spec.cache[key] = hit
+    exec(hit[0], ns)
+    vals = ns[f"_prepare{name}"]([model.parameters[n] for n in model.parameter_names])
+    ns.update(zip(hit[1], vals, strict=True))
+    return ns[name]
+
+
+def _linmat(model: NumericModel):
+    """d[f; y]/d[x, u, u'] of the right-hand side and the outputs."""
+    return derivative_function(
+        model, "lin",
+        lambda sy: [*sy["real"].rhs, *(o.expr for o in sy["real"].outputs)],
+        lambda sy: [*sy["x"], *sy["u"], *sy["ud"]])
 
 
 def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
@@ -177,14 +195,9 @@ def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
                                   if k not in model.input_derivatives}, t=t).x
     xv = model.state_vector(x0)
     uv = model.input_vector(u_map, t)
-    ns = model._ns
-    if "_linmat" not in ns:
-        code, consts = _lin_code(model)
-        exec(code, ns)
-        vals = ns["_prepare_lin"]([model.parameters[n] for n in model.parameter_names])
-        ns.update(zip(consts, vals, strict=True))
+    linmat = _linmat(model)
     try:
-        M = np.array(ns["_linmat"](float(t), xv, uv), dtype=float)
+        M = np.array(linmat(float(t), xv, uv), dtype=float)
     except MATH_ERRORS as exc:
         raise model.math_error(exc, t, xv, uv, "the linearisation") from exc
     n, nu, _nd = model.n_states, len(model.inputs), len(model.input_derivatives)
@@ -212,10 +225,10 @@ def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
             rows_C.append(e), rows_D.append(np.zeros(nu)), rows_F.append(np.zeros(nu))
         elif name in model.algebraic:
             if z_rows is None:
-                z_rows = _algebraic_rows(model)
+                z_rows = derivative_function(model, "linz", lambda sy: list(sy["z"]),
+                                             lambda sy: [*sy["x"], *sy["u"], *sy["ud"]])
             k = model.algebraic.index(name)
-            zr = z_rows
-            zc = np.array(zr["_linmat_z"](float(t), xv, uv), dtype=float)
+            zc = np.array(z_rows(float(t), xv, uv), dtype=float)
             rows_C.append(zc[k, :n]), rows_D.append(zc[k, n:n + nu])
             rows_F.append(np.zeros(nu))
         else:
@@ -234,42 +247,6 @@ def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
         y0={k: values[k] for k in names if k in values},
         name=model.name,
     )
-
-
-def _algebraic_rows(model: NumericModel):
-    """Lazily generated ``_linmat_z``: dz/d[x, u] of the algebraic unknowns."""
-    ns = model._ns
-    if "_linmat_z" in ns:
-        return ns
-    spec = model._spec
-    hit = spec.cache.get("linz")
-    if hit is None:
-        sy = spec.symbols
-        num = sy["real"]
-        hoister = Hoister(sy["p"], spec.namer)
-        mod = CodeModule(spec.namer, hoister)
-        from .codegen import Newton
-        from .compile import _scale
-
-        newton, earlier = [], []
-        for b, blk in enumerate(num.algebraic):
-            newton.append(Newton(b, list(blk.unknowns), list(blk.residuals),
-                                 [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals],
-                                 [_scale(r) for r in blk.residuals], list(earlier)))
-            earlier += list(blk.unknowns)
-        blocks = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
-        variables = [*sy["x"], *sy["u"], *sy["ud"]]
-        steps, rows = implicit_derivative(blocks, list(sy["z"]), variables)
-        mod.add_function("_linmat_z", "t, x, u", sy["prologue"], [*newton, *steps],
-                         [e for r in rows for e in r], shape=(len(sy["z"]), len(variables)))
-        mod.add_prepare(sy["p"], name="_prepare_linz")
-        code = compile(mod.source(), f"<lgraph {spec.name}: linear z>", "exec")
-        hit = (code, tuple(spec.namer.names[s] for s, _ in hoister.constants))
-        spec.cache["linz"] = hit
-    exec(hit[0], ns)
-    vals = ns["_prepare_linz"]([model.parameters[n] for n in model.parameter_names])
-    ns.update(zip(hit[1], vals, strict=True))
-    return ns
 
 
 # ------------------------------------------------------------------------------ symbolic
