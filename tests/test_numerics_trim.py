@@ -121,6 +121,31 @@ def test_orifice_network_started_at_zero_flow(regularize):
     assert op.x["P_C"] == pytest.approx((q / gp) ** 2, rel=1e-9)
 
 
+def bridge(sq: str) -> lgraph.LinearGraph:
+    """Four orifices (G1 on P->A and B->T, G2 on P->B and A->T) and two chambers."""
+    g = lgraph.LinearGraph("bridge")
+    g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    for name, nodes, G in (("O1", ("s", "a"), "G1"), ("O2", ("s", "b"), "G2"),
+                           ("O3", ("b", "ground"), "G1"), ("O4", ("a", "ground"), "G2")):
+        g.add_D(name, "hydraulic", nodes, admittance=sq.format(G=G))
+    g.add_A("CA", "hydraulic", ("a", "ground"), "C")
+    g.add_A("CB", "hydraulic", ("b", "ground"), "C")
+    return g
+
+
+@pytest.mark.parametrize("regularize", [True, False])
+def test_blocked_bridge_from_zero_pressures(regularize):
+    """P_A = P_s G1^2/(G1^2 + G2^2), P_B = P_s - P_A; from zero pressures the exact laws have
+    infinite slopes on the lands to tank."""
+    sq = "{G}*sign(across)*sqrt(Abs(across))"
+    m = compile(bridge(sq).formulate(), {"G1": 3e-9, "G2": 1e-9, "C": 1e-12},
+                regularize=regularize, backend="python")
+    op = steady_state(m, {"P_s": 7e6})
+    pa = 7e6 * 9e-18 / (9e-18 + 1e-18)
+    assert op.x["P_CA"] == pytest.approx(pa, rel=1e-10)
+    assert op.x["P_CB"] == pytest.approx(7e6 - pa, rel=1e-10)
+
+
 # ------------------------------------------------------------------ trimming simple circuits
 def mass_damper(law: str | None = None) -> lgraph.LinearGraph:
     g = lgraph.LinearGraph("md")
@@ -195,7 +220,7 @@ def test_trim_square_check_names_what_to_fix():
     with pytest.raises(InputError, match=r"dP_C/dt = -3\.33333e\+07, dv_M/dt = 199\.9, whatever"):
         trim(m, {"F_L": 1.0, "P_s": 1e6}, fix={"v_M": 0.0, "x": 0.1, "P_C": 1e6},
              solve_for=[])
-    with pytest.raises(InputError, match=r"fix 1 state\(s\) fewer or solve for 1 more input"):
+    with pytest.raises(InputError, match=r"fix 1 state fewer or solve for 1 more input"):
         trim(m, {"F_L": 1.0, "P_s": 1e6}, fix={"v_M": 0.0, "x": 0.1}, solve_for=[])
     # consistent fixed values turn an equation into a condition: square again
     op = trim(m, {"F_L": 4e3}, fix={"v_M": 0.0, "x": 0.1, "P_C": 2e6}, solve_for=["P_s"])
@@ -234,6 +259,7 @@ def test_no_trim_names_states_and_inputs():
     assert op.u["P_s"] == pytest.approx(5e4 + 1e5 * math.atanh(1e-11 * 5e4 / 1e-6), rel=1e-9)
     with pytest.raises(ConvergenceError) as err:
         trim(m, fix={"P_C": 2e5}, solve_for=["P_s"], guess={"P_s": 2.5e5})
+    assert "no value of P_s holds them" in str(err.value)
     msg = str(err.value)
     assert "P_C = 200000" in msg and "P_s" in msg and "dP_C/dt" in msg
 
@@ -431,6 +457,10 @@ def test_trim_component_servo_at_its_nominal_point(switching):
     i_bias = brentq(lambda v: ratio(v) - want, -0.04, 0.04, xtol=1e-16, rtol=1e-14)
     assert op.u["i_sv"] == pytest.approx(i_bias, rel=1e-7)
     assert abs(op.u["i_sv"]) < 0.01 * 0.04  # a holding current is near null
+    # the same point from far starts (a saturated valve, the chambers at supply and tank)
+    for guess in ({"i_sv": 1.0}, {"P_cyl_C1": PS, "P_cyl_C2": 0.0}):
+        far = trim(m, fix={"v_cyl_M": 0.0, "x_p": L / 2}, solve_for=["i_sv"], guess=guess)
+        assert far.u["i_sv"] == pytest.approx(op.u["i_sv"], rel=1e-9)
     lin = linearize(m, op)
     assert lin.u0["i_sv"] == op.u["i_sv"]
     res = simulate(m, 0.05, x0=op, inputs=op.u, rtol=1e-9, atol=1e-12)

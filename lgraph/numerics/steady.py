@@ -136,7 +136,8 @@ class _System:
         self.jxu = jxu
         at = np.broadcast_to(np.asarray(atol, dtype=float), (n,))
         self.at_x = at.copy()
-        self.at = np.concatenate([at[self.xi], np.full(len(self.ui), float(np.min(at)))])
+        at_u = float(np.min(at)) if n else 1e-12
+        self.at = np.concatenate([at[self.xi], np.full(len(self.ui), at_u)])
         self.nf = 0
         self._J: tuple | None = None
 
@@ -423,9 +424,10 @@ def steady_state(
     every = _System(model, t, x, u, free, atol=at)
     y0 = every.y0()
     method = "newton"
-    ys, ok, its = _newton(every, y0.copy(), rtol, every.at, max_iter)
     if model.n_states == 0:
-        ys, ok = y0, every.full(y0) is not None
+        ys, ok, its = y0, every.full(y0) is not None, 0
+    else:
+        ys, ok, its = _newton(every, y0.copy(), rtol, every.at, max_iter)
     shown = ys
     if not ok:
         # the transient of the free states, held states clamped (their derivatives checked by

@@ -75,8 +75,12 @@ def _values(values: Mapping[str, float]) -> str:
     return ", ".join(f"{k} = {v:g}" for k, v in values.items())
 
 
+def _plural(n: int, what: str) -> str:
+    return what if n == 1 else f"{what}s"
+
+
 def _count(n: int, what: str) -> str:
-    return f"{n} {what}{'' if n == 1 else 's'}"
+    return f"{n} {_plural(n, what)}"
 
 
 def _key(k) -> str:
@@ -232,11 +236,11 @@ def trim(
         unused = sorted(unknown - set().union(*(deps[i] for i in rows)) if rows else unknown)
         eq_names = ", ".join(f"d{states[i]}/dt" for i in rows)
         if n_eq > n_unk:
-            hint = (f"fix {n_eq - n_unk} state(s) fewer or solve for {n_eq - n_unk} more "
-                    "input(s)")
+            k = n_eq - n_unk
+            hint = f"fix {_count(k, 'state')} fewer or solve for {k} more {_plural(k, 'input')}"
         else:
-            hint = (f"fix {n_unk - n_eq} more state(s) or solve for {n_unk - n_eq} input(s) "
-                    "fewer")
+            k = n_unk - n_eq
+            hint = f"fix {k} more {_plural(k, 'state')} or solve for {_count(k, 'input')} fewer"
             disp = [s.name for s in model.numeric_equations.states
                     if s.variable == "displacement" and s.name in unknown]
             if disp:
@@ -244,7 +248,7 @@ def trim(
         raise InputError(
             [
                 f"trim of {model.name!r} is not square: {n_eq} equations ({eq_names or 'none'})"
-                f" for {n_unk} unknowns ({_count(len(free), 'free state')}, "
+                f" for {_count(n_unk, 'unknown')} ({_count(len(free), 'free state')}, "
                 f"{_count(len(ui), 'solved input')}{': ' if solved else ''}"
                 f"{', '.join(solved)})",
                 hint,
