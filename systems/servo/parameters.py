@@ -1,10 +1,11 @@
 """Parameters of the paper's electrohydraulic servosystem (Fig. 3), in SI units.
 
 The paper names its hardware but prints no numbers. This set is physically consistent and tied to
-the named hardware: a constant-pressure PARKER PVP41 pump unit (ideal pressure source), a MOOG G761
-two-stage servovalve (catalogue rating: rated flow at 70 bar total valve drop, 35 bar per land;
-rated current 40 mA, parallel coils), a custom double-acting single-rod MOOG cylinder, a strain-gauge
-force cell and an inertial load on an inclined benchmark, ISO VG 32 mineral oil at 40 degC.
+the named hardware: a constant-pressure PARKER PVP41 pump unit (ideal pressure source), a MOOG
+G761 two-stage servovalve (catalogue rating: rated flow at 70 bar total valve drop, 35 bar per
+land; rated current 40 mA, parallel coils), a custom double-acting single-rod MOOG cylinder, a
+strain-gauge force cell and an inertial load on an inclined benchmark, ISO VG 32 mineral oil at
+40 degC.
 
 Every primary value is a field of :class:`ServoParameters` with its unit, description and source;
 every derived value (areas, land conductances, line R, C, I, sensor damping, chamber

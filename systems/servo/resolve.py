@@ -1,0 +1,205 @@
+"""Printed symbols to model expressions; equality at random points of the model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from lgraph import parse_value
+
+from .modelview import ModelView
+from .printed import NOMENCLATURE
+from .reading import TIME_DERIVATIVE, NotComparable, Printed, UnknownSymbol, show
+
+
+@dataclass
+class Context:
+    view: ModelView
+    substitutions: dict[sp.Symbol, sp.Expr]
+    branch: tuple[float, float] | None
+    definition: Printed | None  # Eq. (19)'s right side, defining K_sv i + K_svo
+    notes: list[str] = field(default_factory=list)
+
+
+def meaning_expr(name: str, ctx: Context) -> sp.Expr:
+    meaning = NOMENCLATURE.get(name)
+    if meaning is None:
+        raise UnknownSymbol(name)
+    if not meaning.model:
+        raise NotComparable(f"{name} is defined by a printed equation")
+    return to_model(parse_value(meaning.model), ctx)
+
+
+def to_model(expr: sp.Expr, ctx: Context) -> sp.Expr:
+    """Replace model names (outputs, extra quantities) by their expressions."""
+    table = ctx.view.symbols()
+    for _ in range(6):
+        rep = {}
+        for s in expr.free_symbols:
+            if s.name not in table:
+                raise NotComparable(f"the model has no quantity {s.name!r}")
+            if table[s.name] != s:
+                rep[s] = table[s.name]
+        if not rep:
+            break
+        expr = expr.xreplace(rep)
+    return expr.xreplace(ctx.substitutions)
+
+
+def resolve(p: Printed, ctx: Context) -> sp.Expr:
+    rep: dict[sp.Symbol, sp.Expr] = {}
+    for s in p.expr.free_symbols:
+        if s in p.apps:
+            rep[s] = _application(p.apps[s], ctx)
+        elif s.name in ("K_sv", "K_svo"):
+            rep[s] = _gain(s.name, ctx)
+        else:
+            rep[s] = meaning_expr(s.name, ctx)
+    return _on_branch(p.expr.xreplace(rep), ctx)
+
+
+def _application(app: tuple[str, tuple[Any, ...]], ctx: Context) -> sp.Expr:
+    name, args = app
+    if not args:
+        return meaning_expr(name, ctx)
+    if name == TIME_DERIVATIVE:
+        if len(args) != 1:
+            raise NotComparable("d() takes one argument")
+        return ctx.view.derivative(resolve(args[0], ctx)).xreplace(ctx.substitutions)
+    if name in ("K_sv", "K_svo"):
+        value = _gain(name, ctx)
+        _check_arguments(name, args, value, ctx)
+        return value
+    base = meaning_expr(name, ctx)
+    i = sp.Symbol("i_sv")
+    if len(args) != 1 or i not in base.free_symbols:
+        raise NotComparable(f"{name}(...) is not a function of the current in the model")
+    return base.xreplace({i: resolve(args[0], ctx)})
+
+
+K_SV = sp.Symbol("K_sv__gain")
+
+
+def _gain(name: str, ctx: Context) -> sp.Expr:
+    """``K_svo`` from the definition (19), ``K_sv i + K_svo = y``: ``y - K_sv i``, with
+    ``K_sv`` kept as a symbol (:func:`close_gain` replaces what does not cancel)."""
+    if ctx.definition is None:
+        raise NotComparable("K_sv, K_svo need the defining Eq. (19)")
+    if name == "K_sv":
+        return K_SV
+    return resolve(ctx.definition, ctx) - K_SV * sp.Symbol("i_sv")
+
+
+def close_gain(expr: sp.Expr, ctx: Context) -> sp.Expr:
+    """Replace a ``K_sv`` that did not cancel by the slope of the definition (19) in the
+    current on the branch; refuse where the definition is not affine in the current."""
+    if K_SV not in expr.free_symbols:
+        return expr
+    if sp.simplify(sp.diff(expr, K_SV)) == 0:
+        return expr.xreplace({K_SV: 0})
+    if ctx.branch is None:
+        raise NotComparable("K_sv is a constant gain only on one branch of the current "
+                             "(the paper's i_sv > 0 or < 0)")
+    i = sp.Symbol("i_sv")
+    y = resolve(ctx.definition, ctx)
+    slope = sp.diff(y, i)
+    if sp.simplify(sp.diff(slope, i)) != 0:
+        raise NotComparable("the defining Eq. (19) is not affine in the current here")
+    return expr.xreplace({K_SV: sp.simplify(slope)})
+
+
+def _check_arguments(name: str, args, value: sp.Expr, ctx: Context) -> None:
+    """A printed argument list ``K(a, b, ...)`` must name model variables, and all the state
+    variables the derived quantity depends on."""
+    named, unknown = set(), []
+    for a in args:
+        try:
+            named |= resolve(a, ctx).free_symbols
+        except (UnknownSymbol, NotComparable):
+            unknown.append(show(a))
+    y = close_gain(value, ctx) if ctx.branch is not None else value
+    states = set(ctx.view.equations.state_symbols)
+    missing = sorted(s.name for s in (y.free_symbols & states) - named)
+    words = []
+    if unknown:
+        words.append(f"its argument list names {', '.join(unknown)}, not a variable of the model")
+    if missing:
+        words.append(f"the derived {name} also depends on {', '.join(missing)}")
+    if words:
+        ctx.notes.append(f"{name}({', '.join(show(a) for a in args)}): " + "; ".join(words))
+
+
+def _on_branch(expr: sp.Expr, ctx: Context) -> sp.Expr:
+    """Resolve ``Min``/``Max`` of the current on the branch (affine pieces: sign tested at
+    sample currents of the branch with the nominal parameters)."""
+    if ctx.branch is None or not expr.has(sp.Min, sp.Max):
+        return expr
+    i = sp.Symbol("i_sv")
+    lo, hi = ctx.branch
+    probes = [lo + (hi - lo) * f for f in (0.01, 0.3, 0.7, 0.99)]
+    vals = {sp.Symbol(k): sp.Float(v) for k, v in ctx.view.values.items()}
+
+    def pick(e):
+        if not isinstance(e, (sp.Min, sp.Max)) or e.free_symbols - {i} - set(vals):
+            return None
+        args = list(e.args)
+        for a in args:
+            others = [b for b in args if b is not a]
+            ok = True
+            for x in probes:
+                va = float(a.xreplace(vals).xreplace({i: x}))
+                for b in others:
+                    vb = float(b.xreplace(vals).xreplace({i: x}))
+                    if (isinstance(e, sp.Min) and va > vb) or (isinstance(e, sp.Max) and va < vb):
+                        ok = False
+            if ok:
+                return a
+        return None
+
+    for _ in range(10):
+        changed = False
+        for node in sp.preorder_traversal(expr):
+            choice = pick(node)
+            if choice is not None:
+                expr = expr.xreplace({node: choice})
+                changed = True
+                break
+        if not changed:
+            break
+    return expr
+
+
+def vanishes(diff: sp.Expr, scale: sp.Expr, ctx: Context, seed: int) -> bool:
+    """Numerically zero at random points of the model (relative to ``scale``)."""
+    if diff == 0:
+        return True
+    syms = sorted(diff.free_symbols | scale.free_symbols, key=lambda s: s.name)
+    f = sp.lambdify(syms, [diff, scale], "numpy")
+    keep = {k.name: float(v) for k, v in ctx.substitutions.items() if v.is_number}
+    for p in ctx.view.points(6, branch=ctx.branch, seed=seed, keep=keep):
+        try:
+            with np.errstate(all="ignore"):
+                d, s = f(*(p.get(x, ctx.view.values.get(x.name, 1.0)) for x in syms))
+        except (ValueError, ZeroDivisionError, KeyError):
+            return False
+        if not (np.isfinite(d) and np.isfinite(s)):
+            return False
+        if abs(d) > 1e-9 * max(abs(s), 1e-300):
+            return False
+    return True
+
+
+def simplified(e: sp.Expr) -> sp.Expr:
+    """A readable form: ``simplify`` for small expressions, common factors pulled out of
+    the combined fraction otherwise (``simplify`` takes minutes on the bridge terms)."""
+    if e == 0:
+        return e
+    n = sp.count_ops(e)
+    if n <= 60:
+        return sp.simplify(e)
+    if n <= 300:
+        e = sp.cancel(sp.together(e))
+    return sp.factor_terms(e)
