@@ -1,4 +1,4 @@
-"""The ``lgraph`` command line: equations, linearize, simulate, report.
+"""The ``lgraph`` command line: equations, linearize, simulate, example.
 
 Every error caused by input (a bad netlist, a missing parameter value, an unknown input, a
 solver failure) ends with a non-zero exit and the collected message on stderr, never a
@@ -146,6 +146,19 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_example(args) -> int:
+    from . import gallery
+
+    if args.name is None:
+        width = max(map(len, gallery.names()), default=0)
+        for n in gallery.names():
+            print(f"{n:<{width}}  {gallery.filename(n):<{width + 5}}  {gallery.describe(n)}")
+        return 0
+    dest = gallery.write(args.name, args.out, force=args.force)
+    print(f"wrote {dest}", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``lgraph`` command."""
     p = argparse.ArgumentParser(
@@ -178,6 +191,13 @@ def build_parser() -> argparse.ArgumentParser:
                            help="right-hand side: numba if installed (auto, default), the "
                            "generated Python code, or numba")
         s.set_defaults(func=func)
+    x = sub.add_parser("example", help="list the shipped examples, or write one out")
+    x.add_argument("name", nargs="?", help="example to write (omit to list them)")
+    x.add_argument("--out", default=".", metavar="FOLDER",
+                   help="folder to write into (default: the current folder)")
+    x.add_argument("--force", action="store_true",
+                   help="overwrite a file of the same name that differs")
+    x.set_defaults(func=cmd_example)
     return p
 
 

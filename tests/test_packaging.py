@@ -1,0 +1,91 @@
+"""The distribution stands alone: every package and the examples ship in the wheel, with the
+license; ``lgraph example`` writes the shipped examples out; nothing points at team folders."""
+
+import subprocess
+import sys
+import tomllib
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from lgraph import gallery
+
+ROOT = Path(__file__).resolve().parents[1]
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+
+
+def _source_packages() -> set[str]:
+    out = set()
+    for top in ("lgraph", "components", "systems"):
+        for init in (ROOT / top).rglob("__init__.py"):
+            out.add(".".join(init.parent.relative_to(ROOT).parts))
+    return out
+
+
+def test_every_package_is_listed():
+    listed = set(PYPROJECT["tool"]["setuptools"]["packages"])
+    assert _source_packages() | {"lgraph.examples"} == listed
+
+
+def test_license_matches_metadata():
+    assert PYPROJECT["project"]["license"] == "MIT"
+    text = (ROOT / "LICENSE").read_text()
+    assert text.startswith("MIT License") and "lgraph developers" in text
+
+
+def test_all_extra_covers_the_optional_test_dependencies():
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert extras["all"] == ["lgraph[plot,control,pandas,fast]"]
+    assert not any(d.startswith("ruff") for d in extras["test"])
+    assert any(d.startswith("ruff") for d in extras["dev"])
+
+
+def test_nothing_points_at_the_team_folder():
+    offenders = []
+    for p in [ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.glob("lgraph/**/*.py"),
+              *ROOT.glob("components/**/*.py"), *ROOT.glob("examples/*")]:
+        if p.is_file() and ("../shared" in p.read_text() or "/work/shared" in p.read_text()):
+            offenders.append(str(p.relative_to(ROOT)))
+    assert offenders == []
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory):
+    out = tmp_path_factory.mktemp("wheel")
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w",
+                        str(out), str(ROOT)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    (whl,) = out.glob("lgraph-*.whl")
+    with zipfile.ZipFile(whl) as z:
+        return set(z.namelist())
+
+
+def test_wheel_ships_examples_license_and_packages(wheel):
+    for name in gallery.names():
+        assert f"lgraph/examples/{gallery.filename(name)}" in wheel
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in wheel)
+    for pkg in _source_packages():
+        assert pkg.replace(".", "/") + "/__init__.py" in wheel
+
+
+def test_example_command_writes_and_lists(tmp_path):
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "lgraph", "example", *args], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=120)
+
+    r = run()
+    assert r.returncode == 0 and "line_tank" in r.stdout
+    assert run("line_tank").returncode == 0
+    assert (tmp_path / "line_tank.toml").read_text() == (ROOT / "examples" /
+                                                         "line_tank.toml").read_text()
+    assert run("line_tank").returncode == 0  # same content: nothing to do
+    (tmp_path / "line_tank.toml").write_text("# my edits\n")
+    r = run("line_tank")
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert (tmp_path / "line_tank.toml").read_text() == "# my edits\n"
+    assert run("line_tank", "--force").returncode == 0
+    r = run("no_such")
+    assert r.returncode == 2 and "available examples" in r.stderr and "line_tank" in r.stderr
+    r = run("line_tank", "--out", "missing/folder")
+    assert r.returncode == 2 and "does not exist" in r.stderr
