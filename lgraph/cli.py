@@ -1,4 +1,4 @@
-"""The ``lgraph`` command line: equations, linearize, simulate, example.
+"""The ``lgraph`` command line: equations, linearize, simulate, components, example.
 
 Every error caused by input (a bad netlist, a missing parameter value, an unknown input, a
 solver failure) ends with a non-zero exit and the collected message on stderr, never a
@@ -121,9 +121,15 @@ def cmd_linearize(args) -> int:
     print("eigenvalues [1/s]:")
     for re_, im in out["eigenvalues"]:
         print(f"  {re_:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}j")
-    with np.printoptions(precision=4, linewidth=120):
-        for k in ("A", "B", "C", "D"):
-            print(f"{k} =\n{np.asarray(out[k])}")
+    from .clitext import labelled_matrix
+
+    labels = {"A": (lin.states, lin.states), "B": (lin.states, lin.inputs),
+              "C": (lin.outputs, lin.states), "D": (lin.outputs, lin.inputs)}
+    print("states: " + (", ".join(lin.states) or "none"))
+    print("inputs: " + (", ".join(lin.inputs) or "none"))
+    print("outputs: " + (", ".join(lin.outputs) or "none"))
+    for k, (rows, cols) in labels.items():
+        print(labelled_matrix(k, out[k], rows, cols))
     return 0
 
 
@@ -131,18 +137,83 @@ def _eig_key(z):
     return (round(float(z.real), 12), float(z.imag))
 
 
+def _writable(path: str | None, option: str) -> None:
+    """Refuse an output path whose folder does not exist before any work is done."""
+    if path is None:
+        return
+    from pathlib import Path
+
+    folder = Path(path).expanduser().parent
+    if not folder.is_dir():
+        raise CLIError(f"{option} {path!r}: folder {str(folder)!r} does not exist; create it "
+                       "or write elsewhere")
+    if Path(path).is_dir():
+        raise CLIError(f"{option} {path!r} is a folder; give a file name")
+
+
+def _write(path: str, text: str, option: str) -> None:
+    try:
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+    except OSError as exc:
+        raise CLIError(f"{option} {path!r}: cannot write: {exc.strerror}") from None
+
+
 def cmd_simulate(args) -> int:
     from . import numerics
 
+    for opt, v in (("--t-end", args.t_end), ("--rtol", args.rtol), ("--atol", args.atol)):
+        if not (math.isfinite(v) and v > 0):
+            raise CLIError(f"{opt} must be a positive number, got {v}")
+    if args.points < 2:
+        raise CLIError(f"--points must be at least 2, got {args.points}")
+    _writable(args.output, "--output")
+    _writable(args.plot, "--plot")
+    if args.plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise CLIError("--plot needs matplotlib, which is not installed: "
+                           "pip install 'lgraph[plot]'") from None
     _, model, inputs = _numeric_model(args)
-    if not args.t_end > 0:
-        raise CLIError(f"--t-end must be positive, got {args.t_end}")
-    res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=args.x0)
+    res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=args.x0,
+                            method=None if args.method == "odeint" else args.method,
+                            rtol=args.rtol, atol=args.atol, t_eval=args.points)
+    text = json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json" else res.to_csv()
     if args.output:
-        res.to_csv(args.output)
+        _write(args.output, text, "--output")
         print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
     else:
-        sys.stdout.write(res.to_csv())
+        sys.stdout.write(text)
+    if args.plot:
+        fig = res.plot()
+        try:
+            fig.savefig(args.plot)
+        except (OSError, ValueError) as exc:  # ValueError: a format matplotlib cannot write
+            raise CLIError(f"--plot {args.plot!r}: cannot write: {exc}") from None
+        print(f"wrote the plot of the states to {args.plot}", file=sys.stderr)
+    return 0
+
+
+def cmd_components(args) -> int:
+    from .clitext import component_detail, component_list
+    from .netlist import component_kinds
+
+    kinds = component_kinds()
+    if args.kind in kinds:
+        print(component_detail(args.kind, kinds[args.kind].load()))
+        return 0
+    prefix = (args.kind or "").rstrip(".")
+    chosen = {k: ep for k, ep in kinds.items() if not prefix or k.split(".")[0] == prefix}
+    if not chosen:
+        domains = sorted({k.split(".")[0] for k in kinds})
+        close = [k for k in kinds if k.lower() == prefix.lower()
+                 or k.split(".")[-1].lower() == prefix.lower()]
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise CLIError(f"no component kind or domain {args.kind!r}{hint}; domains: "
+                       f"{', '.join(domains) or 'none installed'} (`lgraph components` lists "
+                       "every kind)")
+    print(component_list({k: ep.load() for k, ep in chosen.items()}))
     return 0
 
 
@@ -166,6 +237,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Derive, linearise and simulate the state equations of a linear-graph "
                     "netlist (TOML, see docs/netlist.md).",
     )
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"lgraph {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     e = sub.add_parser("equations", help="derive and print the state equations")
     e.add_argument("file")
@@ -184,13 +258,35 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--format", choices=("text", "json"), default="text")
         else:
             s.add_argument("--t-end", type=float, required=True, help="end time [s]")
-            s.add_argument("--output", help="CSV file (default: standard output)")
+            s.add_argument("--output", metavar="FILE",
+                           help="file to write (default: standard output)")
+            s.add_argument("--format", choices=("csv", "json"), default="csv",
+                           help="csv (default): a time column and one column per signal; "
+                           "json: time, signals, units and the solver record")
+            s.add_argument("--points", type=int, default=1001,
+                           help="number of evenly spaced output times (default 1001)")
+            s.add_argument("--method", default="odeint",
+                           choices=("odeint", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"),
+                           help="integrator: odeint (LSODA with the analytic Jacobian, default) "
+                           "or a scipy solve_ivp method")
+            s.add_argument("--rtol", type=float, default=1e-6,
+                           help="relative tolerance (default 1e-6)")
+            s.add_argument("--atol", type=float, default=1e-9,
+                           help="absolute tolerance in SI units of the states (default 1e-9)")
+            s.add_argument("--plot", metavar="FILE",
+                           help="also plot the states, one panel per unit, into FILE "
+                           "(.png, .svg, .pdf; needs matplotlib: pip install 'lgraph[plot]')")
             s.add_argument("--x0", choices=("zero", "steady"), default="zero",
                            help="initial state: all zero (default) or the operating point")
             s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
                            help="right-hand side: numba if installed (auto, default), the "
                            "generated Python code, or numba")
         s.set_defaults(func=func)
+    c = sub.add_parser("components", help="list the component kinds, or show one's parameters")
+    c.add_argument("kind", nargs="?",
+                   help="a kind (hydraulic.Orifice) for its ports and parameters, or a domain "
+                   "(hydraulic) to list only its kinds")
+    c.set_defaults(func=cmd_components)
     x = sub.add_parser("example", help="list the shipped examples, or write one out")
     x.add_argument("name", nargs="?", help="example to write (omit to list them)")
     x.add_argument("--out", default=".", metavar="FOLDER",
