@@ -255,6 +255,48 @@ class LinearGraph:
         return (f"<LinearGraph {self.name!r}: {len(self._elements)} elements, "
                 f"{len(self._displacements)} displacements>")
 
+    def to_netlist(self, *, parameters: Mapping[str, float] | None = None,
+                   description: str | None = None) -> str:
+        """The graph as netlist TOML text (``docs/netlist.md``), read back by
+        :func:`lgraph.netlist.loads` into a graph with the same equations.
+
+        Parameters
+        ----------
+        parameters : mapping, optional
+            Numeric values written to the ``[parameters]`` table.
+        description : str, optional
+
+        Examples
+        --------
+        >>> g = LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "ground"), "R")
+        >>> print(g.to_netlist(parameters={"R": 5e8}))  # doctest: +NORMALIZE_WHITESPACE
+        format_version = 1
+        name = "tank"
+        <BLANKLINE>
+        [parameters]
+        R = 500000000.0
+        <BLANKLINE>
+        [[element]]
+        name = "Ps"
+        kind = "across_source"
+        domain = "hydraulic"
+        nodes = ["s", "ground"]
+        value = "P_s"
+        <BLANKLINE>
+        [[element]]
+        name = "R1"
+        kind = "D"
+        domain = "hydraulic"
+        nodes = ["s", "ground"]
+        value = "R"
+        <BLANKLINE>
+        """
+        from .netlist_write import dumps
+
+        return dumps(self, parameters=parameters, description=description)
+
     # ------------------------------------------------------------ pipeline
     def validate(self) -> None:
         """Check the graph; raise once with every problem found.

@@ -44,10 +44,13 @@ from .errors import (
     raise_collected,
 )
 from .graph import LinearGraph
+from .netlist_write import FORMAT_VERSION, dump, dumps
 
-__all__ = ["Netlist", "component_kinds", "load", "loads", "parse"]
+__all__ = ["FORMAT_VERSION", "Netlist", "component_kinds", "dump", "dumps", "load", "loads",
+           "parse"]
 
-TOP_KEYS = {"name", "description", "inputs", "parameters", "element", "displacement"}
+TOP_KEYS = {"format_version", "name", "description", "inputs", "parameters", "element",
+            "displacement"}
 ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
 COMPONENT_GROUP = "lgraph.components"
@@ -70,6 +73,10 @@ class Netlist:
     graph: LinearGraph
     parameters: dict[str, float] = field(default_factory=dict)
     description: str = ""
+
+    def dumps(self) -> str:
+        """This netlist as TOML text (:func:`lgraph.netlist.dumps`)."""
+        return dumps(self)
 
     def formulate(self):
         """State equations with the ``[parameters]`` values substituted."""
@@ -125,6 +132,11 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         raise NetlistError(f"{source}: a netlist is a table, got {type(data).__name__}")
     for k in sorted(set(data) - TOP_KEYS):
         bad(f"unknown top-level key {k!r}; allowed: {', '.join(sorted(TOP_KEYS))}")
+    version = data.get("format_version", FORMAT_VERSION)
+    if isinstance(version, bool) or version != FORMAT_VERSION:
+        raise NetlistError(f"{source}: format_version = {version!r} is not supported; this "
+                           f"lgraph reads format_version = {FORMAT_VERSION} (write that, or omit "
+                           "the key)")
     name = str(data.get("name", Path(source).stem))
     graph = LinearGraph(name)
     params = _parameters(data.get("parameters", {}), bad)
@@ -165,7 +177,9 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         try:
             graph.add_element(spec["name"], kind, spec["domain"], spec["nodes"],
                               spec.get("value"), law=spec.get("law"),
-                              admittance=spec.get("admittance"))
+                              admittance=spec.get("admittance"),
+                              info={"description": str(spec["description"])}
+                              if "description" in spec else None)
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
