@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .display import Report
     from .equations import StateEquations
     from .tree import NormalTree
 
@@ -83,13 +84,33 @@ class Derivation:
         return out
 
     def _name(self, s: sp.Symbol, latex: bool) -> str:
+        from .display import dot_latex
+
         if s in self.xdot:
             x = self.xdot[s]
-            return rf"\dot{{{sp.latex(x)}}}" if latex else f"d{x.name}/dt"
+            return dot_latex(x) if latex else f"d{x.name}/dt"
         return sp.latex(s) if latex else str(s)
 
-    def report(self, eqs: StateEquations, *, fmt: str = "markdown") -> str:
-        """Render the derivation as Markdown (with ``$...$`` math) or a LaTeX body."""
+    def _repr_markdown_(self) -> str:
+        return self.report()
+
+    def report(self, eqs: StateEquations | None = None, *, fmt: str = "markdown") -> Report:
+        """Render the derivation as Markdown (with ``$...$`` math) or a LaTeX body.
+
+        Parameters
+        ----------
+        eqs : StateEquations, optional
+            The equations this derivation produced; without them the states and the final
+            state equations are left out.
+        fmt : {"markdown", "latex"}
+
+        Returns
+        -------
+        lgraph.display.Report
+            The text (a ``str``) that Jupyter renders as Markdown or LaTeX.
+        """
+        from .display import Report
+
         if fmt not in ("markdown", "latex"):
             raise ValueError(f"fmt must be 'markdown' or 'latex', got {fmt!r}")
         md = fmt == "markdown"
@@ -102,7 +123,8 @@ class Derivation:
 
         h = (lambda s: f"## {s}") if md else (lambda s: rf"\subsection*{{{s}}}")
         item = "- " if md else r"\item "
-        out = [f"# Derivation of {eqs.name}" if md else rf"\section*{{Derivation of {eqs.name}}}"]
+        name = eqs.name if eqs is not None else "a linear graph"
+        out = [f"# Derivation of {name}" if md else rf"\section*{{Derivation of {name}}}"]
 
         def listing(lines):
             if md:
@@ -133,7 +155,8 @@ class Derivation:
         listing([f"{item}{eq(s, e)}" for s, e in self.continuity] or [f"{item}none"])
         out.append(h("6. States"))
         lines = [f"{item}{m(s.symbol)}: {s.variable} of {s.element} [{s.unit}]"
-                 for s in eqs.states] or [f"{item}none"]
+                 for s in (eqs.states if eqs is not None else ())] or [
+            f"{item}{'none' if eqs is not None else 'see the state equations'}"]
         lines += [f"{item}dependent storage: {d}" for d in self.dependent]
         listing(lines)
         out.append(h("7. Elimination (block lower triangular order)"))
@@ -143,6 +166,7 @@ class Derivation:
             + f" (from {', '.join(els)})"
             for how, unknowns, els in self.steps
         ] or [f"{item}nothing to eliminate"])
-        out.append(h("8. State equations"))
-        out.append(f"$$\n{eqs.latex()}\n$$")
-        return "\n\n".join(out) + "\n"
+        if eqs is not None:
+            out.append(h("8. State equations"))
+            out.append(f"$$\n{eqs.latex()}\n$$")
+        return Report("\n\n".join(out) + "\n", fmt)

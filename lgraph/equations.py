@@ -135,6 +135,12 @@ class LinearMatrices:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
 
+    def _repr_markdown_(self) -> str:
+        from .display import matrices_markdown
+
+        return matrices_markdown("Linear matrices", vars(self), self.states, self.inputs,
+                                 self.outputs)
+
 
 def _linear_coefficients(expr: sp.Expr, variables: list[sp.Symbol]) -> dict[int, sp.Expr] | None:
     """Coefficients of ``expr`` in ``variables`` if ``expr`` is linear in them, else ``None``."""
@@ -389,8 +395,10 @@ class StateEquations:
 
     def latex(self) -> str:
         """LaTeX ``aligned`` environment with the state and algebraic equations."""
+        from .display import dot_latex
+
         rows = [
-            rf"\dot{{{sp.latex(s.symbol)}}} &= {sp.latex(f)}"
+            rf"{dot_latex(s.symbol)} &= {sp.latex(f)}"
             for s, f in zip(self.states, self.rhs, strict=True)
         ]
         for b in self.algebraic:
@@ -407,6 +415,11 @@ class StateEquations:
         ----------
         fmt : {"markdown", "latex"}
             Markdown with LaTeX math, or a standalone LaTeX body.
+
+        Returns
+        -------
+        lgraph.display.Report
+            A ``str`` that Jupyter renders (as Markdown or LaTeX) instead of quoting it.
         """
         if self.derivation is None:
             raise FormulationError("these equations carry no derivation record")

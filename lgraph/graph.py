@@ -255,6 +255,11 @@ class LinearGraph:
         return (f"<LinearGraph {self.name!r}: {len(self._elements)} elements, "
                 f"{len(self._displacements)} displacements>")
 
+    def _repr_markdown_(self) -> str:
+        from .display import graph_markdown
+
+        return graph_markdown(self)
+
     def to_netlist(self, *, parameters: Mapping[str, float] | None = None,
                    description: str | None = None) -> str:
         """The graph as netlist TOML text (``docs/netlist.md``), read back by

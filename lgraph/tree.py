@@ -94,6 +94,11 @@ class NormalTree:
     def __str__(self) -> str:
         return f"branches: {', '.join(self.branches)}\nlinks: {', '.join(self.links)}"
 
+    def _repr_markdown_(self) -> str:
+        from .display import tree_markdown
+
+        return tree_markdown(self)
+
 
 def normal_tree(graph: LinearGraph) -> NormalTree:
     """Compute the normal tree of a validated graph.

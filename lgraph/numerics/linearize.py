@@ -62,6 +62,21 @@ class LinearModel:
             f"{len(self.inputs)} inputs, {len(self.outputs)} outputs>"
         )
 
+    def _repr_markdown_(self) -> str:
+        from ..display import matrices_markdown
+
+        kind = "symbolic" if self.symbolic else "numeric"
+        text = matrices_markdown(f"LinearModel {self.name} ({kind})", vars(self), self.states,
+                                 self.inputs, self.outputs)
+        if self.x0 or self.u0:
+            point = ", ".join(f"{k} = {_num(v)}" for k, v in {**self.x0, **self.u0}.items())
+            text += f"\n\noperating point: {point}"
+        if not self.symbolic and self.states:
+            ev = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" if z.imag else f"{z.real:.4g}"
+                           for z in self.eigenvalues())
+            text += f"\n\neigenvalues [1/s]: {ev}"
+        return text
+
     @property
     def has_input_derivatives(self) -> bool:
         return any(_nonzero(m) for m in (self.E, self.F))
@@ -388,3 +403,10 @@ def linearize(
     if z0 is not None or parameters is not None:
         model = model.with_parameters(parameters) if parameters else model
     return _numeric(model, x0, u0, t, outputs)
+
+
+def _num(v) -> str:
+    try:
+        return f"{float(v):.6g}"
+    except (TypeError, ValueError):
+        return str(v)

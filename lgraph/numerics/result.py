@@ -249,13 +249,18 @@ class SimulationResult:
             Signal names; default: every state.
         ax : matplotlib Axes, optional
             Draw everything there instead of one subplot per unit.
+        title : str, optional
+            Figure title (default: the model's name).
 
         Returns
         -------
         matplotlib.figure.Figure
+            Without ``ax``, a figure that pyplot does not manage: Jupyter shows it once (as
+            the cell's value), ``fig.savefig(...)`` writes it; to show it in a pyplot window,
+            pass ``ax`` from ``plt.subplots()``.
         """
         try:
-            import matplotlib.pyplot as plt
+            from matplotlib.figure import Figure
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("plot() needs matplotlib: pip install 'lgraph[plot]'") from exc
         names = names or self.states
@@ -268,8 +273,8 @@ class SimulationResult:
             axes: Mapping[str, Any] = dict.fromkeys(groups, ax)
             fig = ax.figure
         else:
-            fig, axs = plt.subplots(len(groups), 1, sharex=True, squeeze=False,
-                                    figsize=(7, 2.2 + 1.8 * len(groups)))
+            fig = Figure(figsize=(7, 2.2 + 1.8 * len(groups)), layout="constrained")
+            axs = fig.subplots(len(groups), 1, sharex=True, squeeze=False)
             axes = {u: a for u, a in zip(groups, axs[:, 0], strict=True)}
         for unit, ns in groups.items():
             a = axes[unit]
