@@ -1,4 +1,4 @@
-"""The ``lgraph`` command line: equations, linearize, simulate, components, example.
+"""The ``lgraph`` command line: equations, linearize, simulate, draw, components, example.
 
 Every error caused by input (a bad netlist, a missing parameter value, an unknown input, a
 solver failure) ends with a non-zero exit and the collected message on stderr, never a
@@ -195,6 +195,24 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_draw(args) -> int:
+    from . import draw, netlist
+
+    _writable(args.out, "--out")
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise CLIError("lgraph draw needs matplotlib, which is not installed: "
+                       "pip install 'lgraph[plot]'") from None
+    nl = netlist.load(args.file)
+    try:
+        draw.save(nl.graph, args.out, layout=args.layout)
+    except (OSError, ValueError) as exc:  # ValueError: a format matplotlib cannot write
+        raise CLIError(f"--out {args.out!r}: cannot write: {exc}") from None
+    print(f"wrote the graph of {nl.name!r} to {args.out}", file=sys.stderr)
+    return 0
+
+
 def cmd_components(args) -> int:
     from .clitext import component_detail, component_list
     from .netlist import component_kinds
@@ -282,6 +300,14 @@ def build_parser() -> argparse.ArgumentParser:
                            help="right-hand side: numba if installed (auto, default), the "
                            "generated Python code, or numba")
         s.set_defaults(func=func)
+    d = sub.add_parser("draw", help="draw the linear graph (normal tree bold, links dashed)")
+    d.add_argument("file")
+    d.add_argument("--out", required=True, metavar="FILE",
+                   help="picture to write: .svg, .png or .pdf (needs matplotlib)")
+    d.add_argument("--layout", default="kamada_kawai",
+                   choices=("kamada_kawai", "spring", "planar", "spectral"),
+                   help="networkx layout of the nodes (default kamada_kawai)")
+    d.set_defaults(func=cmd_draw)
     c = sub.add_parser("components", help="list the component kinds, or show one's parameters")
     c.add_argument("kind", nargs="?",
                    help="a kind (hydraulic.Orifice) for its ports and parameters, or a domain "

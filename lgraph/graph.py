@@ -255,10 +255,65 @@ class LinearGraph:
         return (f"<LinearGraph {self.name!r}: {len(self._elements)} elements, "
                 f"{len(self._displacements)} displacements>")
 
-    def _repr_markdown_(self) -> str:
-        from .display import graph_markdown
+    def table(self) -> str:
+        """The elements as a Markdown table (kind, domain, nodes, value or law, component).
 
-        return graph_markdown(self)
+        Returns
+        -------
+        lgraph.display.Report
+            A ``str`` that Jupyter renders as Markdown.
+        """
+        from .display import Report, graph_markdown
+
+        return Report(graph_markdown(self))
+
+    def draw(self, ax=None, *, layout: str = "kamada_kawai", seed: int = 1,
+             title: str | None = None):
+        """Draw the graph: oriented edges labelled by element, coloured by kind, normal tree
+        bold, links dashed, two-ports as coupled pairs (needs matplotlib, ``lgraph[plot]``).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Draw there; default: a new figure outside pyplot (shown once in Jupyter).
+        layout : {"kamada_kawai", "spring", "planar", "spectral"}
+        seed : int
+            Seed of the spring layout.
+        title : str, optional
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Examples
+        --------
+        >>> g = LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), "R")
+        >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+        >>> g.draw().savefig("tank.svg")  # doctest: +SKIP
+        """
+        from .draw import draw
+
+        return draw(self, ax, layout=layout, seed=seed, title=title)
+
+    def _repr_svg_(self) -> str | None:
+        """Jupyter shows the picture of the graph (when matplotlib is installed)."""
+        from .draw import DrawError, svg
+
+        try:
+            return svg(self)
+        except DrawError:
+            return None
+
+    def _repr_markdown_(self) -> str | None:
+        """The element table, for Jupyter without matplotlib (else the picture is shown;
+        :meth:`table` always gives the table)."""
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            return self.table()
+        return None
 
     def to_netlist(self, *, parameters: Mapping[str, float] | None = None,
                    description: str | None = None) -> str:

@@ -50,7 +50,7 @@ def test_equations_and_report_latex_use_the_right_dot(tank):
 
 def test_graph_tree_and_derivation_render(tank):
     nl, eqs = tank
-    md = nl.graph._repr_markdown_()
+    md = nl.graph.table()
     for el in nl.graph.elements:
         assert re.search(rf"^\| {el.name} \| {el.kind} \| hydraulic \|", md, re.M)
     assert r"$Q_{Drain} = " in md  # the drain is given by its admittance, shown so
