@@ -18,6 +18,8 @@ everywhere; with ``eps=None`` they are the exact piecewise functions (``Max``/``
 Examples
 --------
 >>> import sympy as sp
+
+from lgraph import parse_value
 >>> x = sp.Symbol("x")
 >>> ramp(x)
 Max(0, x)
@@ -31,12 +33,14 @@ from __future__ import annotations
 
 import sympy as sp
 
+from lgraph import parse_value
+
 __all__ = ["clip", "opening", "ramp", "step"]
 
 
 def ramp(x, eps=None) -> sp.Expr:
     """``max(x, 0)``, smooth when ``eps`` is given (see the module docstring)."""
-    x = sp.sympify(x)
+    x = parse_value(x)
     if eps is None:
         return sp.Max(x, 0)
     return x * (1 + sp.tanh(x / eps)) / 2
@@ -44,7 +48,7 @@ def ramp(x, eps=None) -> sp.Expr:
 
 def clip(x, lo, hi, eps=None) -> sp.Expr:
     """``min(max(x, lo), hi)``, smooth when ``eps`` is given."""
-    x = sp.sympify(x)
+    x = parse_value(x)
     if eps is None:
         return sp.Min(sp.Max(x, lo), hi)
     return x - ramp(x - hi, eps) + ramp(lo - x, eps)
@@ -52,7 +56,7 @@ def clip(x, lo, hi, eps=None) -> sp.Expr:
 
 def step(x, eps=None) -> sp.Expr:
     """``Heaviside(x)`` (1/2 at 0), smooth when ``eps`` is given."""
-    x = sp.sympify(x)
+    x = parse_value(x)
     if eps is None:
         return sp.Heaviside(x, sp.S.Half)
     return (1 + sp.tanh(x / eps)) / 2
@@ -61,5 +65,5 @@ def step(x, eps=None) -> sp.Expr:
 def opening(x, start, span) -> sp.Expr:
     """Smooth opening fraction: 2 % at ``start``, 50 % at ``start + span/2``, 98 % at
     ``start + span``."""
-    x = sp.sympify(x)
+    x = parse_value(x)
     return (1 + sp.tanh(4 * (x - start) / span - 2)) / 2

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import sympy as sp
 
 from .errors import FormulationError
+from .expressions import ValueProblem, parse_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from .derivation import Derivation
@@ -334,17 +335,25 @@ class StateEquations:
         KeyError
             If a name is neither a parameter of these equations nor a symbol of the graph's
             elements (a parameter that cancelled out is accepted and has no effect).
+        ValueProblem
+            If a value is not a number or an expression the safe parser accepts (strings are
+            parsed, never evaluated).
         """
         by_name = {p.name: p for p in self.parameters}
         rep: dict[sp.Symbol, sp.Expr] = {}
-        unknown = []
+        unknown, bad = [], []
         for k, v in values.items():
             key = k.name if isinstance(k, sp.Symbol) else str(k)
             if key not in by_name:
                 if key not in self.graph_symbols:
                     unknown.append(key)
                 continue
-            rep[by_name[key]] = sp.sympify(v)
+            try:
+                rep[by_name[key]] = parse_value(v)
+            except ValueProblem as exc:
+                bad.append(f"parameter {key}: {exc}")
+        if bad:
+            raise ValueProblem("; ".join(bad))
         if unknown:
             raise KeyError(
                 f"not parameters of {self.name!r}: {unknown}; "

@@ -6,7 +6,7 @@ import math
 
 import sympy as sp
 
-from lgraph import across
+from lgraph import across, parse_value
 from lgraph.functions import reg_signed_sqrt, signed_sqrt
 
 from ..base import Macro, Parameter, Port, params
@@ -169,13 +169,13 @@ class Servovalve(Macro):
 
     def conductance_PA(self, s=None) -> sp.Expr:
         """``G_PA(s)`` of lands R1 (P->A) and R3 (B->T) [m^3/(s Pa^0.5)]."""
-        s = self.spool_signal() if s is None else sp.sympify(s)
+        s = self.spool_signal() if s is None else parse_value(s)
         eps = self.smoothing
         return self.G_0 + self.K_m * ramp(s, eps) - self.K_l * ramp(-s, eps)
 
     def conductance_PB(self, s=None) -> sp.Expr:
         """``G_PB(s) = G_PA(-s)`` of lands R2 (P->B) and R4 (A->T) [m^3/(s Pa^0.5)]."""
-        s = self.spool_signal() if s is None else sp.sympify(s)
+        s = self.spool_signal() if s is None else parse_value(s)
         return self.conductance_PA(-s)
 
     # ------------------------------------------------------------------ build

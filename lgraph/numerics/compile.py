@@ -19,6 +19,7 @@ from typing import Any
 import sympy as sp
 
 from ..equations import StateEquations
+from ..expressions import ValueProblem, parse_number
 from .blocks import BlockInfo
 from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton, WarmLayout
 from .errors import CompileError, ParameterError
@@ -115,16 +116,17 @@ def _resolve_parameters(
         if n not in given:
             continue
         try:
-            v = sp.sympify(given[n])
-            v = complex(v) if not isinstance(given[n], int | float) else given[n]
-            if complex(v).imag != 0:
-                raise TypeError
-            values[n] = float(complex(v).real)
-        except (TypeError, ValueError, sp.SympifyError):
-            problems.append(f"parameter {n} = {given[n]!r} is not a real number")
+            values[n] = parse_number(given[n])
+        except ValueProblem as exc:
+            problems.append(f"parameter {n} = {_shown(given[n])}: {exc}")
     if problems:
         raise ParameterError(problems)
     return values
+
+
+def _shown(v: object) -> str:
+    r = repr(v)
+    return r if len(r) <= 60 else r[:60] + "..."
 
 
 def _regularized_equations(eqs: StateEquations, transition: float) -> StateEquations:
@@ -302,6 +304,14 @@ def compile(
     if not isinstance(equations, StateEquations):
         raise CompileError(f"compile() needs StateEquations, got {type(equations).__name__}")
     values = _resolve_parameters(equations, parameters, ignore_unknown)
+    if regularize:
+        try:
+            transition = parse_number(transition)
+        except ValueProblem as exc:
+            raise ParameterError(f"transition: {exc}") from None
+        if not transition > 0:
+            raise ParameterError(f"transition must be > 0 (the half-width of the laminar "
+                                 f"band), got {transition!r}")
     key = ("spec", bool(regularize), float(transition) if regularize else None)
     cache = _SPEC_CACHE.setdefault(id(equations), (equations, {}))
     if cache[0] is not equations:  # id reused by a new object

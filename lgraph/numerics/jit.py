@@ -10,9 +10,17 @@ the Python right-hand side, which runs the bracketing fallback or raises the usu
 results and messages are those of the Python backend. The Jacobian, the output grid and
 steady states stay in Python (they are called far less often).
 
-The generated source is written once to ``$LGRAPH_CACHE_DIR`` (default ``~/.cache/lgraph``)
-under a name made from its hash, so numba's on-disk cache turns the compile time (seconds for
-a servo model) into a load time (a fraction of a second) in later processes.
+The generated source is written once to ``$LGRAPH_CACHE_DIR`` (default ``~/.cache/lgraph``;
+an empty value means the default) under a name made from its hash, so numba's on-disk cache
+turns the compile time (seconds for a servo model) into a load time (a fraction of a second)
+in later processes.
+
+The cache must be private to the user: numba's cache files are pickles, and whoever can
+write them can run code in the process that loads them. lgraph creates the folder with mode
+0700 (and its files 0600), makes a folder it owns private, and does not use a folder owned by
+someone else or writable by others (it then compiles in memory, without a disk cache, and
+warns once). Cache files that cannot be loaded (corrupted, truncated) are deleted and the
+function is compiled again.
 """
 
 from __future__ import annotations
@@ -77,7 +85,37 @@ def auto_backend() -> str:
 def cache_dir() -> Path:
     """Where generated modules and numba's cache live (``$LGRAPH_CACHE_DIR`` or
     ``~/.cache/lgraph``)."""
-    return Path(os.environ.get("LGRAPH_CACHE_DIR", Path.home() / ".cache" / "lgraph")) / "numba"
+    env = os.environ.get("LGRAPH_CACHE_DIR", "").strip()
+    return (Path(env).expanduser() if env else Path.home() / ".cache" / "lgraph") / "numba"
+
+
+_WARNED: set[str] = set()
+
+
+def _private(folder: Path) -> bool:
+    """Create ``folder`` (mode 0700) or make it private; False if it is not safe to load code
+    from it (owned by someone else, or writable by others and not ours to fix)."""
+    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    st = folder.stat()
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        return _unsafe(folder, "it is owned by another user")
+    if st.st_mode & 0o077:
+        try:
+            os.chmod(folder, 0o700)
+        except OSError:
+            return _unsafe(folder, "it is readable or writable by others")
+    return True
+
+
+def _unsafe(folder: Path, why: str) -> bool:
+    import warnings
+
+    if str(folder) not in _WARNED:
+        _WARNED.add(str(folder))
+        warnings.warn(f"lgraph: not using the numba cache {str(folder)!r}: {why}; set "
+                      "LGRAPH_CACHE_DIR to a folder only you can write (compiling in memory)",
+                      RuntimeWarning, stacklevel=3)
+    return False
 
 
 def _lsolve_jit(a, b):
@@ -164,14 +202,14 @@ def _load(source: str, name: str):
     mod_name = f"lgraph_jit_{digest}"
     try:
         folder = cache_dir()
-        folder.mkdir(parents=True, exist_ok=True)
+        if not (_private(folder) and _private(folder / "__pycache__")):
+            raise OSError("cache folder not private")
         path = folder / f"{mod_name}.py"
         if not path.exists() or path.read_text() != text:
             fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")  # unique: threads, processes
             try:
                 with os.fdopen(fd, "w") as fh:
                     fh.write(text)
-                os.chmod(tmp, 0o644)  # mkstemp makes it private; the cache may be shared
                 os.replace(tmp, path)  # atomic: a reader sees the old or the whole new file
             except OSError:
                 Path(tmp).unlink(missing_ok=True)
@@ -219,9 +257,19 @@ def _compile(spec):
     module, in_file = _load(spec.jit_source, spec.name)
     any_ = numba.float64[:]  # states and inputs may be strided (scipy's numerical Jacobian)
     vec = numba.float64[::1]
+    sig = numba.int64(numba.float64, any_, any_, vec, vec, vec, vec)
     try:
-        fn = numba.njit(numba.int64(numba.float64, any_, any_, vec, vec, vec, vec),
-                        cache=in_file, error_model="python")(module.rhs)
+        try:
+            fn = numba.njit(sig, cache=in_file, error_model="python")(module.rhs)
+        except Exception:
+            if not in_file:
+                raise
+            # a cache entry that cannot be loaded (corrupted, truncated, foreign): drop this
+            # module's entries and compile afresh
+            stem = module.__name__
+            for f in (cache_dir() / "__pycache__").glob(f"{stem}.*"):
+                f.unlink(missing_ok=True)
+            fn = numba.njit(sig, cache=True, error_model="python")(module.rhs)
     except Exception as exc:  # pragma: no cover - depends on numba's coverage of the code
         raise CompileError(
             f"numba cannot compile the right-hand side of {spec.name!r}: {exc}; "

@@ -19,6 +19,7 @@ import numpy as np
 import sympy as sp
 
 from ..equations import LinearMatrices, StateEquations
+from ..expressions import ValueProblem, parse_value
 from .codegen import CodeModule, Hoister
 from .compile import implicit_derivative, realify
 from .errors import InputError, SimulationError
@@ -302,7 +303,10 @@ def _symbolic(eqs: StateEquations, x0, u0, z0, parameters, outputs) -> LinearMod
             if key not in by_name:
                 raise InputError(f"{key!r} is not a state, input or algebraic unknown of "
                                  f"{eqs.name!r}")
-            out[by_name[key]] = sp.sympify(v)
+            try:
+                out[by_name[key]] = parse_value(v)
+            except ValueProblem as exc:
+                raise InputError(f"{key} = {v!r}: {exc}") from None
         return out
 
     point = {**mapping(x0), **mapping(u0), **mapping(z0)}

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from ..expressions import ValueProblem, parse_value
 from ..functions import reg_signed_sqrt, signed_sqrt
 
 __all__ = ["DEFAULT_TRANSITION", "regularize"]
@@ -106,7 +107,10 @@ def regularize(
     >>> regularize(G*sp.sign(p)*sp.sqrt(sp.Abs(p)), 100)
     G*reg_signed_sqrt(p, 100)
     """
-    delta = sp.sympify(transition)
+    try:
+        delta = parse_value(transition)
+    except ValueProblem as exc:
+        raise ValueError(f"the regularisation transition: {exc}") from None
     if delta.is_number and not delta.is_positive:
         raise ValueError(f"the regularisation transition must be > 0, got {transition}")
     memo: dict[sp.Basic, sp.Basic] = {}
@@ -127,4 +131,4 @@ def regularize(
         memo[e] = new
         return new
 
-    return walk(sp.sympify(expr))
+    return walk(parse_value(expr))
