@@ -56,6 +56,21 @@ class Builder:
             graph.add_element(name, kind, domain, nodes, vals["value"], law=vals["law"],
                               admittance=vals["admittance"], info=info)
         graph.declare_inputs(*self.inputs)
+        owner = self.elements[0][0] if self.elements else None
+        if owner is None:
+            return
+        comp = self.component
+        for p in comp.parameters:
+            v = comp.values.get(p.name)
+            if p.constraint is None or p.type not in ("real", "vector") or v is None:
+                continue
+            for k, e in enumerate(v if isinstance(v, tuple) else (v,)):
+                if getattr(e, "is_number", True):
+                    continue  # numbers were checked when the component was made
+                entry = f" entry {k}" if isinstance(v, tuple) else ""
+                graph.add_constraint(e, p.constraint,
+                                     f"{comp.label}: parameter {p.label}{entry} = {e}",
+                                     owner=owner)
 
 
 def toml_value(v: Any) -> str:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from lgraph import parse_value
+from lgraph.constraints import CONSTRAINTS as CORE_CONSTRAINTS
 from lgraph.expressions import ACROSS, THROUGH, ValueProblem
 
 __all__ = [
@@ -46,13 +47,9 @@ class _Required:
 #: Default of a parameter that must be given.
 REQUIRED = _Required()
 
-#: Constraint name -> (test on a float, phrase used in the error message).
-CONSTRAINTS = {
-    "positive": (lambda v: v > 0, "must be positive"),
-    "nonnegative": (lambda v: v >= 0, "must be zero or positive"),
-    "nonzero": (lambda v: v != 0, "must not be zero"),
-    "fraction": (lambda v: 0 < v <= 1, "must be in (0, 1]"),
-}
+#: Constraint name -> (test on a float, phrase used in the error message); the core's table,
+#: so a symbolic value's constraint is checked by the core when the symbol gets a number.
+CONSTRAINTS = CORE_CONSTRAINTS
 
 #: Parameter types: ``real`` (number or expression), ``input`` (an expression of model inputs;
 #: a bare symbol is declared as an input), ``integer``, ``choice`` (one of ``choices``),

@@ -25,11 +25,13 @@ through2 = 0).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 
 import sympy as sp
 
+from .constraints import Constraint
 from .domains import DOMAINS, REFERENCE, Domain, reference_node
 from .expressions import ACROSS, THROUGH, ValueProblem, parse_value
 from .inverse import invert_law
@@ -96,6 +98,9 @@ class Element:
         D-type admittance: through as a function of ``across``.
     info : dict
         Free-form provenance (e.g. the component class that made the element).
+    constraints : tuple of Constraint
+        Range constraints on a symbolic value (a capacitance must be positive), checked when
+        its symbols get numbers (see :mod:`lgraph.constraints`).
     """
 
     name: str
@@ -105,6 +110,7 @@ class Element:
     law: sp.Expr | None = None
     admittance: sp.Expr | None = None
     info: dict = field(default_factory=dict, compare=False)
+    constraints: tuple[Constraint, ...] = field(default=(), compare=False)
 
     @property
     def edge(self) -> Edge:
@@ -176,7 +182,7 @@ def make_element(
         try:
             e = parse_value(raw)
         except ValueProblem as exc:
-            problems.append(f"{label}: {key} {exc}")
+            problems.append(f"{label}: {key}: {exc}")
             continue
         if two and e.free_symbols & {ACROSS, THROUGH}:
             problems.append(f"{label}: a two-port {key} cannot use 'across'/'through'; "
@@ -184,8 +190,27 @@ def make_element(
                             f"{edges[0].across} or {edges[1].through}")
         exprs[key] = e.xreplace(own)
     _check_values(label, kind, exprs, value, law, admittance, problems)
+    if kind in ("across_source", "through_source") and exprs.get("value") is not None:
+        own_vars = {edges[0].across, edges[0].through} & exprs["value"].free_symbols
+        if own_vars:
+            problems.append(f"{label}: the source value uses the source's own variable "
+                            f"{', '.join(sorted(map(str, own_vars)))}; a source value is "
+                            "given from outside (a symbol, a number, an expression of time, "
+                            "inputs or other elements' variables), so rename the symbol")
+    if kind == "D" and exprs.get("law") is not None and exprs.get("admittance") is not None:
+        mismatch = law_mismatch(exprs["law"], exprs["admittance"], edges[0].across,
+                                edges[0].through)
+        if mismatch:
+            problems.append(f"{label}: law and admittance are not inverses of each other "
+                            f"({mismatch}); give only one of them, or make them agree")
     if problems:
         return None, problems
+    constraints = []
+    v = exprs.get("value")
+    what = _POSITIVE.get(kind) or _NONZERO.get(kind)
+    if what and v is not None and not v.is_number:
+        constraints.append(Constraint(v, "positive" if kind in _POSITIVE else "nonzero",
+                                      f"{label}: {what} {v}", str(name)))
     info = dict(info or {})
     if kind == "D" and (exprs["law"] is None) != (exprs["admittance"] is None):
         a, f = edges[0].across, edges[0].through
@@ -200,7 +225,46 @@ def make_element(
                 exprs["law"] = inv
                 info["derived"] = "law (exact inverse of admittance)"
     return Element(name, kind, tuple(edges), exprs.get("value"), exprs.get("law"),
-                   exprs.get("admittance"), info), []
+                   exprs.get("admittance"), info, tuple(constraints)), []
+
+
+#: Sample values of the own variable and of other symbols for :func:`law_mismatch`.
+_SAMPLES = (0.37, -1.3, 2.9, -0.061)
+_OTHERS = (0.7, 1.9, 1.3, 0.45, 2.2, 0.83, 1.6)
+
+
+def law_mismatch(law: sp.Expr, admittance: sp.Expr, across: sp.Symbol,
+                 through: sp.Symbol) -> str | None:
+    """Where ``admittance(law(through)) != through`` at sample points (other symbols set to
+    positive sample values), as a phrase; ``None`` if they agree wherever both are real.
+
+    Examples
+    --------
+    >>> a, f, k = sp.symbols("a f k")
+    >>> law_mismatch(k*f, a/k, a, f) is None
+    True
+    >>> law_mismatch(k*f, 2*a/k, a, f)
+    'at f = 0.37 with k = 0.7: the law gives a = 0.259, the admittance gives back f = 0.74'
+    """
+    others = sorted((law.free_symbols | admittance.free_symbols) - {across, through}, key=str)
+    env = {s: sp.Float(_OTHERS[i % len(_OTHERS)] * (1 + i // len(_OTHERS)))
+           for i, s in enumerate(others)}
+    for f in _SAMPLES:
+        try:
+            a = complex(law.xreplace({**env, through: sp.Float(f)}).evalf())
+            if a.imag or not math.isfinite(a.real):
+                continue
+            back = complex(admittance.xreplace({**env, across: sp.Float(a.real)}).evalf())
+        except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+            continue
+        if back.imag or not math.isfinite(back.real):
+            continue
+        if abs(back.real - f) > 1e-6 * max(1.0, abs(f)):
+            with_ = ", ".join(f"{s} = {float(v):g}" for s, v in env.items())
+            return (f"at {through} = {f:g}{' with ' + with_ if with_ else ''}: the law gives "
+                    f"{across} = {a.real:.3g}, the admittance gives back {through} = "
+                    f"{back.real:.3g}")
+    return None
 
 
 def _read_domains(label, domain, two, problems) -> list[Domain]:
@@ -229,6 +293,9 @@ def _read_nodes(label, nodes, two, problems) -> list[tuple[object, object]]:
             return (str(p[0]), str(p[1]))
         return None
 
+    def bad_node(n):
+        return "@" in n or not n.strip()
+
     if two:
         ok = isinstance(nodes, list | tuple) and len(nodes) == 2
         ports = [pair(p) for p in nodes] if ok else [None]
@@ -237,6 +304,11 @@ def _read_nodes(label, nodes, two, problems) -> list[tuple[object, object]]:
     if any(p is None for p in ports):
         shape = '[["a1", "b1"], ["a2", "b2"]]' if two else '["a", "b"]'
         problems.append(f"{label}: nodes must be {shape}, got {nodes!r}")
+        return []
+    odd = sorted({n for p in ports for n in p if bad_node(n)})
+    if odd:
+        problems.append(f"{label}: node name(s) {', '.join(map(repr, odd))} not allowed; a node "
+                        "name is not empty and has no '@' ('ground' is the reference node)")
         return []
     return ports
 

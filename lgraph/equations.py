@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 import sympy as sp
 
-from .errors import FormulationError
+from .constraints import Constraint, violations
+from .errors import ElementError, FormulationError
 from .expressions import ValueProblem, parse_value
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -205,6 +206,9 @@ class StateEquations:
     #: Names of every symbol the graph's elements use (a parameter may cancel out of the
     #: equations, e.g. parallel capacitors with no source; ``subs`` still accepts its name).
     graph_symbols: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
+    #: Range constraints of symbolic values (:mod:`lgraph.constraints`), checked by ``subs``
+    #: and when compiling with parameter values.
+    constraints: tuple[Constraint, ...] = field(default=(), compare=False, repr=False)
 
     # ------------------------------------------------------------------ access
     @property
@@ -335,9 +339,9 @@ class StateEquations:
         KeyError
             If a name is neither a parameter of these equations nor a symbol of the graph's
             elements (a parameter that cancelled out is accepted and has no effect).
-        ValueProblem
+        lgraph.ElementError
             If a value is not a number or an expression the safe parser accepts (strings are
-            parsed, never evaluated).
+            parsed, never evaluated), or violates a range constraint (a negative capacitance).
         """
         by_name = {p.name: p for p in self.parameters}
         rep: dict[sp.Symbol, sp.Expr] = {}
@@ -352,8 +356,10 @@ class StateEquations:
                 rep[by_name[key]] = parse_value(v)
             except ValueProblem as exc:
                 bad.append(f"parameter {key}: {exc}")
+        numbers = {s.name: v for s, v in rep.items() if v.is_number}
+        bad += violations(self.constraints, numbers)
         if bad:
-            raise ValueProblem("; ".join(bad))
+            raise ElementError(bad)
         if unknown:
             raise KeyError(
                 f"not parameters of {self.name!r}: {unknown}; "
@@ -371,6 +377,7 @@ class StateEquations:
             ),
             outputs=tuple(replace(o, expr=s(o.expr)) for o in self.outputs),
             parameters=tuple(p for p in self.parameters if p not in rep),
+            constraints=tuple(replace(c, expr=s(c.expr)) for c in self.constraints),
         )
 
     # ---------------------------------------------------------------- display

@@ -373,6 +373,7 @@ class _Formulation:
             inputs=self.inputs, input_derivatives=dots, parameters=params,
             algebraic=blocks, outputs=tuple(outputs), derivation=derivation,
             graph_symbols=frozenset(s.name for s in self.graph.symbols()),
+            constraints=self.graph.constraints,
         )
 
     def _is_independent(self, el: Element) -> bool:

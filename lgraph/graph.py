@@ -8,16 +8,18 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
+from .constraints import Constraint
 from .domains import DOMAINS, REFERENCE
 from .elements import Edge, Element, make_element
 from .errors import ElementError, TopologyError, raise_collected
+from .expressions import parse_value
 from .validate import topology_problems
 
 if TYPE_CHECKING:  # pragma: no cover
     from .equations import StateEquations
     from .tree import NormalTree
 
-__all__ = ["Displacement", "LinearGraph"]
+__all__ = ["Displacement", "LinearGraph", "name_clashes"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +71,7 @@ class LinearGraph:
         self._elements: dict[str, Element] = {}
         self._displacements: dict[str, Displacement] = {}
         self._inputs: list[str] = []
+        self._constraints: list[Constraint] = []
 
     # ------------------------------------------------------------ building
     def add_element(
@@ -118,11 +121,70 @@ class LinearGraph:
                                     admittance=admittance, info=info)
         if isinstance(name, str) and (name in self._elements or name in self._displacements):
             problems.append(f"element {name!r}: the name is already used; names must be unique")
+        elif el is not None:
+            problems += self._variable_clashes(el)
         if problems:
             raise ElementError(problems)
         assert el is not None
         self._elements[el.name] = el
         return el
+
+    def _variables(self) -> dict[str, str]:
+        """Every variable name of the graph -> what it is (for clash messages)."""
+        out = {}
+        for el in self._elements.values():
+            for e in el.edges:
+                out[e.across.name] = f"the across variable of element {el.name!r}"
+                out[e.through.name] = f"the through variable of element {el.name!r}"
+        for d in self._displacements.values():
+            out[d.name] = f"displacement {d.name!r}"
+        return out
+
+    def _variable_clashes(self, el: Element) -> list[str]:
+        taken = self._variables()
+        out = []
+        for e in el.edges:
+            for var, role in ((e.across, "across"), (e.through, "through")):
+                if var.name in taken:
+                    out.append(f"element {el.name!r}: its {role} variable {var} is also "
+                               f"{taken[var.name]}; rename one of the elements")
+        return out
+
+    def add_constraint(self, expr: object, kind: str, what: str, *, owner: str) -> None:
+        """Declare that ``expr`` must satisfy ``kind`` (``"positive"``, ``"nonnegative"``,
+        ``"nonzero"``, ``"fraction"``) once its symbols have numbers.
+
+        Components declare their parameters' ranges this way, so a value given later (netlist
+        ``[parameters]``, ``subs``, ``compile``/``simulate``) is checked as a literal would be.
+
+        Parameters
+        ----------
+        expr : number, str or sympy.Expr
+            The quantity.
+        kind : str
+            A key of :data:`lgraph.constraints.CONSTRAINTS`.
+        what : str
+            Start of the error message, naming who asks (``"element 'L1': length"``).
+        owner : str
+            The element the constraint belongs to (it is dropped with it).
+
+        Examples
+        --------
+        >>> g = LinearGraph()
+        >>> _ = g.add_D("R1", "electrical", ("a", "ground"), "R1_a + R1_b")
+        >>> g.add_constraint("R1_a", "nonnegative", "part a of R1", owner="R1")
+        >>> [c.what for c in g.constraints]
+        ["element 'R1': resistance R1_a + R1_b", 'part a of R1']
+        """
+        self._constraints.append(Constraint(parse_value(expr), kind, str(what), str(owner)))
+
+    @property
+    def constraints(self) -> tuple[Constraint, ...]:
+        """Range constraints of the elements' symbolic values and those declared with
+        :meth:`add_constraint` (of elements still in the graph)."""
+        out = [c for el in self._elements.values() for c in el.constraints]
+        out += [c for c in self._constraints if c.owner in self._elements]
+        return tuple(out)
 
     def add_A(self, name: str, domain: str, nodes: Iterable, C: object) -> Element:
         """Add an A-type (capacitance, mass, inertia): through = C d(across)/dt."""
@@ -181,10 +243,19 @@ class LinearGraph:
             problems.append(f"displacement {name!r}: the name must be an identifier")
         if name in self._elements or name in self._displacements:
             problems.append(f"displacement {name!r}: the name is already used")
+        elif name in self._variables():
+            problems.append(f"displacement {name!r}: the name is already "
+                            f"{self._variables()[name]}; choose another name")
+        elif name in ("t", "pi", "across", "through"):
+            problems.append(f"displacement {name!r}: the name is reserved ('t' is time, 'pi' "
+                            "the constant, 'across'/'through' an element's own variables)")
         if domain not in DOMAINS:
             problems.append(f"displacement {name!r}: unknown domain {domain!r}")
         if len(nodes) != 2:
             problems.append(f"displacement {name!r}: nodes must be a pair (a, b)")
+        elif any("@" in str(n) for n in nodes):
+            problems.append(f"displacement {name!r}: node names have no '@' ('ground' is the "
+                            "reference node)")
         if problems:
             raise ElementError(problems)
         key = [f"{REFERENCE}@{domain}" if str(n) == REFERENCE else str(n) for n in nodes]
@@ -239,7 +310,7 @@ class LinearGraph:
     def inputs(self, parameters: Mapping[str, object] | None = None) -> tuple[sp.Symbol, ...]:
         """Model inputs: source values that are bare symbols (not in ``parameters``) and
         declared inputs, in insertion order."""
-        params = set(parameters or ())
+        params = set(parameters or ()) | set(self._variables())
         out: list[sp.Symbol] = []
         for el in self._elements.values():
             if el.kind in ("across_source", "through_source") and isinstance(el.value, sp.Symbol):
@@ -269,13 +340,18 @@ class LinearGraph:
         """
         raise_collected(self.problems())
 
-    def problems(self) -> list[tuple[type, str]]:
-        """Every graph-level problem as ``(error family, message)`` (empty if well posed)."""
-        found: list[tuple[type, str]] = [(TopologyError, p) for p in topology_problems(self)]
+    def problems(self, *, pending: Iterable[str] = ()) -> list[tuple[type, str]]:
+        """Every graph-level problem as ``(error family, message)`` (empty if well posed).
+
+        ``pending``: nodes of elements that could not be built (see
+        :func:`lgraph.validate.topology_problems`)."""
+        found: list[tuple[type, str]] = [(TopologyError, p)
+                                         for p in topology_problems(self, pending=pending)]
         used = self.symbols()
         found += [(ElementError, f"input {n!r} is declared but no element value or law uses "
                                  "it; remove the declaration or use the symbol")
                   for n in self._inputs if sp.Symbol(n) not in used]
+        found += [(ElementError, p) for p in name_clashes(self, self._inputs, "input")]
         return found
 
     def symbols(self) -> set[sp.Symbol]:
@@ -310,6 +386,34 @@ class LinearGraph:
         from .formulate import formulate
 
         return formulate(self, self.normal_tree(), parameters=parameters)
+
+
+#: Names with a fixed meaning in expressions, refused as inputs or parameters.
+_RESERVED = {
+    "t": "'t' is time in expressions; rename the symbol",
+    "pi": "'pi' is the constant 3.14159...; rename the symbol",
+    "across": "'across' means an element's own across variable; rename the symbol",
+    "through": "'through' means an element's own through variable; rename the symbol",
+}
+
+
+def name_clashes(graph: LinearGraph, names: Iterable[str], what: str) -> list[str]:
+    """Problems of user ``names`` (parameters, inputs) that would silently mean something
+    else: a graph variable (a state), time, ``pi``, ``across``/``through``, a function."""
+    from .expressions import _functions
+
+    taken = graph._variables()
+    funcs = _functions()
+    out = []
+    for n in names:
+        if n in taken:
+            out.append(f"{what} {n!r} is {taken[n]}; a {what} cannot have that name, "
+                       "rename it")
+        elif n in _RESERVED:
+            out.append(f"{what} {n!r}: {_RESERVED[n]}")
+        elif n in funcs:
+            out.append(f"{what} {n!r} is the name of a function; rename it")
+    return out
 
 
 def _two(domains: str | Iterable[str]) -> str | list[str]:

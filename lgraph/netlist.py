@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+from .constraints import violations
 from .elements import KINDS
 from .errors import (
     ElementError,
@@ -43,7 +45,7 @@ from .errors import (
     ValidationError,
     raise_collected,
 )
-from .graph import LinearGraph
+from .graph import LinearGraph, name_clashes
 
 __all__ = ["Netlist", "component_kinds", "load", "loads", "parse"]
 
@@ -51,6 +53,7 @@ TOP_KEYS = {"name", "description", "inputs", "parameters", "element", "displacem
 ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
 COMPONENT_GROUP = "lgraph.components"
+_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 
 @dataclass
@@ -140,16 +143,21 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     if not elements:
         bad("no [[element]] entries; a netlist needs at least one element")
     kinds = None
+    pending: set[str] = set()  # nodes of elements that could not be built
+    maybe_used: set[str] = set()  # names in the fields of those elements
     for i, spec in enumerate(elements):
         where = f"element #{i + 1}"
         if not isinstance(spec, Mapping):
             bad(f"{where} must be a table")
             continue
+        before = len(problems)
         label = f"element {spec.get('name', where)!r}"
         kind = spec.get("kind")
         if isinstance(kind, str) and "." in kind:
             kinds = component_kinds() if kinds is None else kinds
             _add_component(graph, spec, kind, kinds, label, bad)
+            if len(problems) > before:
+                _remember(spec, pending, maybe_used)
             continue
         for k in sorted(set(spec) - ELEMENT_KEYS):
             bad(f"{label}: unknown key {k!r}; allowed: {', '.join(sorted(ELEMENT_KEYS))}",
@@ -157,10 +165,12 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         missing = [k for k in ("name", "kind", "domain", "nodes") if k not in spec]
         if missing:
             bad(f"{label}: missing {', '.join(missing)}")
+            _remember(spec, pending, maybe_used)
             continue
         if kind not in KINDS:
             bad(f"{label}: unknown kind {kind!r}; use one of {', '.join(KINDS)} or a "
                 "component kind such as 'hydraulic.Orifice'", ElementError)
+            _remember(spec, pending, maybe_used)
             continue
         try:
             graph.add_element(spec["name"], kind, spec["domain"], spec["nodes"],
@@ -168,6 +178,8 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
                               admittance=spec.get("admittance"))
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+        if len(problems) > before:
+            _remember(spec, pending, maybe_used)
 
     disps = data.get("displacement", [])
     for i, spec in enumerate(disps if isinstance(disps, list) else []):
@@ -181,14 +193,18 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
             graph.add_displacement(spec["name"], spec["domain"], spec["nodes"])
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
-    graph.declare_inputs(*inputs)
+    graph.declare_inputs(*[n for n in inputs if n not in maybe_used])
 
-    if not problems:
-        used = {s.name for s in graph.symbols()}
-        for p in params:
-            if p not in used:
-                bad(f"parameter {p!r} is not used by any element; remove it or fix its name")
-        problems += [(cls, f"{source}: {p}") for cls, p in graph.problems()]
+    used = {s.name for s in graph.symbols()}
+    clashes = {p: name_clashes(graph, [p], "parameter") for p in params}
+    for p in params:
+        for msg in clashes[p]:
+            bad(msg, ElementError)
+        if p not in used and p not in maybe_used and not clashes[p]:
+            bad(f"parameter {p!r} is not used by any element; remove it or fix its name")
+    for msg in violations(graph.constraints, params):
+        bad(msg, ElementError)
+    problems += [(cls, f"{source}: {p}") for cls, p in graph.problems(pending=pending)]
     raise_collected(problems)
     return Netlist(name, graph, params, str(data.get("description", "")))
 
@@ -201,11 +217,33 @@ def _parameters(raw, bad) -> dict[str, float]:
     for k, v in raw.items():
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
             bad(f"parameter {k!r} must be a finite number, got {v!r}")
-        elif not str(k).isidentifier():
-            bad(f"parameter name {k!r} is not an identifier")
+        elif not _IDENT.fullmatch(str(k)):
+            bad(f"parameter name {k!r} is not a name (ASCII letters, digits and '_', starting "
+                "with a letter)")
         else:
             out[str(k)] = float(v)
     return out
+
+
+def _remember(spec, pending: set[str], maybe_used: set[str]) -> None:
+    """Note the nodes and the names in the fields of an element that could not be built, so
+    that its absence does not cause follow-up errors (dangling nodes, unused parameters)."""
+    def leaves(v):
+        if isinstance(v, Mapping):
+            for x in v.values():
+                yield from leaves(x)
+        elif isinstance(v, list | tuple):
+            for x in v:
+                yield from leaves(x)
+        elif isinstance(v, str | int) and not isinstance(v, bool):
+            yield str(v)
+
+    if isinstance(spec, Mapping):
+        pending.update(leaves(spec.get("nodes", [])))
+        for k, v in spec.items():
+            if k not in ("name", "kind", "domain", "nodes", "description"):
+                for text in leaves(v):
+                    maybe_used.update(_IDENT.findall(text))
 
 
 def _add_component(graph, spec, kind, kinds, label, bad) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 from collections import defaultdict
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 import networkx as nx
@@ -33,10 +34,18 @@ def edge_multigraph(graph: LinearGraph, *, skip_kinds: tuple[str, ...] = ()) -> 
     return g
 
 
-def topology_problems(graph: LinearGraph) -> list[str]:
-    """All topology problems of ``graph`` as messages (empty if it is well posed)."""
+def topology_problems(graph: LinearGraph, *, pending: Iterable[str] = ()) -> list[str]:
+    """All topology problems of ``graph`` as messages (empty if it is well posed).
+
+    ``pending`` are nodes of elements that could not be built (their own errors are reported
+    elsewhere): problems that such an element could have resolved (a dangling node, a part
+    without ground, a cutset of through sources touching it) are not reported.
+    """
     problems: list[str] = []
     edges = graph.edges
+    pending = {str(n) for n in pending}
+    if not edges and pending:
+        return []
     if not edges:
         return [f"graph {graph.name!r} has no elements; add elements before formulating"]
 
@@ -57,7 +66,7 @@ def topology_problems(graph: LinearGraph) -> list[str]:
 
     # dangling nodes
     for n, els in terminals.items():
-        if not n.startswith(REFERENCE + "@") and len(els) < 2:
+        if not n.startswith(REFERENCE + "@") and len(els) < 2 and n not in pending:
             problems.append(
                 f"node {n!r} is connected only to element {els[0]!r} (a dangling node); "
                 "connect it to another element or to 'ground', or remove the element"
@@ -65,7 +74,7 @@ def topology_problems(graph: LinearGraph) -> list[str]:
 
     full = edge_multigraph(graph)
     for comp in nx.connected_components(full):
-        if not any(n.startswith(REFERENCE + "@") for n in comp):
+        if not any(n.startswith(REFERENCE + "@") for n in comp) and not comp & pending:
             els = sorted({e.element for e in edges if e.a in comp})
             problems.append(
                 f"nodes {sorted(comp)} (elements {', '.join(els)}) are not connected to "
@@ -74,7 +83,7 @@ def topology_problems(graph: LinearGraph) -> list[str]:
             )
 
     problems += _across_source_loops(graph)
-    problems += _through_source_cutsets(graph, full)
+    problems += _through_source_cutsets(graph, full, pending)
 
     for d in graph.displacements:
         for n in (d.a, d.b):
@@ -106,7 +115,8 @@ def _across_source_loops(graph: LinearGraph) -> list[str]:
     return problems
 
 
-def _through_source_cutsets(graph: LinearGraph, full: nx.MultiGraph) -> list[str]:
+def _through_source_cutsets(graph: LinearGraph, full: nx.MultiGraph,
+                            pending: set[str]) -> list[str]:
     sources = [e for e in graph.edges if e.kind == "through_source"]
     if not sources:
         return []
@@ -120,6 +130,8 @@ def _through_source_cutsets(graph: LinearGraph, full: nx.MultiGraph) -> list[str
     comps = {i: c for i, c in enumerate(nx.connected_components(rest))}
     for pair, els in crossing.items():
         side = min((comps[i] for i in pair), key=len)
+        if any(comps[i] & pending for i in pair):
+            continue
         problems.append(
             f"through sources {', '.join(sorted(set(els)))} form a cutset: they alone connect "
             f"nodes {sorted(side)} to the rest, so their sum is forced to zero; add an element "

@@ -18,6 +18,7 @@ from typing import Any
 
 import sympy as sp
 
+from ..constraints import violations
 from ..equations import StateEquations
 from ..expressions import ValueProblem, parse_number
 from .blocks import BlockInfo
@@ -106,6 +107,14 @@ def _resolve_parameters(
             f"parameters without a value in {eqs.name!r}: {', '.join(missing)}; give them with "
             f"compile(eqs, parameters={{{', '.join(repr(m) + ': ...' for m in missing[:3])}}})"
         )
+    special = {s.name: f"a state of {eqs.name!r}" for s in eqs.state_symbols}
+    special.update({u.name: f"an input of {eqs.name!r}" for u in eqs.inputs})
+    special.update({d.name: "an input derivative" for d in eqs.input_derivatives.values()})
+    special[eqs.time.name] = "time"
+    for n in [u for u in unknown if u in special]:
+        problems.append(f"{n!r} is {special[n]}, not a parameter; give inputs to simulate() "
+                        "and initial states as x0")
+    unknown = [u for u in unknown if u not in special]
     if unknown and not ignore_unknown:
         problems.append(
             f"not parameters of {eqs.name!r}: {', '.join(unknown)} (parameters are "
@@ -119,6 +128,7 @@ def _resolve_parameters(
             values[n] = parse_number(given[n])
         except ValueProblem as exc:
             problems.append(f"parameter {n} = {_shown(given[n])}: {exc}")
+    problems += violations(eqs.constraints, values)
     if problems:
         raise ParameterError(problems)
     return values

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from ..constraints import violations
+from ..expressions import ValueProblem, parse_number
 from . import jit
 from .blocks import RECOVER, BlockSolver, NotConverged, lsolve, lsolve_m
 from .codegen import MAXIT, RRES, RTOL
@@ -174,7 +176,7 @@ class NumericModel:
         """
         new = dict(self._values)
         if values is not None and not isinstance(values, Mapping):
-            vec = [float(v) for v in values]
+            vec = list(values)
             if len(vec) != len(self._spec.parameters):
                 raise ParameterError(
                     f"parameter vector has {len(vec)} values, the model has "
@@ -190,11 +192,16 @@ class NumericModel:
                 f"not parameters of {self.name!r}: {', '.join(unknown)}; "
                 f"parameters are {', '.join(self._spec.parameters) or 'none'}"
             )
+        problems = []
         for k, v in given.items():
             try:
-                new[k] = float(v)
-            except (TypeError, ValueError):
-                raise ParameterError(f"parameter {k} = {v!r} is not a number") from None
+                new[k] = parse_number(v)
+            except ValueProblem as exc:
+                problems.append(f"parameter {k}: {exc}")
+        problems += violations(self._spec.equations.constraints, {k: new[k] for k in given
+                                                                   if k in new})
+        if problems:
+            raise ParameterError(problems)
         return NumericModel(self._spec, new, _z=self._warm.start, backend=self._requested)
 
     # ------------------------------------------------------------- metadata
