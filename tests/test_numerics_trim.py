@@ -313,7 +313,10 @@ def servo_graph() -> lgraph.LinearGraph:
 
 @pytest.fixture(scope="module")
 def servo():
-    return compile(servo_graph().formulate(), SERVO, ignore_unknown=True, backend="python")
+    eqs = servo_graph().formulate()
+    inputs = {u.name for u in eqs.inputs}
+    params = {k: v for k, v in SERVO.items() if k not in inputs}  # P_s, F_g are inputs
+    return compile(eqs, params, ignore_unknown=True, backend="python")
 
 
 def servo_rest_closed_form(p: dict, F: float) -> dict:
