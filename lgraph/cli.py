@@ -28,46 +28,19 @@ class CLIError(LGraphError):
 
 
 def _inputs(pairs: Sequence[str]) -> dict[str, float]:
-    out, problems = {}, []
-    for p in pairs or ():
-        name, sep, value = p.partition("=")
-        try:
-            v = float(value)
-            if not sep or not name.strip() or not math.isfinite(v):
-                raise ValueError
-            out[name.strip()] = v
-        except ValueError:
-            problems.append(f"--input {p!r}: write NAME=VALUE with a finite number, e.g. P_s=7e6")
-    if problems:
-        raise CLIError(problems)
-    return out
+    from .cli_target import name_values
+
+    return name_values(pairs, "--input", "P_s=7e6")
 
 
-def _load(path: str):
-    from . import netlist
+def _target(args):
+    from .cli_target import Target, name_values
 
-    nl = netlist.load(path)
-    return nl, nl.formulate()
-
-
-def _need_numbers(eqs, what: str) -> None:
-    if eqs.parameters:
-        names = ", ".join(p.name for p in eqs.parameters)
-        raise CLIError(f"{what} needs a number for every parameter; missing: {names}. "
-                       "Add them to the netlist's [parameters] table")
-
-
-def _check_inputs(eqs, given: dict[str, float]) -> dict[str, float]:
-    names = [u.name for u in eqs.inputs]
-    unknown = [k for k in given if k not in names]
-    if unknown:
-        raise CLIError(f"unknown input(s) {', '.join(unknown)}; the model's inputs are "
-                       f"{', '.join(names) or 'none'}")
-    return {n: given.get(n, 0.0) for n in names}
+    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250"))
 
 
 def cmd_equations(args) -> int:
-    _, eqs = _load(args.file)
+    eqs = _target(args).equations()
     if args.format == "json":
         print(json.dumps(eqs.to_dict(), indent=2))
     elif args.format == "latex":
@@ -80,13 +53,9 @@ def cmd_equations(args) -> int:
 
 
 def _numeric_model(args):
-    from . import numerics
-
-    _, eqs = _load(args.file)
-    _need_numbers(eqs, f"lgraph {args.command}")
-    inputs = _check_inputs(eqs, _inputs(args.input))
-    model = numerics.compile(eqs, backend=getattr(args, "backend", "auto"))
-    return eqs, model, inputs
+    target = _target(args)
+    eqs, model = target.compile(backend=getattr(args, "backend", "auto"))
+    return target, eqs, model, _inputs(args.input)
 
 
 def cmd_linearize(args) -> int:
@@ -94,8 +63,9 @@ def cmd_linearize(args) -> int:
 
     from . import numerics
 
-    eqs, model, inputs = _numeric_model(args)
-    op = numerics.steady_state(model, inputs)
+    target, eqs, model, given = _numeric_model(args)
+    op = target.operating_point(model, eqs, given)
+    inputs = dict(op.u)
     lin = numerics.linearize(model, op, inputs)
     a = np.asarray(lin.A, dtype=float).reshape(len(lin.states), len(lin.states))
     eig = np.linalg.eigvals(a) if eqs.order else np.array([])
@@ -112,15 +82,27 @@ def cmd_linearize(args) -> int:
     }
     if op.undetermined:
         out["undetermined"] = list(op.undetermined)
+    solved = list(getattr(op, "solved", ()) or ())
+    if solved:
+        out["solved_inputs"] = solved
+    from .numerics.modes import modes
+
+    found = modes(a, list(lin.states)) if eqs.order else []
+    out["modes"] = [m.to_dict() for m in found]
     if args.format == "json":
         print(json.dumps(out, indent=2))
         return 0
     print(f"operating point of {eqs.name!r} (inputs {inputs or 'none'}):")
     for k, v in out["operating_point"].items():
         print(f"  {k} = {v:.6g}")
+    if solved:
+        print("solved inputs: " + ", ".join(f"{k} = {inputs[k]:.6g}" for k in solved))
     print("eigenvalues [1/s]:")
     for re_, im in out["eigenvalues"]:
         print(f"  {re_:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}j")
+    from .clitext import mode_table
+
+    print(mode_table(found))
     from .clitext import labelled_matrix
 
     labels = {"A": (lin.states, lin.states), "B": (lin.states, lin.inputs),
@@ -175,8 +157,14 @@ def cmd_simulate(args) -> int:
         except ImportError:
             raise CLIError("--plot needs matplotlib, which is not installed: "
                            "pip install 'lgraph[plot]'") from None
-    _, model, inputs = _numeric_model(args)
-    res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=args.x0,
+    target, eqs, model, given = _numeric_model(args)
+    # a prebuilt system starts at its operating point unless told otherwise
+    if args.x0 == "steady" or (args.x0 is None and target.system is not None):
+        op = target.operating_point(model, eqs, given)
+        x0, inputs = op, {**dict(op.u), **given}
+    else:
+        x0, inputs = None, target.inputs(eqs, given)
+    res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=args.points)
     text = json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json" else res.to_csv()
@@ -196,7 +184,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_draw(args) -> int:
-    from . import draw, netlist
+    from . import draw
 
     _writable(args.out, "--out")
     try:
@@ -204,12 +192,38 @@ def cmd_draw(args) -> int:
     except ImportError:
         raise CLIError("lgraph draw needs matplotlib, which is not installed: "
                        "pip install 'lgraph[plot]'") from None
-    nl = netlist.load(args.file)
+    nl = _target(args)
     try:
-        draw.save(nl.graph, args.out, layout=args.layout)
+        draw.save(nl.graph(), args.out, layout=args.layout)
     except (OSError, ValueError) as exc:  # ValueError: a format matplotlib cannot write
         raise CLIError(f"--out {args.out!r}: cannot write: {exc}") from None
-    print(f"wrote the graph of {nl.name!r} to {args.out}", file=sys.stderr)
+    print(f"wrote the graph of {nl.graph().name!r} to {args.out}", file=sys.stderr)
+    return 0
+
+
+def cmd_systems(args) -> int:
+    from .prebuilt import systems
+
+    found = systems()
+    if not found:
+        print("no prebuilt systems installed")
+    width = max(map(len, found), default=0)
+    for name, system in found.items():
+        print(f"{name:<{width}}  {system.description}")
+    return 0
+
+
+def cmd_system_command(args) -> int:
+    target = _target(args)
+    if target.system is None:
+        raise CLIError(f"lgraph {args.command} works on a prebuilt system (lgraph systems "
+                       f"lists them), not on the file {args.file!r}")
+    text = target.system.command(args.command, target.settings, args.format)
+    if args.output:
+        _write(args.output, text, "--output")
+        print(f"wrote {args.output}", file=sys.stderr)
+    else:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
     return 0
 
 
@@ -248,6 +262,15 @@ def cmd_example(args) -> int:
     return 0
 
 
+_FILE_HELP = "a netlist file (TOML) or the name of a prebuilt system (lgraph systems)"
+
+
+def _add_set(parser) -> None:
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="change a parameter (repeatable): a [parameters] value of the "
+                        "netlist or a setting of the prebuilt system")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``lgraph`` command."""
     p = argparse.ArgumentParser(
@@ -260,7 +283,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"lgraph {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     e = sub.add_parser("equations", help="derive and print the state equations")
-    e.add_argument("file")
+    e.add_argument("file", help=_FILE_HELP)
+    _add_set(e)
     e.add_argument("--format", choices=("text", "latex", "json", "markdown"), default="text",
                    help="markdown prints the step-by-step derivation report")
     e.set_defaults(func=cmd_equations)
@@ -269,7 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
         ("simulate", cmd_simulate, "simulate and write CSV"),
     ):
         s = sub.add_parser(name, help=hlp)
-        s.add_argument("file")
+        s.add_argument("file", help=_FILE_HELP)
+        _add_set(s)
         s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
                        help="constant input value (repeatable); inputs not given are zero")
         if name == "linearize":
@@ -294,20 +319,34 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--plot", metavar="FILE",
                            help="also plot the states, one panel per unit, into FILE "
                            "(.png, .svg, .pdf; needs matplotlib: pip install 'lgraph[plot]')")
-            s.add_argument("--x0", choices=("zero", "steady"), default="zero",
-                           help="initial state: all zero (default) or the operating point")
+            s.add_argument("--x0", choices=("zero", "steady"), default=None,
+                           help="initial state: all zero (the default for a netlist) or the "
+                           "operating point (the default for a prebuilt system: its nominal "
+                           "trim)")
             s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
                            help="right-hand side: numba if installed (auto, default), the "
                            "generated Python code, or numba")
         s.set_defaults(func=func)
     d = sub.add_parser("draw", help="draw the linear graph (normal tree bold, links dashed)")
-    d.add_argument("file")
+    d.add_argument("file", help=_FILE_HELP)
+    _add_set(d)
     d.add_argument("--out", required=True, metavar="FILE",
                    help="picture to write: .svg, .png or .pdf (needs matplotlib)")
     d.add_argument("--layout", default="kamada_kawai",
                    choices=("kamada_kawai", "spring", "planar", "spectral"),
                    help="networkx layout of the nodes (default kamada_kawai)")
     d.set_defaults(func=cmd_draw)
+    y = sub.add_parser("systems", help="list the prebuilt systems, one line each")
+    y.set_defaults(func=cmd_systems)
+    cp = sub.add_parser("compare-paper", help="hold a prebuilt system's printed equations "
+                        "(its paper) against the derived ones")
+    cp.add_argument("file", metavar="SYSTEM", help="a prebuilt system (lgraph systems)")
+    _add_set(cp)
+    cp.add_argument("--format", choices=("text", "json", "markdown"), default="text",
+                    help="text (default), json ({system, findings: [...]}) or markdown (the "
+                    "whole document: derived beside printed equations, findings explained)")
+    cp.add_argument("--output", metavar="FILE", help="file to write (default: standard output)")
+    cp.set_defaults(func=cmd_system_command)
     c = sub.add_parser("components", help="list the component kinds, or show one's parameters")
     c.add_argument("kind", nargs="?",
                    help="a kind (hydraulic.Orifice) for its ports and parameters, or a domain "
@@ -327,8 +366,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     args = build_parser().parse_args(argv)
     try:
-        if getattr(args, "x0", None) == "zero":
-            args.x0 = None
         return args.func(args)
     except LGraphError as exc:
         print(f"lgraph: {exc}", file=sys.stderr)

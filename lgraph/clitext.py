@@ -95,3 +95,16 @@ def component_detail(kind: str, cls: Any) -> str:
 def _constraint(p) -> str:
     return {"positive": "> 0", "nonnegative": ">= 0", "nonzero": "!= 0",
             "fraction": "in (0, 1]"}.get(getattr(p, "constraint", None) or "", "")
+
+
+def mode_table(modes: Sequence[Any]) -> str:
+    """The modes of a linearisation: frequency [Hz], damping ratio, dominant states."""
+    if not modes:
+        return "modes: none"
+    lines = ["modes (frequency [Hz], damping ratio, dominant states by participation):"]
+    for m in modes:
+        zeta = "   -  " if m.damping != m.damping else f"{m.damping:6.3f}"
+        kind = "pair" if m.oscillatory else "real"
+        dom = ", ".join(f"{s} {100 * p:.0f}%" for s, p in m.dominant)
+        lines.append(f"  {m.frequency_hz:12.4g} Hz  zeta {zeta}  {kind}  {dom}")
+    return "\n".join(lines)

@@ -185,7 +185,8 @@ class Cylinder(Macro):
             b.element("Fc", "D", "translational", (rod, frame),
                       admittance=self.F_c * sp.tanh(across / self.v_s))
         if self.active("G_cp"):
-            b.element("leak", "D", "hydraulic", (n["A"], n["B"]), 1 / self.G_cp)
+            b.element("leak", "D", "hydraulic", (n["A"], n["B"]),
+                      admittance=self.G_cp * across)
         if self.active("K_stop"):
             force = self.K_stop * (ramp(-x, self.x_tr) - ramp(x - self.L, self.x_tr))
             b.element("stop", "through_source", "translational", (frame, rod), force)

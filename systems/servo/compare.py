@@ -35,7 +35,7 @@ from lgraph import parse_value
 
 from .modelview import ModelView
 from .printed import NOMENCLATURE, PRINTED, PrintedEquation
-from .reading import NotComparable, Printed, UnknownSymbol, read_printed, show
+from .reading import NotComparable, Printed, UnknownSymbol, displayed, read_printed, show
 from .repair import explain, unit_check, unknown_name
 from .resolve import (
     K_SV,
@@ -102,7 +102,8 @@ def _line(left_text: str, right_text: str, eq: PrintedEquation, ctx: Context,
     diff = simplified(lm - rm)
     derived = simplified(rm if lm.is_Symbol else lm)
     holds = diff == 0 or vanishes(lm - rm, abs(lm) + abs(rm), ctx, seed)
-    out.update(derived=f"{show(left)} = {derived}", difference="0" if holds else str(diff))
+    out.update(derived=f"{show(left)} = {derived}", difference="0" if holds else str(diff),
+               derived_expr=(displayed(left), derived))
     if holds:
         problems = [*units, *notes]
         out.update(status="differs" if problems else "agrees",
@@ -230,6 +231,7 @@ def _defining_line(left: str, right: str, ctx: Context, seed: int) -> dict[str, 
     diff = simplified(lm - rm)
     holds = diff == 0 or vanishes(lm - rm, abs(lm) + abs(rm), ctx, seed)
     out["derived"] = f"d(F_p) + A_p*v_p = {simplified(lm)}"
+    out["derived_expr"] = (displayed(lp), simplified(lm))
     out["difference"] = "0" if holds else str(diff)
     if holds and not units:
         return {**out, "status": "agrees", "reason": ""}

@@ -283,9 +283,9 @@ class ServoParameters:
 DERIVED = ("mu", "theta", "A_1", "A_2", "G_max", "G_0", "C_Ro", "K_m", "K_l", "R_L1", "C_L1",
            "I_L1", "R_L2", "C_L2", "I_L2", "B_s", "F_gp", "F_gL")
 
-#: Symbols of the symbolic model: paper name -> (attribute of ServoParameters, unit, meaning).
+#: Parameter symbols of the symbolic model: paper name -> (attribute of ServoParameters, unit,
+#: meaning). The supply pressure ``P_s`` is an input of the model, not a parameter.
 SYMBOLS: dict[str, tuple[str, str, str]] = {
-    "P_s": ("P_s", "Pa", "supply pressure"),
     "R_L1": ("R_L1", "Pa*s/m**3", "supply line resistance"),
     "C_L1": ("C_L1", "m**3/Pa", "supply line capacitance"),
     "I_L1": ("I_L1", "kg/m**4", "supply line inertance"),

@@ -89,19 +89,24 @@ def _split_args(text: str) -> list[str]:
     return [p.strip() for p in parts if p.strip()]
 
 
-def show(p: Printed) -> str:
+def displayed(p: Printed) -> sp.Expr:
+    """The printed side as a sympy expression for display (``d(X)`` as ``Derivative(X, t)``,
+    ``C_R1(i_sv)`` as an undefined function)."""
     rep = {}
     for ph, (name, args) in p.apps.items():
         if not args:
             rep[ph] = sp.Symbol(name)
+        elif name == TIME_DERIVATIVE and len(args) == 1:
+            rep[ph] = sp.Derivative(displayed(args[0]), sp.Symbol("t"))
         else:
-            rep[ph] = sp.Function(name)(*(a.expr.xreplace(_names(a)) for a in args))
-    return str(p.expr.xreplace(rep))
+            rep[ph] = sp.Function(name)(*(displayed(a) for a in args))
+    return p.expr.xreplace(rep)
 
 
-def _names(p: Printed) -> dict:
-    return {ph: sp.Symbol(name if not args else f"{name}(...)")
-            for ph, (name, args) in p.apps.items()}
+def show(p: Printed) -> str:
+    """The printed side as text."""
+    text = str(displayed(p))
+    return re.sub(r"Derivative\((\w+), t\)", r"d(\1)", text)
 
 
 def rename_apps(text: str, p: Printed) -> str:

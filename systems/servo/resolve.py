@@ -98,7 +98,7 @@ def close_gain(expr: sp.Expr, ctx: Context) -> sp.Expr:
     current on the branch; refuse where the definition is not affine in the current."""
     if K_SV not in expr.free_symbols:
         return expr
-    if sp.simplify(sp.diff(expr, K_SV)) == 0:
+    if sp.expand(sp.diff(expr, K_SV)) == 0:
         return expr.xreplace({K_SV: 0})
     if ctx.branch is None:
         raise NotComparable("K_sv is a constant gain only on one branch of the current "
@@ -106,9 +106,9 @@ def close_gain(expr: sp.Expr, ctx: Context) -> sp.Expr:
     i = sp.Symbol("i_sv")
     y = resolve(ctx.definition, ctx)
     slope = sp.diff(y, i)
-    if sp.simplify(sp.diff(slope, i)) != 0:
+    if sp.expand(sp.diff(slope, i)) != 0:
         raise NotComparable("the defining Eq. (19) is not affine in the current here")
-    return expr.xreplace({K_SV: sp.simplify(slope)})
+    return expr.xreplace({K_SV: sp.factor_terms(slope)})
 
 
 def _check_arguments(name: str, args, value: sp.Expr, ctx: Context) -> None:
@@ -172,10 +172,18 @@ def _on_branch(expr: sp.Expr, ctx: Context) -> sp.Expr:
     return expr
 
 
+def magnitude(e: sp.Expr) -> sp.Expr:
+    """The size of the terms that cancel in ``e``: every sum replaced by the sum of the
+    absolute values of its terms (the scale of the rounding error of evaluating ``e``)."""
+    return e.replace(lambda x: x.is_Add, lambda x: sp.Add(*[sp.Abs(a) for a in x.args]))
+
+
 def vanishes(diff: sp.Expr, scale: sp.Expr, ctx: Context, seed: int) -> bool:
-    """Numerically zero at random points of the model (relative to ``scale``)."""
+    """Numerically zero at random points of the model, relative to ``scale`` and to the
+    terms that cancel in ``diff``."""
     if diff == 0:
         return True
+    scale = scale + magnitude(diff)
     syms = sorted(diff.free_symbols | scale.free_symbols, key=lambda s: s.name)
     f = sp.lambdify(syms, [diff, scale], "numpy")
     keep = {k.name: float(v) for k, v in ctx.substitutions.items() if v.is_number}
@@ -193,13 +201,13 @@ def vanishes(diff: sp.Expr, scale: sp.Expr, ctx: Context, seed: int) -> bool:
 
 
 def simplified(e: sp.Expr) -> sp.Expr:
-    """A readable form: ``simplify`` for small expressions, common factors pulled out of
-    the combined fraction otherwise (``simplify`` takes minutes on the bridge terms)."""
+    """A readable form: ``simplify`` for small expressions, common factors pulled out of the
+    combined fraction otherwise (``simplify`` takes minutes on the bridge terms)."""
     if e == 0:
         return e
     n = sp.count_ops(e)
-    if n <= 60:
+    if n <= 25:
         return sp.simplify(e)
-    if n <= 300:
+    if n <= 60:
         e = sp.cancel(sp.together(e))
     return sp.factor_terms(e)

@@ -1,0 +1,153 @@
+"""What a command-line call works on: a netlist file or a prebuilt system, with ``--set``.
+
+Every ``lgraph`` subcommand that takes a netlist file also takes the name of a prebuilt system
+(``lgraph systems`` lists them). ``--set NAME=VALUE`` (repeatable) changes a parameter: a
+value of the netlist's ``[parameters]`` table, or a setting of the system.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+from .errors import LGraphError
+
+__all__ = ["Target", "TargetError", "name_values"]
+
+
+class TargetError(LGraphError):
+    """A bad ``--set``/``--input`` pair, or an unknown file or system."""
+
+
+def name_values(pairs: Sequence[str] | None, option: str, example: str) -> dict[str, float]:
+    """``["a=1", "b=2e3"]`` -> ``{"a": 1.0, "b": 2000.0}``; every bad pair reported at once."""
+    out, problems = {}, []
+    for p in pairs or ():
+        name, sep, value = p.partition("=")
+        try:
+            v = float(value)
+            if not sep or not name.strip() or not math.isfinite(v):
+                raise ValueError
+            out[name.strip()] = v
+        except ValueError:
+            problems.append(f"{option} {p!r}: write NAME=VALUE with a finite number, "
+                            f"e.g. {example}")
+    if problems:
+        raise TargetError(problems)
+    return out
+
+
+@dataclass
+class Target:
+    """A netlist (``netlist`` set) or a prebuilt system (``system`` set) with its settings.
+
+    Attributes
+    ----------
+    name : str
+        The file path or system name as given.
+    netlist : lgraph.netlist.Netlist or None
+    system : lgraph.prebuilt.PrebuiltSystem or None
+    settings : dict
+        ``--set`` values.
+    """
+
+    name: str
+    netlist: Any = None
+    system: Any = None
+    settings: dict[str, float] | None = None
+
+    @classmethod
+    def open(cls, name: str, sets: Mapping[str, float] | None = None) -> Target:
+        """A netlist file if ``name`` is one, else the prebuilt system of that name."""
+        sets = dict(sets or {})
+        if os.path.exists(name) or name.endswith((".toml", ".TOML")) or os.sep in name:
+            from . import netlist
+
+            nl = netlist.load(name)
+            if sets:
+                nl = _with_parameters(nl, sets)
+            return cls(name, netlist=nl, settings=sets)
+        from .prebuilt import get_system
+
+        system = get_system(name)
+        system.settings(sets)  # validate now: every problem at once
+        return cls(name, system=system, settings=sets)
+
+    # ------------------------------------------------------------------ model
+    def equations(self):
+        """Netlist: equations with the parameter values; system: the symbolic equations."""
+        if self.netlist is not None:
+            return self.netlist.formulate()
+        return self.system.derive(self.settings)
+
+    def graph(self):
+        """The linear graph (a system's graph is its equations' derivation tree owner)."""
+        if self.netlist is not None:
+            return self.netlist.graph
+        raise TargetError(f"{self.name!r} is a prebuilt system; draw its graph from Python "
+                          "(its package builds the LinearGraph)")
+
+    def compile(self, *, backend: str = "auto"):
+        """The numeric model (a system's parameter values enter as the runtime vector)."""
+        from . import numerics
+
+        eqs = self.equations()
+        if self.netlist is not None:
+            if eqs.parameters:
+                names = ", ".join(p.name for p in eqs.parameters)
+                raise TargetError(f"{self.name}: needs a number for every parameter; missing: "
+                                  f"{names}. Add them to the netlist's [parameters] table or "
+                                  "give them with --set NAME=VALUE")
+            return eqs, numerics.compile(eqs, backend=backend)
+        return eqs, numerics.compile(eqs, self.system.values(self.settings), backend=backend)
+
+    def inputs(self, eqs, given: Mapping[str, float]) -> dict[str, float]:
+        """Input values: the given ones; for a system the nominal ones fill in, for a netlist
+        the others are zero. Unknown names are refused."""
+        names = [u.name for u in eqs.inputs]
+        unknown = [k for k in given if k not in names]
+        if unknown:
+            raise TargetError(f"unknown input(s) {', '.join(unknown)}; the model's inputs are "
+                              f"{', '.join(names) or 'none'}")
+        base = {n: 0.0 for n in names}
+        if self.system is not None and self.system.nominal is not None:
+            base.update({k: v for k, v in self.system.nominal_point(self.settings).inputs.items()
+                         if k in base})
+        return {**base, **given}
+
+    def operating_point(self, model, eqs, given: Mapping[str, float]):
+        """A system whose solved inputs are not given: its nominal trim; else the steady state
+        at the inputs."""
+        from . import numerics
+
+        inputs = self.inputs(eqs, given)
+        if self.system is not None and self.system.nominal is not None:
+            nom = self.system.nominal_point(self.settings)
+            if not any(u in given for u in nom.solve_for):
+                known = {k: v for k, v in inputs.items() if k not in nom.solve_for}
+                return numerics.trim(model, known, fix=dict(nom.fix),
+                                     solve_for=list(nom.solve_for), guess=dict(nom.guess))
+        return numerics.steady_state(model, inputs)
+
+
+def _with_parameters(nl, sets: Mapping[str, float]):
+    """The netlist with ``--set`` values replacing or adding ``[parameters]`` entries."""
+    from .constraints import violations
+
+    used = {s.name for s in nl.graph.symbols()}
+    inputs = {u.name for u in nl.graph.inputs()}
+    problems = []
+    for k in sets:
+        if k not in used:
+            problems.append(f"--set {k}: the netlist {nl.name!r} has no parameter {k!r}; its "
+                            f"parameters are {', '.join(sorted(used - inputs)) or 'none'}")
+        elif k in inputs:
+            problems.append(f"--set {k}: {k!r} is an input; give it with --input {k}=VALUE")
+    params = {**nl.parameters, **sets}
+    problems += [f"--set: {m}" for m in violations(nl.graph.constraints, params)]
+    if problems:
+        raise TargetError(problems)
+    return replace(nl, parameters=params)

@@ -1,0 +1,95 @@
+"""``lgraph compare-paper``: the comparison as text, JSON, or the whole Markdown document.
+
+The Markdown document is ``docs/servo-equations.md``: each derived equation in LaTeX beside the
+printed one, the cutset or loop it comes from, the findings in words, the control-oriented model
+with ``K_sv`` and ``K_sv,o`` derived from the graph for both signs of the current, and the
+nominal operating point with its modes. Regenerate it with::
+
+    lgraph compare-paper servo --format markdown --output docs/servo-equations.md
+"""
+
+from __future__ import annotations
+
+import json
+
+import sympy as sp
+
+from .compare import Finding, compare, findings_to_json
+from .parameters import ServoParameters
+from .printed import PRINTED
+from .views import model_views
+
+__all__ = ["compare_paper", "derived_gains"]
+
+COMMAND = "lgraph compare-paper servo --format markdown --output docs/servo-equations.md"
+
+
+def compare_paper(variant: str = "servo", params: ServoParameters | None = None, *,
+                  fmt: str = "text") -> str:
+    """The comparison of the printed Eqs. (5)-(21) with the derived model.
+
+    Parameters
+    ----------
+    variant : {"servo", "servo-constrained"}
+    params : ServoParameters, optional
+    fmt : {"text", "json", "markdown"}
+
+    Returns
+    -------
+    str
+    """
+    views = model_views(params, variant=variant)
+    findings = compare(views)
+    if fmt == "json":
+        return json.dumps(findings_to_json(variant, findings), indent=2)
+    if fmt == "markdown":
+        from .document import document
+
+        return document(variant, views, findings, params or ServoParameters())
+    return _text(variant, findings)
+
+
+def _text(variant: str, findings: list[Finding]) -> str:
+    counts = {s: sum(f.status == s for f in findings)
+              for s in ("agrees", "differs", "not comparable")}
+    lines = [f"{variant}: the paper's Eqs. (5)-(21) against the derived model "
+             f"({counts['agrees']} agree, {counts['differs']} differ, "
+             f"{counts['not comparable']} not comparable)"]
+    for f in findings:
+        lines.append(f"Eq. ({f.equation:>2}) {f.status}")
+        if f.reason:
+            lines.append(f"    {f.reason}")
+    return "\n".join(lines) + "\n"
+
+
+def derived_gains(views=None) -> dict[str, dict[str, sp.Expr]]:
+    """``K_sv`` and ``K_sv,o`` derived from the controller's view of the graph, per branch.
+
+    ``y = dF_p/dt + A_p v_p`` (``F_p = A_1 P_1 - A_2 P_2``, differentiated along the derived
+    equations, cross-port leakage neglected) is affine in the current on each branch; ``K_sv``
+    is its slope, ``K_sv,o`` its value at zero current.
+
+    Returns
+    -------
+    dict
+        ``{"i_sv > 0": {"y": ..., "K_sv": ..., "K_svo": ...}, "i_sv < 0": {...}}``.
+    """
+    from .reading import read_printed
+    from .resolve import Context, resolve
+
+    views = views or model_views()
+    view = views["ideal"]
+    i = sp.Symbol("i_sv")
+    n = view.values["i_N"]
+    out = {}
+    for tag, branch in (("i_sv > 0", (0.0, n)), ("i_sv < 0", (-n, 0.0))):
+        ctx = Context(view, {sp.Symbol("G_in"): sp.S.Zero}, branch, None)
+        y = resolve(read_printed("d(F_p) + A_p*v_p"), ctx)
+        slope = sp.factor_terms(sp.simplify(sp.diff(y, i)))
+        out[tag] = {"y": y, "K_sv": slope, "K_svo": sp.factor_terms(sp.simplify(y - slope * i))}
+    return out
+
+
+def printed_numbers() -> list[str]:
+    """The numbers of the printed equations, in order."""
+    return [e.number for e in PRINTED]
