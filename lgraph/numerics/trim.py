@@ -30,6 +30,7 @@ from .errors import ConvergenceError, InputError
 from .linearize import derivative_function
 from .model import NumericModel
 from .steady import (
+    NEGLIGIBLE,
     OperatingPoint,
     _derivatives,
     _input_values,
@@ -214,15 +215,21 @@ def trim(
     jxu = _jxu(model)
     probe = _System(model, t, x, u, free, ui=ui, jxu=jxu, atol=at)
     f0 = probe.full(probe.y0())
+    if f0 is None:
+        model.rhs(t, x, u)  # raises the model's own message (what is undefined, where)
+        raise InputError(f"the right-hand side of {model.name!r} cannot be evaluated at the "
+                         f"fixed values and the guess ({_values(fixv)}); give guess={{...}}")
+    # a derivative of fixed values alone is a condition: zero to rounding against its terms
+    scale = (probe.terms() if probe.J(probe.y0(), partial=True) is not None
+             else np.zeros(model.n_states))
     rows, forbidden = [], []
     for i, d in enumerate(deps):
         if d & unknown:
             rows.append(i)
-        elif f0 is None or abs(f0[i]) > 0.0:
+        elif abs(f0[i]) > NEGLIGIBLE * scale[i]:
             forbidden.append(i)
     if forbidden:
-        show = ", ".join(f"d{states[i]}/dt = {f0[i]:.6g}" if f0 is not None
-                         else f"d{states[i]}/dt" for i in forbidden)
+        show = ", ".join(f"d{states[i]}/dt = {f0[i]:.6g}" for i in forbidden)
         raise InputError(
             [
                 f"no trim of {model.name!r} with {_values(fixv)}: {show}, whatever the other "
