@@ -463,5 +463,7 @@ def test_trim_component_servo_at_its_nominal_point(switching):
         assert far.u["i_sv"] == pytest.approx(op.u["i_sv"], rel=1e-9)
     lin = linearize(m, op)
     assert lin.u0["i_sv"] == op.u["i_sv"]
+    st = steady_state(m, op.u, x_guess={"x_p": L / 2})  # at exactly the bias current
+    assert st.x["P_cyl_C1"] == pytest.approx(pa, rel=1e-9) and st.undetermined == ("x_p",)
     res = simulate(m, 0.05, x0=op, inputs=op.u, rtol=1e-9, atol=1e-12)
     assert np.max(np.abs(res["v_cyl_M"])) < 1e-9

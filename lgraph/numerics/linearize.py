@@ -1,4 +1,4 @@
-"""``linearize``: state-space models at an operating point (issue 3, item 4).
+"""``linearize``: state-space models at an operating point.
 
 Numerically from a :class:`NumericModel` (analytic Jacobians of the generated code, including
 the implicit derivatives of the algebraic blocks), or symbolically from
@@ -340,7 +340,9 @@ def linearize(
         Numeric (analytic Jacobians of the compiled code) or symbolic (sympy).
     x0 : mapping, sequence or OperatingPoint, optional
         States at the operating point. Numeric default: :func:`steady_state` for ``u0``;
-        symbolic default: the state symbols themselves (a symbolic operating point).
+        symbolic default: the state symbols themselves (a symbolic operating point). An
+        :class:`OperatingPoint` (from :func:`steady_state` or :func:`trim`) also supplies the
+        inputs, the solved ones included, unless ``u0`` is given.
     u0 : mapping, optional
         Input values (and ``<u>_dot`` derivatives, default 0).
     t : float
