@@ -467,3 +467,42 @@ def test_trim_component_servo_at_its_nominal_point(switching):
     assert st.x["P_cyl_C1"] == pytest.approx(pa, rel=1e-9) and st.undetermined == ("x_p",)
     res = simulate(m, 0.05, x0=op, inputs=op.u, rtol=1e-9, atol=1e-12)
     assert np.max(np.abs(res["v_cyl_M"])) < 1e-9
+
+
+@pytest.mark.parametrize("switching", ["smooth", "piecewise"])
+def test_trim_paper_servo_with_lines_at_its_nominal_point(switching):
+    """The paper's servo from components (supply line R-C-I, return line I-C-R), states under
+    the paper's names: at rest at mid-stroke the bridge leakage Q drops R Q in each line, so
+    P_v = P_s - R Q and P_r = R Q; with P_1 + P_2 = P_v + P_r and A_1 P_1 - A_2 P_2 = m g
+    sin(theta) the pressures, the current (G_PA/G_PB = sqrt((P_1 - P_r)/(P_v - P_1))) and Q
+    (the supply-side land flows) follow, the line resistance from Poiseuille's law."""
+    from paper_servo import PAPER_NAMES, components_of, servo_graph
+
+    eqs = servo_graph(switching=switching).formulate().rename(PAPER_NAMES)
+    m = compile(eqs, backend="python")
+    op = trim(m, {"P_s": PS}, fix={"v_p": 0.0, "x_p": 0.1}, solve_for=["i_sv"])
+    sv = next(c for c in components_of(switching=switching) if isinstance(c, Servovalve))
+    i = sp.Symbol("i")
+    g_pa, g_pb = (sp.lambdify(i, e) for e in (sv.conductance_PA(i), sv.conductance_PB(i)))
+    R = 128 * 0.02784 * 2.0 / (math.pi * 0.016**4)
+    A1, A2 = math.pi * 0.05**2 / 4, math.pi * (0.05**2 - 0.035**2) / 4
+    F = 100.0 * 9.81 * math.sin(THETA)
+
+    def at(q):
+        pv, pr = PS - R * q, R * q
+        pa = (F + A2 * (pv + pr)) / (A1 + A2)
+        pb = pv + pr - pa
+        want = math.sqrt((pa - pr) / (pv - pa))
+        cur = brentq(lambda v: g_pa(v) / g_pb(v) - want, -0.04, 0.04, xtol=1e-16, rtol=1e-14)
+        leak = g_pa(cur) * math.sqrt(pv - pa) + g_pb(cur) * math.sqrt(pv - pb)
+        return pa, pb, cur, leak
+
+    q = brentq(lambda q: q - at(q)[3], 0.0, 1e-3, xtol=1e-18, rtol=1e-15)
+    pa, pb, cur, _ = at(q)
+    assert op.x["P_1"] == pytest.approx(pa, rel=1e-9)
+    assert op.x["P_2"] == pytest.approx(pb, rel=1e-9)
+    assert op.u["i_sv"] == pytest.approx(cur, rel=1e-7)
+    assert op.x["Q_L1"] == pytest.approx(q, rel=1e-7)
+    assert op.x["P_CL1"] == pytest.approx(PS - R * q, rel=1e-12)
+    assert op.x["F_Ks"] == pytest.approx(F, rel=1e-12)
+    assert op.undetermined == ()
