@@ -261,10 +261,10 @@ def _pseudo_transient(p: _System, y: np.ndarray, rtol: float, at: np.ndarray, ma
     ``p`` must keep the rows of the states it solves for, in the same order. The step ``h``
     starts at the fastest time scale of the Jacobian (or, where every slope is zero or the
     Jacobian cannot be evaluated, at a thousandth of the time the residual needs to change a
-    state by its own size; such slopes are treated explicitly), grows with
-    the residual's fall (switched evolution relaxation) and tenfold while the states barely
-    move, shrinks where the model cannot be evaluated; Newton polishes whenever ``h`` has
-    grown a hundredfold.
+    state by its own size; such slopes are treated explicitly), grows with the residual's fall
+    (switched evolution relaxation) and tenfold while the states barely move, shrinks where
+    the model cannot be evaluated; Newton polishes whenever ``h`` has grown a hundredfold.
+    Returns ``(y, converged, iterations)``, Newton's iterations included.
     """
     f = p.F(y)
     if f is None:
@@ -281,9 +281,9 @@ def _pseudo_transient(p: _System, y: np.ndarray, rtol: float, at: np.ndarray, ma
         h = 1e-3 * float(np.min((np.abs(y[nz]) + at[nz]) / np.abs(f[nz])))
     h_polish = h
     fn = float(np.linalg.norm(f / (np.abs(y) + at)))
-    its = 0
+    polish = 0  # Newton iterations spent polishing
+    k = 0
     for k in range(1, max_iter + 1):
-        its = k
         if J is None:
             J = _partial_jacobian(p, y, n)
         try:
@@ -295,22 +295,25 @@ def _pseudo_transient(p: _System, y: np.ndarray, rtol: float, at: np.ndarray, ma
         if ft is None:
             h *= 0.1
             if h < 1e-300:
-                return y, False, k
+                return y, False, k + polish
             continue
         rel = float(np.max(np.abs(dy) / (np.abs(yt) + at))) if n else 0.0
         y, f, J = yt, ft, None
         if not np.any(f):
-            return y, True, k
+            return y, True, k + polish
         fn_new = float(np.linalg.norm(f / (np.abs(y) + at)))
-        grow = 10.0 if rel < 1e-2 else min(max(fn / fn_new, 0.2), 10.0)
+        ratio = fn / fn_new
+        # SER, with at least doubling while the residual does not grow (a plateau, as when
+        # a state leaves zero along a steep law) and tenfold while the states barely move
+        grow = 10.0 if rel < 1e-2 else min(max(ratio, 2.0 if ratio >= 0.9 else 0.2), 10.0)
         h, fn = min(h * grow, 1e300), fn_new
         if h >= 100.0 * h_polish or rel < 1e-9:
             h_polish = h
             yn, ok, kn = _newton(p, y, rtol, at, 30)
-            its += kn
+            polish += kn
             if ok:
-                return yn, True, its
-    return y, False, its
+                return yn, True, k + polish
+    return y, False, k + polish
 
 
 def _partial_jacobian(p: _System, y: np.ndarray, n: int) -> np.ndarray:
@@ -324,9 +327,9 @@ def _undetermined(p: _System, y: np.ndarray, names: Sequence[str]) -> tuple[str,
 
     Rows are scaled by the magnitude of their terms (each derivative measured against what it
     is made of); a column whose entries times its value (well above ``atol``) are negligible
-    in every row (a piston
-    position, whose effect on the chamber equations vanishes with the flows) is null by itself;
-    the others are normalised and any remaining null space found by SVD.
+    in every row (a piston position, whose effect on the chamber equations vanishes with the
+    flows) is null by itself; the others are normalised and any remaining null space is found
+    by SVD.
     """
     J = p.J(y)
     if J is None or not J.size:
