@@ -360,6 +360,11 @@ def test_trim_servo_at_mid_stroke_gives_the_bias_current(servo):
                                                                               rel=1e-9)
     assert op.u["P_s"] == p["P_s"] and op.solved == ("u_sv",)
     assert op.undetermined == ()
+    # fixing the position alone: x_p' = v_p is then an equation, and v_p = 0 comes out
+    only_x = trim(servo, {"P_s": p["P_s"], "F_g": p["F_g"]}, fix={"x_p": 0.1},
+                  solve_for=["u_sv"])
+    assert only_x.u["u_sv"] == pytest.approx(op.u["u_sv"], rel=1e-9)
+    assert abs(only_x.x["v_Mp"]) < 1e-15
     # the plain steady state at exactly that input converges and leaves x_p free
     st = steady_state(servo, op.u, x_guess={"x_p": 0.1})
     assert st.x["P_CA"] == pytest.approx(op.x["P_CA"], rel=1e-8)
