@@ -238,9 +238,16 @@ def test_trim_bad_names_are_all_reported():
     msg = str(err.value)
     for part in ("'v' is not a state (the states are P_C, v_M, x)",
                  "'Q' is not an input (the inputs are P_s, F_L)",
-                 "solved for and given a value in inputs: P_s", "'x' is fixed and also in guess",
+                 "solved for and given a value in inputs: P_s",
+                 "guess x = 0.2 contradicts fix x = 0.1",
                  "guess 'P_q' is neither"):
         assert part in msg
+    # an earlier point serves as a guess: its fixed states agree
+    op = trim(m, {"F_L": 4e3}, fix={"v_M": 0.0, "x": 0.1}, solve_for=["P_s"],
+              guess={"P_s": 2e6})
+    again = trim(m, {"F_L": 4e3}, fix={"v_M": 0.0, "x": 0.1}, solve_for=["P_s"],
+                 guess={**op.x, "P_s": op.u["P_s"]})
+    assert again.u["P_s"] == pytest.approx(op.u["P_s"], rel=1e-13) and again.iterations <= 2
     with pytest.raises(InputError, match=r"give a sequence of input names"):
         trim(m, {"F_L": 1.0}, fix={"v_M": 0.0, "x": 0.1}, solve_for="P_s")
 

@@ -178,9 +178,12 @@ def trim(
         problems.append(f"solved for and given a value in inputs: {', '.join(both)}; remove "
                         "them from inputs (a starting value goes in guess=)")
     guess = {_key(k): v for k, v in dict(guess or {}).items()}
-    for k in guess:
+    for k in list(guess):
         if k in fixed:
-            problems.append(f"{k!r} is fixed and also in guess=; give its value in fix= only")
+            value = guess.pop(k)  # a whole earlier point may serve as a guess
+            if value != fix[k]:
+                problems.append(f"guess {k} = {value!r} contradicts fix {k} = {fix[k]!r}; "
+                                "leave fixed states out of guess=")
         elif k not in states and k not in solved:
             problems.append(f"guess {k!r} is neither a state nor an input solved for")
     if len(set(solved)) != len(solved):
