@@ -367,6 +367,108 @@ class LinearGraph:
         return (f"<LinearGraph {self.name!r}: {len(self._elements)} elements, "
                 f"{len(self._displacements)} displacements>")
 
+    def table(self) -> str:
+        """The elements as a Markdown table (kind, domain, nodes, value or law, component).
+
+        Returns
+        -------
+        lgraph.display.Report
+            A ``str`` that Jupyter renders as Markdown.
+        """
+        from .display import Report, graph_markdown
+
+        return Report(graph_markdown(self))
+
+    def draw(self, ax=None, *, layout: str = "kamada_kawai", seed: int = 1,
+             title: str | None = None):
+        """Draw the graph: oriented edges labelled by element, coloured by kind, normal tree
+        bold, links dashed, two-ports as coupled pairs (needs matplotlib, ``lgraph[plot]``).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Draw there; default: a new figure outside pyplot (shown once in Jupyter).
+        layout : {"kamada_kawai", "spring", "planar", "spectral"}
+        seed : int
+            Seed of the spring layout.
+        title : str, optional
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Examples
+        --------
+        >>> g = LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), "R")
+        >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+        >>> g.draw().savefig("tank.svg")  # doctest: +SKIP
+        """
+        from .draw import draw
+
+        return draw(self, ax, layout=layout, seed=seed, title=title)
+
+    def _repr_svg_(self) -> str | None:
+        """Jupyter shows the picture of the graph (when matplotlib is installed)."""
+        from .draw import DrawError, svg
+
+        try:
+            return svg(self)
+        except DrawError:
+            return None
+
+    def _repr_markdown_(self) -> str | None:
+        """The element table, for Jupyter without matplotlib (else the picture is shown;
+        :meth:`table` always gives the table)."""
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            return self.table()
+        return None
+
+    def to_netlist(self, *, parameters: Mapping[str, float] | None = None,
+                   description: str | None = None) -> str:
+        """The graph as netlist TOML text (``docs/netlist.md``), read back by
+        :func:`lgraph.netlist.loads` into a graph with the same equations.
+
+        Parameters
+        ----------
+        parameters : mapping, optional
+            Numeric values written to the ``[parameters]`` table.
+        description : str, optional
+
+        Examples
+        --------
+        >>> g = LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "ground"), "R")
+        >>> print(g.to_netlist(parameters={"R": 5e8}))  # doctest: +NORMALIZE_WHITESPACE
+        format_version = 1
+        name = "tank"
+        <BLANKLINE>
+        [parameters]
+        R = 500000000.0
+        <BLANKLINE>
+        [[element]]
+        name = "Ps"
+        kind = "across_source"
+        domain = "hydraulic"
+        nodes = ["s", "ground"]
+        value = "P_s"
+        <BLANKLINE>
+        [[element]]
+        name = "R1"
+        kind = "D"
+        domain = "hydraulic"
+        nodes = ["s", "ground"]
+        value = "R"
+        <BLANKLINE>
+        """
+        from .netlist_write import dumps
+
+        return dumps(self, parameters=parameters, description=description)
+
     # ------------------------------------------------------------ pipeline
     def validate(self) -> None:
         """Check the graph; raise once with every problem found.
