@@ -120,7 +120,7 @@ class _System:
     """``f(x, u)`` on chosen rows, as a function of chosen states and inputs ``y``.
 
     ``cols`` are the state indices solved for, ``ui`` the input indices solved for (their
-    Jacobian columns come from ``jxu(t, x, u)``, the full ``df/d[x, u]``); every other state
+    Jacobian columns come from ``jxu(t, x, u)``, the array ``df/d[x, u]``); every other state
     and input keeps its value in ``x``, ``u``. ``rows`` are the equations kept.
     """
 
@@ -169,12 +169,11 @@ class _System:
     def J(self, y, *, partial: bool = False) -> np.ndarray | None:
         """``dF/dy``; with ``partial`` non-finite entries (infinite slopes) become 0."""
         x, u = self.point(y)
-        n, nu = self.model.n_states, len(self.model.inputs)
+        n = self.model.n_states
         try:
             with np.errstate(all="ignore"):
                 if self.jxu is not None:
-                    M = np.array(self.jxu(self.t, x.tolist(), u.tolist()), dtype=float)
-                    M = M.reshape(n, n + nu)
+                    M = self.jxu(self.t, x.tolist(), u.tolist())
                     Jx, Ju = M[:, :n], M[:, n:]
                 else:
                     Jx = np.array(self.model._jac(self.t, x.tolist(), u.tolist()),

@@ -27,7 +27,7 @@ import scipy.optimize as so
 import sympy as sp
 
 from .errors import ConvergenceError, InputError
-from .linearize import derivative_function
+from .linearize import _linmat
 from .model import NumericModel
 from .steady import (
     NEGLIGIBLE,
@@ -44,9 +44,18 @@ __all__ = ["trim"]
 
 
 def _jxu(model: NumericModel):
-    """``df/d[x, u]`` of the right-hand side (n x (n + n_u)), generated once per equations."""
-    return derivative_function(model, "trim", lambda sy: list(sy["real"].rhs),
-                               lambda sy: [*sy["x"], *sy["u"]])
+    """``(t, x, u) -> df/d[x, u]`` (n x (n + n_u)), from the linearisation's generated code.
+
+    Sharing :func:`linearize`'s code (generated once per equations) makes the usual
+    trim-then-linearise sequence generate derivative code once.
+    """
+    lin = _linmat(model)
+    n, nu = model.n_states, len(model.inputs)
+
+    def jxu(t: float, x, u) -> np.ndarray:
+        return np.asarray(lin(t, x, u), dtype=float)[:n, : n + nu]
+
+    return jxu
 
 
 def _dependencies(model: NumericModel) -> list[set[str]]:
@@ -349,9 +358,9 @@ def _nested(model, t, x, u, free, fi, ui, rows, jxu, at, rtol, max_iter):
         inner, y = got
         xx, uu = inner.point(y)
         f = inner.full(y)
-        M = np.array(jxu(t, xx.tolist(), uu.tolist()), dtype=float)
+        M = jxu(t, xx.tolist(), uu.tolist())
         n = model.n_states
-        Jx, Ju = M.reshape(n, -1)[:, :n], M.reshape(n, -1)[:, n:]
+        Jx, Ju = M[:, :n], M[:, n:]
         A = Jx[np.ix_(free, free)]
         try:
             dxdv = -np.linalg.solve(A, Ju[np.ix_(free, ui)])
