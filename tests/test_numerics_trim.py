@@ -211,6 +211,20 @@ def test_trim_orifice_fed_chamber_supply_pressure():
         assert np.allclose(res["P_C"], p, rtol=1e-8)
 
 
+def test_trim_rod_pressing_a_spring_leaves_the_position_free():
+    """The piston pushes a spring to ground (a rod against a wall through a load cell): x and
+    F_K both integrate v, so fixing the force leaves the position free; it stays at its guess
+    and is reported. At rest A_p P = F_K + F_L and the orifice passes the leak."""
+    g = orifice_fed_chamber()
+    g.add_T("K", "translational", ("v", "ground"), "1/K")
+    m = compile(g.formulate(), {**CH, "K": 1e7}, backend="python")
+    op = trim(m, {"F_L": 1e3}, fix={"F_K": 3e3}, solve_for=["P_s"], guess={"x": 0.05})
+    p = 4e3 / CH["A_p"]
+    assert op.x["P_C"] == pytest.approx(p, rel=1e-10)
+    assert op.u["P_s"] == pytest.approx(p + (CH["G_l"] * p / CH["G1"]) ** 2, rel=1e-10)
+    assert op.x["x"] == 0.05 and op.undetermined == ("x",)
+
+
 def test_trim_square_check_names_what_to_fix():
     m = compile(orifice_fed_chamber().formulate(), CH, backend="python")
     with pytest.raises(InputError, match=r"not square: 2 equations .* for 3 unknowns") as err:

@@ -11,7 +11,9 @@ does not vanish (``v_p = 0.5`` with ``x_p' = v_p``) means that no equilibrium ex
 refused at once. The remaining equations must be as many as the unknowns.
 
 Solving: Newton on the whole system (unknown states and solved inputs together, analytic
-Jacobian including ``df/du``); if it stalls, a nested solve: for given inputs the free states
+Jacobian including ``df/du``), then the same with free positions held at their guess (a
+position the equilibrium leaves free is reported in ``undetermined``); if it stalls, a nested
+solve: for given inputs the free states
 settle with the fixed ones clamped (:func:`steady_state`'s Newton and pseudo-transient
 continuation), and the inputs are solved on the fixed states' equations by SciPy (Brent's method
 on a bracket found from the implicit-function slope for one input, ``scipy.optimize.root``
@@ -279,6 +281,17 @@ def trim(
     y, ok, its = _newton(whole, whole.y0(), rtol, whole.at, max_iter)
     method = "newton"
     last = y
+    moving = [i for i in free if model.numeric_equations.states[i].variable == "displacement"]
+    if not ok and moving:
+        # free positions held at their guess (least squares on the rest), as steady_state
+        # does: away from rest Newton can trade a position against chamber volumes
+        rest = [i for i in free if i not in moving]
+        held = _System(model, t, x, u, rest, rows=rows, ui=ui, jxu=jxu, atol=at)
+        yh, okh, its2 = _newton(held, held.y0(), rtol, held.at, max_iter)
+        its += its2
+        if okh:
+            xh, uh = held.point(yh)
+            y, ok, last = np.concatenate([xh[free], uh[ui]]), True, y
     if not ok:
         method = "nested"
         yn, okn, its2, note = _nested(model, t, x, u, free, fi, ui, rows, jxu, at, rtol,
