@@ -138,7 +138,9 @@ def trim(
         state, less those whose derivative the fixed values already make zero, such as a
         position whose velocity is fixed at 0).
     guess : mapping, optional
-        Starting values of the other states and of the solved inputs (default 0).
+        Starting values of the other states and of the solved inputs (default 0); a position
+        the equilibrium leaves free keeps it. Fixed states may appear with their fixed value
+        (an earlier point as a start).
     t : float
         Time at which time-dependent terms are evaluated.
     rtol, atol : float
