@@ -18,7 +18,9 @@ from typing import Any
 
 import sympy as sp
 
+from ..constraints import violations
 from ..equations import StateEquations
+from ..expressions import ValueProblem, parse_number
 from .blocks import BlockInfo
 from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton, WarmLayout
 from .errors import CompileError, ParameterError
@@ -105,6 +107,14 @@ def _resolve_parameters(
             f"parameters without a value in {eqs.name!r}: {', '.join(missing)}; give them with "
             f"compile(eqs, parameters={{{', '.join(repr(m) + ': ...' for m in missing[:3])}}})"
         )
+    special = {s.name: f"a state of {eqs.name!r}" for s in eqs.state_symbols}
+    special.update({u.name: f"an input of {eqs.name!r}" for u in eqs.inputs})
+    special.update({d.name: "an input derivative" for d in eqs.input_derivatives.values()})
+    special[eqs.time.name] = "time"
+    for n in [u for u in unknown if u in special]:
+        problems.append(f"{n!r} is {special[n]}, not a parameter; give inputs to simulate() "
+                        "and initial states as x0")
+    unknown = [u for u in unknown if u not in special]
     if unknown and not ignore_unknown:
         problems.append(
             f"not parameters of {eqs.name!r}: {', '.join(unknown)} (parameters are "
@@ -115,16 +125,18 @@ def _resolve_parameters(
         if n not in given:
             continue
         try:
-            v = sp.sympify(given[n])
-            v = complex(v) if not isinstance(given[n], int | float) else given[n]
-            if complex(v).imag != 0:
-                raise TypeError
-            values[n] = float(complex(v).real)
-        except (TypeError, ValueError, sp.SympifyError):
-            problems.append(f"parameter {n} = {given[n]!r} is not a real number")
+            values[n] = parse_number(given[n])
+        except ValueProblem as exc:
+            problems.append(f"parameter {n} = {_shown(given[n])}: {exc}")
+    problems += violations(eqs.constraints, values)
     if problems:
         raise ParameterError(problems)
     return values
+
+
+def _shown(v: object) -> str:
+    r = repr(v)
+    return r if len(r) <= 60 else r[:60] + "..."
 
 
 def _regularized_equations(eqs: StateEquations, transition: float) -> StateEquations:
@@ -302,6 +314,14 @@ def compile(
     if not isinstance(equations, StateEquations):
         raise CompileError(f"compile() needs StateEquations, got {type(equations).__name__}")
     values = _resolve_parameters(equations, parameters, ignore_unknown)
+    if regularize:
+        try:
+            transition = parse_number(transition)
+        except ValueProblem as exc:
+            raise ParameterError(f"transition: {exc}") from None
+        if not transition > 0:
+            raise ParameterError(f"transition must be > 0 (the half-width of the laminar "
+                                 f"band), got {transition!r}")
     key = ("spec", bool(regularize), float(transition) if regularize else None)
     cache = _SPEC_CACHE.setdefault(id(equations), (equations, {}))
     if cache[0] is not equations:  # id reused by a new object
