@@ -66,6 +66,7 @@ def unknown_name(name: str, left: Printed, right: Printed, ctx: Context,
         for s, f in zip(eqs.state_symbols, eqs.rhs, strict=True):
             if vanishes(rm - f, abs(rm) + abs(f), ctx, seed):
                 return {"status": "differs", "derived": f"d({s.name}) = {simplified(f)}",
+                        "derived_expr": (sp.Derivative(s, sp.Symbol("t")), simplified(f)),
                         "difference": f"left side names {name}, the derived equation {s.name}",
                         "reason": f"wrong variable on the left: {name} is not a variable of "
                                   f"the model (nor of Table I); the right side is exactly the "
@@ -93,10 +94,13 @@ def explain(left: Printed, right: Printed, ctx: Context, seed: int,
         for s in sorted(right.expr.free_symbols - set(right.apps), key=lambda x: x.name):
             cand = Printed(right.expr.xreplace({s: 1 / s}), right.apps)
             if not unit_check(left, cand):
-                found.append(f"unit mismatch ({'; '.join(units)}): {s} stands where its "
-                             f"inverse belongs (the equation is consistent with 1/{s})")
+                found.append(f"unit mismatch: {s} stands where its inverse belongs (the "
+                             f"line is consistent in units with 1/{s}); units check: "
+                             + "; ".join(units))
                 base = cand
                 break
+        else:
+            found.append("units check: " + "; ".join(units))
         if holds(base):
             return "; ".join(found)
     for add in [n for n in sp.preorder_traversal(base.expr) if n.is_Add]:
