@@ -27,6 +27,7 @@ class Builder:
         self.elements: list[tuple[str, str, Any, Any, dict]] = []
         self.displacements: list[tuple[str, str, tuple[str, str]]] = []
         self.inputs: list[str] = []
+        self.constraints: list[tuple[str, Any, str, str, str]] = []
 
     def element(self, local: str | None, kind: str, domain, nodes, value=None, *,
                 law=None, admittance=None) -> str:
@@ -42,6 +43,14 @@ class Builder:
         self.displacements.append((name, domain, tuple(nodes)))
         return name
 
+    def constraint(self, local: str | None, expr, kind: str, what: str, *,
+                   hint: str = "") -> None:
+        """Declare that ``expr`` must satisfy ``kind`` (see :mod:`lgraph.constraints`); it
+        belongs to element ``local`` and is checked wherever values enter, and along a
+        simulation when it depends on states (a chamber volume that must stay positive)."""
+        name = self.component.name if local is None else self.component.internal(local)
+        self.constraints.append((name, expr, kind, f"{self.component.label}: {what}", hint))
+
     def declare_input(self, name: str) -> None:
         """Declare ``name`` a model input of the graph."""
         if name not in self.inputs:
@@ -56,6 +65,8 @@ class Builder:
             graph.add_element(name, kind, domain, nodes, vals["value"], law=vals["law"],
                               admittance=vals["admittance"], info=info)
         graph.declare_inputs(*self.inputs)
+        for name, expr, kind, what, hint in self.constraints:
+            graph.add_constraint(expr, kind, what, owner=name, hint=hint)
         owner = self.elements[0][0] if self.elements else None
         if owner is None:
             return

@@ -79,6 +79,9 @@ class Parameter:
         Allowed values of a ``choice`` parameter.
     min_length : int
         Minimum number of entries of a ``vector``.
+    maximum : float or None
+        Largest accepted numeric value (bounds the work a value can cause, e.g. the number of
+        sections of a line).
     """
 
     name: str
@@ -89,6 +92,7 @@ class Parameter:
     type: str = "real"
     choices: tuple[str, ...] = field(default=())
     min_length: int = 1
+    maximum: float | None = None
 
     def __post_init__(self):
         if self.type not in TYPES:
@@ -150,10 +154,14 @@ def _real(raw: object) -> tuple[sp.Expr | None, str | None]:
 
 
 def _check_number(p: Parameter, e: sp.Expr) -> str | None:
-    if p.constraint is None or not e.is_number:
+    if not e.is_number:
+        return None
+    v = float(e)
+    if p.maximum is not None and v > p.maximum:
+        return f"must be at most {p.maximum:g}, got {v!r}"
+    if p.constraint is None:
         return None
     test, phrase = CONSTRAINTS[p.constraint]
-    v = float(e)
     return None if test(v) else f"{phrase}, got {v!r}"
 
 

@@ -95,14 +95,14 @@ def cmd_linearize(args) -> int:
     from . import numerics
 
     eqs, model, inputs = _numeric_model(args)
-    op = numerics.steady_state(model, inputs)
+    op = numerics.steady_state(model, inputs) if model.n_states else None  # else nothing to solve
     lin = numerics.linearize(model, op, inputs)
     a = np.asarray(lin.A, dtype=float).reshape(len(lin.states), len(lin.states))
     eig = np.linalg.eigvals(a) if eqs.order else np.array([])
     out = {
         "states": list(lin.states),
-        "inputs": dict(op.u),
-        "operating_point": {k: float(v) for k, v in op.x.items()},
+        "inputs": dict(op.u) if op else {u: float(inputs.get(u, 0.0)) for u in model.inputs},
+        "operating_point": {k: float(v) for k, v in op.x.items()} if op else {},
         "A": a.tolist(),
         "B": np.asarray(lin.B, dtype=float).tolist(),
         "C": np.asarray(lin.C, dtype=float).tolist(),
@@ -110,7 +110,7 @@ def cmd_linearize(args) -> int:
         "outputs": list(lin.outputs),
         "eigenvalues": [[float(z.real), float(z.imag)] for z in sorted(eig, key=_eig_key)],
     }
-    if op.undetermined:
+    if op and op.undetermined:
         out["undetermined"] = list(op.undetermined)
     if args.format == "json":
         print(json.dumps(out, indent=2))

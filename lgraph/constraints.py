@@ -53,12 +53,15 @@ class Constraint:
         (``"element 'C1': capacitance"``).
     owner : str
         Name of the element the constraint belongs to (removed with it).
+    hint : str
+        How to fix a violation, appended to the message.
     """
 
     expr: sp.Expr
     kind: str
     what: str
     owner: str = ""
+    hint: str = ""
 
     def __post_init__(self):
         if self.kind not in CONSTRAINTS:
@@ -92,7 +95,7 @@ class Constraint:
             shown = repr(v)
         else:
             shown = given if self.expr.is_Symbol else f"{given} (so {self.expr} = {v!r})"
-        return f"{self.what} {phrase}, got {shown}"
+        return f"{self.what} {phrase}, got {shown}{'; ' + self.hint if self.hint else ''}"
 
 
 def violations(constraints: Iterable[Constraint],

@@ -150,7 +150,8 @@ class LinearGraph:
                                f"{taken[var.name]}; rename one of the elements")
         return out
 
-    def add_constraint(self, expr: object, kind: str, what: str, *, owner: str) -> None:
+    def add_constraint(self, expr: object, kind: str, what: str, *, owner: str,
+                       hint: str = "") -> None:
         """Declare that ``expr`` must satisfy ``kind`` (``"positive"``, ``"nonnegative"``,
         ``"nonzero"``, ``"fraction"``) once its symbols have numbers.
 
@@ -167,6 +168,8 @@ class LinearGraph:
             Start of the error message, naming who asks (``"element 'L1': length"``).
         owner : str
             The element the constraint belongs to (it is dropped with it).
+        hint : str
+            How to fix a violation (appended to the message).
 
         Examples
         --------
@@ -174,16 +177,17 @@ class LinearGraph:
         >>> _ = g.add_D("R1", "electrical", ("a", "ground"), "R1_a + R1_b")
         >>> g.add_constraint("R1_a", "nonnegative", "part a of R1", owner="R1")
         >>> [c.what for c in g.constraints]
-        ["element 'R1': resistance R1_a + R1_b", 'part a of R1']
+        ['part a of R1', "element 'R1': resistance R1_a + R1_b"]
         """
-        self._constraints.append(Constraint(parse_value(expr), kind, str(what), str(owner)))
+        self._constraints.append(Constraint(parse_value(expr), kind, str(what), str(owner),
+                                            str(hint)))
 
     @property
     def constraints(self) -> tuple[Constraint, ...]:
-        """Range constraints of the elements' symbolic values and those declared with
-        :meth:`add_constraint` (of elements still in the graph)."""
-        out = [c for el in self._elements.values() for c in el.constraints]
-        out += [c for c in self._constraints if c.owner in self._elements]
+        """Range constraints declared with :meth:`add_constraint` (of elements still in the
+        graph), then those of the elements' symbolic values."""
+        out = [c for c in self._constraints if c.owner in self._elements]
+        out += [c for el in self._elements.values() for c in el.constraints]
         return tuple(out)
 
     def add_A(self, name: str, domain: str, nodes: Iterable, C: object) -> Element:

@@ -47,13 +47,16 @@ from .errors import (
 )
 from .graph import LinearGraph, name_clashes
 
-__all__ = ["Netlist", "component_kinds", "load", "loads", "parse"]
+__all__ = ["LIMITS", "Netlist", "component_kinds", "load", "loads", "parse"]
 
 TOP_KEYS = {"name", "description", "inputs", "parameters", "element", "displacement"}
 ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
 COMPONENT_GROUP = "lgraph.components"
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+#: Bounds on the work a netlist may cause (formulation time grows with the element count:
+#: about 20 s for 3000 elements).
+LIMITS = {"elements": 10_000, "characters": 20_000_000}
 
 
 @dataclass
@@ -98,19 +101,34 @@ def load(path: str | Path) -> Netlist:
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        raw = p.read_bytes()
     except OSError as exc:
         raise NetlistError(f"cannot read netlist {str(p)!r}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise NetlistError(f"{p!s}: line {line}: not UTF-8 text (byte "
+                           f"0x{raw[exc.start]:02x}); save the netlist as UTF-8") from None
     return loads(text, source=str(p))
 
 
 def loads(text: str, *, source: str = "<string>") -> Netlist:
     """Read a netlist from TOML text (see :func:`load`)."""
+    if len(text) > LIMITS["characters"]:
+        raise NetlistError(f"{source}: the netlist has {len(text)} characters; the limit is "
+                           f"{LIMITS['characters']} (lgraph.netlist.LIMITS['characters'])")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise NetlistError(f"{source}: not valid TOML: {exc}") from None
-    return parse(data, source=source)
+    except RecursionError:
+        raise NetlistError(f"{source}: not valid TOML: arrays or tables nested too "
+                           "deeply") from None
+    try:
+        return parse(data, source=source)
+    except RecursionError:
+        raise NetlistError(f"{source}: values nested too deeply") from None
 
 
 def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
@@ -142,6 +160,11 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         elements = []
     if not elements:
         bad("no [[element]] entries; a netlist needs at least one element")
+    limit = LIMITS["elements"]
+    if len(elements) > limit:
+        bad(f"{len(elements)} [[element]] entries; the limit is {limit} "
+            "(lgraph.netlist.LIMITS['elements'])")
+        elements = []
     kinds = None
     pending: set[str] = set()  # nodes of elements that could not be built
     maybe_used: set[str] = set()  # names in the fields of those elements
@@ -151,6 +174,10 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
             bad(f"{where} must be a table")
             continue
         before = len(problems)
+        if len(graph.elements) > limit:
+            bad(f"the elements up to {where} expand to {len(graph.elements)} graph elements; "
+                f"the limit is {limit} (lgraph.netlist.LIMITS['elements'])")
+            break
         label = f"element {spec.get('name', where)!r}"
         kind = spec.get("kind")
         if isinstance(kind, str) and "." in kind:

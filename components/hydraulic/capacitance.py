@@ -89,3 +89,8 @@ class Chamber(OnePort):
     @property
     def value(self):
         return (self.V0 + self.A * self.x) / self.beta
+
+    def build(self, b) -> None:
+        super().build(b)
+        b.constraint(None, self.V0 + self.A * self.x, "positive",
+                     f"chamber volume V0 + A*x = {self.V0 + self.A * self.x}")

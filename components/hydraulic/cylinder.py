@@ -174,6 +174,13 @@ class Cylinder(Macro):
         b.element("C1", "A", "hydraulic", (n["A"], "ground"), (self.V_01 + a1 * x) / self.beta)
         b.element("C2", "A", "hydraulic", (n["B"], "ground"),
                   (self.V_02 + a2 * (self.L - x)) / self.beta)
+        stops = ("the piston left its stroke [0, L]" + (
+            "; the end stops are too soft (raise K_stop)" if self.active("K_stop") else
+            ": there are no end stops, give K_stop (and B_stop) to keep it inside"))
+        b.constraint("C1", self.V_01 + a1 * x, "positive",
+                     f"head-chamber volume V_01 + A_1*{x}", hint=stops)
+        b.constraint("C2", self.V_02 + a2 * (self.L - x), "positive",
+                     f"rod-chamber volume V_02 + A_2*(L - {x})", hint=stops)
         tr = ["hydraulic", "translational"]
         b.element("A1", "gyrator", tr, ((n["A"], "ground"), (rod, frame)), a1)
         b.element("A2", "gyrator", tr, ((n["B"], "ground"), (frame, rod)), a2)

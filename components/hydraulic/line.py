@@ -59,7 +59,7 @@ class Line(Macro):
         Parameter("mu", "dynamic viscosity (0: lossless line)", "Pa s", constraint="nonnegative"),
         Parameter("beta", "fluid bulk modulus", "Pa", constraint="positive"),
         Parameter("N", "number of lumped sections", "1", default=1, type="integer",
-                  constraint="positive"),
+                  constraint="positive", maximum=1000),
         Parameter("config", "section layout", "", default="T", type="choice",
                   choices=("T", "Pi", "RCI")),
         Parameter("E_wall", "Young's modulus of the wall (absent: rigid wall)", "Pa",

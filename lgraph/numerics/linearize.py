@@ -173,6 +173,8 @@ def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
             u0 = dict(x0.u)
         x0 = x0.x
     u_map = dict(u0 or {})
+    if x0 is None and not model.n_states:
+        x0 = {}  # no states: the operating point is the inputs alone
     if x0 is None:
         x0 = steady_state(model, {k: v for k, v in u_map.items()
                                   if k not in model.input_derivatives}, t=t).x

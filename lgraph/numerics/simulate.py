@@ -190,7 +190,69 @@ def simulate(
     result = _assemble(model, te, Y, inp, recorder.guesses(len(model.algebraic)))
     out_time = _time.perf_counter() - start
     result.solver = SolverRecord(**rec, wall_time=wall, output_time=out_time, rtol=rtol, atol=at)
+    _check_constraints(model, result)
     return result
+
+
+def _constraint_functions(model: NumericModel) -> list:
+    """Range constraints that depend on the run (states, inputs, time), each with the names
+    of its variables and a numpy function of them (built once per compiled model)."""
+    spec = model._spec
+    hit = spec.cache.get("constraints")
+    if hit is None:
+        import sympy as sp
+
+        hit = []
+        params = set(model.parameter_names)
+        for c in spec.equations.constraints:
+            names = sorted(s.name for s in c.expr.free_symbols)
+            if not names or set(names) <= params:
+                continue  # constant: checked when the parameters were given
+            args = [sp.Symbol(n) for n in names]
+            hit.append((c, names, sp.lambdify(args, c.expr.xreplace(
+                {s: sp.Symbol(s.name) for s in c.expr.free_symbols}), "numpy")))
+        spec.cache["constraints"] = hit
+    return hit
+
+
+def _check_constraints(model: NumericModel, result: SimulationResult) -> None:
+    """Refuse a run along which a declared range constraint fails (a chamber volume that
+    reaches zero), naming the element, the quantity and the first output time."""
+    from ..constraints import CONSTRAINTS
+
+    problems, owners = [], set()
+    pvals = model.parameters
+    for c, names, fn in _constraint_functions(model):
+        if c.owner in owners:
+            continue
+        cols = []
+        for n in names:
+            if n == "t":
+                cols.append(result.time)
+            elif n in result:
+                cols.append(result[n])
+            elif n in pvals:
+                cols.append(np.full(len(result.time), pvals[n]))
+            else:
+                break
+        else:
+            try:
+                with np.errstate(all="ignore"):
+                    vals = np.broadcast_to(np.asarray(fn(*cols), dtype=float),
+                                           result.time.shape)
+            except (NameError, TypeError, ValueError):  # a function numpy does not know
+                continue
+            test, phrase = CONSTRAINTS[c.kind]
+            bad = [k for k, v in enumerate(vals) if not (np.isfinite(v) and test(float(v)))]
+            if bad:
+                k = bad[0]
+                owners.add(c.owner)
+                problems.append(f"{c.what} {phrase}, but it is {vals[k]:.6g} at "
+                                f"t = {result.time[k]:.6g} s (the first output time where it "
+                                "fails); the run is refused from there on"
+                                + (f"; {c.hint}" if c.hint else ""))
+    if problems:
+        raise SimulationError(problems)
 
 
 # ---------------------------------------------------------------------------- integrators
@@ -219,10 +281,7 @@ def _odeint(model, fun, dfun, y0, te, t0, rtol, atol, max_step, first_step, bps,
     ok = msg.startswith("Integration successful")
     nst = np.asarray(info.get("nst", [0]))
     if not ok:
-        tcur = np.asarray(info.get("tcur", [t0]))
-        good = int(np.sum((tcur >= times[: len(tcur)]) & (tcur > 0) | (times[: len(tcur)] == t0)))
-        good = max(1, min(good, len(times)))
-        last_t = float(np.max(tcur)) if tcur.size else t0
+        good, last_t = _reached(np.asarray(info.get("tcur", [])), times)
         _failure(model, "odeint (LSODA)", last_t, Y[good - 1], y0, inp, msg, atol)
     if len(times) != len(te):
         Y = Y[1:]
@@ -240,6 +299,26 @@ def _odeint(model, fun, dfun, y0, te, t0, rtol, atol, max_step, first_step, bps,
         stiff_fraction=stiff,
     )
     return Y, rec
+
+
+def _reached(tcur: np.ndarray, times: np.ndarray) -> tuple[int, float]:
+    """After an odeint failure: the number of valid output rows and the time reached.
+
+    ``tcur[i]`` is the time the integrator reached while heading for ``times[i + 1]``; the
+    entries after the failing one were never written (they hold whatever the memory held, such
+    as 1.5e308 or NaN), so only the prefix that is finite, non-decreasing, within the span and
+    reaches its output time is trusted; the first entry that falls short is the failure time.
+    """
+    good, last = 1, float(times[0])
+    for i, tc in enumerate(tcur[: len(times) - 1]):
+        tc = float(tc)
+        if not (math.isfinite(tc) and last <= tc <= float(times[-1])):
+            break
+        last = tc
+        if tc < times[i + 1]:
+            break
+        good = i + 2
+    return min(good, len(times)), last
 
 
 def _solver_class(method):
