@@ -120,11 +120,15 @@ class BlockSolver:
         self.blocks = list(blocks)
         self.state_names = list(state_names)
         self.calls = 0
+        #: the solver of the model a run was copied from (it counts the run's calls too)
+        self.parent: BlockSolver | None = None
 
     # ---------------------------------------------------------------- entry point
     def fallback(self, b: int, t: float, x, u, zp):
         """Solve block ``b`` robustly; return its unknown (scalar) or list of unknowns."""
         self.calls += 1
+        if self.parent is not None:
+            self.parent.calls += 1
         g: Callable = self.ns[f"_g{b}"]
         info = self.blocks[b]
         n = len(info.unknowns)
@@ -201,12 +205,25 @@ class BlockSolver:
             variables=dict(zip(self.state_names, x, strict=False)),
         )
 
-    @staticmethod
-    def _brent(f, a, b, fa, fb, t, x, info) -> float:
+    def _brent(self, f, a, b, fa, fb, t, x, info) -> float:
         from scipy.optimize import brentq
 
         lo, hi = (a, b) if a < b else (b, a)
-        return brentq(f, lo, hi, xtol=1e-300, rtol=4 * 2.220446049250313e-16, maxiter=500)
+        try:
+            return brentq(f, lo, hi, xtol=1e-300, rtol=4 * 2.220446049250313e-16, maxiter=500)
+        except (RuntimeError, ValueError) as exc:  # scipy: "Failed to converge", NaN inside
+            raise ConvergenceError(
+                [
+                    f"{info.describe()}: the bracketing solver found no root in "
+                    f"[{lo:.6g}, {hi:.6g}] at t = {t:.9g} ({exc}); the residual changes sign "
+                    "there but is discontinuous or not finite inside",
+                    "states: " + _fmt_states(self.state_names, x),
+                    "check the laws of the block's elements (a jump, a division by zero, a "
+                    "root of a negative number)",
+                ],
+                time=t,
+                variables=dict(zip(self.state_names, x, strict=False)),
+            ) from None
 
     # ---------------------------------------------------------------- vector
     def _vector(self, evaluate, z0: list[float], t, x, info: BlockInfo) -> list[float]:

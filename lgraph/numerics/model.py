@@ -202,7 +202,8 @@ class NumericModel:
                                                                    if k in new})
         if problems:
             raise ParameterError(problems)
-        return NumericModel(self._spec, new, _z=self._warm.start, backend=self._requested)
+        backend = self._requested if self._backend == "numba" else "python"
+        return NumericModel(self._spec, new, _z=self._warm.start, backend=backend)
 
     # ------------------------------------------------------------- metadata
     @property
@@ -517,6 +518,11 @@ class NumericModel:
 
         ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
         """
+        return ode_functions(self, inputs, recorder, self._warm, self._resolve_backend())
+
+    def _resolve_backend(self):
+        """The numba-compiled right-hand side (``None`` for the Python backend); with backend
+        ``"auto"``, a model numba cannot compile switches to Python with a warning."""
         fn = None
         if self._backend == "numba":
             try:
@@ -528,7 +534,7 @@ class NumericModel:
                               RuntimeWarning, stacklevel=3)
                 self._backend = "python"
                 self._warm.W = self._warm.layout = None  # the namespace holds the warm starts
-        return ode_functions(self, inputs, recorder, self._warm, fn)
+        return fn
 
 
 def _initial_z(spec, guess) -> list:

@@ -156,8 +156,12 @@ def simulate(
             f"simulate() needs a NumericModel, got {type(model).__name__}; use "
             "lgraph.numerics.compile(equations, parameters) first"
         )
-    if parameters:
-        model = model.with_parameters(parameters)
+    # a private copy (shared compiled code, own warm starts and namespace): a run owns its
+    # state, so runs of one model from several threads give the numbers of a serial run
+    model._resolve_backend()
+    run = model.with_parameters(parameters or None)
+    run._solver.parent = model._solver
+    model = run
     t0, tf = _t_span(t_span)
     model.reset_warm_start()
     inp = InputSet(model, inputs)
