@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import builtins
 import keyword
+import math
 import time as _time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -132,6 +133,30 @@ def _resolve_parameters(
     if problems:
         raise ParameterError(problems)
     return values
+
+
+def _out_of_range(eqs: StateEquations) -> list[str]:
+    """Numbers in the equations that a double cannot hold (a product of tiny or huge
+    parameter values): they would become 0 or infinity in the generated code."""
+    out = []
+    named = [(f"d{s.name}/dt", f) for s, f in zip(eqs.states, eqs.rhs, strict=True)]
+    named += [(f"residual of block {b}", r) for b, blk in enumerate(eqs.algebraic)
+              for r in blk.residuals]
+    named += [(o.symbol.name, o.expr) for o in eqs.outputs]
+    for name, e in named:
+        for num in e.atoms(sp.Number):
+            try:
+                v = float(num)
+            except (TypeError, ValueError, OverflowError):
+                v = float("inf")
+            if not math.isfinite(v) or (v == 0.0 and num != 0):
+                kind = "overflows" if not math.isfinite(v) else "underflows to 0"
+                out.append(f"{name}: the number {sp.Float(num, 4)} {kind} in double precision "
+                           "(a product of very large or very small parameter values); express "
+                           "the parameters in other units so that the coefficients stay "
+                           "between 1e-300 and 1e300")
+                break
+    return out
 
 
 def _shown(v: object) -> str:
@@ -369,6 +394,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         extra = e.free_symbols - known
         if extra:
             problems.append(f"{name} uses unknown symbols {sorted(map(str, extra))}")
+    problems += _out_of_range(num)
     if problems:
         raise CompileError(problems)
 
