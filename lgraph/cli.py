@@ -47,7 +47,15 @@ def _load(path: str):
     from . import netlist
 
     nl = netlist.load(path)
+    n = len(nl.graph.elements)
+    if n >= _LARGE:  # formulation takes about 7 ms per element: say so before the wait
+        print(f"lgraph: {nl.name!r} has {n} elements; deriving its equations takes about "
+              f"{max(1, round(n * 0.007))} s", file=sys.stderr, flush=True)
     return nl, nl.formulate()
+
+
+#: Element count from which the command says how long the derivation will take.
+_LARGE = 1000
 
 
 def _need_numbers(eqs, what: str) -> None:

@@ -46,6 +46,7 @@ import ast
 import math
 import numbers
 import re
+import warnings
 
 import sympy as sp
 
@@ -385,7 +386,9 @@ def _parse_text(text: str) -> sp.Expr:
     # parsing; a string that could contain it is refused anyway
     text = re.sub(r"\s", " ", text).replace("^", "**")
     try:
-        tree = ast.parse(text, mode="eval")
+        with warnings.catch_warnings():  # "invalid decimal literal" and the like: refused below
+            warnings.simplefilter("ignore")
+            tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
         raise ValueProblem(f"cannot read {shown!r}: not a valid expression "
                            f"({exc.msg})") from None

@@ -161,10 +161,9 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     if not elements:
         bad("no [[element]] entries; a netlist needs at least one element")
     limit = LIMITS["elements"]
-    if len(elements) > limit:
-        bad(f"{len(elements)} [[element]] entries; the limit is {limit} "
-            "(lgraph.netlist.LIMITS['elements'])")
-        elements = []
+    if len(elements) > limit:  # a bound on the work: refused before anything is built
+        raise NetlistError(f"{source}: {len(elements)} [[element]] entries; the limit is "
+                           f"{limit} (lgraph.netlist.LIMITS['elements'])")
     kinds = None
     pending: set[str] = set()  # nodes of elements that could not be built
     maybe_used: set[str] = set()  # names in the fields of those elements
@@ -175,9 +174,9 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
             continue
         before = len(problems)
         if len(graph.elements) > limit:
-            bad(f"the elements up to {where} expand to {len(graph.elements)} graph elements; "
-                f"the limit is {limit} (lgraph.netlist.LIMITS['elements'])")
-            break
+            raise NetlistError(f"{source}: the elements up to {where} expand to "
+                               f"{len(graph.elements)} graph elements; the limit is {limit} "
+                               "(lgraph.netlist.LIMITS['elements'])")
         label = f"element {spec.get('name', where)!r}"
         kind = spec.get("kind")
         if isinstance(kind, str) and "." in kind:

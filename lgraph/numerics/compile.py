@@ -149,7 +149,7 @@ def _out_of_range(eqs: StateEquations) -> list[str]:
                 v = float(num)
             except (TypeError, ValueError, OverflowError):
                 v = float("inf")
-            if not math.isfinite(v) or (v == 0.0 and num != 0):
+            if not math.isfinite(v) or (v == 0.0 and not num.is_zero):
                 kind = "overflows" if not math.isfinite(v) else "underflows to 0"
                 out.append(f"{name}: the number {sp.Float(num, 4)} {kind} in double precision "
                            "(a product of very large or very small parameter values); express "
