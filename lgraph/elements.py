@@ -25,6 +25,7 @@ through2 = 0).
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass, field
@@ -246,24 +247,33 @@ def law_mismatch(law: sp.Expr, admittance: sp.Expr, across: sp.Symbol,
     >>> law_mismatch(k*f, 2*a/k, a, f)
     'at f = 0.37 with k = 0.7: the law gives a = 0.259, the admittance gives back f = 0.74'
     """
-    others = sorted((law.free_symbols | admittance.free_symbols) - {across, through}, key=str)
+    own = {across: ACROSS, through: THROUGH}
+    hit = _mismatch(law.xreplace(own), admittance.xreplace(own))  # same laws: one check
+    if hit is None:
+        return None
+    f, with_, a, back = hit
+    return (f"at {through} = {f:g}{' with ' + with_ if with_ else ''}: the law gives "
+            f"{across} = {a:.3g}, the admittance gives back {through} = {back:.3g}")
+
+
+@functools.lru_cache(maxsize=512)
+def _mismatch(law: sp.Expr, admittance: sp.Expr):
+    others = sorted((law.free_symbols | admittance.free_symbols) - {ACROSS, THROUGH}, key=str)
     env = {s: sp.Float(_OTHERS[i % len(_OTHERS)] * (1 + i // len(_OTHERS)))
            for i, s in enumerate(others)}
     for f in _SAMPLES:
         try:
-            a = complex(law.xreplace({**env, through: sp.Float(f)}).evalf())
+            a = complex(law.xreplace({**env, THROUGH: sp.Float(f)}).evalf())
             if a.imag or not math.isfinite(a.real):
                 continue
-            back = complex(admittance.xreplace({**env, across: sp.Float(a.real)}).evalf())
+            back = complex(admittance.xreplace({**env, ACROSS: sp.Float(a.real)}).evalf())
         except (TypeError, ValueError, OverflowError, ZeroDivisionError):
             continue
         if back.imag or not math.isfinite(back.real):
             continue
         if abs(back.real - f) > 1e-6 * max(1.0, abs(f)):
             with_ = ", ".join(f"{s} = {float(v):g}" for s, v in env.items())
-            return (f"at {through} = {f:g}{' with ' + with_ if with_ else ''}: the law gives "
-                    f"{across} = {a.real:.3g}, the admittance gives back {through} = "
-                    f"{back.real:.3g}")
+            return f, with_, a.real, back.real
     return None
 
 
