@@ -31,6 +31,7 @@ from .expressions import THROUGH as through
 from .expressions import parse_value
 from .formulate import formulate
 from .graph import Displacement, LinearGraph
+from .naming import NamingError
 from .numerics import (
     CompileError,
     ConvergenceError,
@@ -47,6 +48,7 @@ from .numerics import (
     linearize,
     simulate,
     steady_state,
+    trim,
 )
 from .tree import NormalTree, normal_tree
 
@@ -73,6 +75,7 @@ __all__ = [
     "LinearGraph",
     "LinearMatrices",
     "LinearModel",
+    "NamingError",
     "NetlistError",
     "NonFiniteError",
     "NormalTree",
@@ -101,4 +104,5 @@ __all__ = [
     "steady_state",
     "t",
     "through",
+    "trim",
 ]

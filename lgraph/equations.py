@@ -137,6 +137,12 @@ class LinearMatrices:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
 
+    def _repr_markdown_(self) -> str:
+        from .display import matrices_markdown
+
+        return matrices_markdown("Linear matrices", vars(self), self.states, self.inputs,
+                                 self.outputs)
+
 
 def _linear_coefficients(expr: sp.Expr, variables: list[sp.Symbol]) -> dict[int, sp.Expr] | None:
     """Coefficients of ``expr`` in ``variables`` if ``expr`` is linear in them, else ``None``."""
@@ -380,6 +386,50 @@ class StateEquations:
             constraints=tuple(replace(c, expr=s(c.expr)) for c in self.constraints),
         )
 
+    # ---------------------------------------------------------------- naming
+    def rename(self, mapping: Mapping[str | sp.Symbol, str]) -> StateEquations:
+        """Return a copy with variables renamed to the names of one's own model.
+
+        The renaming reaches everything: states, right-hand sides, algebraic unknowns and
+        residuals, outputs, the derivation record (so :meth:`report` and :meth:`latex`), the
+        JSON of :meth:`to_dict`, and whatever is compiled or simulated from the result (state
+        and output columns use the new names). Units, owning elements and variable kinds stay
+        with the renamed symbol. Renames are simultaneous, so two names may be swapped.
+
+        Parameters
+        ----------
+        mapping : mapping
+            Old name (or symbol) -> new name, for states, algebraic unknowns and element
+            variables (the names listed in :attr:`outputs`). New names are identifiers;
+            ``t`` and ``time`` are reserved.
+
+        Returns
+        -------
+        StateEquations
+
+        Raises
+        ------
+        lgraph.naming.NamingError
+            Listing every refused entry: an unknown name, a parameter or input (they keep the
+            names the element values give them), an invalid new name, or a new name that is
+            already a symbol of the equations (parameter, input, another variable) or is given
+            twice.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> eqs = g.formulate().rename({"V_C": "u_C", "I_R": "i"})
+        >>> eqs.rhs, eqs.output("i")
+        (((V_s - u_C)/(C*R),), (V_s - u_C)/R)
+        """
+        from .naming import rename_equations
+
+        return rename_equations(self, mapping)
+
     # ---------------------------------------------------------------- display
     def __str__(self) -> str:
         lines = [f"StateEquations {self.name!r}: order {self.order}"]
@@ -405,8 +455,10 @@ class StateEquations:
 
     def latex(self) -> str:
         """LaTeX ``aligned`` environment with the state and algebraic equations."""
+        from .display import dot_latex
+
         rows = [
-            rf"\dot{{{sp.latex(s.symbol)}}} &= {sp.latex(f)}"
+            rf"{dot_latex(s.symbol)} &= {sp.latex(f)}"
             for s, f in zip(self.states, self.rhs, strict=True)
         ]
         for b in self.algebraic:
@@ -423,6 +475,11 @@ class StateEquations:
         ----------
         fmt : {"markdown", "latex"}
             Markdown with LaTeX math, or a standalone LaTeX body.
+
+        Returns
+        -------
+        lgraph.display.Report
+            A ``str`` that Jupyter renders (as Markdown or LaTeX) instead of quoting it.
         """
         if self.derivation is None:
             raise FormulationError("these equations carry no derivation record")
