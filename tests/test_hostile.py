@@ -370,3 +370,42 @@ def test_cache_folder_is_made_private(tmp_path):
     fresh = tmp_path / "fresh" / "numba"
     assert jit._private(fresh)
     assert fresh.stat().st_mode & 0o777 == 0o700
+
+
+def test_corrupted_numba_cache_is_replaced(tmp_path, monkeypatch):
+    pytest.importorskip("numba")
+    monkeypatch.setenv("LGRAPH_CACHE_DIR", str(tmp_path))
+    want = simulate(compile(rc_equations(), RC, backend="python"), (0, 0.01),
+                    inputs={"V_s": 1.0})["V_C"]
+    first = simulate(compile(rc_equations(), RC, backend="numba"), (0, 0.01),
+                     inputs={"V_s": 1.0})["V_C"]
+    entries = list((tmp_path / "numba" / "__pycache__").glob("lgraph_jit_*.nb*"))
+    assert entries
+    for f in entries:
+        f.write_bytes(b"garbage")
+    again = simulate(compile(rc_equations(), RC, backend="numba"), (0, 0.01),
+                     inputs={"V_s": 1.0})["V_C"]
+    assert np.array_equal(first, want) and np.array_equal(again, want)
+    assert all(f.read_bytes() != b"garbage" for f in entries if f.exists())
+
+
+def test_renamed_position_keeps_its_chamber_check():
+    from components.hydraulic import Cylinder, FlowSource, Orifice
+    from components.mechanical import Damper
+
+    g = LinearGraph("push")
+    FlowSource("Q", ("ground", "a"), q=1e-4).add_to(g)
+    Cylinder("cyl", {"A": "a", "B": "b", "rod": "r"}, D=0.05, d=0.035, L=0.2, V_01=3e-5,
+             V_02=3e-5, beta=1e9, M_p=5.0, x="x_p").add_to(g)
+    Damper("B", ("r", "ground"), B=1e4).add_to(g)
+    Orifice("O", ("b", "ground"), C_R=1e12).add_to(g)
+    g.name_variables({"x_p": "pos"})
+    m = compile(g.formulate())
+    with pytest.raises(lgraph.numerics.SimulationError, match="rod-chamber volume") as info:
+        simulate(m, (0, 10), x0={"pos": 0.1})
+    # the piston moves at v = Q/A_1 from x = 0.1 m; the rod chamber is empty at
+    # x = L + V_02/A_2 (the first output time after that is reported)
+    a1, a2 = math.pi * 0.05**2 / 4, math.pi * (0.05**2 - 0.035**2) / 4
+    empty = (0.2 + 3e-5 / a2 - 0.1) / (1e-4 / a1)
+    t = float(str(info.value).split("at t = ")[1].split(" s")[0])
+    assert empty <= t < empty + 0.03
