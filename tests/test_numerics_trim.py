@@ -211,6 +211,20 @@ def test_trim_orifice_fed_chamber_supply_pressure():
         assert np.allclose(res["P_C"], p, rtol=1e-8)
 
 
+def test_trim_rod_pressing_a_spring_leaves_the_position_free():
+    """The piston pushes a spring to ground (a rod against a wall through a load cell): x and
+    F_K both integrate v, so fixing the force leaves the position free; it stays at its guess
+    and is reported. At rest A_p P = F_K + F_L and the orifice passes the leak."""
+    g = orifice_fed_chamber()
+    g.add_T("K", "translational", ("v", "ground"), "1/K")
+    m = compile(g.formulate(), {**CH, "K": 1e7}, backend="python")
+    op = trim(m, {"F_L": 1e3}, fix={"F_K": 3e3}, solve_for=["P_s"], guess={"x": 0.05})
+    p = 4e3 / CH["A_p"]
+    assert op.x["P_C"] == pytest.approx(p, rel=1e-10)
+    assert op.u["P_s"] == pytest.approx(p + (CH["G_l"] * p / CH["G1"]) ** 2, rel=1e-10)
+    assert op.x["x"] == 0.05 and op.undetermined == ("x",)
+
+
 def test_trim_square_check_names_what_to_fix():
     m = compile(orifice_fed_chamber().formulate(), CH, backend="python")
     with pytest.raises(InputError, match=r"not square: 2 equations .* for 3 unknowns") as err:
@@ -238,9 +252,16 @@ def test_trim_bad_names_are_all_reported():
     msg = str(err.value)
     for part in ("'v' is not a state (the states are P_C, v_M, x)",
                  "'Q' is not an input (the inputs are P_s, F_L)",
-                 "solved for and given a value in inputs: P_s", "'x' is fixed and also in guess",
+                 "solved for and given a value in inputs: P_s",
+                 "guess x = 0.2 contradicts fix x = 0.1",
                  "guess 'P_q' is neither"):
         assert part in msg
+    # an earlier point serves as a guess: its fixed states agree
+    op = trim(m, {"F_L": 4e3}, fix={"v_M": 0.0, "x": 0.1}, solve_for=["P_s"],
+              guess={"P_s": 2e6})
+    again = trim(m, {"F_L": 4e3}, fix={"v_M": 0.0, "x": 0.1}, solve_for=["P_s"],
+                 guess={**op.x, "P_s": op.u["P_s"]})
+    assert again.u["P_s"] == pytest.approx(op.u["P_s"], rel=1e-13) and again.iterations <= 2
     with pytest.raises(InputError, match=r"give a sequence of input names"):
         trim(m, {"F_L": 1.0}, fix={"v_M": 0.0, "x": 0.1}, solve_for="P_s")
 
@@ -363,6 +384,11 @@ def test_trim_servo_at_mid_stroke_gives_the_bias_current(servo):
                                                                               rel=1e-9)
     assert op.u["P_s"] == p["P_s"] and op.solved == ("u_sv",)
     assert op.undetermined == ()
+    # fixing the position alone: x_p' = v_p is then an equation, and v_p = 0 comes out
+    only_x = trim(servo, {"P_s": p["P_s"], "F_g": p["F_g"]}, fix={"x_p": 0.1},
+                  solve_for=["u_sv"])
+    assert only_x.u["u_sv"] == pytest.approx(op.u["u_sv"], rel=1e-9)
+    assert abs(only_x.x["v_Mp"]) < 1e-15
     # the plain steady state at exactly that input converges and leaves x_p free
     st = steady_state(servo, op.u, x_guess={"x_p": 0.1})
     assert st.x["P_CA"] == pytest.approx(op.x["P_CA"], rel=1e-8)
@@ -466,5 +492,46 @@ def test_trim_component_servo_at_its_nominal_point(switching):
         assert far.u["i_sv"] == pytest.approx(op.u["i_sv"], rel=1e-9)
     lin = linearize(m, op)
     assert lin.u0["i_sv"] == op.u["i_sv"]
+    st = steady_state(m, op.u, x_guess={"x_p": L / 2})  # at exactly the bias current
+    assert st.x["P_cyl_C1"] == pytest.approx(pa, rel=1e-9) and st.undetermined == ("x_p",)
     res = simulate(m, 0.05, x0=op, inputs=op.u, rtol=1e-9, atol=1e-12)
     assert np.max(np.abs(res["v_cyl_M"])) < 1e-9
+
+
+@pytest.mark.parametrize("switching", ["smooth", "piecewise"])
+def test_trim_paper_servo_with_lines_at_its_nominal_point(switching):
+    """The paper's servo from components (supply line R-C-I, return line I-C-R), states under
+    the paper's names: at rest at mid-stroke the bridge leakage Q drops R Q in each line, so
+    P_v = P_s - R Q and P_r = R Q; with P_1 + P_2 = P_v + P_r and A_1 P_1 - A_2 P_2 = m g
+    sin(theta) the pressures, the current (G_PA/G_PB = sqrt((P_1 - P_r)/(P_v - P_1))) and Q
+    (the supply-side land flows) follow, the line resistance from Poiseuille's law."""
+    from paper_servo import PAPER_NAMES, components_of, servo_graph
+
+    eqs = servo_graph(switching=switching).formulate().rename(PAPER_NAMES)
+    m = compile(eqs, backend="python")
+    op = trim(m, {"P_s": PS}, fix={"v_p": 0.0, "x_p": 0.1}, solve_for=["i_sv"])
+    sv = next(c for c in components_of(switching=switching) if isinstance(c, Servovalve))
+    i = sp.Symbol("i")
+    g_pa, g_pb = (sp.lambdify(i, e) for e in (sv.conductance_PA(i), sv.conductance_PB(i)))
+    R = 128 * 0.02784 * 2.0 / (math.pi * 0.016**4)
+    A1, A2 = math.pi * 0.05**2 / 4, math.pi * (0.05**2 - 0.035**2) / 4
+    F = 100.0 * 9.81 * math.sin(THETA)
+
+    def at(q):
+        pv, pr = PS - R * q, R * q
+        pa = (F + A2 * (pv + pr)) / (A1 + A2)
+        pb = pv + pr - pa
+        want = math.sqrt((pa - pr) / (pv - pa))
+        cur = brentq(lambda v: g_pa(v) / g_pb(v) - want, -0.04, 0.04, xtol=1e-16, rtol=1e-14)
+        leak = g_pa(cur) * math.sqrt(pv - pa) + g_pb(cur) * math.sqrt(pv - pb)
+        return pa, pb, cur, leak
+
+    q = brentq(lambda q: q - at(q)[3], 0.0, 1e-3, xtol=1e-18, rtol=1e-15)
+    pa, pb, cur, _ = at(q)
+    assert op.x["P_1"] == pytest.approx(pa, rel=1e-9)
+    assert op.x["P_2"] == pytest.approx(pb, rel=1e-9)
+    assert op.u["i_sv"] == pytest.approx(cur, rel=1e-7)
+    assert op.x["Q_L1"] == pytest.approx(q, rel=1e-7)
+    assert op.x["P_CL1"] == pytest.approx(PS - R * q, rel=1e-12)
+    assert op.x["F_Ks"] == pytest.approx(F, rel=1e-12)
+    assert op.undetermined == ()
