@@ -9,11 +9,15 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
 from .errors import LGraphError
+
+#: Element count from which the command says how long deriving the equations will take.
+LARGE = 1000
 
 __all__ = ["Target", "TargetError", "name_values"]
 
@@ -80,6 +84,10 @@ class Target:
     def equations(self):
         """Netlist: equations with the parameter values; system: the symbolic equations."""
         if self.netlist is not None:
+            n = len(self.netlist.graph.elements)
+            if n >= LARGE:  # formulation takes about 7 ms per element: say so before the wait
+                print(f"lgraph: {self.name!r} has {n} elements; deriving its equations takes "
+                      f"about {max(1, round(n * 0.007))} s", file=sys.stderr, flush=True)
             return self.netlist.formulate()
         return self.system.derive(self.settings)
 

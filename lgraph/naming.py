@@ -205,4 +205,5 @@ def rename_equations(eqs: StateEquations, mapping: Mapping) -> StateEquations:
         outputs=tuple(replace(o, symbol=x(o.symbol), expr=x(o.expr)) for o in eqs.outputs),
         derivation=rename_derivation(eqs.derivation, rep),
         graph_symbols=frozenset(names.get(n, n) for n in eqs.graph_symbols),
+        constraints=tuple(replace(c, expr=x(c.expr)) for c in eqs.constraints),
     )
