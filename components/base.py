@@ -286,7 +286,9 @@ class Component:
         scratch = LinearGraph(graph.name)
         problems: list[str] = []
         existing = {el.name for el in graph.elements} | {d.name for d in graph.displacements}
-        for name in [e[0] for e in b.elements] + [d[0] for d in b.displacements]:
+        existing |= {d.name for d in graph.definitions}
+        for name in ([e[0] for e in b.elements] + [d[0] for d in b.displacements]
+                     + [d[0] for d in b.definitions]):
             if name in existing:
                 problems.append(f"the name {name!r} is already used in graph {graph.name!r}; "
                                 "choose another component name")

@@ -27,6 +27,8 @@ class Builder:
         self.elements: list[tuple[str, str, Any, Any, dict]] = []
         self.displacements: list[tuple[str, str, tuple[str, str]]] = []
         self.inputs: list[str] = []
+        self.definitions: list[tuple[str, Any, str, str]] = []
+        self.kept: list[str] = []
 
     def element(self, local: str | None, kind: str, domain, nodes, value=None, *,
                 law=None, admittance=None) -> str:
@@ -42,6 +44,19 @@ class Builder:
         self.displacements.append((name, domain, tuple(nodes)))
         return name
 
+    def define(self, local: str, expr, *, unit: str = "", description: str = ""):
+        """Declare a named intermediate ``<component>_<local> = expr`` (see
+        :meth:`lgraph.LinearGraph.define`); returns its symbol for use in element values."""
+        import sympy as sp
+
+        name = self.component.internal(local)
+        self.definitions.append((name, expr, unit, description))
+        return sp.Symbol(name)
+
+    def keep(self, *variables: str) -> None:
+        """Keep element variables (full names) as named intermediates of the equations."""
+        self.kept += [v for v in variables if v not in self.kept]
+
     def declare_input(self, name: str) -> None:
         """Declare ``name`` a model input of the graph."""
         if name not in self.inputs:
@@ -50,12 +65,15 @@ class Builder:
     def apply(self, graph: LinearGraph) -> None:
         """Add everything collected to ``graph``."""
         info = {"component": self.component.kind, "instance": self.component.name}
+        for name, expr, unit, description in self.definitions:
+            graph.define(name, expr, unit=unit, description=description)
         for d in self.displacements:
             graph.add_displacement(*d)
         for name, kind, domain, nodes, vals in self.elements:
             graph.add_element(name, kind, domain, nodes, vals["value"], law=vals["law"],
                               admittance=vals["admittance"], info=info)
         graph.declare_inputs(*self.inputs)
+        graph.keep(*self.kept)
 
 
 def toml_value(v: Any) -> str:

@@ -83,6 +83,18 @@ class Solution:
     values: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
     implicit: list[Block] = field(default_factory=list)
     steps: list[tuple[str, list[sp.Symbol], list[str]]] = field(default_factory=list)
+    #: Kept unknowns -> their value, in solving order (``values`` maps them to themselves,
+    #: so that later expressions use them by name).
+    kept: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
+    keep: frozenset = frozenset()
+
+    def assign(self, var: sp.Symbol, value: sp.Expr) -> None:
+        """Record ``var = value`` (by name for a kept unknown)."""
+        if var in self.keep:
+            self.kept[var] = value
+            self.values[var] = var
+        else:
+            self.values[var] = value
 
 
 def _linear_solution(expr: sp.Expr, v: sp.Symbol) -> sp.Expr | None:
@@ -101,8 +113,12 @@ def _tidy(expr: sp.Expr) -> sp.Expr:
 
 
 def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
-                 never_tear: set[sp.Symbol], prefer_tear: set[sp.Symbol]) -> Solution:
+                 never_tear: set[sp.Symbol], prefer_tear: set[sp.Symbol],
+                 keep: frozenset = frozenset()) -> Solution:
     """Sort ``equations`` into blocks and solve them in order (see module docstring).
+
+    Unknowns in ``keep`` that are solved explicitly are recorded in ``Solution.kept`` and
+    used by name in everything solved after them (named intermediates).
 
     Raises
     ------
@@ -147,7 +163,7 @@ def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
             if v != var_of[i]:
                 dep.add_edge(eq_of[v], i)
     cond = nx.condensation(dep)
-    sol = Solution()
+    sol = Solution(keep=frozenset(keep))
     values = sol.values
     for c in nx.topological_sort(cond):
         members = sorted(cond.nodes[c]["members"])
@@ -158,7 +174,7 @@ def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
 
 def _solve_block(eqs, vars_, values, sol, never_tear, prefer_tear) -> None:
     if len(eqs) == 1 and eqs[0].rhs is not None and eqs[0].owner == vars_[0]:
-        values[vars_[0]] = eqs[0].rhs.xreplace(values)
+        sol.assign(vars_[0], eqs[0].rhs.xreplace(values))
         sol.steps.append(("explicit", list(vars_), [eqs[0].element]))
         return
     exprs = [e.expr.xreplace(values) for e in eqs]
@@ -166,7 +182,7 @@ def _solve_block(eqs, vars_, values, sol, never_tear, prefer_tear) -> None:
     if len(eqs) == 1:
         s = _linear_solution(exprs[0], vars_[0])
         if s is not None:
-            values[vars_[0]] = s
+            sol.assign(vars_[0], s)
             sol.steps.append(("explicit", list(vars_), els))
             return
     alts = [e.alt.xreplace(values) if e.alt is not None else None for e in eqs]
@@ -187,10 +203,12 @@ def _solve_block(eqs, vars_, values, sol, never_tear, prefer_tear) -> None:
         block = {**rep, **{v: ex.xreplace(rep) for v, ex in local.items()}}
         if len(vars_) <= 6:  # small coupled blocks (dependent storage): tidy nested fractions
             block = {v: _tidy(ex) for v, ex in block.items()}
-        values.update(block)
+        for v, ex in block.items():
+            sol.assign(v, ex)
         sol.steps.append(("linear block", list(vars_), els))
         return
-    values.update(local)
+    for v, ex in local.items():
+        sol.assign(v, ex)
     sol.implicit.append(Block(tears, residuals, els))
     if local:
         sol.steps.append(("explicit in tear variables", list(local), els))

@@ -16,11 +16,12 @@ from typing import TYPE_CHECKING, Any
 import sympy as sp
 
 from .errors import FormulationError
+from .intermediates import Definition, expansion
 
 if TYPE_CHECKING:  # pragma: no cover
     from .derivation import Derivation
 
-__all__ = ["AlgebraicBlock", "LinearMatrices", "Output", "State", "StateEquations"]
+__all__ = ["AlgebraicBlock", "Definition", "LinearMatrices", "Output", "State", "StateEquations"]
 
 #: The time symbol used in every expression.
 t = sp.Symbol("t")
@@ -178,6 +179,9 @@ class StateEquations:
         Every element's across and through variable.
     derivation : Derivation or None
         The step-by-step record (normal tree, primary/secondary variables, equations).
+    definitions : tuple of Definition
+        Named intermediates (``G_PA = ...``, kept element variables), in order; ``rhs``,
+        residuals and outputs may use their symbols. :meth:`expand` substitutes them.
 
     Examples
     --------
@@ -204,6 +208,7 @@ class StateEquations:
     #: Names of every symbol the graph's elements use (a parameter may cancel out of the
     #: equations, e.g. parallel capacitors with no source; ``subs`` still accepts its name).
     graph_symbols: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
+    definitions: tuple[Definition, ...] = ()
 
     # ------------------------------------------------------------------ access
     @property
@@ -225,6 +230,54 @@ class StateEquations:
     def input_derivative_symbols(self) -> tuple[sp.Symbol, ...]:
         """Symbols of input derivatives that appear, in input order."""
         return tuple(self.input_derivatives[u] for u in self.inputs if u in self.input_derivatives)
+
+    @property
+    def definition_symbols(self) -> tuple[sp.Symbol, ...]:
+        """Symbols of the named intermediates, in order."""
+        return tuple(d.symbol for d in self.definitions)
+
+    def definition(self, name: str | sp.Symbol) -> Definition:
+        """The named intermediate called ``name``."""
+        key = str(name)
+        for d in self.definitions:
+            if d.name == key:
+                return d
+        raise KeyError(f"no named intermediate {key!r}; they are "
+                       f"{[d.name for d in self.definitions]}")
+
+    def expand(self) -> StateEquations:
+        """The same equations with every named intermediate substituted (none left).
+
+        This is the form that is differentiated and compiled: Jacobians, linearisations and
+        ``to_matrices`` see through the intermediates (the chain rule by substitution).
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> G = g.define("G", "1/R", unit="m^3/(s Pa)", description="line conductance")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), admittance="G*across")
+        >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+        >>> eqs = g.formulate()
+        >>> eqs.rhs, eqs.expand().rhs
+        ((G*(-P_C1 + P_s)/C,), ((-P_C1 + P_s)/(C*R),))
+        """
+        if not self.definitions:
+            return self
+        full = expansion(self.definitions)
+
+        def x(e):
+            return e.xreplace(full)
+
+        return replace(
+            self,
+            rhs=tuple(x(e) for e in self.rhs),
+            algebraic=tuple(replace(b, residuals=tuple(x(r) for r in b.residuals))
+                            for b in self.algebraic),
+            outputs=tuple(replace(o, expr=x(o.expr)) for o in self.outputs),
+            definitions=(),
+        )
 
     def derivative(self, state: str | sp.Symbol) -> sp.Expr:
         """Right-hand side of the state named ``state``."""
@@ -254,6 +307,8 @@ class StateEquations:
         """True if there are no algebraic unknowns and rhs and outputs are linear (no offset)."""
         if self.algebraic:
             return False
+        if self.definitions:
+            return self.expand().linear
         variables = [*self.state_symbols, *self.inputs, *self.input_derivative_symbols]
         exprs = [*self.rhs, *(o.expr for o in self.outputs)]
         return all(
@@ -275,7 +330,7 @@ class StateEquations:
         FormulationError
             If the equations are not linear; the message names the offending state or output.
         """
-        eqs = self.subs(values) if values else self
+        eqs = (self.subs(values) if values else self).expand()
         x, u = list(eqs.state_symbols), list(eqs.inputs)
         ud = [eqs.input_derivatives.get(s, sp.Symbol(f"{s.name}_dot")) for s in u]
         nx, nu = len(x), len(u)
@@ -361,6 +416,7 @@ class StateEquations:
                 replace(b, residuals=tuple(s(r) for r in b.residuals)) for b in self.algebraic
             ),
             outputs=tuple(replace(o, expr=s(o.expr)) for o in self.outputs),
+            definitions=tuple(replace(d, expr=s(d.expr)) for d in self.definitions),
             parameters=tuple(p for p in self.parameters if p not in rep),
         )
 
@@ -417,6 +473,8 @@ class StateEquations:
         )
         lines.append("inputs: " + (", ".join(u.name for u in self.inputs) or "none"))
         lines.append("parameters: " + (", ".join(p.name for p in self.parameters) or "none"))
+        for d in self.definitions:
+            lines.append(f"  {d.name} = {d.expr}")
         for s, f in zip(self.states, self.rhs, strict=True):
             lines.append(f"  d{s.name}/dt = {f}")
         for b in self.algebraic:
@@ -432,8 +490,10 @@ class StateEquations:
         )
 
     def latex(self) -> str:
-        """LaTeX ``aligned`` environment with the state and algebraic equations."""
-        rows = [
+        """LaTeX ``aligned`` environment with the named intermediates, the state and the
+        algebraic equations."""
+        rows = [rf"{sp.latex(d.symbol)} &= {sp.latex(d.expr)}" for d in self.definitions]
+        rows += [
             rf"\dot{{{sp.latex(s.symbol)}}} &= {sp.latex(f)}"
             for s, f in zip(self.states, self.rhs, strict=True)
         ]
@@ -477,6 +537,12 @@ class StateEquations:
             "outputs": {o.symbol.name: str(o.expr) for o in self.outputs},
             "linear": self.linear,
         }
+        if self.definitions:
+            out["definitions"] = [
+                {"symbol": d.name, "expr": str(d.expr), "unit": d.unit,
+                 "description": d.description, "element": d.element}
+                for d in self.definitions
+            ]
         if out["linear"]:
             m = self.to_matrices()
             out["matrices"] = {

@@ -31,6 +31,7 @@ from .derivation import Derivation
 from .elements import Edge, Element
 from .equations import AlgebraicBlock, Output, State, StateEquations, t
 from .errors import FormulationError
+from .intermediates import Definition, expansion
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -92,6 +93,9 @@ class _Formulation:
         self._deriv_memo: dict[sp.Symbol, sp.Expr] = {}
         self._derivs: set[sp.Symbol] = set()
         self.branch_across = {tree.edges[b].across for b in tree.branches}
+        self.defined = expansion(graph.definitions)  # user definitions, fully expanded
+        self.keep = {sp.Symbol(n) for n in graph.kept}
+        self._kept_eqs: set[sp.Symbol] = set()
 
     # --------------------------------------------------------- variables
     def primary(self, e: Edge) -> sp.Symbol:
@@ -103,8 +107,8 @@ class _Formulation:
             return self.known.get(e.across, e.across)
         if e.id not in self._across:
             edges = self.tree.edges
-            self._across[e.id] = _signed_sum(
-                (c, self.across(edges[b])) for b, c in self.tree.loops[e.id].items())
+            self._across[e.id] = self._kept_secondary(e, e.across, _signed_sum(
+                (c, self.across(edges[b])) for b, c in self.tree.loops[e.id].items()))
         return self._across[e.id]
 
     def through(self, e: Edge) -> sp.Expr:
@@ -113,9 +117,20 @@ class _Formulation:
             return self.known.get(e.through, e.through)
         if e.id not in self._through:
             edges = self.tree.edges
-            self._through[e.id] = _signed_sum(
-                (c, self.through(edges[k])) for k, c in self.tree.cutsets[e.id].items())
+            self._through[e.id] = self._kept_secondary(e, e.through, _signed_sum(
+                (c, self.through(edges[k])) for k, c in self.tree.cutsets[e.id].items()))
         return self._through[e.id]
+
+    def _kept_secondary(self, e: Edge, sym: sp.Symbol, value: sp.Expr) -> sp.Expr:
+        """A secondary variable the user keeps becomes an unknown of its own, defined by its
+        compatibility or continuity law, so that the laws using it use it by name."""
+        if sym not in self.keep or sym in self._kept_eqs:
+            return value
+        self._kept_eqs.add(sym)
+        self.unknowns.append(sym)
+        law = "compatibility" if sym == e.across else "continuity"
+        self.add_eq(e.element, sym, f"kept {law}", rhs=value)
+        return sym
 
     def add_state(self, sym: sp.Symbol, element: str, variable: str, domain, unit: str):
         self.states.append(State(sym, element, variable, domain, unit))
@@ -166,6 +181,8 @@ class _Formulation:
                 f"{why}: needs a second time derivative; dependent storage driven through "
                 "other dependent storage is not supported"
             )
+        if s in self.defined:  # a named intermediate of parameters, inputs, displacements
+            return self.dt(self.defined[s], why)
         eq = self.owner.get(s)
         if eq is None:
             return sp.S.Zero  # a parameter
@@ -314,6 +331,7 @@ class _Formulation:
             self.equations, self.unknowns,
             never_tear=set(self.xdot.values()),
             prefer_tear=self.branch_across,
+            keep=frozenset(self.keep),
         )
         sub = solution.values
         nums = self.numbers
@@ -351,11 +369,14 @@ class _Formulation:
                                      tuple(b.elements))
                        for b in solution.implicit)
         zs = {z for b in blocks for z in b.unknowns}
+        definitions = self.definitions(solution, sub, fin)
         used = set()
-        for ex in (*rhs, *(o.expr for o in outputs), *(r for b in blocks for r in b.residuals)):
+        for ex in (*rhs, *(o.expr for o in outputs), *(r for b in blocks for r in b.residuals),
+                   *(d.expr for d in definitions)):
             used |= ex.free_symbols
         dots = {u: d for u, d in self.input_dots.items() if d in used}
         skip = set(state_syms) | self.input_set | set(dots.values()) | zs | {t}
+        skip |= {d.symbol for d in definitions}
         params = tuple(sorted((s for s in used if s not in skip), key=lambda s: s.name))
         derivation = Derivation(
             tree=self.tree, elements=self.graph.elements,
@@ -373,7 +394,29 @@ class _Formulation:
             inputs=self.inputs, input_derivatives=dots, parameters=params,
             algebraic=blocks, outputs=tuple(outputs), derivation=derivation,
             graph_symbols=frozenset(s.name for s in self.graph.symbols()),
+            definitions=definitions,
         )
+
+    def definitions(self, solution, sub, fin) -> tuple[Definition, ...]:
+        """The graph's definitions, then the kept element variables in solving order (states
+        and algebraic unknowns are symbols already and need no definition)."""
+        out = list(self.graph.definitions)
+        edge_of = {}
+        for e in self.graph.edges:
+            dom = e.domain
+            edge_of[e.across] = (e, dom.across_unit, "across")
+            edge_of[e.through] = (e, dom.through_unit, "through")
+        kept: list[Definition] = []
+        for k, value in solution.kept.items():
+            e, unit, var = edge_of[k]
+            port = f" (port {e.port})" if e.port else ""
+            expr = fin(value.xreplace(sub))
+            for d in reversed(kept):  # a value solved inside a block: use earlier names
+                if not d.expr.is_Atom and d.expr.free_symbols <= expr.free_symbols:
+                    expr = expr.subs(d.expr, d.symbol)
+            kept.append(Definition(k, expr, unit, f"{var} variable of {e.element}{port}",
+                                   e.element))
+        return (*out, *kept)
 
     def _is_independent(self, el: Element) -> bool:
         branch = self.tree.is_branch(el.edge.id)

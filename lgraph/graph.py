@@ -11,6 +11,7 @@ import sympy as sp
 from .domains import DOMAINS, REFERENCE
 from .elements import Edge, Element, make_element
 from .errors import ElementError, TopologyError, raise_collected
+from .intermediates import Definition
 from .validate import topology_problems
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -71,6 +72,8 @@ class LinearGraph:
         self._inputs: list[str] = []
         self._names: dict[str, str] = {}
         self._preference: dict[str, bool] = {}
+        self._definitions: dict[str, Definition] = {}
+        self._keep: list[str] = []
 
     # ------------------------------------------------------------ building
     def add_element(
@@ -118,7 +121,8 @@ class LinearGraph:
         """
         el, problems = make_element(name, kind, domain, nodes, value, law=law,
                                     admittance=admittance, info=info)
-        if isinstance(name, str) and (name in self._elements or name in self._displacements):
+        if isinstance(name, str) and (name in self._elements or name in self._displacements
+                                      or name in self._definitions):
             problems.append(f"element {name!r}: the name is already used; names must be unique")
         if problems:
             raise ElementError(problems)
@@ -181,7 +185,7 @@ class LinearGraph:
         nodes = tuple(nodes)
         if not isinstance(name, str) or not name.isidentifier():
             problems.append(f"displacement {name!r}: the name must be an identifier")
-        if name in self._elements or name in self._displacements:
+        if name in self._elements or name in self._displacements or name in self._definitions:
             problems.append(f"displacement {name!r}: the name is already used")
         if domain not in DOMAINS:
             problems.append(f"displacement {name!r}: unknown domain {domain!r}")
@@ -242,6 +246,101 @@ class LinearGraph:
     def variable_names(self) -> dict[str, str]:
         """Names given with :meth:`name_variables` (derived name -> new name)."""
         return dict(self._names)
+
+    def define(self, name: str, expr: object, *, unit: str = "",
+               description: str = "") -> sp.Symbol:
+        """Declare a named intermediate ``name = expr`` that element values and laws may use.
+
+        The symbol stays in the derived equations (printed once as ``name = expr``) instead of
+        being expanded in every use; :meth:`lgraph.StateEquations.expand` substitutes it, and
+        compiled code computes it once per evaluation.
+
+        Parameters
+        ----------
+        name : str
+            An identifier not used by any element, displacement or other definition.
+        expr : number, str or sympy.Expr
+            Its value, in parameters, inputs, time, displacements and earlier definitions (not
+            element variables: those depend on the normal tree; use :meth:`keep` for them).
+            Strings go through :func:`lgraph.parse_value`.
+        unit, description : str
+            SI unit and a one-line description, carried into the equations.
+
+        Returns
+        -------
+        sympy.Symbol
+            The intermediate's symbol, to use in element values.
+
+        Raises
+        ------
+        ElementError
+            If the name is invalid or taken, or the expression cannot be read.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = LinearGraph("valve")
+        >>> G = g.define("G_PA", "G_0 + K_m*i_sv", unit="m^3/(s Pa^0.5)",
+        ...              description="land conductance P->A")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("p", "ground"), "P_s")
+        >>> _ = g.add_D("R1", "hydraulic", ("p", "a"), admittance=G * lgraph.across)
+        >>> _ = g.add_A("C1", "hydraulic", ("a", "ground"), "C")
+        >>> g.declare_inputs("i_sv")
+        >>> eqs = g.formulate()
+        >>> eqs.rhs
+        (G_PA*(-P_C1 + P_s)/C,)
+        >>> eqs.definition("G_PA").expr
+        G_0 + K_m*i_sv
+        """
+        from .expressions import ValueProblem, parse_value
+
+        problems = []
+        if not isinstance(name, str) or not name.isidentifier() or name in ("t", "time"):
+            problems.append(f"definition {name!r}: the name must be an identifier (not t)")
+        elif name in self._elements or name in self._displacements or name in self._definitions:
+            problems.append(f"definition {name!r}: the name is already used")
+        try:
+            value = parse_value(expr)
+        except ValueProblem as exc:
+            problems.append(f"definition {name!r}: {exc}")
+            value = None
+        if problems:
+            raise ElementError(problems)
+        d = Definition(sp.Symbol(name), value, str(unit), str(description))
+        self._definitions[name] = d
+        return d.symbol
+
+    @property
+    def definitions(self) -> tuple[Definition, ...]:
+        """Named intermediates declared with :meth:`define`, in order."""
+        return tuple(self._definitions.values())
+
+    def keep(self, *variables: str) -> None:
+        """Keep these element variables as named intermediates in the derived equations.
+
+        A kept variable (``"Q_SV_R1"``, the flow of orifice ``SV_R1``) is printed once as
+        ``Q_SV_R1 = ...`` and used by name wherever the formulation would substitute its
+        expression; states and algebraic unknowns are symbols already and need no keeping.
+        Unknown names are refused when the graph is formulated.
+
+        Examples
+        --------
+        >>> g = LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), "R")
+        >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+        >>> g.keep("Q_R1")
+        >>> g.formulate().rhs
+        (Q_R1/C,)
+        """
+        for v in variables:
+            if str(v) not in self._keep:
+                self._keep.append(str(v))
+
+    @property
+    def kept(self) -> tuple[str, ...]:
+        """Element variables to keep as named intermediates (see :meth:`keep`)."""
+        return tuple(self._keep)
 
     def prefer_in_tree(self, *names: str) -> None:
         """State that these elements should be branches of the normal tree.
@@ -311,9 +410,12 @@ class LinearGraph:
         return dict(self._preference)
 
     def remove(self, name: str) -> None:
-        """Remove an element or a displacement by name (and any tree preference for it)."""
+        """Remove an element, a displacement or a definition by name (and any tree
+        preference for it)."""
         self._preference.pop(name, None)
-        if name in self._elements:
+        if name in self._definitions:
+            del self._definitions[name]
+        elif name in self._elements:
             del self._elements[name]
         elif name in self._displacements:
             del self._displacements[name]
@@ -351,7 +453,7 @@ class LinearGraph:
     def inputs(self, parameters: Mapping[str, object] | None = None) -> tuple[sp.Symbol, ...]:
         """Model inputs: source values that are bare symbols (not in ``parameters``) and
         declared inputs, in insertion order."""
-        params = set(parameters or ())
+        params = set(parameters or ()) | set(self._definitions)  # intermediates: not inputs
         out: list[sp.Symbol] = []
         for el in self._elements.values():
             if el.kind in ("across_source", "through_source") and isinstance(el.value, sp.Symbol):
@@ -388,15 +490,35 @@ class LinearGraph:
         found += [(ElementError, f"input {n!r} is declared but no element value or law uses "
                                  "it; remove the declaration or use the symbol")
                   for n in self._inputs if sp.Symbol(n) not in used]
+        variables = {s for e in self.edges for s in (e.across, e.through)}
+        earlier: set[sp.Symbol] = set()
+        for d in self._definitions.values():
+            bad = sorted(s.name for s in d.expr.free_symbols & variables)
+            if bad:
+                found.append((ElementError, f"definition {d.name!r} uses element variables "
+                              f"{', '.join(bad)}; define intermediates in parameters, inputs, "
+                              "time and displacements, or keep element variables with keep()"))
+            later = sorted(s.name for s in d.expr.free_symbols
+                           if s.name in self._definitions and s not in earlier)
+            if later:
+                found.append((ElementError, f"definition {d.name!r} uses {', '.join(later)} "
+                              "defined after it (or itself); define intermediates in order"))
+            earlier.add(d.symbol)
+        names = {s.name for s in variables}
+        found += [(ElementError, f"keep({v!r}): no element variable of that name; element "
+                                 "variables are P_/Q_, v_/F_, Omega_/T_, V_/I_ + element name")
+                  for v in self._keep if v not in names]
         return found
 
     def symbols(self) -> set[sp.Symbol]:
-        """Every symbol used in the elements' values and laws."""
+        """Every symbol used in the elements' values and laws and in the definitions."""
         used: set[sp.Symbol] = set()
         for el in self._elements.values():
             for e in (el.value, el.law, el.admittance):
                 if e is not None:
                     used |= e.free_symbols
+        for d in self._definitions.values():
+            used |= d.expr.free_symbols
         return used
 
     def normal_tree(self) -> NormalTree:

@@ -4,7 +4,7 @@ States, algebraic unknowns and element variables carry the names the formulation
 (``P_<element>``, ``Q_<element>``, ``v_<element>``, ``F_<element>``; macros prefix their
 internal elements, so a cylinder chamber's pressure is ``P_cyl_C1``). :func:`rename_equations`
 (``StateEquations.rename``) gives them the names of a user's model everywhere at once: states,
-right-hand sides, algebraic unknowns and residuals, outputs, the derivation
+right-hand sides, algebraic unknowns and residuals, named intermediates, outputs, the derivation
 record (normal tree, elemental, compatibility and continuity equations, eliminations), hence
 ``report()``, ``latex()``, ``to_dict()`` and everything compiled or simulated from the result.
 Units and provenance (owning element, variable kind) go with the symbol.
@@ -78,6 +78,8 @@ def _kinds(eqs: StateEquations) -> dict[str, str]:
         out[d.name] = "an input derivative"
     for o in eqs.outputs:
         out[o.symbol.name] = f"the {o.variable} variable of element {o.element!r}"
+    for d in eqs.definitions:
+        out[d.symbol.name] = "a named intermediate"
     for z in eqs.algebraic_symbols:
         out[z.name] = "an algebraic unknown"
     for s in eqs.states:
@@ -87,9 +89,10 @@ def _kinds(eqs: StateEquations) -> dict[str, str]:
 
 
 def renameable(eqs: StateEquations) -> dict[str, sp.Symbol]:
-    """Symbols :func:`rename_equations` may rename: states, algebraic unknowns and element
-    variables (outputs), by name."""
+    """Symbols :func:`rename_equations` may rename: states, algebraic unknowns, element
+    variables (outputs) and named intermediates, by name."""
     out = {o.symbol.name: o.symbol for o in eqs.outputs}
+    out.update({d.symbol.name: d.symbol for d in eqs.definitions})
     out.update({z.name: z for z in eqs.algebraic_symbols})
     out.update({s.name: s.symbol for s in eqs.states})
     return out
@@ -109,8 +112,9 @@ def _replacement(eqs: StateEquations, mapping: Mapping) -> dict[sp.Symbol, sp.Sy
             if key in kinds:
                 problems.append(
                     f"cannot rename {key}: it is {kinds[key]} of {eqs.name!r}; rename() renames "
-                    "states, algebraic unknowns, element variables "
-                    "(parameters and inputs keep the names given in the element values)")
+                    "states, algebraic unknowns, element variables and named "
+                    "intermediates (parameters and inputs keep the names given in the "
+                    "element values)")
             else:
                 problems.append(f"cannot rename {key}: no such variable in {eqs.name!r}; "
                                 f"variables are {', '.join(sorted(allowed))}")
@@ -203,6 +207,8 @@ def rename_equations(eqs: StateEquations, mapping: Mapping) -> StateEquations:
                                 residuals=tuple(x(r) for r in b.residuals))
                         for b in eqs.algebraic),
         outputs=tuple(replace(o, symbol=x(o.symbol), expr=x(o.expr)) for o in eqs.outputs),
+        definitions=tuple(replace(d, symbol=x(d.symbol), expr=x(d.expr))
+                          for d in eqs.definitions),
         derivation=rename_derivation(eqs.derivation, rep),
         graph_symbols=frozenset(names.get(n, n) for n in eqs.graph_symbols),
     )

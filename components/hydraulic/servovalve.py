@@ -54,6 +54,12 @@ class Servovalve(Macro):
     1 A of steady current); the conductances then use ``clip(s)``. Without ``f_n`` the valve
     is static, as in the paper.
 
+    Named intermediates (``intermediates = "named"``): the land conductances are kept as
+    ``<name>_G_PA`` and ``<name>_G_PB`` [m^3/(s Pa^0.5)] and the four land flows as
+    ``Q_<name>_R1`` ... ``Q_<name>_R4`` [m^3/s] in the derived equations (printed once,
+    computed once; ``StateEquations.expand()`` gives the inlined form). The default
+    ``"inline"`` writes the conductance functions into every law.
+
     Sign convention
     ---------------
     Positive current connects ``P`` to ``A`` and ``B`` to ``T`` (extends a cylinder whose head
@@ -97,6 +103,8 @@ class Servovalve(Macro):
         Parameter("zeta", "spool damping ratio", "1", default=0.7, constraint="nonnegative"),
         Parameter("p_tr", "transition pressure of an explicitly regularised orifice law "
                   "(absent: exact law)", "Pa", default=None, constraint="positive"),
+        Parameter("intermediates", "conductances and land flows inline in every use, or "
+                  "named", "", default="inline", type="choice", choices=("inline", "named")),
     )
     example_nodes = params(P="p", T="t", A="a", B="b")
     example_values = params(i_N=0.04, G_0=2.227e-9, K_m=4.176e-6, K_l=2.784e-8)
@@ -189,9 +197,16 @@ class Servovalve(Macro):
             self._spool(b)
         root = signed_sqrt(across) if self.p_tr is None else reg_signed_sqrt(across, self.p_tr)
         g_pa, g_pb = self.conductance_PA(), self.conductance_PB()
+        if self.intermediates == "named":
+            g_pa = b.define("G_PA", g_pa, unit=_G_UNIT,
+                            description="land conductance of R1 (P->A) and R3 (B->T)")
+            g_pb = b.define("G_PB", g_pb, unit=_G_UNIT,
+                            description="land conductance of R2 (P->B) and R4 (A->T)")
         for local, nodes, g in (("R1", (n["P"], n["A"]), g_pa), ("R2", (n["P"], n["B"]), g_pb),
                                 ("R3", (n["B"], n["T"]), g_pa), ("R4", (n["A"], n["T"]), g_pb)):
-            b.element(local, "D", "hydraulic", nodes, admittance=g * root)
+            name = b.element(local, "D", "hydraulic", nodes, admittance=g * root)
+            if self.intermediates == "named":
+                b.keep(f"Q_{name}")
 
     def _spool(self, b) -> None:
         w = 2 * sp.pi * self.f_n

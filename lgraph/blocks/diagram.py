@@ -55,6 +55,7 @@ class Plant(HasPorts):
         if name is None:
             name = equations.name if equations.name.isidentifier() else "plant"
         self.name = check_name(name, "plant")
+        equations = equations.expand()  # the closed loop is assembled from the inlined form
         self.equations = equations
         self._ports: dict[str, Port] = {}
         self.expressions: dict[str, sp.Expr] = {}

@@ -319,7 +319,8 @@ _SPEC_CACHE: dict[int, tuple[StateEquations, dict]] = {}
 def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> Spec:
     """Generate and compile the code for ``eqs`` (see :func:`compile`)."""
     start = _time.perf_counter()
-    shown = _regularized_equations(eqs, transition) if regularize else eqs
+    expanded = eqs.expand()  # named intermediates substituted; cse computes each once
+    shown = _regularized_equations(expanded, transition) if regularize else expanded
     num, _ = realify(shown)
     t = num.time
     xs = list(num.state_symbols)

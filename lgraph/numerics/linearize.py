@@ -287,6 +287,7 @@ def _tidy(e):
 
 
 def _symbolic(eqs: StateEquations, x0, u0, z0, parameters, outputs) -> LinearModel:
+    eqs = eqs.expand()  # differentiate through the named intermediates
     if parameters:
         eqs = eqs.subs(parameters)
     eqs, back = realify(eqs)
