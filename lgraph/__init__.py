@@ -48,6 +48,7 @@ from .numerics import (
     linearize,
     simulate,
     steady_state,
+    trim,
 )
 from .tree import NormalTree, normal_tree
 
@@ -103,4 +104,5 @@ __all__ = [
     "steady_state",
     "t",
     "through",
+    "trim",
 ]
