@@ -15,7 +15,9 @@ from typing import TYPE_CHECKING, Any
 
 import sympy as sp
 
-from .errors import FormulationError
+from .constraints import Constraint, violations
+from .errors import ElementError, FormulationError
+from .expressions import ValueProblem, parse_value
 from .intermediates import Definition, expansion
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -215,6 +217,9 @@ class StateEquations:
     #: equations, e.g. parallel capacitors with no source; ``subs`` still accepts its name).
     graph_symbols: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
     definitions: tuple[Definition, ...] = ()
+    #: Range constraints of symbolic values (:mod:`lgraph.constraints`), checked by ``subs``
+    #: and when compiling with parameter values.
+    constraints: tuple[Constraint, ...] = field(default=(), compare=False, repr=False)
 
     # ------------------------------------------------------------------ access
     @property
@@ -395,17 +400,27 @@ class StateEquations:
         KeyError
             If a name is neither a parameter of these equations nor a symbol of the graph's
             elements (a parameter that cancelled out is accepted and has no effect).
+        lgraph.ElementError
+            If a value is not a number or an expression the safe parser accepts (strings are
+            parsed, never evaluated), or violates a range constraint (a negative capacitance).
         """
         by_name = {p.name: p for p in self.parameters}
         rep: dict[sp.Symbol, sp.Expr] = {}
-        unknown = []
+        unknown, bad = [], []
         for k, v in values.items():
             key = k.name if isinstance(k, sp.Symbol) else str(k)
             if key not in by_name:
                 if key not in self.graph_symbols:
                     unknown.append(key)
                 continue
-            rep[by_name[key]] = sp.sympify(v)
+            try:
+                rep[by_name[key]] = parse_value(v)
+            except ValueProblem as exc:
+                bad.append(f"parameter {key}: {exc}")
+        numbers = {s.name: v for s, v in rep.items() if v.is_number}
+        bad += violations(self.constraints, numbers)
+        if bad:
+            raise ElementError(bad)
         if unknown:
             raise KeyError(
                 f"not parameters of {self.name!r}: {unknown}; "
@@ -424,6 +439,7 @@ class StateEquations:
             outputs=tuple(replace(o, expr=s(o.expr)) for o in self.outputs),
             definitions=tuple(replace(d, expr=s(d.expr)) for d in self.definitions),
             parameters=tuple(p for p in self.parameters if p not in rep),
+            constraints=tuple(replace(c, expr=s(c.expr)) for c in self.constraints),
         )
 
     # ---------------------------------------------------------------- naming

@@ -395,6 +395,7 @@ class _Formulation:
             algebraic=blocks, outputs=tuple(outputs), derivation=derivation,
             graph_symbols=frozenset(s.name for s in self.graph.symbols()),
             definitions=definitions,
+            constraints=self.graph.constraints,
         )
 
     def definitions(self, solution, sub, fin) -> tuple[Definition, ...]:
