@@ -241,3 +241,23 @@ def test_bad_definitions_are_named():
     assert "definition 'G1' uses G2 defined after it" in text
     assert "definition 'Pbad' uses element variables I_R" in text
     assert "keep('I_nothing'): no element variable" in text
+
+
+def test_symbolic_linearization_sees_through_intermediates():
+    """A tank drained by an orifice, its flow kept by name: the symbolic linearisation equals
+    the one of the inlined equations, and the analytic slope -G/(2 C sqrt(P))."""
+    def tank(keep):
+        g = lgraph.LinearGraph("tank")
+        g.add_through_source("Qin", "hydraulic", ("ground", "n"), "Q_in")
+        g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+        g.add_D("O1", "hydraulic", ("n", "ground"), admittance="G*sqrt(across)")
+        if keep:
+            g.keep("Q_O1")
+        return g.formulate()
+
+    kept, plain = tank(True), tank(False)
+    assert kept.rhs == ((S("Q_in") - S("Q_O1")) / S("C"),)
+    a = lgraph.linearize(kept, {"P_C1": 4.0}, {"Q_in": 1.0}, parameters={"G": 0.5, "C": 2.0})
+    b = lgraph.linearize(plain, {"P_C1": 4.0}, {"Q_in": 1.0}, parameters={"G": 0.5, "C": 2.0})
+    assert float(a.A[0, 0]) == pytest.approx(float(b.A[0, 0]))
+    assert float(a.A[0, 0]) == pytest.approx(-0.5 / (2 * 2.0 * 2.0))
