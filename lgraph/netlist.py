@@ -52,7 +52,8 @@ __all__ = ["FORMAT_VERSION", "Netlist", "component_kinds", "dump", "dumps", "loa
            "parse"]
 
 TOP_KEYS = {"format_version", "name", "description", "inputs", "parameters", "element",
-            "displacement", "names"}
+            "displacement", "names", "definition", "keep", "prefer_tree", "prefer_link"}
+DEFINITION_KEYS = {"name", "value", "unit", "description"}
 ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
 COMPONENT_GROUP = "lgraph.components"
@@ -208,6 +209,7 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
     graph.declare_inputs(*[n for n in inputs if n not in maybe_used])
+    _formulation_options(graph, data, bad, problems, source)
     names = data.get("names", {})
     if not isinstance(names, Mapping) or not all(isinstance(v, str) for v in names.values()):
         bad(f"[names] must be a table of derived name = \"new name\", got {names!r}")
@@ -229,6 +231,36 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     problems += [(cls, f"{source}: {p}") for cls, p in graph.problems(pending=pending)]
     raise_collected(problems)
     return Netlist(name, graph, params, str(data.get("description", "")))
+
+
+def _formulation_options(graph, data, bad, problems, source) -> None:
+    """``[[definition]]`` (named intermediates), ``keep``, ``prefer_tree``, ``prefer_link``."""
+    defs = data.get("definition", [])
+    if not isinstance(defs, list):
+        bad("[[definition]] must be an array of tables")
+        defs = []
+    for i, spec in enumerate(defs):
+        if not isinstance(spec, Mapping) or not {"name", "value"} <= set(spec):
+            bad(f"definition #{i + 1} needs a name and a value")
+            continue
+        for k in sorted(set(spec) - DEFINITION_KEYS):
+            bad(f"definition {spec['name']!r}: unknown key {k!r}; allowed: "
+                f"{', '.join(sorted(DEFINITION_KEYS))}")
+        try:
+            graph.define(spec["name"], spec["value"], unit=str(spec.get("unit", "")),
+                         description=str(spec.get("description", "")))
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+    for key, method in (("keep", graph.keep), ("prefer_tree", graph.prefer_in_tree),
+                        ("prefer_link", graph.prefer_as_link)):
+        names = data.get(key, [])
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            bad(f"{key} must be a list of names, got {names!r}")
+            continue
+        try:
+            method(*names)
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
 
 def _parameters(raw, bad) -> dict[str, float]:

@@ -156,6 +156,12 @@ def dumps(graph: LinearGraph | Netlist, *, parameters: Mapping[str, float] | Non
         lines.append(f"description = {_toml(description)}")
     if graph.declared_inputs:
         lines.append(f"inputs = {_toml(list(graph.declared_inputs))}")
+    if graph.kept:
+        lines.append(f"keep = {_toml(list(graph.kept))}")
+    for key, flag in (("prefer_tree", True), ("prefer_link", False)):
+        chosen = [n for n, v in graph.tree_preferences.items() if v is flag]
+        if chosen:
+            lines.append(f"{key} = {_toml(chosen)}")
     problems = []
     params = {}
     for k, v in (parameters or {}).items():
@@ -172,6 +178,13 @@ def dumps(graph: LinearGraph | Netlist, *, parameters: Mapping[str, float] | Non
     for d in graph.displacements:
         lines += ["", "[[displacement]]", f"name = {_toml(d.name)}", f"domain = {_toml(d.domain)}",
                   f"nodes = {_toml([_node(d.a), _node(d.b)])}"]
+    for d in graph.definitions:
+        lines += ["", "[[definition]]", f"name = {_toml(d.name)}",
+                  f"value = {_toml(_value(d.expr, {}))}"]
+        lines += [f"{k} = {_toml(v)}" for k, v in (("unit", d.unit),
+                                                   ("description", d.description)) if v]
+    if graph.variable_names:
+        lines += ["", "[names]", *(f"{k} = {_toml(v)}" for k, v in graph.variable_names.items())]
     return "\n".join(lines) + "\n"
 
 

@@ -261,3 +261,28 @@ def test_symbolic_linearization_sees_through_intermediates():
     b = lgraph.linearize(plain, {"P_C1": 4.0}, {"Q_in": 1.0}, parameters={"G": 0.5, "C": 2.0})
     assert float(a.A[0, 0]) == pytest.approx(float(b.A[0, 0]))
     assert float(a.A[0, 0]) == pytest.approx(-0.5 / (2 * 2.0 * 2.0))
+
+
+def test_netlist_round_trip_keeps_definitions_kept_variables_preferences_and_names():
+    from lgraph import netlist
+
+    g = servo("named")
+    g.prefer_in_tree("SV_R2", "SV_R4")
+    g.name_variables({"SV_G_PA": "G_PA", "P_cyl_C1": "P_1"})
+    text = g.to_netlist()
+    assert 'prefer_tree = ["SV_R2", "SV_R4"]' in text and "[[definition]]" in text
+    again = netlist.loads(text)
+    a, b = again.formulate(), g.formulate()
+    assert (a.states, a.rhs, a.algebraic, a.outputs) == (b.states, b.rhs, b.algebraic, b.outputs)
+    assert [(d.name, d.unit, d.description) for d in a.definitions] == \
+        [(d.name, d.unit, d.description) for d in b.definitions]
+    for pt in _points(b.expand(), n=2):
+        pt = {S("P_1") if k == S("P_cyl_C1") else k: v for k, v in pt.items()}
+        pt.update({S("P_SV_R2"): sp.Float(2e6), S("P_SV_R4"): sp.Float(1e6)})
+        for x, y in zip(a.expand().rhs, b.expand().rhs, strict=True):
+            assert _num(x, pt) == pytest.approx(_num(y, pt), rel=1e-12, abs=1e-300)
+    assert again.graph.tree_preferences == {"SV_R2": True, "SV_R4": True}
+    assert again.graph.kept == g.kept
+    bad = text.replace('prefer_tree = ["SV_R2", "SV_R4"]', 'prefer_tree = ["nope"]')
+    with pytest.raises(lgraph.ValidationError, match="cannot prefer 'nope'"):
+        netlist.loads(bad)
