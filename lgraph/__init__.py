@@ -17,7 +17,15 @@ from . import blocks, functions, numerics
 from .blocks import BlockError, ClosedLoop, ClosedLoopModel, Diagram, Plant
 from .domains import DOMAINS, Domain
 from .elements import KINDS, Edge, Element
-from .equations import AlgebraicBlock, LinearMatrices, Output, State, StateEquations, t
+from .equations import (
+    AlgebraicBlock,
+    Definition,
+    LinearMatrices,
+    Output,
+    State,
+    StateEquations,
+    t,
+)
 from .errors import (
     ElementError,
     FormulationError,
@@ -63,6 +71,7 @@ __all__ = [
     "ClosedLoopModel",
     "CompileError",
     "ConvergenceError",
+    "Definition",
     "Diagram",
     "Displacement",
     "Domain",
