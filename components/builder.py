@@ -28,6 +28,8 @@ class Builder:
         self.displacements: list[tuple[str, str, tuple[str, str]]] = []
         self.inputs: list[str] = []
         self.constraints: list[tuple[str, Any, str, str, str]] = []
+        self.definitions: list[tuple[str, Any, str, str]] = []
+        self.kept: list[str] = []
 
     def element(self, local: str | None, kind: str, domain, nodes, value=None, *,
                 law=None, admittance=None) -> str:
@@ -51,6 +53,19 @@ class Builder:
         name = self.component.name if local is None else self.component.internal(local)
         self.constraints.append((name, expr, kind, f"{self.component.label}: {what}", hint))
 
+    def define(self, local: str, expr, *, unit: str = "", description: str = ""):
+        """Declare a named intermediate ``<component>_<local> = expr`` (see
+        :meth:`lgraph.LinearGraph.define`); returns its symbol for use in element values."""
+        import sympy as sp
+
+        name = self.component.internal(local)
+        self.definitions.append((name, expr, unit, description))
+        return sp.Symbol(name)
+
+    def keep(self, *variables: str) -> None:
+        """Keep element variables (full names) as named intermediates of the equations."""
+        self.kept += [v for v in variables if v not in self.kept]
+
     def declare_input(self, name: str) -> None:
         """Declare ``name`` a model input of the graph."""
         if name not in self.inputs:
@@ -59,6 +74,8 @@ class Builder:
     def apply(self, graph: LinearGraph) -> None:
         """Add everything collected to ``graph``."""
         info = {"component": self.component.kind, "instance": self.component.name}
+        for name, expr, unit, description in self.definitions:
+            graph.define(name, expr, unit=unit, description=description)
         for d in self.displacements:
             graph.add_displacement(*d)
         for name, kind, domain, nodes, vals in self.elements:
@@ -67,6 +84,7 @@ class Builder:
         graph.declare_inputs(*self.inputs)
         for name, expr, kind, what, hint in self.constraints:
             graph.add_constraint(expr, kind, what, owner=name, hint=hint)
+        graph.keep(*self.kept)
         owner = self.elements[0][0] if self.elements else None
         if owner is None:
             return
