@@ -42,6 +42,12 @@ def _latex_line(line: dict) -> str:
     return rf"{sp.latex(left.xreplace(dots))} = {sp.latex(right)}"
 
 
+def _dotted(name: str) -> str:
+    """``\\dot{P}_{CL1}`` for ``P_CL1``."""
+    base, _, sub = sp.latex(sp.Symbol(name)).partition("_")
+    return rf"\dot{{{base}}}" + (f"_{sub}" if sub else "")
+
+
 def _provenance(eqs, state: str) -> str:
     """The elemental law and the cutset or loop behind one state equation."""
     d = eqs.derivation
@@ -112,9 +118,12 @@ def _modes_section(variant: str, params: ServoParameters) -> list[str]:
 def document(variant: str, views: Mapping[str, ModelView], findings: Sequence[Finding],
              params: ServoParameters) -> str:
     """The whole Markdown document for ``variant``."""
+    from .plant import symbolic_equations
     from .report import COMMAND, derived_gains
 
     eqs = views["full"].equations
+    named = symbolic_equations(variant)
+    named_states = {st.name for st in named.states}
     out = [f"# The paper's equations against the derived model ({variant})", "",
            f"Written by `{COMMAND}`" + (f" (variant {variant})" if variant != "servo" else "")
            + "; a test fails when this file is out of date. The printed equations are the "
@@ -128,16 +137,23 @@ def document(variant: str, views: Mapping[str, ModelView], findings: Sequence[Fi
     for f in findings:
         short = f.reason.split("; ")[0] if f.reason else ""
         out.append(f"| ({f.equation}) | {f.status} | {short.replace('|', '/')} |")
+    out += ["", "## Named intermediates of the derived model", "",
+            "The derived equations below use these (the valve's land conductances, Eq. 17, and "
+            "land flows; `StateEquations.expand()` substitutes them):", ""]
+    out += [f"- ${sp.latex(d.symbol)} = {sp.latex(d.expr)}$ ({d.description})"
+            for d in named.definitions]
     out += ["", "## Equation by equation", ""]
     for f in findings:
         eq = next(e for e in PRINTED if e.number == f.equation)
         out += [f"### Eq. ({f.equation}): {f.status}", "", "Printed:", "",
                 "$$" + eq.latex.replace(r" \\ ", r" \qquad ") + "$$", ""]
-        derived = [_latex_line(ln) for ln in f.lines]
-        derived = [d for d in derived if d]
+        state = _state_of(f.equation)
+        if state in named_states:
+            derived = [rf"{_dotted(state)} = {sp.latex(named.derivative(state))}"]
+        else:
+            derived = [d for d in (_latex_line(ln) for ln in f.lines) if d]
         if derived:
             out += ["Derived:", ""] + [f"$${d}$$" for d in derived] + [""]
-        state = _state_of(f.equation)
         if state:
             prov = _provenance(eqs, state)
             if prov:

@@ -52,6 +52,7 @@ PAPER_NAMES = {
     "P_L1_C1": "P_CL1", "Q_L1_I1": "Q_L1", "P_cyl_C1": "P_1", "P_cyl_C2": "P_2",
     "Q_L2_I1": "Q_L2", "P_L2_C1": "P_CL2", "v_cyl_M": "v_p", "F_FS_K": "F_Ks", "v_ML": "v_L",
     **{f"{v}_SV_R{k}": f"{v}_R{k}" for k in (1, 2, 3, 4) for v in ("P", "Q")},
+    "SV_G_PA": "G_PA", "SV_G_PB": "G_PB",
 }
 
 
@@ -82,7 +83,8 @@ def servo_graph(variant: str = "servo", *, ideal_supply: bool = False,
                   Line("L2", ("t", "ground"), R="R_L2", C="C_L2", I="I_L2", config="ICR")]
     parts += [
         Servovalve("SV", {"P": inlet, "T": outlet, "A": "a", "B": "b"}, i="i_sv", i_N="i_N",
-                   G_0="G_0", K_m="K_m", K_l="K_l", switching=switching),
+                   G_0="G_0", K_m="K_m", K_l="K_l", switching=switching,
+                   intermediates="named"),
         Cylinder("cyl", {"A": "a", "B": "b", "rod": "r"}, A_1="A_1", A_2="A_2", L="L_s",
                  V_01="V_01", V_02="V_02", beta="beta", M_p="M_p", B_p="B_p", F_c="F_c",
                  v_s="v_s", G_cp="G_in", x="x_p"),
@@ -106,6 +108,10 @@ def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
                        switching: str = "piecewise") -> lgraph.StateEquations:
     """The derived state equations with the paper's names (cached per variant).
 
+    The land conductances ``G_PA``, ``G_PB`` (Eq. 17) and the land flows ``Q_R1`` ...
+    ``Q_R4`` stay named intermediates (``eqs.definitions``; ``eqs.expand()`` substitutes
+    them), so the printed equations read like the paper's Eqs. (8)-(9).
+
     Examples
     --------
     >>> eqs = symbolic_equations("servo-constrained")
@@ -113,5 +119,6 @@ def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
     (9, False)
     """
     eqs = servo_graph(variant, ideal_supply=ideal_supply, switching=switching).formulate()
-    names = {o.symbol.name for o in eqs.outputs} | {s.name for s in eqs.states}
+    names = ({o.symbol.name for o in eqs.outputs} | {s.name for s in eqs.states}
+             | {d.name for d in eqs.definitions})
     return eqs.rename({k: v for k, v in PAPER_NAMES.items() if k in names})

@@ -17,11 +17,15 @@ __all__ = ["model_views"]
 
 
 def _lands(graph) -> dict[str, sp.Expr]:
+    defs = {d.symbol: d.expr for d in graph.definitions}
     out = {}
     for k in (1, 2, 3, 4):
         el = graph.element(f"SV_R{k}")
         own = el.edges[0].across
-        out[f"G_R{k}"] = el.admittance.xreplace({own: sp.S.One})
+        g = el.admittance.xreplace({own: sp.S.One})
+        for _ in range(4):
+            g = g.xreplace(defs)
+        out[f"G_R{k}"] = g
     out["G_PA"], out["G_PB"] = out["G_R1"], out["G_R2"]  # R1 = P->A, R2 = P->B
     return out
 
@@ -58,7 +62,7 @@ def model_views(params: ServoParameters | None = None, *,
         values["G_in"] = 1e-12
     out = {}
     for name, ideal in (("full", False), ("ideal", True)):
-        eqs = symbolic_equations(variant, ideal_supply=ideal)
+        eqs = symbolic_equations(variant, ideal_supply=ideal).expand()
         extra = _lands(servo_graph(variant, ideal_supply=ideal))
         if ideal:
             extra.update(P_p=sp.Symbol("P_s"), P_T=sp.S.Zero)
