@@ -1,4 +1,5 @@
-"""Every docstring example of the core runs (python-control's docstrings_test idea)."""
+"""Every docstring example of the core and the prebuilt systems runs (python-control's
+docstrings_test idea)."""
 
 import importlib
 import pkgutil
@@ -7,11 +8,12 @@ import pytest
 from doctest_util import run_doctests
 
 import lgraph
+import systems
 
 CORE = sorted(
     m.name for m in pkgutil.walk_packages(lgraph.__path__, "lgraph.")
     if m.name not in ("lgraph.__main__",)
-)
+) + sorted(m.name for m in pkgutil.walk_packages(systems.__path__, "systems."))
 
 
 @pytest.mark.parametrize("name", CORE)
