@@ -92,6 +92,29 @@ class Spec:
     symbols: dict[str, Any] = field(repr=False, default_factory=dict)
     cache: dict[str, Any] = field(repr=False, default_factory=dict)
 
+    # Pickling: code objects cannot be pickled, so the generated sources travel and are
+    # compiled again on arrival (milliseconds); per-spec caches (the numba function, which
+    # reloads from numba's disk cache) are rebuilt on first use.
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["scalar_code"] = state["vector_code"] = None
+        state["cache"] = {}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.scalar_code, self.vector_code = _code_objects(
+            self.name, self.scalar_source, self.vector_source
+        )
+
+
+def _code_objects(name: str, scalar_source: str, vector_source: str) -> tuple[Any, Any]:
+    try:
+        return (builtins.compile(scalar_source, f"<lgraph {name}: scalar>", "exec"),
+                builtins.compile(vector_source, f"<lgraph {name}: vector>", "exec"))
+    except (SyntaxError, RecursionError, MemoryError) as exc:  # pragma: no cover
+        raise CompileError(f"generated code for {name!r} does not compile: {exc}") from exc
+
 
 def _resolve_parameters(
     eqs: StateEquations, parameters: Mapping | None, ignore_unknown: bool
@@ -493,11 +516,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
 
     scalar_source = mod.source()
     vector_source = vmod.source()
-    try:
-        scalar_code = builtins.compile(scalar_source, f"<lgraph {eqs.name}: scalar>", "exec")
-        vector_code = builtins.compile(vector_source, f"<lgraph {eqs.name}: vector>", "exec")
-    except (SyntaxError, RecursionError, MemoryError) as exc:  # pragma: no cover
-        raise CompileError(f"generated code for {eqs.name!r} does not compile: {exc}") from exc
+    scalar_code, vector_code = _code_objects(eqs.name, scalar_source, vector_source)
 
     out_units = {o.symbol: o.unit for o in num.outputs}
     return Spec(

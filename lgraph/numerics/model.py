@@ -113,6 +113,12 @@ class NumericModel:
         self._zsolve = ns["zsolve"]
         self._outputs_vec = vns["outputs"]
 
+    def __reduce__(self):
+        # The generated code travels as source and is compiled again on arrival (see
+        # ``Spec.__getstate__``); the numba flavour reloads from numba's on-disk cache.
+        backend = self._requested if self._backend == "numba" else "python"
+        return (_restore, (self._spec, dict(self._values), self._warm.start, backend))
+
     def reset_warm_start(self) -> None:
         """Start the algebraic blocks' Newton iterations from the initial guess again.
 
@@ -535,6 +541,11 @@ class NumericModel:
                 self._backend = "python"
                 self._warm.W = self._warm.layout = None  # the namespace holds the warm starts
         return fn
+
+
+def _restore(spec, values, z, backend) -> NumericModel:
+    """Unpickle a :class:`NumericModel`."""
+    return NumericModel(spec, values, _z=z, backend=backend)
 
 
 def _initial_z(spec, guess) -> list:

@@ -1,0 +1,76 @@
+"""What a compiled model promises beyond its numbers: it pickles (so process pools and
+Dask workers can receive it), its generated code lives as long as its equations (no global
+cache that grows), and it can be used by several runs at once.
+"""
+
+import math
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import lgraph
+from lgraph.functions import signed_sqrt
+from lgraph.numerics import compile, simulate
+
+numba_missing = pytest.mark.skipif(
+    not lgraph.numerics.jit.available(), reason="numba (optional extra 'fast') not installed"
+)
+
+VALUES = {"G1": 2e-8, "G2": 1e-8, "C_a": 1e-12, "R": 1e11}
+
+
+def orifice_pair():
+    """Two orifices in series (the node between them has no capacitance, so its pressure is
+    an algebraic unknown solved by Newton) filling a chamber that leaks to tank."""
+    g = lgraph.LinearGraph("orifice pair")
+    g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    g.add_D("O1", "hydraulic", ("s", "v"), admittance=sp.Symbol("G1") * signed_sqrt(
+        lgraph.across))
+    g.add_D("O2", "hydraulic", ("v", "a"), admittance=sp.Symbol("G2") * signed_sqrt(
+        lgraph.across))
+    g.add_A("Ca", "hydraulic", ("a", "ground"), "C_a")
+    g.add_D("leak", "hydraulic", ("a", "ground"), "R")
+    return g
+
+
+def run(model):
+    res = simulate(model, 2e-3, x0=[1e5], inputs={"P_s": lambda t: 1e6 * (1 + 0.5 * math.sin(
+        4e3 * t))}, t_eval=201, rtol=1e-9, atol=1e-6)
+    return {k: np.asarray(res[k]) for k in ("P_Ca", "P_O1", "Q_O2")}
+
+
+_CHILD = """
+import pickle, sys, math
+import numpy as np
+from lgraph.numerics import simulate
+model = pickle.loads(sys.stdin.buffer.read())
+res = simulate(model, 2e-3, x0=[1e5], inputs={"P_s": lambda t: 1e6 * (1 + 0.5 * math.sin(
+    4e3 * t))}, t_eval=201, rtol=1e-9, atol=1e-6)
+out = {k: np.asarray(res[k]) for k in ("P_Ca", "P_O1", "Q_O2")}
+sys.stdout.buffer.write(pickle.dumps((model.backend, model.parameters, out)))
+"""
+
+
+@pytest.mark.parametrize("backend", ["python", pytest.param("numba", marks=numba_missing)])
+def test_pickled_model_simulates_identically_in_another_process(backend):
+    eqs = orifice_pair().formulate()
+    assert len(eqs.algebraic) == 1  # the middle node is solved by Newton
+    model = compile(eqs, VALUES, backend=backend).with_parameters(G2=1.5e-8)
+    here = run(model)
+    blob = pickle.dumps(model)
+    again = pickle.loads(blob)  # same process: a working, independent model
+    assert again.parameters == model.parameters and again.backend == backend
+    for k, v in run(again).items():
+        np.testing.assert_array_equal(v, here[k])
+    done = subprocess.run([sys.executable, "-c", _CHILD], input=blob, capture_output=True,
+                          check=False, timeout=300)
+    assert done.returncode == 0, done.stderr.decode()
+    child_backend, child_values, there = pickle.loads(done.stdout)
+    assert child_backend == backend and child_values == model.parameters
+    for k, v in here.items():
+        np.testing.assert_allclose(there[k], v, rtol=1e-12, atol=0)
+    assert np.ptp(here["P_Ca"]) > 1e4  # the run is not trivial
