@@ -3,10 +3,13 @@ Dask workers can receive it), its generated code lives as long as its equations 
 cache that grows), and it can be used by several runs at once.
 """
 
+import dataclasses
+import gc
 import math
 import pickle
 import subprocess
 import sys
+import weakref
 
 import numpy as np
 import pytest
@@ -74,3 +77,46 @@ def test_pickled_model_simulates_identically_in_another_process(backend):
     for k, v in here.items():
         np.testing.assert_allclose(there[k], v, rtol=1e-12, atol=0)
     assert np.ptp(here["P_Ca"]) > 1e4  # the run is not trivial
+
+
+def rc_equations():
+    g = lgraph.LinearGraph("RC")
+    g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    g.add_D("R", "electrical", ("a", "b"), "R")
+    g.add_A("C", "electrical", ("b", "ground"), "C")
+    return g.formulate()
+
+
+def test_compiled_code_lives_as_long_as_its_equations():
+    eqs = rc_equations()
+    first = compile(eqs, {"R": 1.0, "C": 2.0})
+    # the same equations compile once; other parameter values share the code
+    assert compile(eqs, {"R": 3.0, "C": 4.0})._spec is first._spec
+    assert compile(eqs, {"R": 1.0, "C": 2.0}, transition=5.0)._spec is not first._spec
+    # the cache is not part of the equations' value: they pickle without code
+    clone = pickle.loads(pickle.dumps(eqs))
+    assert clone == eqs
+    assert compile(clone, {"R": 1.0, "C": 2.0})._spec is not first._spec
+
+    def compiles(n):
+        refs = []
+        for i in range(n):
+            fresh = dataclasses.replace(eqs, name=f"RC {i}")
+            model = compile(fresh, {"R": 1.0 + i, "C": 1.0})
+            assert model.rhs(0.0, [1.0], {"V_s": 0.0})[0] == pytest.approx(-1.0 / (1.0 + i))
+            refs.append(weakref.ref(model._spec))
+        return refs
+
+    refs = compiles(1000)
+    gc.collect()
+    # every spec (generated sources, code objects, symbols) freed with its equations
+    assert sum(r() is not None for r in refs) == 0
+    keep = rc_equations()
+    model = compile(keep, {"R": 1.0, "C": 1.0})
+    spec = weakref.ref(model._spec)
+    del model
+    gc.collect()
+    assert spec() is not None  # while the equations live, their code stays compiled
+    del keep
+    gc.collect()
+    assert spec() is None

@@ -371,17 +371,31 @@ def compile(
             raise ParameterError(f"transition must be > 0 (the half-width of the laminar "
                                  f"band), got {transition!r}")
     key = ("spec", bool(regularize), float(transition) if regularize else None)
-    cache = _SPEC_CACHE.setdefault(id(equations), (equations, {}))
-    if cache[0] is not equations:  # id reused by a new object
-        cache = _SPEC_CACHE[id(equations)] = (equations, {})
-    spec = cache[1].get(key)
+    cache = _spec_cache(equations)
+    spec = cache.get(key)
     if spec is None:
         spec = build_spec(equations, regularize=regularize, transition=transition)
-        cache[1][key] = spec
+        cache[key] = spec
     return NumericModel(spec, values, algebraic_guess=algebraic_guess, backend=backend)
 
 
-_SPEC_CACHE: dict[int, tuple[StateEquations, dict]] = {}
+class _SpecCache(dict):
+    """The specs generated for one equations object, held by that object: they live as long
+    as it (or a model) does, so compiling fresh equations again and again does not accumulate
+    code. Not pickled or deep-copied (a copy starts empty)."""
+
+    def __reduce__(self):
+        return (_SpecCache, ())
+
+
+_CACHE_ATTRIBUTE = "_lgraph_compiled_specs"
+
+
+def _spec_cache(eqs: StateEquations) -> _SpecCache:
+    # StateEquations is frozen and compares by its fields only, so an attribute outside the
+    # fields changes neither its value nor its equality
+    # (dict.setdefault: threads compiling the same equations get the same cache)
+    return eqs.__dict__.setdefault(_CACHE_ATTRIBUTE, _SpecCache())
 
 
 def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> Spec:
