@@ -431,9 +431,9 @@ def formulate(graph: LinearGraph, tree: NormalTree, *,
     Parameters
     ----------
     graph : LinearGraph
-        A validated graph.
+        Validated first, as by ``graph.formulate()`` (the same errors).
     tree : NormalTree
-        Its normal tree (``graph.normal_tree()``).
+        Its normal tree (``lgraph.normal_tree(graph)``).
     parameters : mapping, optional
         Names that are parameters, not inputs, even when a source value is that symbol.
 
@@ -441,7 +441,40 @@ def formulate(graph: LinearGraph, tree: NormalTree, *,
     -------
     StateEquations
         With the names given by ``graph.name_variables`` applied.
+
+    Raises
+    ------
+    ValidationError
+        The error ``graph.formulate()`` raises on an ill-posed graph, with every problem.
+    FormulationError
+        If ``tree`` is not a normal tree of ``graph`` (built for another graph, or before the
+        graph last changed).
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> g = lgraph.LinearGraph("RC")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    >>> lgraph.formulate(g, lgraph.normal_tree(g)) == g.formulate()
+    True
     """
+    graph.validate()
+    mine = {e.id for e in graph.edges}
+    if set(tree.edges) != mine:
+        other = sorted(set(tree.edges) ^ mine)
+        raise FormulationError(
+            f"the tree given to formulate() is not a normal tree of graph {graph.name!r} "
+            f"(edges {', '.join(other)} are in one but not the other); build it with "
+            "lgraph.normal_tree(graph) after the last change to the graph"
+        )
+    return derive(graph, tree, parameters=parameters)
+
+
+def derive(graph: LinearGraph, tree: NormalTree, *,
+           parameters: Mapping[str, object] | None = None) -> StateEquations:
+    """:func:`formulate` without the checks (for a graph just validated and its tree)."""
     eqs = _Formulation(graph, tree, parameters).run()
     names = graph.variable_names
     return eqs.rename(names) if names else eqs

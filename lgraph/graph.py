@@ -486,8 +486,7 @@ class LinearGraph(FormulationOptions):
         """Validate and return the normal tree (see :class:`lgraph.tree.NormalTree`)."""
         from .tree import normal_tree
 
-        self.validate()
-        return normal_tree(self)
+        return normal_tree(self)  # validates
 
     def formulate(self, *, parameters: Mapping[str, object] | None = None) -> StateEquations:
         """Validate, build the normal tree and derive the state equations.
@@ -502,9 +501,9 @@ class LinearGraph(FormulationOptions):
         -------
         StateEquations
         """
-        from .formulate import formulate
+        from .formulate import derive
 
-        return formulate(self, self.normal_tree(), parameters=parameters)
+        return derive(self, self.normal_tree(), parameters=parameters)
 
 
 #: Names with a fixed meaning in expressions, refused as inputs or parameters.

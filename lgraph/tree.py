@@ -131,6 +131,32 @@ class NormalTree:
 
 
 def normal_tree(graph: LinearGraph) -> NormalTree:
+    """Validate ``graph`` and compute its normal tree (the same as ``graph.normal_tree()``).
+
+    Raises
+    ------
+    ValidationError
+        The error ``graph.validate()`` raises on an ill-posed graph (e.g. a
+        :class:`~lgraph.errors.TopologyError` for a loop of across sources), with every
+        problem found.
+    FormulationError
+        If no placement of the two-ports gives a spanning tree (names the two-ports).
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> g = lgraph.LinearGraph("RC")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    >>> lgraph.normal_tree(g).branches
+    ('Vs', 'C')
+    """
+    graph.validate()
+    return _normal_tree(graph)
+
+
+def _normal_tree(graph: LinearGraph) -> NormalTree:
     """Compute the normal tree of a validated graph.
 
     Each two-port has two admissible placements (a transformer: port 1 or port 2 in the tree;
