@@ -120,3 +120,48 @@ def test_compiled_code_lives_as_long_as_its_equations():
     del keep
     gc.collect()
     assert spec() is None
+
+
+@pytest.mark.parametrize("backend", ["python", pytest.param("numba", marks=numba_missing)])
+@pytest.mark.parametrize("method", [None, "BDF"])
+def test_zero_state_model_simulates_against_closed_form(backend, method):
+    """A supply through two orifices in series, and a resistive divider beside them: no
+    energy storage, so no states; the orifices' middle node is an algebraic unknown.
+    Closed form: equal flows G1 sqrt(P_s - P_v) = G2 sqrt(P_v) give
+    P_v = P_s G1^2 / (G1^2 + G2^2); the divider gives V_b = P_s R2 / (R1 + R2)."""
+    g = lgraph.LinearGraph("no storage")
+    g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    g.add_D("O1", "hydraulic", ("s", "v"), admittance=sp.Symbol("G1") * signed_sqrt(
+        lgraph.across))
+    g.add_D("O2", "hydraulic", ("v", "ground"), admittance=sp.Symbol("G2") * signed_sqrt(
+        lgraph.across))
+    g.add_across_source("Vs", "electrical", ("e", "ground"), "V_s")
+    g.add_D("R1", "electrical", ("e", "b"), "R_1")
+    g.add_D("R2", "electrical", ("b", "ground"), "R_2")
+    eqs = g.formulate()
+    assert eqs.states == () and len(eqs.algebraic) == 1
+    G1, G2, R1, R2 = 3e-8, 2e-8, 1e3, 3e3
+    model = compile(eqs, {"G1": G1, "G2": G2, "R_1": R1, "R_2": R2}, backend=backend)
+    assert model.n_states == 0
+
+    def p_s(t):
+        return 2e6 + 1e6 * math.sin(40 * t)  # stays far above the laminar band (1e3 Pa)
+
+    t = np.linspace(0.1, 0.5, 41)
+    res = simulate(model, (0.1, 0.5), inputs={"P_s": p_s, "V_s": lambda t: 5 * t},
+                   t_eval=t, method=method)
+    np.testing.assert_array_equal(res.t, t)
+    ps = np.array([p_s(v) for v in t])
+    pv = ps * G1**2 / (G1**2 + G2**2)
+    np.testing.assert_allclose(res["P_O2"], pv, rtol=1e-10)
+    np.testing.assert_allclose(res["P_O1"], ps - pv, rtol=1e-10)
+    np.testing.assert_allclose(res["Q_O1"], G2 * np.sqrt(pv), rtol=1e-10)
+    np.testing.assert_allclose(res["Q_O2"], res["Q_O1"], rtol=1e-12)
+    np.testing.assert_allclose(res["V_R2"], 5 * t * R2 / (R1 + R2), rtol=1e-12)
+    assert res.solver.success and res.solver.n_rhs == 0
+    # an explicit empty initial state, or "steady" (the operating point is the inputs'), is
+    # accepted and changes nothing
+    for x0 in ([], {}, "steady"):
+        again = simulate(model, (0.1, 0.5), x0=x0, inputs={"P_s": p_s, "V_s": lambda t: 5 * t},
+                         t_eval=t, method=method)
+        np.testing.assert_array_equal(again["P_O2"], res["P_O2"])

@@ -141,6 +141,9 @@ def simulate(
     Returns
     -------
     SimulationResult
+        A model without states (no energy storage: every variable follows the inputs
+        algebraically) is not integrated; its algebraic unknowns and outputs are solved at
+        every time of ``t_eval`` (the solver record says method ``"none"``).
 
     Raises
     ------
