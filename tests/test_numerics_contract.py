@@ -9,6 +9,7 @@ import math
 import pickle
 import subprocess
 import sys
+import threading
 import weakref
 
 import numpy as np
@@ -165,3 +166,51 @@ def test_zero_state_model_simulates_against_closed_form(backend, method):
         again = simulate(model, (0.1, 0.5), x0=x0, inputs={"P_s": p_s, "V_s": lambda t: 5 * t},
                          t_eval=t, method=method)
         np.testing.assert_array_equal(again["P_O2"], res["P_O2"])
+
+
+CUBIC = {"G1": 2e-8, "G3": 1e-11, "P_0": 1e5, "C_a": 1e-12, "R": 1e11}
+
+
+def orifice_and_cubic():
+    """An orifice in series with a cubic conductance (no closed form: the middle node's
+    pressure is found by warm-started Newton in the right-hand side) filling a chamber."""
+    g = lgraph.LinearGraph("orifice and cubic")
+    g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    g.add_D("O1", "hydraulic", ("s", "v"), admittance=sp.Symbol("G1") * signed_sqrt(
+        lgraph.across))
+    g.add_D("N", "hydraulic", ("v", "a"), admittance="G3*(across + across**3/P_0**2)")
+    g.add_A("Ca", "hydraulic", ("a", "ground"), "C_a")
+    g.add_D("leak", "hydraulic", ("a", "ground"), "R")
+    return g
+
+
+def run_cubic(model):
+    # long enough (thousands of steps) for concurrent runs to interleave many times
+    res = simulate(model, 5e-2, x0=[1e5], inputs={"P_s": lambda t: 1e6 * (1 + 0.5 * math.sin(
+        4e3 * t))}, t_eval=2001, rtol=1e-10, atol=1e-6)
+    return {k: np.asarray(res[k]) for k in ("P_Ca", "P_O1", "Q_N")}
+
+
+@pytest.mark.parametrize("backend", ["python", pytest.param("numba", marks=numba_missing)])
+def test_two_threads_simulating_one_model_give_the_serial_results(backend):
+    model = compile(orifice_and_cubic().formulate(), CUBIC, backend=backend)
+    assert "_two_root" not in model.source  # Newton, started from the last solution
+    other = model.with_parameters(G3=2e-11)
+    serial = [run_cubic(model), run_cubic(other)]
+    results: dict = {}
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as possible: runs interleave
+    try:
+        threads = [threading.Thread(target=lambda i=i, m=m: results.__setitem__(i, run_cubic(m)))
+                   for i, m in enumerate([model, model, other, model])]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert sorted(results) == [0, 1, 2, 3]
+    for i, expected in enumerate([serial[0], serial[0], serial[1], serial[0]]):
+        for k, v in expected.items():
+            np.testing.assert_array_equal(results[i][k], v, err_msg=f"run {i}, {k}")
+    assert not np.array_equal(serial[0]["P_Ca"], serial[1]["P_Ca"])

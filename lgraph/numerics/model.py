@@ -41,6 +41,38 @@ class NumericModel:
     inside (closed form or warm-started Newton), and :meth:`jacobian` is analytic, including the
     implicit-function derivatives of the blocks.
 
+    What a compiled model provides (the public names below are its whole contract):
+
+    1. Vector layout. :attr:`states`, :attr:`inputs` followed by :attr:`input_derivatives`,
+       :attr:`algebraic`, :attr:`outputs` and :attr:`parameter_names` fix the order of every
+       vector. :meth:`state_vector` and :meth:`input_vector` build the state vector
+       ``x`` (``n_states``) and the input vector ``u`` (inputs then their derivatives) from a
+       sequence or a mapping by name, and name what is wrong otherwise.
+    2. Right-hand side. ``rhs(t, x, u)`` returns ``x'``, shape ``(n_states,)``, with the
+       algebraic blocks solved inside. Math errors and non-finite values raise
+       :class:`~lgraph.numerics.errors.NonFiniteError` naming the time, states and inputs.
+    3. Jacobian. ``jacobian(t, x, u)`` returns ``dx'/dx``, shape ``(n_states, n_states)``,
+       analytic, including the implicit derivatives ``dz/dx`` of the algebraic blocks.
+    4. Algebraic solve. ``algebraic_values(t, x, u)`` solves the blocks at one point (a dict
+       by name); ``algebraic_on_grid(t, X, U)`` at every point of a time grid, shape
+       ``(n_t, n_z)``.
+    5. Outputs on a grid. ``outputs_on_grid(t, X, U, Z)`` returns every element variable as
+       an array over the grid (``X``: ``(n_t, n_states)``, ``U``: ``(n_t, n_u)``, ``Z``:
+       ``(n_t, n_z)``); ``evaluate(t, x, u)`` gives states, unknowns and outputs at one point.
+    6. Parameters. :attr:`parameters` (a copy), :attr:`parameter_vector` and
+       :attr:`parameter_names`; a model's values never change: :meth:`with_parameters`
+       returns a new model that shares the compiled code.
+    7. Integrator plumbing. ``ode_functions(inputs, recorder)`` returns ``(fun(t, y),
+       jac(t, y))`` for SciPy's integrators, using the :attr:`backend`'s right-hand side.
+    8. Runs. The blocks' Newton iterations start from the last solution (a warm start), so
+       direct calls depend (to solver tolerance) on earlier ones; :meth:`reset_warm_start`
+       returns to the initial guess. :func:`~lgraph.numerics.simulate` runs on a private copy
+       of the model, so several runs of one model at once (threads) give the results of
+       serial runs.
+    9. Pickling. A model pickles (for process pools, joblib or Dask workers); the generated
+       code is compiled again from its source on arrival (the numba flavour reloads from
+       numba's disk cache) and simulates identically.
+
     Attributes
     ----------
     name : str
