@@ -50,7 +50,7 @@ __all__ = ["FORMAT_VERSION", "Netlist", "component_kinds", "dump", "dumps", "loa
            "parse"]
 
 TOP_KEYS = {"format_version", "name", "description", "inputs", "parameters", "element",
-            "displacement"}
+            "displacement", "names"}
 ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
 COMPONENT_GROUP = "lgraph.components"
@@ -196,6 +196,14 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
     graph.declare_inputs(*inputs)
+    names = data.get("names", {})
+    if not isinstance(names, Mapping) or not all(isinstance(v, str) for v in names.values()):
+        bad(f"[names] must be a table of derived name = \"new name\", got {names!r}")
+    else:
+        try:
+            graph.name_variables(names)
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
     if not problems:
         used = {s.name for s in graph.symbols()}
