@@ -51,7 +51,9 @@ __all__ = ["FORMAT_VERSION", "Netlist", "component_kinds", "dump", "dumps", "loa
 
 TOP_KEYS = {"format_version", "name", "description", "inputs", "parameters", "element",
             "displacement", "names"}
-ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
+ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description",
+                "tree"}
+TREE_CHOICES = {"branch": True, "link": False}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
 COMPONENT_GROUP = "lgraph.components"
 
@@ -180,6 +182,8 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
                               admittance=spec.get("admittance"),
                               info={"description": str(spec["description"])}
                               if "description" in spec else None)
+            if "tree" in spec:
+                _tree_preference(graph, spec, label, bad)
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
@@ -213,6 +217,17 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         problems += [(cls, f"{source}: {p}") for cls, p in graph.problems()]
     raise_collected(problems)
     return Netlist(name, graph, params, str(data.get("description", "")))
+
+
+def _tree_preference(graph, spec, label, bad) -> None:
+    choice = spec["tree"]
+    if not isinstance(choice, str) or choice not in TREE_CHOICES:
+        bad(f"{label}: tree must be \"branch\" or \"link\" (a preference among elements the "
+            f"normal-tree rules treat alike), got {choice!r}")
+    elif TREE_CHOICES[choice]:
+        graph.prefer_in_tree(spec["name"])
+    else:
+        graph.prefer_as_link(spec["name"])
 
 
 def _parameters(raw, bad) -> dict[str, float]:

@@ -5,7 +5,8 @@ with its value or law, so the file reads back into a graph with the same state e
 element made by a component keeps its provenance in its ``description``. Numbers are written
 with the shortest decimal that reads back as the same double. Laws are written in the element's
 own ``across``/``through`` variables, in the form the element was given (a law derived by exact
-inversion is not written twice).
+inversion is not written twice). Names given with ``name_variables`` go to ``[names]``, tree
+preferences to the elements' ``tree`` key.
 
 Examples
 --------
@@ -97,7 +98,7 @@ def _node(key: str) -> str:
     return REFERENCE if key.startswith(f"{REFERENCE}@") else key
 
 
-def _element_table(el) -> dict[str, Any]:
+def _element_table(el, preference: bool | None = None) -> dict[str, Any]:
     doms = [e.domain.name for e in el.edges]
     nodes = [[_node(e.a), _node(e.b)] for e in el.edges]
     out: dict[str, Any] = {
@@ -114,6 +115,8 @@ def _element_table(el) -> dict[str, Any]:
         out["law"] = _value(el.law, own)
     if el.admittance is not None and not derived.startswith("admittance"):
         out["admittance"] = _value(el.admittance, own)
+    if preference is not None:
+        out["tree"] = "branch" if preference else "link"
     if el.info.get("description"):
         out["description"] = str(el.info["description"])
     elif el.info.get("component"):
@@ -167,8 +170,13 @@ def dumps(graph: LinearGraph | Netlist, *, parameters: Mapping[str, float] | Non
         raise NetlistError(problems)
     if params:
         lines += ["", "[parameters]", *(f"{k} = {_toml(v)}" for k, v in params.items())]
+    names = graph.variable_names
+    if names:
+        lines += ["", "[names]", *(f"{k} = {_toml(v)}" for k, v in names.items())]
+    prefs = graph.tree_preferences
     for el in graph.elements:
-        lines += ["", "[[element]]", *(f"{k} = {_toml(v)}" for k, v in _element_table(el).items())]
+        table = _element_table(el, prefs.get(el.name))
+        lines += ["", "[[element]]", *(f"{k} = {_toml(v)}" for k, v in table.items())]
     for d in graph.displacements:
         lines += ["", "[[displacement]]", f"name = {_toml(d.name)}", f"domain = {_toml(d.domain)}",
                   f"nodes = {_toml([_node(d.a), _node(d.b)])}"]

@@ -71,11 +71,13 @@ def test_there_are_blocks_and_every_skip_says_why():
     assert {b.page.name for b in ALL} >= {"README.md", "components.md", "blocks.md"}
     skipped = [b for b in ALL if b.skip]
     assert all(len(b.skip) > 10 for b in skipped)
-    # only the install line (it creates a virtual environment) and the test run itself (this
-    # test is part of it) are not run; adding a skip means adding its reason here
+    # not run: the install line (it creates a virtual environment), the test run itself (this
+    # test is part of it) and the trim fragment (its model is the paper's servo as the tests
+    # build it); adding a skip means adding it and its reason here
     assert sorted((b.page.name, b.code.split()[0:3]) for b in skipped) == [
         ("README.md", ["python", "-m", "pytest"]),
         ("README.md", ["python3", "-m", "venv"]),
+        ("numerics.md", ["op", "=", "lgraph.trim(model,"]),
     ], [b.id for b in skipped]
 
 
@@ -95,6 +97,7 @@ def _run_python(block: Block, namespace: dict) -> None:
                                        doctest.NORMALIZE_WHITESPACE)
         out: list[str] = []
         runner.run(test, out=out.append, clear_globs=False)
+        namespace.update(test.globs)  # a DocTest runs in a copy: keep its names for the page
         assert runner.failures == 0, f"{block.id}:\n" + "".join(out)
         return
     exec(compile(block.code, f"{block.id}", "exec"), namespace)

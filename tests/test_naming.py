@@ -101,7 +101,7 @@ def test_rename_reaches_report_latex_json_and_derivation(rig):
     for text in texts:
         for old in ("P_cyl_C1", "P_{cyl C1}", "v_cyl_M", "Q_SV_R2", "Q_{SV R2}"):
             assert old not in text, old
-    assert r"\dot{P_{1}}" in eqs.latex()
+    assert r"\dot{P}_{1}" in eqs.latex()
     d = eqs.to_dict()
     assert {s["symbol"] for s in d["states"]} >= {"P_1", "P_2", "v_p", "v_L", "x_p"}
     assert {a["symbol"] for a in d["algebraic"]} == {"dP_in", "dP_out"}

@@ -65,6 +65,8 @@ def _same_graph(g, h):
             assert _equal(getattr(x, attr), getattr(y, attr)), (x.name, attr)
     assert g.displacements == h.displacements
     assert g.declared_inputs == h.declared_inputs
+    assert g.variable_names == h.variable_names
+    assert g.tree_preferences == h.tree_preferences
 
 
 def _round_trip(nl):
@@ -173,3 +175,46 @@ def test_the_netlist_example_in_the_docs_is_a_valid_netlist():
     assert sp.simplify(eqs.derivative("P_Ca") - expected) == 0
     assert eqs.derivative("x_p") == v
     _round_trip(nl)
+
+
+def test_names_and_tree_preferences_round_trip():
+    g = lgraph.LinearGraph("series resistors")
+    g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    g.add_D("Ra", "hydraulic", ("s", "m"), "R_a")
+    g.add_D("Rb", "hydraulic", ("m", "n"), "R_b")
+    g.add_A("C", "hydraulic", ("n", "ground"), "C")
+    g.prefer_in_tree("Rb")
+    g.prefer_as_link("Ra")
+    g.name_variables({"P_C": "P_tank", "Q_Ra": "Q_in"})
+    text = g.to_netlist()
+    assert "[names]\nP_C = \"P_tank\"\nQ_Ra = \"Q_in\"\n" in text
+    assert 'tree = "branch"' in text and 'tree = "link"' in text
+    back = netlist.loads(text).graph
+    _same_graph(g, back)
+    assert back.normal_tree().branches == ("Ps", "Rb", "C")
+    _same_equations(g.formulate(), back.formulate())
+    assert back.formulate().states[0].name == "P_tank"
+
+
+def test_bad_tree_key_is_reported():
+    text = """
+[[element]]
+name = "Ps"
+kind = "across_source"
+domain = "hydraulic"
+nodes = ["s", "ground"]
+value = "P_s"
+tree = "link"
+
+[[element]]
+name = "R"
+kind = "D"
+domain = "hydraulic"
+nodes = ["s", "ground"]
+value = "R"
+tree = "yes"
+"""
+    with pytest.raises(lgraph.LGraphError) as e:
+        netlist.loads(text)
+    msg = str(e.value)
+    assert 'tree must be "branch" or "link"' in msg and "'Ps'" in msg

@@ -25,7 +25,9 @@ def _source_packages() -> set[str]:
 
 def test_every_package_is_listed():
     listed = set(PYPROJECT["tool"]["setuptools"]["packages"])
-    assert _source_packages() | {"lgraph.examples"} == listed
+    missing = (_source_packages() | {"lgraph.examples"}) - listed
+    assert not missing, f"add {sorted(missing)} to [tool.setuptools] packages in pyproject.toml"
+    assert listed <= _source_packages() | {"lgraph.examples"}
 
 
 def test_license_matches_metadata():
