@@ -143,7 +143,7 @@ def _writable(path: str | None, option: str) -> None:
         return
     from pathlib import Path
 
-    folder = Path(path).expanduser().parent
+    folder = Path(path).parent
     if not folder.is_dir():
         raise CLIError(f"{option} {path!r}: folder {str(folder)!r} does not exist; create it "
                        "or write elsewhere")
