@@ -11,7 +11,9 @@ does not vanish (``v_p = 0.5`` with ``x_p' = v_p``) means that no equilibrium ex
 refused at once. The remaining equations must be as many as the unknowns.
 
 Solving: Newton on the whole system (unknown states and solved inputs together, analytic
-Jacobian including ``df/du``); if it stalls, a nested solve: for given inputs the free states
+Jacobian including ``df/du``), then the same with free positions held at their guess (a
+position the equilibrium leaves free is reported in ``undetermined``); if it stalls, a nested
+solve: for given inputs the free states
 settle with the fixed ones clamped (:func:`steady_state`'s Newton and pseudo-transient
 continuation), and the inputs are solved on the fixed states' equations by SciPy (Brent's method
 on a bracket found from the implicit-function slope for one input, ``scipy.optimize.root``
@@ -27,9 +29,10 @@ import scipy.optimize as so
 import sympy as sp
 
 from .errors import ConvergenceError, InputError
-from .linearize import derivative_function
+from .linearize import _linmat
 from .model import NumericModel
 from .steady import (
+    NEGLIGIBLE,
     OperatingPoint,
     _derivatives,
     _input_values,
@@ -43,9 +46,18 @@ __all__ = ["trim"]
 
 
 def _jxu(model: NumericModel):
-    """``df/d[x, u]`` of the right-hand side (n x (n + n_u)), generated once per equations."""
-    return derivative_function(model, "trim", lambda sy: list(sy["real"].rhs),
-                               lambda sy: [*sy["x"], *sy["u"]])
+    """``(t, x, u) -> df/d[x, u]`` (n x (n + n_u)), from the linearisation's generated code.
+
+    Sharing :func:`linearize`'s code (generated once per equations) makes the usual
+    trim-then-linearise sequence generate derivative code once.
+    """
+    lin = _linmat(model)
+    n, nu = model.n_states, len(model.inputs)
+
+    def jxu(t: float, x, u) -> np.ndarray:
+        return np.asarray(lin(t, x, u), dtype=float)[:n, : n + nu]
+
+    return jxu
 
 
 def _dependencies(model: NumericModel) -> list[set[str]]:
@@ -126,7 +138,9 @@ def trim(
         state, less those whose derivative the fixed values already make zero, such as a
         position whose velocity is fixed at 0).
     guess : mapping, optional
-        Starting values of the other states and of the solved inputs (default 0).
+        Starting values of the other states and of the solved inputs (default 0); a position
+        the equilibrium leaves free keeps it. Fixed states may appear with their fixed value
+        (an earlier point as a start).
     t : float
         Time at which time-dependent terms are evaluated.
     rtol, atol : float
@@ -177,9 +191,12 @@ def trim(
         problems.append(f"solved for and given a value in inputs: {', '.join(both)}; remove "
                         "them from inputs (a starting value goes in guess=)")
     guess = {_key(k): v for k, v in dict(guess or {}).items()}
-    for k in guess:
+    for k in list(guess):
         if k in fixed:
-            problems.append(f"{k!r} is fixed and also in guess=; give its value in fix= only")
+            value = guess.pop(k)  # a whole earlier point may serve as a guess
+            if value != fix[k]:
+                problems.append(f"guess {k} = {value!r} contradicts fix {k} = {fix[k]!r}; "
+                                "leave fixed states out of guess=")
         elif k not in states and k not in solved:
             problems.append(f"guess {k!r} is neither a state nor an input solved for")
     if len(set(solved)) != len(solved):
@@ -214,15 +231,21 @@ def trim(
     jxu = _jxu(model)
     probe = _System(model, t, x, u, free, ui=ui, jxu=jxu, atol=at)
     f0 = probe.full(probe.y0())
+    if f0 is None:
+        model.rhs(t, x, u)  # raises the model's own message (what is undefined, where)
+        raise InputError(f"the right-hand side of {model.name!r} cannot be evaluated at the "
+                         f"fixed values and the guess ({_values(fixv)}); give guess={{...}}")
+    # a derivative of fixed values alone is a condition: zero to rounding against its terms
+    scale = (probe.terms() if probe.J(probe.y0(), partial=True) is not None
+             else np.zeros(model.n_states))
     rows, forbidden = [], []
     for i, d in enumerate(deps):
         if d & unknown:
             rows.append(i)
-        elif f0 is None or abs(f0[i]) > 0.0:
+        elif abs(f0[i]) > NEGLIGIBLE * scale[i]:
             forbidden.append(i)
     if forbidden:
-        show = ", ".join(f"d{states[i]}/dt = {f0[i]:.6g}" if f0 is not None
-                         else f"d{states[i]}/dt" for i in forbidden)
+        show = ", ".join(f"d{states[i]}/dt = {f0[i]:.6g}" for i in forbidden)
         raise InputError(
             [
                 f"no trim of {model.name!r} with {_values(fixv)}: {show}, whatever the other "
@@ -260,6 +283,17 @@ def trim(
     y, ok, its = _newton(whole, whole.y0(), rtol, whole.at, max_iter)
     method = "newton"
     last = y
+    moving = [i for i in free if model.numeric_equations.states[i].variable == "displacement"]
+    if not ok and moving:
+        # free positions held at their guess (least squares on the rest), as steady_state
+        # does: away from rest Newton can trade a position against chamber volumes
+        rest = [i for i in free if i not in moving]
+        held = _System(model, t, x, u, rest, rows=rows, ui=ui, jxu=jxu, atol=at)
+        yh, okh, its2 = _newton(held, held.y0(), rtol, held.at, max_iter)
+        its += its2
+        if okh:
+            xh, uh = held.point(yh)
+            y, ok, last = np.concatenate([xh[free], uh[ui]]), True, y
     if not ok:
         method = "nested"
         yn, okn, its2, note = _nested(model, t, x, u, free, fi, ui, rows, jxu, at, rtol,
@@ -339,9 +373,9 @@ def _nested(model, t, x, u, free, fi, ui, rows, jxu, at, rtol, max_iter):
         inner, y = got
         xx, uu = inner.point(y)
         f = inner.full(y)
-        M = np.array(jxu(t, xx.tolist(), uu.tolist()), dtype=float)
+        M = jxu(t, xx.tolist(), uu.tolist())
         n = model.n_states
-        Jx, Ju = M.reshape(n, -1)[:, :n], M.reshape(n, -1)[:, n:]
+        Jx, Ju = M[:, :n], M[:, n:]
         A = Jx[np.ix_(free, free)]
         try:
             dxdv = -np.linalg.solve(A, Ju[np.ix_(free, ui)])
