@@ -209,7 +209,8 @@ def test_coulomb_friction_opposes_motion_and_is_a_link():
 
 def test_cross_port_leakage_and_bad_areas():
     g = cylinder(G_cp=1e-13).graph()
-    assert float(g.element("cyl_leak").value) == pytest.approx(1e13)
+    leak = g.element("cyl_leak")  # an admittance since G_cp = 0 is allowed: Q = G_cp dP
+    assert float(leak.admittance / leak.edge.across) == pytest.approx(1e-13)
     with pytest.raises(lgraph.ElementError, match=r"A_2 = 0\.003 must be smaller"):
         Cylinder("c", {"A": "a", "B": "b", "rod": "r"},
                  **{**{k: v for k, v in CYL.items() if k not in ("D", "d")}, "A_1": 2e-3,
