@@ -85,7 +85,7 @@ class Line(Macro):
         Parameter("I", "total inertance, instead of geometry", "kg/m^4", default=None,
                   constraint="positive"),
         Parameter("N", "number of lumped sections", "1", default=1, type="integer",
-                  constraint="positive"),
+                  constraint="positive", maximum=1000),
         Parameter("config", "section layout", "", default="T", type="choice",
                   choices=("T", "Pi", "RCI", "ICR")),
         Parameter("E_wall", "Young's modulus of the wall (absent: rigid wall)", "Pa",
