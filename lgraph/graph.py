@@ -13,6 +13,7 @@ from .domains import DOMAINS, REFERENCE
 from .elements import Edge, Element, make_element
 from .errors import ElementError, TopologyError, raise_collected
 from .expressions import parse_value
+from .graphoptions import FormulationOptions
 from .validate import topology_problems
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -46,7 +47,7 @@ class Displacement:
         return sp.Symbol(self.name)
 
 
-class LinearGraph:
+class LinearGraph(FormulationOptions):
     """A linear graph of physical elements, built element by element.
 
     Parameters
@@ -73,6 +74,8 @@ class LinearGraph:
         self._inputs: list[str] = []
         self._names: dict[str, str] = {}
         self._preference: dict[str, bool] = {}
+        self._definitions: dict = {}  # name -> lgraph.intermediates.Definition
+        self._keep: list[str] = []
         self._constraints: list[Constraint] = []
 
     # ------------------------------------------------------------ building
@@ -121,7 +124,8 @@ class LinearGraph:
         """
         el, problems = make_element(name, kind, domain, nodes, value, law=law,
                                     admittance=admittance, info=info)
-        if isinstance(name, str) and (name in self._elements or name in self._displacements):
+        if isinstance(name, str) and (name in self._elements or name in self._displacements
+                                      or name in self._definitions):
             problems.append(f"element {name!r}: the name is already used; names must be unique")
         elif el is not None:
             problems += self._variable_clashes(el)
@@ -247,7 +251,7 @@ class LinearGraph:
         nodes = tuple(nodes)
         if not isinstance(name, str) or not name.isidentifier():
             problems.append(f"displacement {name!r}: the name must be an identifier")
-        if name in self._elements or name in self._displacements:
+        if name in self._elements or name in self._displacements or name in self._definitions:
             problems.append(f"displacement {name!r}: the name is already used")
         elif name in self._variables():
             problems.append(f"displacement {name!r}: the name is already "
@@ -276,119 +280,13 @@ class LinearGraph:
             if n not in self._inputs:
                 self._inputs.append(str(n))
 
-    def name_variables(self, mapping: Mapping[str, str]) -> None:
-        """Give states, algebraic unknowns and element variables the names of one's model.
-
-        The names are applied to the derived equations by :meth:`formulate` (see
-        :meth:`lgraph.StateEquations.rename`, which checks them: an unknown variable or a name
-        that clashes with a parameter, an input or another variable is refused there, all
-        problems at once). Later calls add to (or override) earlier ones.
-
-        Parameters
-        ----------
-        mapping : mapping
-            Variable name as derived (e.g. ``"P_cyl_C1"``) -> new name (e.g. ``"P_1"``).
-
-        Raises
-        ------
-        lgraph.naming.NamingError
-            If a new name is not an identifier or is reserved (``t``, ``time``).
-
-        Examples
-        --------
-        >>> g = LinearGraph("tank")
-        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
-        >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), "R")
-        >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
-        >>> g.name_variables({"P_C1": "P_1", "Q_R1": "Q_in"})
-        >>> g.formulate().states[0].name
-        'P_1'
-        """
-        from .naming import NamingError, check_new_name
-
-        problems = [f"graph {self.name!r}: cannot rename {k!r} to {v!r}: {bad}"
-                    for k, v in dict(mapping).items()
-                    if (bad := check_new_name(v)) is not None]
-        if problems:
-            raise NamingError(problems)
-        self._names.update({str(k): v for k, v in dict(mapping).items()})
-
-    @property
-    def variable_names(self) -> dict[str, str]:
-        """Names given with :meth:`name_variables` (derived name -> new name)."""
-        return dict(self._names)
-
-    def prefer_in_tree(self, *names: str) -> None:
-        """State that these elements should be branches of the normal tree.
-
-        Among elements the normal-tree rules treat alike (two equivalent resistors, two
-        capacitors of which one must be dependent), the preferred ones go into the tree first;
-        ties are otherwise broken by name, never by build order. A preference never overrides
-        a rule: across sources first, as many A-types as possible, the two-port rules, D-types
-        before T-types. Where the rules make a preference impossible, :meth:`normal_tree`
-        raises a :class:`FormulationError` naming the element and the branches that already
-        join its nodes.
-
-        Parameters
-        ----------
-        *names : str
-            Names of A-, D- or T-type elements already in the graph.
-
-        Raises
-        ------
-        ElementError
-            If a name is not an element of the graph, or is a source or a two-port (their
-            placement is fixed by the rules).
-
-        Examples
-        --------
-        Two resistors in series between a source and a capacitor: one is a branch, the other
-        a link (its current is the capacitor's), whichever was added first.
-
-        >>> g = LinearGraph()
-        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
-        >>> _ = g.add_D("Ra", "hydraulic", ("s", "m"), "R_a")
-        >>> _ = g.add_D("Rb", "hydraulic", ("m", "n"), "R_b")
-        >>> _ = g.add_A("C", "hydraulic", ("n", "ground"), "C")
-        >>> g.normal_tree().branches
-        ('Ps', 'Ra', 'C')
-        >>> g.prefer_in_tree("Rb")
-        >>> g.normal_tree().branches
-        ('Ps', 'Rb', 'C')
-        """
-        self._set_preference(names, True)
-
-    def prefer_as_link(self, *names: str) -> None:
-        """State that these elements should be links (the opposite of :meth:`prefer_in_tree`,
-        with the same rules and errors)."""
-        self._set_preference(names, False)
-
-    def _set_preference(self, names, in_tree: bool) -> None:
-        from .tree import PREFERABLE_KINDS
-
-        problems = []
-        for n in names:
-            el = self._elements.get(n)
-            if el is None:
-                problems.append(f"cannot prefer {n!r}: no element of that name in graph "
-                                f"{self.name!r} (add the element first)")
-            elif el.kind not in PREFERABLE_KINDS:
-                problems.append(f"cannot prefer element {n!r} ({el.kind}): the placement of "
-                                "sources and two-ports is fixed by the normal-tree rules; "
-                                "state preferences for A-, D- or T-type elements")
-        if problems:
-            raise ElementError(problems)
-        self._preference.update(dict.fromkeys(names, in_tree))
-
-    @property
-    def tree_preferences(self) -> dict[str, bool]:
-        """Element name -> True (preferred branch) or False (preferred link)."""
-        return dict(self._preference)
-
     def remove(self, name: str) -> None:
-        """Remove an element or a displacement by name (and any tree preference for it)."""
+        """Remove an element, a displacement or a definition by name (and any tree
+        preference for it)."""
         self._preference.pop(name, None)
-        if name in self._elements:
+        if name in self._definitions:
+            del self._definitions[name]
+        elif name in self._elements:
             del self._elements[name]
         elif name in self._displacements:
             del self._displacements[name]
@@ -426,7 +324,7 @@ class LinearGraph:
     def inputs(self, parameters: Mapping[str, object] | None = None) -> tuple[sp.Symbol, ...]:
         """Model inputs: source values that are bare symbols (not in ``parameters``) and
         declared inputs, in insertion order."""
-        params = set(parameters or ()) | set(self._variables())
+        params = set(parameters or ()) | set(self._variables()) | set(self._definitions)
         out: list[sp.Symbol] = []
         for el in self._elements.values():
             if el.kind in ("across_source", "through_source") and isinstance(el.value, sp.Symbol):
@@ -569,16 +467,19 @@ class LinearGraph:
         found += [(ElementError, f"input {n!r} is declared but no element value or law uses "
                                  "it; remove the declaration or use the symbol")
                   for n in self._inputs if sp.Symbol(n) not in used]
+        found += [(ElementError, p) for p in self._option_problems()]
         found += [(ElementError, p) for p in name_clashes(self, self._inputs, "input")]
         return found
 
     def symbols(self) -> set[sp.Symbol]:
-        """Every symbol used in the elements' values and laws."""
+        """Every symbol used in the elements' values and laws and in the definitions."""
         used: set[sp.Symbol] = set()
         for el in self._elements.values():
             for e in (el.value, el.law, el.admittance):
                 if e is not None:
                     used |= e.free_symbols
+        for d in self._definitions.values():
+            used |= d.expr.free_symbols
         return used
 
     def normal_tree(self) -> NormalTree:

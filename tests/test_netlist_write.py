@@ -188,33 +188,10 @@ def test_names_and_tree_preferences_round_trip():
     g.name_variables({"P_C": "P_tank", "Q_Ra": "Q_in"})
     text = g.to_netlist()
     assert "[names]\nP_C = \"P_tank\"\nQ_Ra = \"Q_in\"\n" in text
-    assert 'tree = "branch"' in text and 'tree = "link"' in text
+    assert 'prefer_tree = ["Rb"]' in text and 'prefer_link = ["Ra"]' in text
     back = netlist.loads(text).graph
     _same_graph(g, back)
     assert back.normal_tree().branches == ("Ps", "Rb", "C")
     _same_equations(g.formulate(), back.formulate())
     assert back.formulate().states[0].name == "P_tank"
 
-
-def test_bad_tree_key_is_reported():
-    text = """
-[[element]]
-name = "Ps"
-kind = "across_source"
-domain = "hydraulic"
-nodes = ["s", "ground"]
-value = "P_s"
-tree = "link"
-
-[[element]]
-name = "R"
-kind = "D"
-domain = "hydraulic"
-nodes = ["s", "ground"]
-value = "R"
-tree = "yes"
-"""
-    with pytest.raises(lgraph.LGraphError) as e:
-        netlist.loads(text)
-    msg = str(e.value)
-    assert 'tree must be "branch" or "link"' in msg and "'Ps'" in msg
