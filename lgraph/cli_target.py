@@ -92,11 +92,10 @@ class Target:
         return self.system.derive(self.settings)
 
     def graph(self):
-        """The linear graph (a system's graph is its equations' derivation tree owner)."""
+        """The linear graph."""
         if self.netlist is not None:
             return self.netlist.graph
-        raise TargetError(f"{self.name!r} is a prebuilt system; draw its graph from Python "
-                          "(its package builds the LinearGraph)")
+        return self.system.build_graph(self.settings)
 
     def compile(self, *, backend: str = "auto"):
         """The numeric model (a system's parameter values enter as the runtime vector)."""

@@ -110,6 +110,8 @@ class PrebuiltSystem:
     commands : mapping, optional
         Extra command-line actions by name, ``f(settings, format) -> str`` (e.g.
         ``"compare-paper"``).
+    graph : callable, optional
+        ``graph(settings)`` returns the :class:`lgraph.LinearGraph` (for ``lgraph draw``).
     """
 
     name: str
@@ -120,6 +122,7 @@ class PrebuiltSystem:
     nominal: Callable[[Mapping[str, float]], NominalPoint] | None = None
     commands: Mapping[str, Callable[[Mapping[str, float], str], str]] = field(
         default_factory=dict)
+    graph: Callable[[Mapping[str, float]], Any] | None = None
 
     def settings(self, changes: Mapping[str, float] | None = None) -> dict[str, float]:
         """Default settings with ``changes`` applied; every problem reported at once.
@@ -155,6 +158,12 @@ class PrebuiltSystem:
     def derive(self, changes: Mapping[str, float] | None = None):
         """The symbolic state equations for these settings."""
         return self.equations(self.settings(changes))
+
+    def build_graph(self, changes: Mapping[str, float] | None = None):
+        """The linear graph for these settings."""
+        if self.graph is None:
+            raise SystemError_(f"system {self.name!r} does not provide its linear graph")
+        return self.graph(self.settings(changes))
 
     def nominal_point(self, changes: Mapping[str, float] | None = None) -> NominalPoint:
         """The nominal operating point for these settings."""

@@ -136,3 +136,13 @@ def test_prebuilt_system_contract():
     assert "no parameter 'L'" in str(err.value) and "finite" in str(err.value)
     with pytest.raises(SystemError_, match="has no 'compare-paper'"):
         rc.command("compare-paper")
+
+
+def test_draw_a_system(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    svg = tmp_path / "servo.svg"
+    code, _, err = run(capsys, "draw", "servo", "--out", str(svg))
+    assert code == 0, err
+    text = svg.read_text()
+    for label in ("SV_R1", "SV_R4", "cyl_C1", "FS_K", "ML"):
+        assert label in text

@@ -123,6 +123,8 @@ def _context(eq: PrintedEquation, views: Mapping[str, ModelView],
     for a in eq.assumptions:
         if ">" in a or "<" in a:
             name, op, value = re.match(r"\s*(\w+)\s*([<>])\s*(\S+)", a).groups()
+            if name != "i_sv" or float(value) != 0:
+                raise NotComparable(f"the condition {a!r} is not a sign of the current")
             i_n = next(iter(views.values())).values["i_N"]
             branch = (0.0, i_n) if op == ">" else (-i_n, 0.0)
             continue

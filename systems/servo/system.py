@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from lgraph.prebuilt import NominalPoint, PrebuiltSystem, Setting
 
 from .parameters import ServoParameters
-from .plant import symbolic_equations
+from .plant import servo_graph, symbolic_equations
 
 __all__ = ["SERVO", "SERVO_CONSTRAINED", "parameters_of"]
 
@@ -44,6 +44,12 @@ def _equations(variant: str):
     def equations(settings: Mapping[str, float]):
         return symbolic_equations(variant, ideal_supply=bool(settings.get("ideal_supply")))
     return equations
+
+
+def _graph(variant: str):
+    def graph(settings: Mapping[str, float]):
+        return servo_graph(variant, ideal_supply=bool(settings.get("ideal_supply")))
+    return graph
 
 
 def _resolve(settings: Mapping[str, float]) -> dict[str, float]:
@@ -77,12 +83,12 @@ SERVO = PrebuiltSystem(
     "the paper's electrohydraulic servo (Fig. 3): supply and return lines, four-land valve "
     "bridge, single-rod cylinder, force sensor, load on an incline (10 states)",
     _equations("servo"), _settings(False), _resolve, _nominal(False),
-    {"compare-paper": _compare("servo")},
+    {"compare-paper": _compare("servo")}, _graph("servo"),
 )
 
 SERVO_CONSTRAINED = PrebuiltSystem(
     "servo-constrained",
     "the servo with its rod pushing a fixed wall through the force sensor (9 states)",
     _equations("servo-constrained"), _settings(True), _resolve, _nominal(True),
-    {"compare-paper": _compare("servo-constrained")},
+    {"compare-paper": _compare("servo-constrained")}, _graph("servo-constrained"),
 )
