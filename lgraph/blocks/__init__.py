@@ -55,6 +55,7 @@ from .dynamic import (
     TransferFunction,
     pade,
 )
+from .linearizing import LinearizingController, linearizing_controller
 from .library import DeadZone, Demux, Gain, Mux, Product, Saturation, Sum
 from .numeric import FunctionSource, RandomSignal, SignalSource, TableSource
 from .sensors import SampledSensor, Sensor
@@ -86,6 +87,7 @@ __all__ = [
     "FunctionSource",
     "Gain",
     "Integrator",
+    "LinearizingController",
     "LowPass",
     "Multisine",
     "Mux",
@@ -109,5 +111,6 @@ __all__ = [
     "UnitDelay",
     "UserBlock",
     "ZeroOrderHold",
+    "linearizing_controller",
     "pade",
 ]
