@@ -55,8 +55,8 @@ from .dynamic import (
     TransferFunction,
     pade,
 )
-from .linearizing import LinearizingController, linearizing_controller
 from .library import DeadZone, Demux, Gain, Mux, Product, Saturation, Sum
+from .linearizing import LinearizingController, linearizing_controller
 from .numeric import FunctionSource, RandomSignal, SignalSource, TableSource
 from .sensors import SampledSensor, Sensor
 from .sources import Chirp, Constant, Multisine, Ramp, Sine, Source, Step

@@ -59,7 +59,13 @@ class _Resolver:
         d = sp.expand(d)
         if d == 0:
             return 0
-        poly = sp.Poly(d, self.w) if d.has(self.w) else None
+        try:
+            poly = sp.Poly(d, self.w) if d.has(self.w) else None
+        except sp.PolynomialError:
+            poly = None
+            self.problems.append(f"{self.what}: cannot decide the sign of {d} (not affine in "
+                                 "the input)")
+            return None
         if poly is not None and poly.degree() > 1:
             self.problems.append(f"{self.what}: cannot decide the sign of {d} (not affine in "
                                  "the input)")
@@ -116,7 +122,7 @@ class _Resolver:
         return None
 
     def __call__(self, e: sp.Expr) -> sp.Expr:
-        if not isinstance(e, sp.Basic) or not e.has(self.w) or not e.args:
+        if self.problems or not isinstance(e, sp.Basic) or not e.has(self.w) or not e.args:
             return e
         if isinstance(e, sp.Piecewise):
             for expr, cond in e.args:
