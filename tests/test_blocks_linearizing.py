@@ -229,3 +229,12 @@ def test_servo_slope_is_the_printed_Eq_21_on_both_branches():
     with pytest.raises(BlockError, match=r"changes sign.*give u_max="):
         linearizing_controller("mbfc", eqs, output="A_1*P_1 - A_2*P_2", input="i_sv",
                                gain="K_F", parameters={**values, "K_F": 100.0})
+
+
+def test_output_may_be_an_element_variable():
+    """y = F_B = B v (the damper's force): y' = B (u - B v)/M."""
+    eqs = mass_damper()
+    F_B = next(o for o in eqs.outputs if o.symbol.name.startswith("F_B")).symbol.name
+    c = linearizing_controller("c", eqs, output=F_B, input="F_in", shared=["M", "B", "K"])
+    expected = M / B * (y_d_dot + K * (y_d - B * v)) + B * v
+    assert sp.simplify(c.law.rhs - expected) == 0

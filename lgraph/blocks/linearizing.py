@@ -231,7 +231,8 @@ def linearizing_controller(
     equations : StateEquations
         The controller's model of the plant (named intermediates are inlined).
     output : str or sympy.Expr
-        ``y``: a state name or an expression of states, parameters and ``t``.
+        ``y``: a state name or an expression of states, element variables (``"F_Ks"``,
+        replaced by their expressions), parameters and ``t``.
     input : str
         The plant input ``u``.
     gain : number, str or sympy expression
@@ -301,6 +302,7 @@ def linearizing_controller(
     if isinstance(output, str) and output in {s.name for s in states}:
         y = next(s for s in states if s.name == output)
     y_name = str(output)
+    y = y.xreplace({o.symbol: o.expr for o in eqs.outputs if o.symbol not in states})
     bad = sorted(s.name for s in y.free_symbols - states - set(eqs.parameters) - {T})
     if bad:
         problems.append(f"{what}: output {y_name!r} uses {bad}, which are not states or "
@@ -331,6 +333,10 @@ def linearizing_controller(
                          f"{[s.name for s in eqs.algebraic_symbols]}; y' cannot be written in "
                          "the states")
     ydot = _time_derivative(y, eqs).xreplace(sub)
+    dots = sorted(s.name for s in ydot.free_symbols & set(eqs.input_derivative_symbols))
+    if dots:
+        raise BlockError(f"{what}: the derivative of output {y_name!r} uses the input "
+                         f"derivatives {dots}; the law needs y' = a(x) u + b(x)")
     y = y.xreplace(sub)
     if not ydot.has(u):
         raise BlockError(f"{what}: the derivative of output {y_name!r} does not depend on input "
