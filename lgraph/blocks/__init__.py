@@ -56,6 +56,7 @@ from .dynamic import (
     pade,
 )
 from .library import DeadZone, Demux, Gain, Mux, Product, Saturation, Sum
+from .linearizing import LinearizingController, linearizing_controller
 from .numeric import FunctionSource, RandomSignal, SignalSource, TableSource
 from .sensors import SampledSensor, Sensor
 from .sources import Chirp, Constant, Multisine, Ramp, Sine, Source, Step
@@ -86,6 +87,7 @@ __all__ = [
     "FunctionSource",
     "Gain",
     "Integrator",
+    "LinearizingController",
     "LowPass",
     "Multisine",
     "Mux",
@@ -109,5 +111,6 @@ __all__ = [
     "UnitDelay",
     "UserBlock",
     "ZeroOrderHold",
+    "linearizing_controller",
     "pade",
 ]
