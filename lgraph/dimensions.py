@@ -163,17 +163,26 @@ class _Walker:
                                  "not dimensionless")
 
 
+def _expr(e) -> sp.Expr:
+    """A sympy expression or a plain number (never text: parse that first)."""
+    if isinstance(e, sp.Basic):
+        return e
+    if isinstance(e, (int, float)) and not isinstance(e, bool):
+        return sp.Float(e)
+    raise DimensionError(f"expected a sympy expression, got {type(e).__name__}")
+
+
 def dimension_of(expr: sp.Expr, units: Mapping[str, str]) -> Dim:
     """Dimension of ``expr`` given the unit of every symbol (by name).
 
     Sums take the dimension of their first term (see :func:`dimension_problems` for the check).
     """
-    return _Walker(units).dim(sp.sympify(expr))
+    return _Walker(units).dim(_expr(expr))
 
 
 def dimension_problems(expr: sp.Expr, units: Mapping[str, str]) -> list[str]:
     """Every sum with terms of different dimensions and every transcendental function of a
     dimensioned argument in ``expr``; empty when the expression is consistent."""
     w = _Walker(units)
-    w.dim(sp.sympify(expr))
+    w.dim(_expr(expr))
     return w.problems

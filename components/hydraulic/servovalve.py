@@ -113,7 +113,7 @@ class Servovalve(Macro):
     def from_datasheet(cls, name: str, nodes, *, Q_N: float, dp_N: float, Q_lk: float,
                        P_s: float, i_N: float, closing_fraction: float = 0.5,
                        **options) -> Servovalve:
-        """Parameters from catalogue data (as in ``shared/servo-parameters.md``).
+        """Parameters from catalogue data (as in :class:`systems.servo.ServoParameters`).
 
         Parameters
         ----------

@@ -1,4 +1,4 @@
-"""Numerics: compile state equations, simulate, find operating points, linearise (issue 3).
+"""Numerics: compile state equations, simulate, find operating points, linearise.
 
 ``compile(eqs, parameters)`` -> :class:`NumericModel`; ``simulate(model, t_span, ...)`` ->
 :class:`SimulationResult`; ``steady_state(model, inputs)`` -> :class:`OperatingPoint`;

@@ -1,4 +1,4 @@
-"""``compile(equations, parameters)``: StateEquations -> NumericModel (issue 3, item 1).
+"""``compile(equations, parameters)``: StateEquations -> NumericModel.
 
 Code is generated once per set of equations: a module of scalar Python functions (right-hand
 side with the algebraic blocks solved inside, the analytic Jacobian including the implicit

@@ -596,18 +596,3 @@ def _initial_z(spec, guess) -> list:
         k += size
     return out
 
-
-def check_finite_grid(model: NumericModel, t, data: Mapping[str, np.ndarray]) -> None:
-    """Raise :class:`NonFiniteError` if any array in ``data`` has NaN or inf."""
-    bad = {k: v for k, v in data.items() if not np.all(np.isfinite(v))}
-    if not bad:
-        return
-    first = min(int(np.argmax(~np.isfinite(v))) for v in bad.values())
-    raise NonFiniteError(
-        [
-            f"non-finite values in the result of {model.name!r} from t = {t[first]:.9g}: "
-            + ", ".join(sorted(bad)),
-        ],
-        time=float(t[first]),
-        variables={k: float(v[first]) for k, v in bad.items()},
-    )

@@ -1,4 +1,4 @@
-"""Regularise square-root laws for numerics (issue 3, item 5).
+"""Regularise square-root laws for numerics.
 
 An orifice ``Q = G sign(dp) sqrt(|dp|)`` has ``dQ/d dp = G/(2 sqrt(|dp|))``, infinite when the
 flow reverses: stiff solvers then see an infinite Jacobian entry and Newton on a bridge node

@@ -1,4 +1,4 @@
-"""``simulate(model, t_span, ...)``: time integration (issue 3, item 2).
+"""``simulate(model, t_span, ...)``: time integration.
 
 Default integrator: LSODA through ``scipy.integrate.odeint`` with the model's analytic Jacobian.
 LSODA switches by itself between Adams (non-stiff) and BDF (stiff) formulas, so hydraulic
@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError, NonFiniteError, SimulationError, SolverError
-from .model import MATH_ERRORS, NumericModel, check_finite_grid
+from .model import MATH_ERRORS, NumericModel
 from .result import SimulationResult, SolverRecord, VariableInfo
 from .signals import InputSet
 from .warmstart import GridRecorder
@@ -462,3 +462,19 @@ def _assemble(model: NumericModel, te: np.ndarray, Y: np.ndarray, inp: InputSet,
         parameters=model.parameters,
     )
 
+
+
+def check_finite_grid(model: NumericModel, t, data: Mapping[str, np.ndarray]) -> None:
+    """Raise :class:`NonFiniteError` if any array in ``data`` has NaN or inf."""
+    bad = {k: v for k, v in data.items() if not np.all(np.isfinite(v))}
+    if not bad:
+        return
+    first = min(int(np.argmax(~np.isfinite(v))) for v in bad.values())
+    raise NonFiniteError(
+        [
+            f"non-finite values in the result of {model.name!r} from t = {t[first]:.9g}: "
+            + ", ".join(sorted(bad)),
+        ],
+        time=float(t[first]),
+        variables={k: float(v[first]) for k, v in bad.items()},
+    )
