@@ -31,6 +31,7 @@ __all__ = [
     "TYPES",
     "Parameter",
     "Port",
+    "as_expr",
     "describe_constraint",
     "numeric",
     "read_parameter",
@@ -224,6 +225,27 @@ def to_plain(value: object) -> object:
     return value
 
 
+def as_expr(value: object) -> sp.Expr:
+    """An already-read parameter value (or arithmetic on such values) as a sympy expression.
+
+    Numbers become sympy numbers; text is refused: it must go through the safe parser first
+    (:func:`read_parameter`).
+
+    Examples
+    --------
+    >>> as_expr(2.5) - as_expr(sp.Symbol("F_c"))
+    2.5 - F_c
+    """
+    if isinstance(value, sp.Basic):
+        return value
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        return sp.Integer(value)
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        return sp.Float(value)
+    raise TypeError(f"expected a parsed value (a number or a sympy expression), got "
+                    f"{type(value).__name__}: parse text with read_parameter first")
+
+
 def numeric(expr: object) -> sp.Expr:
     """``expr`` evaluated to a float when it has no free symbols (so a derived value such as
     ``128 mu L/(pi d^4)`` of numbers prints as a number, not with a symbolic ``pi``);
@@ -236,5 +258,5 @@ def numeric(expr: object) -> sp.Expr:
     >>> numeric(sp.pi * sp.Symbol("d") ** 2 / 4)
     pi*d**2/4
     """
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     return expr.evalf() if expr.is_number else expr

@@ -70,8 +70,7 @@ def test_a_wrong_unit_is_flagged_even_where_values_could_agree(views):
     f = check(views, "d(P_CL2)", "(Q_L2 - P_CL2*R_L2)/C_L2")
     assert f.status == "differs"
     assert "unit mismatch" in f.reason and "R_L2 stands where its inverse belongs" in f.reason
-    # a unit error alone (the value is right by accident: multiplied by a symbol equal to 1
-    # has no meaning here, so use an extra dimensioned factor that cancels nothing)
+    # a unit error that no inverse repairs: the units check is still reported
     f = check(views, "Q_L1", "Q_R1 + Q_R2*A_1")
     assert f.status == "differs"
     assert "differ in dimension" in f.reason

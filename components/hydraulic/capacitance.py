@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import sympy as sp
-
 from ..base import OnePort, Parameter, params
+from ..parameters import as_expr
 
 __all__ = ["Capacitance", "Chamber"]
 
@@ -81,7 +80,7 @@ class Chamber(OnePort):
     example_values = params(V0=3.0e-5, A=1.9635e-3, x="x_p", beta=1.0e9)
 
     def check(self) -> list[str]:
-        vol = sp.sympify(self.V0 + self.A * self.x)
+        vol = as_expr(self.V0 + self.A * self.x)
         if vol.is_number and not vol > 0:
             return [f"volume V0 + A x = {float(vol)!r} m^3 at x = {self.x} is not positive"]
         return []

@@ -7,7 +7,7 @@ import sympy as sp
 from lgraph import across
 
 from ..base import Macro, Parameter, Port, TwoPort, params
-from ..parameters import numeric
+from ..parameters import as_expr, numeric
 from ..smooth import ramp, step
 
 __all__ = ["Cylinder", "Piston"]
@@ -134,12 +134,12 @@ class Cylinder(Macro):
     def check(self) -> list[str]:
         out = []
         if self.given("D"):
-            gap = sp.sympify(self.D - self.d)
+            gap = as_expr(self.D - self.d)
             if gap.is_number and not gap > 0:
                 out.append(f"rod diameter d = {float(self.d)} must be smaller than the bore "
                            f"D = {float(self.D)}")
         else:
-            gap = sp.sympify(self.A_1 - self.A_2)
+            gap = as_expr(self.A_1 - self.A_2)
             if gap.is_number and not gap > 0:
                 out.append(f"annulus area A_2 = {float(self.A_2)} must be smaller than the "
                            f"piston area A_1 = {float(self.A_1)} (single-rod cylinder)")

@@ -12,6 +12,7 @@ from lgraph import across, through
 from lgraph.functions import reg_signed_sqrt, signed_sqrt, signed_square
 
 from ..base import OnePort, Parameter, params
+from ..parameters import as_expr
 
 __all__ = ["LinearOrifice", "ModulatedOrifice", "Orifice", "PolynomialOrifice", "TableOrifice",
            "VariableOrifice"]
@@ -121,7 +122,7 @@ class ModulatedOrifice(OnePort):
     def flow(self, dp: float, u: float) -> float:
         """Flow [m^3/s] at drop ``dp`` [Pa] and input value ``u`` (numeric parameters only)."""
         e = self.admittance.subs(across, dp)
-        return float(e.subs({s: u for s in sp.sympify(self.u).free_symbols}))
+        return float(e.subs({s: u for s in as_expr(self.u).free_symbols}))
 
 
 class VariableOrifice(ModulatedOrifice):
@@ -156,7 +157,7 @@ class VariableOrifice(ModulatedOrifice):
     example_values = params(G="G_0 + K_m*i_sv", u="i_sv")
 
     def check(self) -> list[str]:
-        if not sp.sympify(self.u).free_symbols <= sp.sympify(self.G).free_symbols:
+        if not as_expr(self.u).free_symbols <= as_expr(self.G).free_symbols:
             return [f"conductance G = {self.G} does not depend on the input u = {self.u}"]
         return []
 

@@ -10,6 +10,7 @@ from lgraph import across, parse_value
 from lgraph.functions import reg_signed_sqrt, signed_sqrt
 
 from ..base import Macro, Parameter, Port, params
+from ..parameters import as_expr
 from ..smooth import clip, ramp
 
 __all__ = ["Servovalve"]
@@ -152,7 +153,7 @@ class Servovalve(Macro):
                    K_l=(1 - closing_fraction) * g_0 / i_N, **options)
 
     def check(self) -> list[str]:
-        worst = sp.sympify(self.K_l * self.current_limit - self.G_0)
+        worst = as_expr(self.K_l * self.current_limit - self.G_0)
         if worst.is_number and not worst < 0:
             return [f"K_l i_max = {float(self.K_l * self.current_limit):.4g} reaches G_0 = "
                     f"{float(self.G_0):.4g}: a closing land would shut completely (lower K_l "

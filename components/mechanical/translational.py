@@ -7,6 +7,7 @@ import sympy as sp
 from lgraph import across
 
 from ..base import GroundedPort, Macro, OnePort, Parameter, Port, TwoPort, params
+from ..parameters import as_expr
 
 __all__ = ["Damper", "ForceSensor", "ForceSource", "Friction", "Gravity", "Lever", "Mass",
            "Spring", "VelocitySource"]
@@ -150,7 +151,7 @@ class Friction(OnePort):
 
     def check(self) -> list[str]:
         if self.given("F_s"):
-            gap = sp.sympify(self.F_s - self.F_c)
+            gap = as_expr(self.F_s - self.F_c)
             if gap.is_number and gap < 0:
                 return [f"static friction F_s = {float(self.F_s)} must be at least the Coulomb "
                         f"friction F_c = {float(self.F_c)}"]

@@ -119,7 +119,7 @@ def _numeric(block: str, exprs: Sequence[sp.Expr], args: Sequence[sp.Symbol],
     if missing:
         raise BlockError(f"discrete block {block!r}: parameters without a value: "
                          f"{sorted(missing)}; give them to compile(parameters=...)")
-    ex = [sp.sympify(e).xreplace(rep).replace(sp.DiracDelta, lambda *a: sp.S.Zero) for e in exprs]
+    ex = [e.xreplace(rep).replace(sp.DiracDelta, lambda *a: sp.S.Zero) for e in exprs]
     f = sp.lambdify(list(args), ex, "math")
     return lambda *a: [float(v) for v in f(*a)]
 

@@ -16,7 +16,6 @@ import sympy as sp
 
 from .compare import Finding, compare, findings_to_json
 from .parameters import ServoParameters
-from .printed import PRINTED
 from .views import model_views
 
 __all__ = ["compare_paper", "derived_gains"]
@@ -89,7 +88,3 @@ def derived_gains(views=None) -> dict[str, dict[str, sp.Expr]]:
         out[tag] = {"y": y, "K_sv": slope, "K_svo": sp.factor_terms(sp.simplify(y - slope * i))}
     return out
 
-
-def printed_numbers() -> list[str]:
-    """The numbers of the printed equations, in order."""
-    return [e.number for e in PRINTED]
