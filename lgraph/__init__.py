@@ -58,6 +58,7 @@ from .numerics import (
     steady_state,
     trim,
 )
+from .sweeps import SweepError, SweepTable, sweep
 from .tree import NormalTree, normal_tree
 
 __version__ = "0.1.0"
@@ -98,6 +99,8 @@ __all__ = [
     "SolverError",
     "State",
     "StateEquations",
+    "SweepError",
+    "SweepTable",
     "TopologyError",
     "ValidationError",
     "across",
@@ -111,6 +114,7 @@ __all__ = [
     "parse_value",
     "simulate",
     "steady_state",
+    "sweep",
     "t",
     "through",
     "trim",

@@ -22,6 +22,7 @@ import sympy as sp
 from ..constraints import violations
 from ..equations import StateEquations
 from ..expressions import ValueProblem, parse_number
+from ..progress import slow
 from .blocks import BlockInfo
 from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton, WarmLayout
 from .errors import CompileError, ParameterError
@@ -398,6 +399,7 @@ def _spec_cache(eqs: StateEquations) -> _SpecCache:
     return eqs.__dict__.setdefault(_CACHE_ATTRIBUTE, _SpecCache())
 
 
+@slow(lambda eqs, **_: f"generating the numeric code of {eqs.name!r}")
 def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> Spec:
     """Generate and compile the code for ``eqs`` (see :func:`compile`)."""
     start = _time.perf_counter()

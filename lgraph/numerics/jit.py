@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from ..progress import slow
 from . import printer, roots
 from .codegen import MAXIT, RRES, RTOL
 from .errors import CompileError
@@ -245,6 +246,7 @@ def jit_rhs(spec):
     return hit
 
 
+@slow(lambda spec: f"compiling {spec.name!r} with numba (cached on disk afterwards)")
 def _compile(spec):
     if not available():
         raise missing()

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ..progress import slow
 from .errors import InputError, NonFiniteError, SimulationError, SolverError
 from .model import MATH_ERRORS, NumericModel
 from .result import SimulationResult, SolverRecord, VariableInfo
@@ -91,6 +92,7 @@ def _initial_state(model: NumericModel, x0, inputs: InputSet, t0: float) -> list
     return model.state_vector(x0)
 
 
+@slow(lambda model, t_span, **_: f"simulating {getattr(model, 'name', '?')!r} over {t_span}")
 def simulate(
     model: NumericModel,
     t_span,
