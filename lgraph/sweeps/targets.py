@@ -108,7 +108,8 @@ class CallableTarget:
     @property
     def description(self) -> str:
         fn = self.fn
-        return f"function {getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', fn)}"
+        name = getattr(fn, "__qualname__", None) or type(fn).__qualname__
+        return f"function {getattr(fn, '__module__', '?')}.{name}"
 
     def check(self, names) -> None:
         return None
