@@ -1,4 +1,4 @@
-"""The ``lgraph`` command line: equations, linearize, simulate, draw, components, example.
+"""The ``lgraph`` command line: equations, linearize, simulate, sweep, draw, components, example.
 
 Every error caused by input (a bad netlist, a missing parameter value, an unknown input, a
 solver failure) ends with a non-zero exit and the collected message on stderr, never a
@@ -327,6 +327,9 @@ def build_parser() -> argparse.ArgumentParser:
                            help="right-hand side: numba if installed (auto, default), the "
                            "generated Python code, or numba")
         s.set_defaults(func=func)
+    from .cli_sweep import add_parser as add_sweep
+
+    add_sweep(sub, _FILE_HELP, _add_set)
     d = sub.add_parser("draw", help="draw the linear graph (normal tree bold, links dashed)")
     d.add_argument("file", help=_FILE_HELP)
     _add_set(d)
@@ -362,9 +365,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _log_to_stderr() -> None:
+    """Show the library's progress messages (logger ``lgraph``, INFO) on stderr."""
+    import logging
+
+    log = logging.getLogger("lgraph")
+    if not any(getattr(h, "_lgraph_cli", False) for h in log.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("lgraph: %(message)s"))
+        handler._lgraph_cli = True  # type: ignore[attr-defined]
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     args = build_parser().parse_args(argv)
+    _log_to_stderr()
     try:
         return args.func(args)
     except LGraphError as exc:
