@@ -18,11 +18,11 @@ Examples
 >>> import io
 >>> from lgraph.progress import Progress
 >>> out = io.StringIO()
->>> with Progress(3, "points", file=out, delay=0.0, backend="plain") as bar:
+>>> with Progress(3, "sweep", unit="points", file=out, delay=0.0, backend="plain") as bar:
 ...     for _ in range(3):
 ...         bar.update()
 >>> out.getvalue().splitlines()[-1]
-'lgraph: points: 3/3 (100%) done in 0.0 s'
+'lgraph: sweep: 3/3 points (100%) done in 0.0 s'
 """
 
 from __future__ import annotations
@@ -68,7 +68,9 @@ class Progress:
     total : int
         Number of items.
     description : str
-        What is counted ("points").
+        What runs ("sweep").
+    unit : str
+        What is counted, plural ("points").
     file : file, optional
         Where to write (default standard error).
     delay : float
@@ -80,17 +82,19 @@ class Progress:
 
     Examples
     --------
-    >>> with Progress(10, "points", backend="off") as bar:
+    >>> with Progress(10, "sweep", backend="off") as bar:
     ...     bar.update(10)
     >>> bar.done
     10
     """
 
-    def __init__(self, total: int, description: str, *, file: IO[str] | None = None,
+    def __init__(self, total: int, description: str, *, unit: str = "items",
+                 file: IO[str] | None = None,
                  delay: float = DELAY, backend: str = "auto", initial: int = 0):
         if backend not in ("auto", "tqdm", "plain", "off"):
             raise ValueError(f"progress backend {backend!r}: use auto, tqdm, plain or off")
         self.total, self.description, self.done = int(total), description, int(initial)
+        self.unit = unit
         self._file = file
         self._delay, self._start = float(delay), time.perf_counter()
         self._last = None  # time of the last plain line
@@ -101,7 +105,7 @@ class Progress:
 
             self._bar = tqdm(total=self.total, initial=self.done, desc=f"lgraph: {description}",
                              file=file if file is not None else sys.stderr, delay=self._delay,
-                             unit=" " + description.split()[-1] if description else "it",
+                             unit=unit[:-1] if unit.endswith("s") else unit,
                              leave=True, dynamic_ncols=True)
 
     def __enter__(self) -> Progress:
@@ -125,7 +129,7 @@ class Progress:
     def _line(self, now: float, final: bool) -> None:
         elapsed = now - self._start
         pct = f" ({100 * self.done / self.total:.0f}%)" if self.total else ""
-        text = f"lgraph: {self.description}: {self.done}/{self.total}{pct}"
+        text = f"lgraph: {self.description}: {self.done}/{self.total} {self.unit}{pct}"
         if final:
             text += f" done in {elapsed:.1f} s"
         else:

@@ -149,7 +149,7 @@ def sweep(
             bar.update(len(rows))
 
         backend = progress if isinstance(progress, str) else ("auto" if progress else "off")
-        with Progress(len(design.points), "sweep points", initial=len(done),
+        with Progress(len(design.points), "sweep", unit="points", initial=len(done),
                       backend=backend) as bar:
             if todo:
                 _run(tgt, design, todo, executor, workers, chunksize, finish)
