@@ -50,3 +50,13 @@ def test_samples_on_a_local_cluster_equal_the_serial_run_failures_included(clien
     assert serial["status"].tolist() == dask["status"].tolist()
     assert "failed" in serial["status"].tolist()  # b < 0 somewhere in the sample
     assert serial["error"].tolist() == dask["error"].tolist()
+
+
+def test_the_documented_local_cluster_example_runs():
+    import re
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "sweeps.md").read_text()
+    section = text.split("### On a Dask cluster", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert "LocalCluster(n_workers=2" in code
+    exec(compile(code, "docs/sweeps.md", "exec"), {"__name__": "__main__"})
