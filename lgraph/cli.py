@@ -369,9 +369,20 @@ def _log_to_stderr() -> None:
     """Show the library's progress messages (logger ``lgraph``, INFO) on stderr."""
     import logging
 
+    class Stderr(logging.StreamHandler):
+        """Writes to the current ``sys.stderr`` (which may be replaced after start-up)."""
+
+        @property
+        def stream(self):
+            return sys.stderr
+
+        @stream.setter
+        def stream(self, _value) -> None:
+            pass
+
     log = logging.getLogger("lgraph")
     if not any(getattr(h, "_lgraph_cli", False) for h in log.handlers):
-        handler = logging.StreamHandler(sys.stderr)
+        handler = Stderr()
         handler.setFormatter(logging.Formatter("lgraph: %(message)s"))
         handler._lgraph_cli = True  # type: ignore[attr-defined]
         log.addHandler(handler)

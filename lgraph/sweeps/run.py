@@ -195,7 +195,7 @@ def _run(tgt, design: Design, todo: list[int], executor, workers, chunksize,
         n = getattr(executor, "_max_workers", None) or os.cpu_count() or 1
     size = chunksize or max(1, min(MAX_CHUNK, math.ceil(len(todo) / (n * CHUNKS_PER_WORKER))))
     chunks = _chunks(todo, size)
-    log.info("sweep: %d points in %d tasks on %s", len(todo), len(chunks),
+    log.debug("sweep: %d points in %d tasks on %s", len(todo), len(chunks),
              f"{n} local processes" if own else type(executor).__name__)
     if own:
         pool = ProcessPoolExecutor(max_workers=n, initializer=install, initargs=(token, blob))
@@ -253,7 +253,7 @@ def _submit(ex: Executor, token, blob, design: Design, chunks, finish, *, own: b
 def _isolate(token, blob, design: Design, lost: list[int], finish) -> None:
     """After a worker died: run each point of the lost tasks alone, so only the point that
     kills its worker is lost (recorded as failed)."""
-    log.info("sweep: a worker process died; running the %d points of its tasks one by one",
+    log.warning("sweep: a worker process died; running the %d points of its tasks one by one",
              len(lost))
     pool = None
     try:
