@@ -31,6 +31,7 @@ the CPUs this run got, not the sweep.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import resource
 import sys
@@ -64,11 +65,11 @@ def _mib(kib: float) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=48, help="points of the study (default 48)")
-    ap.add_argument("--quick", action="store_true", help="16 points")
+    ap.add_argument("--quick", action="store_true", help="24 points")
     ap.add_argument("--repeat", type=int, default=3, help="best of N for the in-process "
                     "variants and the warm pools (default 3)")
     args = ap.parse_args(argv)
-    n = 16 if args.quick else args.points
+    n = 24 if args.quick else args.points
     model, op, inputs = servo()
     masses = np.linspace(50.0, 500.0, n).tolist()
     metrics = ["final:x_p", "peak:P_1"]
@@ -91,13 +92,17 @@ def main(argv=None) -> int:
 
     tables: dict = {}
 
+    cpu: dict[str, float] = {}
+
     def timed(label, key, repeat=1, **kw):
-        """Best of ``repeat`` studies (the shared machine's noise only ever adds time)."""
+        """Best of ``repeat`` studies (the shared machine's noise only ever adds time); for
+        this process, its CPU time too (what waiting for a shared core does not inflate)."""
         times = []
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             tables[key] = loop() if key == "bare" else lgraph.sweep(model, **opts, **kw)
             times.append(time.perf_counter() - t0)
+            cpu[label] = min(cpu.get(label, math.inf), time.process_time() - c0)
         rows.append((label, min(times)))
 
     for _ in range(2):  # alternate the two in-process variants: equal shares of the noise
@@ -152,9 +157,13 @@ def main(argv=None) -> int:
     for label, t in rows:
         print(f"{label:<30} {t:>9.3f} {n / t:>9.2f} {base / t:>12.2f}x {t / bare_t:>12.3f}x")
     overhead = dict(rows)["sweep serial"] / bare_t - 1
+    c_bare, c_sweep = cpu["bare simulate() loop"], cpu["sweep serial"]
     ratio = base / dict(rows)["sweep, pool of 2 (warm)"]
-    print(f"per-point overhead of the sweep over the bare loop: {100 * overhead:+.1f} % "
-          f"(target < 10 %); 2 processes vs 1: {ratio:.2f}x (target >= 1.8 on 2 idle cores)")
+    print(f"per-point overhead of the sweep over the bare loop: {100 * overhead:+.1f} % wall "
+          f"time, {100 * (c_sweep / c_bare - 1):+.1f} % CPU time of this process "
+          f"({1e3 * (c_sweep - c_bare) / n:+.2f} ms per point on {1e3 * c_bare / n:.1f} ms; "
+          "target < 10 %)")
+    print(f"2 processes vs 1 (warm pools): {ratio:.2f}x (target >= 1.8 on 2 idle cores)")
     me = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     print(f"peak RSS: this process {_mib(me):.0f} MiB, largest pool worker {_mib(kids):.0f} "
