@@ -150,11 +150,12 @@ class Progress:
 
 class _Watchdog:
     """One daemon thread that logs calls still running at their deadline (cheap per call:
-    a heap push; no thread per call)."""
+    a heap push; no thread per call). A finished call's message (and the arguments it
+    refers to) is released at once."""
 
     def __init__(self) -> None:
-        self._heap: list[tuple[float, int, Callable[[], str]]] = []
-        self._live: set[int] = set()
+        self._heap: list[tuple[float, int]] = []
+        self._live: dict[int, Callable[[], str]] = {}
         self._lock = threading.Condition()
         self._ids = itertools.count()
         self._thread: threading.Thread | None = None
@@ -162,8 +163,8 @@ class _Watchdog:
     def start(self, deadline: float, message: Callable[[], str]) -> int:
         token = next(self._ids)
         with self._lock:
-            self._live.add(token)
-            heapq.heappush(self._heap, (deadline, token, message))
+            self._live[token] = message
+            heapq.heappush(self._heap, (deadline, token))
             if self._thread is None:
                 self._thread = threading.Thread(target=self._run, name="lgraph-watchdog",
                                                 daemon=True)
@@ -175,10 +176,7 @@ class _Watchdog:
     def stop(self, token: int) -> bool:
         """Forget a call; whether its deadline had passed (it was announced)."""
         with self._lock:
-            if token in self._live:
-                self._live.discard(token)
-                return False
-            return True
+            return self._live.pop(token, None) is None
 
     def _run(self) -> None:  # pragma: no cover - timing dependent
         while True:
@@ -188,17 +186,18 @@ class _Watchdog:
                 if not self._heap:
                     self._lock.wait()
                     continue
-                deadline, token, message = self._heap[0]
+                deadline, token = self._heap[0]
                 wait = deadline - time.monotonic()
                 if wait > 0:
                     self._lock.wait(wait)
                     continue
                 heapq.heappop(self._heap)
-                self._live.discard(token)
+                message = self._live.pop(token)
             try:
                 logger.info("%s (still running after %.0f s)", message(), DELAY)
             except Exception:  # a message that cannot be built must not kill the thread
                 logger.info("a slow step is still running after %.0f s", DELAY)
+            del message
 
 
 _WATCHDOG = _Watchdog()

@@ -38,7 +38,7 @@ def test_license_matches_metadata():
 
 def test_all_extra_covers_the_optional_test_dependencies():
     extras = PYPROJECT["project"]["optional-dependencies"]
-    assert extras["all"] == ["lgraph[plot,control,pandas,fast]"]
+    assert extras["all"] == ["lgraph[plot,control,pandas,fast,progress]"]
     assert not any(d.startswith("ruff") for d in extras["test"])
     assert any(d.startswith("ruff") for d in extras["dev"])
 
