@@ -72,12 +72,14 @@ def test_there_are_blocks_and_every_skip_says_why():
     skipped = [b for b in ALL if b.skip]
     assert all(len(b.skip) > 10 for b in skipped)
     # not run: the install line (it creates a virtual environment), the test run itself (this
-    # test is part of it) and the trim fragment (its model is the paper's servo as the tests
-    # build it); adding a skip means adding it and its reason here
+    # test is part of it), the trim fragment (its model is the paper's servo as the tests
+    # build it) and the Dask cluster example (an optional extra; tests/test_sweep_dask.py runs
+    # it where dask is installed); adding a skip means adding it and its reason here
     assert sorted((b.page.name, b.code.split()[0:3]) for b in skipped) == [
         ("README.md", ["python", "-m", "pytest"]),
         ("README.md", ["python3", "-m", "venv"]),
         ("numerics.md", ["op", "=", "lgraph.trim(model,"]),
+        ("sweeps.md", ["import", "lgraph", "from"]),
     ], [b.id for b in skipped]
 
 
