@@ -131,7 +131,7 @@ def main(argv=None) -> int:
     if Client is not None:
         t0 = time.perf_counter()
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
         client = Client(cluster)
         start = time.perf_counter() - t0
         try:

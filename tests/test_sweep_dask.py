@@ -20,7 +20,7 @@ def client():
     os.environ["PYTHONPATH"] = here + (os.pathsep + old if old else "")
     try:
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1,
-                                           processes=True, dashboard_address=None)
+                                           processes=True, dashboard_address=":0")
         c = distributed.Client(cluster)
     finally:
         if old is None:
