@@ -107,34 +107,38 @@ class BlockSolver:
     Parameters
     ----------
     namespace : dict
-        The generated module's globals (``_g<b>`` residual functions and the warm starts ``_Z``).
+        The generated module's globals (the ``_g<b>`` and ``_r<b>`` residual functions).
     blocks : sequence of BlockInfo
     state_names : sequence of str
         For error messages.
+    offsets : sequence of int
+        Where block ``b``'s unknowns start in the warm-start vector ``W`` of a run.
     """
 
     def __init__(
-        self, namespace: dict, blocks: Sequence[BlockInfo], state_names: Sequence[str]
+        self, namespace: dict, blocks: Sequence[BlockInfo], state_names: Sequence[str],
+        offsets: Sequence[int] = (),
     ):
         self.ns = namespace
         self.blocks = list(blocks)
         self.state_names = list(state_names)
+        self.offsets = list(offsets)
         self.calls = 0
         #: the solver of the model a run was copied from (it counts the run's calls too)
         self.parent: BlockSolver | None = None
 
     # ---------------------------------------------------------------- entry point
-    def fallback(self, b: int, t: float, x, u, zp):
-        """Solve block ``b`` robustly; return its unknown (scalar) or list of unknowns."""
+    def fallback(self, b: int, t: float, x, u, zp, W):
+        """Solve block ``b`` robustly, starting from its warm start in ``W``; return its
+        unknown (scalar) or list of unknowns."""
         self.calls += 1
         if self.parent is not None:
             self.parent.calls += 1
         g: Callable = self.ns[f"_g{b}"]
         info = self.blocks[b]
         n = len(info.unknowns)
-        warm = self.ns["_Z"][b]
-        warm = [warm] if n == 1 else list(warm)
-        warm = [w if math.isfinite(w) else 0.0 for w in warm]
+        lo = self.offsets[b]
+        warm = [float(w) if math.isfinite(w) else 0.0 for w in W[lo: lo + n]]
 
         def evaluate(z):
             try:

@@ -2,8 +2,10 @@
 
 A generated function is a straight-line program of *stages*: the prologue unpacks time, states
 and inputs into locals; each algebraic block is a Newton loop (warm-started from the block's last
-solution, kept in the module global ``_Z``); assignment stages introduce derived quantities
-(implicit-function derivatives ``dz/dx``); the epilogue returns the requested expressions.
+solution, kept in the warm-start vector ``W`` that each such function takes as its last
+argument: a run owns its warm starts, the module holds no state); assignment stages
+introduce derived quantities (implicit-function derivatives ``dz/dx``); the epilogue returns
+the requested expressions.
 Common subexpressions are eliminated over the whole function at once and every temporary is
 emitted at the earliest stage where its operands exist (inside a Newton loop only when it
 depends on that loop's unknowns). Subexpressions that depend on parameters alone are hoisted out
@@ -164,12 +166,14 @@ class CodeModule:
     hoister: Hoister
     vector: bool = False
     lines: list[str] = field(default_factory=list)
-    #: set for the numba flavour (warm starts in the array ``W``, status codes, no exceptions)
+    #: where the warm starts are in ``W`` (needed by functions that solve blocks)
     layout: WarmLayout | None = None
+    #: the numba flavour: parameters and constants in arrays, status codes, no exceptions
+    jit: bool = False
 
     @property
     def printer(self) -> ScalarPrinter:
-        if self.layout is not None:
+        if self.jit:
             return JitPrinter(self.namer.names)
         cls = VectorPrinter if self.vector else ScalarPrinter
         return cls(self.namer.names)
@@ -212,7 +216,7 @@ class CodeModule:
         """Emit ``def name(args)``: prologue lines, the stages, ``return final``.
 
         ``shape`` (rows, cols) returns a nested list; ``finite_check`` names a helper called as
-        ``helper(t, x, u, values)`` when a returned value is NaN or infinite. ``predict``: the
+        ``helper(t, x, u, values, W)`` when a returned value is NaN or infinite. ``predict``: the
         Newton loops start from the last solution extrapolated linearly in time (for functions
         an integrator calls along a trajectory); otherwise from the last solution, and the
         extrapolation is switched off for the next call.
@@ -309,7 +313,7 @@ class CodeModule:
                 emit(mine, "    ")
 
         fin = groups[-1]
-        if self.layout is not None:  # numba flavour: results into F, status as return value
+        if self.jit:  # numba flavour: results into F, status as return value
             if shape is not None:
                 raise ValueError("the numba flavour generates vector functions only")
             tmp = [f"_f{i}" for i in range(len(fin))]
@@ -331,7 +335,7 @@ class CodeModule:
                 check = " + ".join(tmp) if tmp else "0.0"
                 body.append(f"    _c = {check}")
                 body.append("    if _c - _c != 0.0:")
-                body.append(f"        {finite_check}(t, x, u, [{', '.join(tmp)}])")
+                body.append(f"        {finite_check}(t, x, u, [{', '.join(tmp)}], W)")
                 vals = tmp
             body.append(f"    return [{', '.join(vals)}]")
         else:
@@ -352,7 +356,7 @@ class CodeModule:
                             txt[i][j] = f"_j{i}_{j}"
                 body.append(f"    _c = {' + '.join(nz) if nz else '0.0'}")
                 body.append("    if _c - _c != 0.0:")
-                body.append(f"        {finite_check}(t, x, u, [{', '.join(nz)}])")
+                body.append(f"        {finite_check}(t, x, u, [{', '.join(nz)}], W)")
                 body.append("    return [" + ", ".join("[" + ", ".join(r) + "]" for r in txt) + "]")
             else:
                 body.append(f"    return {_nested(pr, mat)}")
@@ -366,13 +370,13 @@ class CodeModule:
         iterations only (Newton-chord: from a warm start the second step reuses the first
         derivative, which is as good as exact there; ``inner_d``: its temporaries).
 
-        Warm start: ``_Z[b]`` is the block's last solution, found at time ``_ZT[b]``; ``_ZS[b]``
-        the slope between its last two solutions at distinct times and ``_ZH[b]`` four times
-        their spacing. With ``predict`` the start is ``_Z + _ZS (t - _ZT)`` when ``t`` is new
-        and within ``_ZH`` of ``_ZT`` (an integrator's next step), else ``_Z``. A two-root
-        block starts from its closed-form root instead. The ``numba`` flavour keeps the same
-        numbers in the array ``W`` (layout :class:`WarmLayout`) and returns the status
-        ``b + 1`` where the Python code calls the fallback solver."""
+        Warm start (in ``W``, layout :class:`WarmLayout`): ``z`` is the block's last solution,
+        found at time ``zt``; ``zs`` the slope between its last two solutions at distinct times
+        and ``zh`` four times their spacing. With ``predict`` the start is ``z + zs (t - zt)``
+        when ``t`` is new and within ``zh`` of ``zt`` (an integrator's next step), else ``z``.
+        A two-root block starts from its closed-form root instead. Both flavours read and
+        write the same ``W``; where the Python code calls the fallback solver the ``numba``
+        flavour returns the status ``b + 1``."""
         names = self.namer.names
         pr = self.printer
         n = len(step.unknowns)
@@ -393,12 +397,13 @@ class CodeModule:
         if closed:
             body += two_root_start(zs[0], [pr.doprint(e) for e in closed])
         body.append("    _cv = False")
-        inner_ind = i12 if self.layout is None else i8
-        fail = "raise _NotConverged" if self.layout is None else f"return {b + 1}"
-        loop = i8 if self.layout is None else "    "
-        if self.layout is None:
+        py = not self.jit
+        inner_ind = i12 if py else i8
+        fail = "raise _NotConverged" if py else f"return {b + 1}"
+        loop = i8 if py else "    "
+        if py:
             body.append("    try:")
-        body.append(f"{loop}for _it in {'_ITER' if self.layout is None else f'range({MAXIT})'}:")
+        body.append(f"{loop}for _it in {'_ITER' if py else f'range({MAXIT})'}:")
         emit(inner, inner_ind)
         if n == 1:
             z = zs[0]
@@ -429,12 +434,12 @@ class CodeModule:
                                  for i, z in enumerate(zs))
             body.append(f"{inner_ind}_cv = {steps}")
         body.append(f"{loop}else:")
-        if self.layout is None:
+        if py:
             earlier = "[" + ", ".join(names[z] for z in step.earlier) + "]"
             body.append(f"{loop}    {fail}")
             body.append("    except _RECOVER:")
             target = zs[0] if n == 1 else ", ".join(zs) + ","
-            body.append(f"{i8}{target} = _fallback({b}, t, x, u, {earlier})")
+            body.append(f"{i8}{target} = _fallback({b}, t, x, u, {earlier}, W)")
             emit(redo, i8)
         else:
             body.append(f"{loop}    return {b + 1}")

@@ -22,41 +22,45 @@ import sympy as sp
 from ..constraints import violations
 from ..equations import StateEquations
 from ..expressions import ValueProblem, parse_number
-from .blocks import BlockInfo
-from .codegen import Assign, CodeModule, Hoister, LinSolve, Namer, Newton, WarmLayout
+from .blocks import RECOVER, BlockInfo, NotConverged, lsolve, lsolve_m
+from .codegen import MAXIT, RRES, RTOL, Assign, CodeModule, Hoister, LinSolve, Namer, Newton
 from .errors import CompileError, ParameterError
 from .printer import runtime_helpers
 from .regularize import DEFAULT_TRANSITION
 from .regularize import regularize as _regularize
-from .roots import two_root_form
+from .roots import two_root, two_root_form
+from .warmcode import WarmLayout
 
-__all__ = ["Spec", "compile", "implicit_derivative"]
+__all__ = ["Spec", "compile", "implicit_derivative", "runtime_namespace"]
 
 #: placeholder line in the numba prologue, replaced by loads of every hoisted constant
 _K_LOADS = "#K"
 
-_RUNTIME = {
-    "_lsolve",
-    "_lsolve_m",
-    "_NotConverged",
-    "_RECOVER",
-    "_ITER",
-    "_RTOL",
-    "_RRES",
-    "_Z",
-    "_ZT",
-    "_ZS",
-    "_ZH",
-    "_two_root",
-    "_fallback",
-    "_nonfinite_rhs",
-    "_nonfinite_jac",
-    "_prepare",
-    "rhs",
-    "jac",
-    "zsolve",
-    "outputs",
-}
+
+def runtime_namespace(*, fallback=None, nonfinite_rhs=None, nonfinite_jac=None) -> dict[str, Any]:
+    """The globals that generated Python code reads besides its own definitions: math helpers,
+    the small dense solves, the Newton constants, and the model's fallback solver and
+    non-finite reports (bound per model). None of them holds run state: the warm starts are
+    the argument ``W`` of each function."""
+    ns: dict[str, Any] = runtime_helpers()
+    ns.update(
+        _lsolve=lsolve,
+        _lsolve_m=lsolve_m,
+        _NotConverged=NotConverged,
+        _RECOVER=RECOVER,
+        _ITER=range(MAXIT),
+        _RTOL=RTOL,
+        _RRES=RRES,
+        _two_root=two_root,
+        _fallback=fallback,
+        _nonfinite_rhs=nonfinite_rhs,
+        _nonfinite_jac=nonfinite_jac,
+    )
+    return ns
+
+
+#: names the generator must not give to symbols
+_RUNTIME = set(runtime_namespace()) | {"_prepare", "rhs", "jac", "zsolve", "outputs"}
 
 
 @dataclass
@@ -80,7 +84,7 @@ class Spec:
     scalar_source: str
     vector_source: str
     jit_source: str  # numba flavour of ``rhs`` (see :mod:`lgraph.numerics.jit`)
-    jit_layout: Any
+    warm_layout: WarmLayout  # where the warm starts are in ``W`` (both flavours)
     scalar_code: Any
     vector_code: Any
     constants: tuple[str, ...]  # generated names of the hoisted constants, _prepare order
@@ -449,7 +453,12 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     for s in ps:
         namer.add(s, "p_")
     hoister = Hoister(ps, namer)
-    mod = CodeModule(namer, hoister)
+    offsets, k = [], 0
+    for blk in num.algebraic:
+        offsets.append(k)
+        k += blk.size
+    layout = WarmLayout(tuple(offsets), k)
+    mod = CodeModule(namer, hoister, layout=layout)
     names = namer.names
 
     prologue = []
@@ -477,14 +486,14 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     blocks_sym = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
 
     mod.add_function(
-        "rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
+        "rhs", "t, x, u, W", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
         predict=True,
     )
     dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
     n = len(xs)
     mod.add_function(
         "jac",
-        "t, x, u",
+        "t, x, u, W",
         prologue,
         [*newton, *dsteps],
         [e for row in dfdx for e in row],
@@ -492,7 +501,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         finite_check="_nonfinite_jac",
         predict=True,
     )
-    mod.add_function("zsolve", "t, x, u", prologue, newton, zs)
+    mod.add_function("zsolve", "t, x, u, W", prologue, newton, zs)
     for step in newton:
         pro = list(prologue)
         pro.append(", ".join(names[z] for z in step.unknowns) + ", = zb")
@@ -514,11 +523,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         vmod.add_function(f"_vg{step.index}", "zb, t, x, u, zp", pro, [],
                           step.residual_exprs())
     # the numba flavour of the right-hand side (compiled only when a model asks for it)
-    offsets, k = [], 0
-    for blk in num.algebraic:
-        offsets.append(k)
-        k += blk.size
-    jmod = CodeModule(namer, hoister, layout=WarmLayout(tuple(offsets), k))
+    jmod = CodeModule(namer, hoister, layout=layout, jit=True)
     jpro = [*prologue, *(f"{names[p]} = P[{i}]" for i, p in enumerate(ps)), _K_LOADS]
     jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
                       finite_check="_", predict=True)
@@ -553,7 +558,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         scalar_source=scalar_source,
         vector_source=vector_source,
         jit_source=jit_source,
-        jit_layout=jmod.layout,
+        warm_layout=layout,
         scalar_code=scalar_code,
         vector_code=vector_code,
         constants=tuple(names[s] for s, _ in hoister.constants),

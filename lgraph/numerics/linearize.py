@@ -20,10 +20,9 @@ import sympy as sp
 
 from ..equations import LinearMatrices, StateEquations
 from ..expressions import ValueProblem, parse_value
-from .codegen import CodeModule, Hoister
 from .compile import implicit_derivative, realify
 from .errors import InputError, SimulationError
-from .model import MATH_ERRORS, NumericModel
+from .model import NumericModel
 
 __all__ = ["LinearModel", "linearize"]
 
@@ -147,57 +146,6 @@ def _nonzero(m) -> bool:
 
 
 # ------------------------------------------------------------------------------ numeric
-def derivative_function(model: NumericModel, key: str, targets, variables):
-    """``name(t, x, u)`` -> d targets / d variables (row-major), through the algebraic blocks.
-
-    Generated once per equations (cached on the compiled spec under ``key``) and installed in
-    the model's namespace. ``targets`` and ``variables`` are callables of the spec's symbol
-    table (``sy["real"]`` the regularised equations, ``sy["x"]``, ``sy["u"]``, ``sy["ud"]``,
-    ``sy["z"]``) returning sympy expressions and symbols.
-    """
-    ns = model._ns
-    name = f"_d_{key}"
-    if name in ns:
-        return ns[name]
-    spec = model._spec
-    hit = spec.cache.get(key)
-    if hit is None:
-        from .codegen import Newton
-        from .compile import _scale
-
-        sy = spec.symbols
-        num = sy["real"]
-        hoister = Hoister(sy["p"], spec.namer)
-        mod = CodeModule(spec.namer, hoister)
-        newton, earlier = [], []
-        for b, blk in enumerate(num.algebraic):
-            newton.append(Newton(b, list(blk.unknowns), list(blk.residuals),
-                                 [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals],
-                                 [_scale(r) for r in blk.residuals], list(earlier)))
-            earlier += list(blk.unknowns)
-        blocks = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
-        tg, vs = list(targets(sy)), list(variables(sy))
-        steps, rows = implicit_derivative(blocks, tg, vs)
-        mod.add_function(name, "t, x, u", sy["prologue"], [*newton, *steps],
-                         [e for r in rows for e in r], shape=(len(tg), len(vs)))
-        mod.add_prepare(sy["p"], name=f"_prepare{name}")
-        code = compile(mod.source(), f"<lgraph {spec.name}: {key}>", "exec")
-        hit = (code, tuple(spec.namer.names[s] for s, _ in hoister.constants))
-        spec.cache[key] = hit
-    exec(hit[0], ns)
-    vals = ns[f"_prepare{name}"]([model.parameters[n] for n in model.parameter_names])
-    ns.update(zip(hit[1], vals, strict=True))
-    return ns[name]
-
-
-def _linmat(model: NumericModel):
-    """d[f; y]/d[x, u, u'] of the right-hand side and the outputs."""
-    return derivative_function(
-        model, "lin",
-        lambda sy: [*sy["real"].rhs, *(o.expr for o in sy["real"].outputs)],
-        lambda sy: [*sy["x"], *sy["u"], *sy["ud"]])
-
-
 def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
     from .steady import OperatingPoint, steady_state
 
@@ -213,16 +161,12 @@ def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
                                   if k not in model.input_derivatives}, t=t).x
     xv = model.state_vector(x0)
     uv = model.input_vector(u_map, t)
-    linmat = _linmat(model)
-    try:
-        M = np.array(linmat(float(t), xv, uv), dtype=float)
-    except MATH_ERRORS as exc:
-        raise model.math_error(exc, t, xv, uv, "the linearisation") from exc
+    M = model.derivative_matrix(t, xv, uv)
     n, nu, _nd = model.n_states, len(model.inputs), len(model.input_derivatives)
     out_names = list(model.outputs)
     fx, fu, fd = M[:n, :n], M[:n, n:n + nu], M[:n, n + nu:]
     yx, yu, yd = M[n:, :n], M[n:, n:n + nu], M[n:, n + nu:]
-    deriv_of = model._spec.derivative_of
+    deriv_of = model.input_derivative_of
     E = np.zeros((n, nu))
     F = np.zeros((len(out_names), nu))
     for k, i in enumerate(deriv_of):
@@ -232,7 +176,6 @@ def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
     # outputs may also name states and algebraic unknowns
     rows_C, rows_D, rows_F, names = [], [], [], []
     sel = list(outputs) if outputs is not None else out_names
-    z_rows = None
     for name in sel:
         if name in out_names:
             k = out_names.index(name)
@@ -242,11 +185,8 @@ def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
             e[model.state_index(name)] = 1.0
             rows_C.append(e), rows_D.append(np.zeros(nu)), rows_F.append(np.zeros(nu))
         elif name in model.algebraic:
-            if z_rows is None:
-                z_rows = derivative_function(model, "linz", lambda sy: list(sy["z"]),
-                                             lambda sy: [*sy["x"], *sy["u"], *sy["ud"]])
             k = model.algebraic.index(name)
-            zc = np.array(z_rows(float(t), xv, uv), dtype=float)
+            zc = model.algebraic_derivative_matrix(t, xv, uv)
             rows_C.append(zc[k, :n]), rows_D.append(zc[k, n:n + nu])
             rows_F.append(np.zeros(nu))
         else:

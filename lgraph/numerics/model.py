@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -11,16 +12,17 @@ import numpy as np
 
 from ..constraints import violations
 from ..expressions import ValueProblem, parse_number
-from . import jit
-from .blocks import RECOVER, BlockSolver, NotConverged, lsolve, lsolve_m
-from .codegen import MAXIT, RRES, RTOL
+from . import diagnose, jit
+from .blocks import BlockSolver
+from .compile import runtime_namespace
+from .derivcode import derivative_code
 from .errors import CompileError, InputError, NonFiniteError, ParameterError
-from .odefun import MATH_ERRORS, WarmStarts, ode_functions
-from .printer import runtime_helpers, vector_helpers
-from .roots import two_root
+from .grid import solve_on_grid
+from .printer import vector_helpers
+from .run import MATH_ERRORS, Run
 from .signals import InputSet
 
-__all__ = ["BACKENDS", "NumericModel"]
+__all__ = ["BACKENDS", "MATH_ERRORS", "NumericModel"]
 
 #: Right-hand-side backends: generated Python, numba-compiled, numba when importable.
 BACKENDS = ("python", "numba", "auto")
@@ -41,37 +43,55 @@ class NumericModel:
     inside (closed form or warm-started Newton), and :meth:`jacobian` is analytic, including the
     implicit-function derivatives of the blocks.
 
-    What a compiled model provides (the public names below are its whole contract):
+    What a compiled model provides (the public names below are its whole contract; nothing
+    outside the class reads its private fields):
 
-    1. Vector layout. :attr:`states`, :attr:`inputs` followed by :attr:`input_derivatives`,
-       :attr:`algebraic`, :attr:`outputs` and :attr:`parameter_names` fix the order of every
-       vector. :meth:`state_vector` and :meth:`input_vector` build the state vector
-       ``x`` (``n_states``) and the input vector ``u`` (inputs then their derivatives) from a
+    1. Vector layout. :attr:`states`, :attr:`inputs` followed by :attr:`input_derivatives`
+       (:attr:`input_derivative_of` gives the input of each), :attr:`algebraic`,
+       :attr:`outputs` and :attr:`parameter_names` fix the order of every vector.
+       :meth:`state_vector` and :meth:`input_vector` build the state vector ``x``
+       (``n_states``) and the input vector ``u`` (inputs then their derivatives) from a
        sequence or a mapping by name, and name what is wrong otherwise.
     2. Right-hand side. ``rhs(t, x, u)`` returns ``x'``, shape ``(n_states,)``, with the
        algebraic blocks solved inside. Math errors and non-finite values raise
-       :class:`~lgraph.numerics.errors.NonFiniteError` naming the time, states and inputs.
+       :class:`~lgraph.numerics.errors.NonFiniteError` naming the time, states and inputs
+       (:meth:`math_error` builds that error for callers of the vector-level functions).
     3. Jacobian. ``jacobian(t, x, u)`` returns ``dx'/dx``, shape ``(n_states, n_states)``,
-       analytic, including the implicit derivatives ``dz/dx`` of the algebraic blocks.
+       analytic, including the implicit derivatives ``dz/dx`` of the algebraic blocks;
+       ``derivative_matrix(t, x, u)`` the derivatives of ``[x'; outputs]`` by
+       ``[x, u, u']`` and ``algebraic_derivative_matrix(t, x, u)`` those of the unknowns
+       (for linearisation and trim).
     4. Algebraic solve. ``algebraic_values(t, x, u)`` solves the blocks at one point (a dict
        by name); ``algebraic_on_grid(t, X, U)`` at every point of a time grid, shape
        ``(n_t, n_z)``.
     5. Outputs on a grid. ``outputs_on_grid(t, X, U, Z)`` returns every element variable as
        an array over the grid (``X``: ``(n_t, n_states)``, ``U``: ``(n_t, n_u)``, ``Z``:
        ``(n_t, n_z)``); ``evaluate(t, x, u)`` gives states, unknowns and outputs at one point.
-    6. Parameters. :attr:`parameters` (a copy), :attr:`parameter_vector` and
-       :attr:`parameter_names`; a model's values never change: :meth:`with_parameters`
-       returns a new model that shares the compiled code.
-    7. Integrator plumbing. ``ode_functions(inputs, recorder)`` returns ``(fun(t, y),
-       jac(t, y))`` for SciPy's integrators, using the :attr:`backend`'s right-hand side.
-    8. Runs. The blocks' Newton iterations start from the last solution (a warm start), so
-       direct calls depend (to solver tolerance) on earlier ones; :meth:`reset_warm_start`
-       returns to the initial guess. :func:`~lgraph.numerics.simulate` runs on a private copy
-       of the model, so several runs of one model at once (threads) give the results of
-       serial runs.
-    9. Pickling. A model pickles (for process pools, joblib or Dask workers); the generated
-       code is compiled again from its source on arrival (the numba flavour reloads from
-       numba's disk cache) and simulates identically.
+    6. Parameters. :attr:`parameters` (a copy), :attr:`parameter_vector`,
+       :attr:`parameter_names` and :attr:`derived_constants` (the parameter-only
+       subexpressions, computed once per parameter vector); a model's values never change:
+       :meth:`with_parameters` returns a new model that shares the compiled code.
+       :attr:`run_constraints` are the declared range constraints that depend on the run.
+    7. Runs. The generated functions keep no state: the algebraic blocks' Newton warm starts
+       (last solution, its time and slope) are an explicit vector owned by a
+       :class:`~lgraph.numerics.run.Run`. :meth:`new_run` creates one (optionally with other
+       parameter values); its ``rhs``, ``jac``, ``zsolve``, ``algebraic_on_grid`` and
+       ``ode_functions(inputs, recorder)`` (``(fun(t, y), jac(t, y))`` for SciPy's
+       integrators) take plain vectors. A compiled model is reentrant: runs of one model in
+       several threads give the results of serial runs. The direct calls above (items 2-5)
+       use the model's own run, so they depend (to solver tolerance) on earlier direct calls;
+       :meth:`reset_warm_start` returns it to the initial guess, and
+       :meth:`ode_functions` gives its integrator functions.
+    8. Backend. :attr:`backend` is ``"python"`` or ``"numba"``; :meth:`compiled_rhs` is the
+       numba-compiled right-hand side ``rhs(t, x, u, P, K, W, F) -> status`` (``P`` the
+       parameter vector, ``K`` the derived constants, ``W`` a run's warm starts, ``F`` the
+       result; a nonzero status hands the call to the Python code), or ``None``.
+    9. Diagnostics. :attr:`fallback_calls` counts the robust block solves after Newton gave
+       way; :meth:`math_error` turns a math exception at a point into a
+       :class:`~lgraph.numerics.errors.NonFiniteError` that names the point.
+    10. Pickling. A model pickles (for process pools, joblib or Dask workers); the generated
+        code is compiled again from its source on arrival (the numba flavour reloads from
+        numba's disk cache) and simulates identically.
 
     Attributes
     ----------
@@ -106,27 +126,13 @@ class NumericModel:
                  backend: str = "python"):
         self._spec = spec
         self._values = {n: float(values[n]) for n in spec.parameters}
-        ns: dict[str, Any] = runtime_helpers()
-        z0 = _initial_z(spec, algebraic_guess) if _z is None else _z
-        ns.update(
-            _lsolve=lsolve,
-            _lsolve_m=lsolve_m,
-            _NotConverged=NotConverged,
-            _RECOVER=RECOVER,
-            _ITER=range(MAXIT),
-            _RTOL=RTOL,
-            _RRES=RRES,
-            _Z=[],
-            _ZT=[],
-            _ZS=[],
-            _ZH=[],
-            _two_root=two_root,
-            _nonfinite_rhs=self._nonfinite_rhs,
-            _nonfinite_jac=self._nonfinite_jac,
-        )
-        self._solver = BlockSolver(ns, spec.blocks, spec.states)
-        ns["_fallback"] = self._solver.fallback
+        self._z0 = _initial_z(spec, algebraic_guess) if _z is None else list(_z)
+        self._solver = BlockSolver({}, spec.blocks, spec.states, spec.warm_layout.offsets)
+        ns = runtime_namespace(fallback=self._solver.fallback,
+                               nonfinite_rhs=functools.partial(diagnose.nonfinite_rhs, self),
+                               nonfinite_jac=functools.partial(diagnose.nonfinite_jac, self))
         exec(spec.scalar_code, ns)
+        self._solver.ns = ns
         vns: dict[str, Any] = vector_helpers()
         exec(spec.vector_code, vns)
         self._ns, self._vns = ns, vns
@@ -138,27 +144,58 @@ class NumericModel:
         if backend == "numba" and not jit.available():
             raise jit.missing()
         self._backend = backend
-        self._warm = WarmStarts(ns, z0, spec.jit_layout if backend == "numba" else None)
         self._install()
-        self._rhs = ns["rhs"]
-        self._jac = ns["jac"]
-        self._zsolve = ns["zsolve"]
-        self._outputs_vec = vns["outputs"]
+        self._fns = (ns["rhs"], ns["jac"], ns["zsolve"])
+        self._derived: dict[str, Any] = {}
+        self._own = self._new_run()
 
     def __reduce__(self):
         # The generated code travels as source and is compiled again on arrival (see
         # ``Spec.__getstate__``); the numba flavour reloads from numba's on-disk cache.
         backend = self._requested if self._backend == "numba" else "python"
-        return (_restore, (self._spec, dict(self._values), self._warm.start, backend))
+        return (_restore, (self._spec, dict(self._values), list(self._z0), backend))
+
+    # ------------------------------------------------------------- runs
+    def _new_run(self) -> Run:
+        lay = self._spec.warm_layout
+        return Run(self, self._fns, lay.initial(self._z0), lay.n_unknowns, lay.n_blocks,
+                   array=self._backend == "numba")
+
+    def new_run(self, parameters: Mapping[str, float] | None = None) -> Run:
+        """A new :class:`~lgraph.numerics.run.Run`: its own warm starts, from the initial
+        guess.
+
+        ``parameters``: values for this run (a model with them, sharing the compiled code, is
+        the run's :attr:`~lgraph.numerics.run.Run.model`; its fallback solves are counted in
+        this model's :attr:`fallback_calls` too).
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> from lgraph.numerics import compile
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> m = compile(g.formulate(), {"R": 1e3, "C": 1e-6})
+        >>> m.new_run({"R": 2e3}).rhs(0.0, [0.0], [1.0])
+        [500.0]
+        """
+        if not parameters:
+            return self._new_run()
+        other = self.with_parameters(parameters)
+        other._solver.parent = self._solver
+        return other._new_run()
 
     def reset_warm_start(self) -> None:
         """Start the algebraic blocks' Newton iterations from the initial guess again.
 
-        The right-hand side starts each block from its last solution (extrapolated in time
-        along a trajectory), so results would depend on earlier calls; :func:`simulate` calls
-        this first, which makes every run reproducible.
+        The direct calls (:meth:`rhs`, :meth:`jacobian`, ...) start each block from its last
+        solution (extrapolated in time along a trajectory), so results depend on earlier
+        calls; :func:`simulate`
+        runs on a :meth:`new_run` of its own, which makes every run reproducible.
         """
-        self._warm.reset()
+        self._own.reset()
 
     @property
     def backend(self) -> str:
@@ -191,6 +228,21 @@ class NumericModel:
         upd.update(zip(spec.constants, consts, strict=True))
         self._ns.update(upd)
         self._vns.update(upd)
+
+    @property
+    def derived_constants(self) -> np.ndarray:
+        """The parameter-only subexpressions of the generated code (``K`` of
+        :meth:`compiled_rhs`), computed once per parameter vector (a copy)."""
+        return self._K.copy()
+
+    @property
+    def run_constraints(self) -> tuple[Any, ...]:
+        """The declared range constraints that depend on a run (states, inputs, time): tuples
+        ``(constraint, variable names, numpy function of them)``, built once per compiled
+        equations (constant ones were checked when the parameters were given)."""
+        from .ranges import constraint_functions
+
+        return constraint_functions(self._spec, set(self.parameter_names))
 
     @property
     def parameters(self) -> dict[str, float]:
@@ -241,7 +293,7 @@ class NumericModel:
         if problems:
             raise ParameterError(problems)
         backend = self._requested if self._backend == "numba" else "python"
-        return NumericModel(self._spec, new, _z=self._warm.start, backend=backend)
+        return NumericModel(self._spec, new, _z=self._z0, backend=backend)
 
     # ------------------------------------------------------------- metadata
     @property
@@ -263,6 +315,11 @@ class NumericModel:
     @property
     def input_derivatives(self) -> tuple[str, ...]:
         return self._spec.input_derivatives
+
+    @property
+    def input_derivative_of(self) -> tuple[int, ...]:
+        """For each of :attr:`input_derivatives`, the index of its input in :attr:`inputs`."""
+        return self._spec.derivative_of
 
     @property
     def algebraic(self) -> tuple[str, ...]:
@@ -377,30 +434,51 @@ class NumericModel:
     def rhs(self, t: float, x, u=None) -> np.ndarray:
         """State derivatives ``x'`` at ``(t, x, u)``."""
         xv, uv = self.state_vector(x), self.input_vector(u, t)
-        try:
-            return np.array(self._rhs(float(t), xv, uv), dtype=float)
-        except MATH_ERRORS as exc:
-            raise self.math_error(exc, t, xv, uv, "the right-hand side") from exc
+        return np.array(self._own.rhs(float(t), xv, uv), dtype=float)
 
     def jacobian(self, t: float, x, u=None) -> np.ndarray:
         """Analytic ``d x' / d x`` (including ``dz/dx`` of the algebraic blocks)."""
         xv, uv = self.state_vector(x), self.input_vector(u, t)
-        try:
-            return np.array(self._jac(float(t), xv, uv), dtype=float).reshape(
-                self.n_states, self.n_states
-            )
-        except MATH_ERRORS as exc:
-            raise self.math_error(exc, t, xv, uv, "the Jacobian") from exc
+        return np.array(self._own.jac(float(t), xv, uv), dtype=float).reshape(
+            self.n_states, self.n_states)
+
+    def _derivative(self, key: str):
+        fn = self._derived.get(key)
+        if fn is None:
+            code, consts = derivative_code(self._spec, key)
+            ns = dict(self._ns)  # the model's globals; the run state stays in W
+            exec(code, ns)
+            ns.update(zip(consts, ns[f"_prepare_d_{key}"](self._P.tolist()), strict=True))
+            fn = self._derived.setdefault(key, ns[f"_d_{key}"])
+        return fn
+
+    def _matrix(self, key: str, t, x, u, rows: int, cols: int) -> np.ndarray:
+        M = self._own.call(self._derivative(key), t, x, u, "the linearisation")
+        return np.array(M, dtype=float).reshape(rows, cols)
+
+    def derivative_matrix(self, t: float, x, u) -> np.ndarray:
+        """``d[x'; y] / d[x, u, u']`` at a point: rows the state derivatives then every output
+        (:attr:`outputs` order), columns the states, inputs and input derivatives (``x`` and
+        ``u`` vectors in the model's order); through the algebraic blocks. The code is
+        generated at the first call, once per compiled equations."""
+        n, nu = self.n_states, len(self.inputs) + len(self.input_derivatives)
+        return self._matrix("lin", t, x, u, n + len(self._spec.outputs), n + nu)
+
+    def algebraic_derivative_matrix(self, t: float, x, u) -> np.ndarray:
+        """``dz / d[x, u, u']`` of the algebraic unknowns at a point (see
+        :meth:`derivative_matrix`)."""
+        n, nu = self.n_states, len(self.inputs) + len(self.input_derivatives)
+        return self._matrix("linz", t, x, u, len(self.algebraic), n + nu)
 
     def algebraic_values(self, t: float, x, u=None) -> dict[str, float]:
         """Solve the algebraic blocks at ``(t, x, u)``."""
         xv, uv = self.state_vector(x), self.input_vector(u, t)
-        return dict(zip(self.algebraic, self._zsolve(float(t), xv, uv), strict=True))
+        return dict(zip(self.algebraic, self._own.zsolve(float(t), xv, uv), strict=True))
 
     def evaluate(self, t: float, x, u=None) -> dict[str, float]:
         """Every state, algebraic unknown and output (element variable) at one point."""
         xv, uv = self.state_vector(x), self.input_vector(u, t)
-        z = self._zsolve(float(t), xv, uv)
+        z = self._own.zsolve(float(t), xv, uv)
         out = dict(zip(self.states, xv, strict=True))
         out.update(zip(self.algebraic, z, strict=True))
         y = self.outputs_on_grid(
@@ -409,170 +487,62 @@ class NumericModel:
         out.update({k: float(v[0]) for k, v in y.items()})
         return out
 
-    def algebraic_on_grid(self, t, X, U, guess=None) -> np.ndarray:
+    def algebraic_on_grid(self, t, X, U, guess=None, *, run: Run | None = None) -> np.ndarray:
         """Algebraic unknowns at every grid point (n_t x n_z) by vectorised Newton.
 
         ``guess`` (n_t x n_z), e.g. from a :class:`~lgraph.numerics.warmstart.GridRecorder`;
         without it the start is interpolated between scalar solutions at up to 65 points.
         Each iteration works on the points not yet converged; points that do not converge
-        are solved one by one (with the scalar solver's fallback).
+        are solved one by one (with the scalar solver's fallback), warm-started from ``run``
+        (default: the model's own).
         """
-        t = np.asarray(t, dtype=float)
-        X, U = np.asarray(X, dtype=float), np.asarray(U, dtype=float)
-        n, spec = len(t), self._spec
-        nz = len(spec.algebraic)
-        if nz == 0:
-            return np.zeros((n, 0))
-        zs = self._zsolve
-        if guess is not None:
-            Z = np.array(guess, dtype=float).reshape(n, nz)
-        else:
-            idx = np.unique(np.linspace(0, n - 1, min(n, 65)).round().astype(int))
-            Zs = np.array([zs(float(t[i]), X[i].tolist(), U[i].tolist()) for i in idx])
-            Z = np.empty((n, nz))
-            for j in range(nz):
-                Z[:, j] = np.interp(t, t[idx], Zs[:, j]) if len(idx) > 1 else Zs[0, j]
-        Xt, Ut = X.T, U.T
-        bad = np.zeros(n, dtype=bool)
-        col = 0
-        with np.errstate(all="ignore"):
-            for b, size in enumerate(spec.block_sizes):
-                g = self._vns[f"_vg{b}"]
-                z = Z[:, col: col + size].T.copy()
-                zp = Z[:, :col].T
-                act = np.arange(n)
-                for _ in range(8):
-                    out = g(list(z[:, act]), t[act], Xt[:, act], Ut[:, act], list(zp[:, act]))
-                    m = act.size
-                    out = [np.broadcast_to(np.asarray(v, dtype=float), (m,)) for v in out]
-                    r = np.array(out[:size])
-                    J = np.array(out[size: size + size * size]).reshape(size, size, m)
-                    sc = np.array(out[size + size * size:])
-                    conv = np.all((np.abs(r) <= RRES * sc) & np.isfinite(sc), axis=0)
-                    if conv.all():
-                        act = act[:0]
-                        break
-                    keep = ~conv
-                    r, J = r[:, keep], J[:, :, keep]
-                    act = act[keep]
-                    if size == 1:
-                        step = r / J[0]
-                    else:
-                        try:
-                            step = np.linalg.solve(np.moveaxis(J, 2, 0),
-                                                   r.T[..., None])[..., 0].T
-                        except np.linalg.LinAlgError:  # a singular point: solve one by one
-                            break
-                    z[:, act] -= step
-                bad[act] = True
-                bad |= ~np.all(np.isfinite(z), axis=0)
-                Z[:, col: col + size] = z.T
-                col += size
-        for i in np.flatnonzero(bad):
-            Z[i] = zs(float(t[i]), X[i].tolist(), U[i].tolist())
-        return Z
+        run = self._own if run is None else run
+        return solve_on_grid(self._vns, self._spec.block_sizes, run.zsolve, t, X, U, guess)
 
     def outputs_on_grid(self, t, X, U, Z) -> dict[str, np.ndarray]:
         """Output arrays over a time grid (``X``: n_t x n_x, ``U``: n_t x n_u, ``Z``)."""
         t = np.asarray(t, dtype=float)
         n = t.shape[0]
         with np.errstate(all="ignore"):
-            vals = self._outputs_vec(t, np.asarray(X, float).T, np.asarray(U, float).T,
-                                     np.asarray(Z, float).T)
+            vals = self._vns["outputs"](t, np.asarray(X, float).T, np.asarray(U, float).T,
+                                        np.asarray(Z, float).T)
         return {
             name: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
             for name, v in zip(self.outputs, vals, strict=True)
         }
 
     # ------------------------------------------------------------- diagnostics
-    def _point_report(self, t, x, u) -> list[str]:
-        lines = ["states: " + _fmt(self.states, x)]
-        names = [*self.inputs, *self.input_derivatives]
-        if names:
-            lines.append("inputs: " + _fmt(names, u))
-        try:
-            z = list(self._ns["_Z"])
-            flat = [v for b in z for v in (b if isinstance(b, list) else [b])]
-            if flat:
-                lines.append("algebraic (last solve): " + _fmt(self.algebraic, flat))
-            with np.errstate(all="ignore"):
-                y = self.outputs_on_grid(np.array([t]), np.array([x]), np.array([u]),
-                                         np.array([flat]))
-            bad = {k: float(v[0]) for k, v in y.items() if not np.isfinite(v[0])}
-            if bad:
-                lines.append("non-finite element variables: " + _fmt(list(bad), list(bad.values())))
-        except Exception:
-            pass
-        return lines
-
-    def _nonfinite_rhs(self, t, x, u, vals):
-        bad = [(f"d{n}/dt", v) for n, v in zip(self.states, vals, strict=True)
-               if not math.isfinite(v)]
-        badx = [(n, v) for n, v in zip(self.states, x, strict=True) if not math.isfinite(v)]
-        lines = [
-            f"non-finite right-hand side of {self.name!r} at t = {t:.9g}: "
-            + ", ".join(f"{n} = {v}" for n, v in bad)
-        ]
-        if badx:
-            lines.append("non-finite states: " + ", ".join(n for n, _ in badx))
-        lines += self._point_report(t, x, u)
-        lines.append(
-            "check parameter values (a zero capacitance or inertance divides by zero) and "
-            "inputs; an exact square-root law (regularize=False) has an infinite slope at zero"
-        )
-        raise NonFiniteError(lines, time=t, variables=dict(bad + badx))
-
-    def _nonfinite_jac(self, t, x, u, vals):
-        lines = [
-            f"non-finite Jacobian of {self.name!r} at t = {t:.9g}",
-            *self._point_report(t, x, u),
-            "an exact square-root law (compile(..., regularize=False)) has an infinite "
-            "derivative where its argument is zero: keep the default regularisation",
-        ]
-        raise NonFiniteError(lines, time=t, variables=dict(zip(self.states, x, strict=True)))
-
-    def math_error(self, exc: Exception, t, x, u, where: str) -> NonFiniteError:
-        """Turn a math exception of generated code into a :class:`NonFiniteError`."""
-        kind = {
-            ZeroDivisionError: "division by zero",
-            OverflowError: "overflow",
-        }.get(type(exc), str(exc))
-        if "math domain error" in str(exc):
-            kind = "math domain error (square root, log or power of a negative number)"
-        lines = [f"{kind} in {where} of {self.name!r} at t = {float(t):.9g}"]
-        lines += self._point_report(float(t), list(x), list(u))
-        hint = "check parameters and states that divide (a zero capacitance, volume or mass)"
-        if self.regularized:
-            lines.append(hint)
-        else:
-            lines.append(hint + "; exact square-root laws (compile(..., regularize=False)) have "
-                         "an infinite slope at zero: keep the default regularisation")
-        return NonFiniteError(lines, time=float(t), variables=dict(zip(self.states, x,
-                                                                       strict=False)))
+    def math_error(self, exc: Exception, t, x, u, where: str, *, warm=None) -> NonFiniteError:
+        """Turn a math exception of generated code at ``(t, x, u)`` into a
+        :class:`NonFiniteError` naming the point (and, given a run's warm starts ``warm``, the
+        last algebraic solution); ``where``: e.g. ``"the right-hand side"``."""
+        return diagnose.math_error(self, exc, t, x, u, where, warm)
 
     # ------------------------------------------------------------- integrator plumbing
     def ode_functions(self, inputs: InputSet, recorder=None):
-        """``(fun(t, y), jac(t, y))`` for any integrator; ``y`` a numpy array.
+        """``(fun(t, y), jac(t, y))`` for any integrator on the model's own run (``y`` a
+        numpy array); a :meth:`new_run` has its own (see item 7 of the contract).
 
         ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
         """
-        return ode_functions(self, inputs, recorder, self._warm, self._resolve_backend())
+        return self._own.ode_functions(inputs, recorder)
 
-    def _resolve_backend(self):
-        """The numba-compiled right-hand side (``None`` for the Python backend); with backend
-        ``"auto"``, a model numba cannot compile switches to Python with a warning."""
-        fn = None
-        if self._backend == "numba":
-            try:
-                fn = jit.jit_rhs(self._spec)  # compiled once per spec
-            except CompileError as exc:
-                if self._requested != "auto":
-                    raise
-                warnings.warn(f"{exc}; simulating {self.name!r} with the Python right-hand side",
-                              RuntimeWarning, stacklevel=3)
-                self._backend = "python"
-                self._warm.W = self._warm.layout = None  # the namespace holds the warm starts
-        return fn
+    def compiled_rhs(self):
+        """The numba-compiled right-hand side ``rhs(t, x, u, P, K, W, F) -> status`` (compiled
+        once per compiled equations, at the first call), or ``None`` for the Python backend.
+        With backend ``"auto"``, a model numba cannot compile switches to Python with a
+        warning."""
+        if self._backend != "numba":
+            return None
+        try:
+            return jit.jit_rhs(self._spec)
+        except CompileError as exc:
+            if self._requested != "auto":
+                raise
+            warnings.warn(f"{exc}; simulating {self.name!r} with the Python right-hand side",
+                          RuntimeWarning, stacklevel=3)
+            self._backend = "python"
+            return None
 
 
 def _restore(spec, values, z, backend) -> NumericModel:
@@ -580,7 +550,8 @@ def _restore(spec, values, z, backend) -> NumericModel:
     return NumericModel(spec, values, _z=z, backend=backend)
 
 
-def _initial_z(spec, guess) -> list:
+def _initial_z(spec, guess) -> list[float]:
+    """The starting values of the algebraic unknowns (block order; 0 where not guessed)."""
     guess = dict(guess or {})
     unknown = sorted(set(guess) - set(spec.algebraic))
     if unknown:
@@ -588,11 +559,5 @@ def _initial_z(spec, guess) -> list:
             f"algebraic_guess names {', '.join(unknown)}, which are not algebraic unknowns "
             f"(they are {', '.join(spec.algebraic) or 'none'})"
         )
-    out: list = []
-    k = 0
-    for size in spec.block_sizes:
-        vals = [float(guess.get(spec.algebraic[k + i], 0.0)) for i in range(size)]
-        out.append(vals[0] if size == 1 else vals)
-        k += size
-    return out
+    return [float(guess.get(name, 0.0)) for name in spec.algebraic]
 

@@ -151,7 +151,7 @@ class InputSet:
             raise InputError(problems)
         self.names = names
         self.signals = [as_signal(given[n], n) for n in names]
-        self.derivative_of = list(model._spec.derivative_of)
+        self.derivative_of = list(model.input_derivative_of)
         bps: set[float] = set()
         for s in self.signals:
             for b in getattr(s, "breakpoints", ()) or ():

@@ -1,5 +1,9 @@
 """``simulate(model, t_span, ...)``: time integration.
 
+:func:`integrate` is the one integration driver (segments between sample instants, breakpoints,
+a callback at each instant and at each output time); :func:`simulate` and the closed-loop
+runtime of :mod:`lgraph.blocks` both run on it.
+
 Default integrator: LSODA through ``scipy.integrate.odeint`` with the model's analytic Jacobian.
 LSODA switches by itself between Adams (non-stiff) and BDF (stiff) formulas, so hydraulic
 systems with eigenvalues from -10 to -5e5 1/s are safe without choosing a method, and odeint's
@@ -15,7 +19,7 @@ import itertools
 import math
 import time as _time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -23,10 +27,11 @@ import numpy as np
 from .errors import InputError, NonFiniteError, SimulationError, SolverError
 from .model import MATH_ERRORS, NumericModel
 from .result import SimulationResult, SolverRecord, VariableInfo
+from .run import Run
 from .signals import InputSet
 from .warmstart import GridRecorder
 
-__all__ = ["DEFAULT_POINTS", "simulate"]
+__all__ = ["DEFAULT_POINTS", "check_finite_grid", "integrate", "simulate", "time_grid"]
 
 #: Output points when ``t_eval`` is not given.
 DEFAULT_POINTS = 1001
@@ -34,29 +39,38 @@ DEFAULT_POINTS = 1001
 MXSTEP = 1_000_000
 
 
-def _t_span(t_span) -> tuple[float, float]:
-    if isinstance(t_span, int | float):
-        return 0.0, float(t_span)
-    try:
-        t0, tf = (float(v) for v in t_span)
-    except (TypeError, ValueError):
-        raise SimulationError(f"t_span must be (t0, tf) or tf, got {t_span!r}") from None
+def time_grid(t_span, t_eval=None) -> tuple[float, float, np.ndarray]:
+    """``(t0, tf, output times)`` from ``t_span`` (``tf`` or ``(t0, tf)``) and ``t_eval``
+    (times inside the span, strictly increasing; a number of evenly spaced points; or
+    ``None``: :data:`DEFAULT_POINTS`).
+
+    Examples
+    --------
+    >>> time_grid(2.0, 3)[2].tolist()
+    [0.0, 1.0, 2.0]
+    """
+    if np.ndim(t_span) == 0 and not isinstance(t_span, bool | str):
+        try:
+            t0, tf = 0.0, float(t_span)
+        except (TypeError, ValueError):
+            raise SimulationError(f"t_span must be (t0, tf) or tf, got {t_span!r}") from None
+    else:
+        try:
+            t0, tf = (float(v) for v in t_span)
+        except (TypeError, ValueError):
+            raise SimulationError(f"t_span must be (t0, tf) or tf, got {t_span!r}") from None
     if not (math.isfinite(t0) and math.isfinite(tf)) or tf <= t0:
         raise SimulationError(f"t_span must satisfy t0 < tf (finite), got {t_span!r}")
-    return t0, tf
-
-
-def _t_eval(t_eval, t0: float, tf: float) -> np.ndarray:
     if t_eval is None:
-        return np.linspace(t0, tf, DEFAULT_POINTS)
+        return t0, tf, np.linspace(t0, tf, DEFAULT_POINTS)
     if isinstance(t_eval, int) and not isinstance(t_eval, bool):
         if t_eval < 2:
             raise SimulationError("t_eval as a number of points must be at least 2")
-        return np.linspace(t0, tf, t_eval)
+        return t0, tf, np.linspace(t0, tf, t_eval)
     te = np.asarray(t_eval, dtype=float).ravel()
     if te.size == 0 or np.any(np.diff(te) <= 0) or te[0] < t0 or te[-1] > tf:
         raise SimulationError("t_eval must be strictly increasing and inside t_span")
-    return te
+    return t0, tf, te
 
 
 def _atol(model: NumericModel, atol) -> Any:
@@ -159,67 +173,35 @@ def simulate(
             f"simulate() needs a NumericModel, got {type(model).__name__}; use "
             "lgraph.numerics.compile(equations, parameters) first"
         )
-    # a private copy (shared compiled code, own warm starts and namespace): a run owns its
-    # state, so runs of one model from several threads give the numbers of a serial run
-    model._resolve_backend()
-    run = model.with_parameters(parameters or None)
-    run._solver.parent = model._solver
-    model = run
-    t0, tf = _t_span(t_span)
-    model.reset_warm_start()
+    # a run owns its state (the blocks' warm starts): runs of one model from several threads
+    # give the numbers of serial runs
+    run = model.new_run(parameters or None)
+    model = run.model
+    t0, tf, te = time_grid(t_span, t_eval)
     inp = InputSet(model, inputs)
-    te = _t_eval(t_eval, t0, tf)
     y0 = _initial_state(model, x0, inp, t0)
     bad = [s for s, v in zip(model.states, y0, strict=True) if not math.isfinite(v)]
     if bad:
         raise InputError(f"initial state is not finite: {', '.join(bad)}")
     at = _atol(model, atol)
-    recorder = GridRecorder(model._warm.flat, te)
-    fun, dfun = model.ode_functions(inp, recorder)
-    bps = [b for b in inp.breakpoints if t0 < b < tf]
+    recorder = GridRecorder(run.warm_values, te)
+    fun, dfun = run.ode_functions(inp, recorder)
 
     import scipy.integrate  # noqa: F401  (imported here, once, outside the timed integration)
 
     start = _time.perf_counter()
-    if model.n_states == 0:  # purely algebraic: nothing to integrate
-        Y = np.zeros((len(te), 0))
-        rec = dict(method="none", success=True, message="no states", n_steps=0, n_rhs=0,
-                   n_jac=0, n_lu=0, stiff_fraction=None)
-    elif method is None or (isinstance(method, str) and method.lower() == "odeint"):
-        Y, rec = _odeint(model, fun, dfun if jacobian else None, y0, te, t0, rtol, at, max_step,
-                         first_step, bps, inp)
-    else:
-        Y, rec = _ivp(model, fun, dfun if jacobian else None, y0, te, t0, tf, method, rtol, at,
-                      max_step, first_step, bps, inp)
+    Y, rec = integrate(fun, dfun if jacobian else None, y0, te, t_span=(t0, tf), method=method,
+                       rtol=rtol, atol=at, max_step=max_step, first_step=first_step,
+                       breakpoints=inp.breakpoints, names=model.states)
+    rec.pop("segments")
     wall = _time.perf_counter() - start
 
     start = _time.perf_counter()
-    result = _assemble(model, te, Y, inp, recorder.guesses(len(model.algebraic)))
+    result = _assemble(run, te, Y, inp, recorder.guesses(len(model.algebraic)))
     out_time = _time.perf_counter() - start
     result.solver = SolverRecord(**rec, wall_time=wall, output_time=out_time, rtol=rtol, atol=at)
     _check_constraints(model, result)
     return result
-
-
-def _constraint_functions(model: NumericModel) -> list:
-    """Range constraints that depend on the run (states, inputs, time), each with the names
-    of its variables and a numpy function of them (built once per compiled model)."""
-    spec = model._spec
-    hit = spec.cache.get("constraints")
-    if hit is None:
-        import sympy as sp
-
-        hit = []
-        params = set(model.parameter_names)
-        for c in spec.equations.constraints:
-            names = sorted(s.name for s in c.expr.free_symbols)
-            if not names or set(names) <= params:
-                continue  # constant: checked when the parameters were given
-            args = [sp.Symbol(n) for n in names]
-            hit.append((c, names, sp.lambdify(args, c.expr.xreplace(
-                {s: sp.Symbol(s.name) for s in c.expr.free_symbols}), "numpy")))
-        spec.cache["constraints"] = hit
-    return hit
 
 
 def _check_constraints(model: NumericModel, result: SimulationResult) -> None:
@@ -229,7 +211,7 @@ def _check_constraints(model: NumericModel, result: SimulationResult) -> None:
 
     problems, owners = [], set()
     pvals = model.parameters
-    for c, names, fn in _constraint_functions(model):
+    for c, names, fn in model.run_constraints:
         if c.owner in owners:
             continue
         cols = []
@@ -263,17 +245,152 @@ def _check_constraints(model: NumericModel, result: SimulationResult) -> None:
 
 
 # ---------------------------------------------------------------------------- integrators
-def _odeint(model, fun, dfun, y0, te, t0, rtol, atol, max_step, first_step, bps, inp):
+def integrate(
+    fun: Callable,
+    jac: Callable | None,
+    y0,
+    t_eval,
+    *,
+    t_span: tuple[float, float],
+    method=None,
+    rtol: float = 1e-6,
+    atol=1e-9,
+    max_step: float | None = None,
+    first_step: float | None = None,
+    breakpoints: Sequence[float] = (),
+    instants: Sequence[float] = (),
+    at_instant: Callable | None = None,
+    at_output: Callable | None = None,
+    names: Sequence[str] | None = None,
+) -> tuple[np.ndarray, dict[str, Any]]:
+    """Integrate ``y' = fun(t, y)`` over ``t_span`` in segments; the states at ``t_eval``.
+
+    The one integration driver of lgraph: :func:`simulate` and the closed-loop runtime of
+    :mod:`lgraph.blocks` both use it.
+
+    Parameters
+    ----------
+    fun, jac : callable
+        ``fun(t, y)`` (``y`` a numpy array) and its Jacobian ``jac(t, y)`` (``None``: implicit
+        methods difference).
+    y0 : sequence of float
+        The state at ``t_span[0]`` (empty: nothing is integrated, the segments still run).
+    t_eval : array
+        Output times, increasing, inside ``t_span``.
+    t_span : (float, float)
+    method : None, str or OdeSolver class
+        ``None`` or ``"odeint"``: LSODA through :func:`scipy.integrate.odeint`; else a
+        :func:`scipy.integrate.solve_ivp` method.
+    rtol, atol, max_step, first_step
+        Integrator settings (``atol`` a number or one per state).
+    breakpoints : sequence of float
+        Times where ``fun`` has a kink or jump (input features): the integrator stops exactly
+        there (odeint's ``tcrit``; a restart for solve_ivp) and goes on with the same state.
+    instants : sequence of float
+        Sample instants: at each, ``at_instant(t, y)`` runs (it may change what ``fun``
+        computes, e.g. held values, and returns the state to continue from, or ``None`` for
+        ``y``), and the integration restarts there. Outputs are right-continuous: a point at
+        an instant shows the state after ``at_instant``.
+    at_output : callable, optional
+        ``at_output(t, y)`` at every output time, in order, while ``fun`` computes what holds
+        at that time (before the next instant): to record what depends on it.
+    names : sequence of str, optional
+        State names for failure messages.
+
+    Returns
+    -------
+    Y : numpy.ndarray
+        ``(len(t_eval), len(y0))``.
+    record : dict
+        ``method, success, message, n_steps, n_rhs, n_jac, n_lu, stiff_fraction, segments``.
+
+    Raises
+    ------
+    SolverError
+        Where the integrator fails: the time, states that blew up, the fastest-moving states
+        and what to try.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> held = [1.0]
+    >>> def sample(t, y):
+    ...     held[0] = -held[0]  # a relay that switches at every sample instant
+    >>> Y, rec = integrate(lambda t, y: [held[0]], None, [0.0], np.array([0.0, 1.0, 2.0]),
+    ...                    t_span=(0.0, 2.0), instants=[1.0], at_instant=sample)
+    >>> np.round(Y[:, 0], 6).tolist(), rec["segments"]
+    ([0.0, -1.0, -2.0], 2)
+    """
+    t0, tf = float(t_span[0]), float(t_span[1])
+    te = np.asarray(t_eval, dtype=float)
+    y = np.array(y0, dtype=float)
+    names = list(names) if names is not None else [f"y[{i}]" for i in range(y.size)]
+    eps = 1e-12 * max(1.0, abs(tf))
+    acts = sorted({float(v) for v in instants if t0 - eps <= v <= tf + eps})
+    edges = [t0, *(v for v in acts if t0 + eps < v < tf - eps), tf]
+    first = bool(acts) and acts[0] <= t0 + eps
+    final = bool(acts) and acts[-1] >= tf - eps
+    bps = sorted({float(v) for v in breakpoints if t0 < v < tf})
+    solve = _odeint_segment if method is None or (
+        isinstance(method, str) and method.lower() == "odeint") else _ivp_segment
+    cls = None if solve is _odeint_segment else _solver_class(method)
+    counts = {"n_steps": 0, "n_rhs": 0, "n_jac": 0, "n_lu": 0, "stiff": 0, "lsoda": 0}
+    rows: list[np.ndarray] = []
+    msg = ""
+    for i, (a, b) in enumerate(itertools.pairwise(edges)):
+        if (i > 0 or first) and at_instant is not None:
+            new = at_instant(a, y)
+            y = y if new is None else np.array(new, dtype=float)
+        last = i == len(edges) - 2
+        pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
+        inner = [c for c in bps if a + eps < c < b - eps]
+        if y.size == 0:
+            Ys, y_end = np.zeros((len(pts), 0)), y
+        else:
+            Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls, rtol=rtol,
+                                   atol=atol, max_step=max_step, first_step=first_step,
+                                   counts=counts, names=names, y0=y0)
+        if last and final and at_instant is not None and len(pts) and pts[-1] >= b - eps:
+            new = at_instant(b, Ys[-1])
+            if new is not None:
+                Ys = Ys.copy()
+                Ys[-1] = new
+        if at_output is not None:
+            for p, row in zip(pts, Ys, strict=True):
+                at_output(float(p), row)
+        rows.append(Ys)
+        y = np.asarray(y_end, dtype=float)
+    Y = np.vstack(rows) if rows else np.zeros((0, y.size))
+    stiff = counts["stiff"] / max(1, counts["n_steps"]) if counts["lsoda"] else None
+    name = ("none" if y.size == 0 else "odeint" if cls is None else cls.__name__)
+    rec = dict(method=name, success=True,
+               message=("no states" if y.size == 0 else msg or "ok"),
+               n_steps=counts["n_steps"], n_rhs=counts["n_rhs"], n_jac=counts["n_jac"],
+               n_lu=counts["n_lu"], stiff_fraction=stiff, segments=len(edges) - 1)
+    return Y, rec
+
+
+def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max_step,
+                    first_step, counts, names, y0):
+    """States at ``pts`` and at the segment's end (the last segment ends at its last point)."""
     from scipy.integrate import ODEintWarning, odeint
 
-    times = te if te[0] == t0 else np.concatenate([[t0], te])
+    lead = not (len(pts) and pts[0] <= a)
+    times = list(pts)
+    if lead:
+        times.insert(0, a)
+    if not last and (not times or times[-1] < b):
+        times.append(b)
+    if len(times) < 2:
+        return np.tile(y, (len(pts), 1)), y, ""
+    times = np.asarray(times, dtype=float)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ODEintWarning)
         Y, info = odeint(
             fun,
-            np.array(y0, dtype=float),
+            np.array(y, dtype=float),
             times,
-            Dfun=dfun,
+            Dfun=jac,
             tfirst=True,
             full_output=True,
             rtol=rtol,
@@ -281,31 +398,26 @@ def _odeint(model, fun, dfun, y0, te, t0, rtol, atol, max_step, first_step, bps,
             mxstep=MXSTEP,
             hmax=0.0 if max_step is None else float(max_step),
             h0=0.0 if first_step is None else float(first_step),
-            tcrit=np.array(bps) if bps else None,
+            tcrit=np.array(tcrit) if tcrit else None,
             printmessg=False,
         )
     msg = str(info.get("message", ""))
-    ok = msg.startswith("Integration successful")
-    nst = np.asarray(info.get("nst", [0]))
-    if not ok:
+    if not msg.startswith("Integration successful"):
         good, last_t = _reached(np.asarray(info.get("tcur", [])), times)
-        _failure(model, "odeint (LSODA)", last_t, Y[good - 1], y0, inp, msg, atol)
-    if len(times) != len(te):
-        Y = Y[1:]
+        _failure("odeint (LSODA)", last_t, Y[good - 1], y0, atol, msg, fun, names)
+    nst = np.asarray(info.get("nst", [0]))
     steps = np.diff(np.concatenate([[0], nst]))
     mused = np.asarray(info.get("mused", []))
-    stiff = float(np.sum(steps[mused == 2]) / max(1, np.sum(steps))) if mused.size else None
-    rec = dict(
-        method="odeint",
-        success=True,
-        message=msg,
-        n_steps=int(nst[-1]) if nst.size else 0,
-        n_rhs=int(info["nfe"][-1]) if len(info.get("nfe", [])) else 0,
-        n_jac=int(info["nje"][-1]) if len(info.get("nje", [])) else 0,
-        n_lu=int(info["nje"][-1]) if len(info.get("nje", [])) else -1,
-        stiff_fraction=stiff,
-    )
-    return Y, rec
+    if mused.size:
+        counts["lsoda"] = 1
+        counts["stiff"] += int(np.sum(steps[mused == 2]))
+    counts["n_steps"] += int(nst[-1]) if nst.size else 0
+    nje = int(info["nje"][-1]) if len(info.get("nje", [])) else 0
+    counts["n_rhs"] += int(info["nfe"][-1]) if len(info.get("nfe", [])) else 0
+    counts["n_jac"] += nje
+    counts["n_lu"] += nje
+    k = 1 if lead else 0
+    return Y[k: k + len(pts)], Y[-1], msg
 
 
 def _reached(tcur: np.ndarray, times: np.ndarray) -> tuple[int, float]:
@@ -345,32 +457,32 @@ def _solver_class(method):
     raise SimulationError(f"method must be a name or an OdeSolver class, got {method!r}")
 
 
-def _ivp(model, fun, dfun, y0, te, t0, tf, method, rtol, atol, max_step, first_step, bps, inp):
+def _ivp_segment(fun, jac, y, a, b, te, bps, last, *, cls, rtol, atol, max_step, first_step,
+                 counts, names, y0):
+    """States at ``te`` and at ``b`` by an ``OdeSolver`` stepping from ``a``, restarted at
+    every breakpoint."""
     from scipy.integrate import BDF, LSODA, Radau
 
-    cls = _solver_class(method)
     kwargs: dict[str, Any] = {"rtol": rtol, "atol": atol}
     if max_step is not None:
         kwargs["max_step"] = float(max_step)
     if first_step is not None:
         kwargs["first_step"] = float(first_step)
-    if dfun is not None and issubclass(cls, Radau | BDF | LSODA):
-        kwargs["jac"] = dfun
+    if jac is not None and issubclass(cls, Radau | BDF | LSODA):
+        kwargs["jac"] = jac
     rows: list[np.ndarray] = []
     k = 0
-    if te[0] == t0:
-        rows.append(np.array(y0, dtype=float)[None, :])
-        k = 1
-    y = np.array(y0, dtype=float)
-    counts = {"n_steps": 0, "n_rhs": 0, "n_jac": 0, "n_lu": 0}
-    edges = [t0, *bps, tf]
+    y = np.array(y, dtype=float)
+    while k < len(te) and te[k] <= a:
+        rows.append(y[None, :])
+        k += 1
     msg = ""
-    for a, b in itertools.pairwise(edges):
-        solver = cls(fun, a, y, b, **kwargs)
+    for lo, hi in itertools.pairwise([a, *bps, b]):
+        solver = cls(fun, lo, y, hi, **kwargs)
         while solver.status == "running":
             msg = solver.step() or ""
             if solver.status == "failed":
-                _failure(model, cls.__name__, float(solver.t), solver.y, y0, inp, msg, atol)
+                _failure(cls.__name__, float(solver.t), solver.y, y0, atol, msg, fun, names)
             counts["n_steps"] += 1
             t_new = solver.t
             j = k
@@ -384,28 +496,25 @@ def _ivp(model, fun, dfun, y0, te, t0, tf, method, rtol, atol, max_step, first_s
         counts["n_rhs"] += solver.nfev
         counts["n_jac"] += solver.njev
         counts["n_lu"] += solver.nlu
-    Y = np.vstack(rows) if rows else np.zeros((0, len(y0)))
-    rec = dict(method=cls.__name__, success=True, message=msg or "ok", **counts,
-               stiff_fraction=None)
-    return Y, rec
+    Y = np.vstack(rows) if rows else np.zeros((0, len(y)))
+    return Y, y, msg
 
 
-def _failure(model, method, t, y, y0, inp, msg, atol):
-    model._warm.to_namespace()  # the diagnostics below run the Python right-hand side
+def _failure(method, t, y, y0, atol, msg, fun, names):
     y = np.asarray(y, dtype=float)
     scale = np.abs(np.asarray(y0, dtype=float)) + np.broadcast_to(np.asarray(atol), y.shape)
     lines = [f"{method} failed at t = {t:.9g} s: {msg.strip() or 'no message'}"]
-    blown = [s for s, v, s0 in zip(model.states, y, scale, strict=True)
+    blown = [s for s, v, s0 in zip(names, y, scale, strict=True)
              if not np.isfinite(v) or abs(v) > 1e6 * max(s0, 1.0)]
     if blown:
         lines.append("states that blew up: " + ", ".join(blown))
     try:
-        f = np.asarray(model._rhs(t, y.tolist(), inp.vector(t)), dtype=float)
+        f = np.asarray(fun(t, y), dtype=float)
         rate = np.abs(f) / (np.abs(y) + scale)
         order = np.argsort(-rate)[:4]
         lines.append(
             "fastest-moving states: "
-            + ", ".join(f"{model.states[i]} = {y[i]:.6g} (rate {f[i]:.3g}/s)" for i in order)
+            + ", ".join(f"{names[i]} = {y[i]:.6g} (rate {f[i]:.3g}/s)" for i in order)
         )
     except (*MATH_ERRORS, NonFiniteError, SimulationError):
         lines.append("the right-hand side cannot be evaluated there")
@@ -414,19 +523,17 @@ def _failure(model, method, t, y, y0, inp, msg, atol):
         "max_step for inputs that jump (or give signals breakpoints); check parameter values "
         "and units; keep compile(..., regularize=True) for square-root laws"
     )
-    raise SolverError(lines, time=t, variables=dict(zip(model.states, y.tolist(), strict=True)))
+    raise SolverError(lines, time=t, variables=dict(zip(names, y.tolist(), strict=True)))
 
 
 # ---------------------------------------------------------------------------- results
-def _assemble(model: NumericModel, te: np.ndarray, Y: np.ndarray, inp: InputSet,
+def _assemble(run: Run, te: np.ndarray, Y: np.ndarray, inp: InputSet,
               guess: np.ndarray | None = None) -> SimulationResult:
+    model = run.model
     n = len(te)
     U = (np.tile(np.asarray(inp.constant, dtype=float), (n, 1)) if inp.constant is not None
          else np.array([inp.vector(float(ti)) for ti in te], dtype=float).reshape(n, -1))
-    try:
-        Z = model.algebraic_on_grid(te, Y, U, guess)
-    except MATH_ERRORS as exc:
-        raise model.math_error(exc, te[0], Y[0], U[0], "the algebraic blocks") from exc
+    Z = run.algebraic_on_grid(te, Y, U, guess)
     Yout = model.outputs_on_grid(te, Y, U, Z)
     data: dict[str, np.ndarray] = {}
     info: dict[str, VariableInfo] = {}

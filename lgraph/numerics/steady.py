@@ -127,6 +127,7 @@ class _System:
     def __init__(self, model: NumericModel, t: float, x, u, cols, rows=None, ui=(),
                  jxu: Callable | None = None, atol=1e-12):
         self.model, self.t = model, float(t)
+        self.run = model.new_run()  # its own warm starts: a search does not disturb others
         self.x = np.array(x, dtype=float)
         self.u = np.array(u, dtype=float)
         self.xi = np.asarray(cols, dtype=int)
@@ -157,7 +158,7 @@ class _System:
         self.nf += 1
         x, u = self.point(y)
         try:
-            v = np.array(self.model._rhs(self.t, x.tolist(), u.tolist()), dtype=float)
+            v = np.array(self.run.rhs(self.t, x.tolist(), u.tolist()), dtype=float)
         except (*MATH_ERRORS, NonFiniteError):
             return None
         return v if np.all(np.isfinite(v)) else None
@@ -176,7 +177,7 @@ class _System:
                     M = self.jxu(self.t, x.tolist(), u.tolist())
                     Jx, Ju = M[:, :n], M[:, n:]
                 else:
-                    Jx = np.array(self.model._jac(self.t, x.tolist(), u.tolist()),
+                    Jx = np.array(self.run.jac(self.t, x.tolist(), u.tolist()),
                                   dtype=float).reshape(n, n)
                     Ju = None
         except (*MATH_ERRORS, NonFiniteError):

@@ -29,7 +29,6 @@ import scipy.optimize as so
 import sympy as sp
 
 from .errors import ConvergenceError, InputError
-from .linearize import _linmat
 from .model import NumericModel
 from .steady import (
     NEGLIGIBLE,
@@ -48,14 +47,13 @@ __all__ = ["trim"]
 def _jxu(model: NumericModel):
     """``(t, x, u) -> df/d[x, u]`` (n x (n + n_u)), from the linearisation's generated code.
 
-    Sharing :func:`linearize`'s code (generated once per equations) makes the usual
-    trim-then-linearise sequence generate derivative code once.
+    Sharing :func:`linearize`'s code (:meth:`NumericModel.derivative_matrix`, generated once
+    per equations) makes the usual trim-then-linearise sequence generate derivative code once.
     """
-    lin = _linmat(model)
     n, nu = model.n_states, len(model.inputs)
 
     def jxu(t: float, x, u) -> np.ndarray:
-        return np.asarray(lin(t, x, u), dtype=float)[:n, : n + nu]
+        return model.derivative_matrix(t, x, u)[:n, : n + nu]
 
     return jxu
 

@@ -2,13 +2,16 @@
 
 Both flavours of generated code (:mod:`lgraph.numerics.codegen`) start a block's Newton
 iteration from its last solution, possibly extrapolated in time, or, for a two-root block, from
-the closed-form root of :mod:`lgraph.numerics.roots`. The Python flavour keeps the warm starts
-in the module globals ``_Z``, ``_ZT``, ``_ZS``, ``_ZH``; the numba flavour in one array ``W``
-laid out by :class:`WarmLayout`. :class:`WarmText` writes the accessors for either.
+the closed-form root of :mod:`lgraph.numerics.roots`. The warm starts are not module state:
+every generated function that solves blocks takes them as its argument ``W`` (a list of floats
+for the Python flavour, a float64 array for the numba flavour), laid out by
+:class:`WarmLayout`, and each run creates its own (:class:`lgraph.numerics.run.Run`).
+:class:`WarmText` writes the accessors.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 __all__ = ["WarmLayout", "WarmText", "two_root_start"]
@@ -16,9 +19,9 @@ __all__ = ["WarmLayout", "WarmText", "two_root_start"]
 
 @dataclass(frozen=True)
 class WarmLayout:
-    """Where the numba flavour keeps the warm starts in its array ``W``: the unknowns (block
-    ``b`` from ``offsets[b]``), then one time per block, one slope per unknown, one window per
-    block."""
+    """Where the warm starts are in ``W``: the unknowns (block ``b`` from ``offsets[b]``), then
+    the time of the last solution per block (NaN: none yet), the slope in time per unknown, and
+    the extrapolation window per block."""
 
     offsets: tuple[int, ...]
     n_unknowns: int
@@ -31,57 +34,46 @@ class WarmLayout:
     def size(self) -> int:
         return 2 * self.n_unknowns + 2 * self.n_blocks
 
+    def initial(self, z: list[float]) -> list[float]:
+        """``W`` at the start of a run: the unknowns ``z``, no time, no slopes."""
+        nb = self.n_blocks
+        return [*map(float, z), *[math.nan] * nb, *[0.0] * self.n_unknowns, *[0.0] * nb]
+
 
 @dataclass(frozen=True)
 class WarmText:
-    """Text of the warm-start accessors of block ``b`` (``n`` unknowns) in either flavour."""
+    """Text of the warm-start accessors of block ``b`` (``n`` unknowns): elements of ``W``."""
 
     b: int
     n: int
-    layout: WarmLayout | None
+    layout: WarmLayout
 
     def _w(self, k: int) -> str:
         return f"W[{k}]"
 
     @property
     def zt(self) -> str:
-        if self.layout is None:
-            return f"_ZT[{self.b}]"
         return self._w(self.layout.n_unknowns + self.b)
 
     @property
     def zh(self) -> str:
-        if self.layout is None:
-            return f"_ZH[{self.b}]"
         lay = self.layout
         return self._w(2 * lay.n_unknowns + lay.n_blocks + self.b)
 
     def z(self, i: int) -> str:
-        if self.layout is None:
-            return f"_Z[{self.b}]" if self.n == 1 else f"_Z[{self.b}][{i}]"
         return self._w(self.layout.offsets[self.b] + i)
 
     def slope(self, i: int) -> str:
-        if self.layout is None:
-            return f"_ZS[{self.b}]" if self.n == 1 else f"_ZS[{self.b}][{i}]"
         lay = self.layout
         return self._w(lay.n_unknowns + lay.n_blocks + lay.offsets[self.b] + i)
 
     def load(self, zs: list[str]) -> list[str]:
-        if self.layout is None and self.n > 1:
-            return [f"{', '.join(zs)}, = _Z[{self.b}]"]
         return [f"{z} = {self.z(i)}" for i, z in enumerate(zs)]
 
     def store_slopes(self, zs: list[str]) -> list[str]:
-        slopes = [f"({z} - {self.z(i)})/_zdt" for i, z in enumerate(zs)]
-        if self.layout is None:
-            value = slopes[0] if self.n == 1 else "[" + ", ".join(slopes) + "]"
-            return [f"_ZS[{self.b}] = {value}"]
-        return [f"{self.slope(i)} = {e}" for i, e in enumerate(slopes)]
+        return [f"{self.slope(i)} = ({z} - {self.z(i)})/_zdt" for i, z in enumerate(zs)]
 
     def store(self, zs: list[str]) -> list[str]:
-        if self.layout is None:
-            return [f"_Z[{self.b}] = {zs[0] if self.n == 1 else '[' + ', '.join(zs) + ']'}"]
         return [f"{self.z(i)} = {z}" for i, z in enumerate(zs)]
 
 
