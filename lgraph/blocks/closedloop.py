@@ -294,8 +294,11 @@ class ClosedLoopModel:
     # -------------------------------------------------------------- simulation
     def simulate(self, t_span, *, x0: Any = None, inputs: Mapping[str, Any] | None = None,
                  t_eval: Any = None, method: Any = None, rtol: float = 1e-6,
-                 atol: Any = 1e-9, max_step: float | None = None) -> SimulationResult:
-        """Simulate the closed loop.
+                 atol: Any = 1e-9, max_step: float | None = None,
+                 first_step: float | None = None,
+                 parameters: Mapping[str | sp.Symbol, float] | None = None,
+                 jacobian: bool = True) -> SimulationResult:
+        """Simulate the closed loop (the options of :func:`lgraph.numerics.simulate`).
 
         Parameters
         ----------
@@ -309,21 +312,47 @@ class ClosedLoopModel:
             Values (numbers, callables of t, signals) of the exposed inputs.
         t_eval : array or int, optional
             Output times (default 1001 points).
-        method : str, optional
+        method : str or OdeSolver class, optional
             ``None``: LSODA (odeint); or a :func:`scipy.integrate.solve_ivp` method.
-        rtol, atol, max_step
+        rtol, atol, max_step, first_step
             Integrator settings (``atol`` may be a mapping by state name).
+        parameters : mapping, optional
+            Parameter values for this run (no recompilation; see :meth:`with_parameters`).
+        jacobian : bool
+            Give implicit methods the analytic Jacobian (default; never with Python blocks,
+            whose derivatives are unknown); ``False`` lets them difference.
 
         Returns
         -------
         SimulationResult
             Every state, block output, input and plant variable by name.
+
+        Examples
+        --------
+        >>> from lgraph.blocks import Diagram, LowPass, Step
+        >>> d = Diagram("lag")
+        >>> d.connect(Step("s", 1.0), LowPass("f", "tau"))
+        >>> m = d.build().compile({"tau": 0.1})
+        >>> res = m.simulate(0.1, parameters={"tau": 0.05}, first_step=1e-6, t_eval=3,
+        ...                  rtol=1e-10, atol=1e-12)
+        >>> round(float(res["f.y"][-1]), 6)  # 1 - exp(-2)
+        0.864665
         """
+        if parameters:
+            names = set(self.closed_loop.parameters)
+            unknown = sorted({_name(k) for k in parameters} - names)
+            if unknown:
+                raise ParameterError(f"not parameters of {self.name!r}: {unknown}; parameters "
+                                     f"are {sorted(names)}")
+            return self.with_parameters(parameters).simulate(
+                t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method, rtol=rtol,
+                atol=atol, max_step=max_step, first_step=first_step, jacobian=jacobian)
         if not self.closed_loop.symbolic or not self.model.n_states:
             if isinstance(x0, str):
                 raise InputError("x0='steady' needs a loop of symbolic blocks only; give values")
             return run_shell(self, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
-                             rtol=rtol, atol=atol, max_step=max_step)
+                             rtol=rtol, atol=atol, max_step=max_step, first_step=first_step,
+                             jacobian=jacobian)
         mapping = dict(self.input_signals)
         given = {str(k): v for k, v in (inputs or {}).items()}
         ext = set(self.closed_loop.external_inputs)
@@ -334,6 +363,6 @@ class ClosedLoopModel:
         mapping.update(given)
         start = x0 if isinstance(x0, str) else self.initial_vector(x0)
         res = _simulate(self.model, t_span, x0=start, inputs=mapping, t_eval=t_eval,
-                        method=method, rtol=rtol, atol=atol, max_step=max_step)
+                        method=method, rtol=rtol, atol=atol, max_step=max_step,
+                        first_step=first_step, jacobian=jacobian)
         return add_signals(res, self.closed_loop.assembly.extra_signals)
-

@@ -6,34 +6,31 @@ extra pseudo-states ``probe:<block>.<input>`` have the shell blocks' input signa
 right-hand sides, so one call of the compiled right-hand side gives both the state derivatives
 and every shell input (no separate output evaluation).
 
-Integration runs segment by segment between sample instants (LSODA via
-:func:`scipy.integrate.odeint` by default, with the analytic Jacobian unless Python blocks are
-present, or any :func:`scipy.integrate.solve_ivp` method). At a sample instant the acting
-discrete blocks sample their inputs, update their held outputs (zero-order hold) and states, in
-signal order; the integration restarts from there. Results are right-continuous: a point at a
-sample instant shows the new held values.
+Integration is :func:`lgraph.numerics.simulate.integrate`, the driver :func:`simulate` uses,
+segment by segment between sample instants (LSODA via :func:`scipy.integrate.odeint` by
+default, with the analytic Jacobian unless Python blocks are present, or any
+:func:`scipy.integrate.solve_ivp` method), with the same failure reports. At a sample instant
+the acting discrete blocks sample their inputs, update their held outputs (zero-order hold)
+and states, in signal order; the integration restarts from there. Results are
+right-continuous: a point at a sample instant shows the new held values.
 """
 
 from __future__ import annotations
 
 import math
 import time as _time
-import warnings
 from collections.abc import Mapping
 from typing import Any
 
 import networkx as nx
 import numpy as np
 
-from ..numerics.errors import InputError, SimulationError, SolverError
+from ..numerics.errors import InputError, SimulationError
 from ..numerics.result import SimulationResult, SolverRecord, VariableInfo
 from ..numerics.signals import InputSet, as_signal
+from ..numerics.simulate import integrate, time_grid
 
-__all__ = ["add_signals", "run_shell", "sample_instants", "time_grid"]
-
-#: Default number of output points.
-DEFAULT_POINTS = 1001
-
+__all__ = ["add_signals", "run_shell", "sample_instants"]
 
 class Slot:
     """A mutable signal (held or Python-block output) for the compiled model's InputSet."""
@@ -48,27 +45,6 @@ class Slot:
 
     def derivative(self, t: float) -> float:  # pragma: no cover - never requested
         return 0.0
-
-
-def time_grid(t_span, t_eval) -> tuple[float, float, np.ndarray]:
-    """``(t0, tf, output times)`` from ``t_span`` (``tf`` or ``(t0, tf)``) and ``t_eval``."""
-    try:
-        t0, tf = (0.0, float(t_span)) if np.ndim(t_span) == 0 else map(float, t_span)
-    except (TypeError, ValueError):
-        raise SimulationError(f"t_span must be tf or (t0, tf), got {t_span!r}") from None
-    if not (math.isfinite(t0) and math.isfinite(tf) and tf > t0):
-        raise SimulationError(f"t_span must satisfy t0 < tf (finite), got {t_span!r}")
-    if t_eval is None:
-        te = np.linspace(t0, tf, DEFAULT_POINTS)
-    elif isinstance(t_eval, int) and not isinstance(t_eval, bool):
-        if t_eval < 2:
-            raise SimulationError("t_eval as a number of points must be at least 2")
-        te = np.linspace(t0, tf, t_eval)
-    else:
-        te = np.asarray(t_eval, dtype=float).ravel()
-        if te.size == 0 or np.any(np.diff(te) <= 0) or te[0] < t0 or te[-1] > tf:
-            raise SimulationError("t_eval must be strictly increasing and inside t_span")
-    return t0, tf, te
 
 
 def sample_instants(blocks, t0: float, tf: float) -> list[tuple[float, list]]:
@@ -142,7 +118,8 @@ class _Shell:
         if problems:
             raise InputError(problems)
         self.inset = InputSet(model, mapping)
-        self.fun_c, self.jac_c = model.ode_functions(self.inset)
+        self.run = model.new_run()  # this run's own warm starts
+        self.fun_c, self.jac_c = self.run.ode_functions(self.inset)
         probe_index = {s: self.nc + j for j, s in enumerate(asm.probes)}
         self.blocks = []  # (block, probe indices, output slots)
         for sb in asm.shell:
@@ -241,96 +218,41 @@ class _Shell:
         return [v for b in self.discrete for v in self.dstate[b.name]]
 
 
-def _integrate(fun, jac, y, times, *, method, rtol, atol, max_step, tcrit):
-    """States at ``times`` (the first is the start) and (steps, rhs, jac) counts."""
-    from scipy.integrate import ODEintWarning, odeint, solve_ivp
-
-    if len(y) == 0:
-        return np.zeros((len(times), 0)), "no states", (0, 0, 0)
-    if method is None or (isinstance(method, str) and method.lower() == "odeint"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ODEintWarning)
-            Y, info = odeint(fun, np.asarray(y, dtype=float), np.asarray(times), Dfun=jac,
-                             tfirst=True, full_output=True, rtol=rtol, atol=atol,
-                             mxstep=1_000_000, hmax=0.0 if max_step is None else max_step,
-                             tcrit=np.asarray(tcrit) if len(tcrit) else None, printmessg=False)
-        msg = str(info.get("message", ""))
-        if not msg.startswith("Integration successful"):
-            return None, msg, (0, 0, 0)
-        return Y, msg, (int(info["nst"][-1]), int(info["nfe"][-1]), int(info["nje"][-1]))
-    kw: dict[str, Any] = {"rtol": rtol, "atol": atol}
-    if max_step is not None:
-        kw["max_step"] = max_step
-    if jac is not None and str(method).lower() in ("radau", "bdf", "lsoda"):
-        kw["jac"] = jac
-    sol = solve_ivp(fun, (times[0], times[-1]), np.asarray(y, dtype=float), method=method,
-                    t_eval=np.asarray(times), **kw)
-    if not sol.success:
-        return None, sol.message, (0, 0, 0)
-    return sol.y.T, sol.message, (len(sol.t), sol.nfev, sol.njev)
-
-
-def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step
-              ) -> SimulationResult:
+def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
+              first_step=None, jacobian: bool = True) -> SimulationResult:
     """Simulate a closed loop with discrete or Python blocks (see the module notes)."""
-    clm.model.reset_warm_start()  # reproducible: the block solves start from the initial guess
     sh = _Shell(clm, inputs)
     t0, tf, te = time_grid(t_span, t_eval)
     y = np.array(clm.initial_vector(x0, sh), dtype=float)
     atol_v = clm.tolerance_vector(atol, sh)
-    instants = sample_instants(sh.discrete, t0, tf)
-    bps = sorted({b for b in sh.inset.breakpoints if t0 < b < tf})
-    fun = sh.rhs
-    jac = sh.jac_discrete if not sh.python else None
-    edges = [t0, *(tk for tk, _ in instants if t0 < tk < tf - 1e-12 * max(1.0, abs(tf))), tf]
-    acting = dict(instants)
-    rows_t, rows_y, rows_u, rows_d = [], [], [], []
-    counts = np.zeros(3, dtype=int)
+    acting = dict(sample_instants(sh.discrete, t0, tf))
+    keys = sorted(acting)
+    rows_u, rows_d = [], []
+
+    def at_instant(t: float, yk):
+        k = round(t, 12)
+        if k not in acting:  # the driver's edge within rounding of an instant
+            k = min(keys, key=lambda v: abs(v - t))
+        sh.sample(t, yk, acting[k])
+
+    def at_output(t: float, yk) -> None:
+        rows_u.append(sh.input_row(t, yk))
+        rows_d.append(sh.discrete_row())
+
     start = _time.perf_counter()
-    for i in range(len(edges) - 1):
-        a, b = edges[i], edges[i + 1]
-        if round(a, 12) in acting:
-            sh.sample(a, y, acting[round(a, 12)])
-        last = i == len(edges) - 2
-        tol = 1e-12 * max(1.0, abs(b))
-        pts = te[(te >= a - tol) & ((te <= b + tol) if last else (te < b - tol))]
-        inner = [p for p in pts if a + tol < p < b - tol]
-        times = [a, *inner, b]
-        tcrit = [c for c in bps if a + tol < c < b - tol]
-        Y, msg, cnt = _integrate(fun, jac, y, times, method=method, rtol=rtol, atol=atol_v,
-                                 max_step=max_step, tcrit=tcrit)
-        if Y is None:
-            raise SolverError(
-                [f"integration of {clm.name!r} failed between t = {a:.9g} and {b:.9g} s: "
-                 f"{msg.strip()}",
-                 "try method='Radau' or 'BDF', a tighter rtol/atol, or max_step"],
-                time=a, variables=dict(zip(clm.state_names(sh), y.tolist(), strict=False)))
-        counts += cnt
-        k = 0
-        for p in pts:
-            if last and p >= b - tol and round(b, 12) in acting:
-                sh.sample(b, Y[-1], acting.pop(round(b, 12)))
-            if p <= a + tol:
-                yp = Y[0]
-            elif p >= b - tol:
-                yp = Y[-1]
-            else:
-                k += 1
-                yp = Y[k]
-            rows_t.append(p)
-            rows_y.append(np.asarray(yp, dtype=float))
-            rows_u.append(sh.input_row(p, yp))
-            rows_d.append(sh.discrete_row())
-        y = np.asarray(Y[-1], dtype=float)
+    Y, rec = integrate(sh.rhs, sh.jac_discrete if jacobian and not sh.python else None, y, te,
+                       t_span=(t0, tf), method=method, rtol=rtol, atol=atol_v,
+                       max_step=max_step, first_step=first_step,
+                       breakpoints=sh.inset.breakpoints, instants=keys, at_instant=at_instant,
+                       at_output=at_output, names=clm.state_names(sh))
     wall = _time.perf_counter() - start
     start = _time.perf_counter()
-    res = _assemble(clm, sh, np.array(rows_t), np.array(rows_y), np.array(rows_u),
+    res = _assemble(clm, sh, np.asarray(te, dtype=float), Y, np.array(rows_u),
                     np.array(rows_d))
-    rec = SolverRecord(method="odeint" if method is None else str(method), success=True,
-                       message=f"{len(edges) - 1} segments", n_steps=int(counts[0]),
-                       n_rhs=int(counts[1]), n_jac=int(counts[2]), n_lu=-1, wall_time=wall,
-                       output_time=_time.perf_counter() - start, rtol=rtol, atol=atol_v)
-    res.solver = rec
+    segments = rec.pop("segments")
+    rec["message"] = f"{rec['message']}; {segments} segments"
+    res.solver = SolverRecord(**rec, wall_time=wall, output_time=_time.perf_counter() - start,
+                              rtol=rtol, atol=atol_v)
     return add_signals(res, clm.closed_loop.assembly.extra_signals)
 
 
@@ -339,8 +261,7 @@ def _assemble(clm, sh: _Shell, t, Y, U, D) -> SimulationResult:
     n = len(t)
     Xf = np.hstack([Y[:, : sh.nc], np.zeros((n, sh.n_full - sh.nc))])
     U = U.reshape(n, -1)
-    model._warm.to_namespace()  # the grid's scalar solves start from the run's last solutions
-    Z = model.algebraic_on_grid(t, Xf, U)
+    Z = sh.run.algebraic_on_grid(t, Xf, U)  # scalar solves from the run's last solutions
     out = model.outputs_on_grid(t, Xf, U, Z)
     data: dict[str, np.ndarray] = {}
     info: dict[str, VariableInfo] = {}

@@ -178,8 +178,9 @@ class NumericModel:
         >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
         >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
         >>> m = compile(g.formulate(), {"R": 1e3, "C": 1e-6})
-        >>> m.new_run({"R": 2e3}).rhs(0.0, [0.0], [1.0])
-        [500.0]
+        >>> run = m.new_run({"R": 2e3})
+        >>> run.model.parameters["R"], round(run.rhs(0.0, [0.0], [1.0])[0], 9)
+        (2000.0, 500.0)
         """
         if not parameters:
             return self._new_run()

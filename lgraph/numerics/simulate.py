@@ -319,7 +319,7 @@ def integrate(
     >>> Y, rec = integrate(lambda t, y: [held[0]], None, [0.0], np.array([0.0, 1.0, 2.0]),
     ...                    t_span=(0.0, 2.0), instants=[1.0], at_instant=sample)
     >>> np.round(Y[:, 0], 6).tolist(), rec["segments"]
-    ([0.0, -1.0, -2.0], 2)
+    ([0.0, 1.0, 0.0], 2)
     """
     t0, tf = float(t_span[0]), float(t_span[1])
     te = np.asarray(t_eval, dtype=float)
@@ -350,14 +350,18 @@ def integrate(
             Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls, rtol=rtol,
                                    atol=atol, max_step=max_step, first_step=first_step,
                                    counts=counts, names=names, y0=y0)
-        if last and final and at_instant is not None and len(pts) and pts[-1] >= b - eps:
+        sample_end = (last and final and at_instant is not None and len(pts) > 0
+                      and pts[-1] >= b - eps)
+        if at_output is not None:
+            for p, row in zip(pts[:-1] if sample_end else pts, Ys, strict=False):
+                at_output(float(p), row)
+        if sample_end:  # right-continuous at the final instant too
             new = at_instant(b, Ys[-1])
             if new is not None:
                 Ys = Ys.copy()
                 Ys[-1] = new
-        if at_output is not None:
-            for p, row in zip(pts, Ys, strict=True):
-                at_output(float(p), row)
+            if at_output is not None:
+                at_output(float(pts[-1]), Ys[-1])
         rows.append(Ys)
         y = np.asarray(y_end, dtype=float)
     Y = np.vstack(rows) if rows else np.zeros((0, y.size))
@@ -375,11 +379,18 @@ def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max
     """States at ``pts`` and at the segment's end (the last segment ends at its last point)."""
     from scipy.integrate import ODEintWarning, odeint
 
-    lead = not (len(pts) and pts[0] <= a)
-    times = list(pts)
-    if lead:
-        times.insert(0, a)
-    if not last and (not times or times[-1] < b):
+    eps = 1e-12 * max(1.0, abs(b))
+    times, idx, at_end = [a], [], []
+    for p in pts:  # points within rounding of an edge are the edge's state
+        if p <= a + eps:
+            idx.append(0)
+        elif p >= b - eps:
+            at_end.append(len(idx))
+            idx.append(-1)
+        else:
+            times.append(float(p))
+            idx.append(len(times) - 1)
+    if at_end or not last:
         times.append(b)
     if len(times) < 2:
         return np.tile(y, (len(pts), 1)), y, ""
@@ -416,8 +427,7 @@ def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max
     counts["n_rhs"] += int(info["nfe"][-1]) if len(info.get("nfe", [])) else 0
     counts["n_jac"] += nje
     counts["n_lu"] += nje
-    k = 1 if lead else 0
-    return Y[k: k + len(pts)], Y[-1], msg
+    return Y[idx], Y[-1], msg
 
 
 def _reached(tcur: np.ndarray, times: np.ndarray) -> tuple[int, float]:
