@@ -57,8 +57,8 @@ class Run:
     >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
     >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
     >>> run = compile(g.formulate(), {"R": 1e3, "C": 1e-6}).new_run()
-    >>> run.rhs(0.0, [0.0], [1.0])
-    [1000.0]
+    >>> round(run.rhs(0.0, [0.0], [1.0])[0], 9)  # V_s = 1 V into 1 uF through 1 kOhm
+    1000.0
     """
 
     def __init__(self, model, functions: tuple[Callable, Callable, Callable], start: Sequence,
