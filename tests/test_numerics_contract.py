@@ -10,11 +10,13 @@ import pickle
 import subprocess
 import sys
 import threading
+import tracemalloc
 import weakref
 
 import numpy as np
 import pytest
 import sympy as sp
+from sympy.core.cache import clear_cache
 
 import lgraph
 from lgraph.functions import signed_sqrt
@@ -108,10 +110,20 @@ def test_compiled_code_lives_as_long_as_its_equations():
             refs.append(weakref.ref(model._spec))
         return refs
 
+    compiles(20)  # warm-up: sympy's and lgraph's module-level caches fill once
+    clear_cache()  # sympy's own caches (bounded, not lgraph's) are emptied before counting
+    gc.collect()
+    before = len(gc.get_objects())
     refs = compiles(1000)
+    clear_cache()
     gc.collect()
     # every spec (generated sources, code objects, symbols) freed with its equations
     assert sum(r() is not None for r in refs) == 0
+    del refs
+    gc.collect()
+    # and nothing else accumulates: not one object per 20 compiles (a model kept alive
+    # holds more than a hundred)
+    assert len(gc.get_objects()) - before < 50
     keep = rc_equations()
     model = compile(keep, {"R": 1.0, "C": 1.0})
     spec = weakref.ref(model._spec)
@@ -121,6 +133,41 @@ def test_compiled_code_lives_as_long_as_its_equations():
     del keep
     gc.collect()
     assert spec() is None
+
+
+def test_compiling_fresh_equations_keeps_memory_flat():
+    """Memory traced by tracemalloc after 50 and after 200 compiles of fresh equations (each
+    compiled, evaluated and dropped) differs by less than 1% of one kept model per compile."""
+    eqs = rc_equations()
+
+    def one(i):
+        model = compile(dataclasses.replace(eqs, name=f"RC {i}"), {"R": 1.0 + i, "C": 1.0})
+        model.rhs(0.0, [1.0], {"V_s": 0.0})
+        return model
+
+    for i in range(30):  # module-level caches fill once
+        one(i)
+    tracemalloc.start()
+    try:
+        def traced() -> int:
+            clear_cache()  # sympy's own bounded caches
+            gc.collect()
+            return tracemalloc.get_traced_memory()[0]
+
+        base = traced()
+        kept = [one(i) for i in range(5)]
+        per_model = (traced() - base) / len(kept)
+        del kept
+        for i in range(50):
+            one(i)
+        m1 = traced()
+        for i in range(150):
+            one(i)
+        growth = (traced() - m1) / 150
+    finally:
+        tracemalloc.stop()
+    assert per_model > 10_000  # the measure sees a model (generated code, namespaces)
+    assert growth < 0.01 * per_model, (growth, per_model)
 
 
 @pytest.mark.parametrize("backend", ["python", pytest.param("numba", marks=numba_missing)])
@@ -191,17 +238,24 @@ def run_cubic(model):
     return {k: np.asarray(res[k]) for k in ("P_Ca", "P_O1", "Q_N")}
 
 
+@pytest.mark.parametrize("case", ["cubic", "bridge"])
 @pytest.mark.parametrize("backend", ["python", pytest.param("numba", marks=numba_missing)])
-def test_two_threads_simulating_one_model_give_the_serial_results(backend):
-    model = compile(orifice_and_cubic().formulate(), CUBIC, backend=backend)
-    assert "_two_root" not in model.source  # Newton, started from the last solution
+def test_two_threads_simulating_one_model_give_the_serial_results(backend, case):
+    if case == "cubic":
+        model = compile(orifice_and_cubic().formulate(), CUBIC, backend=backend)
+        assert "_two_root" not in model.source  # Newton, started from the last solution
+        run = run_cubic
+    else:  # two algebraic loops: a closed-form-started node and a Newton node
+        model = compile(orifice_bridge().formulate(), BRIDGE, backend=backend)
+        assert len(model.equations.algebraic) == 2
+        run = run_bridge
     other = model.with_parameters(G3=2e-11)
-    serial = [run_cubic(model), run_cubic(other)]
+    serial = [run(model), run(other)]
     results: dict = {}
     old = sys.getswitchinterval()
     sys.setswitchinterval(1e-6)  # switch threads as often as possible: runs interleave
     try:
-        threads = [threading.Thread(target=lambda i=i, m=m: results.__setitem__(i, run_cubic(m)))
+        threads = [threading.Thread(target=lambda i=i, m=m: results.__setitem__(i, run(m)))
                    for i, m in enumerate([model, model, other, model])]
         for th in threads:
             th.start()
@@ -213,4 +267,133 @@ def test_two_threads_simulating_one_model_give_the_serial_results(backend):
     for i, expected in enumerate([serial[0], serial[0], serial[1], serial[0]]):
         for k, v in expected.items():
             np.testing.assert_array_equal(results[i][k], v, err_msg=f"run {i}, {k}")
-    assert not np.array_equal(serial[0]["P_Ca"], serial[1]["P_Ca"])
+    state = model.states[-1]
+    assert not np.array_equal(serial[0][state], serial[1][state])
+
+
+# ---------------------------------------------------------------------------- the contract
+def _private_names() -> set[str]:
+    """Private attributes and methods of NumericModel and Run (from their source)."""
+    import ast
+    from pathlib import Path
+
+    import lgraph.numerics.model as model_mod
+    import lgraph.numerics.run as run_mod
+
+    names: set[str] = set()
+    for mod, cls in ((model_mod, "NumericModel"), (run_mod, "Run")):
+        tree = ast.parse(Path(mod.__file__).read_text())
+        (node,) = [n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == cls]
+        for n in ast.walk(node):
+            if isinstance(n, ast.FunctionDef) and n.name.startswith("_") and not (
+                    n.name.startswith("__") and n.name.endswith("__")):
+                names.add(n.name)
+            if (isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
+                    and n.value.id == "self" and n.attr.startswith("_")
+                    and not n.attr.startswith("__")):
+                names.add(n.attr)
+    return names
+
+
+def test_nothing_outside_the_model_reads_its_private_fields():
+    """Every capability of a compiled model has a public name (the numbered contract in
+    NumericModel's docstring); lgraph uses only those: no ``<expr>._spec``, ``._ns``,
+    ``._rhs`` ... on anything but ``self`` outside the files that define the classes."""
+    import ast
+    from pathlib import Path
+
+    private = _private_names()
+    assert {"_spec", "_ns", "_P", "_K", "_own", "_fns", "_solver"} <= private
+    root = Path(lgraph.__file__).parent
+    owners = {root / "numerics" / "model.py", root / "numerics" / "run.py"}
+    hits = []
+    for path in sorted(root.rglob("*.py")):
+        if path in owners:
+            continue
+        for n in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(n, ast.Attribute) and n.attr in private and not (
+                    isinstance(n.value, ast.Name) and n.value.id in ("self", "cls")):
+                hits.append(f"{path.relative_to(root)}:{n.lineno}: .{n.attr}")
+            if (isinstance(n, ast.Call) and isinstance(n.func, ast.Name)
+                    and n.func.id in ("getattr", "setattr", "hasattr") and len(n.args) >= 2
+                    and isinstance(n.args[1], ast.Constant) and n.args[1].value in private):
+                hits.append(f"{path.relative_to(root)}:{n.lineno}: {n.func.id} "
+                            f"{n.args[1].value!r}")
+    assert not hits, "private fields of NumericModel/Run read outside them:\n" + "\n".join(hits)
+    # and the contract names them all
+    doc = lgraph.numerics.NumericModel.__doc__
+    for name in ("rhs", "jacobian", "derivative_matrix", "algebraic_values",
+                 "algebraic_on_grid", "outputs_on_grid", "parameter_vector",
+                 "derived_constants", "with_parameters", "new_run", "ode_functions",
+                 "compiled_rhs", "input_derivative_of", "run_constraints", "math_error"):
+        assert name in doc, name
+        assert hasattr(lgraph.numerics.NumericModel, name), name
+
+
+def test_generated_code_keeps_no_run_state():
+    """The warm starts are the argument W of every block-solving function, in both flavours;
+    the generated module has no mutable globals for them."""
+    model = compile(orifice_and_cubic().formulate(), CUBIC, backend="python")
+    for src in (model.source, model._spec.jit_source):
+        for old in ("_Z[", "_ZT[", "_ZS[", "_ZH["):
+            assert old not in src
+        assert "W[" in src
+    assert "def rhs(t, x, u, W):" in model.source
+    assert "def rhs(t, x, u, P, K, W, F):" in model._spec.jit_source
+
+
+@pytest.mark.parametrize("backend", ["python", pytest.param("numba", marks=numba_missing)])
+def test_interleaved_runs_of_one_model_are_independent(backend):
+    """Two runs of one model driven alternately (no threads: deterministic) give exactly what
+    each gives alone; the model's own direct calls do not disturb them either."""
+    from lgraph.numerics.signals import InputSet
+
+    model = compile(orifice_and_cubic().formulate(), CUBIC, backend=backend)
+    inp = InputSet(model, {"P_s": lambda t: 1e6 * (1 + 0.5 * math.sin(4e3 * t))})
+    ts = np.linspace(0.0, 2e-3, 400)
+    ya = np.array([1e5])
+    yb = np.array([6e5])
+
+    def alone(y0):
+        fun, jac = model.new_run().ode_functions(inp)
+        return [(np.asarray(fun(t, y0 * (1 + t)), dtype=float).copy(),
+                 np.asarray(jac(t, y0 * (1 + t)), dtype=float).copy()) for t in ts]
+
+    want_a, want_b = alone(ya), alone(yb)
+    fa, ja = model.new_run().ode_functions(inp)
+    fb, jb = model.new_run().ode_functions(inp)
+    for k, t in enumerate(ts):
+        got_a = (np.asarray(fa(t, ya * (1 + t)), dtype=float), np.asarray(ja(t, ya * (1 + t))))
+        model.rhs(t, [3e5], {"P_s": 2e6})  # the model's own run, far away
+        got_b = (np.asarray(fb(t, yb * (1 + t)), dtype=float), np.asarray(jb(t, yb * (1 + t))))
+        for got, want in ((got_a, want_a[k]), (got_b, want_b[k])):
+            np.testing.assert_array_equal(got[0], want[0])
+            np.testing.assert_array_equal(got[1], want[1])
+
+
+BRIDGE = {"I_a": 2e8, "I_t": 1e8, "C_A": 1e-12, "C_B": 1.5e-12, "G1": 2e-8, "G2": 1.5e-8,
+          "G4": 1e-8, "G3": 1e-11, "P_0": 1e6}
+
+
+def orifice_bridge():
+    """A bridge of four restrictions between a supply and a return line (inertances): the
+    valve inlet and outlet have no capacitance, so their pressures are two algebraic blocks;
+    one restriction has a cubic law (no closed-form root: warm-started Newton)."""
+    g = lgraph.LinearGraph("orifice bridge")
+    g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+    g.add_T("Ls", "hydraulic", ("s", "pin"), "I_a")
+    for name, nodes in (("R1", ("pin", "a")), ("R2", ("pin", "b")), ("R4", ("a", "tout"))):
+        g.add_D(name, "hydraulic", nodes, admittance=sp.Symbol("G" + name[1]) * signed_sqrt(
+            lgraph.across))
+    g.add_D("R3", "hydraulic", ("b", "tout"), admittance="G3*(across + across**3/P_0**2)")
+    g.add_A("CA", "hydraulic", ("a", "ground"), "C_A")
+    g.add_A("CB", "hydraulic", ("b", "ground"), "C_B")
+    g.add_T("Lt", "hydraulic", ("tout", "ground"), "I_t")
+    return g
+
+
+def run_bridge(model):
+    res = simulate(model, 2e-2, x0={"P_CA": 2e6, "P_CB": 1e6}, inputs={
+        "P_s": lambda t: 5e6 * (1 + 0.5 * math.sin(2e3 * t))}, t_eval=1001, rtol=1e-9,
+        atol=1e-9)
+    return {k: np.asarray(res[k]) for k in res.states + res.algebraic}

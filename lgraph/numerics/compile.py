@@ -114,8 +114,10 @@ class Spec:
 
 def _code_objects(name: str, scalar_source: str, vector_source: str) -> tuple[Any, Any]:
     try:
-        return (builtins.compile(scalar_source, f"<lgraph {name}: scalar>", "exec"),
-                builtins.compile(vector_source, f"<lgraph {name}: vector>", "exec"))
+        # one file name for all models: code objects keep (and the interpreter interns) their
+        # file name, so a name per model would grow memory with every compile
+        return (builtins.compile(scalar_source, "<lgraph generated: scalar>", "exec"),
+                builtins.compile(vector_source, "<lgraph generated: vector>", "exec"))
     except (SyntaxError, RecursionError, MemoryError) as exc:  # pragma: no cover
         raise CompileError(f"generated code for {name!r} does not compile: {exc}") from exc
 

@@ -60,6 +60,6 @@ def derivative_code(spec, key: str) -> tuple[Any, tuple[str, ...]]:
     mod.add_function(name, "t, x, u, W", sy["prologue"], [*newton, *steps],
                      [e for r in rows for e in r], shape=(len(tg), len(vs)))
     mod.add_prepare(sy["p"], name=f"_prepare{name}")
-    code = compile(mod.source(), f"<lgraph {spec.name}: {key}>", "exec")
+    code = compile(mod.source(), f"<lgraph generated: {key}>", "exec")
     hit = (code, tuple(spec.namer.names[s] for s, _ in hoister.constants))
     return spec.cache.setdefault(key, hit)

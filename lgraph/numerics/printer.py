@@ -89,15 +89,16 @@ def _log(x, base=None):
     return math.log(x) if base is None else math.log(x, base)
 
 
+#: math functions generated code calls by name
+_MATH = tuple(
+    "sin cos tan asin acos atan atan2 sinh cosh tanh asinh acosh atanh exp sqrt floor ceil "
+    "erf erfc".split()
+)
+
+
 def runtime_helpers() -> dict[str, object]:
     """Names available to generated code (math functions and the helpers above)."""
-    names = {
-        n: getattr(math, n)
-        for n in (
-            "sin cos tan asin acos atan atan2 sinh cosh tanh asinh acosh atanh exp sqrt "
-            "floor ceil erf erfc"
-        ).split()
-    }
+    names = {n: getattr(math, n) for n in _MATH}
     names.update(
         _sign=_sign,
         _heaviside=_heaviside,
