@@ -235,7 +235,7 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         models[b] = compile(eqs, P, backend=b)
         if b == "numba":
-            jit.jit_rhs(models[b]._spec)  # numba compiles (or loads its cache) here
+            models[b].compiled_rhs()  # numba compiles (or loads its cache) here
         t_comp[b] = time.perf_counter() - t0
     model = models["python"]
     assert model.states == STATES, model.states

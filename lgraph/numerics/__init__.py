@@ -4,7 +4,10 @@
 :class:`SimulationResult`; ``steady_state(model, inputs)`` -> :class:`OperatingPoint`;
 ``trim(model, inputs, fix=..., solve_for=...)`` -> :class:`OperatingPoint` (states prescribed,
 inputs solved for);
-``linearize(model_or_equations, x0, u0)`` -> :class:`LinearModel`.
+``linearize(model_or_equations, x0, u0)`` -> :class:`LinearModel`;
+``model.new_run()`` -> :class:`Run` (a run's own warm starts, the model's functions on plain
+vectors); ``integrate(fun, jac, y0, t_eval, t_span=...)``: the integration driver (segments,
+breakpoints, callbacks) under :func:`simulate` and the closed-loop runtime.
 
 Examples
 --------
@@ -34,8 +37,9 @@ from .linearize import LinearModel, linearize
 from .model import NumericModel
 from .regularize import DEFAULT_TRANSITION, regularize
 from .result import ElementSignals, SimulationResult, SolverRecord
+from .run import Run
 from .signals import Constant, FunctionSignal, Signal, as_signal
-from .simulate import simulate
+from .simulate import integrate, simulate
 from .steady import OperatingPoint, steady_state
 from .trim import trim
 
@@ -52,6 +56,7 @@ __all__ = [
     "NumericModel",
     "OperatingPoint",
     "ParameterError",
+    "Run",
     "Signal",
     "SimulationError",
     "SimulationResult",
@@ -59,6 +64,7 @@ __all__ = [
     "SolverRecord",
     "as_signal",
     "compile",
+    "integrate",
     "linearize",
     "regularize",
     "simulate",

@@ -173,6 +173,7 @@ def simulate(
             f"simulate() needs a NumericModel, got {type(model).__name__}; use "
             "lgraph.numerics.compile(equations, parameters) first"
         )
+    model.compiled_rhs()  # backend "auto": a model numba cannot compile switches to Python
     # a run owns its state (the blocks' warm starts): runs of one model from several threads
     # give the numbers of serial runs
     run = model.new_run(parameters or None)

@@ -1,11 +1,12 @@
 """Snapshots of the algebraic blocks' warm starts along a run, as guesses on the output grid.
 
-The right-hand side keeps each block's last solution ``_Z``, the time ``_ZT`` it was found at
-and its slope ``_ZS`` in time (see :mod:`lgraph.numerics.codegen`). A :class:`GridRecorder`
-looks at them at the first right-hand-side call at or after each output time, so that after
-the run every output point has a guess of second order in the step size; the vectorised
-Newton of :meth:`NumericModel.algebraic_on_grid` then needs one or two iterations instead of
-solving the grid from scratch. Memory: one snapshot per output time at most.
+A run's warm starts ``W`` hold each block's last solution, the time it was found at and its
+slope in time (see :mod:`lgraph.numerics.run` and :mod:`lgraph.numerics.codegen`). A
+:class:`GridRecorder` looks at them at the first right-hand-side call at or after each output
+time, so that after the run every output point has a guess of second order in the step size;
+the vectorised Newton of :meth:`NumericModel.algebraic_on_grid` then needs one or two
+iterations instead of solving the grid from scratch. Memory: one snapshot per output time at
+most.
 """
 
 from __future__ import annotations
@@ -19,12 +20,13 @@ __all__ = ["GridRecorder"]
 
 
 class GridRecorder:
-    """Record the warm starts of a model namespace at the output times ``t_eval``.
+    """Record the warm starts of a run at the output times ``t_eval``.
 
     Parameters
     ----------
     state : callable
-        ``state() -> (values, slopes)`` of every unknown (``WarmStarts.flat``).
+        ``state() -> (values, slopes)`` of every unknown (:meth:`Run.warm_values
+        <lgraph.numerics.run.Run.warm_values>`).
     t_eval : array
         Output times, increasing.
 
