@@ -5,7 +5,12 @@ from __future__ import annotations
 from collections.abc import Set
 from typing import Any
 
-__all__ = ["constraint_functions"]
+import numpy as np
+
+from ..constraints import CONSTRAINTS
+from .errors import SimulationError
+
+__all__ = ["check_constraints", "constraint_functions"]
 
 
 def constraint_functions(spec, parameters: Set[str]) -> tuple[Any, ...]:
@@ -25,3 +30,41 @@ def constraint_functions(spec, parameters: Set[str]) -> tuple[Any, ...]:
                 {s: sp.Symbol(s.name) for s in c.expr.free_symbols}), "numpy")))
         hit = spec.cache.setdefault("constraints", tuple(out))
     return hit
+
+
+def check_constraints(model, result) -> None:
+    """Refuse a run along which a declared range constraint fails (a chamber volume that
+    reaches zero), naming the element, the quantity and the first output time."""
+    problems, owners = [], set()
+    pvals = model.parameters
+    for c, names, fn in model.run_constraints:
+        if c.owner in owners:
+            continue
+        cols = []
+        for n in names:
+            if n == "t":
+                cols.append(result.time)
+            elif n in result:
+                cols.append(result[n])
+            elif n in pvals:
+                cols.append(np.full(len(result.time), pvals[n]))
+            else:
+                break
+        else:
+            try:
+                with np.errstate(all="ignore"):
+                    vals = np.broadcast_to(np.asarray(fn(*cols), dtype=float),
+                                           result.time.shape)
+            except (NameError, TypeError, ValueError):  # a function numpy does not know
+                continue
+            test, phrase = CONSTRAINTS[c.kind]
+            bad = [k for k, v in enumerate(vals) if not (np.isfinite(v) and test(float(v)))]
+            if bad:
+                k = bad[0]
+                owners.add(c.owner)
+                problems.append(f"{c.what} {phrase}, but it is {vals[k]:.6g} at "
+                                f"t = {result.time[k]:.6g} s (the first output time where it "
+                                "fails); the run is refused from there on"
+                                + (f"; {c.hint}" if c.hint else ""))
+    if problems:
+        raise SimulationError(problems)

@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import InputError, NonFiniteError, SimulationError, SolverError
 from .model import MATH_ERRORS, NumericModel
+from .ranges import check_constraints
 from .result import SimulationResult, SolverRecord, VariableInfo
 from .run import Run
 from .signals import InputSet
@@ -201,48 +202,8 @@ def simulate(
     result = _assemble(run, te, Y, inp, recorder.guesses(len(model.algebraic)))
     out_time = _time.perf_counter() - start
     result.solver = SolverRecord(**rec, wall_time=wall, output_time=out_time, rtol=rtol, atol=at)
-    _check_constraints(model, result)
+    check_constraints(model, result)
     return result
-
-
-def _check_constraints(model: NumericModel, result: SimulationResult) -> None:
-    """Refuse a run along which a declared range constraint fails (a chamber volume that
-    reaches zero), naming the element, the quantity and the first output time."""
-    from ..constraints import CONSTRAINTS
-
-    problems, owners = [], set()
-    pvals = model.parameters
-    for c, names, fn in model.run_constraints:
-        if c.owner in owners:
-            continue
-        cols = []
-        for n in names:
-            if n == "t":
-                cols.append(result.time)
-            elif n in result:
-                cols.append(result[n])
-            elif n in pvals:
-                cols.append(np.full(len(result.time), pvals[n]))
-            else:
-                break
-        else:
-            try:
-                with np.errstate(all="ignore"):
-                    vals = np.broadcast_to(np.asarray(fn(*cols), dtype=float),
-                                           result.time.shape)
-            except (NameError, TypeError, ValueError):  # a function numpy does not know
-                continue
-            test, phrase = CONSTRAINTS[c.kind]
-            bad = [k for k, v in enumerate(vals) if not (np.isfinite(v) and test(float(v)))]
-            if bad:
-                k = bad[0]
-                owners.add(c.owner)
-                problems.append(f"{c.what} {phrase}, but it is {vals[k]:.6g} at "
-                                f"t = {result.time[k]:.6g} s (the first output time where it "
-                                "fails); the run is refused from there on"
-                                + (f"; {c.hint}" if c.hint else ""))
-    if problems:
-        raise SimulationError(problems)
 
 
 # ---------------------------------------------------------------------------- integrators
