@@ -79,9 +79,10 @@ class NumericModel:
        ``ode_functions(inputs, recorder)`` (``(fun(t, y), jac(t, y))`` for SciPy's
        integrators) take plain vectors. A compiled model is reentrant: runs of one model in
        several threads give the results of serial runs. The direct calls above (items 2-5)
-       use the model's own run, so they depend (to solver tolerance) on earlier direct calls;
-       :meth:`reset_warm_start` returns it to the initial guess, and
-       :meth:`ode_functions` gives its integrator functions.
+       use the model's own run (:attr:`own_run`; steady states, trim and linearisation use it
+       too), so they depend (to solver tolerance) on earlier direct calls;
+       :meth:`reset_warm_start` returns it to the initial guess, and :meth:`ode_functions`
+       gives its integrator functions.
     8. Backend. :attr:`backend` is ``"python"`` or ``"numba"``; :meth:`compiled_rhs` is the
        numba-compiled right-hand side ``rhs(t, x, u, P, K, W, F) -> status`` (``P`` the
        parameter vector, ``K`` the derived constants, ``W`` a run's warm starts, ``F`` the
@@ -160,6 +161,14 @@ class NumericModel:
         lay = self._spec.warm_layout
         return Run(self, self._fns, lay.initial(self._z0), lay.n_unknowns, lay.n_blocks,
                    array=self._backend == "numba")
+
+    @property
+    def own_run(self) -> Run:
+        """The model's own :class:`~lgraph.numerics.run.Run`: the warm starts of the direct
+        calls (:meth:`rhs`, :meth:`jacobian`, :meth:`derivative_matrix` ...), which steady
+        states, trim and linearisation share, so each starts from the last solutions of the
+        one before."""
+        return self._own
 
     def new_run(self, parameters: Mapping[str, float] | None = None) -> Run:
         """A new :class:`~lgraph.numerics.run.Run`: its own warm starts, from the initial

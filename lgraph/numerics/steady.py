@@ -127,7 +127,7 @@ class _System:
     def __init__(self, model: NumericModel, t: float, x, u, cols, rows=None, ui=(),
                  jxu: Callable | None = None, atol=1e-12):
         self.model, self.t = model, float(t)
-        self.run = model.new_run()  # its own warm starts: a search does not disturb others
+        self.run = model.own_run  # the direct calls' warm starts (linearisation goes on from them)
         self.x = np.array(x, dtype=float)
         self.u = np.array(u, dtype=float)
         self.xi = np.asarray(cols, dtype=int)
