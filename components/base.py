@@ -51,7 +51,7 @@ from typing import Any, ClassVar
 
 import sympy as sp
 
-from lgraph import ElementError, LGraphError, LinearGraph
+from lgraph import ElementError, Kind, LGraphError, LinearGraph
 
 from .builder import Builder, toml_value
 from .parameters import Parameter, Port, describe_constraint, read_parameter, to_plain
@@ -293,10 +293,11 @@ class Component:
                 problems.append(f"the name {name!r} is already used in graph {graph.name!r}; "
                                 "choose another component name")
         known = {d.name for d in graph.displacements} | {d[0] for d in b.displacements}
-        for p in self.parameters:
-            v = self._values.get(p.name)
-            if p.type == "input" and isinstance(v, sp.Symbol) and v.name not in known:
-                b.declare_input(v.name)
+        for comp in (self, *b.parts):
+            for p in comp.parameters:
+                v = comp._values.get(p.name)
+                if p.type == "input" and isinstance(v, sp.Symbol) and v.name not in known:
+                    b.declare_input(v.name)
         try:
             b.apply(scratch)
         except LGraphError as exc:
@@ -419,7 +420,7 @@ class OnePort(Component):
     layout = "pair"
     domain: ClassVar[str] = "hydraulic"
     #: lgraph element kind: ``A``, ``T``, ``D``, ``across_source`` or ``through_source``.
-    element_kind: ClassVar[str] = "D"
+    element_kind: ClassVar[Kind] = Kind.D
     example_nodes = ("a", "ground")
 
     def __init_subclass__(cls, **kwargs):
@@ -478,7 +479,7 @@ class TwoPort(Component):
 
     layout = "pairs"
     domains: ClassVar[tuple[str, str]] = ("translational", "translational")
-    element_kind: ClassVar[str] = "transformer"
+    element_kind: ClassVar[Kind] = Kind.TRANSFORMER
     example_nodes = (("a", "ground"), ("b", "ground"))
 
     def __init_subclass__(cls, **kwargs):
@@ -503,6 +504,9 @@ class TwoPort(Component):
 
 class Macro(Component):
     """Partial base: a subgraph with named ports; internal elements and nodes are named
-    ``<name>_<local>``. Leaves implement :meth:`build` with ``b.element(local, ...)``."""
+    ``<name>_<local>``. Leaves implement :meth:`build`: each part that a leaf component
+    models is added as that component, ``b.add(Leaf(self.internal(local), nodes, ...))``, so
+    that its law is written once; ``b.element(local, ...)`` is for a law of the macro's own
+    (see :class:`~components.builder.Builder`)."""
 
     layout = "named"

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from lgraph import Kind
+
 from .base import Macro, OnePort, Parameter, Port, TwoPort, params
+from .mechanical.rotational import Inertia, RotaryDamper
 
 __all__ = ["Capacitor", "CurrentSource", "DCMotor", "Inductor", "Resistor", "Transformer",
            "VoltageSource"]
@@ -30,7 +33,7 @@ class Resistor(OnePort):
 
     kind = "electrical.Resistor"
     domain = _D
-    element_kind = "D"
+    element_kind = Kind.D
     parameters = (Parameter("R", "resistance", "Ohm", constraint="positive"),)
     example_nodes = ("a", "b")
     example_values = params(R=10.0)
@@ -60,7 +63,7 @@ class Capacitor(OnePort):
 
     kind = "electrical.Capacitor"
     domain = _D
-    element_kind = "A"
+    element_kind = Kind.A
     parameters = (Parameter("C", "capacitance", "F", constraint="positive"),)
     example_values = params(C=1.0e-6)
 
@@ -89,7 +92,7 @@ class Inductor(OnePort):
 
     kind = "electrical.Inductor"
     domain = _D
-    element_kind = "T"
+    element_kind = Kind.T
     parameters = (Parameter("L", "inductance", "H", constraint="positive"),)
     example_nodes = ("a", "b")
     example_values = params(L=1.0e-3)
@@ -119,7 +122,7 @@ class VoltageSource(OnePort):
 
     kind = "electrical.VoltageSource"
     domain = _D
-    element_kind = "across_source"
+    element_kind = Kind.ACROSS_SOURCE
     parameters = (Parameter("V", "voltage of a relative to b", "V"),)
     example_values = params(V=24.0)
 
@@ -149,7 +152,7 @@ class CurrentSource(OnePort):
 
     kind = "electrical.CurrentSource"
     domain = _D
-    element_kind = "through_source"
+    element_kind = Kind.THROUGH_SOURCE
     parameters = (Parameter("I", "current from a to b through the source", "A"),)
     example_nodes = ("ground", "n")
     example_values = params(I=0.04)
@@ -179,7 +182,7 @@ class Transformer(TwoPort):
 
     kind = "electrical.Transformer"
     domains = (_D, _D)
-    element_kind = "transformer"
+    element_kind = Kind.TRANSFORMER
     parameters = (
         Parameter("n_1", "primary turns", "1", constraint="positive"),
         Parameter("n_2", "secondary turns", "1", constraint="positive"),
@@ -242,13 +245,15 @@ class DCMotor(Macro):
     def build(self, b) -> None:
         p, n, shaft, frame = (self.node(k) for k in ("p", "n", "shaft", "frame"))
         m = self.internal("m")
-        b.element("Ra", "D", _D, (p, m), self.R_a)
+        b.add(Resistor(self.internal("Ra"), (p, m), R=self.R_a))
         if self.given("L_a"):
             e = self.internal("e")
-            b.element("La", "T", _D, (m, e), self.L_a)
+            b.add(Inductor(self.internal("La"), (m, e), L=self.L_a))
             m = e
-        b.element("k", "transformer", [_D, "rotational"], ((m, n), (shaft, frame)), 1 / self.k)
+        # the ideal electromechanical transducer: a law of the motor's own
+        b.element("k", Kind.TRANSFORMER, [_D, "rotational"], ((m, n), (shaft, frame)),
+                  1 / self.k)
         if self.given("J"):
-            b.element("J", "A", "rotational", (shaft, "ground"), self.J)
+            b.add(Inertia(self.internal("J"), [shaft], J=self.J))
         if self.given("B"):
-            b.element("B", "D", "rotational", (shaft, frame), 1 / self.B)
+            b.add(RotaryDamper(self.internal("B"), (shaft, frame), B=self.B))

@@ -16,7 +16,7 @@ Examples
 from . import blocks, functions, numerics
 from .blocks import BlockError, ClosedLoop, ClosedLoopModel, Diagram, Plant
 from .domains import DOMAINS, Domain
-from .elements import KINDS, Edge, Element
+from .elements import KINDS, Edge, Element, Kind
 from .equations import (
     AlgebraicBlock,
     Definition,
@@ -80,6 +80,7 @@ __all__ = [
     "ElementError",
     "FormulationError",
     "InputError",
+    "Kind",
     "LGraphError",
     "LinearGraph",
     "LinearMatrices",

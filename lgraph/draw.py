@@ -29,6 +29,7 @@ import networkx as nx
 
 from .domains import REFERENCE
 from .errors import LGraphError
+from .kinds import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -37,18 +38,18 @@ __all__ = ["KIND_COLOURS", "LAYOUTS", "draw", "save", "svg"]
 
 #: Colour of each element kind.
 KIND_COLOURS = {
-    "A": "#1f77b4",               # capacitance, mass, inertia
-    "T": "#2ca02c",               # inertance, inductance, spring
-    "D": "#d62728",               # resistance, orifice, damper
-    "across_source": "#9467bd",
-    "through_source": "#8c564b",
-    "transformer": "#ff7f0e",
-    "gyrator": "#e377c2",
+    Kind.A: "#1f77b4",               # capacitance, mass, inertia
+    Kind.T: "#2ca02c",               # inertance, inductance, spring
+    Kind.D: "#d62728",               # resistance, orifice, damper
+    Kind.ACROSS_SOURCE: "#9467bd",
+    Kind.THROUGH_SOURCE: "#8c564b",
+    Kind.TRANSFORMER: "#ff7f0e",
+    Kind.GYRATOR: "#e377c2",
 }
-_LEGEND = {"A": "A-type (C, mass, inertia)", "T": "T-type (L, inertance, spring)",
-           "D": "D-type (resistance, orifice, damper)", "across_source": "across source",
-           "through_source": "through source", "transformer": "transformer",
-           "gyrator": "gyrator"}
+_LEGEND = {Kind.A: "A-type (C, mass, inertia)", Kind.T: "T-type (L, inertance, spring)",
+           Kind.D: "D-type (resistance, orifice, damper)", Kind.ACROSS_SOURCE: "across source",
+           Kind.THROUGH_SOURCE: "through source", Kind.TRANSFORMER: "transformer",
+           Kind.GYRATOR: "gyrator"}
 LAYOUTS = ("kamada_kawai", "spring", "planar", "spectral")
 
 

@@ -1,22 +1,11 @@
-"""Element kinds of a linear graph and their edges.
+"""Elements of a linear graph and their edges.
 
 A one-port element is one oriented edge ``a -> b`` of one domain: across = v_a - v_b, the through
 variable flows from ``a`` to ``b`` inside the element, power in = across * through.
 
-==================  ===========================================  =================
-kind                elemental law                                value
-==================  ===========================================  =================
-``A``               through = C d(across)/dt                     C (may use across,
-                                                                 states, inputs)
-``T``               across = L d(through)/dt                     L
-``D``               across = R through, or ``law``               R
-                    across = g(through), or ``admittance``
-                    through = h(across)
-``across_source``   across = value                               value
-``through_source``  through = value                              value
-``transformer``     across2 = N across1, through2 = -through1/N  N
-``gyrator``         through2 = -G across1, across2 = through1/G  G
-==================  ===========================================  =================
+Each element has a :class:`~lgraph.kinds.Kind` (``A``, ``T``, ``D``, ``across_source``,
+``through_source``, ``transformer``, ``gyrator``); the kind states the elemental law and the
+meaning of the element's value (C, L, R, the source value, the ratio N or the modulus G).
 
 Two-ports have one edge per port; each port's through variable enters at its first node, so
 power flows in at both ports and the ideal two-port is lossless (across1 through1 + across2
@@ -36,15 +25,23 @@ from .constraints import Constraint
 from .domains import DOMAINS, REFERENCE, Domain, reference_node
 from .expressions import ACROSS, THROUGH, ValueProblem, parse_value
 from .inverse import invert_law
+from .kinds import KINDS, ONE_PORT_KINDS, TWO_PORT_KINDS, Kind
 
-__all__ = ["KINDS", "ONE_PORT_KINDS", "TWO_PORT_KINDS", "Edge", "Element", "make_element"]
+__all__ = ["KINDS", "ONE_PORT_KINDS", "TWO_PORT_KINDS", "Edge", "Element", "Kind",
+           "make_element"]
 
-ONE_PORT_KINDS = ("A", "T", "D", "across_source", "through_source")
-TWO_PORT_KINDS = ("transformer", "gyrator")
-KINDS = ONE_PORT_KINDS + TWO_PORT_KINDS
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
-_POSITIVE = {"A": "capacitance", "T": "inductance", "D": "resistance"}
-_NONZERO = {"transformer": "ratio", "gyrator": "modulus"}
+#: Kinds whose value must be positive, and those whose value must not be zero.
+_POSITIVE = (Kind.A, Kind.T, Kind.D)
+_NONZERO = (Kind.TRANSFORMER, Kind.GYRATOR)
+
+
+def _as_kind(obj, kind) -> None:
+    """Store ``kind`` on a frozen dataclass as a :class:`Kind` (a kind string is accepted)."""
+    k = Kind.parse(kind)
+    if k is None:
+        raise ValueError(f"unknown element kind {kind!r}; use one of {', '.join(KINDS)}")
+    object.__setattr__(obj, "kind", k)
 
 
 @dataclass(frozen=True)
@@ -57,8 +54,8 @@ class Edge:
         ``"R1"`` for a one-port, ``"X1.1"`` / ``"X1.2"`` for the ports of a two-port.
     element : str
         Owning element's name.
-    kind : str
-        The element's kind.
+    kind : Kind
+        The element's kind (a ``str`` enumeration: compares equal to ``"A"``, ``"D"``...).
     port : int or None
         1 or 2 for a two-port, ``None`` otherwise.
     domain : Domain
@@ -78,6 +75,9 @@ class Edge:
     across: sp.Symbol
     through: sp.Symbol
 
+    def __post_init__(self):
+        _as_kind(self, self.kind)
+
 
 @dataclass(frozen=True)
 class Element:
@@ -86,8 +86,8 @@ class Element:
     Attributes
     ----------
     name : str
-    kind : str
-        One of :data:`KINDS`.
+    kind : Kind
+        One of :data:`KINDS` (a ``str`` enumeration: ``el.kind == "A"`` holds for an A-type).
     edges : tuple of Edge
         One edge, or two for a two-port.
     value : sympy.Expr or None
@@ -113,6 +113,9 @@ class Element:
     info: dict = field(default_factory=dict, compare=False)
     constraints: tuple[Constraint, ...] = field(default=(), compare=False)
 
+    def __post_init__(self):
+        _as_kind(self, self.kind)
+
     @property
     def edge(self) -> Edge:
         """The single edge of a one-port."""
@@ -122,6 +125,17 @@ class Element:
     def is_two_port(self) -> bool:
         """True for transformers and gyrators."""
         return len(self.edges) == 2
+
+    @property
+    def law_form(self) -> str | None:
+        """Which forms of a D-type's law are known: ``"impedance"`` (across = g(through)
+        only), ``"admittance"`` (through = h(across) only) or ``"both"`` (a linear R, or a law
+        given or derived in both forms); ``None`` for the other kinds."""
+        if self.kind is not Kind.D:
+            return None
+        if self.value is not None or (self.law is not None and self.admittance is not None):
+            return "both"
+        return "impedance" if self.law is not None else "admittance"
 
 
 def _node_key(node: object, domain: str) -> str:
@@ -146,15 +160,17 @@ def make_element(
     :meth:`lgraph.LinearGraph.add_element` for the meaning of the arguments.
     """
     problems: list[str] = []
+    kind_given = kind
     label = f"element {name!r}"
     if not isinstance(name, str) or not _NAME.match(name):
         problems.append(
             f"{label}: a name must start with a letter and use only letters, digits and '_'"
         )
-    if kind not in KINDS:
-        problems.append(f"{label}: unknown kind {kind!r}; use one of {', '.join(KINDS)}")
+    kind = Kind.parse(kind)
+    if kind is None:
+        problems.append(f"{label}: unknown kind {kind_given!r}; use one of {', '.join(KINDS)}")
         return None, problems
-    two = kind in TWO_PORT_KINDS
+    two = kind.is_two_port
     domains = _read_domains(label, domain, two, problems)
     ports = _read_nodes(label, nodes, two, problems)
     if problems:
@@ -191,14 +207,14 @@ def make_element(
                             f"{edges[0].across} or {edges[1].through}")
         exprs[key] = e.xreplace(own)
     _check_values(label, kind, exprs, value, law, admittance, problems)
-    if kind in ("across_source", "through_source") and exprs.get("value") is not None:
+    if kind.is_source and exprs.get("value") is not None:
         own_vars = {edges[0].across, edges[0].through} & exprs["value"].free_symbols
         if own_vars:
             problems.append(f"{label}: the source value uses the source's own variable "
                             f"{', '.join(sorted(map(str, own_vars)))}; a source value is "
                             "given from outside (a symbol, a number, an expression of time, "
                             "inputs or other elements' variables), so rename the symbol")
-    if kind == "D" and exprs.get("law") is not None and exprs.get("admittance") is not None:
+    if kind is Kind.D and exprs.get("law") is not None and exprs.get("admittance") is not None:
         mismatch = law_mismatch(exprs["law"], exprs["admittance"], edges[0].across,
                                 edges[0].through)
         if mismatch:
@@ -208,12 +224,11 @@ def make_element(
         return None, problems
     constraints = []
     v = exprs.get("value")
-    what = _POSITIVE.get(kind) or _NONZERO.get(kind)
-    if what and v is not None and not v.is_number:
+    if (kind in _POSITIVE or kind in _NONZERO) and v is not None and not v.is_number:
         constraints.append(Constraint(v, "positive" if kind in _POSITIVE else "nonzero",
-                                      f"{label}: {what} {v}", str(name)))
+                                      f"{label}: {kind.value_name} {v}", str(name)))
     info = dict(info or {})
-    if kind == "D" and (exprs["law"] is None) != (exprs["admittance"] is None):
+    if kind is Kind.D and (exprs["law"] is None) != (exprs["admittance"] is None):
         a, f = edges[0].across, edges[0].through
         if exprs["law"] is not None:
             inv = invert_law(exprs["law"], f, a)
@@ -325,7 +340,7 @@ def _read_nodes(label, nodes, two, problems) -> list[tuple[object, object]]:
 
 def _check_values(label, kind, exprs, value, law, admittance, problems) -> None:
     v = exprs.get("value")
-    if kind == "D":
+    if kind is Kind.D:
         raw_given = [k for k, r in (("value", value), ("law", law), ("admittance", admittance))
                      if r is not None]
         if not raw_given:
@@ -337,12 +352,12 @@ def _check_values(label, kind, exprs, value, law, admittance, problems) -> None:
         if law is not None or admittance is not None:
             problems.append(f"{label}: law/admittance are only for D-types; {kind} takes value")
         if value is None:
-            what = _POSITIVE.get(kind) or _NONZERO.get(kind) or "source value"
-            problems.append(f"{label}: missing value ({what})")
+            problems.append(f"{label}: missing value ({kind.value_name})")
     if v is None or not v.is_number:
         return
+    what = kind.value_name
     if kind in _POSITIVE and not (v > 0):
-        problems.append(f"{label}: {_POSITIVE[kind]} must be positive, got {v}; "
-                        f"a zero or negative {_POSITIVE[kind]} is not physical")
+        problems.append(f"{label}: {what} must be positive, got {v}; "
+                        f"a zero or negative {what} is not physical")
     if kind in _NONZERO and v.is_zero:  # (sympy: Float(0.0) == 0 is False)
-        problems.append(f"{label}: {_NONZERO[kind]} must not be zero")
+        problems.append(f"{label}: {what} must not be zero")

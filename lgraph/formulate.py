@@ -32,6 +32,7 @@ from .elements import Edge, Element
 from .equations import AlgebraicBlock, Output, State, StateEquations, t
 from .errors import FormulationError
 from .intermediates import Definition, expansion
+from .kinds import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -221,14 +222,14 @@ class _Formulation:
         value = self.value(el)
         if el.is_two_port:
             return self.two_port(el)
-        if kind in ("across_source", "through_source"):
+        if kind.is_source:
             return None  # fixed their primary in run()
         e = el.edge
         a, f = e.across, e.through
         branch = self.tree.is_branch(e.id)
         own = {a: self.across(e), f: self.through(e)}
         dom = e.domain
-        if kind == "A":
+        if kind is Kind.A:
             if branch:
                 xd = self.add_state(a, el.name, "across", dom.name, dom.across_unit)
                 self.add_eq(el.name, xd, "A-type branch", rhs=own[f] / value)
@@ -239,7 +240,7 @@ class _Formulation:
                 self.unknowns.append(f)
                 c = value.xreplace(own)
                 self.add_eq(el.name, f, "dependent A-type", rhs=c * self.dt(own[a], why))
-        elif kind == "T":
+        elif kind is Kind.T:
             if not branch:
                 xd = self.add_state(f, el.name, "through", dom.name, dom.through_unit)
                 self.add_eq(el.name, xd, "T-type link", rhs=own[a] / value)
@@ -250,7 +251,7 @@ class _Formulation:
                 self.unknowns.append(a)
                 ll = value.xreplace(own)
                 self.add_eq(el.name, a, "dependent T-type", rhs=ll * self.dt(own[f], why))
-        elif kind == "D":
+        elif kind is Kind.D:
             self.resistor(el, e, branch, own, value)
         else:  # pragma: no cover - kinds are validated
             raise FormulationError(f"element {el.name!r}: unknown kind {kind!r}")
@@ -278,7 +279,7 @@ class _Formulation:
         p1, p2 = self.primary(e1), self.primary(e2)
         self.unknowns += [p1, p2]
         across_owner = e1.across if self.tree.is_branch(e1.id) else e2.across
-        if el.kind == "transformer":
+        if el.kind is Kind.TRANSFORMER:
             in1 = self.tree.is_branch(e1.id)
             # across2 = N across1; through2 = -through1/N, each solved for its primary
             self.add_eq(el.name, across_owner, "transformer across law",
@@ -309,21 +310,21 @@ class _Formulation:
         elements = self.graph.elements
         # sources first, before any loop or cutset sum is formed (those sums are cached)
         for el in elements:
-            if el.kind == "across_source":
+            if el.kind is Kind.ACROSS_SOURCE:
                 self.known[el.edge.across] = self.value(el)
-            elif el.kind == "through_source":
+            elif el.kind is Kind.THROUGH_SOURCE:
                 self.known[el.edge.through] = self.value(el)
         # states next so that dependent storage can refer to them
         for el in elements:
-            if el.kind in ("A", "T") and self._is_independent(el):
+            if el.kind.is_storage and self._is_independent(el):
                 self.element_laws(el)
         for d in self.graph.displacements:
             self.displacement(d)
         for el in elements:
-            if el.kind in ("D", "transformer", "gyrator"):
+            if el.kind is Kind.D or el.kind.is_two_port:
                 self.element_laws(el)
         for el in elements:
-            if el.kind in ("A", "T") and not self._is_independent(el):
+            if el.kind.is_storage and not self._is_independent(el):
                 self.element_laws(el)
 
         state_syms = [s.symbol for s in self.states]
@@ -421,7 +422,7 @@ class _Formulation:
 
     def _is_independent(self, el: Element) -> bool:
         branch = self.tree.is_branch(el.edge.id)
-        return branch if el.kind == "A" else not branch
+        return branch == el.kind.independent_in_tree
 
 
 def formulate(graph: LinearGraph, tree: NormalTree, *,

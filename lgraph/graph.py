@@ -14,6 +14,7 @@ from .elements import Edge, Element, make_element
 from .errors import ElementError, TopologyError, raise_collected
 from .expressions import parse_value
 from .graphoptions import FormulationOptions
+from .kinds import Kind
 from .validate import topology_problems
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -82,7 +83,7 @@ class LinearGraph(FormulationOptions):
     def add_element(
         self,
         name: str,
-        kind: str,
+        kind: Kind | str,
         domain: str | Iterable[str],
         nodes: Iterable,
         value: object = None,
@@ -97,9 +98,9 @@ class LinearGraph(FormulationOptions):
         ----------
         name : str
             Unique name (letters, digits, ``_``; starts with a letter).
-        kind : str
-            ``"A"``, ``"T"``, ``"D"``, ``"across_source"``, ``"through_source"``,
-            ``"transformer"`` or ``"gyrator"``.
+        kind : Kind or str
+            A :class:`~lgraph.kinds.Kind` or its string: ``"A"``, ``"T"``, ``"D"``,
+            ``"across_source"``, ``"through_source"``, ``"transformer"`` or ``"gyrator"``.
         domain : str or pair of str
             ``"hydraulic"``, ``"translational"``, ``"rotational"`` or ``"electrical"``; a
             two-port takes one domain for both ports or a pair.
@@ -198,12 +199,12 @@ class LinearGraph(FormulationOptions):
 
     def add_A(self, name: str, domain: str, nodes: Iterable, C: object) -> Element:
         """Add an A-type (capacitance, mass, inertia): through = C d(across)/dt."""
-        return self.add_element(name, "A", domain, nodes, C)
+        return self.add_element(name, Kind.A, domain, nodes, C)
 
     def add_T(self, name: str, domain: str, nodes: Iterable, L: object) -> Element:
         """Add a T-type (inductance, fluid inertance, spring compliance 1/K):
         across = L d(through)/dt."""
-        return self.add_element(name, "T", domain, nodes, L)
+        return self.add_element(name, Kind.T, domain, nodes, L)
 
     def add_D(
         self,
@@ -221,25 +222,25 @@ class LinearGraph(FormulationOptions):
         and/or ``admittance`` (through as a function of ``across``). When both are given they
         must be inverses of each other; the normal tree uses whichever is explicit.
         """
-        return self.add_element(name, "D", domain, nodes, R, law=law, admittance=admittance)
+        return self.add_element(name, Kind.D, domain, nodes, R, law=law, admittance=admittance)
 
     def add_across_source(self, name: str, domain: str, nodes: Iterable, value: object) -> Element:
         """Add an across source (pressure, velocity, speed, voltage): across = value."""
-        return self.add_element(name, "across_source", domain, nodes, value)
+        return self.add_element(name, Kind.ACROSS_SOURCE, domain, nodes, value)
 
     def add_through_source(self, name: str, domain: str, nodes: Iterable, value: object) -> Element:
         """Add a through source (flow, force, torque, current): through = value."""
-        return self.add_element(name, "through_source", domain, nodes, value)
+        return self.add_element(name, Kind.THROUGH_SOURCE, domain, nodes, value)
 
     def add_transformer(self, name: str, domains: str | Iterable[str], nodes: Iterable,
                         ratio: object) -> Element:
         """Add a transformer: across2 = N across1, through2 = -through1/N."""
-        return self.add_element(name, "transformer", _two(domains), nodes, ratio)
+        return self.add_element(name, Kind.TRANSFORMER, _two(domains), nodes, ratio)
 
     def add_gyrator(self, name: str, domains: str | Iterable[str], nodes: Iterable,
                     modulus: object) -> Element:
         """Add a gyrator: through2 = -G across1, across2 = through1/G (piston: F = A P, v = Q/A)."""
-        return self.add_element(name, "gyrator", _two(domains), nodes, modulus)
+        return self.add_element(name, Kind.GYRATOR, _two(domains), nodes, modulus)
 
     def add_displacement(self, name: str, domain: str, nodes: Iterable) -> Displacement:
         """Declare a displacement state ``d(name)/dt = v_a - v_b`` between two nodes.
@@ -327,7 +328,7 @@ class LinearGraph(FormulationOptions):
         params = set(parameters or ()) | set(self._variables()) | set(self._definitions)
         out: list[sp.Symbol] = []
         for el in self._elements.values():
-            if el.kind in ("across_source", "through_source") and isinstance(el.value, sp.Symbol):
+            if el.kind.is_source and isinstance(el.value, sp.Symbol):
                 if el.value.name not in params and el.value not in out and el.value.name != "t":
                     out.append(el.value)
         for n in self._inputs:

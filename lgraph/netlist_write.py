@@ -102,7 +102,7 @@ def _element_table(el) -> dict[str, Any]:
     nodes = [[_node(e.a), _node(e.b)] for e in el.edges]
     out: dict[str, Any] = {
         "name": el.name,
-        "kind": el.kind,
+        "kind": el.kind.value,
         "domain": doms[0] if len(set(doms)) == 1 else doms,
         "nodes": nodes if el.is_two_port else nodes[0],
     }

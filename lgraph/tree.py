@@ -34,6 +34,7 @@ from networkx.utils import UnionFind
 from .domains import REFERENCE
 from .elements import Edge, Element
 from .errors import FormulationError
+from .kinds import PREFERABLE_KINDS, Kind
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -41,28 +42,22 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["PREFERABLE_KINDS", "NormalTree", "normal_tree"]
 
 
+#: Offset of a D-type's weight by the forms of its law: a law known only as an impedance
+#: (across = g(through)) is explicit in the tree, one known only as an admittance as a link.
+_D_FORM_OFFSET = {"impedance": -0.5, "both": 0.0, "admittance": 0.5}
+
+
 def _weight(el: Element) -> float:
-    if el.kind == "across_source":
-        return 0.0
-    if el.kind == "A":
-        return 1.0
-    if el.is_two_port:
-        return 1.5
-    if el.kind == "D":
-        if el.value is not None or (el.law is not None and el.admittance is not None):
-            return 2.5
-        return 2.0 if el.law is not None else 3.0
-    if el.kind == "T":
-        return 4.0
-    return 9.0  # through source (always excluded)
+    """Kruskal weight band of an element: its kind's band, a D-type's moved by its law form."""
+    w = el.kind.tree.weight
+    return w + _D_FORM_OFFSET[el.law_form] if el.kind is Kind.D else w
 
 
-#: Weight of a preferred element (tree: first of its kind; link: last of its kind).
-_PREFERRED = {("A", True): 0.9, ("A", False): 1.1, ("D", True): 1.9, ("D", False): 3.5,
-              ("T", True): 3.9, ("T", False): 4.5}
-
-#: Element kinds whose placement a preference may choose.
-PREFERABLE_KINDS = ("A", "D", "T")
+def _preferred_weight(el: Element, in_tree: bool) -> float:
+    """Weight of an element the user prefers in the tree (first of its kind) or as a link
+    (last of its kind)."""
+    rule = el.kind.tree
+    return rule.first if in_tree else rule.last
 
 
 def _weights(elements, edges, preference: Mapping[str, bool]) -> dict[str, float]:
@@ -73,7 +68,7 @@ def _weights(elements, edges, preference: Mapping[str, bool]) -> dict[str, float
     out = {}
     for el in elements:
         pref = preference.get(el.name)
-        band = _weight(el) if pref is None else _PREFERRED[(el.kind, pref)]
+        band = _weight(el) if pref is None else _preferred_weight(el, pref)
         for e in el.edges:
             out[e.id] = band + scale * rank[e.id]
     return out
@@ -175,14 +170,14 @@ def _normal_tree(graph: LinearGraph) -> NormalTree:
     edges = {e.id: e for e in graph.edges}
     weight = _weights(elements, edges, preference)
     nodes = sorted({n for e in edges.values() for n in (e.a, e.b)})
-    base_in = {e.id for e in edges.values() if e.kind == "across_source"}
-    base_out = {e.id for e in edges.values() if e.kind == "through_source"}
+    base_in = {e.id for e in edges.values() if e.kind.tree.placement == "branch"}
+    base_out = {e.id for e in edges.values() if e.kind.tree.placement == "link"}
     two_ports = sorted((el for el in elements if el.is_two_port), key=lambda el: el.name)
     target = _tree_size(nodes, edges, base_out)
 
     def options(el):
         e1, e2 = (e.id for e in el.edges)
-        if el.kind == "transformer":
+        if el.kind is Kind.TRANSFORMER:
             return [({e1}, {e2}), ({e2}, {e1})]
         return [({e1, e2}, set()), (set(), {e1, e2})]
 
@@ -308,15 +303,19 @@ def _cost(tree, edges, elements, preference: Mapping[str, bool] | None = None) -
     n_a = n_t = d_pref = 0
     for eid in tree:
         el = by_name[edges[eid].element]
-        if el.kind == "A":
+        if el.kind is Kind.A:
             n_a += 1
-        elif el.kind == "T":
+        elif el.kind is Kind.T:
             n_t += 1
-        elif el.kind == "D":
-            d_pref += {2.0: -1, 3.0: 1}.get(_weight(el), 0)
+        elif el.kind is Kind.D:
+            d_pref += _D_FORM_COST[el.law_form]
     missed = sum(1 for name, in_tree in preference.items()
                  if (by_name[name].edge.id in tree) != in_tree)
     return (-n_a, n_t, missed, d_pref, tuple(sorted(tree)))
+
+
+#: A D-type branch is better placed with only an impedance law, worse with only an admittance.
+_D_FORM_COST = {"impedance": -1, "both": 0, "admittance": 1}
 
 
 def _kruskal(nodes, edges, weight, forced_in, forced_out) -> set[str]:

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import networkx as nx
 
 from .domains import REFERENCE
+from .kinds import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -23,7 +24,7 @@ def _show(node: str) -> str:
     return repr(node)
 
 
-def edge_multigraph(graph: LinearGraph, *, skip_kinds: tuple[str, ...] = ()) -> nx.MultiGraph:
+def edge_multigraph(graph: LinearGraph, *, skip_kinds: tuple[Kind, ...] = ()) -> nx.MultiGraph:
     """An undirected multigraph of the graph's edges (keys are edge ids)."""
     g = nx.MultiGraph()
     for e in graph.edges:
@@ -100,7 +101,7 @@ def _across_source_loops(graph: LinearGraph) -> list[str]:
     forest = nx.Graph()
     problems = []
     for e in graph.edges:
-        if e.kind != "across_source":
+        if e.kind is not Kind.ACROSS_SOURCE:
             continue
         if forest.has_node(e.a) and forest.has_node(e.b) and nx.has_path(forest, e.a, e.b):
             path = nx.shortest_path(forest, e.a, e.b)
@@ -117,10 +118,10 @@ def _across_source_loops(graph: LinearGraph) -> list[str]:
 
 def _through_source_cutsets(graph: LinearGraph, full: nx.MultiGraph,
                             pending: set[str]) -> list[str]:
-    sources = [e for e in graph.edges if e.kind == "through_source"]
+    sources = [e for e in graph.edges if e.kind is Kind.THROUGH_SOURCE]
     if not sources:
         return []
-    rest = edge_multigraph(graph, skip_kinds=("through_source",))
+    rest = edge_multigraph(graph, skip_kinds=(Kind.THROUGH_SOURCE,))
     problems = []
     part = {n: i for i, comp in enumerate(nx.connected_components(rest)) for n in comp}
     crossing: dict[frozenset, list[str]] = defaultdict(list)

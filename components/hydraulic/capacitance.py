@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from lgraph import Kind
+
 from ..base import OnePort, Parameter, params
 from ..parameters import as_expr
 
@@ -14,7 +16,8 @@ class Capacitance(OnePort):
     Law
     ---
     ``Q = C dP/dt`` with ``C = V/beta`` [m^3/Pa] (a volume ``V`` of fluid of effective bulk
-    modulus ``beta``; include hose or wall compliance in ``beta``).
+    modulus ``beta``; include hose or wall compliance in ``beta``), or ``C`` given directly
+    (a lumped section of a line, a measured compliance).
 
     Sign convention
     ---------------
@@ -26,20 +29,27 @@ class Capacitance(OnePort):
     >>> from components.hydraulic import Capacitance
     >>> Capacitance("C1", ("n", "ground"), V=2.0e-4, beta=1.0e9).value
     2.00000000000000e-13
+    >>> Capacitance("C2", ("n", "ground"), C="C_L1").value
+    C_L1
     """
 
     kind = "hydraulic.Capacitance"
     domain = "hydraulic"
-    element_kind = "A"
+    element_kind = Kind.A
     parameters = (
-        Parameter("V", "fluid volume", "m^3", constraint="positive"),
-        Parameter("beta", "effective bulk modulus", "Pa", constraint="positive"),
+        Parameter("C", "capacitance, instead of V and beta", "m^3/Pa", default=None,
+                  constraint="positive"),
+        Parameter("V", "fluid volume", "m^3", default=None, constraint="positive"),
+        Parameter("beta", "effective bulk modulus", "Pa", default=None, constraint="positive"),
     )
+    alternatives = ((("C",), ("V", "beta")),)
     example_nodes = ("n", "ground")
     example_values = params(V=2.0e-4, beta=1.0e9)
 
     @property
     def value(self):
+        if self.given("C"):
+            return self.C
         return self.V / self.beta
 
 
@@ -69,7 +79,7 @@ class Chamber(OnePort):
 
     kind = "hydraulic.Chamber"
     domain = "hydraulic"
-    element_kind = "A"
+    element_kind = Kind.A
     parameters = (
         Parameter("V0", "dead volume at x = 0", "m^3", constraint="positive"),
         Parameter("A", "piston area", "m^2", constraint="positive"),

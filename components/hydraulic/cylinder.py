@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import sympy as sp
 
-from lgraph import across
+from lgraph import Kind, across
 
 from ..base import Macro, Parameter, Port, TwoPort, params
+from ..mechanical import Damper, ForceSource, Friction, Mass
 from ..parameters import as_expr, numeric
 from ..smooth import ramp, step
+from .capacitance import Chamber
+from .resistance import Leakage
 
 __all__ = ["Cylinder", "Piston"]
 
@@ -40,7 +43,7 @@ class Piston(TwoPort):
 
     kind = "hydraulic.Piston"
     domains = ("hydraulic", "translational")
-    element_kind = "gyrator"
+    element_kind = Kind.GYRATOR
     parameters = (Parameter("A", "piston area", "m^2", constraint="positive"),)
     example_nodes = (("A", "ground"), ("rod", "ground"))
     example_values = params(A=1.9635e-3)
@@ -172,9 +175,10 @@ class Cylinder(Macro):
         rod, frame = n["rod"], n["frame"]
         a1, a2 = self.head_area, self.annulus_area
         b.displacement(x.name, "translational", (rod, frame))
-        b.element("C1", "A", "hydraulic", (n["A"], "ground"), (self.V_01 + a1 * x) / self.beta)
-        b.element("C2", "A", "hydraulic", (n["B"], "ground"),
-                  (self.V_02 + a2 * (self.L - x)) / self.beta)
+        b.add(Chamber(self.internal("C1"), (n["A"], "ground"), V0=self.V_01, A=a1, x=x,
+                      beta=self.beta))
+        b.add(Chamber(self.internal("C2"), (n["B"], "ground"), V0=self.V_02, A=a2,
+                      x=self.L - x, beta=self.beta))
         stops = ("the piston left its stroke [0, L]" + (
             "; the end stops are too soft (raise K_stop)" if self.active("K_stop") else
             ": there are no end stops, give K_stop (and B_stop) to keep it inside"))
@@ -182,22 +186,19 @@ class Cylinder(Macro):
                      f"head-chamber volume V_01 + A_1*{x}", hint=stops)
         b.constraint("C2", self.V_02 + a2 * (self.L - x), "positive",
                      f"rod-chamber volume V_02 + A_2*(L - {x})", hint=stops)
-        tr = ["hydraulic", "translational"]
-        b.element("A1", "gyrator", tr, ((n["A"], "ground"), (rod, frame)), a1)
-        b.element("A2", "gyrator", tr, ((n["B"], "ground"), (frame, rod)), a2)
-        b.element("M", "A", "translational", (rod, "ground"), self.M_p)
+        b.add(Piston(self.internal("A1"), ((n["A"], "ground"), (rod, frame)), A=a1))
+        b.add(Piston(self.internal("A2"), ((n["B"], "ground"), (frame, rod)), A=a2))
+        b.add(Mass(self.internal("M"), [rod], M=self.M_p))
         if self.active("B_p"):
-            b.element("Bp", "D", "translational", (rod, frame), 1 / self.B_p)
+            b.add(Damper(self.internal("Bp"), (rod, frame), B=self.B_p))
         if self.active("F_c"):
-            b.element("Fc", "D", "translational", (rod, frame),
-                      admittance=self.F_c * sp.tanh(across / self.v_s))
+            b.add(Friction(self.internal("Fc"), (rod, frame), F_c=self.F_c, v_s=self.v_s))
         if self.active("G_cp"):
-            b.element("leak", "D", "hydraulic", (n["A"], n["B"]),
-                      admittance=self.G_cp * across)
+            b.add(Leakage(self.internal("leak"), (n["A"], n["B"]), G_lk=self.G_cp))
         if self.active("K_stop"):
             force = self.K_stop * (ramp(-x, self.x_tr) - ramp(x - self.L, self.x_tr))
-            b.element("stop", "through_source", "translational", (frame, rod), force)
-        if self.active("B_stop"):
+            b.add(ForceSource(self.internal("stop"), (frame, rod), F=force))
+        if self.active("B_stop"):  # a damper engaged by contact: a law of the cylinder's own
             contact = step(-x, self.x_tr) + step(x - self.L, self.x_tr)
-            b.element("stopB", "D", "translational", (rod, frame),
+            b.element("stopB", Kind.D, "translational", (rod, frame),
                       admittance=self.B_stop * contact * across)

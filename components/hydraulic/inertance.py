@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from lgraph import Kind
+
 from ..base import OnePort, Parameter, params
 
 __all__ = ["Inertance"]
@@ -30,7 +32,7 @@ class Inertance(OnePort):
 
     kind = "hydraulic.Inertance"
     domain = "hydraulic"
-    element_kind = "T"
+    element_kind = Kind.T
     parameters = (
         Parameter("I", "inertance, instead of rho, L, A", "kg/m^4", default=None,
                   constraint="positive"),

@@ -6,6 +6,9 @@ import sympy as sp
 
 from ..base import Macro, Parameter, Port, params
 from ..parameters import numeric
+from .capacitance import Capacitance
+from .inertance import Inertance
+from .resistance import LaminarResistance
 
 __all__ = ["Line"]
 
@@ -167,14 +170,20 @@ class Line(Macro):
         """Resistance then inertance from ``left`` to ``right`` (fraction ``frac`` of the line)."""
         if self.lossy:
             mid = self.internal(f"m{k}")
-            b.element(f"R{k}", "D", "hydraulic", (left, mid), self.resistance * frac)
+            self._resistance(b, k, (left, mid), frac)
             left = mid
-        b.element(f"I{k}", "T", "hydraulic", (left, right), self.inertance * frac)
+        self._inertance(b, k, (left, right), frac)
 
     def _shunt(self, b, k: int, node: str, frac) -> None:
         if node == "ground":  # a port held at the reference: the capacitance is shorted
             return
-        b.element(f"C{k}", "A", "hydraulic", (node, "ground"), self.capacitance * frac)
+        b.add(Capacitance(self.internal(f"C{k}"), (node, "ground"), C=self.capacitance * frac))
+
+    def _resistance(self, b, k: int, nodes: tuple[str, str], frac) -> None:
+        b.add(LaminarResistance(self.internal(f"R{k}"), nodes, R=self.resistance * frac))
+
+    def _inertance(self, b, k: int, nodes: tuple[str, str], frac) -> None:
+        b.add(Inertance(self.internal(f"I{k}"), nodes, I=self.inertance * frac))
 
     def build(self, b) -> None:
         n, a, z = self.N, self.node("a"), self.node("b")
@@ -198,17 +207,15 @@ class Line(Macro):
                 left = nodes[k - 1]
                 if self.lossy:
                     mid = self.internal(f"m{k}")
-                    b.element(f"R{k}", "D", "hydraulic", (left, mid), self.resistance * full)
+                    self._resistance(b, k, (left, mid), full)
                     left = mid
                 self._shunt(b, k, left, full)
-                b.element(f"I{k}", "T", "hydraulic", (left, nodes[k]), self.inertance * full)
+                self._inertance(b, k, (left, nodes[k]), full)
         else:  # ICR
             nodes = [a, *(self.internal(f"n{k}") for k in range(1, n)), z]
             for k in range(1, n + 1):
                 right = self.internal(f"m{k}") if self.lossy else nodes[k]
-                b.element(f"I{k}", "T", "hydraulic", (nodes[k - 1], right),
-                          self.inertance * full)
+                self._inertance(b, k, (nodes[k - 1], right), full)
                 self._shunt(b, k, right, full)
                 if self.lossy:
-                    b.element(f"R{k}", "D", "hydraulic", (right, nodes[k]),
-                              self.resistance * full)
+                    self._resistance(b, k, (right, nodes[k]), full)

@@ -8,7 +8,7 @@ from itertools import pairwise
 import numpy as np
 import sympy as sp
 
-from lgraph import across, through
+from lgraph import Kind, across, through
 from lgraph.functions import reg_signed_sqrt, signed_sqrt, signed_square
 
 from ..base import OnePort, Parameter, params
@@ -60,7 +60,7 @@ class Orifice(OnePort):
 
     kind = "hydraulic.Orifice"
     domain = "hydraulic"
-    element_kind = "D"
+    element_kind = Kind.D
     parameters = (
         Parameter("C_R", "turbulent resistance coefficient", "Pa s^2/m^6", default=None,
                   constraint="positive"),
@@ -107,7 +107,7 @@ class ModulatedOrifice(OnePort):
     :attr:`conductance` ``G(u)``; the law is ``Q = G(u) sign(dp) sqrt(|dp|)``."""
 
     domain = "hydraulic"
-    element_kind = "D"
+    element_kind = Kind.D
     example_nodes = ("p", "a")
 
     @property
@@ -121,6 +121,9 @@ class ModulatedOrifice(OnePort):
 
     def flow(self, dp: float, u: float) -> float:
         """Flow [m^3/s] at drop ``dp`` [Pa] and input value ``u`` (numeric parameters only)."""
+        if self.u is None:
+            raise ValueError(f"{self.label}: flow() needs the modulating input u; this "
+                             "orifice was made without it")
         e = self.admittance.subs(across, dp)
         return float(e.subs({s: u for s in as_expr(self.u).free_symbols}))
 
@@ -135,6 +138,10 @@ class VariableOrifice(ModulatedOrifice):
     admittance form is given (its inverse ``dp = Q|Q|/G^2`` is singular where ``G = 0``). Keep
     ``G >= 0`` over the input range: a negative conductance is not physical. See ``p_tr`` in
     :class:`Orifice` for the regularisation.
+
+    ``u`` may be left out when ``G`` is modulated by a symbol that is declared elsewhere
+    (a macro's named conductance, a displacement state): nothing is then declared, or
+    checked, for it.
 
     Sign convention
     ---------------
@@ -151,13 +158,15 @@ class VariableOrifice(ModulatedOrifice):
     kind = "hydraulic.VariableOrifice"
     parameters = (
         Parameter("G", "conductance as an expression of the input", _G_UNIT),
-        Parameter("u", "modulating input (a symbol or expression)", "", type="input"),
+        Parameter("u", "modulating input (a symbol or expression; absent: declared "
+                  "elsewhere)", "", default=None, type="input"),
         _P_TR,
     )
     example_values = params(G="G_0 + K_m*i_sv", u="i_sv")
 
     def check(self) -> list[str]:
-        if not as_expr(self.u).free_symbols <= as_expr(self.G).free_symbols:
+        if self.u is not None and not (as_expr(self.u).free_symbols
+                                       <= as_expr(self.G).free_symbols):
             return [f"conductance G = {self.G} does not depend on the input u = {self.u}"]
         return []
 

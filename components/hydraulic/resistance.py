@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from lgraph import Kind, across
+
 from ..base import OnePort, Parameter, params
 from ..parameters import numeric
 
@@ -38,7 +40,7 @@ class LaminarResistance(OnePort):
 
     kind = "hydraulic.LaminarResistance"
     domain = "hydraulic"
-    element_kind = "D"
+    element_kind = Kind.D
     parameters = (
         Parameter("R", "resistance, instead of mu, L, d", "Pa s/m^3", default=None,
                   constraint="positive"),
@@ -63,7 +65,9 @@ class Leakage(OnePort):
     Law
     ---
     ``Q = G_lk (P_a - P_b)`` with leakage conductance ``G_lk`` [m^3/(s Pa)], i.e. a linear
-    resistance ``R = 1/G_lk``.
+    resistance ``R = 1/G_lk``. Given as the admittance (the conductance is what is known,
+    and a vanishing one stays finite); the impedance ``P_a - P_b = Q/G_lk`` is its exact
+    inverse.
 
     Sign convention
     ---------------
@@ -72,17 +76,17 @@ class Leakage(OnePort):
     Examples
     --------
     >>> from components.hydraulic import Leakage
-    >>> Leakage("Lk", ("A", "B"), G_lk=1e-13).value
-    10000000000000.0
+    >>> Leakage("Lk", ("A", "B"), G_lk=1e-13).admittance
+    1.0e-13*across
     """
 
     kind = "hydraulic.Leakage"
     domain = "hydraulic"
-    element_kind = "D"
+    element_kind = Kind.D
     parameters = (Parameter("G_lk", "leakage conductance", "m^3/(s Pa)", constraint="positive"),)
     example_nodes = ("A", "B")
     example_values = params(G_lk=1.0e-13)
 
     @property
-    def value(self):
-        return 1 / self.G_lk
+    def admittance(self):
+        return self.G_lk * across

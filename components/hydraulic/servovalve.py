@@ -6,12 +6,13 @@ import math
 
 import sympy as sp
 
-from lgraph import across, parse_value
-from lgraph.functions import reg_signed_sqrt, signed_sqrt
+from lgraph import parse_value
 
 from ..base import Macro, Parameter, Port, params
+from ..mechanical import Damper, ForceSource, Mass
 from ..parameters import as_expr
 from ..smooth import clip, ramp
+from .orifice import VariableOrifice
 
 __all__ = ["Servovalve"]
 
@@ -196,7 +197,6 @@ class Servovalve(Macro):
         n = self.nodes
         if self.given("f_n"):
             self._spool(b)
-        root = signed_sqrt(across) if self.p_tr is None else reg_signed_sqrt(across, self.p_tr)
         g_pa, g_pb = self.conductance_PA(), self.conductance_PB()
         if self.intermediates == "named":
             g_pa = b.define("G_PA", g_pa, unit=_G_UNIT,
@@ -205,17 +205,19 @@ class Servovalve(Macro):
                             description="land conductance of R2 (P->B) and R4 (A->T)")
         for local, nodes, g in (("R1", (n["P"], n["A"]), g_pa), ("R2", (n["P"], n["B"]), g_pb),
                                 ("R3", (n["B"], n["T"]), g_pa), ("R4", (n["A"], n["T"]), g_pb)):
-            name = b.element(local, "D", "hydraulic", nodes, admittance=g * root)
+            # the valve declares its current itself (parameter i); the spool position is a
+            # displacement, and a named conductance a definition of the valve
+            land = b.add(VariableOrifice(self.internal(local), nodes, G=g, p_tr=self.p_tr))
             if self.intermediates == "named":
-                b.keep(f"Q_{name}")
+                b.keep(f"Q_{land.name}")
 
     def _spool(self, b) -> None:
         w = 2 * sp.pi * self.f_n
         node = self.internal("spool")
         xs = b.displacement(self.internal("xs"), "translational", (node, "ground"))
-        b.element("spool", "A", "translational", (node, "ground"), 1)
+        b.add(Mass(node, [node], M=1))
         if self.active("zeta"):
-            b.element("damp", "D", "translational", (node, "ground"), 1 / (2 * self.zeta * w))
+            b.add(Damper(self.internal("damp"), (node, "ground"), B=2 * self.zeta * w))
         lim = self.current_limit
         drive = w**2 * (clip(self.i, -lim, lim, self.smoothing) - sp.Symbol(xs))
-        b.element("drive", "through_source", "translational", ("ground", node), drive)
+        b.add(ForceSource(self.internal("drive"), ("ground", node), F=drive))

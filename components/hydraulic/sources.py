@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from lgraph import Kind
+
 from ..base import GroundedPort, OnePort, Parameter, params
 
 __all__ = ["FlowSource", "PressureSource", "Tank"]
@@ -34,7 +36,7 @@ class PressureSource(OnePort):
 
     kind = "hydraulic.PressureSource"
     domain = "hydraulic"
-    element_kind = "across_source"
+    element_kind = Kind.ACROSS_SOURCE
     parameters = (Parameter("p", "supply pressure P_a - P_b", "Pa"),)
     example_nodes = ("s", "ground")
     example_values = params(p=7.0e6)
@@ -69,7 +71,7 @@ class FlowSource(OnePort):
 
     kind = "hydraulic.FlowSource"
     domain = "hydraulic"
-    element_kind = "through_source"
+    element_kind = Kind.THROUGH_SOURCE
     parameters = (Parameter("q", "volume flow from a to b through the source", "m^3/s"),)
     example_nodes = ("ground", "n")
     example_values = params(q=1.0e-4)
@@ -103,7 +105,7 @@ class Tank(GroundedPort):
 
     kind = "hydraulic.Tank"
     domain = "hydraulic"
-    element_kind = "across_source"
+    element_kind = Kind.ACROSS_SOURCE
     parameters = (Parameter("p_T", "tank gauge pressure", "Pa", default=0.0),)
     example_nodes = ("t",)
 

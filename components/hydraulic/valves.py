@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from lgraph import across
+from lgraph import Kind, across
 
 from ..base import OnePort, Parameter, params
 from ..smooth import opening
@@ -26,7 +26,7 @@ class PressureControlledValve(OnePort):
     """
 
     domain = "hydraulic"
-    element_kind = "D"
+    element_kind = Kind.D
     example_nodes = ("a", "b")
     crack: str = "p_crack"
 

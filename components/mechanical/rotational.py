@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from lgraph import Kind
+
 from ..base import GroundedPort, OnePort, Parameter, TwoPort, params
 
 __all__ = ["Gear", "Inertia", "RackPinion", "RotaryDamper", "SpeedSource", "TorqueSource",
@@ -30,7 +32,7 @@ class Inertia(GroundedPort):
 
     kind = "rotational.Inertia"
     domain = _D
-    element_kind = "A"
+    element_kind = Kind.A
     parameters = (Parameter("J", "moment of inertia", "kg m^2", constraint="positive"),)
     example_values = params(J=0.01)
 
@@ -60,7 +62,7 @@ class TorsionSpring(OnePort):
 
     kind = "rotational.TorsionSpring"
     domain = _D
-    element_kind = "T"
+    element_kind = Kind.T
     parameters = (Parameter("K", "torsional stiffness", "N m/rad", constraint="positive"),)
     example_nodes = ("a", "b")
     example_values = params(K=500.0)
@@ -90,7 +92,7 @@ class RotaryDamper(OnePort):
 
     kind = "rotational.RotaryDamper"
     domain = _D
-    element_kind = "D"
+    element_kind = Kind.D
     parameters = (Parameter("B", "rotary damping coefficient", "N m s/rad",
                             constraint="positive"),)
     example_values = params(B=0.5)
@@ -121,7 +123,7 @@ class TorqueSource(OnePort):
 
     kind = "rotational.TorqueSource"
     domain = _D
-    element_kind = "through_source"
+    element_kind = Kind.THROUGH_SOURCE
     parameters = (Parameter("T", "torque from a to b through the source", "N m"),)
     example_nodes = ("ground", "w")
     example_values = params(T=1.0)
@@ -151,7 +153,7 @@ class SpeedSource(OnePort):
 
     kind = "rotational.SpeedSource"
     domain = _D
-    element_kind = "across_source"
+    element_kind = Kind.ACROSS_SOURCE
     parameters = (Parameter("Omega", "angular velocity of a relative to b", "rad/s"),)
     example_nodes = ("w", "ground")
     example_values = params(Omega=150.0)
@@ -183,7 +185,7 @@ class Gear(TwoPort):
 
     kind = "rotational.Gear"
     domains = (_D, _D)
-    element_kind = "transformer"
+    element_kind = Kind.TRANSFORMER
     parameters = (Parameter("ratio", "speed ratio Omega_1/Omega_2", "1", constraint="positive"),)
     example_nodes = (("w1", "ground"), ("w2", "ground"))
     example_values = params(ratio=10)
@@ -215,7 +217,7 @@ class RackPinion(TwoPort):
 
     kind = "rotational.RackPinion"
     domains = (_D, "translational")
-    element_kind = "transformer"
+    element_kind = Kind.TRANSFORMER
     parameters = (Parameter("r", "pinion pitch radius", "m", constraint="positive"),)
     example_nodes = (("w", "ground"), ("x", "ground"))
     example_values = params(r=0.02)

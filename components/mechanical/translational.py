@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from lgraph import across
+from lgraph import Kind, across
 
 from ..base import GroundedPort, Macro, OnePort, Parameter, Port, TwoPort, params
 from ..parameters import as_expr
@@ -40,7 +40,7 @@ class Mass(GroundedPort):
 
     kind = "translational.Mass"
     domain = _D
-    element_kind = "A"
+    element_kind = Kind.A
     parameters = (Parameter("M", "mass", "kg", constraint="positive"),)
     example_values = params(M=100.0)
 
@@ -71,7 +71,7 @@ class Spring(OnePort):
 
     kind = "translational.Spring"
     domain = _D
-    element_kind = "T"
+    element_kind = Kind.T
     parameters = (Parameter("K", "stiffness", "N/m", constraint="positive"),)
     example_nodes = ("a", "b")
     example_values = params(K=2.0e8)
@@ -101,7 +101,7 @@ class Damper(OnePort):
 
     kind = "translational.Damper"
     domain = _D
-    element_kind = "D"
+    element_kind = Kind.D
     parameters = (Parameter("B", "viscous damping coefficient", "N s/m", constraint="positive"),)
     example_values = params(B=1000.0)
 
@@ -135,7 +135,7 @@ class Friction(OnePort):
 
     kind = "translational.Friction"
     domain = _D
-    element_kind = "D"
+    element_kind = Kind.D
     parameters = (
         Parameter("F_c", "Coulomb friction force", "N", constraint="nonnegative"),
         Parameter("F_s", "static (breakaway) friction force (absent: F_c, no Stribeck "
@@ -191,7 +191,7 @@ class ForceSource(OnePort):
 
     kind = "translational.ForceSource"
     domain = _D
-    element_kind = "through_source"
+    element_kind = Kind.THROUGH_SOURCE
     parameters = (Parameter("F", "force from a to b through the source", "N"),)
     example_nodes = ("ground", "n")
     example_values = params(F=100.0)
@@ -223,7 +223,7 @@ class Gravity(GroundedPort):
 
     kind = "translational.Gravity"
     domain = _D
-    element_kind = "through_source"
+    element_kind = Kind.THROUGH_SOURCE
     parameters = (
         Parameter("m", "mass", "kg", constraint="positive"),
         Parameter("theta", "inclination of the axis from the horizontal", "rad"),
@@ -257,7 +257,7 @@ class VelocitySource(OnePort):
 
     kind = "translational.VelocitySource"
     domain = _D
-    element_kind = "across_source"
+    element_kind = Kind.ACROSS_SOURCE
     parameters = (Parameter("v", "velocity of a relative to b", "m/s"),)
     example_nodes = ("n", "ground")
     example_values = params(v=0.1)
@@ -311,8 +311,8 @@ class ForceSensor(Macro):
 
     def build(self, b) -> None:
         a, z = self.node("a"), self.node("b")
-        b.element("K", "T", _D, (a, z), 1 / self.K_s)
-        b.element("B", "D", _D, (a, z), 1 / self.B_s)
+        b.add(Spring(self.internal("K"), (a, z), K=self.K_s))
+        b.add(Damper(self.internal("B"), (a, z), B=self.B_s))
 
 
 class Lever(TwoPort):
@@ -337,7 +337,7 @@ class Lever(TwoPort):
 
     kind = "translational.Lever"
     domains = (_D, _D)
-    element_kind = "transformer"
+    element_kind = Kind.TRANSFORMER
     parameters = (
         Parameter("l_1", "arm length to port 1", "m", constraint="positive"),
         Parameter("l_2", "arm length to port 2", "m", constraint="positive"),
