@@ -1,18 +1,99 @@
-"""The step-by-step record of a formulation ("show your work")."""
+"""The step-by-step record of a formulation ("show your work").
+
+The record holds the equations the formulation solved, as it wrote them: each element's law
+in the form its place in the normal tree asks for, with its secondary variable replaced by
+its fundamental loop or cutset, so every equation is in primary variables, states and
+inputs. The report renders that record; nothing in it is derived a second time.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import sympy as sp
+from sympy.printing.latex import LatexPrinter
+
+from .kinds import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
     from .display import Report
     from .equations import StateEquations
     from .tree import NormalTree
 
-__all__ = ["Derivation"]
+__all__ = ["Derivation", "Law", "record_laws"]
+
+
+@dataclass(frozen=True)
+class Law:
+    """One equation the formulation solved: ``lhs = rhs``.
+
+    Attributes
+    ----------
+    element : str
+        The element (or displacement) whose law it is.
+    role : str
+        How the formulation used the law: ``"A-type branch"``, ``"D-type link"``,
+        ``"gyrator law 1"``, ``"across source"``, ``"displacement"``, ``"dependent A-type"``,
+        ``"d/dt of D-type branch"``...
+    lhs, rhs : sympy.Expr
+        The equation; a time derivative is a ``sympy.Derivative`` in ``lgraph.t``. For an
+        implicit law ``lhs`` is 0 and ``rhs`` the residual.
+    """
+
+    element: str
+    role: str
+    lhs: sp.Expr
+    rhs: sp.Expr
+
+
+def record_laws(sources: Iterable[tuple[str, str, sp.Symbol, sp.Expr]], equations: Iterable,
+                derivatives: Mapping[sp.Symbol, sp.Symbol], finish) -> tuple[Law, ...]:
+    """The formulation's equations as :class:`Law` records (used by :mod:`lgraph.formulate`).
+
+    Parameters
+    ----------
+    sources : iterable of (element, role, symbol, value)
+        The primaries that sources fix.
+    equations : iterable of lgraph.blt.Equation
+        The element laws in primaries, in the order the formulation wrote them.
+    derivatives : mapping
+        Derivative placeholder -> the variable it differentiates (shown as ``d/dt``).
+    finish : callable
+        Puts the element values' numbers in place of their placeholders.
+    """
+    from .equations import t
+
+    d = {k: sp.Derivative(v, t) for k, v in derivatives.items()}
+
+    def show(e):
+        return finish(e).xreplace(d)
+
+    out = [Law(el, role, sym, show(v)) for el, role, sym, v in sources]
+    for eq in equations:
+        if eq.rhs is not None:
+            out.append(Law(eq.element, eq.role, show(eq.owner), show(eq.rhs)))
+        else:
+            out.append(Law(eq.element, eq.role, sp.S.Zero, show(eq.residual)))
+    return tuple(out)
+
+
+class _DotPrinter(LatexPrinter):
+    """LaTeX with a dot on the base letter for first time derivatives (``\\dot{P}_{C1}``)."""
+
+    def _print_Derivative(self, expr):
+        from .display import dot_latex
+        from .equations import t
+
+        if expr.variables == (t,) and isinstance(expr.expr, sp.Symbol):
+            return dot_latex(expr.expr)
+        return super()._print_Derivative(expr)
+
+
+def latex(expr: sp.Expr) -> str:
+    """LaTeX of ``expr`` with dotted time derivatives."""
+    return _DotPrinter().doprint(expr)
 
 
 @dataclass(frozen=True)
@@ -24,7 +105,7 @@ class Derivation:
     tree : NormalTree
         Branches and links.
     elements : tuple of Element
-        The graph's elements (their elemental equations are rendered from them).
+        The graph's elements (with the component each came from in ``info``).
     displacements : tuple of Displacement
     compatibility : list of (symbol, expr)
         Each link's across variable from its fundamental loop.
@@ -37,6 +118,8 @@ class Derivation:
         ``"explicit in tear variables"`` or ``"implicit (algebraic unknowns)"``.
     xdot : dict
         Internal derivative placeholders -> state symbols (for display).
+    equations : tuple of Law
+        The equations the formulation solved, in the order it wrote them.
     """
 
     tree: NormalTree
@@ -47,41 +130,23 @@ class Derivation:
     dependent: list = field(default_factory=list)
     steps: list = field(default_factory=list)
     xdot: dict = field(default_factory=dict)
+    equations: tuple[Law, ...] = ()
 
     def laws(self) -> list[tuple[str, sp.Expr, sp.Expr]]:
-        """Elemental equations ``(element, lhs, rhs)`` as each element states them."""
-        from .equations import t
+        """The equations the formulation solved, ``(element, lhs, rhs)``, in its order (see
+        :attr:`equations`)."""
+        return [(q.element, q.lhs, q.rhs) for q in self.equations]
 
-        d = sp.Derivative
-        out = []
-        for el in self.elements:
-            if el.is_two_port:
-                (a1, f1), (a2, f2) = ((e.across, e.through) for e in el.edges)
-                m = el.value
-                if el.kind == "transformer":
-                    out += [(el.name, a2, m * a1), (el.name, f2, -f1 / m)]
-                else:
-                    out += [(el.name, f2, -m * a1), (el.name, a2, f1 / m)]
-                continue
-            a, f = el.edge.across, el.edge.through
-            if el.kind == "across_source":
-                out.append((el.name, a, el.value))
-            elif el.kind == "through_source":
-                out.append((el.name, f, el.value))
-            elif el.kind == "A":
-                out.append((el.name, f, el.value * d(a, t)))
-            elif el.kind == "T":
-                out.append((el.name, a, el.value * d(f, t)))
-            elif el.value is not None:
-                out.append((el.name, a, el.value * f))
-            else:
-                if el.law is not None:
-                    out.append((el.name, a, el.law))
-                if el.admittance is not None:
-                    out.append((el.name, f, el.admittance))
-        out += [(x.name, d(x.symbol, t), sp.Symbol(f"v_{x.a}") - sp.Symbol(f"v_{x.b}"))
-                for x in self.displacements]
-        return out
+    def source(self, element: str) -> str:
+        """Where an element came from: ``"hydraulic.Chamber in hydraulic.Cylinder 'cyl'"``,
+        ``"hydraulic.Orifice 'R1'"``, or ``""`` for an element added directly."""
+        el = next((e for e in self.elements if e.name == element), None)
+        info = el.info if el is not None else {}
+        comp = info.get("component")
+        if not comp:
+            return ""
+        made = f"{comp} {info.get('instance', element)!r}"
+        return f"{info['part']} in {made}" if info.get("part") else made
 
     def _name(self, s: sp.Symbol, latex: bool) -> str:
         from .display import dot_latex
@@ -90,6 +155,21 @@ class Derivation:
             x = self.xdot[s]
             return dot_latex(x) if latex else f"d{x.name}/dt"
         return sp.latex(s) if latex else str(s)
+
+    def _law_line(self, q: Law, kinds: Mapping) -> str:
+        what = q.role
+        kind = kinds.get(q.element)
+        if kind is not None and not q.role.startswith(("d/dt", "kept")):
+            if kind is Kind.D:  # the form the placement asks for, or the other one, implicit
+                impedance = q.role.endswith("branch") == (q.lhs != 0)
+                what += (", impedance across = g(through)" if impedance
+                         else ", admittance through = h(across)")
+                what += "" if q.lhs != 0 else ", kept implicit"
+            else:
+                what += f", {kind.law}"
+        src = self.source(q.element)
+        head = f"{q.element} ({what}{'; from ' + src if src else ''})"
+        return f"{head}: ${latex(q.lhs)} = {latex(q.rhs)}$"
 
     def _repr_markdown_(self) -> str:
         return self.report()
@@ -148,11 +228,19 @@ class Derivation:
                  f"{item}secondary (link across, branch through): "
                  + ", ".join(m(s) for s in sec)])
         out.append(h("3. Elemental equations"))
-        listing([f"{item}{el}: {eq(lhs, rhs)}" for el, lhs, rhs in self.laws()])
+        out.append("Each law in the form its place in the tree asks for, its secondary "
+                   "variable replaced by its loop (4) or cutset (5): the equations solved.")
+        kinds = {el.name: el.kind for el in self.elements}
+        listing([f"{item}{self._law_line(q, kinds)}" for q in self.equations]
+                or [f"{item}none"])
+        # a kept secondary variable is its own unknown: its loop or cutset is its kept law
+        kept = {q.lhs: q.rhs for q in self.equations if q.role.startswith("kept")}
         out.append(h("4. Compatibility (fundamental loops)"))
-        listing([f"{item}{eq(s, e)}" for s, e in self.compatibility] or [f"{item}none"])
+        listing([f"{item}{eq(s, kept.get(s, e) if s == e else e)}"
+                 for s, e in self.compatibility] or [f"{item}none"])
         out.append(h("5. Continuity (fundamental cutsets)"))
-        listing([f"{item}{eq(s, e)}" for s, e in self.continuity] or [f"{item}none"])
+        listing([f"{item}{eq(s, kept.get(s, e) if s == e else e)}"
+                 for s, e in self.continuity] or [f"{item}none"])
         out.append(h("6. States"))
         lines = [f"{item}{m(s.symbol)}: {s.variable} of {s.element} [{s.unit}]"
                  for s in (eqs.states if eqs is not None else ())] or [

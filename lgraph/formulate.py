@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 import sympy as sp
 
 from .blt import Equation, solve_blocks
-from .derivation import Derivation
+from .derivation import Derivation, record_laws
 from .elements import Edge, Element
 from .equations import AlgebraicBlock, Output, State, StateEquations, t
 from .errors import FormulationError
@@ -309,11 +309,12 @@ class _Formulation:
     def run(self) -> StateEquations:
         elements = self.graph.elements
         # sources first, before any loop or cutset sum is formed (those sums are cached)
+        sources = []
         for el in elements:
-            if el.kind is Kind.ACROSS_SOURCE:
-                self.known[el.edge.across] = self.value(el)
-            elif el.kind is Kind.THROUGH_SOURCE:
-                self.known[el.edge.through] = self.value(el)
+            if el.kind.is_source:
+                sym = el.edge.across if el.kind is Kind.ACROSS_SOURCE else el.edge.through
+                self.known[sym] = self.value(el)
+                sources.append((el.name, el.kind.value.replace("_", " "), sym, self.known[sym]))
         # states next so that dependent storage can refer to them
         for el in elements:
             if el.kind.is_storage and self._is_independent(el):
@@ -379,6 +380,8 @@ class _Formulation:
         skip = set(state_syms) | self.input_set | set(dots.values()) | zs | {t}
         skip |= {d.symbol for d in definitions}
         params = tuple(sorted((s for s in used if s not in skip), key=lambda s: s.name))
+        derivs = {**{v: k for k, v in self.xdot.items()},
+                  **{v: k for k, v in self._deriv_memo.items()}}
         derivation = Derivation(
             tree=self.tree, elements=self.graph.elements,
             displacements=self.graph.displacements,
@@ -386,9 +389,8 @@ class _Formulation:
                            for k in self.tree.links],
             continuity=[(self.tree.edges[b].through, self.through(self.tree.edges[b]))
                         for b in self.tree.branches],
-            dependent=list(self.dependent), steps=solution.steps,
-            xdot={**{v: k for k, v in self.xdot.items()},
-                  **{v: k for k, v in self._deriv_memo.items()}},
+            dependent=list(self.dependent), steps=solution.steps, xdot=derivs,
+            equations=record_laws(sources, self.equations, derivs, fin),
         )
         return StateEquations(
             name=self.graph.name, states=tuple(self.states), rhs=tuple(rhs),

@@ -188,6 +188,7 @@ def rename_derivation(d: Derivation | None, rep: Mapping[sp.Symbol, sp.Symbol]):
         dependent=[words(s) for s in d.dependent],
         steps=[(how, [x(u) for u in unknowns], els) for how, unknowns, els in d.steps],
         xdot={k: x(v) for k, v in d.xdot.items()},
+        equations=tuple(replace(q, lhs=x(q.lhs), rhs=x(q.rhs)) for q in d.equations),
     )
 
 
