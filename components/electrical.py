@@ -209,7 +209,10 @@ class DCMotor(Macro):
     Sign convention
     ---------------
     Current into ``p`` (out of ``n``) drives the ``shaft`` positively relative to ``frame``.
-    Internal elements ``<name>_Ra``, ``<name>_La``, ``<name>_k``, ``<name>_J``, ``<name>_B``.
+    Internal elements ``<name>_Ra`` (a :class:`Resistor`), ``<name>_La`` (an
+    :class:`Inductor`), ``<name>_k`` (the transducer), ``<name>_J`` (an
+    :class:`~components.mechanical.Inertia`), ``<name>_B`` (a
+    :class:`~components.mechanical.RotaryDamper`).
 
     Examples
     --------

@@ -59,7 +59,10 @@ class Cylinder(Macro):
     Law
     ---
     Position ``x`` of the rod relative to the frame (0 = fully retracted, ``L`` = full
-    stroke) is a displacement state, ``x' = v_rod - v_frame``. Elements:
+    stroke) is a displacement state, ``x' = v_rod - v_frame``. Parts (each law is the leaf
+    component's: :class:`Chamber`, :class:`Piston`, :class:`~components.mechanical.Mass`,
+    :class:`~components.mechanical.Damper`, :class:`~components.mechanical.Friction`,
+    :class:`Leakage`, :class:`~components.mechanical.ForceSource`):
 
     - head chamber ``C1(x) = (V_01 + A_1 x)/beta`` and rod chamber
       ``C2(x) = (V_02 + A_2 (L - x))/beta`` [m^3/Pa], each ``Q_C = C(x) dP/dt`` to ground;
@@ -72,7 +75,8 @@ class Cylinder(Macro):
       tree); optional cross-port leakage ``Q = G_cp (P_1 - P_2)`` [m^3/(s Pa)];
     - optional smooth end stops: a force ``K_stop (ramp(-x) - ramp(x - L))`` with
       ``ramp(z) = z (1 + tanh(z/x_tr))/2`` [N], plus damping ``B_stop v`` weighted by the
-      smooth contact indicator ``step(-x) + step(x - L)``.
+      smooth contact indicator ``step(-x) + step(x - L)`` (the cylinder's own law, an
+      admittance).
 
     Give the areas ``A_1``, ``A_2`` [m^2] or the bore and rod diameters ``D``, ``d`` [m]
     (``A_1 = pi D^2/4``, ``A_2 = pi (D^2 - d^2)/4``, evaluated when the diameters are numbers).

@@ -25,7 +25,7 @@ class Servovalve(Macro):
     Law
     ---
     Orifices (paper numbering, Eqs. 5, 16): ``R1 = P->A``, ``R2 = P->B``, ``R3 = B->T``,
-    ``R4 = A->T``, each ``Q = G sign(dp) sqrt(|dp|)``. With the spool signal ``s``
+    ``R4 = A->T``, each a :class:`VariableOrifice` ``Q = G sign(dp) sqrt(|dp|)``. With the spool signal ``s``
     (the saturated current ``clip(i, -i_max, i_max)``, or the spool position in current units
     when spool dynamics are on) the land conductances [m^3/(s Pa^0.5)] are
 
@@ -50,8 +50,10 @@ class Servovalve(Macro):
     ``"piecewise"`` where the valve must be the paper's Eq. (17) exactly.
 
     Spool dynamics (optional, ``f_n`` given): ``s'' + 2 zeta w s' + w^2 s = w^2 clip(i)``,
-    ``w = 2 pi f_n``, modelled as a normalised translational mass (1, in units of current) with
-    damper ``2 zeta w`` and a force source ``w^2 (clip(i) - s)``; states ``v_<name>_spool``
+    ``w = 2 pi f_n``, modelled as a normalised translational
+    :class:`~components.mechanical.Mass` (1, in units of current) with a
+    :class:`~components.mechanical.Damper` ``2 zeta w`` and a
+    :class:`~components.mechanical.ForceSource` ``w^2 (clip(i) - s)``; states ``v_<name>_spool``
     and the displacement ``<name>_xs`` (spool position in A, 1 A of position = the opening of
     1 A of steady current); the conductances then use ``clip(s)``. Without ``f_n`` the valve
     is static, as in the paper.

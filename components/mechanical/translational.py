@@ -273,8 +273,8 @@ class ForceSensor(Macro):
     Law
     ---
     ``dF_K/dt = K_s (v_a - v_b)`` and ``F_B = B_s (v_a - v_b)``; the measured force is
-    ``F_s = F_K + F_B`` (paper Eqs. 12-14). Elements ``<name>_K`` (T-type) and ``<name>_B``
-    (D-type). :meth:`damping` gives ``B_s = 2 zeta sqrt(K_s m_r)`` for a damping ratio ``zeta``
+    ``F_s = F_K + F_B`` (paper Eqs. 12-14). Parts ``<name>_K`` (a :class:`Spring`) and
+    ``<name>_B`` (a :class:`Damper`). :meth:`damping` gives ``B_s = 2 zeta sqrt(K_s m_r)`` for a damping ratio ``zeta``
     with the reduced mass ``m_r`` of the masses on both sides.
 
     Sign convention
