@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from lgraph import Kind, across
+from lgraph import Kind, across, through
 
 from ..base import OnePort, Parameter, params
 from ..parameters import numeric
@@ -65,9 +65,10 @@ class Leakage(OnePort):
     Law
     ---
     ``Q = G_lk (P_a - P_b)`` with leakage conductance ``G_lk`` [m^3/(s Pa)], i.e. a linear
-    resistance ``R = 1/G_lk``. Given as the admittance (the conductance is what is known,
-    and a vanishing one stays finite); the impedance ``P_a - P_b = Q/G_lk`` is its exact
-    inverse.
+    resistance ``R = 1/G_lk``. Both forms are given to the graph, the admittance
+    ``Q = G_lk dp`` and the impedance ``dp = Q/G_lk``, so the normal tree places the leak as it
+    would a resistance; as a link (between two chambers, say) only the admittance is used,
+    which stays finite for a conductance that vanishes.
 
     Sign convention
     ---------------
@@ -86,6 +87,10 @@ class Leakage(OnePort):
     parameters = (Parameter("G_lk", "leakage conductance", "m^3/(s Pa)", constraint="positive"),)
     example_nodes = ("A", "B")
     example_values = params(G_lk=1.0e-13)
+
+    @property
+    def law(self):
+        return through / self.G_lk
 
     @property
     def admittance(self):
