@@ -140,13 +140,10 @@ class Derivation:
     def source(self, element: str) -> str:
         """Where an element came from: ``"hydraulic.Chamber in hydraulic.Cylinder 'cyl'"``,
         ``"hydraulic.Orifice 'R1'"``, or ``""`` for an element added directly."""
+        from .display import element_source
+
         el = next((e for e in self.elements if e.name == element), None)
-        info = el.info if el is not None else {}
-        comp = info.get("component")
-        if not comp:
-            return ""
-        made = f"{comp} {info.get('instance', element)!r}"
-        return f"{info['part']} in {made}" if info.get("part") else made
+        return element_source(el) if el is not None else ""
 
     def _name(self, s: sp.Symbol, latex: bool) -> str:
         from .display import dot_latex

@@ -21,11 +21,14 @@ from typing import TYPE_CHECKING, Any
 import sympy as sp
 from sympy.printing.conventions import split_super_sub
 
+from .domains import REFERENCE
+
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
     from .tree import NormalTree
 
-__all__ = ["Report", "dot_latex", "graph_markdown", "matrices_markdown", "tree_markdown"]
+__all__ = ["Report", "dot_latex", "element_source", "graph_markdown", "matrices_markdown",
+           "tree_markdown"]
 
 
 class Report(str):
@@ -116,6 +119,27 @@ def _node(key: str) -> str:
     return key.split("@", 1)[0]
 
 
+def element_source(el) -> str:
+    """The component an element came from: ``"hydraulic.Chamber in hydraulic.Cylinder 'cyl'"``
+    (a macro's part), ``"hydraulic.Orifice 'R1'"``, or ``""`` (added directly)."""
+    info = el.info
+    comp = info.get("component")
+    if not comp:
+        return ""
+    made = f"{comp} {info.get('instance', el.name)!r}"
+    return f"{info['part']} in {made}" if info.get("part") else made
+
+
+def _node_velocity(d) -> str:
+    """``v_a - v_b`` of a displacement's nodes, the reference node's zero velocity left out."""
+    terms = [("", d.a), ("-", d.b)]
+    kept = [(sign, _node(n)) for sign, n in terms if not n.startswith(f"{REFERENCE}@")]
+    if not kept:
+        return "0"
+    text = " ".join(f"{sign} v_{{{n}}}" if sign else f"v_{{{n}}}" for sign, n in kept)
+    return text.strip() if not text.startswith("-") else "- " + text[1:].strip()
+
+
 def graph_markdown(graph: LinearGraph) -> str:
     """A table of the graph's elements: kind, domain, nodes, value or law, component."""
     out = [f"**LinearGraph {graph.name}**: {len(graph.elements)} elements, "
@@ -132,13 +156,12 @@ def graph_markdown(graph: LinearGraph) -> str:
             law.append(f"${sp.latex(el.edge.across)} = {sp.latex(el.law)}$")
         if el.admittance is not None and not derived.startswith("admittance"):
             law.append(f"${sp.latex(el.edge.through)} = {sp.latex(el.admittance)}$")
-        src = el.info.get("component", "")
+        src = element_source(el)
         out.append(f"| {el.name} | {el.kind} | {doms} | {nodes} | "
                    f"{'; '.join(law).replace('|', chr(92) + 'vert ')} | {src} |")
     for d in graph.displacements:
         out.append(f"| {d.name} | displacement | {d.domain} | {_node(d.a)} → {_node(d.b)} | "
-                   f"$\\dot{{{sp.latex(d.symbol)}}} = v_{{{_node(d.a)}}} - v_{{{_node(d.b)}}}$ "
-                   "| |")
+                   f"${dot_latex(d.symbol)} = {_node_velocity(d)}$ | |")
     if graph.declared_inputs:
         out += ["", "declared inputs: " + ", ".join(graph.declared_inputs)]
     return "\n".join(out)
