@@ -50,8 +50,8 @@ class Line(Macro):
     ---------------
     Flows are positive from ``a`` to ``b``; shunt capacitances go to the hydraulic reference.
     The sections' parts are :class:`LaminarResistance`, :class:`Inertance` and
-    :class:`Capacitance` (given ``R``, ``I``, ``C``). Internal elements are ``<name>_R<k>``, ``<name>_I<k>``, ``<name>_C<k>`` and internal nodes
-    ``<name>_n<k>``, ``<name>_m<k>``.
+    :class:`Capacitance` (given ``R``, ``I``, ``C``). Internal elements are ``<name>_R<k>``,
+    ``<name>_I<k>``, ``<name>_C<k>`` and internal nodes ``<name>_n<k>``, ``<name>_m<k>``.
 
     Examples
     --------

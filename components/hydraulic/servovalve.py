@@ -25,7 +25,8 @@ class Servovalve(Macro):
     Law
     ---
     Orifices (paper numbering, Eqs. 5, 16): ``R1 = P->A``, ``R2 = P->B``, ``R3 = B->T``,
-    ``R4 = A->T``, each a :class:`VariableOrifice` ``Q = G sign(dp) sqrt(|dp|)``. With the spool signal ``s``
+    ``R4 = A->T``, each a :class:`VariableOrifice` ``Q = G sign(dp) sqrt(|dp|)``. With the
+    spool signal ``s``
     (the saturated current ``clip(i, -i_max, i_max)``, or the spool position in current units
     when spool dynamics are on) the land conductances [m^3/(s Pa^0.5)] are
 

@@ -274,8 +274,8 @@ class ForceSensor(Macro):
     ---
     ``dF_K/dt = K_s (v_a - v_b)`` and ``F_B = B_s (v_a - v_b)``; the measured force is
     ``F_s = F_K + F_B`` (paper Eqs. 12-14). Parts ``<name>_K`` (a :class:`Spring`) and
-    ``<name>_B`` (a :class:`Damper`). :meth:`damping` gives ``B_s = 2 zeta sqrt(K_s m_r)`` for a damping ratio ``zeta``
-    with the reduced mass ``m_r`` of the masses on both sides.
+    ``<name>_B`` (a :class:`Damper`). :meth:`damping` gives ``B_s = 2 zeta sqrt(K_s m_r)`` for
+    a damping ratio ``zeta`` with the reduced mass ``m_r`` of the masses on both sides.
 
     Sign convention
     ---------------
