@@ -9,6 +9,14 @@ sources, held outputs of discrete blocks, outputs of Python blocks, exposed inpu
 derivative is ``dE/dt = sum_x dE/dx x' + dE/dt|explicit + sum_w dE/dw w'`` with ``x'`` the
 resolved right-hand sides and ``w'`` the exact derivatives of numeric sources.
 
+Block outputs are *kept*: a symbolic block's output ``pd.u`` stays a symbol in every use and
+becomes a named intermediate (:class:`~lgraph.intermediates.Definition`) of the closed loop,
+``pd.u = <its expression>``, in dependency order. The equations stay the size of the plant's
+plus the controller's (a controller output is not copied into every use of the valve current),
+and the compiled code computes each output once. An output that resolves to a bare symbol or
+number (a constant, a pass-through) is substituted instead. Derivatives see through the kept
+outputs (the chain rule by substitution, :func:`substitute`).
+
 Resolution records which symbol needed which (a networkx digraph): states and a delay break the
 chain, so a cycle in that graph is a loop without dynamics or delay, an *algebraic loop*; the
 check reports each strongly connected component with the blocks on it.
@@ -24,10 +32,11 @@ import sympy as sp
 
 from ..equations import AlgebraicBlock, Output, State, StateEquations
 from ..equations import t as T
+from ..intermediates import Definition
 from .base import Block, BlockError, Exogenous, Port, SymbolicBlock
 from .diagram import Diagram, Plant
 
-__all__ = ["Assembly", "ExoInput", "ShellBlock", "assemble"]
+__all__ = ["Assembly", "ExoInput", "ShellBlock", "assemble", "substitute"]
 
 
 @dataclass
@@ -68,6 +77,38 @@ class Assembly:
     extra_signals: dict[sp.Symbol, Any] = field(default_factory=dict)
 
 
+def substitute(expr: sp.Expr, mapping: dict, memo: dict | None = None) -> sp.Expr:
+    """``expr`` with ``mapping`` substituted, like ``xreplace``, but ``Min``/``Max`` are rebuilt
+    without evaluation: sympy's ``Min``/``Max`` compare their arguments pairwise on
+    construction (``factor_terms`` of every difference), which takes minutes when a
+    controller's law lands inside a valve's ``Min(i_N, Max(-i_N, i))``. ``memo`` (optional)
+    shares rebuilt subtrees between calls."""
+    if not mapping:
+        return expr
+    memo = {} if memo is None else memo
+
+    def rec(e):
+        hit = memo.get(e)
+        if hit is not None:
+            return hit
+        if e in mapping:
+            out = mapping[e]
+        elif not e.args or not isinstance(e, sp.Basic):
+            out = e
+        else:
+            args = tuple(rec(a) for a in e.args)
+            if all(a is b for a, b in zip(args, e.args, strict=True)):
+                out = e
+            elif isinstance(e, sp.Min | sp.Max):
+                out = e.func(*args, evaluate=False)
+            else:
+                out = e.func(*args)
+        memo[e] = out
+        return out
+
+    return rec(sp.sympify(expr))
+
+
 def _node_name(n) -> str:
     if isinstance(n, tuple):
         return f"d{n[1]}/dt" if n[0] == "rhs" else f"{n[0]} {n[1]}"
@@ -91,6 +132,20 @@ class _Resolver:
         self.stack: list[Any] = []
         self.problems: list[str] = []
         self.input_derivatives: dict[sp.Symbol, sp.Symbol] = {}
+        self.kept: set[sp.Symbol] = set()  # block outputs kept as named intermediates
+        self.definitions: dict[sp.Symbol, sp.Expr] = {}  # in dependency order
+        self.full_memo: dict[sp.Symbol, sp.Expr] = {}
+        self.sub_memo: dict[sp.Expr, sp.Expr] = {}
+
+    def full(self, e: sp.Expr) -> sp.Expr:
+        """``e`` with every kept block output substituted (none left)."""
+        rep = {}
+        for f in e.free_symbols:
+            if f in self.definitions:
+                if f not in self.full_memo:
+                    self.full_memo[f] = self.full(self.definitions[f])
+                rep[f] = self.full_memo[f]
+        return substitute(e, rep, self.sub_memo) if rep else e
 
     # ---------------------------------------------------------------- resolution
     def value(self, s: sp.Symbol) -> sp.Expr:
@@ -107,6 +162,9 @@ class _Resolver:
         else:
             return s
         self.stack.pop()
+        if s in self.kept and not out.is_Atom and s not in self.stack:
+            self.definitions[s] = out
+            out = s
         self.memo[s] = out
         return out
 
@@ -125,7 +183,7 @@ class _Resolver:
                 self.graph.add_edge(f, node)
             elif f in self.unused:
                 self.add_exo(*self.unused.pop(f))
-        return e.xreplace(rep) if rep else e
+        return substitute(e, rep) if rep else e
 
     def rhs_value(self, x: sp.Symbol) -> sp.Expr:
         key = ("rhs", x)
@@ -150,7 +208,7 @@ class _Resolver:
 
     def ddt(self, sig: sp.Symbol, node: Any) -> sp.Expr:
         """Total time derivative of signal ``sig``."""
-        E = self.value(sig)
+        E = self.full(self.value(sig))
         self.graph.add_edge(sig, node)
         out = sp.diff(E, T)
         who = self.owner.get(node, "?")
@@ -212,6 +270,7 @@ class _Collector:
         self.extra_outputs: list[sp.Symbol] = []  # numeric source outputs, not in the model
         self.plant_symbols: dict[str, str] = {}
         self.graph_symbols: set[str] = set()
+        self.units: dict[sp.Symbol, str] = {}
         self.exposed = {(p.owner.name, p.name): n for p, n in d.exposed.items()}
         for p in d.unconnected():
             what = "plant input" if isinstance(p.owner, Plant) else "input"
@@ -303,7 +362,9 @@ class _Collector:
                     self.extra_outputs.append(sym)
                     continue
                 R.defs[sym] = e
-                self.outputs.append(Output(sym, blk.name, "signal", None, e, p.unit))
+                R.kept.add(sym)
+                self.units[sym] = p.unit
+                self.outputs.append(Output(sym, blk.name, "signal", None, sym, p.unit))
 
     def shell_block(self, blk: Block) -> None:
         R = self.R
@@ -343,7 +404,10 @@ def assemble(d: Diagram) -> Assembly:
     problems = c.problems + R.problems + _loops(R.graph, R.owner)
     if problems:
         raise BlockError(_unique(problems))
-    algebraic = _sort_blocks(algebraic)
+    definitions = tuple(
+        Definition(s, e, c.units.get(s, ""), f"output of block {R.owner[s]!r}", R.owner[s])
+        for s, e in R.definitions.items())
+    algebraic = _sort_blocks(algebraic, _unknowns_used(definitions, algebraic))
 
     inputs = list(R.exo)
     probe_outputs = [Output(s, R.owner[s], "signal", None, e, "")
@@ -351,7 +415,8 @@ def assemble(d: Diagram) -> Assembly:
     known = {T, *(s.symbol for s in states), *inputs, *R.input_derivatives.values(),
              *(z for b in algebraic for z in b.unknowns)}
     params: set[sp.Symbol] = set()
-    for e in [*rhs, *(o.expr for o in outputs), *probe_exprs,
+    known |= {d.symbol for d in definitions}
+    for e in [*rhs, *(o.expr for o in outputs), *probe_exprs, *(d.expr for d in definitions),
               *(r for b in algebraic for r in b.residuals)]:
         params |= {f for f in e.free_symbols if f not in known}
     block_params = {p.name for b in d.blocks.values() for p in getattr(b, "parameters", ())}
@@ -365,6 +430,7 @@ def assemble(d: Diagram) -> Assembly:
         algebraic=tuple(algebraic),
         outputs=tuple([*outputs, *probe_outputs]),
         graph_symbols=frozenset(c.graph_symbols | block_params),
+        definitions=definitions,
     )
     numeric = eqs
     if probes:
@@ -409,14 +475,28 @@ def _loops(g: nx.DiGraph, owner: dict[Any, str]) -> list[str]:
     return sorted(out)
 
 
-def _sort_blocks(blocks: list[AlgebraicBlock]) -> list[AlgebraicBlock]:
-    """Algebraic blocks in dependency order (controllers may tie a block to a later one)."""
+def _unknowns_used(definitions, blocks) -> dict[sp.Symbol, set[sp.Symbol]]:
+    """Kept block output -> the algebraic unknowns it depends on (through earlier ones)."""
+    zs = {z for b in blocks for z in b.unknowns}
+    out: dict[sp.Symbol, set[sp.Symbol]] = {}
+    for d in definitions:
+        fs = d.expr.free_symbols
+        out[d.symbol] = (fs & zs).union(*(out[f] for f in fs if f in out))
+    return out
+
+
+def _sort_blocks(blocks: list[AlgebraicBlock],
+                 through: dict[sp.Symbol, set[sp.Symbol]]) -> list[AlgebraicBlock]:
+    """Algebraic blocks in dependency order (controllers may tie a block to a later one);
+    ``through``: the unknowns behind each kept block output."""
     index = {z: k for k, b in enumerate(blocks) for z in b.unknowns}
     g = nx.DiGraph()
     g.add_nodes_from(range(len(blocks)))
     for k, b in enumerate(blocks):
         for r in b.residuals:
-            for z in r.free_symbols:
+            used = r.free_symbols
+            used = used.union(*(through[f] for f in used if f in through))
+            for z in used:
                 j = index.get(z)
                 if j is not None and j != k:
                     g.add_edge(j, k)

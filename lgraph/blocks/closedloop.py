@@ -24,12 +24,16 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
+from ..equations import StateEquations
+from ..expressions import ValueProblem, parse_number
 from ..numerics import compile as _compile
 from ..numerics import simulate as _simulate
-from ..numerics.errors import InputError, ParameterError
+from ..numerics.errors import CompileError, InputError, ParameterError
 from ..numerics.regularize import DEFAULT_TRANSITION
 from ..numerics.result import SimulationResult
 from .assemble import Assembly
+from .cache import load_spec, store_spec
+from .lowering import blame, expand_definitions, lower_definitions
 from .runtime import add_signals, run_shell
 
 __all__ = ["ClosedLoop", "ClosedLoopModel"]
@@ -68,7 +72,7 @@ class ClosedLoop:
         self.name = diagram.name
         self.diagram = diagram
         self.assembly = assembly
-        self.equations = assembly.equations
+        self._expanded: Any = None
         g = nx.DiGraph()
         outs = {s: sb.block.name for sb in assembly.shell for s in sb.outputs}
         for sb in assembly.shell:
@@ -79,6 +83,21 @@ class ClosedLoop:
                         g.add_edge(outs[a], sb.block.name)
         #: Shell block -> shell blocks that read its outputs at the same instant.
         self.shell_graph = g
+
+    @property
+    def named_equations(self) -> StateEquations:
+        """The closed loop with every symbolic block output a named intermediate
+        (``pd.u = ...`` in ``.definitions``; the plant's equations use the symbol ``pd.u``).
+        This is the form that is compiled: each output is computed once."""
+        return self.assembly.equations
+
+    @property
+    def equations(self) -> StateEquations:
+        """The continuous closed loop with the block outputs substituted (no named
+        intermediates: ``named_equations.expand()``, computed on first access)."""
+        if self._expanded is None:
+            self._expanded = expand_definitions(self.assembly.equations)
+        return self._expanded
 
     # ---------------------------------------------------------------- inspection
     @property
@@ -124,7 +143,7 @@ class ClosedLoop:
                 f"the compiled model, {len(self.assembly.shell)} discrete/Python blocks>")
 
     def __str__(self) -> str:
-        lines = [str(self.equations)]
+        lines = [str(self.named_equations)]
         for sb in self.assembly.shell:
             b = sb.block
             when = (f"every {b.sample_time:g} s" if b.kind == "discrete" else "Python")
@@ -134,38 +153,81 @@ class ClosedLoop:
     # ---------------------------------------------------------------- numerics
     def compile(self, parameters: Mapping[str | sp.Symbol, float] | None = None, *,
                 regularize: bool = True, transition: float = DEFAULT_TRANSITION,
-                ignore_unknown: bool = False) -> ClosedLoopModel:
+                algebraic_guess: Mapping[str, float] | None = None,
+                ignore_unknown: bool = False, backend: str = "auto",
+                cache: bool = True) -> ClosedLoopModel:
         """Compile the closed loop into one :class:`~lgraph.numerics.NumericModel`.
 
         Parameters
         ----------
         parameters : mapping
             A value for every parameter of the plant and the blocks (by name or symbol).
-        regularize, transition
+        regularize, transition, algebraic_guess, backend
             As :func:`lgraph.numerics.compile`.
         ignore_unknown : bool
             Accept names that are not parameters of the closed loop.
+        cache : bool
+            Reuse the code generated for the same closed loop by an earlier process (the
+            private disk cache of :mod:`lgraph.blocks.cache`); ``False`` generates it afresh.
 
         Raises
         ------
         ParameterError
             Naming every parameter without a value and every unknown name.
+        CompileError
+            Naming the block (and the expression it was given) whose law cannot be compiled.
         """
         values = _values(self, parameters, ignore_unknown)
-        cont = {p.name: values[p.name] for p in self.assembly.numeric.parameters}
-        model = _compile(self.assembly.numeric, cont, regularize=regularize,
-                         transition=transition)
+        numeric = self.numeric_equations
+        cont = {p.name: values[p.name] for p in numeric.parameters}
+        if regularize:
+            transition = _transition(transition)
+        if cache:
+            load_spec(numeric, regularize=regularize, transition=transition)
+        try:
+            model = _compile(numeric, cont, regularize=regularize, transition=transition,
+                             algebraic_guess=algebraic_guess, backend=backend)
+        except CompileError as exc:
+            raise blame(self, exc) from None
+        if cache:
+            store_spec(numeric, regularize=regularize, transition=transition)
         return ClosedLoopModel(self, model, values)
 
+    @property
+    def numeric_equations(self) -> StateEquations:
+        """What :meth:`compile` compiles: the named block outputs as explicit one-unknown
+        algebraic blocks ``pd.u - <expression> = 0`` ahead of the plant's (solved in one
+        Newton step; the Jacobian's chain rule runs through them), those that depend on the
+        plant's algebraic unknowns substituted."""
+        if getattr(self, "_numeric", None) is None:
+            self._numeric = lower_definitions(self.assembly.numeric)
+        return self._numeric
+
     def simulate(self, t_span, *, parameters: Mapping[str | sp.Symbol, float] | None = None,
-                 ignore_unknown: bool = False, x0: Any = None,
-                 inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
+                 regularize: bool = True, transition: float = DEFAULT_TRANSITION,
+                 algebraic_guess: Mapping[str, float] | None = None,
+                 ignore_unknown: bool = False, backend: str = "auto", cache: bool = True,
+                 x0: Any = None, inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
                  method: Any = None, rtol: float = 1e-6, atol: Any = 1e-9,
                  max_step: float | None = None) -> SimulationResult:
-        """``compile(parameters).simulate(...)``; see :meth:`ClosedLoopModel.simulate`."""
-        model = self.compile(parameters, ignore_unknown=ignore_unknown)
+        """``compile(parameters, ...).simulate(t_span, ...)``: the options of :meth:`compile`
+        and of :meth:`ClosedLoopModel.simulate`."""
+        model = self.compile(parameters, regularize=regularize, transition=transition,
+                             algebraic_guess=algebraic_guess, ignore_unknown=ignore_unknown,
+                             backend=backend, cache=cache)
         return model.simulate(t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                               rtol=rtol, atol=atol, max_step=max_step)
+
+
+def _transition(value: object) -> float:
+    try:
+        out = parse_number(value)
+    except ValueProblem as exc:
+        raise ParameterError(f"transition: {exc}") from None
+    if not out > 0:
+        raise ParameterError(f"transition must be > 0 (the half-width of the laminar band), "
+                             f"got {value!r}")
+    return out
 
 
 def _values(cl: ClosedLoop, parameters, ignore_unknown: bool = False) -> dict[str, float]:
