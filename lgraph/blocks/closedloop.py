@@ -73,6 +73,8 @@ class ClosedLoop:
         self.diagram = diagram
         self.assembly = assembly
         self._expanded: Any = None
+        self._numeric: Any = None
+        self.cached = False
         g = nx.DiGraph()
         outs = {s: sb.block.name for sb in assembly.shell for s in sb.outputs}
         for sb in assembly.shell:
@@ -182,8 +184,9 @@ class ClosedLoop:
         cont = {p.name: values[p.name] for p in numeric.parameters}
         if regularize:
             transition = _transition(transition)
-        if cache:
-            load_spec(numeric, regularize=regularize, transition=transition)
+        #: True if the last :meth:`compile` reused code from the disk cache.
+        self.cached = bool(cache) and load_spec(numeric, regularize=regularize,
+                                                transition=transition)
         try:
             model = _compile(numeric, cont, regularize=regularize, transition=transition,
                              algebraic_guess=algebraic_guess, backend=backend)
@@ -199,7 +202,7 @@ class ClosedLoop:
         algebraic blocks ``pd.u - <expression> = 0`` ahead of the plant's (solved in one
         Newton step; the Jacobian's chain rule runs through them), those that depend on the
         plant's algebraic unknowns substituted."""
-        if getattr(self, "_numeric", None) is None:
+        if self._numeric is None:
             self._numeric = lower_definitions(self.assembly.numeric)
         return self._numeric
 

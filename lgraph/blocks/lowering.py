@@ -100,8 +100,22 @@ def _outlined(sym: sp.Symbol, expr: sp.Expr) -> list[tuple[sp.Symbol, sp.Expr]]:
     return [*out, (sym, top)]
 
 
+def _no_ite(e):
+    """``ITE(c, a, b)`` (what sympy makes of a comparison of a Piecewise, ``Piecewise(...) >
+    0.5``) as ``(c & a) | (~c & b)``, which the code generator prints."""
+    if not isinstance(e, sp.Basic) or not e.has(sp.ITE):
+        return e
+    return e.replace(sp.ITE, lambda c, a, b: sp.Or(sp.And(c, a), sp.And(sp.Not(c), b)))
+
+
 def lower_definitions(eqs: StateEquations) -> StateEquations:
     """Named intermediates as leading one-unknown algebraic blocks (see the module notes)."""
+    eqs = replace(
+        eqs,
+        rhs=tuple(_no_ite(e) for e in eqs.rhs),
+        outputs=tuple(replace(o, expr=_no_ite(o.expr)) for o in eqs.outputs),
+        definitions=tuple(replace(d, expr=_no_ite(d.expr)) for d in eqs.definitions),
+    )
     if not eqs.definitions:
         return eqs
     zs = set(eqs.algebraic_symbols)
