@@ -9,6 +9,11 @@ see the controller). Its outputs are the plant's element variables, every symbol
 discrete and Python blocks. Its inputs are what the compiled code cannot compute itself: numeric
 sources ``<source>.y``, held discrete outputs, Python block outputs and exposed inputs.
 
+:attr:`ClosedLoop.named_equations` keeps every symbolic block output under its name (a named
+intermediate ``pd.u = ...`` that the plant's equations use as a symbol); that form is compiled,
+each output once (:mod:`lgraph.blocks.lowering`), and the generated code is cached on disk
+across processes (:mod:`lgraph.blocks.cache`). :attr:`ClosedLoop.equations` is its expansion.
+
 :meth:`ClosedLoop.compile` gives one :class:`~lgraph.numerics.NumericModel`; a loop of symbolic
 blocks simulates through :func:`lgraph.numerics.simulate`, a loop with discrete or Python
 blocks through :mod:`lgraph.blocks.runtime`. Either way the result has every block output,
