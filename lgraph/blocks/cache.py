@@ -126,7 +126,8 @@ def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bo
     folder = _folder()
     if folder is None:
         return False
-    path = folder / f"{key(eqs, regularize=regularize, transition=transition)}.pickle"
+    k = key(eqs, regularize=regularize, transition=transition)
+    path = folder / f"{k}.pickle"
     try:
         st = path.stat()
     except OSError:
@@ -135,11 +136,11 @@ def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bo
         return False  # not the user's own private file: never unpickled
     try:
         with open(path, "rb") as fh:
-            spec = pickle.load(fh)
+            stored_key, spec = pickle.load(fh)
     except Exception:
         path.unlink(missing_ok=True)
         return False
-    if not isinstance(spec, _numerics().Spec) or spec.equations != eqs:
+    if stored_key != k or not isinstance(spec, _numerics().Spec):
         return False
     spec.equations = eqs
     cache[sk] = spec
@@ -155,9 +156,10 @@ def store_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> N
     folder = _folder()
     if spec is None or folder is None:
         return
-    path = folder / f"{key(eqs, regularize=regularize, transition=transition)}.pickle"
+    k = key(eqs, regularize=regularize, transition=transition)
+    path = folder / f"{k}.pickle"
     try:
-        data = pickle.dumps(spec, protocol=pickle.HIGHEST_PROTOCOL)
+        data = pickle.dumps((k, spec), protocol=pickle.HIGHEST_PROTOCOL)
     except Exception:
         return
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
