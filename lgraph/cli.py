@@ -265,6 +265,12 @@ def cmd_example(args) -> int:
 _FILE_HELP = "a netlist file (TOML) or the name of a prebuilt system (lgraph systems)"
 
 
+def cmd_reproduce(args) -> int:
+    from .cli_reproduce import run
+
+    return run(args.figure, args.out)
+
+
 def _add_set(parser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="change a parameter (repeatable): a [parameters] value of the "
@@ -359,6 +365,11 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--force", action="store_true",
                    help="overwrite a file of the same name that differs")
     x.set_defaults(func=cmd_example)
+    r = sub.add_parser("reproduce", help="regenerate a paper's figures (PNG and JSON of "
+                       "metrics), e.g. fig5a or all")
+    r.add_argument("figure", help="a figure name (fig5a, fig5b, fig5c, fig6a, fig6b) or all")
+    r.add_argument("--out", required=True, metavar="DIR", help="folder to write into")
+    r.set_defaults(func=cmd_reproduce)
     return p
 
 

@@ -1,0 +1,268 @@
+"""The paper's Figs. 5a-5c and 6a-6b reproduced: each function returns the data, writes a PNG
+and a JSON of metrics into ``out``.
+
+The loops are built and compiled once per process (:func:`systems.servo.loops.compiled`); load
+mass, angle and frequency change by parameter values only. Progress goes to ``progress`` (a
+callable taking a line, e.g. a writer to stderr).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from lgraph.blocks import RandomSignal
+
+from .loops import ControllerSettings, compiled, loop_values
+from .parameters import ServoParameters
+
+__all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "fig5a", "fig5b", "fig5c", "fig6a", "fig6b",
+           "held", "sine_fit"]
+
+Progress = Callable[[str], None]
+
+#: (load mass [kg], angle [deg]) of Fig. 6a; the controller knows the load (its model).
+FIG6A_CASES = ((100.0, 30.0), (50.0, 30.0), (500.0, 30.0), (100.0, 0.0), (100.0, 90.0),
+               (500.0, 90.0))
+#: Frequencies of Fig. 6b [Hz].
+FIG6B_FREQUENCIES = tuple(float(f) for f in range(1, 11))
+STEP = (2000.0, 4000.0, 0.2)  # Fig. 5a: desired force before/after [N], step time [s]
+
+
+def _quiet(_line: str) -> None:
+    pass
+
+
+def _write(out: Path | str | None, name: str, metrics: dict, fig) -> None:
+    if out is None:
+        return
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out / f"{name}.png", dpi=80)
+    (out / f"{name}.json").write_text(json.dumps(metrics, indent=2) + "\n")
+
+
+def _figure(rows: int):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(rows, 1, figsize=(7, 2.4 * rows), sharex=True, squeeze=False)
+    return fig, axes[:, 0]
+
+
+def held(p: ServoParameters, force: float, *, lines: bool = True) -> dict[str, float]:
+    """Rest state with the sensor carrying ``force`` (the load held, or pressed on the wall):
+    rod at ``x_0``, ``P_2 = 20 bar`` and ``P_1`` from the force balance, the supply line at
+    ``P_s`` (when the plant has ``lines``)."""
+    P_2 = 2.0e6
+    P_1 = (force + p.F_gp + p.A_2 * P_2) / p.A_1
+    out = {"P_1": P_1, "P_2": P_2, "x_p": p.x_0, "F_Ks": force}
+    if lines:
+        out["P_CL1"] = p.P_s
+    return out
+
+
+def crossing_time(t: np.ndarray, y: np.ndarray, level: float, after: float) -> float:
+    """First time after ``after`` at which ``y`` reaches ``level`` (linear interpolation)."""
+    k = np.flatnonzero((t > after) & (y >= level))
+    if not k.size:
+        return math.nan
+    j = k[0]
+    return float(t[j - 1] + (level - y[j - 1]) * (t[j] - t[j - 1]) / (y[j] - y[j - 1]))
+
+
+def _constrained_run(progress: Progress):
+    progress("fig5: building and compiling the constrained force loop")
+    spec, model = compiled("constrained")
+    progress("fig5: simulating the constrained force step")
+    p = ServoParameters()
+    res = model.simulate(0.4, x0=held(p, STEP[0]), t_eval=4001)
+    return spec, res, p
+
+
+def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict:
+    """Constrained force step with ``K_F = 100`` beside the ideal first-order response.
+
+    Returns ``{"figure": "5a", "K_F": 100.0, "tau_ideal": 0.01, "tau_measured": ...}`` with
+    ``tau_measured`` the time the load-cell force takes to cover 63.2 % of the step.
+    """
+    spec, res, _ = _constrained_run(progress)
+    K_F = float(loop_values()["K_F"])
+    f0, f1, ts = STEP
+    t, F = res.t, res[spec.force]
+    tau = crossing_time(t, F, f0 + (1 - math.exp(-1)) * (f1 - f0), ts) - ts
+    ideal = np.where(t < ts, f0, f1 + (f0 - f1) * np.exp(-K_F * np.clip(t - ts, 0, None)))
+    metrics = {"figure": "5a", "K_F": K_F, "tau_ideal": 1.0 / K_F, "tau_measured": tau}
+    fig, (a, b) = _figure(2)
+    w = (t >= 0.2) & (t <= 0.4)
+    a.plot(t[w], res["F_d.y"][w], "k--", label="desired $F_d$")
+    a.plot(t[w], F[w], label="simulated $F_s$")
+    a.plot(t[w], ideal[w], ":", label=f"1st order, tau = {1 / K_F:g} s")
+    a.set_ylabel("force [N]")
+    a.legend(fontsize=8)
+    b.plot(t[w], F[w] - res["F_d.y"][w], label="$e_F = F_s - F_d$")
+    b.plot(t[w], ideal[w] - res["F_d.y"][w], ":", label="1st order")
+    b.set_ylabel("force error [N]")
+    b.set_xlabel("t [s]")
+    b.legend(fontsize=8)
+    a.set_title(f"Fig. 5a: constrained rod, K_F = {K_F:g}/s, tau = {tau * 1e3:.2f} ms")
+    _write(out, "fig5a", metrics, fig)
+    return {"metrics": metrics, "t": t, "F_s": F, "F_d": res["F_d.y"], "ideal": ideal}
+
+
+def fig5b(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict:
+    """Chamber pressures and valve command during Fig. 5a (saturation limits drawn)."""
+    spec, res, p = _constrained_run(progress)
+    t, i = res.t, res[spec.command]
+    metrics = {"figure": "5b", "i_N": p.i_N, "max_abs_command": float(np.max(np.abs(i))),
+               "saturated_fraction": float(np.mean(np.abs(i) >= p.i_N * (1 - 1e-9))),
+               "P_1_final": float(res["P_1"][-1]), "P_2_final": float(res["P_2"][-1])}
+    fig, (a, b) = _figure(2)
+    a.plot(t, res["P_1"] / 1e5, label="$P_1$")
+    a.plot(t, res["P_2"] / 1e5, label="$P_2$")
+    a.set_ylabel("pressure [bar]")
+    a.legend(fontsize=8)
+    b.plot(t, i * 1e3, label="command $i_{sv}$")
+    for s in (1, -1):
+        b.axhline(s * p.i_N * 1e3, color="r", ls=":", lw=0.8)
+    b.set_ylabel("current [mA]")
+    b.set_xlabel("t [s]")
+    b.legend(fontsize=8)
+    a.set_title("Fig. 5b: chamber pressures and valve command (limits +-i_N dotted)")
+    _write(out, "fig5b", metrics, fig)
+    return {"metrics": metrics, "t": t, "P_1": res["P_1"], "P_2": res["P_2"], "i": i}
+
+
+def fig5c(out: Path | str | None = None, *, progress: Progress = _quiet,
+          t_end: float = 2.0) -> dict:
+    """Free motion: a band-limited random desired force (mean: the load's weight along the
+    axis, 100 N rms, 1-5 Hz); ``{"figure": "5c", "rms_error": ..., "peak_error": ...}``."""
+    p = ServoParameters()
+    ref = RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=5,
+                       mean=p.F_gL)
+    progress("fig5c: building and compiling the free-motion force loop")
+    spec, model = compiled("free", ref)
+    progress("fig5c: simulating")
+    x0 = held(p, float(ref.value(0.0)))
+    res = model.simulate(t_end, x0=x0, t_eval=int(t_end * 1000) + 1)
+    t, F, Fd = res.t, res[spec.force], res["F_d.y"]
+    e = F - Fd
+    metrics = {"figure": "5c", "rms_error": float(np.sqrt(np.mean(e**2))),
+               "peak_error": float(np.max(np.abs(e))), "rms_desired": float(np.std(Fd))}
+    fig, (a, b, c) = _figure(3)
+    a.plot(t, Fd, "k--", label="desired $F_d$")
+    a.plot(t, F, label="simulated $F_s$")
+    a.set_ylabel("force [N]")
+    a.legend(fontsize=8)
+    b.plot(t, e)
+    b.set_ylabel("$F_s - F_d$ [N]")
+    c.plot(t, res[spec.command] * 1e3)
+    for s in (1, -1):
+        c.axhline(s * p.i_N * 1e3, color="r", ls=":", lw=0.8)
+    c.set_ylabel("$i_{sv}$ [mA]")
+    c.set_xlabel("t [s]")
+    a.set_title(f"Fig. 5c: free motion, rms error {metrics['rms_error']:.1f} N")
+    _write(out, "fig5c", metrics, fig)
+    return {"metrics": metrics, "t": t, "F_s": F, "F_d": Fd}
+
+
+def sine_fit(t: np.ndarray, y: np.ndarray, f: float) -> tuple[float, float]:
+    """Amplitude and phase [rad] of the ``f`` [Hz] component of ``y`` (least squares with an
+    offset)."""
+    w = 2 * math.pi * f
+    basis = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+    (a, b, _), *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return float(math.hypot(a, b)), float(math.atan2(b, a))
+
+
+def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end: float,
+            controller: ControllerSettings | None = None):
+    spec, model = compiled(kind)
+    m = model.with_parameters(loop_values(plant, controller, x_a=x_a, f_d=f_d))
+    x0 = held(plant, plant.F_gL)
+    res = m.simulate(t_end, x0=x0, t_eval=int(t_end * 2000) + 1)
+    return spec, res
+
+
+def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
+          cases=FIG6A_CASES, t_end: float = 2.0) -> dict:
+    """Position tracking, model-based vs PD, under load mass and angle changes (1 Hz, 20 mm).
+
+    The rms error is taken after the first 0.5 s (the start-up transient: the rod starts at
+    rest while ``v_d(0) != 0``).
+    """
+    rows, data = [], []
+    for M_L, th in cases:
+        p = ServoParameters(M_L=M_L, theta_deg=th)
+        case = {"M_L": M_L, "theta_deg": th}
+        runs = {}
+        for kind in ("model_based", "pd"):
+            progress(f"fig6a: {kind} M_L={M_L:g} kg theta={th:g} deg")
+            _spec, res = _motion(kind, p, x_a=0.02, f_d=1.0, t_end=t_end)
+            e = res["x_p"] - res["x_d.y"]
+            w = res.t >= 0.5
+            case[kind] = {"rms_error": float(np.sqrt(np.mean(e[w] ** 2)))}
+            runs[kind] = (res.t, res["x_d.y"], res["x_p"], e)
+        rows.append(case)
+        data.append(runs)
+    metrics = {"figure": "6a", "cases": rows}
+    fig, axes = _figure(2)
+    t, xd, x, _ = data[0]["model_based"]
+    axes[0].plot(t, xd * 1e3, "k--", label="desired")
+    axes[0].plot(t, x * 1e3, label="model-based")
+    axes[0].plot(t, data[0]["pd"][2] * 1e3, label="PD")
+    axes[0].set_ylabel("x_p [mm]")
+    axes[0].legend(fontsize=8)
+    for (M_L, th), runs in zip(cases, data, strict=True):
+        for kind, ls in (("model_based", "-"), ("pd", ":")):
+            tt, *_, e = runs[kind]
+            axes[1].plot(tt, e * 1e3, ls, lw=0.9,
+                         label=f"{'MB' if kind == 'model_based' else 'PD'} {M_L:g} kg "
+                         f"{th:g} deg")
+    axes[1].set_ylabel("error [mm]")
+    axes[1].set_xlabel("t [s]")
+    axes[1].legend(fontsize=6, ncol=2)
+    axes[0].set_title("Fig. 6a: position tracking, model-based vs PD (top: nominal load)")
+    _write(out, "fig6a", metrics, fig)
+    return {"metrics": metrics, "runs": data}
+
+
+def fig6b(out: Path | str | None = None, *, progress: Progress = _quiet,
+          frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002) -> dict:
+    """Tracking vs frequency (1-10 Hz, 2 mm): amplitude ratio, phase [deg] and peak error
+    over the last two periods after a 1 s settling time."""
+    p = ServoParameters()
+    metrics: dict = {"figure": "6b", "frequencies_hz": [float(f) for f in frequencies]}
+    for kind in ("model_based", "pd"):
+        ratio, phase, peak = [], [], []
+        for f in frequencies:
+            progress(f"fig6b: {kind} {f:g} Hz")
+            t_end = 1.0 + 2.0 / f
+            _, res = _motion(kind, p, x_a=x_a, f_d=f, t_end=t_end)
+            w = res.t >= t_end - 2.0 / f
+            t, xd, x = res.t[w], res["x_d.y"][w], res["x_p"][w]
+            ad, pd_ = sine_fit(t, xd, f)
+            ax, px = sine_fit(t, x, f)
+            ratio.append(ax / ad)
+            phase.append(math.degrees((px - pd_ + math.pi) % (2 * math.pi) - math.pi))
+            peak.append(float(np.max(np.abs(x - xd))))
+        metrics[kind] = {"amplitude_ratio": ratio, "phase_deg": phase, "peak_error": peak}
+    fig, (a, b) = _figure(2)
+    fs = metrics["frequencies_hz"]
+    for kind, label in (("model_based", "model-based"), ("pd", "PD")):
+        a.plot(fs, metrics[kind]["amplitude_ratio"], "o-", label=label)
+        b.plot(fs, metrics[kind]["phase_deg"], "o-", label=label)
+    a.axhline(1.0, color="k", lw=0.5)
+    a.set_ylabel("amplitude ratio")
+    a.legend(fontsize=8)
+    b.set_ylabel("phase [deg]")
+    b.set_xlabel("frequency [Hz]")
+    a.set_title(f"Fig. 6b: tracking of x_d = x_0 + {x_a * 1e3:g} mm sin(2 pi f t)")
+    _write(out, "fig6b", metrics, fig)
+    return {"metrics": metrics}

@@ -1,0 +1,238 @@
+"""The paper's closed loops on the prebuilt servo: built once, compiled once, varied by values.
+
+- :func:`constrained_force_loop`: Eq. (27) on the rod pushing a wall (Figs. 5a, 5b);
+- :func:`free_force_loop`: Eq. (30) with Eq. (31) in free motion (Fig. 5c);
+- :func:`motion_loop`: Eq. (32) (``kind="model_based"``) or the PD baseline (``kind="pd"``)
+  feeding the free-motion force law (Figs. 6a, 6b).
+
+Every loop's parameters are the plant's (paper names, :meth:`ServoParameters.symbol_values`),
+the supply ``p_s`` the plant sees, ``p_s_c`` the controller assumes, the gains and load
+estimates of the controller (``K_F``, ``K_P``, ``K_V``, ``M_L_c``, ``F_gL_c``, ``B_p_c``,
+``k_p``, ``k_d``, ``F_g_nom``), the reference's (``x_a`` amplitude, ``f_d`` frequency) and the
+amplifier lag ``tau_a``. :func:`loop_values` gives them all; a change of load mass, angle or
+frequency is :meth:`ClosedLoopModel.with_parameters`, never a recompilation.
+
+The current amplifier. The command reaches the valve through a first-order lag
+``tau_a i' = i_cmd - i`` (default ``tau_a = 1e-5 s``, 0.1 % of ``1/K_F``). Physically it is the
+servo amplifier's current loop; it is there because substituting the controller's expression
+directly into every use of the valve current makes the closed loop take minutes to build and
+compile today. ``tau_a`` is a parameter, so a test can make it as small as it needs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+from lgraph.blocks import Constant, Diagram, LowPass, Sine, Step
+from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
+
+from .force_control import servo_force_law
+from .motion_control import model_based_motion, pd_motion
+from .parameters import ServoParameters
+from .plant import symbolic_equations
+
+__all__ = [
+    "ControllerSettings",
+    "LoopSpec",
+    "compiled",
+    "constrained_force_loop",
+    "free_force_loop",
+    "loop_values",
+    "motion_loop",
+]
+
+#: Default lag of the current amplifier [s].
+TAU_A = 1e-5
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """Gains and the controller's beliefs about the load (its own, not the plant's).
+
+    Attributes
+    ----------
+    K_F : float
+        Force error gain [1/s] (the paper: 100).
+    K_P, K_V : float
+        Position and velocity error gains [1/s^2], [1/s] (the paper: 100, 20).
+    omega_n, zeta : float
+        The PD baseline's target (the paper: 10 rad/s, critical damping).
+    M_L, theta_deg, B_p, P_s : float or None
+        The controller's load mass, angle, viscous friction and supply pressure; ``None``:
+        the plant's value.
+    """
+
+    K_F: float = 100.0
+    K_P: float = 100.0
+    K_V: float = 20.0
+    omega_n: float = 10.0
+    zeta: float = 1.0
+    M_L: float | None = None
+    theta_deg: float | None = None
+    B_p: float | None = None
+    P_s: float | None = None
+
+
+def loop_values(plant: ServoParameters | None = None,
+                controller: ControllerSettings | None = None, *,
+                nominal: ServoParameters | None = None, x_a: float = 0.02, f_d: float = 1.0,
+                tau_a: float = TAU_A) -> dict[str, float]:
+    """Every parameter value of the paper's loops.
+
+    Parameters
+    ----------
+    plant : ServoParameters
+        The plant's values.
+    controller : ControllerSettings
+        Gains and the controller's beliefs (``None`` fields take the plant's values).
+    nominal : ServoParameters
+        The load the PD gains are fixed for (default: the nominal set).
+    x_a, f_d : float
+        Amplitude [m] and frequency [Hz] of the desired motion.
+    tau_a : float
+        Current amplifier lag [s].
+
+    Examples
+    --------
+    >>> v = loop_values(ServoParameters(M_L=500.0))
+    >>> v["M_L"], v["M_L_c"], round(v["k_p"])
+    (500.0, 500.0, 10500)
+    """
+    p = plant or ServoParameters()
+    c = controller or ControllerSettings()
+    nom = nominal or ServoParameters()
+    m_l = p.M_L if c.M_L is None else c.M_L
+    th = p.theta_deg if c.theta_deg is None else c.theta_deg
+    m_nom = nom.M_L + nom.M_p
+    out = dict(p.symbol_values())
+    out.update(
+        p_s=p.P_s, p_s_c=p.P_s if c.P_s is None else c.P_s, K_F=c.K_F, K_P=c.K_P, K_V=c.K_V,
+        M_L_c=m_l, F_gL_c=m_l * p.g * math.sin(math.radians(th)),
+        B_p_c=p.B_p if c.B_p is None else c.B_p,
+        k_p=m_nom * c.omega_n**2, k_d=2 * c.zeta * m_nom * c.omega_n,
+        F_g_nom=nom.F_gL + nom.F_gp, x_a=x_a, f_d=f_d, tau_a=tau_a)
+    return out
+
+
+@dataclass(frozen=True)
+class LoopSpec:
+    """A built closed loop and the names the figures read."""
+
+    closed_loop: ClosedLoop
+    force: str  # the force the figure plots (load cell)
+    command: str  # the controller's current command
+
+
+def _plant(d: Diagram, variant: str, ideal: bool):
+    plant = d.plant(symbolic_equations(variant, ideal_supply=ideal), name="servo")
+    d.connect(Constant("supply", "p_s"), plant["P_s"])
+    return plant
+
+
+def _drive(d: Diagram, law, plant) -> None:
+    amp = LowPass("amp", "tau_a")
+    d.connect(law["i"], amp["u"])
+    d.connect(amp, plant["i_sv"])
+
+
+def _wire_law(d: Diagram, law, plant, F_s) -> None:
+    for n in ("P_1", "P_2", "x_p", "v_p"):
+        d.connect(plant[n], law[n])
+    d.connect(Constant("supply_c", "p_s_c"), law["P_s"])
+    if any(p.name == "F_s" for p in law.input_ports):
+        d.connect(F_s, law["F_s"])
+
+
+def constrained_force_loop(*, model: ServoParameters | None = None, feedback: str = "sensor",
+                           ideal_supply: bool = False, step: tuple[float, float, float] = (
+                               2000.0, 4000.0, 0.2)) -> LoopSpec:
+    """Eq. (27) on the constrained servo, tracking a step of desired force.
+
+    Parameters
+    ----------
+    model : ServoParameters
+        The controller's model (default nominal).
+    feedback : {"sensor", "pressure"}
+        See :func:`~systems.servo.force_control.servo_force_law`.
+    ideal_supply : bool
+        Plant without lines (the controller's own view).
+    step : (initial, final, time)
+        The desired force [N] before and after the step time [s].
+    """
+    d = Diagram("constrained-force")
+    plant = _plant(d, "servo-constrained", ideal_supply)
+    F_s = plant.output("F_Ks + F_FS_B", name="F_s")
+    law = servo_force_law("mbfc", model=model, feedback=feedback)
+    f0, f1, ts = step
+    ref = Step("F_d", f1 - f0, time=ts, initial=f0)
+    d.connect(ref["y"], law["F_d"])
+    d.connect(Constant("F_d_rate", 0.0), law["F_d_rate"])
+    _wire_law(d, law, plant, F_s)
+    _drive(d, law, plant)
+    return LoopSpec(d.build(), "servo.F_s", "mbfc.i")
+
+
+def free_force_loop(reference, *, model: ServoParameters | None = None) -> LoopSpec:
+    """Eq. (30) with Eq. (31) on the free servo, tracking ``reference`` (a source whose
+    ``y`` is the desired force and ``y_dot`` its derivative, e.g. a ``RandomSignal``)."""
+    d = Diagram("free-force")
+    plant = _plant(d, "servo", False)
+    F_s = plant.output("F_Ks + F_FS_B", name="F_s")
+    law = servo_force_law("mbfc", model=model, free_motion=True)
+    d.connect(reference["y"], law["F_d"])
+    d.connect(reference["y_dot"], law["F_d_rate"])
+    _wire_law(d, law, plant, F_s)
+    _drive(d, law, plant)
+    return LoopSpec(d.build(), "servo.F_s", "mbfc.i")
+
+
+def motion_loop(kind: str = "model_based", *, model: ServoParameters | None = None,
+                ideal_supply: bool = False) -> LoopSpec:
+    """Eq. (32) or the PD baseline feeding Eq. (30), tracking
+    ``x_d = x_0 + x_a sin(2 pi f_d t)`` (``x_0`` the plant's nominal rod position)."""
+    if kind not in ("model_based", "pd"):
+        from lgraph.blocks import BlockError
+
+        raise BlockError(f"motion loop: kind must be 'model_based' or 'pd', got {kind!r}")
+    p = model or ServoParameters()
+    d = Diagram(f"motion-{kind}")
+    plant = _plant(d, "servo", ideal_supply)
+    F_s = plant.output("F_Ks + F_FS_B", name="F_s")
+    pos = model_based_motion("pos") if kind == "model_based" else pd_motion("pos")
+    law = servo_force_law("mbfc", model=model, free_motion=True)
+    xd = Sine("x_d", "x_a", "f_d", offset=p.x_0)
+    d.connect(xd["y"], pos["x_d"])
+    d.connect(xd["y_dot"], pos["v_d"])
+    d.connect(xd["y_ddot"], pos["a_d"])
+    d.connect(plant["x_p"], pos["x_p"])
+    d.connect(plant["v_p"], pos["v_p"])
+    d.connect(F_s, pos["F_s"])
+    d.connect(pos["F_d"], law["F_d"])
+    d.connect(pos["F_d_rate"], law["F_d_rate"])
+    _wire_law(d, law, plant, F_s)
+    _drive(d, law, plant)
+    return LoopSpec(d.build(), "servo.F_s", "mbfc.i")
+
+
+@lru_cache(maxsize=16)
+def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
+    """Build and compile one of the loops once per process (``name`` one of
+    ``"constrained"``, ``"constrained-pressure"``, ``"constrained-ideal"``, ``"free"``
+    (args: the reference), ``"model_based"``, ``"pd"``)."""
+    if name == "constrained":
+        spec = constrained_force_loop()
+    elif name == "constrained-pressure-ideal":
+        spec = constrained_force_loop(feedback="pressure", ideal_supply=True)
+    elif name == "constrained-ideal":
+        spec = constrained_force_loop(ideal_supply=True)
+    elif name == "free":
+        spec = free_force_loop(*args)
+    elif name in ("model_based", "pd"):
+        spec = motion_loop(name)
+    elif name in ("model_based-ideal", "pd-ideal"):
+        spec = motion_loop(name.split("-")[0], ideal_supply=True)
+    else:
+        raise KeyError(name)
+    return spec, spec.closed_loop.compile(loop_values(), ignore_unknown=True)

@@ -1,0 +1,15 @@
+"""The figures ``lgraph reproduce`` knows, registered under the entry-point group
+``lgraph.reproductions`` (``servo = systems.servo.reproduce:REPRODUCTIONS``).
+
+Each entry is ``f(out, *, progress) -> dict`` (:mod:`systems.servo.figures`).
+"""
+
+from __future__ import annotations
+
+from .figures import fig5a, fig5b, fig5c, fig6a, fig6b
+
+__all__ = ["REPRODUCTIONS"]
+
+#: Figure name -> function writing ``<name>.png`` and ``<name>.json`` into a folder.
+REPRODUCTIONS = {"fig5a": fig5a, "fig5b": fig5b, "fig5c": fig5c, "fig6a": fig6a,
+                 "fig6b": fig6b}

@@ -1,0 +1,60 @@
+"""``lgraph reproduce``: the figures' JSON keys as the interface fixes them, the command line,
+and the paper's comparison (model-based beats PD in every case of Fig. 6a and at every
+frequency of Fig. 6b)."""
+
+import cmath
+import json
+import math
+
+import pytest
+
+from lgraph.cli import main
+from systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
+
+
+def test_cli_reproduce_fig5a_writes_png_and_the_fixed_json(tmp_path, capsys):
+    assert main(["reproduce", "fig5a", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "fig5a.png").stat().st_size > 1000
+    data = json.loads((tmp_path / "fig5a.json").read_text())
+    assert set(data) == {"figure", "K_F", "tau_ideal", "tau_measured"}
+    assert data["figure"] == "5a" and data["K_F"] == 100.0 and data["tau_ideal"] == 0.01
+    assert data["tau_measured"] == pytest.approx(0.01, rel=0.2)
+    assert "fig5a: start" in capsys.readouterr().err  # progress on stderr
+
+
+def test_cli_reproduce_unknown_figure_names_the_known_ones(tmp_path, capsys):
+    assert main(["reproduce", "fig9", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "fig9" in err and "fig5a" in err and "fig6b" in err
+
+
+def test_model_based_beats_pd_in_every_case_of_fig6a_and_every_frequency_of_fig6b(tmp_path):
+    a = json.loads(json.dumps(fig6a(tmp_path)["metrics"]))
+    assert set(a) == {"figure", "cases"} and a["figure"] == "6a"
+    assert [(c["M_L"], c["theta_deg"]) for c in a["cases"]] == list(FIG6A_CASES)
+    for c in a["cases"]:
+        assert set(c) == {"M_L", "theta_deg", "model_based", "pd"}
+        assert set(c["model_based"]) == set(c["pd"]) == {"rms_error"}
+        assert c["model_based"]["rms_error"] < c["pd"]["rms_error"], c
+    b = json.loads((lambda m: json.dumps(m))(fig6b(tmp_path)["metrics"]))
+    assert set(b) == {"figure", "frequencies_hz", "model_based", "pd"} and b["figure"] == "6b"
+    assert b["frequencies_hz"] == list(FIG6B_FREQUENCIES)
+    mb, pd = b["model_based"], b["pd"]
+    for d in (mb, pd):
+        assert set(d) == {"amplitude_ratio", "phase_deg", "peak_error"}
+    worse_amplitude = []
+    for k, f in enumerate(FIG6B_FREQUENCIES):
+        assert abs(mb["phase_deg"][k]) < abs(pd["phase_deg"][k]), f
+        assert mb["peak_error"][k] < pd["peak_error"][k], f
+        # the complex tracking error |G - 1| (amplitude and phase together)
+        g = [r * cmath.exp(1j * math.radians(ph)) for r, ph in
+             ((mb["amplitude_ratio"][k], mb["phase_deg"][k]),
+              (pd["amplitude_ratio"][k], pd["phase_deg"][k]))]
+        assert abs(g[0] - 1) < abs(g[1] - 1), f
+        if not abs(mb["amplitude_ratio"][k] - 1) < abs(pd["amplitude_ratio"][k] - 1):
+            worse_amplitude.append(f)
+    # the one contradiction docs/reproduction.md reports: near 2 Hz the PD loop's resonance
+    # (amplitude ratio 1.18 at 1 Hz falling through 1) puts its amplitude ratio closer to 1
+    # than the model-based loop's 0.92, at a phase lag of 42 deg against 10 deg
+    assert worse_amplitude == [2.0]
+    assert json.loads((tmp_path / "fig6b.json").read_text()) == b

@@ -1,0 +1,63 @@
+"""The paper's controllers on the prebuilt servo: the force law gives Eq. (29), the motion loop
+Eq. (33), where the paper's assumptions hold; on the full plant the time constant is near
+1/K_F."""
+
+import math
+
+import numpy as np
+import pytest
+
+from systems.servo import ServoParameters
+from systems.servo.figures import STEP, crossing_time, held
+from systems.servo.loops import compiled, loop_values
+
+
+def test_generated_force_law_gives_an_exact_exponential_error_on_the_ideal_supply_plant():
+    """Pressure feedback (the generated law verbatim) on the plant without lines, the
+    controller's model equal to the plant (no leakage G_in = 0 in both): e_F = F_d - F_p
+    obeys e_F' = -K_F e_F; the amplifier lag is made 1e-7 s (its effect ~ K_F tau_a)."""
+    _spec, model = compiled("constrained-pressure-ideal")
+    p = ServoParameters()
+    m = model.with_parameters(loop_values(p, tau_a=1e-7))
+    x0 = held(p, STEP[0], lines=False)
+    res = m.simulate(0.3, x0=x0, t_eval=3001, rtol=1e-10,
+                     atol={"default": 1e-9, "P_1": 1e-3, "P_2": 1e-3, "F_Ks": 1e-6})
+    F_p = p.A_1 * res["P_1"] - p.A_2 * res["P_2"]
+    t, ts = res.t, STEP[2]
+    before = F_p[t < ts][-1]
+    assert abs(before - STEP[0]) < 1e-3  # settled on F_d = 2000 N before the step
+    w = t > ts
+    e = res["F_d.y"][w] - F_p[w]
+    e0 = STEP[1] - before
+    want = e0 * np.exp(-100.0 * (t[w] - ts))
+    assert np.max(np.abs(e - want)) < 1e-4 * e0
+    assert np.max(np.abs(res["mbfc.i"])) < p.i_N  # never saturated: the law is exact
+
+
+def test_time_constant_on_the_full_plant_with_lines_is_within_20_percent_of_1_over_K_F():
+    """Load-cell feedback (Eq. 27) on the full plant: lines, valve inlet below P_s, piston
+    mass between cylinder and sensor. The 63 % time of the sensor force is within 20 % of
+    1/K_F = 10 ms."""
+    spec, model = compiled("constrained")
+    p = ServoParameters()
+    res = model.simulate(0.4, x0=held(p, STEP[0]), t_eval=4001)
+    f0, f1, ts = STEP
+    tau = crossing_time(res.t, res[spec.force], f0 + (1 - math.exp(-1)) * (f1 - f0), ts) - ts
+    assert tau == pytest.approx(0.01, rel=0.2)
+    assert abs(res[spec.force][-1] - f1) < 1.0  # steady state exact (force feedback)
+
+
+def test_motion_loop_gives_the_second_order_error_of_Eq_33_where_the_assumptions_hold():
+    """Ideal supply, the controller knowing the load, a slow reference (0.5 Hz, 5 mm): the
+    position error follows e'' + 20 e' + 100 e = 0 from e(0) = 0, e'(0) = -v_d(0) (the rod
+    starts at rest), e(t) = -v_d(0) t exp(-10 t), to 10 % of its peak."""
+    _spec, model = compiled("model_based-ideal")
+    p = ServoParameters()
+    x_a, f = 0.005, 0.5
+    m = model.with_parameters(loop_values(p, x_a=x_a, f_d=f))
+    res = m.simulate(1.0, x0=held(p, p.F_gL, lines=False), t_eval=2001)
+    e = res["x_p"] - res["x_d.y"]
+    v0 = x_a * 2 * math.pi * f
+    want = -v0 * res.t * np.exp(-10.0 * res.t)
+    peak = v0 / (10 * math.e)
+    assert np.max(np.abs(e - want)) < 0.1 * peak
