@@ -48,16 +48,20 @@ def test_time_constant_on_the_full_plant_with_lines_is_within_20_percent_of_1_ov
 
 
 def test_motion_loop_gives_the_second_order_error_of_Eq_33_where_the_assumptions_hold():
-    """Ideal supply, the controller knowing the load, a slow reference (0.5 Hz, 5 mm): the
-    position error follows e'' + 20 e' + 100 e = 0 from e(0) = 0, e'(0) = -v_d(0) (the rod
-    starts at rest), e(t) = -v_d(0) t exp(-10 t), to 10 % of its peak."""
+    """Eq. (33) assumes the force tracks exactly, the piston mass is negligible beside the load
+    (M_L + M_p = M_L) and friction is viscous only. On the ideal-supply plant with a light
+    piston (0.05 kg), no Coulomb friction, the controller knowing the load, and the sensor
+    force starting at F_d(0): from e(0) = 0, e'(0) = -v_d(0) (the rod starts at rest) the
+    position error is e(t) = -v_d(0) t exp(-10 t) (K_P = 100, K_V = 20, critical damping), to
+    5 % of its peak (measured: 2.3 %, the force loop's finite bandwidth K_F = 100 1/s)."""
     _spec, model = compiled("model_based-ideal")
-    p = ServoParameters()
+    p = ServoParameters(M_p=0.05, F_c=0.0)
     x_a, f = 0.005, 0.5
     m = model.with_parameters(loop_values(p, x_a=x_a, f_d=f))
-    res = m.simulate(1.0, x0=held(p, p.F_gL, lines=False), t_eval=2001)
-    e = res["x_p"] - res["x_d.y"]
     v0 = x_a * 2 * math.pi * f
+    F_d0 = p.M_L * 20.0 * v0 + p.F_gL  # Eq. (32) at t = 0: M_L K_V v_d(0) + F_gL
+    res = m.simulate(1.0, x0=held(p, F_d0, lines=False), t_eval=2001)
+    e = res["x_p"] - res["x_d.y"]
     want = -v0 * res.t * np.exp(-10.0 * res.t)
     peak = v0 / (10 * math.e)
-    assert np.max(np.abs(e - want)) < 0.1 * peak
+    assert np.max(np.abs(e - want)) < 0.05 * peak
