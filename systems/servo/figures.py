@@ -225,7 +225,8 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
             axes[1].plot(tt, e * 1e3, ls, lw=0.9,
                          label=f"{'MB' if kind == 'model_based' else 'PD'} {M_L:g} kg "
                          f"{th:g} deg")
-    axes[1].set_ylabel("error [mm]")
+    axes[1].set_ylim(-60, 60)  # PD runs that leave the stroke run off the axis
+    axes[1].set_ylabel("error [mm] (clipped at +-60)")
     axes[1].set_xlabel("t [s]")
     axes[1].legend(fontsize=6, ncol=2)
     axes[0].set_title("Fig. 6a: position tracking, model-based vs PD (top: nominal load)")
