@@ -218,9 +218,14 @@ def motion_loop(kind: str = "model_based", *, model: ServoParameters | None = No
 
 @lru_cache(maxsize=16)
 def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
-    """Build and compile one of the loops once per process (``name`` one of
-    ``"constrained"``, ``"constrained-pressure"``, ``"constrained-ideal"``, ``"free"``
-    (args: the reference), ``"model_based"``, ``"pd"``)."""
+    """Build and compile one of the loops once per process, with the nominal values.
+
+    ``name``: ``"constrained"`` (Figs. 5a-5b), ``"constrained-ideal"`` and
+    ``"constrained-pressure-ideal"`` (no lines; the latter with pressure feedback, the
+    generated law verbatim), ``"free"`` (Fig. 5c; ``args``: the reference source),
+    ``"model_based"``, ``"pd"`` (Fig. 6) and ``"model_based-ideal"``, ``"pd-ideal"``.
+    Change values with :meth:`ClosedLoopModel.with_parameters` and :func:`loop_values`.
+    """
     if name == "constrained":
         spec = constrained_force_loop()
     elif name == "constrained-pressure-ideal":
