@@ -9,6 +9,11 @@ see the controller). Its outputs are the plant's element variables, every symbol
 discrete and Python blocks. Its inputs are what the compiled code cannot compute itself: numeric
 sources ``<source>.y``, held discrete outputs, Python block outputs and exposed inputs.
 
+:attr:`ClosedLoop.named_equations` keeps every symbolic block output under its name (a named
+intermediate ``pd.u = ...`` that the plant's equations use as a symbol); that form is compiled,
+each output once (:mod:`lgraph.blocks.lowering`), and the generated code is cached on disk
+across processes (:mod:`lgraph.blocks.cache`). :attr:`ClosedLoop.equations` is its expansion.
+
 :meth:`ClosedLoop.compile` gives one :class:`~lgraph.numerics.NumericModel`; a loop of symbolic
 blocks simulates through :func:`lgraph.numerics.simulate`, a loop with discrete or Python
 blocks through :mod:`lgraph.blocks.runtime`. Either way the result has every block output,
@@ -24,12 +29,16 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
+from ..equations import StateEquations
+from ..expressions import ValueProblem, parse_number
 from ..numerics import compile as _compile
 from ..numerics import simulate as _simulate
-from ..numerics.errors import InputError, ParameterError
+from ..numerics.errors import CompileError, InputError, ParameterError
 from ..numerics.regularize import DEFAULT_TRANSITION
 from ..numerics.result import SimulationResult
 from .assemble import Assembly
+from .cache import load_spec, store_spec
+from .lowering import blame, expand_definitions, lower_definitions
 from .runtime import add_signals, run_shell
 
 __all__ = ["ClosedLoop", "ClosedLoopModel"]
@@ -68,7 +77,9 @@ class ClosedLoop:
         self.name = diagram.name
         self.diagram = diagram
         self.assembly = assembly
-        self.equations = assembly.equations
+        self._expanded: Any = None
+        self._numeric: Any = None
+        self.cached = False
         g = nx.DiGraph()
         outs = {s: sb.block.name for sb in assembly.shell for s in sb.outputs}
         for sb in assembly.shell:
@@ -79,6 +90,21 @@ class ClosedLoop:
                         g.add_edge(outs[a], sb.block.name)
         #: Shell block -> shell blocks that read its outputs at the same instant.
         self.shell_graph = g
+
+    @property
+    def named_equations(self) -> StateEquations:
+        """The closed loop with every symbolic block output a named intermediate
+        (``pd.u = ...`` in ``.definitions``; the plant's equations use the symbol ``pd.u``).
+        This is the form that is compiled: each output is computed once."""
+        return self.assembly.equations
+
+    @property
+    def equations(self) -> StateEquations:
+        """The continuous closed loop with the block outputs substituted (no named
+        intermediates: ``named_equations.expand()``, computed on first access)."""
+        if self._expanded is None:
+            self._expanded = expand_definitions(self.assembly.equations)
+        return self._expanded
 
     # ---------------------------------------------------------------- inspection
     @property
@@ -124,7 +150,7 @@ class ClosedLoop:
                 f"the compiled model, {len(self.assembly.shell)} discrete/Python blocks>")
 
     def __str__(self) -> str:
-        lines = [str(self.equations)]
+        lines = [str(self.named_equations)]
         for sb in self.assembly.shell:
             b = sb.block
             when = (f"every {b.sample_time:g} s" if b.kind == "discrete" else "Python")
@@ -134,38 +160,82 @@ class ClosedLoop:
     # ---------------------------------------------------------------- numerics
     def compile(self, parameters: Mapping[str | sp.Symbol, float] | None = None, *,
                 regularize: bool = True, transition: float = DEFAULT_TRANSITION,
-                ignore_unknown: bool = False) -> ClosedLoopModel:
+                algebraic_guess: Mapping[str, float] | None = None,
+                ignore_unknown: bool = False, backend: str = "auto",
+                cache: bool = True) -> ClosedLoopModel:
         """Compile the closed loop into one :class:`~lgraph.numerics.NumericModel`.
 
         Parameters
         ----------
         parameters : mapping
             A value for every parameter of the plant and the blocks (by name or symbol).
-        regularize, transition
+        regularize, transition, algebraic_guess, backend
             As :func:`lgraph.numerics.compile`.
         ignore_unknown : bool
             Accept names that are not parameters of the closed loop.
+        cache : bool
+            Reuse the code generated for the same closed loop by an earlier process (the
+            private disk cache of :mod:`lgraph.blocks.cache`); ``False`` generates it afresh.
 
         Raises
         ------
         ParameterError
             Naming every parameter without a value and every unknown name.
+        CompileError
+            Naming the block (and the expression it was given) whose law cannot be compiled.
         """
         values = _values(self, parameters, ignore_unknown)
-        cont = {p.name: values[p.name] for p in self.assembly.numeric.parameters}
-        model = _compile(self.assembly.numeric, cont, regularize=regularize,
-                         transition=transition)
+        numeric = self.numeric_equations
+        cont = {p.name: values[p.name] for p in numeric.parameters}
+        if regularize:
+            transition = _transition(transition)
+        #: True if the last :meth:`compile` reused code from the disk cache.
+        self.cached = bool(cache) and load_spec(numeric, regularize=regularize,
+                                                transition=transition)
+        try:
+            model = _compile(numeric, cont, regularize=regularize, transition=transition,
+                             algebraic_guess=algebraic_guess, backend=backend)
+        except CompileError as exc:
+            raise blame(self, exc) from None
+        if cache:
+            store_spec(numeric, regularize=regularize, transition=transition)
         return ClosedLoopModel(self, model, values)
 
+    @property
+    def numeric_equations(self) -> StateEquations:
+        """What :meth:`compile` compiles: the named block outputs as explicit one-unknown
+        algebraic blocks ``pd.u - <expression> = 0`` ahead of the plant's (solved in one
+        Newton step; the Jacobian's chain rule runs through them), those that depend on the
+        plant's algebraic unknowns substituted."""
+        if self._numeric is None:
+            self._numeric = lower_definitions(self.assembly.numeric)
+        return self._numeric
+
     def simulate(self, t_span, *, parameters: Mapping[str | sp.Symbol, float] | None = None,
-                 ignore_unknown: bool = False, x0: Any = None,
-                 inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
+                 regularize: bool = True, transition: float = DEFAULT_TRANSITION,
+                 algebraic_guess: Mapping[str, float] | None = None,
+                 ignore_unknown: bool = False, backend: str = "auto", cache: bool = True,
+                 x0: Any = None, inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
                  method: Any = None, rtol: float = 1e-6, atol: Any = 1e-9,
                  max_step: float | None = None) -> SimulationResult:
-        """``compile(parameters).simulate(...)``; see :meth:`ClosedLoopModel.simulate`."""
-        model = self.compile(parameters, ignore_unknown=ignore_unknown)
+        """``compile(parameters, ...).simulate(t_span, ...)``: the options of :meth:`compile`
+        and of :meth:`ClosedLoopModel.simulate`."""
+        model = self.compile(parameters, regularize=regularize, transition=transition,
+                             algebraic_guess=algebraic_guess, ignore_unknown=ignore_unknown,
+                             backend=backend, cache=cache)
         return model.simulate(t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                               rtol=rtol, atol=atol, max_step=max_step)
+
+
+def _transition(value: object) -> float:
+    try:
+        out = parse_number(value)
+    except ValueProblem as exc:
+        raise ParameterError(f"transition: {exc}") from None
+    if not out > 0:
+        raise ParameterError(f"transition must be > 0 (the half-width of the laminar band), "
+                             f"got {value!r}")
+    return out
 
 
 def _values(cl: ClosedLoop, parameters, ignore_unknown: bool = False) -> dict[str, float]:
@@ -294,8 +364,11 @@ class ClosedLoopModel:
     # -------------------------------------------------------------- simulation
     def simulate(self, t_span, *, x0: Any = None, inputs: Mapping[str, Any] | None = None,
                  t_eval: Any = None, method: Any = None, rtol: float = 1e-6,
-                 atol: Any = 1e-9, max_step: float | None = None) -> SimulationResult:
-        """Simulate the closed loop.
+                 atol: Any = 1e-9, max_step: float | None = None,
+                 first_step: float | None = None,
+                 parameters: Mapping[str | sp.Symbol, float] | None = None,
+                 jacobian: bool = True) -> SimulationResult:
+        """Simulate the closed loop (the options of :func:`lgraph.numerics.simulate`).
 
         Parameters
         ----------
@@ -309,21 +382,47 @@ class ClosedLoopModel:
             Values (numbers, callables of t, signals) of the exposed inputs.
         t_eval : array or int, optional
             Output times (default 1001 points).
-        method : str, optional
+        method : str or OdeSolver class, optional
             ``None``: LSODA (odeint); or a :func:`scipy.integrate.solve_ivp` method.
-        rtol, atol, max_step
+        rtol, atol, max_step, first_step
             Integrator settings (``atol`` may be a mapping by state name).
+        parameters : mapping, optional
+            Parameter values for this run (no recompilation; see :meth:`with_parameters`).
+        jacobian : bool
+            Give implicit methods the analytic Jacobian (default; never with Python blocks,
+            whose derivatives are unknown); ``False`` lets them difference.
 
         Returns
         -------
         SimulationResult
             Every state, block output, input and plant variable by name.
+
+        Examples
+        --------
+        >>> from lgraph.blocks import Diagram, LowPass, Step
+        >>> d = Diagram("lag")
+        >>> d.connect(Step("s", 1.0), LowPass("f", "tau"))
+        >>> m = d.build().compile({"tau": 0.1})
+        >>> res = m.simulate(0.1, parameters={"tau": 0.05}, first_step=1e-6, t_eval=3,
+        ...                  rtol=1e-10, atol=1e-12)
+        >>> round(float(res["f.y"][-1]), 6)  # 1 - exp(-2)
+        0.864665
         """
+        if parameters:
+            names = set(self.closed_loop.parameters)
+            unknown = sorted({_name(k) for k in parameters} - names)
+            if unknown:
+                raise ParameterError(f"not parameters of {self.name!r}: {unknown}; parameters "
+                                     f"are {sorted(names)}")
+            return self.with_parameters(parameters).simulate(
+                t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method, rtol=rtol,
+                atol=atol, max_step=max_step, first_step=first_step, jacobian=jacobian)
         if not self.closed_loop.symbolic or not self.model.n_states:
             if isinstance(x0, str):
                 raise InputError("x0='steady' needs a loop of symbolic blocks only; give values")
             return run_shell(self, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
-                             rtol=rtol, atol=atol, max_step=max_step)
+                             rtol=rtol, atol=atol, max_step=max_step, first_step=first_step,
+                             jacobian=jacobian)
         mapping = dict(self.input_signals)
         given = {str(k): v for k, v in (inputs or {}).items()}
         ext = set(self.closed_loop.external_inputs)
@@ -334,6 +433,6 @@ class ClosedLoopModel:
         mapping.update(given)
         start = x0 if isinstance(x0, str) else self.initial_vector(x0)
         res = _simulate(self.model, t_span, x0=start, inputs=mapping, t_eval=t_eval,
-                        method=method, rtol=rtol, atol=atol, max_step=max_step)
+                        method=method, rtol=rtol, atol=atol, max_step=max_step,
+                        first_step=first_step, jacobian=jacobian)
         return add_signals(res, self.closed_loop.assembly.extra_signals)
-
