@@ -3,7 +3,9 @@
 A :class:`Parameter` says what a component needs; :func:`read_parameter` turns what a user gave
 into a value and the list of problems with it. Values of ``real`` parameters may be numbers,
 strings (parsed with :func:`lgraph.parse_value`) or sympy expressions; only numeric ones are
-range-checked, so a component stays usable symbolically.
+range-checked, so a component stays usable symbolically. A number may carry a unit
+(``"19 L/min"``, ``"1 GPa"``; see :mod:`lgraph.units`): it is checked against the declared unit
+and converted to SI; a bare number is in the declared SI unit.
 
 Examples
 --------
@@ -12,6 +14,10 @@ Examples
 (-1.00000000000000, ['must be positive, got -1.0'])
 >>> read_parameter(p, "L_1")
 (L_1, [])
+>>> read_parameter(p, "250 mm")
+(0.250000000000000, [])
+>>> read_parameter(p, "3 bar")[1]
+["'3 bar' is in bar (dimension kg m^-1 s^-2), but the expected unit is m (dimension m)"]
 """
 
 from __future__ import annotations
@@ -142,11 +148,11 @@ def describe_constraint(p: Parameter) -> str:
             "fraction": "in (0, 1]", None: ""}[p.constraint]
 
 
-def _real(raw: object) -> tuple[sp.Expr | None, str | None]:
+def _real(raw: object, unit: str | None = None) -> tuple[sp.Expr | None, str | None]:
     if isinstance(raw, bool):
         return None, f"must be a number or an expression, got {raw!r}"
     try:
-        e = parse_value(raw)
+        e = parse_value(raw, unit=unit)
     except ValueProblem as exc:
         return None, str(exc)
     if e.free_symbols & {ACROSS, THROUGH}:
@@ -177,7 +183,7 @@ def read_parameter(p: Parameter, raw: object) -> tuple[object, list[str]]:
         ``int``/``str`` otherwise) and the list of problems (phrases without the parameter name).
     """
     if p.type in ("real", "input"):
-        e, err = _real(raw)
+        e, err = _real(raw, p.unit or None)
         if err:
             return None, [err]
         err = _check_number(p, e)
@@ -204,7 +210,7 @@ def read_parameter(p: Parameter, raw: object) -> tuple[object, list[str]]:
         problems.append(f"needs at least {p.min_length} entries, got {len(items)}")
     out = []
     for k, r in enumerate(items):
-        e, err = _real(r)
+        e, err = _real(r, p.unit or None)
         err = err or (_check_number(p, e) if e is not None else None)
         if err:
             problems.append(f"entry {k}: {err}")

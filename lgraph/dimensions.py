@@ -1,10 +1,10 @@
 """Physical dimensions of expressions, term by term (a units check).
 
-A unit is written as a string of SI unit names (``"Pa*s/m**3"``, ``"m**3/(s*Pa**(1/2))"``); it
-is read by the safe expression parser and mapped onto :mod:`sympy.physics.units`, whose SI
-dimension system gives its base dimensions. :func:`dimension_problems` walks an expression
-whose symbols have units and reports every sum whose terms disagree and every function whose
-argument is not dimensionless.
+A unit is written as a string of unit names (``"Pa s/m^3"``, ``"m**3/(s*Pa**(1/2))"``); it is
+read by :func:`lgraph.units.parse_unit` (the safe expression parser, names mapped onto
+:mod:`sympy.physics.units`, whose SI dimension system gives its base dimensions).
+:func:`dimension_problems` walks an expression whose symbols have units and reports every sum
+whose terms disagree and every function whose argument is not dimensionless.
 
 Examples
 --------
@@ -23,25 +23,14 @@ from collections.abc import Mapping
 from functools import cache
 
 import sympy as sp
-from sympy.physics import units as u
-from sympy.physics.units.systems.si import SI, dimsys_SI
 
-from .expressions import ValueProblem, parse_value
+from .units import UNITS, UnitProblem, format_dimension, parse_unit
 
 __all__ = ["DimensionError", "dimension_of", "dimension_problems", "format_dimension",
            "unit_dimension"]
 
-#: Unit names accepted in unit strings.
-UNIT_NAMES: dict[str, object] = {
-    "m": u.meter, "kg": u.kilogram, "s": u.second, "A": u.ampere, "K": u.kelvin,
-    "mol": u.mole, "cd": u.candela, "N": u.newton, "Pa": u.pascal, "J": u.joule, "W": u.watt,
-    "V": u.volt, "Ohm": u.ohm, "F": u.farad, "H": u.henry, "C": u.coulomb, "Hz": u.hertz,
-    "rad": 1, "deg": 1, "1": 1,
-}
-_BASE = ("mass", "length", "time", "current", "temperature", "amount_of_substance",
-         "luminous_intensity")
-_SHORT = {"mass": "kg", "length": "m", "time": "s", "current": "A", "temperature": "K",
-          "amount_of_substance": "mol", "luminous_intensity": "cd"}
+#: Unit names accepted in unit strings (those of :mod:`lgraph.units`).
+UNIT_NAMES = UNITS
 
 Dim = tuple[tuple[str, sp.Rational], ...]
 DIMENSIONLESS: Dim = ()
@@ -51,39 +40,21 @@ class DimensionError(ValueError):
     """A unit string could not be read."""
 
 
-def _normal(deps: Mapping) -> Dim:
-    out = {}
-    for k, v in deps.items():
-        name = str(k.name) if hasattr(k, "name") else str(k)
-        name = name.replace("Dimension(", "").rstrip(")").split(",")[0].strip()
-        if v != 0:
-            out[name] = sp.Rational(v)
-    return tuple(sorted(out.items()))
-
-
 @cache
 def unit_dimension(unit: str) -> Dim:
     """Base dimensions of a unit string, e.g. ``"Pa"`` -> mass 1, length -1, time -2.
 
+    Unit strings are read by :func:`lgraph.units.parse_unit` (``"m^3/(s Pa)"``, ``"N m"``).
+
     Raises
     ------
     DimensionError
-        If the string names a unit that is not in :data:`UNIT_NAMES` or is not an expression.
+        If the string names a unit that is not in :data:`lgraph.units.UNITS` or is not a unit.
     """
-    text = unit.strip() or "1"
     try:
-        expr = parse_value(text)
-    except ValueProblem as exc:
-        raise DimensionError(f"unit {unit!r}: {exc}") from None
-    unknown = sorted(s.name for s in expr.free_symbols if s.name not in UNIT_NAMES)
-    if unknown:
-        raise DimensionError(f"unit {unit!r}: unknown unit name(s) {unknown}; known: "
-                             f"{sorted(UNIT_NAMES)}")
-    q = expr.xreplace({s: UNIT_NAMES[s.name] for s in expr.free_symbols})
-    if not isinstance(q, sp.Expr) or q.is_number:
-        return DIMENSIONLESS
-    dim = SI.get_dimensional_expr(q)
-    return _normal(dimsys_SI.get_dimensional_dependencies(dim))
+        return parse_unit(unit).dimension
+    except UnitProblem as exc:
+        raise DimensionError(str(exc)) from None
 
 
 def _mul(a: Dim, b: Dim, k=1) -> Dim:
@@ -95,17 +66,6 @@ def _mul(a: Dim, b: Dim, k=1) -> Dim:
 
 def _scale(a: Dim, k) -> Dim:
     return tuple((n, v * k) for n, v in a if v * k != 0)
-
-
-def format_dimension(dim: Dim) -> str:
-    """``kg m^-1 s^-2`` style text (``1`` for a dimensionless quantity)."""
-    if not dim:
-        return "1"
-    order = {n: i for i, n in enumerate(_BASE)}
-    parts = []
-    for name, v in sorted(dim, key=lambda nv: order.get(nv[0], 99)):
-        parts.append(_SHORT.get(name, name) + ("" if v == 1 else f"^{v}"))
-    return " ".join(parts)
 
 
 class _Walker:

@@ -46,6 +46,7 @@ import ast
 import math
 import numbers
 import re
+import sys
 import warnings
 
 import sympy as sp
@@ -373,7 +374,46 @@ def _count_nodes(tree: ast.AST) -> int:
     return sum(1 for _ in ast.walk(tree))
 
 
-def _parse_text(text: str) -> sp.Expr:
+class _Quantity(Exception):
+    """Raised by :func:`_parse_text` for ``<number expression> <unit>``."""
+
+    def __init__(self, number: sp.Expr, unit: str):
+        super().__init__(unit)
+        self.number, self.unit = number, unit
+
+
+#: Where a unit may start: a space after something that ends an expression, then a letter.
+_UNIT_START = re.compile(r"(?<=[A-Za-z0-9_.)])\s+(?=[A-Za-z])")
+
+
+def _split_unit(text: str, shown: str) -> None:
+    """Raise :class:`_Quantity` if ``text`` is ``<number expression> <unit>``.
+
+    The unit is the shortest tail after a space (at most ``MAX_CHARACTERS`` of
+    :mod:`lgraph.units`, which bounds the attempts) whose head is a valid expression; the head
+    must be a number (no names other than ``pi`` and functions)."""
+    from .units import MAX_CHARACTERS
+
+    for m in _UNIT_START.finditer(text):
+        head, tail = text[:m.start()], text[m.end():]
+        if len(tail) > MAX_CHARACTERS:
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ast.parse(head.replace("^", "**"), mode="eval")
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            continue
+        number = _parse_text(head, units=False)
+        if not number.is_number:
+            names = ", ".join(sorted(s.name for s in number.free_symbols))
+            raise ValueProblem(f"cannot read {shown!r}: a unit ({tail!r}) may only follow a "
+                               f"number, but {_short(head, 40)!r} uses {names}; write the "
+                               "expression in SI units without a unit")
+        raise _Quantity(number, tail.strip())
+
+
+def _parse_text(text: str, *, units: bool = True) -> sp.Expr:
     shown = _short(text, 80)
     if len(text) > LIMITS["characters"]:
         raise ValueProblem(f"cannot read {shown!r}: the expression is too long ({len(text)} "
@@ -384,12 +424,15 @@ def _parse_text(text: str) -> sp.Expr:
                            "(expressions use ASCII letters, digits, operators and spaces)")
     # ``^`` is power with the precedence of ``**`` (as in sympy), so it is replaced before
     # parsing; a string that could contain it is refused anyway
+    original = text
     text = re.sub(r"\s", " ", text).replace("^", "**")
     try:
         with warnings.catch_warnings():  # "invalid decimal literal" and the like: refused below
             warnings.simplefilter("ignore")
             tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
+        if units:
+            _split_unit(re.sub(r"\s", " ", original), shown)
         raise ValueProblem(f"cannot read {shown!r}: not a valid expression "
                            f"({exc.msg})") from None
     except (RecursionError, MemoryError):
@@ -409,15 +452,52 @@ def _parse_text(text: str) -> sp.Expr:
     return expr
 
 
-def parse_value(value: object) -> sp.Expr:
+def _sympy_units(value: sp.Basic) -> bool:
+    """True if ``value`` holds :mod:`sympy.physics.units` quantities (loaded only if used)."""
+    if "sympy.physics.units" not in sys.modules:
+        return False
+    from sympy.physics.units.quantities import Quantity
+
+    return bool(value.atoms(Quantity))
+
+
+def _no_unit_here(text: str, unit_text: str) -> ValueProblem:
+    return ValueProblem(f"cannot read {_short(text, 80)!r}: a unit ({unit_text!r}) is accepted "
+                        "only where the expected unit is known (a component parameter, an "
+                        "element's value, a netlist parameter, --set); here write the value "
+                        "in SI units, without a unit")
+
+
+def _quantity(q: _Quantity, text: str, unit: str | None) -> sp.Expr:
+    if unit is None:
+        raise _no_unit_here(text, q.unit)
+    from .units import quantity_to_si
+
+    try:
+        number = complex(q.number)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueProblem(f"cannot read {_short(text, 80)!r}: not a real number") from None
+    if number.imag != 0 or not math.isfinite(number.real):
+        raise ValueProblem(f"cannot read {_short(text, 80)!r}: not a finite real number")
+    return sp.Float(quantity_to_si(number.real, q.unit, expected=unit, shown=_short(text, 80)))
+
+
+def parse_value(value: object, *, unit: str | None = None) -> sp.Expr:
     """Turn a number, string or sympy expression into a sympy expression.
 
     Strings are parsed by the safe parser described in this module (nothing is evaluated).
+    Where the expected unit is known (``unit``), a string may also be a quantity: a number
+    expression, a space and a unit (``"70 bar"``, ``"19 L/min"``, ``"2*pi rad/s"``; see
+    :mod:`lgraph.units`), checked against ``unit`` and converted to SI. A
+    :mod:`sympy.physics.units` expression is converted the same way. Everything else is in SI.
 
     Parameters
     ----------
     value : int, float, str or sympy.Expr
         The value. Strings may use ``across``/``through`` for the element's own variables.
+    unit : str, optional
+        The SI unit the value is expected in (``"Pa"``, ``"m^3/s"``); without it a unit in the
+        text is refused.
 
     Returns
     -------
@@ -435,6 +515,8 @@ def parse_value(value: object) -> sp.Expr:
     2*x**2 + sqrt(y)
     >>> parse_value(1.5)
     1.50000000000000
+    >>> parse_value("70 bar", unit="Pa")
+    7000000.00000000
     """
     if isinstance(value, bool) or value is None:
         raise ValueProblem(f"expected a number or an expression, got {value!r}")
@@ -443,6 +525,13 @@ def parse_value(value: object) -> sp.Expr:
             raise ValueProblem(f"expected an expression, got {type(value).__name__} {value}")
         if value.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
             raise ValueProblem(f"{value} is not finite")
+        if _sympy_units(value):
+            if unit is None:
+                raise ValueProblem(f"{value}: a quantity with units is accepted only where "
+                                   "the expected unit is known; here give the value in SI")
+            from .units import sympy_quantity_to_si
+
+            return sp.Float(sympy_quantity_to_si(value, expected=unit))
         return value
     if isinstance(value, numbers.Real):
         try:
@@ -459,7 +548,10 @@ def parse_value(value: object) -> sp.Expr:
     text = value.strip()
     if not text:
         raise ValueProblem("empty expression")
-    expr = _parse_text(text)
+    try:
+        expr = _parse_text(text)
+    except _Quantity as q:
+        return _quantity(q, text, unit)
     if not isinstance(expr, sp.Expr):
         raise ValueProblem(f"{_short(text, 80)!r} is not an algebraic expression")
     if expr.has(sp.zoo, sp.oo, -sp.oo, sp.nan):
@@ -469,10 +561,11 @@ def parse_value(value: object) -> sp.Expr:
     return expr
 
 
-def parse_number(value: object) -> float:
+def parse_number(value: object, *, unit: str | None = None) -> float:
     """A finite real number from a number, a numeric string or a numeric sympy expression.
 
-    Strings go through the same safe parser as :func:`parse_value` (``"2*pi"``, ``"1e-3"``).
+    Strings go through the same safe parser as :func:`parse_value` (``"2*pi"``, ``"1e-3"``;
+    with ``unit``, also a quantity such as ``"70 bar"``, converted to SI).
 
     Raises
     ------
@@ -484,8 +577,10 @@ def parse_number(value: object) -> float:
     --------
     >>> parse_number("2^10")
     1024.0
+    >>> parse_number("2.5 MPa", unit="Pa")
+    2500000.0
     """
-    e = parse_value(value)
+    e = parse_value(value, unit=unit)
     if not e.is_number:
         names = ", ".join(sorted(str(s) for s in e.free_symbols))
         raise ValueProblem(f"{_short(str(value), 80)!r} is not a number (it uses {names})")
