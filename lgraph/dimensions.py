@@ -24,13 +24,10 @@ from functools import cache
 
 import sympy as sp
 
-from .units import UNITS, UnitProblem, format_dimension, parse_unit
+from .units import UnitProblem, format_dimension, parse_unit
 
 __all__ = ["DimensionError", "dimension_of", "dimension_problems", "format_dimension",
            "unit_dimension"]
-
-#: Unit names accepted in unit strings (those of :mod:`lgraph.units`).
-UNIT_NAMES = UNITS
 
 Dim = tuple[tuple[str, sp.Rational], ...]
 DIMENSIONLESS: Dim = ()
@@ -49,7 +46,7 @@ def unit_dimension(unit: str) -> Dim:
     Raises
     ------
     DimensionError
-        If the string names a unit that is not in :data:`lgraph.units.UNITS` or is not a unit.
+        If the string names a unit that is not in :func:`lgraph.units.known_units` or is not a unit.
     """
     try:
         return parse_unit(unit).dimension

@@ -36,6 +36,7 @@ from .constraints import Constraint
 from .domains import DOMAINS, REFERENCE, Domain, reference_node
 from .expressions import ACROSS, THROUGH, ValueProblem, parse_value
 from .inverse import invert_law
+from .units import element_value_unit
 
 __all__ = ["KINDS", "ONE_PORT_KINDS", "TWO_PORT_KINDS", "Edge", "Element", "make_element"]
 
@@ -181,7 +182,8 @@ def make_element(
             exprs[key] = None
             continue
         try:
-            e = parse_value(raw)
+            e = parse_value(raw, unit=None if two or key != "value" else
+                            element_value_unit(kind, domains[0].name))
         except ValueProblem as exc:
             problems.append(f"{label}: {key}: {exc}")
             continue

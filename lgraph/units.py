@@ -3,7 +3,7 @@
 lgraph computes in SI. Where a value has a declared unit (a component parameter, an element's
 value, a netlist parameter used there, ``--set``), it may be written as a quantity: a number
 expression, a space, and a unit (see :func:`lgraph.parse_value`). The unit is read by the safe
-expression parser; its names must be in :data:`UNITS`, an explicit set of names mapped onto
+expression parser; its names must be in :func:`known_units`, an explicit set of names mapped onto
 :mod:`sympy.physics.units` (the library supplies every scale factor and dimension; nothing is
 tabulated here by hand). The quantity is converted to SI after its dimension has been checked
 against the expected unit. The same machinery converts results to display units
@@ -46,54 +46,67 @@ from functools import cache
 
 import numpy as np
 import sympy as sp
-from sympy.physics import units as u
-from sympy.physics.units.quantities import Quantity
-from sympy.physics.units.systems.si import SI, dimsys_SI
 
 from .expressions import ValueProblem
 
-__all__ = ["UNITS", "Unit", "UnitProblem", "from_si", "parse_unit", "to_si"]
+__all__ = ["Unit", "UnitProblem", "canonical", "element_value_unit", "from_si", "known_units",
+           "parse_unit", "to_si"]
 
 
 class UnitProblem(ValueProblem):
     """A unit could not be read, is not allowed here, or has the wrong dimension."""
 
 
-def _prefixed(base: str, quantity, prefixes: str) -> dict[str, object]:
-    """``k`` + ``Pa`` -> kilo * pascal for each prefix symbol in ``prefixes`` (``u`` = micro)."""
+@cache
+def _library() -> dict[str, object]:
+    """The allowed unit names and their :mod:`sympy.physics.units` expressions (imported on
+    first use: the library takes a noticeable time to load)."""
+    from sympy.physics import units as u
+
     table = {"u": u.micro, **{p: u.prefixes.PREFIXES[p] for p in ("G", "M", "k", "c", "m",
                                                                   "n", "p")}}
-    return {p + base: table[p] * quantity for p in prefixes.split()}
+
+    def prefixed(base: str, quantity, prefixes: str) -> dict[str, object]:
+        return {p + base: table[p] * quantity for p in prefixes.split()}
+
+    return {
+        # length, area, volume
+        "m": u.meter, **prefixed("m", u.meter, "k c m u n"), "inch": u.inch, "ft": u.foot,
+        "L": u.liter, "mL": u.milliliter,
+        # mass, time, frequency, angle ("t" is time in expressions: no tonne)
+        "kg": u.kilogram, "g": u.gram, "mg": u.milli * u.gram,
+        "s": u.second, "ms": u.millisecond, "us": u.microsecond, "min": u.minute, "h": u.hour,
+        "Hz": u.hertz, **prefixed("Hz", u.hertz, "k M"),
+        "rad": u.radian, "deg": u.degree, "rpm": 2 * sp.pi * u.radian / u.minute,
+        # pressure, force, energy, power
+        "Pa": u.pascal, **prefixed("Pa", u.pascal, "k M G"), "bar": u.bar,
+        "mbar": u.milli * u.bar, "psi": u.psi, "atm": u.atmosphere,
+        "N": u.newton, **prefixed("N", u.newton, "k m"),
+        "J": u.joule, **prefixed("J", u.joule, "k"), "W": u.watt,
+        **prefixed("W", u.watt, "k m"),
+        # electrical, magnetic
+        "V": u.volt, **prefixed("V", u.volt, "k m"), "A": u.ampere,
+        **prefixed("A", u.ampere, "m u"), "Ohm": u.ohm, **prefixed("Ohm", u.ohm, "k M m"),
+        "S": u.siemens, "F": u.farad, **prefixed("F", u.farad, "m u n p"), "H": u.henry,
+        **prefixed("H", u.henry, "m u"), "C": u.coulomb, "Wb": u.weber, "T": u.tesla,
+        # thermodynamic, amount, light
+        "K": u.kelvin, "mol": u.mole, "cd": u.candela,
+    }
 
 
-#: Unit names a user may write, each a :mod:`sympy.physics.units` expression.
-UNITS: dict[str, object] = {
-    # length, area, volume
-    "m": u.meter, **_prefixed("m", u.meter, "k c m u n"), "inch": u.inch, "ft": u.foot,
-    "L": u.liter, "mL": u.milliliter,
-    # mass, time, frequency, angle
-    "kg": u.kilogram, "g": u.gram, "mg": u.milli * u.gram, "t_metric": u.tonne,
-    "s": u.second, "ms": u.millisecond, "us": u.microsecond, "min": u.minute, "h": u.hour,
-    "Hz": u.hertz, **_prefixed("Hz", u.hertz, "k M"),
-    "rad": u.radian, "deg": u.degree, "rpm": 2 * sp.pi * u.radian / u.minute,
-    # pressure, force, energy, power
-    "Pa": u.pascal, **_prefixed("Pa", u.pascal, "k M G"), "bar": u.bar,
-    "mbar": u.milli * u.bar, "psi": u.psi, "atm": u.atmosphere,
-    "N": u.newton, **_prefixed("N", u.newton, "k m"),
-    "J": u.joule, **_prefixed("J", u.joule, "k"), "W": u.watt, **_prefixed("W", u.watt, "k m"),
-    # electrical, magnetic
-    "V": u.volt, **_prefixed("V", u.volt, "k m"), "A": u.ampere, **_prefixed("A", u.ampere, "m u"),
-    "Ohm": u.ohm, **_prefixed("Ohm", u.ohm, "k M m"), "S": u.siemens,
-    "F": u.farad, **_prefixed("F", u.farad, "m u n p"), "H": u.henry,
-    **_prefixed("H", u.henry, "m u"), "C": u.coulomb, "Wb": u.weber, "T": u.tesla,
-    # thermodynamic, amount, light
-    "K": u.kelvin, "mol": u.mole, "cd": u.candela,
-}
-del UNITS["t_metric"]  # "t" is time in expressions: no unit may be called that
+def known_units() -> dict[str, object]:
+    """Every unit name a user may write, with its :mod:`sympy.physics.units` expression.
+
+    Examples
+    --------
+    >>> "bar" in known_units() and "degC" not in known_units()
+    True
+    """
+    return dict(_library())
+
 
 _ANGLE = frozenset({"rad", "deg", "rpm"})
-_CYCLES = frozenset(n for n in UNITS if n.endswith("Hz"))
-_SI_BASE = (u.kilogram, u.meter, u.second, u.ampere, u.kelvin, u.mole, u.candela, u.radian)
+_CYCLES = frozenset({"Hz", "kHz", "MHz"})
 _BASE = ("mass", "length", "time", "current", "temperature", "amount_of_substance",
          "luminous_intensity")
 #: Largest power of a unit name (``m^10``): bounds the scale factors a unit can produce.
@@ -133,7 +146,18 @@ class Unit:
         return not self.dimension
 
 
+@cache
+def _si():
+    """sympy's SI unit system, its dimension system and the SI base units (with rad)."""
+    from sympy.physics import units as u
+    from sympy.physics.units.systems.si import SI, dimsys_SI
+
+    return SI, dimsys_SI, (u.kilogram, u.meter, u.second, u.ampere, u.kelvin, u.mole,
+                           u.candela, u.radian)
+
+
 def _dimension(q) -> Dim:
+    SI, dimsys_SI, _ = _si()
     deps = dimsys_SI.get_dimensional_dependencies(SI.get_dimensional_expr(q))
     out = {}
     for k, v in deps.items():
@@ -145,8 +169,10 @@ def _dimension(q) -> Dim:
 
 
 def _scale(q) -> sp.Expr:
-    c = u.convert_to(q, list(_SI_BASE))
-    return sp.sympify(c).xreplace({b: sp.Integer(1) for b in _SI_BASE})
+    from sympy.physics.units import convert_to
+
+    base = _si()[2]
+    return sp.sympify(convert_to(q, list(base))).xreplace({b: sp.Integer(1) for b in base})
 
 
 def _check_structure(e, text: str) -> None:
@@ -187,7 +213,7 @@ def parse_unit(text: str) -> Unit:
     Raises
     ------
     UnitProblem
-        If the text is not a unit, names a unit not in :data:`UNITS` or uses too high a power.
+        If the text is not a unit, names a unit not in :func:`known_units` or uses too high a power.
 
     Examples
     --------
@@ -207,13 +233,14 @@ def parse_unit(text: str) -> Unit:
         raise UnitProblem(f"unit {shown[:40]!r}...: too long ({len(shown)} characters; the "
                           f"limit is {MAX_CHARACTERS})")
     names = _NAME.findall(shown)
-    unknown = sorted(set(names) - set(UNITS))
+    units = _library()
+    unknown = sorted(set(names) - set(units))
     if unknown:
-        close = [n for n in UNITS if n.lower() == unknown[0].lower()] or \
-            difflib.get_close_matches(unknown[0], list(UNITS), n=1)
+        close = [n for n in units if n.lower() == unknown[0].lower()] or \
+            difflib.get_close_matches(unknown[0], list(units), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise UnitProblem(f"unknown unit {', '.join(map(repr, unknown))} in {shown!r}{hint}; "
-                          f"known units: {', '.join(UNITS)}")
+                          f"known units: {', '.join(units)}")
     # unit names such as "min" are function names to the expression parser: it reads
     # placeholders, mapped back to the units afterwards
     coded = _NAME.sub(lambda m: _CODE + m.group(0), _JUXTAPOSED.sub("*", shown))
@@ -225,7 +252,7 @@ def parse_unit(text: str) -> Unit:
     e = e.replace(lambda x: x.is_Pow and x.exp.is_Float,
                   lambda x: sp.Pow(x.base, sp.Rational(str(x.exp))))
     _check_structure(e, shown)
-    q = e.xreplace({s: UNITS[s.name[len(_CODE):]] for s in e.free_symbols})
+    q = e.xreplace({s: units[s.name[len(_CODE):]] for s in e.free_symbols})
     return Unit(shown, _scale(q), _dimension(q), frozenset(names))
 
 
@@ -279,6 +306,8 @@ def quantity_to_si(number: float, unit: str, *, expected: str, shown: str) -> fl
 
 def sympy_quantity_to_si(value: sp.Expr, *, expected: str) -> float:
     """A :mod:`sympy.physics.units` expression (``19*u.liter/u.minute``) in SI."""
+    from sympy.physics.units.quantities import Quantity
+
     qs = value.atoms(Quantity)
     number = value.xreplace({q: sp.Integer(1) for q in qs})
     if not number.is_number:
@@ -323,3 +352,39 @@ def from_si(values, si_unit: str, display_unit: str) -> np.ndarray:
     given, shown = parse_unit(si_unit), parse_unit(display_unit)
     check_compatible(shown, given, f"display unit {display_unit!r}")
     return np.asarray(values, dtype=float) * (float(given.factor) / float(shown.factor))
+
+
+def canonical(unit: str) -> str:
+    """A unit string in a simple canonical form (``"(m^3/s) s/(Pa)"`` -> ``"m^3/Pa"``); the
+    names are not checked (see :func:`parse_unit`).
+
+    Examples
+    --------
+    >>> canonical("(m^3/s) s/(Pa)")
+    'm^3/Pa'
+    """
+    from .expressions import parse_value
+
+    coded = _NAME.sub(lambda m: _CODE + m.group(0), _JUXTAPOSED.sub("*", unit.strip() or "1"))
+    return str(parse_value(coded)).replace(_CODE, "").replace("**", "^")
+
+
+def element_value_unit(kind: str, domain: str) -> str | None:
+    """SI unit of the ``value`` of a one-port element of ``kind`` in ``domain`` (``None`` for
+    two-ports and unknown domains): a capacitance is through x time / across, an inertance
+    across x time / through, a resistance across / through, a source its variable's unit.
+
+    Examples
+    --------
+    >>> element_value_unit("A", "hydraulic")
+    'm^3/Pa'
+    """
+    from .domains import DOMAINS
+
+    d = DOMAINS.get(domain) if isinstance(domain, str) else None
+    if d is None:
+        return None
+    a, t = f"({d.across_unit})", f"({d.through_unit})"
+    text = {"A": f"{t} s/{a}", "T": f"{a} s/{t}", "D": f"{a}/{t}", "across_source": a,
+            "through_source": t}.get(kind)
+    return None if text is None else canonical(text)
