@@ -36,7 +36,8 @@ def _inputs(pairs: Sequence[str]) -> dict[str, float]:
 def _target(args):
     from .cli_target import Target, name_values
 
-    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250"))
+    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250",
+                                              quantities=True))
 
 
 def cmd_equations(args) -> int:
@@ -268,7 +269,8 @@ _FILE_HELP = "a netlist file (TOML) or the name of a prebuilt system (lgraph sys
 def _add_set(parser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="change a parameter (repeatable): a [parameters] value of the "
-                        "netlist or a setting of the prebuilt system")
+                        "netlist or a setting of the prebuilt system; in SI or with a "
+                        "unit, e.g. P_s=\"70 bar\"")
 
 
 def build_parser() -> argparse.ArgumentParser:

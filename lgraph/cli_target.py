@@ -7,7 +7,6 @@ value of the netlist's ``[parameters]`` table, or a setting of the system.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 from collections.abc import Mapping, Sequence
@@ -26,19 +25,50 @@ class TargetError(LGraphError):
     """A bad ``--set``/``--input`` pair, or an unknown file or system."""
 
 
-def name_values(pairs: Sequence[str] | None, option: str, example: str) -> dict[str, float]:
-    """``["a=1", "b=2e3"]`` -> ``{"a": 1.0, "b": 2000.0}``; every bad pair reported at once."""
+def name_values(pairs: Sequence[str] | None, option: str, example: str, *,
+                quantities: bool = False) -> dict[str, float | str]:
+    """``["a=1", "b=2e3"]`` -> ``{"a": 1.0, "b": 2000.0}``; every bad pair reported at once.
+
+    Values go through the safe parser (``"2*pi"``). With ``quantities``, a value with a unit
+    (``"70 bar"``) is kept as text, to be checked against the parameter's unit and converted
+    to SI when the target is opened (:meth:`Target.open`); otherwise a unit is refused.
+    """
+    from .expressions import ValueProblem, parse_number, unit_of
+
     out, problems = {}, []
     for p in pairs or ():
         name, sep, value = p.partition("=")
-        try:
-            v = float(value)
-            if not sep or not name.strip() or not math.isfinite(v):
-                raise ValueError
-            out[name.strip()] = v
-        except ValueError:
+        name = name.strip()
+        if not sep or not name or not value.strip():
             problems.append(f"{option} {p!r}: write NAME=VALUE with a finite number, "
                             f"e.g. {example}")
+            continue
+        try:
+            out[name] = (value.strip() if quantities and unit_of(value) is not None
+                         else parse_number(value))
+        except ValueProblem as exc:
+            also = ' or a quantity such as P_s="70 bar"' if quantities else ""
+            problems.append(f"{option} {name}: {exc}; write NAME=VALUE with a finite number"
+                            f"{also}, e.g. {example}")
+    if problems:
+        raise TargetError(problems)
+    return out
+
+
+def _to_si(sets: Mapping[str, float | str], units: Mapping[str, str], what: str
+           ) -> dict[str, float]:
+    """``--set`` values in SI: a text with a unit is checked against the parameter's unit."""
+    from .expressions import ValueProblem, parse_number
+
+    out, problems = {}, []
+    for k, v in sets.items():
+        try:
+            out[k] = parse_number(v, unit=units.get(k)) if isinstance(v, str) else float(v)
+        except ValueProblem as exc:
+            hint = "" if k in units else (f" ({k!r} has no known unit in {what}: it is not "
+                                          "used whole as an element value or a component "
+                                          "parameter)")
+            problems.append(f"--set {k}: {exc}{hint}")
     if problems:
         raise TargetError(problems)
     return out
@@ -71,12 +101,14 @@ class Target:
             from . import netlist
 
             nl = netlist.load(name)
+            sets = _to_si(sets, nl.units, f"netlist {nl.name!r}")
             if sets:
                 nl = _with_parameters(nl, sets)
             return cls(name, netlist=nl, settings=sets)
         from .prebuilt import get_system
 
         system = get_system(name)
+        sets = _to_si(sets, {p.name: p.unit for p in system.parameters}, f"system {name!r}")
         system.settings(sets)  # validate now: every problem at once
         return cls(name, system=system, settings=sets)
 

@@ -53,7 +53,7 @@ import sympy as sp
 
 __all__ = [
     "ACROSS", "FUNCTIONS", "LIMITS", "THROUGH", "TIME", "ValueProblem", "parse_number",
-    "parse_value",
+    "parse_value", "unit_of",
 ]
 
 #: Placeholder for an element's own across variable in values and laws.
@@ -559,6 +559,28 @@ def parse_value(value: object, *, unit: str | None = None) -> sp.Expr:
     if expr.is_number and not expr.is_extended_real:
         raise ValueProblem(f"{_short(text, 80)!r} is not a real number")
     return expr
+
+
+def unit_of(value: object) -> str | None:
+    """The unit of a quantity written as text (``"70 bar"`` -> ``"bar"``), else ``None``.
+
+    Only the split is done (with the same rules as :func:`parse_value`); the unit is not
+    checked.
+
+    Examples
+    --------
+    >>> unit_of("19 L/min"), unit_of("2*L")
+    ('L/min', None)
+    """
+    if not isinstance(value, str) or len(value) > LIMITS["characters"]:
+        return None
+    try:
+        _parse_text(value.strip())
+    except _Quantity as q:
+        return q.unit
+    except ValueProblem:
+        return None
+    return None
 
 
 def parse_number(value: object, *, unit: str | None = None) -> float:

@@ -45,6 +45,7 @@ from .errors import (
     ValidationError,
     raise_collected,
 )
+from .expressions import ValueProblem, parse_number
 from .graph import LinearGraph, name_clashes
 from .netlist_write import FORMAT_VERSION, dump, dumps
 
@@ -72,14 +73,18 @@ class Netlist:
     name : str
     graph : LinearGraph
     parameters : dict
-        Numeric parameter values by name (from ``[parameters]``).
+        Numeric parameter values by name (from ``[parameters]``), in SI.
     description : str
+    units : dict
+        SI unit of each parameter that is used whole as an element's value or a component's
+        parameter (where a value with a unit, ``"70 bar"``, is accepted for it).
     """
 
     name: str
     graph: LinearGraph
     parameters: dict[str, float] = field(default_factory=dict)
     description: str = ""
+    units: dict[str, str] = field(default_factory=dict)
 
     def dumps(self) -> str:
         """This netlist as TOML text (:func:`lgraph.netlist.dumps`)."""
@@ -161,7 +166,7 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
                            "the key)")
     name = str(data.get("name", Path(source).stem))
     graph = LinearGraph(name)
-    params = _parameters(data.get("parameters", {}), bad)
+    params, quantities = _parameters(data.get("parameters", {}), bad)
     inputs = data.get("inputs", [])
     if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
         bad(f"inputs must be a list of names, got {inputs!r}")
@@ -245,6 +250,12 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
+    units = _parameter_units(elements, params.keys() | quantities.keys(), kinds, bad)
+    for k, text in quantities.items():
+        try:
+            params[k] = parse_number(text, unit=units.get(k))
+        except ValueProblem as exc:
+            bad(f"parameter {k!r}: {exc}", ElementError)
     used = {s.name for s in graph.symbols()}
     clashes = {p: name_clashes(graph, [p], "parameter") for p in params}
     for p in params:
@@ -256,7 +267,7 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         bad(msg, ElementError)
     problems += [(cls, f"{source}: {p}") for cls, p in graph.problems(pending=pending)]
     raise_collected(problems)
-    return Netlist(name, graph, params, str(data.get("description", "")))
+    return Netlist(name, graph, params, str(data.get("description", "")), units)
 
 
 def _formulation_options(graph, data, bad, problems, source) -> None:
@@ -289,20 +300,68 @@ def _formulation_options(graph, data, bad, problems, source) -> None:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
 
-def _parameters(raw, bad) -> dict[str, float]:
+def _parameters(raw, bad) -> tuple[dict[str, float], dict[str, str]]:
+    """Numbers by name, and the texts (``"70 bar"``, ``"2*pi"``) read once their units are
+    known."""
     if not isinstance(raw, Mapping):
         bad("[parameters] must be a table of name = number")
-        return {}
-    out = {}
+        return {}, {}
+    out, texts = {}, {}
     for k, v in raw.items():
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
-            bad(f"parameter {k!r} must be a finite number, got {v!r}")
-        elif not _IDENT.fullmatch(str(k)):
+        if not _IDENT.fullmatch(str(k)):
             bad(f"parameter name {k!r} is not a name (ASCII letters, digits and '_', starting "
                 "with a letter)")
+        elif isinstance(v, str):
+            texts[str(k)] = v
+        elif isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+            bad(f"parameter {k!r} must be a finite number or a quantity such as \"70 bar\", "
+                f"got {v!r}")
         else:
             out[str(k)] = float(v)
-    return out
+    return out, texts
+
+
+def _parameter_units(elements, names, kinds, bad) -> dict[str, str]:
+    """The SI unit of each parameter used whole as an element's value or as a component
+    parameter; two uses that disagree in dimension are reported."""
+    from .units import UnitProblem, element_value_unit, parse_unit
+
+    seen: dict[str, tuple[str, str]] = {}
+
+    def use(name, unit, where):
+        if not isinstance(name, str) or name.strip() not in names or not unit:
+            return
+        name = name.strip()
+        try:
+            dim = parse_unit(unit).dimension
+        except UnitProblem:  # a unit that is not fixed ("unit of u"): no unit accepted
+            return
+        if name in seen and parse_unit(seen[name][0]).dimension != dim:
+            bad(f"parameter {name!r} is used as {seen[name][1]} [{seen[name][0]}] and as "
+                f"{where} [{unit}]; these differ in dimension, use two parameters",
+                ElementError)
+        seen.setdefault(name, (unit, where))
+
+    for i, spec in enumerate(elements if isinstance(elements, list) else []):
+        if not isinstance(spec, Mapping):
+            continue
+        label = f"element {spec.get('name', f'#{i + 1}')!r}"
+        kind = spec.get("kind")
+        if isinstance(kind, str) and "." in kind:
+            cls = _component_class(kind, kinds)
+            for p in getattr(cls, "parameters", ()):
+                use(spec.get(p.name), p.unit, f"{label} parameter {p.name!r}")
+        elif isinstance(spec.get("domain"), str):
+            use(spec.get("value"), element_value_unit(kind, spec["domain"]), f"{label} value")
+    return {k: u for k, (u, _) in seen.items()}
+
+
+def _component_class(kind, kinds):
+    ep = (kinds or {}).get(kind)
+    try:
+        return ep.load() if ep is not None else None
+    except Exception:  # reported when the element is built
+        return None
 
 
 def _remember(spec, pending: set[str], maybe_used: set[str]) -> None:
