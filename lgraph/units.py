@@ -232,15 +232,6 @@ def parse_unit(text: str) -> Unit:
     if len(shown) > MAX_CHARACTERS:
         raise UnitProblem(f"unit {shown[:40]!r}...: too long ({len(shown)} characters; the "
                           f"limit is {MAX_CHARACTERS})")
-    names = _NAME.findall(shown)
-    units = _library()
-    unknown = sorted(set(names) - set(units))
-    if unknown:
-        close = [n for n in units if n.lower() == unknown[0].lower()] or \
-            difflib.get_close_matches(unknown[0], list(units), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise UnitProblem(f"unknown unit {', '.join(map(repr, unknown))} in {shown!r}{hint}; "
-                          f"known units: {', '.join(units)}")
     # unit names such as "min" are function names to the expression parser: it reads
     # placeholders, mapped back to the units afterwards
     coded = _NAME.sub(lambda m: _CODE + m.group(0), _JUXTAPOSED.sub("*", shown))
@@ -249,6 +240,15 @@ def parse_unit(text: str) -> Unit:
     except ValueProblem as exc:
         msg = str(exc).split(": ", 1)[-1].replace(_CODE, "")
         raise UnitProblem(f"unit {shown!r}: {msg}") from None
+    names = sorted(s.name[len(_CODE):] for s in e.free_symbols)
+    units = _library()
+    unknown = [n for n in names if n not in units]
+    if unknown:
+        close = [n for n in units if n.lower() == unknown[0].lower()] or \
+            difflib.get_close_matches(unknown[0], list(units), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise UnitProblem(f"unknown unit {', '.join(map(repr, unknown))} in {shown!r}{hint}; "
+                          f"known units: {', '.join(units)}")
     e = e.replace(lambda x: x.is_Pow and x.exp.is_Float,
                   lambda x: sp.Pow(x.base, sp.Rational(str(x.exp))))
     _check_structure(e, shown)

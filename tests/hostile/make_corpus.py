@@ -181,7 +181,7 @@ for name in ("import_system", "sin_of_string", "conditional", "tower_9"):
 case("source_value_payload", rc(src=q(PAYLOADS["import_system"][0])), 2, ["element 'Vs'"])
 case("parameter_string_payload",
      rc(params=f"R1 = {q(PAYLOADS['import_system'][0])}"), 2,
-     ["parameter 'R1' must be a finite number"])
+     ["parameter 'R1': cannot read", "only functions called by their bare name"])
 case("input_name_payload", 'inputs = ["__import__(\'os\').system(\'touch {PWNED}\')"]\n' + rc(),
      2, ["input", "is declared but no element value or law uses it"])
 case("element_name_payload", rc().replace('name = "R"', 'name = "__import__"'), 2,
@@ -525,6 +525,47 @@ value = 1e9
 #: Cases whose text is too large to keep as a file (the test generates them).
 LARGE = 20_000
 NOT_UTF8 = b"# expect: 2\n# command: equations\n# message: not UTF-8\nname = \"\xff\xfe\"\n"
+
+
+# ------------------------------------------------------------ units in values and parameters
+UNIT_VALUES = {
+    "unit_import_payload": ("1 __import__('os').system('touch {PWNED}')",
+                            "not a valid expression"),
+    "unit_open_payload": ("1 open('{PWNED}', 'w')", "unknown function 'open'"),
+    "unit_attribute_payload": ("1 Ohm.__class__", "attribute access"),
+    "unit_string_payload": ("1 Ohm*'x'", "string literal"),
+    "unit_wrong_dimension": ("1 bar", "expected unit is V/A"),
+    "unit_unknown_name": ("5 furlong", "unknown unit 'furlong'"),
+    "unit_celsius": ("20 degC", "unknown unit 'degC'"),
+    "unit_huge_power": ("1 m^1000000", "too large"),
+    "unit_power_of_name": ("1 Ohm^x", "unknown unit 'x'"),
+    "unit_overflow": ("1e308 MOhm", "beyond floating-point range"),
+    "unit_after_symbol": ("R1 Ohm", "may only follow a number"),
+    "unit_sum": ("1 Ohm + 1 Ohm", "is not allowed in it"),
+    "unit_function": ("1 sqrt(Ohm)", "unknown function 'sqrt'"),
+    "unit_number_inside": ("1 1000 Ohm", "not a valid expression"),
+    "unit_long_tail": ("1 " + "Ohm*" * 100 + "Ohm", "not a valid expression"),
+    "unit_many_spaces": ("1 " + "x " * 3000 + "Ohm", "not a valid expression"),
+    "unit_in_law": (None, "may only follow a number"),
+}
+for _name, (_text, _msg) in UNIT_VALUES.items():
+    _line = (f"value = {q(_text)}" if _text is not None
+             else f"law = {q('through * 1 Ohm')}")
+    case(_name, rc(_line, params="R1 = 1.0" if "R1" in (_text or "") else ""),
+         messages=("element 'R'", _msg))
+
+case("unit_parameter_wrong_dimension", rc(params='R1 = "2 F"\nC1 = "1 uF"'),
+     messages=("parameter 'R1'", "in F", "expected unit is V/A"))
+case("unit_parameter_in_expression_only", rc('value = "2*R1"', params='R1 = "2 kOhm"'),
+     messages=("parameter 'R1'", "accepted only where the expected unit is known"))
+case("unit_parameter_payload", rc(params="R1 = \"1 __import__('os').system('touch {PWNED}')\""),
+     messages=("parameter 'R1'", "not a valid expression"))
+case("unit_parameter_negative", rc(params='R1 = "-1 kOhm"\nC1 = "1 uF"'),
+     messages=("element 'R'", "must be positive, got R1 = -1000"))
+case("unit_parameter_two_dimensions", rc(cap='"R1"', params='R1 = "1 kOhm"'),
+     messages=("parameter 'R1' is used as", "differ in dimension"))
+case("unit_parameters_converted", rc(params='R1 = "1 kOhm"\nC1 = "1 uF"'), expect=0,
+     command="linearize", messages=("-1000",))
 
 
 def text(name: str) -> bytes:
