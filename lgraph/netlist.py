@@ -198,7 +198,9 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
         label = f"element {spec.get('name', where)!r}"
         kind = spec.get("kind")
         if isinstance(kind, str) and "." in kind:
-            kinds = component_kinds() if kinds is None else kinds
+            if kinds is None:
+                kinds = component_kinds()
+                _refuse_shadowing(kinds, source)
             _add_component(graph, spec, kind, kinds, label, bad)
             if len(problems) > before:
                 _remember(spec, pending, maybe_used)
@@ -354,6 +356,20 @@ def _parameter_units(elements, names, kinds, bad) -> dict[str, str]:
         elif isinstance(spec.get("domain"), str):
             use(spec.get("value"), element_value_unit(kind, spec["domain"]), f"{label} value")
     return {k: u for k, (u, _) in seen.items()}
+
+
+def _refuse_shadowing(kinds, source) -> None:
+    """One clear error if a user's ``components`` folder would be imported instead of
+    lgraph's (checked once per netlist, for the first component kind of each package)."""
+    from .shadow import shadowing
+
+    firsts = {}
+    for ep in kinds.values():
+        firsts.setdefault(ep.value.split(".")[0], ep)
+    for ep in firsts.values():
+        problem = shadowing(ep)
+        if problem:
+            raise NetlistError(f"{source}: {problem}")
 
 
 def _component_class(kind, kinds):

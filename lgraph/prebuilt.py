@@ -31,6 +31,7 @@ from importlib import metadata
 from typing import Any
 
 from .errors import LGraphError
+from .shadow import load
 
 __all__ = ["GROUP", "NominalPoint", "PrebuiltSystem", "Setting", "SystemError_", "get_system",
            "systems"]
@@ -192,7 +193,9 @@ def systems() -> dict[str, PrebuiltSystem]:
     problems = []
     for ep in sorted(metadata.entry_points(group=GROUP), key=lambda e: e.name):
         try:
-            obj = ep.load()
+            obj = load(ep)
+        except LGraphError:
+            raise
         except Exception as exc:  # a broken third-party plug-in must not hide the others
             problems.append(f"system {ep.name!r} ({ep.value}) does not load: "
                             f"{type(exc).__name__}: {exc}")
