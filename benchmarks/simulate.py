@@ -15,7 +15,7 @@ the implicit derivatives; it is checked against lgraph's right-hand side and Jac
 
 Both right-hand-side backends are measured: the generated Python code and, when numba (the
 optional extra ``fast``) is installed, the same code compiled by numba; ``backend="auto"``,
-compile()'s default, picks numba when it is installed.
+compile()'s default, is Python unless LGRAPH_BACKEND says numba.
 
 Run: ``python benchmarks/simulate.py`` (``--repeat N``, ``--quick``). Prints one table.
 """

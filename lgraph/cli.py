@@ -326,8 +326,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "operating point (the default for a prebuilt system: its nominal "
                            "trim)")
             s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
-                           help="right-hand side: numba if installed (auto, default), the "
-                           "generated Python code, or numba")
+                           help="right-hand side: auto (default: Python unless "
+                           "LGRAPH_BACKEND says numba), python, or numba")
         s.set_defaults(func=func)
     d = sub.add_parser("draw", help="draw the linear graph (normal tree bold, links dashed)")
     d.add_argument("file", help=_FILE_HELP)

@@ -1,8 +1,8 @@
 """Test-session settings.
 
-``backend="auto"`` (the default of ``compile``) means numba when it is installed; the suite
-pins it to the Python right-hand side so that it behaves the same with or without the optional
-``fast`` extra (``LGRAPH_BACKEND=numba python -m pytest`` runs everything compiled). Tests of
+``backend="auto"`` (the default of ``compile``) means Python unless ``LGRAPH_BACKEND`` says
+otherwise; the suite pins it to the Python right-hand side so that it behaves the same in any
+environment (``LGRAPH_BACKEND=numba python -m pytest`` runs everything compiled). Tests of
 the numba backend ask for it by name.
 """
 

@@ -111,7 +111,7 @@ def test_backend_choice_and_messages(monkeypatch):
     with pytest.raises(CompileError, match="LGRAPH_BACKEND='fortran'"):
         compile(eqs, BRIDGE)
     monkeypatch.delenv(jit.ENV)
-    assert compile(eqs, BRIDGE).backend == ("numba" if jit.available() else "python")
+    assert compile(eqs, BRIDGE).backend == "python"  # by expected cost (see auto_backend)
     with pytest.raises(lgraph.numerics.ParameterError, match="backend 'C'"):
         compile(eqs, BRIDGE, backend="C")
     monkeypatch.setattr(jit, "available", lambda: False)
@@ -254,7 +254,7 @@ def test_auto_falls_back_to_python_when_numba_cannot_compile(monkeypatch):
     def refuse(spec):
         raise CompileError("numba cannot compile (test)")
 
-    monkeypatch.delenv(jit.ENV, raising=False)
+    monkeypatch.setenv(jit.ENV, "numba")  # "auto" means numba here
     monkeypatch.setattr(jit, "_compile", refuse)
     m = compile(eqs, BRIDGE, backend="auto")
     with pytest.warns(RuntimeWarning, match="with the Python right-hand side"):
@@ -265,3 +265,14 @@ def test_auto_falls_back_to_python_when_numba_cannot_compile(monkeypatch):
         assert np.array_equal(got[name], want[name]), name
     with pytest.raises(CompileError, match="test"):  # asked for by name: no fallback
         run(compile(bridge_graph().formulate(parameters=BRIDGE), BRIDGE, backend="numba"))
+
+
+def test_auto_is_python_unless_told_otherwise(monkeypatch):
+    """A single run never repays numba's import and compilation (see auto_backend)."""
+    jit = lgraph.numerics.jit
+    monkeypatch.delenv(jit.ENV, raising=False)
+    assert jit.auto_backend() == "python"
+    eqs = bridge_graph().formulate(parameters=BRIDGE)
+    assert compile(eqs, BRIDGE).backend == "python"
+    monkeypatch.setenv(jit.ENV, "numba")
+    assert jit.auto_backend() == "numba"

@@ -343,8 +343,8 @@ def compile(
         Right-hand side used by :func:`simulate`: the generated Python code, the same code
         compiled by numba (optional extra ``fast``: several times cheaper per call; seconds of
         compilation once per model, then cached on disk; see :mod:`lgraph.numerics.jit`), or
-        (default) numba when it is installed, unless the environment variable
-        ``LGRAPH_BACKEND`` says ``python`` or ``numba``. Results are the same to rounding.
+        (default) Python unless the environment variable ``LGRAPH_BACKEND`` says ``numba``
+        (chosen by expected cost: :func:`lgraph.numerics.jit.auto_backend`). Results are the same to rounding.
 
     Returns
     -------

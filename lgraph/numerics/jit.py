@@ -66,8 +66,16 @@ def missing() -> CompileError:
 
 
 def auto_backend() -> str:
-    """What ``backend="auto"`` resolves to: ``$LGRAPH_BACKEND`` if set, else ``"numba"`` when
-    numba is installed, else ``"python"``.
+    """What ``backend="auto"`` resolves to: ``$LGRAPH_BACKEND`` if set, else ``"python"``.
+
+    Chosen by expected cost. numba's right-hand side is about 1.5 times faster on the servo,
+    but using it costs about 1 s to import numba and 1-2 s to load a cached compilation (about
+    10 s to compile one), measured on a shared 2-core machine: the 10-state servo simulated
+    for 0.5 s took 1.8 s in Python, 4.0 s with numba from its cache and 13.6 s with a cold
+    cache; 10 s simulated, 2.4 s against 3.5 s; the 80-state water-hammer line 8.7 s against
+    12.4 s. A single run of a model of this size never repays the fixed cost, so numba is
+    used when asked for: ``backend="numba"`` (sweeps, long or repeated runs) or
+    ``LGRAPH_BACKEND=numba``.
 
     Examples
     --------
@@ -79,7 +87,7 @@ def auto_backend() -> str:
         if env not in ("python", "numba"):
             raise CompileError(f"{ENV}={env!r}: use 'python' or 'numba' (or unset it)")
         return env
-    return "numba" if available() else "python"
+    return "python"
 
 
 def cache_dir() -> Path:
