@@ -344,7 +344,8 @@ def compile(
         compiled by numba (optional extra ``fast``: several times cheaper per call; seconds of
         compilation once per model, then cached on disk; see :mod:`lgraph.numerics.jit`), or
         (default) Python unless the environment variable ``LGRAPH_BACKEND`` says ``numba``
-        (chosen by expected cost: :func:`lgraph.numerics.jit.auto_backend`). Results are the same to rounding.
+        (chosen by expected cost: :func:`lgraph.numerics.jit.auto_backend`). Results are the
+        same to rounding.
 
     Returns
     -------
