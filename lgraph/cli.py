@@ -168,7 +168,8 @@ def cmd_simulate(args) -> int:
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=args.points)
-    text = json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json" else res.to_csv()
+    text = (json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json"
+            else res.to_csv(units=True))
     if args.output:
         _write(args.output, text, "--output")
         print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
@@ -306,7 +307,8 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--output", metavar="FILE",
                            help="file to write (default: standard output)")
             s.add_argument("--format", choices=("csv", "json"), default="csv",
-                           help="csv (default): a time column and one column per signal; "
+                           help="csv (default): a time column and one column per signal, "
+                           "headed 'name [unit]'; "
                            "json: time, signals, units and the solver record")
             s.add_argument("--points", type=int, default=1001,
                            help="number of evenly spaced output times (default 1001)")

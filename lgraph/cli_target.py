@@ -48,7 +48,7 @@ def name_values(pairs: Sequence[str] | None, option: str, example: str, *,
                          else parse_number(value))
         except ValueProblem as exc:
             also = ' or a quantity such as P_s="70 bar"' if quantities else ""
-            problems.append(f"{option} {name}: {exc}; write NAME=VALUE with a finite number"
+            problems.append(f"{option} {p!r}: {exc}; write NAME=VALUE with a finite number"
                             f"{also}, e.g. {example}")
     if problems:
         raise TargetError(problems)

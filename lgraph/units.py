@@ -41,6 +41,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 
@@ -49,8 +50,8 @@ import sympy as sp
 
 from .expressions import ValueProblem
 
-__all__ = ["Unit", "UnitProblem", "canonical", "element_value_unit", "from_si", "known_units",
-           "parse_unit", "to_si"]
+__all__ = ["Unit", "UnitProblem", "canonical", "display_factors", "element_value_unit", "from_si",
+           "known_units", "parse_unit", "to_si"]
 
 
 class UnitProblem(ValueProblem):
@@ -239,6 +240,8 @@ def parse_unit(text: str) -> Unit:
         e = parse_value(coded)
     except ValueProblem as exc:
         msg = str(exc).split(": ", 1)[-1].replace(_CODE, "")
+        if "function" in msg:  # the parser's list of functions means nothing here
+            msg = "a unit is made of unit names, '*', '/', spaces and powers; calls are not allowed"
         raise UnitProblem(f"unit {shown!r}: {msg}") from None
     names = sorted(s.name[len(_CODE):] for s in e.free_symbols)
     units = _library()
@@ -388,3 +391,50 @@ def element_value_unit(kind: str, domain: str) -> str | None:
     text = {"A": f"{t} s/{a}", "T": f"{a} s/{t}", "D": f"{a}/{t}", "across_source": a,
             "through_source": t}.get(kind)
     return None if text is None else canonical(text)
+
+
+def display_factors(si_units: Mapping[str, str], wanted: Mapping[str, str] | None
+                    ) -> dict[str, tuple[str, float]]:
+    """Display unit and SI-to-display factor of each signal.
+
+    Parameters
+    ----------
+    si_units : mapping
+        Signal name -> its SI unit (``""`` if unknown).
+    wanted : mapping, optional
+        Signal name or SI unit -> display unit: ``{"P_1": "bar"}`` for one signal,
+        ``{"Pa": "bar", "m^3/s": "L/min"}`` for every signal in that unit. A signal's own
+        entry wins over its unit's. A key that is both a signal's name and another shown
+        signal's unit is refused (it would mean two things), as is a key that is neither.
+
+    Raises
+    ------
+    UnitProblem
+        Listing the key, the signal and the units.
+
+    Examples
+    --------
+    >>> display_factors({"P_1": "Pa", "x": "m"}, {"Pa": "bar", "x": "mm"})
+    {'P_1': ('bar', 1e-05), 'x': ('mm', 1000.0)}
+    """
+    wanted = dict(wanted or {})
+    units = set(si_units.values())
+    for k in wanted:
+        if k in si_units and k in units:
+            raise UnitProblem(f"display unit key {k!r} is both a signal and a unit; give the "
+                              "signal's units by its name only, or rename the signal")
+        if k not in si_units and k not in units:
+            raise UnitProblem(f"display unit key {k!r} is neither a shown signal nor the SI "
+                              f"unit of one; signals: {', '.join(si_units)}; units: "
+                              f"{', '.join(sorted(u for u in units if u))}")
+    out = {}
+    for name, si in si_units.items():
+        shown = wanted.get(name, wanted.get(si))
+        if shown is None:
+            out[name] = (si, 1.0)
+            continue
+        if not si:
+            raise UnitProblem(f"{name!r} has no known unit, so it cannot be shown in {shown}")
+        check_compatible(parse_unit(shown), parse_unit(si), f"display unit {shown!r} of {name!r}")
+        out[name] = (shown, float(parse_unit(si).factor) / float(parse_unit(shown).factor))
+    return out

@@ -81,8 +81,8 @@ def test_simulate_csv_columns(tmp_path):
     out = tmp_path / "run.csv"
     r = run("simulate", EXAMPLE, "--t-end", "0.01", "--input", "P_s=7e6", "--output", out)
     assert r.returncode == 0, r.stderr
-    header = out.read_text().splitlines()[0].split(",")
-    assert header[0] == "time"
+    header = [h.split(" [")[0] for h in out.read_text().splitlines()[0].split(",")]
+    assert out.read_text().startswith("time [s],")
     assert {"Q_Iline", "P_Ctank", "P_Drain", "Q_Drain", "P_Rline", "Q_Rline"} <= set(header)
 
 

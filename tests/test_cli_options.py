@@ -68,7 +68,7 @@ def test_simulate_json_points_and_solver_options(capsys, tmp_path):
     assert d["units"]["P_Ctank"] == "Pa" and d["solver"]["method"] == "odeint"
     code, csv, _ = _run(capsys, *SIM, "--points", "11")
     rows = [ln.split(",") for ln in csv.splitlines()]
-    col = rows[0].index("P_Ctank")
+    col = rows[0].index("P_Ctank [Pa]")  # headers carry units
     np.testing.assert_array_equal([float(r[col]) for r in rows[1:]], d["signals"]["P_Ctank"])
     code, js2, _ = _run(capsys, *SIM, "--format", "json", "--points", "11", "--method",
                         "Radau", "--rtol", "1e-9", "--atol", "1e-6")

@@ -244,7 +244,7 @@ def test_netlist_names_table_reaches_the_command_line(tmp_path):
     r = subprocess.run([*run, "simulate", str(f), "--t-end", "1e-3", "--input", "P_s=1e6"],
                        cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    header = r.stdout.splitlines()[0].split(",")
+    header = [h.split(" [")[0] for h in r.stdout.splitlines()[0].split(",")]
     assert "P_tank" in header and "Q_in" in header and "P_C1" not in header
     bad = tmp_path / "bad.toml"
     bad.write_text(NETLIST.replace('Q_R1 = "Q_in"', 'Q_R1 = "P_s"'))

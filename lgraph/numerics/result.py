@@ -195,17 +195,30 @@ class SimulationResult:
             cols.setdefault(n, None)
         return list(cols)
 
+    def _display(self, names: Sequence[str], units) -> dict[str, tuple[str, float]]:
+        from ..units import display_factors
+
+        si = {n: self.info[n].unit if n in self.info else "" for n in names}
+        return display_factors(si, None if units is True else units)
+
     def to_csv(self, path: str | Path | None = None, *, columns: Sequence[str] | None = None,
-               delimiter: str = ",") -> str | None:
+               delimiter: str = ",", units: bool | Mapping[str, str] | None = None
+               ) -> str | None:
         """Write ``time`` then one column per state and per element variable.
 
-        Returns the text when ``path`` is ``None``.
+        ``units=True`` writes the unit in each header (``P_1 [Pa]``, ``time [s]``; a name
+        without brackets has no known unit; the name is the text before `` [``); a mapping
+        also converts to display units (``{"P_1": "bar"}`` or ``{"Pa": "bar"}``, see
+        :func:`lgraph.units.display_factors`). Returns the text when ``path`` is ``None``.
         """
         cols = list(columns) if columns is not None else self.columns()
         buf = io.StringIO()
         w = csv.writer(buf, delimiter=delimiter, lineterminator="\n")
-        w.writerow(["time", *cols])
-        arrays = [self.t, *(self[c] for c in cols)]
+        shown = self._display(cols, units) if units else {c: ("", 1.0) for c in cols}
+        w.writerow(["time [s]" if units else "time",
+                    *(f"{c} [{shown[c][0]}]" if shown[c][0] else c for c in cols)])
+        arrays = [self.t, *(self[c] * shown[c][1] if shown[c][1] != 1.0 else self[c]
+                            for c in cols)]
         for row in zip(*arrays, strict=True):
             w.writerow([repr(float(v)) for v in row])
         text = buf.getvalue()
@@ -240,7 +253,8 @@ class SimulationResult:
             },
         }
 
-    def plot(self, *names: str, ax=None, title: str | None = None):
+    def plot(self, *names: str, ax=None, title: str | None = None,
+             units: Mapping[str, str] | None = None):
         """Plot signals against time; one subplot per unit (matplotlib, imported lazily).
 
         Parameters
@@ -251,6 +265,10 @@ class SimulationResult:
             Draw everything there instead of one subplot per unit.
         title : str, optional
             Figure title (default: the model's name).
+        units : mapping, optional
+            Display units by signal name or SI unit, e.g. ``{"P_1": "bar"}`` or
+            ``{"Pa": "bar", "m^3/s": "L/min", "m": "mm"}`` (checked and converted by
+            :func:`lgraph.units.display_factors`).
 
         Returns
         -------
@@ -266,9 +284,10 @@ class SimulationResult:
         names = names or self.states
         for n in names:
             self[n]
+        shown = self._display(names, units or {})
         groups: dict[str, list[str]] = {}
-        for n in names:
-            groups.setdefault(self.info[n].unit if n in self.info else "", []).append(n)
+        for n in names:  # a signal of unknown unit gets an axis of its own
+            groups.setdefault(shown[n][0] or f"?{n}", []).append(n)
         if ax is not None:
             axes: Mapping[str, Any] = dict.fromkeys(groups, ax)
             fig = ax.figure
@@ -279,8 +298,8 @@ class SimulationResult:
         for unit, ns in groups.items():
             a = axes[unit]
             for n in ns:
-                a.plot(self.t, self[n], label=n)
-            a.set_ylabel(f"[{unit}]" if unit else "")
+                a.plot(self.t, self[n] * shown[n][1], label=n)
+            a.set_ylabel("" if unit.startswith("?") else f"[{unit}]")
             a.legend(loc="best", fontsize="small")
             a.grid(True, alpha=0.3)
         last = list(axes.values())[-1]

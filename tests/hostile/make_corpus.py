@@ -531,7 +531,7 @@ NOT_UTF8 = b"# expect: 2\n# command: equations\n# message: not UTF-8\nname = \"\
 UNIT_VALUES = {
     "unit_import_payload": ("1 __import__('os').system('touch {PWNED}')",
                             "not a valid expression"),
-    "unit_open_payload": ("1 open('{PWNED}', 'w')", "unknown function 'open'"),
+    "unit_open_payload": ("1 open('{PWNED}', 'w')", "calls are not allowed"),
     "unit_attribute_payload": ("1 Ohm.__class__", "attribute access"),
     "unit_string_payload": ("1 Ohm*'x'", "string literal"),
     "unit_wrong_dimension": ("1 bar", "expected unit is V/A"),
@@ -542,7 +542,7 @@ UNIT_VALUES = {
     "unit_overflow": ("1e308 MOhm", "beyond floating-point range"),
     "unit_after_symbol": ("R1 Ohm", "may only follow a number"),
     "unit_sum": ("1 Ohm + 1 Ohm", "is not allowed in it"),
-    "unit_function": ("1 sqrt(Ohm)", "unknown function 'sqrt'"),
+    "unit_function": ("1 sqrt(Ohm)", "calls are not allowed"),
     "unit_number_inside": ("1 1000 Ohm", "not a valid expression"),
     "unit_long_tail": ("1 " + "Ohm*" * 100 + "Ohm", "not a valid expression"),
     "unit_many_spaces": ("1 " + "x " * 3000 + "Ohm", "not a valid expression"),
