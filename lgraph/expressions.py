@@ -389,9 +389,10 @@ _UNIT_START = re.compile(r"(?<=[A-Za-z0-9_.)])\s+(?=[A-Za-z])")
 def _split_unit(text: str, shown: str) -> None:
     """Raise :class:`_Quantity` if ``text`` is ``<number expression> <unit>``.
 
-    The unit is the shortest tail after a space (at most ``MAX_CHARACTERS`` of
-    :mod:`lgraph.units`, which bounds the attempts) whose head is a valid expression; the head
-    must be a number (no names other than ``pi`` and functions)."""
+    The split is at the first space (followed by a letter) whose head is a valid expression,
+    among those that leave at most ``MAX_CHARACTERS`` of :mod:`lgraph.units` for the unit
+    (which bounds the attempts); the head must be a number (no names other than ``pi`` and
+    functions)."""
     from .units import MAX_CHARACTERS
 
     for m in _UNIT_START.finditer(text):
