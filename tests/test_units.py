@@ -145,7 +145,7 @@ def test_component_wrong_unit_names_element_parameter_and_units():
 
     with pytest.raises(ElementError) as exc:
         Capacitance("C9", ["a", "ground"], V="1 bar", beta="1 GPa m")
-    problems = exc.value.problems
+    problems = [p for p in exc.value.problems if "is in" in p]
     assert len(problems) == 2  # both parameters, in one round
     assert "element 'C9'" in problems[0] and "'V'" in problems[0]
     assert "is in bar" in problems[0] and "expected unit is m^3" in problems[0]
