@@ -36,7 +36,8 @@ def _inputs(pairs: Sequence[str]) -> dict[str, float]:
 def _target(args):
     from .cli_target import Target, name_values
 
-    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250"))
+    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250",
+                                              quantities=True))
 
 
 def cmd_equations(args) -> int:
@@ -167,7 +168,8 @@ def cmd_simulate(args) -> int:
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=args.points)
-    text = json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json" else res.to_csv()
+    text = (json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json"
+            else res.to_csv(units=True))
     if args.output:
         _write(args.output, text, "--output")
         print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
@@ -274,7 +276,8 @@ def cmd_reproduce(args) -> int:
 def _add_set(parser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="change a parameter (repeatable): a [parameters] value of the "
-                        "netlist or a setting of the prebuilt system")
+                        "netlist or a setting of the prebuilt system; in SI or with a "
+                        "unit, e.g. P_s=\"70 bar\"")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -310,7 +313,8 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--output", metavar="FILE",
                            help="file to write (default: standard output)")
             s.add_argument("--format", choices=("csv", "json"), default="csv",
-                           help="csv (default): a time column and one column per signal; "
+                           help="csv (default): a time column and one column per signal, "
+                           "headed 'name [unit]'; "
                            "json: time, signals, units and the solver record")
             s.add_argument("--points", type=int, default=1001,
                            help="number of evenly spaced output times (default 1001)")
@@ -330,8 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "operating point (the default for a prebuilt system: its nominal "
                            "trim)")
             s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
-                           help="right-hand side: numba if installed (auto, default), the "
-                           "generated Python code, or numba")
+                           help="right-hand side: auto (default: Python unless "
+                           "LGRAPH_BACKEND says numba), python, or numba")
         s.set_defaults(func=func)
     from .cli_sweep import add_parser as add_sweep
 
