@@ -3,7 +3,7 @@ open-loop servo it contains, both with the default backend, measured in the same
 
 Prints build/compile times and the simulated-time / wall-time ratio ("x real time") of:
 - the open-loop plant (prebuilt ``servo``, 10 states) driven by a 10 Hz sine current;
-- the closed loop of Fig. 6b at 10 Hz (plant + amplifier lag + Eqs. 30-32).
+- the closed loop of Fig. 6b at 10 Hz (plant + Eqs. 30-32).
 
     python benchmarks/reproduce.py [--repeat N] [--t-end T]
 """

@@ -15,10 +15,10 @@ from systems.servo.loops import compiled, loop_values
 def test_generated_force_law_gives_an_exact_exponential_error_on_the_ideal_supply_plant():
     """Pressure feedback (the generated law verbatim) on the plant without lines, the
     controller's model equal to the plant (no leakage G_in = 0 in both): e_F = F_d - F_p
-    obeys e_F' = -K_F e_F; the amplifier lag is made 1e-7 s (its effect ~ K_F tau_a)."""
+    obeys e_F' = -K_F e_F (the command drives the valve current directly)."""
     _spec, model = compiled("constrained-pressure-ideal")
     p = ServoParameters()
-    m = model.with_parameters(loop_values(p, tau_a=1e-7))
+    m = model.with_parameters(loop_values(p))
     x0 = held(p, STEP[0], lines=False)
     res = m.simulate(0.3, x0=x0, t_eval=3001, rtol=1e-10,
                      atol={"default": 1e-9, "P_1": 1e-3, "P_2": 1e-3, "F_Ks": 1e-6})

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from lgraph.blocks import RandomSignal
+from lgraph.numerics import SolverError
 
 from .loops import ControllerSettings, compiled, loop_values
 from .parameters import ServoParameters
@@ -182,11 +183,19 @@ def sine_fit(t: np.ndarray, y: np.ndarray, f: float) -> tuple[float, float]:
 
 
 def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end: float,
-            controller: ControllerSettings | None = None):
+            controller: ControllerSettings | None = None, progress: Progress = _quiet):
+    """One motion run with the default method (LSODA); a run LSODA gives up on (a PD loop
+    whose current saturates and chatters between the valve's branches) is re-run with BDF,
+    and ``progress`` says so."""
     spec, model = compiled(kind)
     m = model.with_parameters(loop_values(plant, controller, x_a=x_a, f_d=f_d))
     x0 = held(plant, plant.F_gL)
-    res = m.simulate(t_end, x0=x0, t_eval=int(t_end * 2000) + 1)
+    n = int(t_end * 2000) + 1
+    try:
+        res = m.simulate(t_end, x0=x0, t_eval=n)
+    except SolverError as err:
+        progress(f"  {kind}: {str(err).splitlines()[1].strip(' -')}; re-run with BDF")
+        res = m.simulate(t_end, x0=x0, t_eval=n, method="BDF")
     return spec, res
 
 
@@ -204,7 +213,8 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
         runs = {}
         for kind in ("model_based", "pd"):
             progress(f"fig6a: {kind} M_L={M_L:g} kg theta={th:g} deg")
-            _spec, res = _motion(kind, p, x_a=0.02, f_d=1.0, t_end=t_end)
+            _spec, res = _motion(kind, p, x_a=0.02, f_d=1.0, t_end=t_end,
+                                 progress=progress)
             e = res["x_p"] - res["x_d.y"]
             w = res.t >= 0.5
             case[kind] = {"rms_error": float(np.sqrt(np.mean(e[w] ** 2)))}
@@ -245,7 +255,7 @@ def fig6b(out: Path | str | None = None, *, progress: Progress = _quiet,
         for f in frequencies:
             progress(f"fig6b: {kind} {f:g} Hz")
             t_end = 1.0 + 2.0 / f
-            _, res = _motion(kind, p, x_a=x_a, f_d=f, t_end=t_end)
+            _, res = _motion(kind, p, x_a=x_a, f_d=f, t_end=t_end, progress=progress)
             w = res.t >= t_end - 2.0 / f
             t, xd, x = res.t[w], res["x_d.y"][w], res["x_p"][w]
             ad, pd_ = sine_fit(t, xd, f)

@@ -17,8 +17,11 @@ Force law (one block, ``servo_force_law``)::
 - ``a_hat = (F_s - F_gL_hat)/M_L_hat``, the load acceleration from Newton's law and the force
   sensor (Eq. 31), enters only in free motion (``free_motion=True``, Eq. 30); against a wall
   ``v_p = a_p = 0`` and the law is Eq. (27).
-- The branch is the one whose command has its sign, ``Max(u_+, 0) + Min(u_-, 0)`` (both slopes
-  are positive, so exactly one branch is consistent), then the current limit ``+-i_N``.
+- The law is ``linearizing_controller``'s own, verbatim: its ``Piecewise`` picks the branch
+  whose command has that branch's sign (``u_+`` if ``u_+ > 0``, ``u_-`` if ``u_- < 0``, else
+  0), then the current limit ``+-i_N``. Sensor feedback and the feedforward of Eq. (30) enter
+  through its reference: ``y_d = F_d + F_p - F`` and ``y_d' = F_d' + B_p a_hat`` make its
+  ``y_d' + K_F (y_d - F_p)`` the ``v`` above.
 
 The controller's parameters are its own (a :class:`~systems.servo.parameters.ServoParameters`
 of its own, possibly different from the plant's). The load estimates used at run time stay
@@ -45,7 +48,9 @@ FORCE = "A_1*P_1 - A_2*P_2"
 
 
 @lru_cache(maxsize=8)
-def _branches(variant: str, model: ServoParameters) -> tuple[tuple[sp.Expr, sp.Expr], ...]:
+def _generated(variant: str, model: ServoParameters):
+    """``(law, branches)``: the generated ``i_sv = ...`` in ``y_d``, ``y_d_dot``, ``K_F`` and
+    the plant symbols, and ``F_p' = a i_sv + b`` per side, the controller's numbers in."""
     eqs = symbolic_equations(variant, ideal_supply=True)
     names = {q.name for q in eqs.parameters}
     values = {k: v for k, v in model.symbol_values().items() if k in names}
@@ -53,8 +58,13 @@ def _branches(variant: str, model: ServoParameters) -> tuple[tuple[sp.Expr, sp.E
                                assumptions={"G_in": 0}, u_max=model.i_N,
                                parameters=values, shared=["K_F"])
     sub = {sp.Symbol(k): sp.Float(v) for k, v in values.items()}
-    return tuple((a.xreplace(sub), b.xreplace(sub))
-                 for a, b in (c.branches["i_sv > 0"], c.branches["i_sv < 0"]))
+    branches = tuple((a.xreplace(sub), b.xreplace(sub))
+                     for a, b in (c.branches["i_sv > 0"], c.branches["i_sv < 0"]))
+    return c.law.rhs.xreplace(sub), branches
+
+
+def _branches(variant: str, model: ServoParameters) -> tuple[tuple[sp.Expr, sp.Expr], ...]:
+    return _generated(variant, model)[1]
 
 
 def force_branches(model: ServoParameters | None = None, *, variant: str = "servo"
@@ -125,17 +135,17 @@ def servo_force_law(name: str, *, model: ServoParameters | None = None,
                          f"{feedback!r}")
     model = model or ServoParameters()
     variant = variant or ("servo" if free_motion else "servo-constrained")
-    br = force_branches(model, variant=variant)
+    law, _ = _generated(variant, model)
     s = sp.Symbol
     F_s = s("F_s")
-    force = F_s if feedback == "sensor" else (sp.Float(model.A_1) * s("P_1")
-                                               - sp.Float(model.A_2) * s("P_2"))
-    v = s("F_d_rate") + s("K_F") * (s("F_d") - force)
+    F_p = sp.Float(model.A_1) * s("P_1") - sp.Float(model.A_2) * s("P_2")
+    y_d, y_d_dot = s("F_d"), s("F_d_rate")
+    if feedback == "sensor":
+        y_d = y_d + F_p - F_s  # y_d - F_p = F_d - F_s
     if free_motion:
         a_hat = (F_s - s("F_gL_c")) / s("M_L_c")  # Eq. (31)
-        v = v + s("B_p_c") * a_hat
-    (ap, bp), (am, bm) = br["i_sv > 0"], br["i_sv < 0"]
-    u = sp.Max((v - bp) / ap, 0) + sp.Min((v - bm) / am, 0)
+        y_d_dot = y_d_dot + s("B_p_c") * a_hat
+    u = law.xreplace({s("y_d"): y_d, s("y_d_dot"): y_d_dot})
     lim = sp.Float(model.i_N)
     u = sp.Min(lim, sp.Max(-lim, u))
     inputs = ["F_d", "F_d_rate", "P_1", "P_2", "P_s", "x_p", "v_p"]

@@ -8,15 +8,13 @@
 Every loop's parameters are the plant's (paper names, :meth:`ServoParameters.symbol_values`),
 the supply ``p_s`` the plant sees, ``p_s_c`` the controller assumes, the gains and load
 estimates of the controller (``K_F``, ``K_P``, ``K_V``, ``M_L_c``, ``F_gL_c``, ``B_p_c``,
-``k_p``, ``k_d``, ``F_g_nom``), the reference's (``x_a`` amplitude, ``f_d`` frequency) and the
-amplifier lag ``tau_a``. :func:`loop_values` gives them all; a change of load mass, angle or
-frequency is :meth:`ClosedLoopModel.with_parameters`, never a recompilation.
+``k_p``, ``k_d``, ``F_g_nom``) and the reference's (``x_a`` amplitude, ``f_d`` frequency).
+:func:`loop_values` gives them all; a change of load mass, angle or frequency is
+:meth:`ClosedLoopModel.with_parameters`, never a recompilation.
 
-The current amplifier. The command reaches the valve through a first-order lag
-``tau_a i' = i_cmd - i`` (default ``tau_a = 1e-5 s``, 0.1 % of ``1/K_F``). Physically it is the
-servo amplifier's current loop; it is there because substituting the controller's expression
-directly into every use of the valve current makes the closed loop take minutes to build and
-compile today. ``tau_a`` is a parameter, so a test can make it as small as it needs.
+The controller's command is the valve current ``i_sv`` (connected directly, as in the paper,
+which has no current-amplifier dynamics); the closed loop keeps the controller's output as a
+named intermediate computed once per evaluation (:mod:`lgraph.blocks.lowering`).
 """
 
 from __future__ import annotations
@@ -25,7 +23,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-from lgraph.blocks import Constant, Diagram, LowPass, Sine, Step
+from lgraph.blocks import Constant, Diagram, Sine, Step
 from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
 
 from .force_control import servo_force_law
@@ -42,10 +40,6 @@ __all__ = [
     "loop_values",
     "motion_loop",
 ]
-
-#: Default lag of the current amplifier [s].
-TAU_A = 1e-5
-
 
 @dataclass(frozen=True)
 class ControllerSettings:
@@ -77,8 +71,8 @@ class ControllerSettings:
 
 def loop_values(plant: ServoParameters | None = None,
                 controller: ControllerSettings | None = None, *,
-                nominal: ServoParameters | None = None, x_a: float = 0.02, f_d: float = 1.0,
-                tau_a: float = TAU_A) -> dict[str, float]:
+                nominal: ServoParameters | None = None, x_a: float = 0.02, f_d: float = 1.0
+                ) -> dict[str, float]:
     """Every parameter value of the paper's loops.
 
     Parameters
@@ -91,8 +85,6 @@ def loop_values(plant: ServoParameters | None = None,
         The load the PD gains are fixed for (default: the nominal set).
     x_a, f_d : float
         Amplitude [m] and frequency [Hz] of the desired motion.
-    tau_a : float
-        Current amplifier lag [s].
 
     Examples
     --------
@@ -112,7 +104,7 @@ def loop_values(plant: ServoParameters | None = None,
         M_L_c=m_l, F_gL_c=m_l * p.g * math.sin(math.radians(th)),
         B_p_c=p.B_p if c.B_p is None else c.B_p,
         k_p=m_nom * c.omega_n**2, k_d=2 * c.zeta * m_nom * c.omega_n,
-        F_g_nom=nom.F_gL + nom.F_gp, x_a=x_a, f_d=f_d, tau_a=tau_a)
+        F_g_nom=nom.F_gL + nom.F_gp, x_a=x_a, f_d=f_d)
     return out
 
 
@@ -132,9 +124,7 @@ def _plant(d: Diagram, variant: str, ideal: bool):
 
 
 def _drive(d: Diagram, law, plant) -> None:
-    amp = LowPass("amp", "tau_a")
-    d.connect(law["i"], amp["u"])
-    d.connect(amp, plant["i_sv"])
+    d.connect(law["i"], plant["i_sv"])
 
 
 def _wire_law(d: Diagram, law, plant, F_s) -> None:
