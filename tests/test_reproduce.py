@@ -12,6 +12,19 @@ from lgraph.cli import main
 from systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _command_backend():
+    """The figures run on the backend ``lgraph reproduce`` uses, ``"auto"`` (numba when
+    installed, else Python), not the Python right-hand side the suite pins (conftest.py): the
+    Fig. 6a PD run whose current saturates and chatters takes minutes on the Python backend.
+    The loops are compiled once per session (``systems.servo.loops.compiled``) and their
+    generated code comes from the closed-loop disk cache when present."""
+    mp = pytest.MonkeyPatch()
+    mp.delenv("LGRAPH_BACKEND", raising=False)
+    yield
+    mp.undo()
+
+
 def test_cli_reproduce_fig5a_writes_png_and_the_fixed_json(tmp_path, capsys):
     assert main(["reproduce", "fig5a", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "fig5a.png").stat().st_size > 1000
