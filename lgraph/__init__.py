@@ -16,7 +16,7 @@ Examples
 from . import blocks, functions, numerics
 from .blocks import BlockError, ClosedLoop, ClosedLoopModel, Diagram, Plant
 from .domains import DOMAINS, Domain
-from .elements import KINDS, Edge, Element
+from .elements import KINDS, Edge, Element, Kind
 from .equations import (
     AlgebraicBlock,
     Definition,
@@ -58,6 +58,7 @@ from .numerics import (
     steady_state,
     trim,
 )
+from .sweeps import SweepError, SweepTable, sweep
 from .tree import NormalTree, normal_tree
 
 __version__ = "0.1.0"
@@ -80,6 +81,7 @@ __all__ = [
     "ElementError",
     "FormulationError",
     "InputError",
+    "Kind",
     "LGraphError",
     "LinearGraph",
     "LinearMatrices",
@@ -98,6 +100,8 @@ __all__ = [
     "SolverError",
     "State",
     "StateEquations",
+    "SweepError",
+    "SweepTable",
     "TopologyError",
     "ValidationError",
     "across",
@@ -111,6 +115,7 @@ __all__ = [
     "parse_value",
     "simulate",
     "steady_state",
+    "sweep",
     "t",
     "through",
     "trim",

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import sympy as sp
 
-from lgraph import across
+from lgraph import Kind, across
 
 from ..base import Macro, Parameter, Port, TwoPort, params
+from ..mechanical import Damper, ForceSource, Friction, Mass
 from ..parameters import as_expr, numeric
 from ..smooth import ramp, step
+from .capacitance import Chamber
+from .resistance import Leakage
 
 __all__ = ["Cylinder", "Piston"]
 
@@ -40,7 +43,7 @@ class Piston(TwoPort):
 
     kind = "hydraulic.Piston"
     domains = ("hydraulic", "translational")
-    element_kind = "gyrator"
+    element_kind = Kind.GYRATOR
     parameters = (Parameter("A", "piston area", "m^2", constraint="positive"),)
     example_nodes = (("A", "ground"), ("rod", "ground"))
     example_values = params(A=1.9635e-3)
@@ -56,7 +59,10 @@ class Cylinder(Macro):
     Law
     ---
     Position ``x`` of the rod relative to the frame (0 = fully retracted, ``L`` = full
-    stroke) is a displacement state, ``x' = v_rod - v_frame``. Elements:
+    stroke) is a displacement state, ``x' = v_rod - v_frame``. Parts (each law is the leaf
+    component's: :class:`Chamber`, :class:`Piston`, :class:`~components.mechanical.Mass`,
+    :class:`~components.mechanical.Damper`, :class:`~components.mechanical.Friction`,
+    :class:`Leakage`, :class:`~components.mechanical.ForceSource`):
 
     - head chamber ``C1(x) = (V_01 + A_1 x)/beta`` and rod chamber
       ``C2(x) = (V_02 + A_2 (L - x))/beta`` [m^3/Pa], each ``Q_C = C(x) dP/dt`` to ground;
@@ -69,7 +75,8 @@ class Cylinder(Macro):
       tree); optional cross-port leakage ``Q = G_cp (P_1 - P_2)`` [m^3/(s Pa)];
     - optional smooth end stops: a force ``K_stop (ramp(-x) - ramp(x - L))`` with
       ``ramp(z) = z (1 + tanh(z/x_tr))/2`` [N], plus damping ``B_stop v`` weighted by the
-      smooth contact indicator ``step(-x) + step(x - L)``.
+      smooth contact indicator ``step(-x) + step(x - L)`` (the cylinder's own law, an
+      admittance).
 
     Give the areas ``A_1``, ``A_2`` [m^2] or the bore and rod diameters ``D``, ``d`` [m]
     (``A_1 = pi D^2/4``, ``A_2 = pi (D^2 - d^2)/4``, evaluated when the diameters are numbers).
@@ -172,9 +179,10 @@ class Cylinder(Macro):
         rod, frame = n["rod"], n["frame"]
         a1, a2 = self.head_area, self.annulus_area
         b.displacement(x.name, "translational", (rod, frame))
-        b.element("C1", "A", "hydraulic", (n["A"], "ground"), (self.V_01 + a1 * x) / self.beta)
-        b.element("C2", "A", "hydraulic", (n["B"], "ground"),
-                  (self.V_02 + a2 * (self.L - x)) / self.beta)
+        b.add(Chamber(self.internal("C1"), (n["A"], "ground"), V0=self.V_01, A=a1, x=x,
+                      beta=self.beta))
+        b.add(Chamber(self.internal("C2"), (n["B"], "ground"), V0=self.V_02, A=a2,
+                      x=self.L - x, beta=self.beta))
         stops = ("the piston left its stroke [0, L]" + (
             "; the end stops are too soft (raise K_stop)" if self.active("K_stop") else
             ": there are no end stops, give K_stop (and B_stop) to keep it inside"))
@@ -182,22 +190,19 @@ class Cylinder(Macro):
                      f"head-chamber volume V_01 + A_1*{x}", hint=stops)
         b.constraint("C2", self.V_02 + a2 * (self.L - x), "positive",
                      f"rod-chamber volume V_02 + A_2*(L - {x})", hint=stops)
-        tr = ["hydraulic", "translational"]
-        b.element("A1", "gyrator", tr, ((n["A"], "ground"), (rod, frame)), a1)
-        b.element("A2", "gyrator", tr, ((n["B"], "ground"), (frame, rod)), a2)
-        b.element("M", "A", "translational", (rod, "ground"), self.M_p)
+        b.add(Piston(self.internal("A1"), ((n["A"], "ground"), (rod, frame)), A=a1))
+        b.add(Piston(self.internal("A2"), ((n["B"], "ground"), (frame, rod)), A=a2))
+        b.add(Mass(self.internal("M"), [rod], M=self.M_p))
         if self.active("B_p"):
-            b.element("Bp", "D", "translational", (rod, frame), 1 / self.B_p)
+            b.add(Damper(self.internal("Bp"), (rod, frame), B=self.B_p))
         if self.active("F_c"):
-            b.element("Fc", "D", "translational", (rod, frame),
-                      admittance=self.F_c * sp.tanh(across / self.v_s))
+            b.add(Friction(self.internal("Fc"), (rod, frame), F_c=self.F_c, v_s=self.v_s))
         if self.active("G_cp"):
-            b.element("leak", "D", "hydraulic", (n["A"], n["B"]),
-                      admittance=self.G_cp * across)
+            b.add(Leakage(self.internal("leak"), (n["A"], n["B"]), G_lk=self.G_cp))
         if self.active("K_stop"):
             force = self.K_stop * (ramp(-x, self.x_tr) - ramp(x - self.L, self.x_tr))
-            b.element("stop", "through_source", "translational", (frame, rod), force)
-        if self.active("B_stop"):
+            b.add(ForceSource(self.internal("stop"), (frame, rod), F=force))
+        if self.active("B_stop"):  # a damper engaged by contact: a law of the cylinder's own
             contact = step(-x, self.x_tr) + step(x - self.L, self.x_tr)
-            b.element("stopB", "D", "translational", (rod, frame),
+            b.element("stopB", Kind.D, "translational", (rod, frame),
                       admittance=self.B_stop * contact * across)
