@@ -68,6 +68,6 @@ def test_model_based_beats_pd_in_every_case_of_fig6a_and_every_frequency_of_fig6
             worse_amplitude.append(f)
     # the one contradiction docs/reproduction.md reports: near 2 Hz the PD loop's resonance
     # (amplitude ratio 1.18 at 1 Hz falling through 1) puts its amplitude ratio closer to 1
-    # than the model-based loop's 0.92, at a phase lag of 42 deg against 10 deg
+    # than the model-based loop's 0.93, at a phase lag of 41 deg against 9 deg
     assert worse_amplitude == [2.0]
     assert json.loads((tmp_path / "fig6b.json").read_text()) == b

@@ -147,7 +147,8 @@ def servo_force_law(name: str, *, model: ServoParameters | None = None,
         y_d_dot = y_d_dot + s("B_p_c") * a_hat
     u = law.xreplace({s("y_d"): y_d, s("y_d_dot"): y_d_dot})
     lim = sp.Float(model.i_N)
-    u = sp.Min(lim, sp.Max(-lim, u))
+    # unevaluated: sympy would compare the large branches with the limits (seconds, no gain)
+    u = sp.Min(lim, sp.Max(-lim, u, evaluate=False), evaluate=False)
     inputs = ["F_d", "F_d_rate", "P_1", "P_2", "P_s", "x_p", "v_p"]
     if feedback == "sensor" or free_motion:
         inputs.append("F_s")
