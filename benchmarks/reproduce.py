@@ -1,5 +1,6 @@
 """Benchmark: the paper's fig6b closed loop (model-based motion control at 10 Hz) against the
-open-loop servo it contains, both with the default backend, measured in the same run.
+open-loop servo it contains, both with the backend the figures use
+(``systems.servo.loops.backend()``: numba when installed), measured in the same run.
 
 Prints build/compile times and the simulated-time / wall-time ratio ("x real time") of:
 - the open-loop plant (prebuilt ``servo``, 10 states) driven by a 10 Hz sine current;
@@ -33,14 +34,15 @@ def main(argv=None) -> int:
     from lgraph import numerics
     from systems.servo import ServoParameters, symbolic_equations
     from systems.servo.figures import held
-    from systems.servo.loops import compiled, loop_values
+    from systems.servo.loops import backend, compiled, loop_values
 
     p = ServoParameters()
     rows = []
     t0 = time.perf_counter()
     eqs = symbolic_equations("servo")
     names = {q.name for q in eqs.parameters}
-    plant = numerics.compile(eqs, {k: v for k, v in p.symbol_values().items() if k in names})
+    plant = numerics.compile(eqs, {k: v for k, v in p.symbol_values().items() if k in names},
+                             backend=backend())
     rows.append(("open loop: derive + compile", time.perf_counter() - t0, None))
     x0 = held(p, p.F_gL)
     xv = [x0.get(s.name, 0.0) for s in eqs.states]

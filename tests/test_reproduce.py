@@ -14,8 +14,8 @@ from systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
 
 @pytest.fixture(scope="module", autouse=True)
 def _command_backend():
-    """The figures run on the backend ``lgraph reproduce`` uses, ``"auto"`` (numba when
-    installed, else Python), not the Python right-hand side the suite pins (conftest.py): the
+    """The figures run on the backend ``lgraph reproduce`` uses (``loops.backend()``: numba
+    when installed, else Python), not the Python right-hand side the suite pins (conftest.py): the
     Fig. 6a PD run whose current saturates and chatters takes minutes on the Python backend.
     The loops are compiled once per session (``systems.servo.loops.compiled``) and their
     generated code comes from the closed-loop disk cache when present."""

@@ -20,6 +20,7 @@ named intermediate computed once per evaluation (:mod:`lgraph.blocks.lowering`).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -206,6 +207,20 @@ def motion_loop(kind: str = "model_based", *, model: ServoParameters | None = No
     return LoopSpec(d.build(), "servo.F_s", "mbfc.i")
 
 
+def backend() -> str:
+    """The backend the paper's loops compile with: ``"numba"`` when installed, else Python.
+
+    ``backend="auto"`` means Python, because one short run never repays numba's fixed cost;
+    the figures run each loop many times (cases, frequencies) and one saturating PD run needs
+    about 10^6 right-hand-side calls, which is where numba pays. ``$LGRAPH_BACKEND`` overrides.
+    """
+    from lgraph.numerics import jit
+
+    if os.environ.get(jit.ENV, "").strip():
+        return jit.auto_backend()
+    return "numba" if jit.available() else "python"
+
+
 @lru_cache(maxsize=16)
 def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
     """Build and compile one of the loops once per process, with the nominal values.
@@ -230,4 +245,5 @@ def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
         spec = motion_loop(name.split("-")[0], ideal_supply=True)
     else:
         raise KeyError(name)
-    return spec, spec.closed_loop.compile(loop_values(), ignore_unknown=True)
+    return spec, spec.closed_loop.compile(loop_values(), ignore_unknown=True,
+                                          backend=backend())
