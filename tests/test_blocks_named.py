@@ -210,3 +210,16 @@ def test_compile_and_simulate_take_the_options_of_numerics_compile():
     a = cl.simulate(0.5, parameters=vals, backend="python", regularize=False, t_eval=11)
     b = cl.compile(vals, backend="python", regularize=False).simulate(0.5, t_eval=11)
     assert np.array_equal(a["x"], b["x"])
+
+
+def test_closed_loop_simulate_passes_first_step_and_jacobian_to_the_run():
+    d, vals = pd_loop()
+    cl = d.build()
+    opts = dict(method="Radau", first_step=1e-4, jacobian=False, t_eval=11)
+    a = cl.simulate(0.5, parameters=vals, backend="python", **opts)
+    b = cl.compile(vals, backend="python").simulate(0.5, **opts)
+    c = cl.compile(vals, backend="python").simulate(0.5, method="Radau", first_step=1e-4,
+                                                   t_eval=11)
+    assert np.array_equal(a["x"], b["x"])
+    # a differenced Jacobian costs right-hand-side calls the analytic one does not
+    assert a.solver.n_rhs > c.solver.n_rhs

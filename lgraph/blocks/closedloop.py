@@ -217,14 +217,16 @@ class ClosedLoop:
                  ignore_unknown: bool = False, backend: str = "auto", cache: bool = True,
                  x0: Any = None, inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
                  method: Any = None, rtol: float = 1e-6, atol: Any = 1e-9,
-                 max_step: float | None = None) -> SimulationResult:
+                 max_step: float | None = None, first_step: float | None = None,
+                 jacobian: bool = True) -> SimulationResult:
         """``compile(parameters, ...).simulate(t_span, ...)``: the options of :meth:`compile`
-        and of :meth:`ClosedLoopModel.simulate`."""
+        and of :meth:`ClosedLoopModel.simulate` (``parameters`` are compiled in)."""
         model = self.compile(parameters, regularize=regularize, transition=transition,
                              algebraic_guess=algebraic_guess, ignore_unknown=ignore_unknown,
                              backend=backend, cache=cache)
         return model.simulate(t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
-                              rtol=rtol, atol=atol, max_step=max_step)
+                              rtol=rtol, atol=atol, max_step=max_step,
+                              first_step=first_step, jacobian=jacobian)
 
 
 def _transition(value: object) -> float:
