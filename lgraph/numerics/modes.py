@@ -85,6 +85,10 @@ def modes(A, states: Sequence[str], *, threshold: float = 0.05) -> list[Mode]:
         raise ValueError(f"A must be square with one name per state, got {a.shape} and "
                          f"{len(states)} names")
     lam, w, v = scipy.linalg.eig(a, left=True, right=True)
+    # an eigenvalue below round-off of the largest is a zero (a free integrator): its sign
+    # and size are noise, so it gets no damping rather than a random +-1
+    radius = float(np.max(np.abs(lam)))
+    lam = np.where(np.abs(lam) <= 1e-12 * radius, 0.0, lam)
     out = []
     for k in range(n):
         z = complex(lam[k])

@@ -96,7 +96,8 @@ def _modes_section(variant: str, params: ServoParameters) -> list[str]:
            + f"; solved: {', '.join(nom.solve_for)}):", ""]
     out += [f"- bias current `i_sv` = {op.u['i_sv'] * 1e3:.5g} mA "
             f"({100 * op.u['i_sv'] / params.i_N:.3g} % of i_N)"]
-    out += [f"- `{k}` = {v:.6g}" for k, v in op.x.items()]
+    # a value 20 orders below any of the servo's quantities is the round-off of a zero
+    out += [f"- `{k}` = {0.0 if abs(v) < 1e-20 else v:.6g}" for k, v in op.x.items()]
     out += ["", "| frequency [Hz] | damping ratio | kind | dominant states (participation) |",
             "|---|---|---|---|"]
     for m in modes(lin.A, lin.states):
