@@ -81,9 +81,9 @@ def test_simulate_json_points_and_solver_options(capsys, tmp_path):
 
 def test_simulate_writes_json_file_and_plot(capsys, tmp_path):
     out, png = tmp_path / "r.json", tmp_path / "r.png"
-    code, stdout, _ = _run(capsys, *SIM, "--format", "json", "--output", str(out),
-                           "--plot", str(png), "--points", "21")
-    assert code == 0 and stdout == ""
+    code, stdout, err = _run(capsys, *SIM, "--format", "json", "--output", str(out),
+                             "--plot", str(png), "--points", "21")
+    assert code == 0 and stdout == "", err
     assert len(json.loads(out.read_text())["time"]) == 21
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     svg = tmp_path / "r.svg"
