@@ -19,6 +19,7 @@ from .constraints import Constraint, violations
 from .errors import ElementError, FormulationError
 from .expressions import ValueProblem, parse_value
 from .intermediates import Definition, expansion
+from .linear import Nonlinear, linear_form
 
 if TYPE_CHECKING:  # pragma: no cover
     from .derivation import Derivation
@@ -145,21 +146,16 @@ class LinearMatrices:
                                  self.outputs)
 
 
-def _linear_coefficients(expr: sp.Expr, variables: list[sp.Symbol]) -> dict[int, sp.Expr] | None:
-    """Coefficients of ``expr`` in ``variables`` if ``expr`` is linear in them, else ``None``."""
-    index = {v: i for i, v in enumerate(variables)}
-    present = [v for v in expr.free_symbols if v in index]
-    coeffs: dict[int, sp.Expr] = {}
-    for v in present:
-        c = sp.diff(expr, v)
-        if c.free_symbols & index.keys() or c.has(sp.Derivative):
-            return None
-        if c != 0:
-            coeffs[index[v]] = c
-    offset = expr.xreplace(dict.fromkeys(present, sp.S.Zero))
+def _linear_coefficients(expr: sp.Expr, variables, forbidden=()) -> dict[sp.Symbol, sp.Expr] | None:
+    """Coefficients of ``expr`` in ``variables`` (a set) if ``expr`` is linear in them with no
+    offset, else ``None`` (one walk over the expression, :func:`lgraph.linear.linear_form`)."""
+    try:
+        coeffs, offset = linear_form(expr, variables, forbidden=forbidden)
+    except Nonlinear:
+        return None
     if offset != 0 and sp.simplify(offset) != 0:
         return None
-    return coeffs
+    return {v: c for v, c in coeffs.items() if c != 0}
 
 
 @dataclass(frozen=True)
@@ -320,32 +316,49 @@ class StateEquations:
             return False
         if self.definitions:
             return self.expand().linear
-        variables = [*self.state_symbols, *self.inputs, *self.input_derivative_symbols]
+        variables = {*self.state_symbols, *self.inputs, *self.input_derivative_symbols}
         exprs = [*self.rhs, *(o.expr for o in self.outputs)]
-        return all(
-            self.time not in e.free_symbols and _linear_coefficients(e, variables) is not None
-            for e in exprs
-        )
+        return all(_linear_coefficients(e, variables, (self.time,)) is not None for e in exprs)
 
-    def to_matrices(self, values: Mapping[str | sp.Symbol, Any] | None = None) -> LinearMatrices:
+    def to_matrices(self, values: Mapping[str | sp.Symbol, Any] | None = None, *,
+                    sparse: bool = False) -> LinearMatrices:
         """Return ``A, B, C, D, E, F`` of ``x' = A x + B u + E u'``, ``y = C x + D u + F u'``.
+
+        The coefficients are read off the equations' linear structure in one walk over each
+        expression (cost proportional to the number of terms, no differentiation), so the
+        matrices of a model with thousands of states take seconds.
 
         Parameters
         ----------
         values : mapping, optional
             Parameter values (by name or symbol). If every parameter gets a number, the matrices
-            are numpy arrays; otherwise sympy sparse matrices.
+            are numeric; otherwise sympy sparse matrices.
+        sparse : bool
+            Numeric matrices as ``scipy.sparse.csr_array`` (only the non-zero entries are
+            stored: the form for large models) instead of dense numpy arrays. Symbolic
+            matrices are ``sympy.ImmutableSparseMatrix`` either way.
 
         Raises
         ------
         FormulationError
             If the equations are not linear; the message names the offending state or output.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> m = g.formulate().to_matrices({"R": 1e3, "C": 1e-6}, sparse=True)
+        >>> m.A.toarray(), m.B.toarray()
+        (array([[-1000.]]), array([[1000.]]))
         """
         eqs = (self.subs(values) if values else self).expand()
         x, u = list(eqs.state_symbols), list(eqs.inputs)
         ud = [eqs.input_derivatives.get(s, sp.Symbol(f"{s.name}_dot")) for s in u]
         nx, nu = len(x), len(u)
-        variables = [*x, *u, *ud]
+        column = {v: j for j, v in enumerate([*x, *u, *ud])}
         problems = []
         if eqs.algebraic:
             problems.append(
@@ -356,34 +369,23 @@ class StateEquations:
         def rows(exprs, names):
             out = []
             for e, n in zip(exprs, names, strict=True):
-                c = None if eqs.time in e.free_symbols else _linear_coefficients(e, variables)
+                c = _linear_coefficients(e, column, (eqs.time,))
                 if c is None:
                     problems.append(f"{n} = {e} is not linear in states and inputs")
                     c = {}
-                out.append(c)
+                out.append({column[v]: value for v, value in c.items()})
             return out
 
         rx = rows(eqs.rhs, [f"d{s}/dt" for s in x])
         ry = rows([o.expr for o in eqs.outputs], [o.symbol.name for o in eqs.outputs])
         if problems:
             raise FormulationError(["to_matrices() needs linear equations:", *problems])
-
-        def block(rs, c0, c1):
-            data = {(i, j - c0): v for i, r in enumerate(rs) for j, v in r.items() if c0 <= j < c1}
-            return sp.ImmutableSparseMatrix(len(rs), c1 - c0, data)
-
-        mats = {
-            "A": block(rx, 0, nx),
-            "B": block(rx, nx, nx + nu),
-            "E": block(rx, nx + nu, nx + 2 * nu),
-            "C": block(ry, 0, nx),
-            "D": block(ry, nx, nx + nu),
-            "F": block(ry, nx + nu, nx + 2 * nu),
-        }
-        if not eqs.parameters:
-            import numpy as np
-
-            mats = {k: np.array(m.tolist(), dtype=float).reshape(m.shape) for k, m in mats.items()}
+        spans = {"A": (rx, 0, nx), "B": (rx, nx, nx + nu), "E": (rx, nx + nu, nx + 2 * nu),
+                 "C": (ry, 0, nx), "D": (ry, nx, nx + nu), "F": (ry, nx + nu, nx + 2 * nu)}
+        if eqs.parameters:
+            mats = {k: _symbolic_block(*span) for k, span in spans.items()}
+        else:
+            mats = {k: _numeric_block(*span, sparse=sparse) for k, span in spans.items()}
         return LinearMatrices(
             **mats,
             states=tuple(s.name for s in x),
@@ -581,5 +583,29 @@ class StateEquations:
         return out
 
 
+def _symbolic_block(rows, c0, c1) -> sp.ImmutableSparseMatrix:
+    data = {(i, j - c0): v for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1}
+    return sp.ImmutableSparseMatrix(len(rows), c1 - c0, data)
+
+
+def _numeric_block(rows, c0, c1, *, sparse: bool):
+    import numpy as np
+
+    entries = [(i, j - c0, v) for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1]
+    i = np.array([e[0] for e in entries], dtype=np.intp)
+    j = np.array([e[1] for e in entries], dtype=np.intp)
+    data = np.array([float(e[2]) for e in entries], dtype=float)
+    shape = (len(rows), c1 - c0)
+    if sparse:
+        from scipy.sparse import csr_array
+
+        return csr_array((data, (i, j)), shape=shape)
+    out = np.zeros(shape)
+    out[i, j] = data
+    return out
+
+
 def _as_rows(m) -> list[list[Any]]:
+    if hasattr(m, "toarray"):
+        m = m.toarray()
     return m.tolist() if hasattr(m, "tolist") else list(m)

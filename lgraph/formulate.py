@@ -42,16 +42,20 @@ __all__ = ["formulate"]
 
 def _insert_numbers(expr: sp.Expr, nums: dict, memo: dict) -> sp.Expr:
     """Replace placeholders by numbers, evaluating everything except a number times a sum
-    (``(Q_1 - Q_2)/2.0e-13`` stays as written: distributing it is slow and less readable)."""
-    if expr in memo:
-        return memo[expr]
-    if expr in nums:
-        out = nums[expr]
-    elif not expr.args or not (expr.free_symbols & nums.keys()):
-        out = expr
+    (``(Q_1 - Q_2)/2.0e-13`` stays as written: distributing it is slow and less readable).
+
+    One walk over the expression (no free-symbol queries); a subexpression without
+    placeholders is returned as it is, never rebuilt."""
+    out = memo.get(expr)
+    if out is not None:
+        return out
+    if not expr.args:
+        out = nums.get(expr, expr)
     else:
         args = [_insert_numbers(a, nums, memo) for a in expr.args]
-        if isinstance(expr, sp.Mul) and any(isinstance(a, sp.Add) for a in args):
+        if all(x is y for x, y in zip(args, expr.args, strict=True)):
+            out = expr
+        elif isinstance(expr, sp.Mul) and any(isinstance(a, sp.Add) for a in args):
             num = [a for a in args if a.is_Number]
             rest = [a for a in args if not a.is_Number]
             coeff = sp.Mul(*num) if num else sp.S.One
