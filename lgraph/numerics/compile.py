@@ -89,6 +89,7 @@ class Spec:
     transition: float | None
     compile_time: float
     namer: Namer = field(repr=False)
+    split: Any = field(repr=False, default=None)  # linear_split.Split of a sparse model
     symbols: dict[str, Any] = field(repr=False, default_factory=dict)
     cache: dict[str, Any] = field(repr=False, default_factory=dict)
 
@@ -317,6 +318,7 @@ def compile(
     algebraic_guess: Mapping[str, float] | None = None,
     ignore_unknown: bool = False,
     backend: str = "auto",
+    sparse: bool | None = None,
 ):
     """Compile state equations into a fast :class:`NumericModel`.
 
@@ -345,6 +347,12 @@ def compile(
         compilation once per model, then cached on disk; see :mod:`lgraph.numerics.jit`), or
         (default) numba when it is installed, unless the environment variable
         ``LGRAPH_BACKEND`` says ``python`` or ``numba``. Results are the same to rounding.
+    sparse : bool, optional
+        Split each right-hand side into ``A x + B u`` (scipy.sparse, coefficients from the
+        parameters) plus the nonlinear remainder, with a sparse Jacobian for the implicit
+        solvers (:mod:`lgraph.numerics.linear_split`): the form for models of thousands of
+        states. Default: split from ``linear_split.THRESHOLD`` (400) states on. A split model
+        runs on the Python backend.
 
     Returns
     -------
@@ -370,11 +378,14 @@ def compile(
         if not transition > 0:
             raise ParameterError(f"transition must be > 0 (the half-width of the laminar "
                                  f"band), got {transition!r}")
-    key = ("spec", bool(regularize), float(transition) if regularize else None)
+    from .linear_split import wanted
+
+    split = wanted(equations.order, sparse)
+    key = ("spec", bool(regularize), float(transition) if regularize else None, split)
     cache = _spec_cache(equations)
     spec = cache.get(key)
     if spec is None:
-        spec = build_spec(equations, regularize=regularize, transition=transition)
+        spec = build_spec(equations, regularize=regularize, transition=transition, split=split)
         cache[key] = spec
     return NumericModel(spec, values, algebraic_guess=algebraic_guess, backend=backend)
 
@@ -398,7 +409,8 @@ def _spec_cache(eqs: StateEquations) -> _SpecCache:
     return eqs.__dict__.setdefault(_CACHE_ATTRIBUTE, _SpecCache())
 
 
-def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> Spec:
+def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
+               split: bool = False) -> Spec:
     """Generate and compile the code for ``eqs`` (see :func:`compile`)."""
     start = _time.perf_counter()
     expanded = eqs.expand()  # named intermediates substituted; cse computes each once
@@ -476,22 +488,27 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         earlier += list(blk.unknowns)
     blocks_sym = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
 
-    mod.add_function(
-        "rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
-        predict=True,
-    )
-    dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
     n = len(xs)
-    mod.add_function(
-        "jac",
-        "t, x, u",
-        prologue,
-        [*newton, *dsteps],
-        [e for row in dfdx for e in row],
-        shape=(n, n),
-        finite_check="_nonfinite_jac",
-        predict=True,
-    )
+    if split:  # large models: A x + B u (scipy.sparse) + the nonlinear remainder
+        from . import linear_split
+
+        split = linear_split.plan(num, xs, [*us, *uds], zs, ps)
+    else:
+        mod.add_function(
+            "rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
+            predict=True,
+        )
+        dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
+        mod.add_function(
+            "jac",
+            "t, x, u",
+            prologue,
+            [*newton, *dsteps],
+            [e for row in dfdx for e in row],
+            shape=(n, n),
+            finite_check="_nonfinite_jac",
+            predict=True,
+        )
     mod.add_function("zsolve", "t, x, u", prologue, newton, zs)
     for step in newton:
         pro = list(prologue)
@@ -505,7 +522,10 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     vpro = list(prologue)
     if zs:
         vpro.append(", ".join(names[z] for z in zs) + ", = z")
-    vmod.add_function("outputs", "t, x, u, z", vpro, [], [o.expr for o in num.outputs])
+    if split:
+        linear_split.emit_vector(split, vmod, vpro, ps)
+    else:
+        vmod.add_function("outputs", "t, x, u, z", vpro, [], [o.expr for o in num.outputs])
     for step in newton:
         pro = list(prologue)
         pro.append(", ".join(names[z] for z in step.unknowns) + ", = zb")
@@ -520,9 +540,14 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         k += blk.size
     jmod = CodeModule(namer, hoister, layout=WarmLayout(tuple(offsets), k))
     jpro = [*prologue, *(f"{names[p]} = P[{i}]" for i, p in enumerate(ps)), _K_LOADS]
-    jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
-                      finite_check="_", predict=True)
+    if not split:  # a split model runs on the Python backend
+        jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
+                          finite_check="_", predict=True)
+    if split:  # its generated functions hoist constants: before _prepare
+        wrappers = linear_split.emit_scalar(split, mod, prologue, newton, blocks_sym, xs, ps)
     mod.add_prepare(ps)
+    if split:
+        mod.lines += wrappers  # rhs, jac, and a _prepare that also builds A and B
     loads = [f"    {names[c]} = K[{i}]" for i, (c, _) in enumerate(hoister.constants)]
     jit_source = "\n".join(
         ln for line in jmod.lines for ln in (loads if line.strip() == _K_LOADS else [line])
@@ -562,6 +587,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         transition=float(transition) if regularize else None,
         compile_time=_time.perf_counter() - start,
         namer=namer,
+        split=split or None,
         symbols={
             "t": t,
             "x": xs,

@@ -133,8 +133,11 @@ class NumericModel:
         if backend not in BACKENDS:
             raise ParameterError(f"backend {backend!r}: use one of {', '.join(BACKENDS)}")
         self._requested = backend
-        if backend == "auto":
-            backend = jit.auto_backend()
+        if backend == "auto":  # a sparse (split) model has no numba flavour
+            backend = "python" if spec.split else jit.auto_backend()
+        if backend == "numba" and spec.split:
+            raise CompileError(f"{spec.name!r} is compiled sparse (linear split), which runs "
+                               "on the Python backend; compile with sparse=False for numba")
         if backend == "numba" and not jit.available():
             raise jit.missing()
         self._backend = backend

@@ -84,7 +84,8 @@ def ode_functions(model, inputs, recorder=None, warm: WarmStarts | None = None, 
     ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` fed by ``fun``;
     ``jit``: the compiled right-hand side (with ``warm``), else the Python one is used.
     """
-    rhs, jac = model._rhs, model._jac
+    rhs = model._rhs
+    jac = model._ns.get("_sjac", model._jac)  # sparse for a split model (linear_split)
     err = model.math_error
     U = inputs.constant
     if U is not None:

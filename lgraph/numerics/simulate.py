@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError, NonFiniteError, SimulationError, SolverError
+from .linear_split import integrator_jacobian
 from .model import MATH_ERRORS, NumericModel
 from .result import SimulationResult, SolverRecord, VariableInfo
 from .signals import InputSet
@@ -266,6 +267,8 @@ def _check_constraints(model: NumericModel, result: SimulationResult) -> None:
 def _odeint(model, fun, dfun, y0, te, t0, rtol, atol, max_step, first_step, bps, inp):
     from scipy.integrate import ODEintWarning, odeint
 
+    dfun, band = integrator_jacobian(model, dfun, "odeint")
+
     times = te if te[0] == t0 else np.concatenate([[t0], te])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ODEintWarning)
@@ -283,6 +286,7 @@ def _odeint(model, fun, dfun, y0, te, t0, rtol, atol, max_step, first_step, bps,
             h0=0.0 if first_step is None else float(first_step),
             tcrit=np.array(bps) if bps else None,
             printmessg=False,
+            **band,
         )
     msg = str(info.get("message", ""))
     ok = msg.startswith("Integration successful")
@@ -355,7 +359,8 @@ def _ivp(model, fun, dfun, y0, te, t0, tf, method, rtol, atol, max_step, first_s
     if first_step is not None:
         kwargs["first_step"] = float(first_step)
     if dfun is not None and issubclass(cls, Radau | BDF | LSODA):
-        kwargs["jac"] = dfun
+        kwargs["jac"] = integrator_jacobian(model, dfun, "dense" if issubclass(cls, LSODA)
+                                            else "sparse")[0]
     rows: list[np.ndarray] = []
     k = 0
     if te[0] == t0:

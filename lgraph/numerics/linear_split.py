@@ -1,0 +1,249 @@
+"""Large models: the right-hand side as ``A x + B u`` (scipy.sparse) plus a nonlinear remainder.
+
+A model of thousands of states is almost all linear (a long fluid line, a shaft chain, a cable),
+and printing every state equation as its own expression, differentiating it against every state
+and running one common-subexpression elimination over the whole system does not scale (Python's
+compiler overflows on a dense Jacobian literal or a sum of thousands of names). Here each
+right-hand side and output is split once (:func:`lgraph.linear.split_linear`) into
+
+- a linear part ``A x + B u`` (``B`` covering the inputs and their derivative slots) whose
+  coefficients depend on the parameters only: they are computed when the parameters are
+  installed, and evaluated as scipy sparse matrix products;
+- a nonlinear remainder (algebraic blocks, roots, time): generated as scalar code for the rows
+  that have one, with its own cse, and differentiated only against the states it uses (the
+  implicit derivatives of the blocks included).
+
+The Jacobian is ``A`` plus the remainder's sparse Jacobian, a ``scipy.sparse.csr_array`` handed
+as it is to Radau and BDF (sparse LU); LSODA (``odeint``, the default) gets it in banded form when
+the band is narrow, else dense (:func:`integrator_jacobian`).
+
+:func:`wanted` decides: ``compile(..., sparse=None)`` splits models of at least
+:data:`THRESHOLD` states.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ..linear import split_linear
+
+__all__ = ["THRESHOLD", "Split", "integrator_jacobian", "plan", "wanted"]
+
+log = logging.getLogger("lgraph")
+
+#: Models with at least this many states are split by default.
+THRESHOLD = 400
+
+
+def wanted(n_states: int, sparse: bool | None) -> bool:
+    """Whether to split: ``sparse`` if given, else ``n_states >= THRESHOLD``."""
+    return bool(sparse) if sparse is not None else n_states >= THRESHOLD
+
+
+@dataclass
+class Split:
+    """The linear/nonlinear split of a model's right-hand sides and outputs."""
+
+    n: int
+    n_u: int
+    n_y: int
+    lin_x: list  # (row, col, coefficient) of A
+    lin_u: list  # (row, col, coefficient) of B (inputs then derivative slots)
+    rows: list[int]  # rows of x' with a remainder
+    remainder: list[sp.Expr]
+    out_x: list
+    out_u: list
+    out_rows: list[int]
+    out_remainder: list[sp.Expr]
+    nl_vars: list[sp.Symbol]  # states the remainder (or a block it uses) depends on
+
+    def describe(self) -> str:
+        return (f"linear part {len(self.lin_x)} + {len(self.lin_u)} entries, nonlinear "
+                f"remainder in {len(self.rows)} of {self.n} rows ({len(self.nl_vars)} states)")
+
+
+def plan(num, xs, us, zs, ps) -> Split:
+    """Split the (expanded, regularised, real) equations ``num``."""
+    variables = frozenset([*xs, *us])
+    constant = frozenset(ps)
+    col = {v: j for j, v in enumerate(xs)}
+    ucol = {v: j for j, v in enumerate(us)}
+
+    def split_rows(exprs):
+        lx, lu, rows, rest = [], [], [], []
+        for i, e in enumerate(exprs):
+            coeffs, r = split_linear(e, variables, constant=constant)
+            for v, c in coeffs.items():
+                if c != 0:
+                    (lx.append((i, col[v], c)) if v in col else lu.append((i, ucol[v], c)))
+            if r != 0:
+                rows.append(i)
+                rest.append(r)
+        return lx, lu, rows, rest
+
+    lx, lu, rows, rest = split_rows(num.rhs)
+    ox, ou, orows, orest = split_rows([o.expr for o in num.outputs])
+    xset = set(xs)
+    used: set = set()
+    for r in rest:
+        used |= r.free_symbols
+    for blk in num.algebraic:
+        if set(blk.unknowns) & used:
+            for g in blk.residuals:
+                used |= g.free_symbols
+    nl_vars = [x for x in xs if x in used and x in xset]
+    return Split(len(xs), len(us), len(num.outputs), lx, lu, rows, rest, ox, ou, orows, orest,
+                 nl_vars)
+
+
+def _entries_source(pr, name, entries, parameters, names, *, unpack: bool):
+    """``def name(p)``: the coefficient values, in entry order."""
+    lines = [f"def {name}(p):"]
+    if unpack and parameters:
+        lines.append("    " + ", ".join(names[s] for s in parameters) + ", = p")
+    lines.append("    return [")
+    lines += [f"        {pr.doprint(c)}," for _, _, c in entries]
+    lines.append("    ]")
+    return lines
+
+
+def _ints(name, values) -> str:
+    return f"{name} = _np.array([{', '.join(map(str, values))}], dtype=_np.intp)"
+
+
+def emit_scalar(split: Split, mod, prologue, newton, blocks, xs, ps) -> list[str]:
+    """Add the remainder ``_nl`` and its Jacobian entries ``_nlj`` to the scalar module
+    ``mod`` (before its ``_prepare``: they hoist constants); return the source lines to append
+    after it: ``rhs``, ``jac`` (dense), ``_sjac`` (sparse) and a ``_prepare`` that also builds
+    ``A`` and ``B`` from the parameter vector."""
+    from .compile import implicit_derivative
+
+    names = mod.namer.names
+    pr = mod.printer
+    n = split.n
+    mod.add_function("_nl", "t, x, u", prologue, newton, split.remainder, predict=True)
+    dsteps, rows = implicit_derivative(blocks, split.remainder, split.nl_vars)
+    vcol = [xs.index(v) for v in split.nl_vars]
+    ji, jj, jexprs = [], [], []
+    for r, row in zip(split.rows, rows, strict=True):
+        for k, e in enumerate(row):
+            if e != 0:
+                ji.append(r)
+                jj.append(vcol[k])
+                jexprs.append(e)
+    mod.add_function("_nlj", "t, x, u", prologue, [*newton, *dsteps], jexprs)
+    text = ["import numpy as _np", "from scipy import sparse as _sps", "_LIN = {}"]
+    text += _entries_source(pr, "_lin_x", split.lin_x, ps, names, unpack=True)
+    text += _entries_source(pr, "_lin_u", split.lin_u, ps, names, unpack=True)
+    text += [
+        _ints("_AI", [i for i, _, _ in split.lin_x]), _ints("_AJ", [j for _, j, _ in split.lin_x]),
+        _ints("_BI", [i for i, _, _ in split.lin_u]), _ints("_BJ", [j for _, j, _ in split.lin_u]),
+        _ints("_NLR", split.rows), _ints("_JI", ji), _ints("_JJ", jj),
+        f"_N, _NU = {n}, {split.n_u}",
+        "_prepare_base = _prepare",
+        "def _prepare(p):",
+        "    _LIN['A'] = _sps.csr_array((_np.array(_lin_x(p), dtype=float), (_AI, _AJ)),"
+        " shape=(_N, _N))",
+        "    _LIN['B'] = _sps.csr_array((_np.array(_lin_u(p), dtype=float), (_BI, _BJ)),"
+        " shape=(_N, _NU))",
+        "    return _prepare_base(p)",
+        "def rhs(t, x, u):",
+        "    f = _LIN['A'] @ _np.asarray(x, dtype=float)",
+        "    if _NU:",
+        "        f += _LIN['B'] @ _np.asarray(u, dtype=float)",
+        "    if len(_NLR):",
+        "        f[_NLR] += _nl(t, x, u)",
+        "    if not _np.isfinite(f).all():",
+        "        _nonfinite_rhs(t, x, u, f.tolist())",
+        "    return f",
+        "def _sjac(t, x, u):",
+        "    if len(_JI):",
+        "        J = _LIN['A'] + _sps.csr_array((_np.array(_nlj(t, x, u), dtype=float),"
+        " (_JI, _JJ)), shape=(_N, _N))",
+        "    else:",
+        "        J = _LIN['A'].copy()",
+        "    if not _np.isfinite(J.data).all():",
+        "        _nonfinite_jac(t, x, u, J.toarray().ravel().tolist())",
+        "    return J",
+        "def jac(t, x, u):",
+        "    return _sjac(t, x, u).toarray()",
+        "",
+    ]
+    log.debug("sparse linear split of %d states: %s", n, split.describe())
+    return text
+
+
+def emit_vector(split: Split, vmod, vprologue, ps) -> None:
+    """Add ``outputs(t, x, u, z)`` (arrays over a time grid: ``x`` is ``(n_x, n_t)``) to the
+    vector module: ``C x + D u`` plus the nonlinear rows. The matrices are built from the
+    parameter values installed in the module (one call per simulation)."""
+    names = vmod.namer.names
+    pr = vmod.printer
+    vmod.add_function("_nlout", "t, x, u, z", vprologue, [], split.out_remainder)
+    text = ["import numpy as _np", "from scipy import sparse as _sps"]
+    text += _entries_source(pr, "_lin_cx", split.out_x, ps, names, unpack=False)
+    text += _entries_source(pr, "_lin_cu", split.out_u, ps, names, unpack=False)
+    text += [
+        _ints("_CI", [i for i, _, _ in split.out_x]), _ints("_CJ", [j for _, j, _ in split.out_x]),
+        _ints("_DI", [i for i, _, _ in split.out_u]), _ints("_DJ", [j for _, j, _ in split.out_u]),
+        f"_NLO = {split.out_rows!r}",
+        f"_N, _NU, _NY = {split.n}, {split.n_u}, {split.n_y}",
+        "def outputs(t, x, u, z):",
+        "    x = _np.asarray(x, dtype=float).reshape(_N, -1)",
+        "    C = _sps.csr_array((_np.array(_lin_cx(None), dtype=float), (_CI, _CJ)),"
+        " shape=(_NY, _N))",
+        "    y = C @ x",
+        "    if _NU:",
+        "        D = _sps.csr_array((_np.array(_lin_cu(None), dtype=float), (_DI, _DJ)),"
+        " shape=(_NY, _NU))",
+        "        y = y + D @ _np.asarray(u, dtype=float).reshape(_NU, -1)",
+        "    y = [row for row in y]",
+        "    for i, v in zip(_NLO, _nlout(t, x, u, z)):",
+        "        y[i] = y[i] + v",
+        "    return y",
+        "",
+    ]
+    vmod.lines += text
+
+
+def integrator_jacobian(model, dfun, kind: str):
+    """The Jacobian callable (and options) an integrator gets from a split model.
+
+    ``kind``: ``"sparse"`` (Radau, BDF: the csr matrix as it is), ``"odeint"`` (LSODA through
+    odeint: banded when the band is narrow, with ``ml``/``mu``, else dense) or ``"dense"``.
+    Returns ``(dfun, options)``; a model that is not split gets ``(dfun, {})`` back.
+    """
+    if dfun is None or not getattr(model._spec, "split", None):
+        return dfun, {}
+    if kind == "sparse":
+        return dfun, {}
+    if kind == "odeint":
+        ml, mu = _bandwidth(model)
+        if ml + mu + 1 <= max(4, model.n_states // 8):
+            log.debug("odeint gets a banded Jacobian (ml=%d, mu=%d)", ml, mu)
+
+            def banded(t, y):
+                J = dfun(t, y).tocoo()
+                out = np.zeros((ml + mu + 1, J.shape[1]))
+                np.add.at(out, (J.row - J.col + mu, J.col), J.data)
+                return out
+
+            return banded, {"ml": ml, "mu": mu}
+
+    def dense(t, y):
+        return dfun(t, y).toarray()
+
+    return dense, {}
+
+
+def _bandwidth(model) -> tuple[int, int]:
+    ns = model._ns
+    i = np.concatenate([ns["_AI"], ns["_JI"]])
+    j = np.concatenate([ns["_AJ"], ns["_JJ"]])
+    if not len(i):
+        return 0, 0
+    return int(max(0, (i - j).max())), int(max(0, (j - i).max()))

@@ -1,0 +1,116 @@
+"""The sparse linear/nonlinear split (``compile(..., sparse=True)``) against the ordinary
+compiled model: the same right-hand side, Jacobian and outputs at random points on nonlinear
+models (the orifice bridge, the servo), and the same simulations to solver tolerance, with the
+sparse Jacobian handed to Radau and BDF and the banded one to odeint."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import sparse as sps
+from test_textbook import bridge_graph
+
+import lgraph
+from lgraph.numerics import compile, linear_split, simulate
+from lgraph.prebuilt import get_system
+
+RNG = np.random.default_rng(20261217)
+
+
+def _line(n: int) -> lgraph.LinearGraph:
+    g = lgraph.LinearGraph(f"line {n}")
+    g.add_across_source("Ps", "hydraulic", ("n0", "ground"), "P_s")
+    for k in range(1, n + 1):  # 1 m of 16 mm line, n sections; an orifice at the far end
+        g.add_D(f"R{k}", "hydraulic", (f"n{k - 1}", f"m{k}"), 1.731e7 / n)
+        g.add_T(f"L{k}", "hydraulic", (f"m{k}", f"n{k}"), 4.327e6 / n)
+        g.add_A(f"C{k}", "hydraulic", (f"n{k}", "ground"), 2.011e-13 / n)
+    g.add_D("Ro", "hydraulic", (f"n{n}", "ground"), law="2e12*through*Abs(through)")
+    return g
+
+
+def _bridge():
+    eqs = bridge_graph().formulate()
+    values = {"I_a": 2e8, "I_t": 3e8, "C_A": 4e-12, "C_B": 6e-12, "C_R1": 1e13,
+              "C_R2": 1.3e13, "C_R3": 0.8e13, "C_R4": 1.1e13}
+    return eqs, values
+
+
+def _servo():
+    system = get_system("servo")
+    return system.derive(), system.values()
+
+
+def _compare_points(eqs, values, scale, uscale):
+    dense = compile(eqs, values, sparse=False)
+    split = compile(eqs, values, sparse=True)
+    assert split._spec.split is not None and dense._spec.split is None
+    assert split._spec.split.rows, "the model is nonlinear: some rows keep a remainder"
+    nu = len(dense.inputs) + len(dense.input_derivatives)
+    for _ in range(5):
+        x = RNG.normal(size=dense.n_states) * scale
+        u = RNG.normal(size=nu) * uscale
+        fd, fs = dense.rhs(0.3, x, u), split.rhs(0.3, x, u)
+        np.testing.assert_allclose(fs, fd, rtol=1e-12, atol=1e-12 * np.abs(fd).max())
+        dense.reset_warm_start()
+        split.reset_warm_start()
+        jd, js = dense.jacobian(0.3, x, u), split.jacobian(0.3, x, u)
+        np.testing.assert_allclose(js, jd, rtol=1e-9, atol=1e-9 * np.abs(jd).max())
+        J = split._ns["_sjac"](0.3, x.tolist(), u.tolist())
+        assert sps.issparse(J)
+        np.testing.assert_array_equal(J.toarray(), js)
+    return dense, split
+
+
+def test_split_reproduces_bridge():
+    eqs, values = _bridge()
+    _compare_points(eqs, values, np.array([1e-4, 1e6, 1e6, 1e-4]), 1e7)
+
+
+def test_split_reproduces_servo():
+    eqs, values = _servo()
+    dense = compile(eqs, values, sparse=False)
+    scale = np.array([1e6 if s.startswith("P") else 1e-3 for s in dense.states])
+    _compare_points(eqs, values, scale, 1.0)
+
+
+def test_split_outputs_on_grid():
+    eqs, values = _bridge()
+    dense, split = compile(eqs, values, sparse=False), compile(eqs, values, sparse=True)
+    n_t = 7
+    t = np.linspace(0, 1, n_t)
+    X = RNG.normal(size=(n_t, dense.n_states)) * np.array([1e-4, 1e6, 1e6, 1e-4])
+    U = RNG.normal(size=(n_t, 1)) * 1e7
+    Z = dense.algebraic_on_grid(t, X, U)
+    a, b = dense.outputs_on_grid(t, X, U, Z), split.outputs_on_grid(t, X, U, Z)
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-12, atol=1e-9 * (np.abs(a[k]).max()),
+                                   err_msg=k)
+
+
+@pytest.mark.parametrize("method", [None, "Radau", "BDF"])
+def test_sparse_jacobian_simulation_equals_dense(method):
+    eqs = _line(30).formulate()
+    dense, split = compile(eqs, sparse=False), compile(eqs, sparse=True)
+    if method is None:  # odeint gets the banded form
+        fun = split._ns["_sjac"]
+        _, band = linear_split.integrator_jacobian(split, lambda t, y: fun(t, y, [1e6]),
+                                                    "odeint")
+        assert band and band["ml"] <= 3 and band["mu"] <= 3
+    kw = dict(inputs={"P_s": 1e6}, method=method, rtol=1e-8, atol=1e-6,
+              t_eval=np.linspace(0, 2e-3, 21))
+    rd, rs = simulate(dense, (0, 2e-3), **kw), simulate(split, (0, 2e-3), **kw)
+    xd, xs = np.asarray(rd.x), np.asarray(rs.x)
+    scale = np.abs(xd).max(axis=0) + 1e-30
+    assert np.abs(xd[-1]).max() > 1e5  # the pressure wave has arrived somewhere
+    np.testing.assert_allclose(xs / scale, xd / scale, atol=1e-5)
+
+
+def test_threshold_default_and_numba_refused():
+    small = _line(3).formulate()
+    assert compile(small)._spec.split is None
+    assert linear_split.wanted(linear_split.THRESHOLD, None)
+    m = compile(small, sparse=True)
+    assert m.backend == "python"
+    with pytest.raises(lgraph.numerics.errors.CompileError, match="sparse"):
+        compile(small, sparse=True, backend="numba")
