@@ -414,8 +414,16 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
     """Generate and compile the code for ``eqs`` (see :func:`compile`)."""
     start = _time.perf_counter()
     expanded = eqs.expand()  # named intermediates substituted; cse computes each once
-    shown = _regularized_equations(expanded, transition) if regularize else expanded
-    num, _ = realify(shown)
+    if split:  # large models: A x + B u (scipy.sparse) + the nonlinear remainder
+        from . import linear_split
+
+        split, shown, num = linear_split.prepare(
+            expanded, realify=realify, regularize=(
+                (lambda e: _regularize(e, transition, expanded.parameters)) if regularize
+                else (lambda e: e)))
+    else:
+        shown = _regularized_equations(expanded, transition) if regularize else expanded
+        num, _ = realify(shown)
     t = num.time
     xs = list(num.state_symbols)
     us = list(num.inputs)
@@ -489,11 +497,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
     blocks_sym = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
 
     n = len(xs)
-    if split:  # large models: A x + B u (scipy.sparse) + the nonlinear remainder
-        from . import linear_split
-
-        split = linear_split.plan(num, xs, [*us, *uds], zs, ps)
-    else:
+    if not split:
         mod.add_function(
             "rhs", "t, x, u", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
             predict=True,
@@ -568,7 +572,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
         input_derivatives=tuple(d.name for d in uds),
         derivative_of=tuple(i for i, _ in ud_pairs),
         algebraic=tuple(z.name for z in zs),
-        outputs=tuple(num.outputs),
+        outputs=tuple((shown if split else num).outputs),
         parameters=tuple(p.name for p in ps),
         blocks=tuple(
             BlockInfo(b, [z.name for z in blk.unknowns], blk.elements)

@@ -24,14 +24,14 @@ the band is narrow, else dense (:func:`integrator_jacobian`).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy as sp
 
 from ..linear import split_linear
 
-__all__ = ["THRESHOLD", "Split", "integrator_jacobian", "plan", "wanted"]
+__all__ = ["THRESHOLD", "Split", "integrator_jacobian", "prepare", "wanted"]
 
 log = logging.getLogger("lgraph")
 
@@ -66,38 +66,69 @@ class Split:
                 f"remainder in {len(self.rows)} of {self.n} rows ({len(self.nl_vars)} states)")
 
 
-def plan(num, xs, us, zs, ps) -> Split:
-    """Split the (expanded, regularised, real) equations ``num``."""
-    variables = frozenset([*xs, *us])
-    constant = frozenset(ps)
-    col = {v: j for j, v in enumerate(xs)}
-    ucol = {v: j for j, v in enumerate(us)}
+def prepare(expanded, *, regularize, realify):
+    """Split the expanded equations, then regularise and realify only what stays symbolic.
+
+    Returns ``(split, shown, num)``: ``shown`` the regularised equations (the model's
+    ``numeric_equations``), ``num`` the realified equations whose right-hand sides and outputs
+    are the remainders only (zero where a row is linear), the ones the code is generated from.
+    The linear part needs neither step (no roots, no derivatives): leaving it out keeps sympy's
+    assumption system off thousands of expressions.
+    """
+    variables = frozenset([*expanded.state_symbols, *expanded.inputs,
+                           *expanded.input_derivative_symbols])
+    constant = frozenset(expanded.parameters)
 
     def split_rows(exprs):
-        lx, lu, rows, rest = [], [], [], []
-        for i, e in enumerate(exprs):
-            coeffs, r = split_linear(e, variables, constant=constant)
-            for v, c in coeffs.items():
-                if c != 0:
-                    (lx.append((i, col[v], c)) if v in col else lu.append((i, ucol[v], c)))
-            if r != 0:
-                rows.append(i)
-                rest.append(r)
-        return lx, lu, rows, rest
+        coeffs, rest = [], []
+        for e in exprs:
+            c, r = split_linear(e, variables, constant=constant)
+            coeffs.append({v: k for v, k in c.items() if k != 0})
+            rest.append(regularize(r) if r != 0 else r)
+        return coeffs, rest
 
-    lx, lu, rows, rest = split_rows(num.rhs)
-    ox, ou, orows, orest = split_rows([o.expr for o in num.outputs])
-    xset = set(xs)
+    cx, rx = split_rows(expanded.rhs)
+    cy, ry = split_rows([o.expr for o in expanded.outputs])
+    blocks = tuple(replace(b, residuals=tuple(regularize(g) for g in b.residuals))
+                   for b in expanded.algebraic)
+    reduced = replace(expanded, rhs=tuple(rx), algebraic=blocks,
+                      outputs=tuple(replace(o, expr=r) for o, r in zip(expanded.outputs, ry,
+                                                                        strict=True)))
+    shown = replace(
+        reduced,
+        rhs=tuple(e if r == 0 else regularize(e) for e, r in zip(expanded.rhs, rx, strict=True)),
+        outputs=tuple(o if r == 0 else replace(o, expr=regularize(o.expr))
+                      for o, r in zip(expanded.outputs, ry, strict=True)),
+    )
+    num, back = realify(reduced)
+    rep = {v: k for k, v in back.items()}
+    xs, us = list(num.state_symbols), [*num.inputs, *num.input_derivative_symbols]
+    col = {back.get(v, v): j for j, v in enumerate(xs)}
+    ucol = {back.get(v, v): j for j, v in enumerate(us)}
+
+    def entries(coeffs):
+        lx, lu = [], []
+        for i, c in enumerate(coeffs):
+            for v, k in c.items():
+                (lx.append((i, col[v], k.xreplace(rep))) if v in col
+                 else lu.append((i, ucol[v], k.xreplace(rep))))
+        return lx, lu
+
+    lx, lu = entries(cx)
+    ox, ou = entries(cy)
+    rows = [i for i, r in enumerate(num.rhs) if r != 0]
+    orows = [i for i, o in enumerate(num.outputs) if o.expr != 0]
     used: set = set()
-    for r in rest:
-        used |= r.free_symbols
+    for i in rows:
+        used |= num.rhs[i].free_symbols
     for blk in num.algebraic:
         if set(blk.unknowns) & used:
             for g in blk.residuals:
                 used |= g.free_symbols
-    nl_vars = [x for x in xs if x in used and x in xset]
-    return Split(len(xs), len(us), len(num.outputs), lx, lu, rows, rest, ox, ou, orows, orest,
-                 nl_vars)
+    nl_vars = [x for x in xs if x in used]
+    split = Split(len(xs), len(us), len(num.outputs), lx, lu, rows, [num.rhs[i] for i in rows],
+                  ox, ou, orows, [num.outputs[i].expr for i in orows], nl_vars)
+    return split, shown, num
 
 
 def _entries_source(pr, name, entries, parameters, names, *, unpack: bool):
