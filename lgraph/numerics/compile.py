@@ -548,7 +548,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
         jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
                           finite_check="_", predict=True)
     if split:  # its generated functions hoist constants: before _prepare
-        wrappers = linear_split.emit_scalar(split, mod, prologue, newton, blocks_sym, xs, ps)
+        wrappers = linear_split.emit_scalar(split, mod, newton, blocks_sym, xs, ps)
     mod.add_prepare(ps)
     if split:
         mod.lines += wrappers  # rhs, jac, and a _prepare that also builds A and B

@@ -24,6 +24,7 @@ the band is narrow, else dense (:func:`integrator_jacobian`).
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -60,6 +61,7 @@ class Split:
     out_rows: list[int]
     out_remainder: list[sp.Expr]
     nl_vars: list[sp.Symbol]  # states the remainder (or a block it uses) depends on
+    inputs: list[sp.Symbol]  # inputs then derivative slots (the layout of u)
 
     def describe(self) -> str:
         return (f"linear part {len(self.lin_x)} + {len(self.lin_u)} entries, nonlinear "
@@ -75,6 +77,9 @@ def prepare(expanded, *, regularize, realify):
     The linear part needs neither step (no roots, no derivatives): leaving it out keeps sympy's
     assumption system off thousands of expressions.
     """
+    start = time.perf_counter()
+    log.info("compiling %r (%d states) sparse: splitting off the linear part", expanded.name,
+             expanded.order)
     variables = frozenset([*expanded.state_symbols, *expanded.inputs,
                            *expanded.input_derivative_symbols])
     constant = frozenset(expanded.parameters)
@@ -127,7 +132,8 @@ def prepare(expanded, *, regularize, realify):
                 used |= g.free_symbols
     nl_vars = [x for x in xs if x in used]
     split = Split(len(xs), len(us), len(num.outputs), lx, lu, rows, [num.rhs[i] for i in rows],
-                  ox, ou, orows, [num.outputs[i].expr for i in orows], nl_vars)
+                  ox, ou, orows, [num.outputs[i].expr for i in orows], nl_vars, us)
+    log.info("%r: %s (%.2f s)", expanded.name, split.describe(), time.perf_counter() - start)
     return split, shown, num
 
 
@@ -146,7 +152,7 @@ def _ints(name, values) -> str:
     return f"{name} = _np.array([{', '.join(map(str, values))}], dtype=_np.intp)"
 
 
-def emit_scalar(split: Split, mod, prologue, newton, blocks, xs, ps) -> list[str]:
+def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
     """Add the remainder ``_nl`` and its Jacobian entries ``_nlj`` to the scalar module
     ``mod`` (before its ``_prepare``: they hoist constants); return the source lines to append
     after it: ``rhs``, ``jac`` (dense), ``_sjac`` (sparse) and a ``_prepare`` that also builds
@@ -156,6 +162,12 @@ def emit_scalar(split: Split, mod, prologue, newton, blocks, xs, ps) -> list[str
     names = mod.namer.names
     pr = mod.printer
     n = split.n
+    # load only the states and inputs the remainder and its blocks use (not all n of them)
+    used: set = set()
+    for e in [*split.remainder, *(g for _, gs in blocks for g in gs)]:
+        used |= e.free_symbols
+    prologue = [f"{names[v]} = x[{i}]" for i, v in enumerate(xs) if v in used]
+    prologue += [f"{names[v]} = u[{i}]" for i, v in enumerate(split.inputs) if v in used]
     mod.add_function("_nl", "t, x, u", prologue, newton, split.remainder, predict=True)
     dsteps, rows = implicit_derivative(blocks, split.remainder, split.nl_vars)
     vcol = [xs.index(v) for v in split.nl_vars]
