@@ -142,7 +142,8 @@ class LinearMatrices:
     def _repr_markdown_(self) -> str:
         from .display import matrices_markdown
 
-        return matrices_markdown("Linear matrices", vars(self), self.states, self.inputs,
+        mats = {k: v.toarray() if hasattr(v, "toarray") else v for k, v in vars(self).items()}
+        return matrices_markdown("Linear matrices", mats, self.states, self.inputs,
                                  self.outputs)
 
 

@@ -177,3 +177,10 @@ def test_linear_form_refuses_and_splits():
     assert coeffs == {x: 1}
     assert sp.simplify(rest - (sp.sqrt(y) + t * x - 3) / k) == 0
     assert sp.expand(sum(c * v for v, c in coeffs.items()) + rest - e) == 0
+
+
+def test_sparse_matrices_display_like_dense():
+    eqs = _line(2, True)
+    dense, sparse = eqs.to_matrices(), eqs.to_matrices(sparse=True)
+    assert sparse._repr_markdown_() == dense._repr_markdown_()
+    assert "matrices" in eqs.to_dict()
