@@ -12,7 +12,8 @@ For each size (states) the table gives wall time of
   :data:`NUMBA_MAX` states;
 - one right-hand-side call of the compiled model;
 
-the peak resident memory of the process after each step (each size runs in its own process),
+wall and CPU time (the machine is shared: CPU time is the load-independent figure), the
+peak resident memory of the process after each step (each size runs in its own process),
 the growth exponent (log-log slope) from 1,000 to 10,000 states, and the numbers of the first
 measurement (before this work, same machine class: 2 cores) side by side. Then the 2,000-state
 line simulates a pressure step with Radau and BDF, once with the sparse Jacobian and once with
@@ -59,9 +60,14 @@ def peak_mb() -> float:
 
 
 def timed(fn):
-    t0 = time.perf_counter()
+    """``(result, wall seconds)``; the CPU seconds of the last call in ``CPU[0]``."""
+    c0, t0 = time.process_time(), time.perf_counter()
     out = fn()
+    CPU[0] = time.process_time() - c0
     return out, time.perf_counter() - t0
+
+
+CPU = [0.0]
 
 
 def measure(states: int) -> dict:
@@ -74,25 +80,26 @@ def measure(states: int) -> dict:
     g_num, g_sym, g_lad = (fluid_line(states // 2, numeric=True),
                            fluid_line(states // 2, numeric=False), rlc_ladder(states))
     eqs, s = timed(g_num.formulate)
-    res["formulate num"] = (s, peak_mb())
+    res["formulate num"] = (s, peak_mb(), CPU[0])
     eqs_sym, s = timed(g_sym.formulate)
-    res["formulate sym"] = (s, peak_mb())
+    res["formulate sym"] = (s, peak_mb(), CPU[0])
     del eqs_sym
     lad, s = timed(g_lad.formulate)
-    res["formulate ladder"] = (s, peak_mb())
+    res["formulate ladder"] = (s, peak_mb(), CPU[0])
     _, s = timed(lambda: eqs.to_matrices(sparse=True))
-    res["to_matrices num"] = (s, peak_mb())
+    res["to_matrices num"] = (s, peak_mb(), CPU[0])
     _, s = timed(lad.to_matrices)
-    res["to_matrices sym"] = (s, peak_mb())
+    res["to_matrices sym"] = (s, peak_mb(), CPU[0])
     model, s = timed(lambda: compile(eqs, backend="python"))
-    res["compile"] = (s, peak_mb())
+    res["compile"] = (s, peak_mb(), CPU[0])
     x, u = [0.0] * model.n_states, [1e6]
     f = model._rhs
     n_calls = max(20, 200000 // states)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     for _ in range(n_calls):
         f(0.0, x, u)
-    res["rhs"] = ((time.perf_counter() - t0) / n_calls, peak_mb())
+    res["rhs"] = ((time.perf_counter() - t0) / n_calls, peak_mb(),
+                  (time.process_time() - c0) / n_calls)
     if states <= NUMBA_MAX:
         import os
         import tempfile
@@ -104,7 +111,7 @@ def measure(states: int) -> dict:
             try:
                 m = compile(eqs, sparse=False, backend="numba")
                 _, s = timed(lambda: jit.jit_rhs(m._spec))
-                res["numba"] = (s, peak_mb())
+                res["numba"] = (s, peak_mb(), CPU[0])
             except Exception as exc:
                 res["numba"] = (f"failed: {type(exc).__name__}", peak_mb())
     res["split"] = model._spec.split.describe() if model._spec.split else "not split"
@@ -161,7 +168,7 @@ def fmt(v) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 1000, 10000])
-    ap.add_argument("--sim-states", type=int, default=2000)
+    ap.add_argument("--sim-states", type=int, default=2000, help="0: no simulation")
     ap.add_argument("--sim-time", type=float, default=1.0)
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -176,24 +183,26 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{n} states failed:\n{proc.stderr[-2000:]}")
             continue
         rows[n] = json.loads(proc.stdout.strip().splitlines()[-1])
-        print(f"measured {n} states ({rows[n]['split']})", flush=True)
+        print(f"measured {n} states ({rows[n]['split']}): {json.dumps(rows[n])}", flush=True)
     sizes = list(rows)
-    head = f"{'step':18s}" + "".join(f"{f'{n} st':>12s}{'peak MB':>9s}{'before':>10s}"
+    head = f"{'step':18s}" + "".join(f"{f'{n} st':>11s}{'cpu':>10s}{'peak MB':>8s}{'before':>9s}"
                                         for n in sizes)
     print(head + f"{'exponent':>10s}")
     for step in STEPS:
         line = f"{step:18s}"
         for n in sizes:
             v = rows[n].get(step)
-            line += f"{fmt(v[0]) if v else '':>12s}{(f'{v[1]:.0f}' if v else ''):>9s}"
-            line += f"{fmt(BEFORE.get(n, {}).get(step)):>10s}"
+            cpu = fmt(v[2]) if v and len(v) > 2 else ""
+            line += f"{fmt(v[0]) if v else '':>11s}{cpu:>10s}{(f'{v[1]:.0f}' if v else ''):>8s}"
+            line += f"{fmt(BEFORE.get(n, {}).get(step)):>9s}"
         if 1000 in rows and 10000 in rows and step in rows[1000] and step in rows[10000]:
-            a, b = rows[1000][step][0], rows[10000][step][0]
+            a, b = rows[1000][step][-1], rows[10000][step][-1]  # CPU time: load-independent
             if isinstance(a, float) and isinstance(b, float) and a > 0:
                 line += f"{math.log(b / a) / math.log(10):10.2f}"
         print(line)
-    for line in simulate_ratio(args.sim_states, args.sim_time):
-        print(line)
+    if args.sim_states:
+        for line in simulate_ratio(args.sim_states, args.sim_time):
+            print(line, flush=True)
     try:
         from derive import compare_tools
 
