@@ -114,3 +114,18 @@ def test_threshold_default_and_numba_refused():
     assert m.backend == "python"
     with pytest.raises(lgraph.numerics.errors.CompileError, match="sparse"):
         compile(small, sparse=True, backend="numba")
+
+
+def test_split_model_pickles_and_takes_new_parameters():
+    import pickle
+
+    eqs, values = _bridge()
+    split = compile(eqs, values, sparse=True)
+    x, u = [1e-4, 1e6, 2e6, 1e-4], [1e7]
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(split)).rhs(0, x, u),
+                                  split.rhs(0, x, u))
+    new = {"C_A": 8e-12, "I_a": 5e8}  # coefficients of A and of the remainder change
+    dense = compile(eqs, {**values, **new}, sparse=False)
+    np.testing.assert_allclose(split.with_parameters(new).rhs(0, x, u), dense.rhs(0, x, u),
+                               rtol=1e-12)
+    assert not np.allclose(split.rhs(0, x, u), dense.rhs(0, x, u))
