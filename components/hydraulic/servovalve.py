@@ -6,12 +6,13 @@ import math
 
 import sympy as sp
 
-from lgraph import across, parse_value
-from lgraph.functions import reg_signed_sqrt, signed_sqrt
+from lgraph import parse_value
 
 from ..base import Macro, Parameter, Port, params
+from ..mechanical import Damper, ForceSource, Mass
 from ..parameters import as_expr
 from ..smooth import clip, ramp
+from .orifice import VariableOrifice
 
 __all__ = ["Servovalve"]
 
@@ -24,7 +25,8 @@ class Servovalve(Macro):
     Law
     ---
     Orifices (paper numbering, Eqs. 5, 16): ``R1 = P->A``, ``R2 = P->B``, ``R3 = B->T``,
-    ``R4 = A->T``, each ``Q = G sign(dp) sqrt(|dp|)``. With the spool signal ``s``
+    ``R4 = A->T``, each a :class:`VariableOrifice` ``Q = G sign(dp) sqrt(|dp|)``. With the
+    spool signal ``s``
     (the saturated current ``clip(i, -i_max, i_max)``, or the spool position in current units
     when spool dynamics are on) the land conductances [m^3/(s Pa^0.5)] are
 
@@ -49,8 +51,10 @@ class Servovalve(Macro):
     ``"piecewise"`` where the valve must be the paper's Eq. (17) exactly.
 
     Spool dynamics (optional, ``f_n`` given): ``s'' + 2 zeta w s' + w^2 s = w^2 clip(i)``,
-    ``w = 2 pi f_n``, modelled as a normalised translational mass (1, in units of current) with
-    damper ``2 zeta w`` and a force source ``w^2 (clip(i) - s)``; states ``v_<name>_spool``
+    ``w = 2 pi f_n``, modelled as a normalised translational
+    :class:`~components.mechanical.Mass` (1, in units of current) with a
+    :class:`~components.mechanical.Damper` ``2 zeta w`` and a
+    :class:`~components.mechanical.ForceSource` ``w^2 (clip(i) - s)``; states ``v_<name>_spool``
     and the displacement ``<name>_xs`` (spool position in A, 1 A of position = the opening of
     1 A of steady current); the conductances then use ``clip(s)``. Without ``f_n`` the valve
     is static, as in the paper.
@@ -196,7 +200,6 @@ class Servovalve(Macro):
         n = self.nodes
         if self.given("f_n"):
             self._spool(b)
-        root = signed_sqrt(across) if self.p_tr is None else reg_signed_sqrt(across, self.p_tr)
         g_pa, g_pb = self.conductance_PA(), self.conductance_PB()
         if self.intermediates == "named":
             g_pa = b.define("G_PA", g_pa, unit=_G_UNIT,
@@ -205,17 +208,19 @@ class Servovalve(Macro):
                             description="land conductance of R2 (P->B) and R4 (A->T)")
         for local, nodes, g in (("R1", (n["P"], n["A"]), g_pa), ("R2", (n["P"], n["B"]), g_pb),
                                 ("R3", (n["B"], n["T"]), g_pa), ("R4", (n["A"], n["T"]), g_pb)):
-            name = b.element(local, "D", "hydraulic", nodes, admittance=g * root)
+            # the valve declares its current itself (parameter i); the spool position is a
+            # displacement, and a named conductance a definition of the valve
+            land = b.add(VariableOrifice(self.internal(local), nodes, G=g, p_tr=self.p_tr))
             if self.intermediates == "named":
-                b.keep(f"Q_{name}")
+                b.keep(f"Q_{land.name}")
 
     def _spool(self, b) -> None:
         w = 2 * sp.pi * self.f_n
         node = self.internal("spool")
         xs = b.displacement(self.internal("xs"), "translational", (node, "ground"))
-        b.element("spool", "A", "translational", (node, "ground"), 1)
+        b.add(Mass(node, [node], M=1))
         if self.active("zeta"):
-            b.element("damp", "D", "translational", (node, "ground"), 1 / (2 * self.zeta * w))
+            b.add(Damper(self.internal("damp"), (node, "ground"), B=2 * self.zeta * w))
         lim = self.current_limit
         drive = w**2 * (clip(self.i, -lim, lim, self.smoothing) - sp.Symbol(xs))
-        b.element("drive", "through_source", "translational", ("ground", node), drive)
+        b.add(ForceSource(self.internal("drive"), ("ground", node), F=drive))
