@@ -92,12 +92,17 @@ def measure(states: int) -> dict:
     res["to_matrices sym"] = (s, peak_mb(), CPU[0])
     model, s = timed(lambda: compile(eqs, backend="python"))
     res["compile"] = (s, peak_mb(), CPU[0])
-    x, u = [0.0] * model.n_states, [1e6]
-    f = model._rhs
+    import numpy as np
+
+    from lgraph.numerics.signals import InputSet
+
+    # the right-hand side as an integrator calls it: fun(t, y), y a numpy array
+    f, _ = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
+    y = np.zeros(model.n_states)
     n_calls = max(20, 200000 // states)
     c0, t0 = time.process_time(), time.perf_counter()
     for _ in range(n_calls):
-        f(0.0, x, u)
+        f(0.0, y)
     res["rhs"] = ((time.perf_counter() - t0) / n_calls, peak_mb(),
                   (time.process_time() - c0) / n_calls)
     if states <= NUMBA_MAX:
@@ -110,11 +115,12 @@ def measure(states: int) -> dict:
             os.environ["LGRAPH_CACHE_DIR"] = tempfile.mkdtemp()  # a cold cache
             try:
                 m = compile(eqs, sparse=False, backend="numba")
-                _, s = timed(lambda: jit.jit_rhs(m._spec))
+                _, s = timed(m.compiled_rhs)
                 res["numba"] = (s, peak_mb(), CPU[0])
             except Exception as exc:
                 res["numba"] = (f"failed: {type(exc).__name__}", peak_mb())
-    res["split"] = model._spec.split.describe() if model._spec.split else "not split"
+    split = model.linear_split
+    res["split"] = split.describe() if split else "not split"
     return res
 
 
@@ -128,17 +134,12 @@ def simulate_ratio(states: int, t_end: float) -> list[str]:
     from lgraph.numerics import compile
 
     model = compile(fluid_line(states // 2, numeric=True).formulate(), sparse=True)
-    ns = model._ns
-    u = [1e6]
+    from lgraph.numerics.signals import InputSet
 
-    def fun(t, y):
-        return ns["rhs"](t, y, u)
-
-    def sjac(t, y):
-        return ns["_sjac"](t, y, u)
+    fun, sjac = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
 
     def djac(t, y):
-        return ns["_sjac"](t, y, u).toarray()
+        return sjac(t, y).toarray()
 
     out = [f"{states}-state line, {t_end:g} s of a 1 MPa pressure step (rtol 1e-6, atol 1e-3):"]
     for method in ("Radau", "BDF"):

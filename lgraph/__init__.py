@@ -58,6 +58,7 @@ from .numerics import (
     steady_state,
     trim,
 )
+from .sweeps import SweepError, SweepTable, sweep
 from .tree import NormalTree, normal_tree
 
 __version__ = "0.1.0"
@@ -99,6 +100,8 @@ __all__ = [
     "SolverError",
     "State",
     "StateEquations",
+    "SweepError",
+    "SweepTable",
     "TopologyError",
     "ValidationError",
     "across",
@@ -112,6 +115,7 @@ __all__ = [
     "parse_value",
     "simulate",
     "steady_state",
+    "sweep",
     "t",
     "through",
     "trim",

@@ -43,8 +43,8 @@ def _servo():
 def _compare_points(eqs, values, scale, uscale):
     dense = compile(eqs, values, sparse=False)
     split = compile(eqs, values, sparse=True)
-    assert split._spec.split is not None and dense._spec.split is None
-    assert split._spec.split.rows, "the model is nonlinear: some rows keep a remainder"
+    assert split.linear_split is not None and dense.linear_split is None
+    assert split.linear_split.rows, "the model is nonlinear: some rows keep a remainder"
     nu = len(dense.inputs) + len(dense.input_derivatives)
     for _ in range(5):
         x = RNG.normal(size=dense.n_states) * scale
@@ -55,9 +55,12 @@ def _compare_points(eqs, values, scale, uscale):
         split.reset_warm_start()
         jd, js = dense.jacobian(0.3, x, u), split.jacobian(0.3, x, u)
         np.testing.assert_allclose(js, jd, rtol=1e-9, atol=1e-9 * np.abs(jd).max())
-        J = split._ns["_sjac"](0.3, x.tolist(), u.tolist())
+        J = split.new_run().jac_sparse(0.3, x, u)
         assert sps.issparse(J)
         np.testing.assert_array_equal(J.toarray(), js)
+        # linearisation (and trim) see the linear part too: [[A, B], [C, D]] at the point
+        dd, ds = dense.derivative_matrix(0.3, x, u), split.derivative_matrix(0.3, x, u)
+        np.testing.assert_allclose(ds, dd, rtol=1e-9, atol=1e-9 * np.abs(dd).max())
     return dense, split
 
 
@@ -93,10 +96,17 @@ def test_sparse_jacobian_simulation_equals_dense(method):
     eqs = _line(30).formulate()
     dense, split = compile(eqs, sparse=False), compile(eqs, sparse=True)
     if method is None:  # odeint gets the banded form
-        fun = split._ns["_sjac"]
-        _, band = linear_split.integrator_jacobian(split, lambda t, y: fun(t, y, [1e6]),
-                                                    "odeint")
-        assert band and band["ml"] <= 3 and band["mu"] <= 3
+        band = split.jacobian_band
+        assert band and band[0] <= 3 and band[1] <= 3
+        run = split.new_run()
+        jac, opts = linear_split.integrator_jacobian(
+            lambda t, y: run.jac_sparse(t, y, [1e6]), "odeint", band)
+        assert opts == {"ml": band[0], "mu": band[1]}
+        y = RNG.normal(size=split.n_states) * 1e6
+        J = run.jac_sparse(0.0, y, [1e6]).toarray()  # banded storage: J[i, j] at mu + i - j
+        Jb = jac(0.0, y)
+        for i, j in zip(*np.nonzero(J), strict=True):
+            assert Jb[band[1] + i - j, j] == J[i, j]
     kw = dict(inputs={"P_s": 1e6}, method=method, rtol=1e-8, atol=1e-6,
               t_eval=np.linspace(0, 2e-3, 21))
     rd, rs = simulate(dense, (0, 2e-3), **kw), simulate(split, (0, 2e-3), **kw)
@@ -108,7 +118,7 @@ def test_sparse_jacobian_simulation_equals_dense(method):
 
 def test_threshold_default_and_numba_refused():
     small = _line(3).formulate()
-    assert compile(small)._spec.split is None
+    assert compile(small).linear_split is None
     assert linear_split.wanted(linear_split.THRESHOLD, None)
     m = compile(small, sparse=True)
     assert m.backend == "python"
@@ -129,3 +139,31 @@ def test_split_model_pickles_and_takes_new_parameters():
     np.testing.assert_allclose(split.with_parameters(new).rhs(0, x, u), dense.rhs(0, x, u),
                                rtol=1e-12)
     assert not np.allclose(split.rhs(0, x, u), dense.rhs(0, x, u))
+
+
+def test_interleaved_runs_of_a_split_model_are_independent():
+    """Two runs of one split model (the bridge: two algebraic blocks, warm-started Newton)
+    driven alternately give exactly what each gives alone, Jacobians included, and the
+    model's own direct calls do not disturb them: the warm starts are per run."""
+    from lgraph.numerics.signals import InputSet
+
+    eqs, values = _bridge()
+    model = compile(eqs, values, sparse=True)
+    inp = InputSet(model, {model.inputs[0]: lambda t: 1e7 * (1 + 0.5 * np.sin(4e3 * t))})
+    ts = np.linspace(0.0, 2e-3, 200)
+    ya, yb = np.array([1e-4, 1e6, 2e6, 1e-4]), np.array([-2e-4, 3e6, 1e6, 2e-4])
+
+    def alone(y0):
+        fun, jac = model.new_run().ode_functions(inp)
+        return [(np.array(fun(t, y0 * (1 + t))), jac(t, y0 * (1 + t)).toarray()) for t in ts]
+
+    want_a, want_b = alone(ya), alone(yb)
+    fa, ja = model.new_run().ode_functions(inp)
+    fb, jb = model.new_run().ode_functions(inp)
+    for k, t in enumerate(ts):
+        got_a = (np.array(fa(t, ya * (1 + t))), ja(t, ya * (1 + t)).toarray())
+        model.rhs(t, [3e-4, 5e6, 5e6, -1e-4], [2e7])  # the model's own run, far away
+        got_b = (np.array(fb(t, yb * (1 + t))), jb(t, yb * (1 + t)).toarray())
+        for got, want in ((got_a, want_a[k]), (got_b, want_b[k])):
+            np.testing.assert_array_equal(got[0], want[0])
+            np.testing.assert_array_equal(got[1], want[1])

@@ -15,7 +15,9 @@ right-hand side and output is split once (:func:`lgraph.linear.split_linear`) in
 
 The Jacobian is ``A`` plus the remainder's sparse Jacobian, a ``scipy.sparse.csr_array`` handed
 as it is to Radau and BDF (sparse LU); LSODA (``odeint``, the default) gets it in banded form when
-the band is narrow, else dense (:func:`integrator_jacobian`).
+the band is narrow, else dense (:func:`integrator_jacobian`, used by
+:func:`lgraph.numerics.integrate`). Linearisation adds the linear part (:func:`linear_matrix`)
+to the remainder's derivatives.
 
 :func:`wanted` decides: ``compile(..., sparse=None)`` splits models of at least
 :data:`THRESHOLD` states.
@@ -29,10 +31,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy as sp
+from scipy import sparse as sps
 
 from ..linear import split_linear
 
-__all__ = ["THRESHOLD", "Split", "integrator_jacobian", "prepare", "wanted"]
+__all__ = ["THRESHOLD", "Split", "integrator_jacobian", "jacobian_pattern", "linear_matrix",
+           "narrow_band", "prepare", "wanted"]
 
 log = logging.getLogger("lgraph")
 
@@ -168,7 +172,7 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
         used |= e.free_symbols
     prologue = [f"{names[v]} = x[{i}]" for i, v in enumerate(xs) if v in used]
     prologue += [f"{names[v]} = u[{i}]" for i, v in enumerate(split.inputs) if v in used]
-    mod.add_function("_nl", "t, x, u", prologue, newton, split.remainder, predict=True)
+    mod.add_function("_nl", "t, x, u, W", prologue, newton, split.remainder, predict=True)
     dsteps, rows = implicit_derivative(blocks, split.remainder, split.nl_vars)
     vcol = [xs.index(v) for v in split.nl_vars]
     ji, jj, jexprs = [], [], []
@@ -178,7 +182,7 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
                 ji.append(r)
                 jj.append(vcol[k])
                 jexprs.append(e)
-    mod.add_function("_nlj", "t, x, u", prologue, [*newton, *dsteps], jexprs)
+    mod.add_function("_nlj", "t, x, u, W", prologue, [*newton, *dsteps], jexprs)
     text = ["import numpy as _np", "from scipy import sparse as _sps", "_LIN = {}"]
     text += _entries_source(pr, "_lin_x", split.lin_x, ps, names, unpack=True)
     text += _entries_source(pr, "_lin_u", split.lin_u, ps, names, unpack=True)
@@ -194,26 +198,29 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
         "    _LIN['B'] = _sps.csr_array((_np.array(_lin_u(p), dtype=float), (_BI, _BJ)),"
         " shape=(_N, _NU))",
         "    return _prepare_base(p)",
-        "def rhs(t, x, u):",
+        # x, u: lists or float arrays; the remainder's scalar code gets Python floats
+        "def rhs(t, x, u, W):",
         "    f = _LIN['A'] @ _np.asarray(x, dtype=float)",
         "    if _NU:",
         "        f += _LIN['B'] @ _np.asarray(u, dtype=float)",
         "    if len(_NLR):",
-        "        f[_NLR] += _nl(t, x, u)",
+        "        f[_NLR] += _nl(t, _plain(x), _plain(u), W)",
         "    if not _np.isfinite(f).all():",
-        "        _nonfinite_rhs(t, x, u, f.tolist())",
+        "        _nonfinite_rhs(t, _plain(x), _plain(u), f.tolist(), W)",
         "    return f",
-        "def _sjac(t, x, u):",
+        "def _sjac(t, x, u, W):",
         "    if len(_JI):",
-        "        J = _LIN['A'] + _sps.csr_array((_np.array(_nlj(t, x, u), dtype=float),"
-        " (_JI, _JJ)), shape=(_N, _N))",
+        "        J = _LIN['A'] + _sps.csr_array((_np.array(_nlj(t, _plain(x), _plain(u), W),"
+        " dtype=float), (_JI, _JJ)), shape=(_N, _N))",
         "    else:",
         "        J = _LIN['A'].copy()",
         "    if not _np.isfinite(J.data).all():",
-        "        _nonfinite_jac(t, x, u, J.toarray().ravel().tolist())",
+        "        _nonfinite_jac(t, _plain(x), _plain(u), J.toarray().ravel().tolist(), W)",
         "    return J",
-        "def jac(t, x, u):",
-        "    return _sjac(t, x, u).toarray()",
+        "def jac(t, x, u, W):",
+        "    return _sjac(t, x, u, W).toarray()",
+        "def _plain(v):",
+        "    return v.tolist() if isinstance(v, _np.ndarray) else v",
         "",
     ]
     log.debug("sparse linear split of %d states: %s", n, split.describe())
@@ -253,40 +260,59 @@ def emit_vector(split: Split, vmod, vprologue, ps) -> None:
     vmod.lines += text
 
 
-def integrator_jacobian(model, dfun, kind: str):
-    """The Jacobian callable (and options) an integrator gets from a split model.
+def integrator_jacobian(jac, kind: str, band: tuple[int, int] | None = None):
+    """The Jacobian callable (and options) an integrator gets from ``jac(t, y)``, which may
+    return a dense array or a ``scipy.sparse`` matrix (a split model's).
 
-    ``kind``: ``"sparse"`` (Radau, BDF: the csr matrix as it is), ``"odeint"`` (LSODA through
-    odeint: banded when the band is narrow, with ``ml``/``mu``, else dense) or ``"dense"``.
-    Returns ``(dfun, options)``; a model that is not split gets ``(dfun, {})`` back.
+    ``kind``: ``"sparse"`` (Radau, BDF: a sparse matrix as it is), ``"odeint"`` (LSODA
+    through odeint: banded with ``ml``/``mu`` when ``band`` is given and narrow, else dense)
+    or ``"dense"`` (LSODA through solve_ivp). Returns ``(jac, options)``.
     """
-    if dfun is None or not getattr(model._spec, "split", None):
-        return dfun, {}
-    if kind == "sparse":
-        return dfun, {}
-    if kind == "odeint":
-        ml, mu = _bandwidth(model)
-        if ml + mu + 1 <= max(4, model.n_states // 8):
-            log.debug("odeint gets a banded Jacobian (ml=%d, mu=%d)", ml, mu)
+    if jac is None or kind == "sparse":
+        return jac, {}
+    if kind == "odeint" and band is not None:
+        ml, mu = band
+        log.debug("odeint gets a banded Jacobian (ml=%d, mu=%d)", ml, mu)
 
-            def banded(t, y):
-                J = dfun(t, y).tocoo()
-                out = np.zeros((ml + mu + 1, J.shape[1]))
-                np.add.at(out, (J.row - J.col + mu, J.col), J.data)
-                return out
+        def banded(t, y):
+            J = jac(t, y)
+            J = J.tocoo() if sps.issparse(J) else sps.coo_array(np.asarray(J))
+            out = np.zeros((ml + mu + 1, J.shape[1]))
+            np.add.at(out, (J.row - J.col + mu, J.col), J.data)
+            return out
 
-            return banded, {"ml": ml, "mu": mu}
+        return banded, {"ml": ml, "mu": mu}
 
     def dense(t, y):
-        return dfun(t, y).toarray()
+        J = jac(t, y)
+        return J.toarray() if sps.issparse(J) else J
 
     return dense, {}
 
 
-def _bandwidth(model) -> tuple[int, int]:
-    ns = model._ns
-    i = np.concatenate([ns["_AI"], ns["_JI"]])
-    j = np.concatenate([ns["_AJ"], ns["_JJ"]])
-    if not len(i):
-        return 0, 0
-    return int(max(0, (i - j).max())), int(max(0, (j - i).max()))
+def narrow_band(rows, cols, n: int) -> tuple[int, int] | None:
+    """``(ml, mu)`` of a sparsity pattern (entry rows and columns) when the band is narrow
+    enough for a banded LU to pay (at most ``max(4, n // 8)`` diagonals), else ``None``."""
+    i, j = np.asarray(rows, dtype=np.intp), np.asarray(cols, dtype=np.intp)
+    ml = int(max(0, (i - j).max())) if len(i) else 0
+    mu = int(max(0, (j - i).max())) if len(i) else 0
+    return (ml, mu) if ml + mu + 1 <= max(4, n // 8) else None
+
+
+def jacobian_pattern(ns) -> tuple[np.ndarray, np.ndarray]:
+    """``(rows, cols)`` of the Jacobian entries of a split model (its scalar namespace ``ns``):
+    those of ``A`` and of the remainder (entries may repeat)."""
+    return (np.concatenate([ns["_AI"], ns["_JI"]]), np.concatenate([ns["_AJ"], ns["_JJ"]]))
+
+
+def linear_matrix(split: Split, ns, vns, p) -> np.ndarray:
+    """``[[A, B], [C, D]]`` dense (rows ``x'`` then outputs, columns ``x`` then ``u``) at the
+    parameter vector ``p`` (installed in the vector namespace ``vns`` too): what the
+    linearisation of a split model adds to the remainder's derivatives."""
+    n = split.n
+    M = np.zeros((n + split.n_y, n + split.n_u))
+    np.add.at(M, (ns["_AI"], ns["_AJ"]), np.array(ns["_lin_x"](p), dtype=float))
+    np.add.at(M, (ns["_BI"], n + ns["_BJ"]), np.array(ns["_lin_u"](p), dtype=float))
+    np.add.at(M, (n + vns["_CI"], vns["_CJ"]), np.array(vns["_lin_cx"](None), dtype=float))
+    np.add.at(M, (n + vns["_DI"], n + vns["_DJ"]), np.array(vns["_lin_cu"](None), dtype=float))
+    return M
