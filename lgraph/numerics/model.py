@@ -12,11 +12,11 @@ import numpy as np
 
 from ..constraints import violations
 from ..expressions import ValueProblem, parse_number
-from . import diagnose, jit
+from . import diagnose, jit, vectors
 from .blocks import BlockSolver
 from .compile import runtime_namespace
 from .derivcode import derivative_code
-from .errors import CompileError, InputError, NonFiniteError, ParameterError
+from .errors import CompileError, NonFiniteError, ParameterError
 from .grid import solve_on_grid
 from .printer import vector_helpers
 from .run import MATH_ERRORS, Run
@@ -435,50 +435,12 @@ class NumericModel:
     # ------------------------------------------------------------- evaluation
     def state_vector(self, x) -> list[float]:
         """A state vector (list of floats) from a sequence or a mapping by name (others 0)."""
-        n = self.n_states
-        if isinstance(x, Mapping):
-            unknown = sorted(str(k) for k in x if str(k) not in self._spec.states)
-            if unknown:
-                raise InputError(
-                    f"not states of {self.name!r}: {', '.join(unknown)}; "
-                    f"states are {', '.join(self.states)}"
-                )
-            vec = [0.0] * n
-            for k, v in x.items():
-                vec[self._spec.states.index(str(k))] = float(v)
-            return vec
-        vec = [float(v) for v in np.asarray(x, dtype=float).ravel()]
-        if len(vec) != n:
-            raise InputError(
-                f"state vector of length {len(vec)}; {self.name!r} has {n} states "
-                f"({', '.join(self.states)})"
-            )
-        return vec
+        return vectors.state_vector(self, x)
 
     def input_vector(self, u=None, t: float = 0.0) -> list[float]:
         """Input values then input derivatives, from a mapping (name -> number or signal) or a
         sequence (values, optionally followed by the derivatives; missing derivatives are 0)."""
-        nu, nd = len(self.inputs), len(self.input_derivatives)
-        if u is None:
-            u = {}
-        if isinstance(u, Mapping):
-            deriv = {k: float(v) for k, v in u.items() if str(k) in self.input_derivatives}
-            rest = {k: v for k, v in u.items() if str(k) not in self.input_derivatives}
-            vec = InputSet(self, rest).vector(t)
-            vec = list(vec)
-            for i, name in enumerate(self.input_derivatives):
-                if name in deriv:
-                    vec[nu + i] = deriv[name]
-            return vec
-        vec = [float(v) for v in np.asarray(u, dtype=float).ravel()]
-        if len(vec) == nu:
-            vec += [0.0] * nd
-        if len(vec) != nu + nd:
-            raise InputError(
-                f"input vector of length {len(vec)}; {self.name!r} has inputs "
-                f"{list(self.inputs)} and input derivatives {list(self.input_derivatives)}"
-            )
-        return vec
+        return vectors.input_vector(self, u, t)
 
     def rhs(self, t: float, x, u=None) -> np.ndarray:
         """State derivatives ``x'`` at ``(t, x, u)``."""
