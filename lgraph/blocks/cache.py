@@ -109,9 +109,9 @@ def _folder() -> Path | None:
         return None
 
 
-def _spec_key(regularize: bool, transition: float | None) -> tuple:
+def _spec_key(eqs: StateEquations, regularize: bool, transition: float | None) -> tuple:
     # the key under which lgraph.numerics.compile keeps specs on the equations object
-    return ("spec", bool(regularize), float(transition) if regularize else None)
+    return _numerics().spec_key(eqs, regularize=regularize, transition=transition)
 
 
 def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bool:
@@ -120,7 +120,7 @@ def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bo
     if not _enabled():
         return False
     cache = _numerics()._spec_cache(eqs)
-    sk = _spec_key(regularize, transition)
+    sk = _spec_key(eqs, regularize, transition)
     if sk in cache:
         return True
     folder = _folder()
@@ -152,7 +152,7 @@ def store_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> N
     """Write the spec compiled for ``eqs`` to the cache (unless it came from there)."""
     if not _enabled() or eqs.__dict__.get("_lgraph_closedloop_cached"):
         return
-    spec = _numerics()._spec_cache(eqs).get(_spec_key(regularize, transition))
+    spec = _numerics()._spec_cache(eqs).get(_spec_key(eqs, regularize, transition))
     folder = _folder()
     if spec is None or folder is None:
         return

@@ -183,8 +183,10 @@ class _Shell:
         return out
 
     def jac_discrete(self, t, y):
-        J = np.asarray(self.jac_c(t, self.full(y)), dtype=float).reshape(self.n_full,
-                                                                          self.n_full)
+        J = self.jac_c(t, self.full(y))
+        if hasattr(J, "toarray"):  # a plant compiled sparse: its Jacobian is scipy.sparse
+            J = J.toarray()
+        J = np.asarray(J, dtype=float).reshape(self.n_full, self.n_full)
         return J[: self.nc, : self.nc]
 
     def sample(self, t: float, y, acting: list) -> None:

@@ -94,6 +94,7 @@ class Spec:
     transition: float | None
     compile_time: float
     namer: Namer = field(repr=False)
+    split: Any = field(repr=False, default=None)  # linear_split.Split of a sparse model
     symbols: dict[str, Any] = field(repr=False, default_factory=dict)
     cache: dict[str, Any] = field(repr=False, default_factory=dict)
 
@@ -324,6 +325,7 @@ def compile(
     algebraic_guess: Mapping[str, float] | None = None,
     ignore_unknown: bool = False,
     backend: str = "auto",
+    sparse: bool | None = None,
 ):
     """Compile state equations into a fast :class:`NumericModel`.
 
@@ -353,6 +355,12 @@ def compile(
         (default) Python unless the environment variable ``LGRAPH_BACKEND`` says ``numba``
         (chosen by expected cost: :func:`lgraph.numerics.jit.auto_backend`). Results are the
         same to rounding.
+    sparse : bool, optional
+        Split each right-hand side into ``A x + B u`` (scipy.sparse, coefficients from the
+        parameters) plus the nonlinear remainder, with a sparse Jacobian for the implicit
+        solvers (:mod:`lgraph.numerics.linear_split`): the form for models of thousands of
+        states. Default: split from ``linear_split.THRESHOLD`` (400) states on. A split model
+        runs on the Python backend.
 
     Returns
     -------
@@ -378,11 +386,12 @@ def compile(
         if not transition > 0:
             raise ParameterError(f"transition must be > 0 (the half-width of the laminar "
                                  f"band), got {transition!r}")
-    key = ("spec", bool(regularize), float(transition) if regularize else None)
+    key = spec_key(equations, regularize=regularize, transition=transition, sparse=sparse)
+    split = key[-1]
     cache = _spec_cache(equations)
     spec = cache.get(key)
     if spec is None:
-        spec = build_spec(equations, regularize=regularize, transition=transition)
+        spec = build_spec(equations, regularize=regularize, transition=transition, split=split)
         cache[key] = spec
     return NumericModel(spec, values, algebraic_guess=algebraic_guess, backend=backend)
 
@@ -399,6 +408,16 @@ class _SpecCache(dict):
 _CACHE_ATTRIBUTE = "_lgraph_compiled_specs"
 
 
+def spec_key(eqs: StateEquations, *, regularize: bool, transition: float | None,
+             sparse: bool | None = None) -> tuple:
+    """The key under which :func:`compile` keeps the compiled code of ``eqs`` on them: the
+    regularisation and whether the model is split (``sparse``, see :func:`compile`)."""
+    from .linear_split import wanted
+
+    return ("spec", bool(regularize), float(transition) if regularize else None,
+            wanted(eqs.order, sparse))
+
+
 def _spec_cache(eqs: StateEquations) -> _SpecCache:
     # StateEquations is frozen and compares by its fields only, so an attribute outside the
     # fields changes neither its value nor its equality
@@ -407,12 +426,21 @@ def _spec_cache(eqs: StateEquations) -> _SpecCache:
 
 
 @slow(lambda eqs, **_: f"generating the numeric code of {eqs.name!r}")
-def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> Spec:
+def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
+               split: bool = False) -> Spec:
     """Generate and compile the code for ``eqs`` (see :func:`compile`)."""
     start = _time.perf_counter()
     expanded = eqs.expand()  # named intermediates substituted; cse computes each once
-    shown = _regularized_equations(expanded, transition) if regularize else expanded
-    num, _ = realify(shown)
+    if split:  # large models: A x + B u (scipy.sparse) + the nonlinear remainder
+        from . import linear_split
+
+        split, shown, num = linear_split.prepare(
+            expanded, realify=realify, regularize=(
+                (lambda e: _regularize(e, transition, expanded.parameters)) if regularize
+                else (lambda e: e)))
+    else:
+        shown = _regularized_equations(expanded, transition) if regularize else expanded
+        num, _ = realify(shown)
     t = num.time
     xs = list(num.state_symbols)
     us = list(num.inputs)
@@ -490,22 +518,23 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         earlier += list(blk.unknowns)
     blocks_sym = [(blk.unknowns, blk.residuals) for blk in num.algebraic]
 
-    mod.add_function(
-        "rhs", "t, x, u, W", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
-        predict=True,
-    )
-    dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
     n = len(xs)
-    mod.add_function(
-        "jac",
-        "t, x, u, W",
-        prologue,
-        [*newton, *dsteps],
-        [e for row in dfdx for e in row],
-        shape=(n, n),
-        finite_check="_nonfinite_jac",
-        predict=True,
-    )
+    if not split:
+        mod.add_function(
+            "rhs", "t, x, u, W", prologue, newton, list(num.rhs), finite_check="_nonfinite_rhs",
+            predict=True,
+        )
+        dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
+        mod.add_function(
+            "jac",
+            "t, x, u, W",
+            prologue,
+            [*newton, *dsteps],
+            [e for row in dfdx for e in row],
+            shape=(n, n),
+            finite_check="_nonfinite_jac",
+            predict=True,
+        )
     mod.add_function("zsolve", "t, x, u, W", prologue, newton, zs)
     for step in newton:
         pro = list(prologue)
@@ -519,7 +548,10 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     vpro = list(prologue)
     if zs:
         vpro.append(", ".join(names[z] for z in zs) + ", = z")
-    vmod.add_function("outputs", "t, x, u, z", vpro, [], [o.expr for o in num.outputs])
+    if split:
+        linear_split.emit_vector(split, vmod, vpro, ps)
+    else:
+        vmod.add_function("outputs", "t, x, u, z", vpro, [], [o.expr for o in num.outputs])
     for step in newton:
         pro = list(prologue)
         pro.append(", ".join(names[z] for z in step.unknowns) + ", = zb")
@@ -530,9 +562,14 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
     # the numba flavour of the right-hand side (compiled only when a model asks for it)
     jmod = CodeModule(namer, hoister, layout=layout, jit=True)
     jpro = [*prologue, *(f"{names[p]} = P[{i}]" for i, p in enumerate(ps)), _K_LOADS]
-    jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
-                      finite_check="_", predict=True)
+    if not split:  # a split model runs on the Python backend
+        jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
+                          finite_check="_", predict=True)
+    if split:  # its generated functions hoist constants: before _prepare
+        wrappers = linear_split.emit_scalar(split, mod, newton, blocks_sym, xs, ps)
     mod.add_prepare(ps)
+    if split:
+        mod.lines += wrappers  # rhs, jac, and a _prepare that also builds A and B
     loads = [f"    {names[c]} = K[{i}]" for i, (c, _) in enumerate(hoister.constants)]
     jit_source = "\n".join(
         ln for line in jmod.lines for ln in (loads if line.strip() == _K_LOADS else [line])
@@ -553,7 +590,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         input_derivatives=tuple(d.name for d in uds),
         derivative_of=tuple(i for i, _ in ud_pairs),
         algebraic=tuple(z.name for z in zs),
-        outputs=tuple(num.outputs),
+        outputs=tuple((shown if split else num).outputs),
         parameters=tuple(p.name for p in ps),
         blocks=tuple(
             BlockInfo(b, [z.name for z in blk.unknowns], blk.elements)
@@ -572,6 +609,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> S
         transition=float(transition) if regularize else None,
         compile_time=_time.perf_counter() - start,
         namer=namer,
+        split=split or None,
         symbols={
             "t": t,
             "x": xs,

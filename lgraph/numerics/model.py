@@ -12,11 +12,11 @@ import numpy as np
 
 from ..constraints import violations
 from ..expressions import ValueProblem, parse_number
-from . import diagnose, jit
+from . import diagnose, jit, vectors
 from .blocks import BlockSolver
 from .compile import runtime_namespace
 from .derivcode import derivative_code
-from .errors import CompileError, InputError, NonFiniteError, ParameterError
+from .errors import CompileError, NonFiniteError, ParameterError
 from .grid import solve_on_grid
 from .printer import vector_helpers
 from .run import MATH_ERRORS, Run
@@ -93,6 +93,12 @@ class NumericModel:
     10. Pickling. A model pickles (for process pools, joblib or Dask workers); the generated
         code is compiled again from its source on arrival (the numba flavour reloads from
         numba's disk cache) and simulates identically.
+    11. Sparse form. A model compiled sparse (``compile(..., sparse=True)``, the default
+        from 400 states) has :attr:`linear_split` (its right-hand side is ``A x + B u`` in
+        ``scipy.sparse`` plus a nonlinear remainder); :attr:`jacobian_sparsity` gives the
+        structure of its Jacobian and :attr:`jacobian_band` its band when narrow; a run's
+        ``jac_sparse(t, x, u)`` and the ``jac`` of ``ode_functions`` return the Jacobian
+        as a ``scipy.sparse.csr_array`` (Radau and BDF factor it sparse, odeint banded).
 
     Attributes
     ----------
@@ -140,8 +146,11 @@ class NumericModel:
         if backend not in BACKENDS:
             raise ParameterError(f"backend {backend!r}: use one of {', '.join(BACKENDS)}")
         self._requested = backend
-        if backend == "auto":
-            backend = jit.auto_backend()
+        if backend == "auto":  # a sparse (split) model has no numba flavour
+            backend = "python" if spec.split else jit.auto_backend()
+        if backend == "numba" and spec.split:
+            raise CompileError(f"{spec.name!r} is compiled sparse (linear split), which runs "
+                               "on the Python backend; compile with sparse=False for numba")
         if backend == "numba" and not jit.available():
             raise jit.missing()
         self._backend = backend
@@ -160,7 +169,8 @@ class NumericModel:
     def _new_run(self) -> Run:
         lay = self._spec.warm_layout
         return Run(self, self._fns, lay.initial(self._z0), lay.n_unknowns, lay.n_blocks,
-                   array=self._backend == "numba")
+                   array=self._backend == "numba",
+                   sparse_jac=self._ns["_sjac"] if self._spec.split else None)
 
     @property
     def own_run(self) -> Run:
@@ -206,6 +216,35 @@ class NumericModel:
         runs on a :meth:`new_run` of its own, which makes every run reproducible.
         """
         self._own.reset()
+
+    @property
+    def linear_split(self):
+        """The linear/nonlinear split of a model compiled sparse
+        (:class:`~lgraph.numerics.linear_split.Split`: the entries of ``A`` and ``B``, the rows
+        with a nonlinear remainder), or ``None`` for a dense one."""
+        return self._spec.split
+
+    @property
+    def jacobian_sparsity(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(rows, cols)`` of the structurally nonzero entries of the Jacobian of a model
+        compiled sparse (entries may repeat), or ``None`` (dense)."""
+        if not self._spec.split:
+            return None
+        from .linear_split import jacobian_pattern
+
+        return jacobian_pattern(self._ns)
+
+    @property
+    def jacobian_band(self) -> tuple[int, int] | None:
+        """``(ml, mu)``, the lower and upper bandwidth of the Jacobian of a model compiled
+        sparse when the band is narrow (at most ``max(4, n_states // 8)`` diagonals: a banded
+        LU pays), else ``None``."""
+        pattern = self.jacobian_sparsity
+        if pattern is None:
+            return None
+        from .linear_split import narrow_band
+
+        return narrow_band(*pattern, self.n_states)
 
     @property
     def backend(self) -> str:
@@ -396,50 +435,12 @@ class NumericModel:
     # ------------------------------------------------------------- evaluation
     def state_vector(self, x) -> list[float]:
         """A state vector (list of floats) from a sequence or a mapping by name (others 0)."""
-        n = self.n_states
-        if isinstance(x, Mapping):
-            unknown = sorted(str(k) for k in x if str(k) not in self._spec.states)
-            if unknown:
-                raise InputError(
-                    f"not states of {self.name!r}: {', '.join(unknown)}; "
-                    f"states are {', '.join(self.states)}"
-                )
-            vec = [0.0] * n
-            for k, v in x.items():
-                vec[self._spec.states.index(str(k))] = float(v)
-            return vec
-        vec = [float(v) for v in np.asarray(x, dtype=float).ravel()]
-        if len(vec) != n:
-            raise InputError(
-                f"state vector of length {len(vec)}; {self.name!r} has {n} states "
-                f"({', '.join(self.states)})"
-            )
-        return vec
+        return vectors.state_vector(self, x)
 
     def input_vector(self, u=None, t: float = 0.0) -> list[float]:
         """Input values then input derivatives, from a mapping (name -> number or signal) or a
         sequence (values, optionally followed by the derivatives; missing derivatives are 0)."""
-        nu, nd = len(self.inputs), len(self.input_derivatives)
-        if u is None:
-            u = {}
-        if isinstance(u, Mapping):
-            deriv = {k: float(v) for k, v in u.items() if str(k) in self.input_derivatives}
-            rest = {k: v for k, v in u.items() if str(k) not in self.input_derivatives}
-            vec = InputSet(self, rest).vector(t)
-            vec = list(vec)
-            for i, name in enumerate(self.input_derivatives):
-                if name in deriv:
-                    vec[nu + i] = deriv[name]
-            return vec
-        vec = [float(v) for v in np.asarray(u, dtype=float).ravel()]
-        if len(vec) == nu:
-            vec += [0.0] * nd
-        if len(vec) != nu + nd:
-            raise InputError(
-                f"input vector of length {len(vec)}; {self.name!r} has inputs "
-                f"{list(self.inputs)} and input derivatives {list(self.input_derivatives)}"
-            )
-        return vec
+        return vectors.input_vector(self, u, t)
 
     def rhs(self, t: float, x, u=None) -> np.ndarray:
         """State derivatives ``x'`` at ``(t, x, u)``."""
@@ -472,7 +473,20 @@ class NumericModel:
         ``u`` vectors in the model's order); through the algebraic blocks. The code is
         generated at the first call, once per compiled equations."""
         n, nu = self.n_states, len(self.inputs) + len(self.input_derivatives)
-        return self._matrix("lin", t, x, u, n + len(self._spec.outputs), n + nu)
+        M = self._matrix("lin", t, x, u, n + len(self._spec.outputs), n + nu)
+        if self._spec.split:  # the generated derivatives are the nonlinear remainder's
+            M = M + self._linear_part()
+        return M
+
+    def _linear_part(self) -> np.ndarray:
+        """``[[A, B], [C, D]]`` of a model compiled sparse, dense, at its parameter values."""
+        M = self._derived.get("linear part")
+        if M is None:
+            from .linear_split import linear_matrix
+
+            M = linear_matrix(self._spec.split, self._ns, self._vns, self._P.tolist())
+            M = self._derived.setdefault("linear part", M)
+        return M
 
     def algebraic_derivative_matrix(self, t: float, x, u) -> np.ndarray:
         """``dz / d[x, u, u']`` of the algebraic unknowns at a point (see

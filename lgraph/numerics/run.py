@@ -62,9 +62,13 @@ class Run:
     """
 
     def __init__(self, model, functions: tuple[Callable, Callable, Callable], start: Sequence,
-                 n_unknowns: int, n_blocks: int, *, array: bool = False):
+                 n_unknowns: int, n_blocks: int, *, array: bool = False,
+                 sparse_jac: Callable | None = None):
         self.model = model
         self._rhs, self._jac, self._zsolve = functions
+        # a split model (linear part A x + B u in scipy.sparse): its rhs takes arrays, and
+        # its Jacobian for the integrators is a sparse matrix
+        self._sjac = sparse_jac
         self._start = [float(v) for v in start]
         self._nz, self._nb = n_unknowns, n_blocks
         self._array = bool(array)
@@ -109,6 +113,15 @@ class Run:
         """``dx'/dx`` (rows: derivatives, columns: states), analytic."""
         return self.call(self._jac, t, x, u, "the Jacobian")
 
+    def jac_sparse(self, t: float, x, u):
+        """``dx'/dx`` as a ``scipy.sparse.csr_array`` (the model's linear part ``A`` plus the
+        nonlinear remainder's entries) for a model compiled sparse
+        (:attr:`NumericModel.linear_split <lgraph.numerics.NumericModel.linear_split>`),
+        else ``None``."""
+        if self._sjac is None:
+            return None
+        return self.call(self._sjac, t, x, u, "the Jacobian")
+
     def zsolve(self, t: float, x, u) -> list[float]:
         """The algebraic unknowns (in :attr:`NumericModel.algebraic` order)."""
         return self.call(self._zsolve, t, x, u, "the algebraic blocks")
@@ -120,7 +133,8 @@ class Run:
 
     def ode_functions(self, inputs, recorder=None) -> tuple[Callable, Callable]:
         """``(fun(t, y), jac(t, y))`` for any integrator (``y`` a numpy array), with the
-        model's backend for ``fun``.
+        model's backend for ``fun``. For a model compiled sparse, ``fun`` takes ``y`` as it is
+        (no list round trip) and ``jac`` returns a ``scipy.sparse.csr_array``.
 
         ``inputs``: an :class:`~lgraph.numerics.signals.InputSet` of the model;
         ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
@@ -138,6 +152,8 @@ class Run:
             vec = inputs.vector
         rec_next = recorder is not None
         call = self._call
+        if self._sjac is not None:
+            return self._split_functions(vec, recorder)
 
         def dfun_py(t, y):
             x = y.tolist()
@@ -195,3 +211,25 @@ class Run:
             return F
 
         return fun_jit, dfun_py
+
+    def _split_functions(self, vec, recorder) -> tuple[Callable, Callable]:
+        """:meth:`ode_functions` of a split model: arrays in, the sparse Jacobian."""
+        rhs, sjac, W = self._rhs, self._sjac, self.W
+        err = self.model.math_error
+
+        def fun(t, y):
+            try:
+                f = rhs(t, y, vec(t), W)
+            except MATH_ERRORS as exc:
+                raise err(exc, t, y.tolist(), vec(t), "the right-hand side", warm=W) from exc
+            if recorder is not None and t >= recorder.next:
+                recorder.take(t)
+            return f
+
+        def jac(t, y):
+            try:
+                return sjac(t, y, vec(t), W)
+            except MATH_ERRORS as exc:
+                raise err(exc, t, y.tolist(), vec(t), "the Jacobian", warm=W) from exc
+
+        return fun, jac

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..progress import slow
 from .errors import InputError, NonFiniteError, SimulationError, SolverError
+from .linear_split import integrator_jacobian
 from .model import MATH_ERRORS, NumericModel
 from .ranges import check_constraints
 from .result import SimulationResult, SolverRecord, VariableInfo
@@ -196,7 +197,8 @@ def simulate(
     start = _time.perf_counter()
     Y, rec = integrate(fun, dfun if jacobian else None, y0, te, t_span=(t0, tf), method=method,
                        rtol=rtol, atol=at, max_step=max_step, first_step=first_step,
-                       breakpoints=inp.breakpoints, names=model.states)
+                       breakpoints=inp.breakpoints, names=model.states,
+                       sparse_jac=model.linear_split is not None, band=model.jacobian_band)
     rec.pop("segments")
     wall = _time.perf_counter() - start
 
@@ -226,6 +228,8 @@ def integrate(
     at_instant: Callable | None = None,
     at_output: Callable | None = None,
     names: Sequence[str] | None = None,
+    sparse_jac: bool = False,
+    band: tuple[int, int] | None = None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Integrate ``y' = fun(t, y)`` over ``t_span`` in segments; the states at ``t_eval``.
 
@@ -260,6 +264,13 @@ def integrate(
         at that time (before the next instant): to record what depends on it.
     names : sequence of str, optional
         State names for failure messages.
+    sparse_jac : bool
+        ``jac`` returns ``scipy.sparse`` matrices (a split model's,
+        :meth:`NumericModel.jacobian_band <lgraph.numerics.NumericModel.jacobian_band>`):
+        Radau and BDF get them as they are (sparse LU), LSODA a dense copy.
+    band : (int, int), optional
+        ``(ml, mu)``, the lower and upper bandwidth of ``jac``: odeint (LSODA) gets the
+        Jacobian in banded form (banded LU).
 
     Returns
     -------
@@ -298,6 +309,7 @@ def integrate(
     solve = _odeint_segment if method is None or (
         isinstance(method, str) and method.lower() == "odeint") else _ivp_segment
     cls = None if solve is _odeint_segment else _solver_class(method)
+    jac, jac_options = _solver_jacobian(jac, cls, sparse_jac, band)
     counts = {"n_steps": 0, "n_rhs": 0, "n_jac": 0, "n_lu": 0, "stiff": 0, "lsoda": 0}
     rows: list[np.ndarray] = []
     msg = ""
@@ -313,7 +325,7 @@ def integrate(
         else:
             Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls, rtol=rtol,
                                    atol=atol, max_step=max_step, first_step=first_step,
-                                   counts=counts, names=names, y0=y0)
+                                   counts=counts, names=names, y0=y0, **jac_options)
         sample_end = (last and final and at_instant is not None and len(pts) > 0
                       and pts[-1] >= b - eps)
         if at_output is not None:
@@ -339,7 +351,7 @@ def integrate(
 
 
 def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max_step,
-                    first_step, counts, names, y0):
+                    first_step, counts, names, y0, **band):
     """States at ``pts`` and at the segment's end (the last segment ends at its last point)."""
     from scipy.integrate import ODEintWarning, odeint
 
@@ -375,6 +387,7 @@ def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max
             h0=0.0 if first_step is None else float(first_step),
             tcrit=np.array(tcrit) if tcrit else None,
             printmessg=False,
+            **band,
         )
     msg = str(info.get("message", ""))
     if not msg.startswith("Integration successful"):
@@ -392,6 +405,20 @@ def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max
     counts["n_jac"] += nje
     counts["n_lu"] += nje
     return Y[idx], Y[-1], msg
+
+
+def _solver_jacobian(jac, cls, sparse_jac, band):
+    """``jac`` in the form the solver takes (odeint: ``cls`` None) and odeint's band
+    options: dense or sparse ``jac`` results are converted only when they have to be."""
+    if jac is None or not (sparse_jac or band is not None):
+        return jac, {}
+    from scipy.integrate import LSODA
+
+    kind = ("odeint" if cls is None else "dense" if issubclass(cls, LSODA) else
+            "sparse" if sparse_jac else "as is")
+    if kind == "as is":
+        return jac, {}
+    return integrator_jacobian(jac, kind, band if kind == "odeint" else None)
 
 
 def _reached(tcur: np.ndarray, times: np.ndarray) -> tuple[int, float]:
