@@ -1,6 +1,8 @@
-"""The robustness study example (docs/robustness.py): the grid through a target function,
-the worst case over the angles, the heat map; the open-loop servo target follows the
-integrator's 1/f law."""
+"""The robustness study example (docs/robustness.py): a sweep of the paper's compiled motion
+loops over plant load mass x angle x frequency. Its numbers equal direct
+ClosedLoopModel.simulate runs with the error computed here; the model-based controller tracks
+better than PD at every point of the quick grid; the worst case over the angles and the heat
+map."""
 
 import importlib.util
 from pathlib import Path
@@ -19,30 +21,64 @@ def example():
     return mod
 
 
-def closed_form(M_L, theta_deg, f):
-    return {"err": M_L * np.sin(np.radians(theta_deg)) / f}
+@pytest.fixture(scope="module")
+def quick(example):
+    return {kind: example.study(kind, executor="serial", progress=False, **example.QUICK)
+            for kind in example.KINDS}
 
 
-def test_study_grid_and_worst_case_over_angles(example, tmp_path):
+def by_hand(kind, M_L, theta_deg, f, *, beliefs="plant"):
+    """The same run written out: plant at (M_L, theta), controller's load per ``beliefs``,
+    x_d = x_0 + 2 mm sin(2 pi f t), error over the last two periods after 1 s."""
+    from systems.servo.figures import held
+    from systems.servo.loops import ControllerSettings, compiled, loop_values
+    from systems.servo.parameters import ServoParameters
+
+    plant = ServoParameters(M_L=M_L, theta_deg=theta_deg)
+    c = None if beliefs == "plant" else ControllerSettings(M_L=100.0, theta_deg=30.0)
+    model = compiled(kind)[1].with_parameters(loop_values(plant, c, x_a=0.002, f_d=f))
+    t_end = 1.0 + 2.0 / f
+    res = model.simulate(t_end, x0=held(plant, plant.F_gL), t_eval=round(t_end * 2000) + 1)
+    assert np.allclose(res["x_d.y"], plant.x_0 + 0.002 * np.sin(2 * np.pi * f * res.t))
+    keep = res.t >= t_end - 2.0 / f - 1e-12
+    e = (res["x_p"] - res["x_d.y"])[keep]
+    return np.sqrt(np.mean(e**2)), np.max(np.abs(e))
+
+
+def test_sweep_numbers_equal_direct_closed_loop_runs(example, quick):
+    for kind, t in quick.items():
+        assert len(t) == 8 and t.parameters == ("M_L", "theta_deg", "f")
+        for i in (0, 3, 6):  # a few points of each table: (50, 0, 1), (50, 90, 10), (500, 90, 1)
+            M_L, th, f = t["M_L"][i], t["theta_deg"][i], t["f"][i]
+            if t["status"][i] != "ok":
+                continue
+            rms, peak = by_hand(kind, M_L, th, f)
+            assert t["rms_error"][i] == pytest.approx(rms, rel=1e-9), (kind, M_L, th, f)
+            assert t["peak_error"][i] == pytest.approx(peak, rel=1e-9), (kind, M_L, th, f)
+    assert set(quick["model_based"]["status"]) == {"ok"}, quick["model_based"]["error"]
+
+
+def test_model_based_tracks_better_than_pd_everywhere_on_the_quick_grid(example, quick):
+    mb, pd = quick["model_based"], quick["pd"]
+    assert (mb["M_L"] == pd["M_L"]).all() and (mb["f"] == pd["f"]).all()
+    a = np.asarray(mb["rms_error"], float)
+    b = np.asarray(pd["rms_error"], float)
+    # a PD point that fails to integrate (its rod runs away) counts as worse
+    assert np.all(np.isfinite(a)) and np.all(np.isnan(b) | (a < b)), (a, b)
+    # the model-based loop stays within a fraction of the 2 mm amplitude at every load
+    assert np.all(a < 0.5 * 0.002)
+    assert example.summary(quick)["pd_not_worse"] == []
+
+
+def test_worst_case_over_angles_and_heat_map(example, quick, tmp_path):
     pytest.importorskip("matplotlib")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    t = example.study(closed_form, masses=[50.0, 500.0], angles=[0.0, 30.0, 90.0],
-                      frequencies=[1.0, 10.0], executor="serial")
-    assert len(t) == 12 and t.parameters == ("M_L", "theta_deg", "f")
-    masses, freqs, worst = example.worst_over_angles(t, "err")
+    t = quick["model_based"]
+    masses, freqs, worst = example.worst_over_angles(t, "rms_error")
     assert masses.tolist() == [50.0, 500.0] and freqs.tolist() == [1.0, 10.0]
-    assert np.allclose(worst, np.outer(masses, 1 / freqs))  # sin 90 deg = 1 is the worst
-    example.heatmap(t, "err", tmp_path / "h.png")
+    for i, m in enumerate(masses):
+        for j, f in enumerate(freqs):
+            sel = (t["M_L"] == m) & (t["f"] == f)
+            assert worst[i, j] == np.max(t["rms_error"][sel])
+    example.heatmap({"model-based": quick["model_based"], "PD": quick["pd"]}, "rms_error",
+                    tmp_path / "h.png")
     assert (tmp_path / "h.png").stat().st_size > 1000
-
-
-def test_open_loop_servo_excursion_falls_as_one_over_frequency(example):
-    t = example.study(example.open_loop_servo, masses=[100.0], angles=[30.0],
-                      frequencies=[2.0, 4.0], executor="serial")
-    assert set(t["status"]) == {"ok"}, t["error"]
-    slow, fast = t["rms_excursion"]
-    # open loop the rod integrates the valve flow: excursion ~ amplitude / (2 pi f)
-    assert slow / fast == pytest.approx(2.0, rel=0.03)
-    assert np.all(t["peak_P_1"] > 0) and np.all(t["peak_P_1"] < 7e6 * 1.01)
