@@ -55,7 +55,7 @@ if str(ROOT) not in sys.path:  # run from a source checkout: `python docs/robust
 MASSES = (50.0, 100.0, 200.0, 300.0, 400.0, 500.0)     # kg
 ANGLES = (0.0, 30.0, 60.0, 90.0)                        # deg from the horizontal
 FREQUENCIES = (1.0, 2.0, 4.0, 6.0, 8.0, 10.0)          # Hz
-QUICK = dict(masses=(50.0, 500.0), angles=(0.0, 90.0), frequencies=(1.0, 10.0))
+QUICK = dict(masses=(50.0, 500.0), angles=(0.0, 90.0), frequencies=(1.0, 8.0))
 X_A = 0.002                                             # m, amplitude of x_d (Fig. 6b)
 SETTLE = 1.0                                            # s before the error is measured
 PERIODS = 2                                             # periods measured

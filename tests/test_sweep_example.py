@@ -48,7 +48,7 @@ def by_hand(kind, M_L, theta_deg, f, *, beliefs="plant"):
 def test_sweep_numbers_equal_direct_closed_loop_runs(example, quick):
     for kind, t in quick.items():
         assert len(t) == 8 and t.parameters == ("M_L", "theta_deg", "f")
-        for i in (0, 3, 6):  # a few points of each table: (50, 0, 1), (50, 90, 10), (500, 90, 1)
+        for i in (0, 3, 6):  # a few points of each table: (50, 0, 1), (50, 90, 8), (500, 90, 1)
             M_L, th, f = t["M_L"][i], t["theta_deg"][i], t["f"][i]
             if t["status"][i] != "ok":
                 continue
@@ -74,7 +74,7 @@ def test_worst_case_over_angles_and_heat_map(example, quick, tmp_path):
     pytest.importorskip("matplotlib")
     t = quick["model_based"]
     masses, freqs, worst = example.worst_over_angles(t, "rms_error")
-    assert masses.tolist() == [50.0, 500.0] and freqs.tolist() == [1.0, 10.0]
+    assert masses.tolist() == [50.0, 500.0] and freqs.tolist() == [1.0, 8.0]
     for i, m in enumerate(masses):
         for j, f in enumerate(freqs):
             sel = (t["M_L"] == m) & (t["f"] == f)
