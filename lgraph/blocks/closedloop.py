@@ -218,7 +218,7 @@ class ClosedLoop:
                  x0: Any = None, inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
                  method: Any = None, rtol: float = 1e-6, atol: Any = 1e-9,
                  max_step: float | None = None, first_step: float | None = None,
-                 jacobian: bool = True) -> SimulationResult:
+                 jacobian: bool = True, progress: bool | None = None) -> SimulationResult:
         """``compile(parameters, ...).simulate(t_span, ...)``: the options of :meth:`compile`
         and of :meth:`ClosedLoopModel.simulate` (``parameters`` are compiled in)."""
         model = self.compile(parameters, regularize=regularize, transition=transition,
@@ -226,7 +226,7 @@ class ClosedLoop:
                              backend=backend, cache=cache)
         return model.simulate(t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                               rtol=rtol, atol=atol, max_step=max_step,
-                              first_step=first_step, jacobian=jacobian)
+                              first_step=first_step, jacobian=jacobian, progress=progress)
 
 
 def _transition(value: object) -> float:
@@ -369,7 +369,7 @@ class ClosedLoopModel:
                  atol: Any = 1e-9, max_step: float | None = None,
                  first_step: float | None = None,
                  parameters: Mapping[str | sp.Symbol, float] | None = None,
-                 jacobian: bool = True) -> SimulationResult:
+                 jacobian: bool = True, progress: bool | None = None) -> SimulationResult:
         """Simulate the closed loop (the options of :func:`lgraph.numerics.simulate`).
 
         Parameters
@@ -393,6 +393,9 @@ class ClosedLoopModel:
         jacobian : bool
             Give implicit methods the analytic Jacobian (default; never with Python blocks,
             whose derivatives are unknown); ``False`` lets them difference.
+        progress : bool or None
+            Show how far the simulated time has come (standard error): ``None`` for runs
+            longer than about 2 s, ``True`` always, ``False`` never.
 
         Returns
         -------
@@ -418,13 +421,14 @@ class ClosedLoopModel:
                                      f"are {sorted(names)}")
             return self.with_parameters(parameters).simulate(
                 t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method, rtol=rtol,
-                atol=atol, max_step=max_step, first_step=first_step, jacobian=jacobian)
+                atol=atol, max_step=max_step, first_step=first_step, jacobian=jacobian,
+                progress=progress)
         if not self.closed_loop.symbolic or not self.model.n_states:
             if isinstance(x0, str):
                 raise InputError("x0='steady' needs a loop of symbolic blocks only; give values")
             return run_shell(self, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                              rtol=rtol, atol=atol, max_step=max_step, first_step=first_step,
-                             jacobian=jacobian)
+                             jacobian=jacobian, progress=progress)
         mapping = dict(self.input_signals)
         given = {str(k): v for k, v in (inputs or {}).items()}
         ext = set(self.closed_loop.external_inputs)
@@ -436,5 +440,5 @@ class ClosedLoopModel:
         start = x0 if isinstance(x0, str) else self.initial_vector(x0)
         res = _simulate(self.model, t_span, x0=start, inputs=mapping, t_eval=t_eval,
                         method=method, rtol=rtol, atol=atol, max_step=max_step,
-                        first_step=first_step, jacobian=jacobian)
+                        first_step=first_step, jacobian=jacobian, progress=progress)
         return add_signals(res, self.closed_loop.assembly.extra_signals)

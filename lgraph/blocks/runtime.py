@@ -28,6 +28,7 @@ import numpy as np
 from ..numerics.errors import InputError, SimulationError
 from ..numerics.result import SimulationResult, SolverRecord, VariableInfo
 from ..numerics.signals import InputSet, as_signal
+from ..numerics.sim_progress import check_option, tracked
 from ..numerics.simulate import integrate, time_grid
 
 __all__ = ["add_signals", "run_shell", "sample_instants"]
@@ -219,8 +220,10 @@ class _Shell:
 
 
 def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
-              first_step=None, jacobian: bool = True) -> SimulationResult:
+              first_step=None, jacobian: bool = True,
+              progress: bool | None = None) -> SimulationResult:
     """Simulate a closed loop with discrete or Python blocks (see the module notes)."""
+    check_option(progress)
     sh = _Shell(clm, inputs)
     t0, tf, te = time_grid(t_span, t_eval)
     y = np.array(clm.initial_vector(x0, sh), dtype=float)
@@ -240,11 +243,14 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
         rows_d.append(sh.discrete_row())
 
     start = _time.perf_counter()
-    Y, rec = integrate(sh.rhs, sh.jac_discrete if jacobian and not sh.python else None, y, te,
-                       t_span=(t0, tf), method=method, rtol=rtol, atol=atol_v,
-                       max_step=max_step, first_step=first_step,
-                       breakpoints=sh.inset.breakpoints, instants=keys, at_instant=at_instant,
-                       at_output=at_output, names=clm.state_names(sh))
+    with tracked(sh.rhs, te, progress=progress,
+                 description=f"simulating {clm.name!r} to t = {tf:g} s") as rhs:
+        Y, rec = integrate(rhs, sh.jac_discrete if jacobian and not sh.python else None, y, te,
+                           t_span=(t0, tf), method=method, rtol=rtol, atol=atol_v,
+                           max_step=max_step, first_step=first_step,
+                           breakpoints=sh.inset.breakpoints, instants=keys,
+                           at_instant=at_instant, at_output=at_output,
+                           names=clm.state_names(sh))
     wall = _time.perf_counter() - start
     start = _time.perf_counter()
     res = _assemble(clm, sh, np.asarray(te, dtype=float), Y, np.array(rows_u),

@@ -31,6 +31,7 @@ from .ranges import check_constraints
 from .result import SimulationResult, SolverRecord, VariableInfo
 from .run import Run
 from .signals import InputSet
+from .sim_progress import check_option, tracked
 from .warmstart import GridRecorder
 
 __all__ = ["DEFAULT_POINTS", "check_finite_grid", "integrate", "simulate", "time_grid"]
@@ -122,6 +123,7 @@ def simulate(
     first_step: float | None = None,
     parameters: Mapping[str, float] | None = None,
     jacobian: bool = True,
+    progress: bool | None = None,
 ) -> SimulationResult:
     """Integrate a compiled model over ``t_span``.
 
@@ -154,6 +156,10 @@ def simulate(
         Parameter values for this run (no recompilation).
     jacobian : bool
         Give implicit methods the analytic Jacobian (default); ``False`` lets them difference.
+    progress : bool or None
+        Show how far the simulated time has come (output times reached, on standard error;
+        :mod:`lgraph.numerics.sim_progress`): ``None`` for runs longer than about 2 s,
+        ``True`` always, ``False`` never.
 
     Returns
     -------
@@ -176,6 +182,7 @@ def simulate(
             f"simulate() needs a NumericModel, got {type(model).__name__}; use "
             "lgraph.numerics.compile(equations, parameters) first"
         )
+    check_option(progress)
     model.compiled_rhs()  # backend "auto": a model numba cannot compile switches to Python
     # a run owns its state (the blocks' warm starts): runs of one model from several threads
     # give the numbers of serial runs
@@ -194,9 +201,12 @@ def simulate(
     import scipy.integrate  # noqa: F401  (imported here, once, outside the timed integration)
 
     start = _time.perf_counter()
-    Y, rec = integrate(fun, dfun if jacobian else None, y0, te, t_span=(t0, tf), method=method,
-                       rtol=rtol, atol=at, max_step=max_step, first_step=first_step,
-                       breakpoints=inp.breakpoints, names=model.states)
+    with tracked(fun, te, progress=progress, description=f"simulating "
+                 f"{getattr(model, 'name', '?')!r} to t = {tf:g} s") as fun:
+        Y, rec = integrate(fun, dfun if jacobian else None, y0, te, t_span=(t0, tf),
+                           method=method, rtol=rtol, atol=at, max_step=max_step,
+                           first_step=first_step, breakpoints=inp.breakpoints,
+                           names=model.states)
     rec.pop("segments")
     wall = _time.perf_counter() - start
 
