@@ -297,7 +297,7 @@ class Component:
             for p in comp.parameters:
                 v = comp._values.get(p.name)
                 if p.type == "input" and isinstance(v, sp.Symbol) and v.name not in known:
-                    b.declare_input(v.name)
+                    b.declare_input(v.name, p.unit or "")
         try:
             b.apply(scratch)
         except LGraphError as exc:

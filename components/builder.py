@@ -55,6 +55,7 @@ class Builder:
         self.elements: list[tuple[str, Any, Any, Any, dict, str | None]] = []
         self.displacements: list[tuple[str, str, tuple[str, str]]] = []
         self.inputs: list[str] = []
+        self.input_units: dict[str, str] = {}
         self.constraints: list[tuple[str, Any, str, str, str]] = []
         self.definitions: list[tuple[str, Any, str, str]] = []
         self.kept: list[str] = []
@@ -95,7 +96,7 @@ class Builder:
             self.elements.append((name, kind, domain, nodes, vals, inner or part.kind))
         self.displacements += sub.displacements
         for n in sub.inputs:
-            self.declare_input(n)
+            self.declare_input(n, sub.input_units.get(n, ""))
         self.constraints += sub.constraints
         self.definitions += sub.definitions
         self.keep(*sub.kept)
@@ -138,10 +139,12 @@ class Builder:
         """Keep element variables (full names) as named intermediates of the equations."""
         self.kept += [v for v in variables if v not in self.kept]
 
-    def declare_input(self, name: str) -> None:
-        """Declare ``name`` a model input of the graph."""
+    def declare_input(self, name: str, unit: str = "") -> None:
+        """Declare ``name`` a model input of the graph (of SI ``unit``, when known)."""
         if name not in self.inputs:
             self.inputs.append(name)
+        if unit:
+            self.input_units[name] = unit
 
     def apply(self, graph: LinearGraph) -> None:
         """Add everything collected to ``graph``."""
@@ -154,7 +157,7 @@ class Builder:
             graph.add_element(name, kind, domain, nodes, vals["value"], law=vals["law"],
                               admittance=vals["admittance"],
                               info={**info, "part": part} if part else info)
-        graph.declare_inputs(*self.inputs)
+        graph.declare_inputs(*self.inputs, units=self.input_units)
         for name, expr, kind, what, hint in self.constraints:
             graph.add_constraint(expr, kind, what, owner=name, hint=hint)
         graph.keep(*self.kept)

@@ -220,6 +220,8 @@ class StateEquations:
     #: Range constraints of symbolic values (:mod:`lgraph.constraints`), checked by ``subs``
     #: and when compiling with parameter values.
     constraints: tuple[Constraint, ...] = field(default=(), compare=False, repr=False)
+    #: SI unit of each input the graph knows one for (a source's variable, a declared unit).
+    input_units: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
 
     # ------------------------------------------------------------------ access
     @property

@@ -77,6 +77,7 @@ class _Formulation:
         self.graph = graph
         self.tree = tree
         self.inputs = graph.inputs(parameters)
+        self.input_units = graph.input_units(parameters)
         self.input_set = set(self.inputs)
         self.input_dots: dict[sp.Symbol, sp.Symbol] = {}
         self.known: dict[sp.Symbol, sp.Expr] = {}
@@ -398,7 +399,7 @@ class _Formulation:
             algebraic=blocks, outputs=tuple(outputs), derivation=derivation,
             graph_symbols=frozenset(s.name for s in self.graph.symbols()),
             definitions=definitions,
-            constraints=self.graph.constraints,
+            constraints=self.graph.constraints, input_units=self.input_units,
         )
 
     def definitions(self, solution, sub, fin) -> tuple[Definition, ...]:

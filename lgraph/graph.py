@@ -73,6 +73,7 @@ class LinearGraph(FormulationOptions):
         self._elements: dict[str, Element] = {}
         self._displacements: dict[str, Displacement] = {}
         self._inputs: list[str] = []
+        self._input_units: dict[str, set[str]] = {}
         self._names: dict[str, str] = {}
         self._preference: dict[str, bool] = {}
         self._definitions: dict = {}  # name -> lgraph.intermediates.Definition
@@ -274,12 +275,42 @@ class LinearGraph(FormulationOptions):
         self._displacements[name] = d
         return d
 
-    def declare_inputs(self, *names: str) -> None:
+    def declare_inputs(self, *names: str, units: Mapping[str, str] | None = None) -> None:
         """Declare symbols that are model inputs although no source value is exactly them
-        (a valve current modulating an orifice, a time-varying set-point in an expression)."""
+        (a valve current modulating an orifice, a time-varying set-point in an expression);
+        ``units`` gives the SI unit of any of them (``{"i_sv": "A"}``), shown in results."""
         for n in names:
             if n not in self._inputs:
                 self._inputs.append(str(n))
+        for n, u in (units or {}).items():
+            if str(n) not in self._inputs:
+                raise ElementError([f"unit for {n!r}: not a declared input; declare it in "
+                                    "the same call"])
+            self._input_units.setdefault(str(n), set()).add(str(u))
+
+    def input_units(self, parameters: Mapping[str, object] | None = None) -> dict[str, str]:
+        """SI unit of each model input where the graph knows it: the unit of the variable a
+        source sets (across or through unit of its domain), or the unit declared with
+        :meth:`declare_inputs`. An input that sets variables of different units has none.
+
+        Examples
+        --------
+        >>> g = LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> g.input_units()
+        {'V_s': 'V'}
+        """
+        names = {s.name for s in self.inputs(parameters)}
+        found: dict[str, set[str]] = {}
+        for el in self._elements.values():
+            if el.kind.is_source and isinstance(el.value, sp.Symbol) and el.value.name in names:
+                dom = el.edge.domain
+                unit = dom.across_unit if el.kind is Kind.ACROSS_SOURCE else dom.through_unit
+                found.setdefault(el.value.name, set()).add(unit)
+        for n, us in self._input_units.items():
+            if n in names:
+                found.setdefault(n, set()).update(us)
+        return {n: next(iter(us)) for n, us in found.items() if len(us) == 1}
 
     def remove(self, name: str) -> None:
         """Remove an element, a displacement or a definition by name (and any tree

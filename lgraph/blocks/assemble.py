@@ -35,6 +35,7 @@ from ..equations import t as T
 from ..intermediates import Definition
 from .base import Block, BlockError, Exogenous, Port, SymbolicBlock
 from .diagram import Diagram, Plant
+from .signal_units import port_units
 
 __all__ = ["Assembly", "ExoInput", "ShellBlock", "assemble", "substitute"]
 
@@ -75,6 +76,9 @@ class Assembly:
     probes: list[sp.Symbol] = field(default_factory=list)
     #: Outputs of numeric sources that no signal uses: evaluated on the result grid only.
     extra_signals: dict[sp.Symbol, Any] = field(default_factory=dict)
+    #: SI unit of block port elements and closed-loop inputs, where known
+    #: (:mod:`lgraph.blocks.signal_units`).
+    units: dict[str, str] = field(default_factory=dict)
 
 
 def substitute(expr: sp.Expr, mapping: dict, memo: dict | None = None) -> sp.Expr:
@@ -272,6 +276,14 @@ class _Collector:
         self.graph_symbols: set[str] = set()
         self.units: dict[sp.Symbol, str] = {}
         self.exposed = {(p.owner.name, p.name): n for p, n in d.exposed.items()}
+        self.port_units = port_units(d)
+        self.signal_units = {n: self.port_units[(p.owner.name, p.name)]
+                             for p, n in d.exposed.items()
+                             if (p.owner.name, p.name) in self.port_units}
+        for blk in d.blocks.values():
+            for p in (*blk.input_ports, *blk.output_ports):
+                if (u := self.port_units.get((blk.name, p.name))):
+                    self.signal_units.update(dict.fromkeys(p.element_names(), u))
         for p in d.unconnected():
             what = "plant input" if isinstance(p.owner, Plant) else "input"
             self.problems.append(
@@ -363,8 +375,9 @@ class _Collector:
                     continue
                 R.defs[sym] = e
                 R.kept.add(sym)
-                self.units[sym] = p.unit
-                self.outputs.append(Output(sym, blk.name, "signal", None, sym, p.unit))
+                unit = self.signal_units.get(n, "")
+                self.units[sym] = unit
+                self.outputs.append(Output(sym, blk.name, "signal", None, sym, unit))
 
     def shell_block(self, blk: Block) -> None:
         R = self.R
@@ -410,7 +423,7 @@ def assemble(d: Diagram) -> Assembly:
     algebraic = _sort_blocks(algebraic, _unknowns_used(definitions, algebraic))
 
     inputs = list(R.exo)
-    probe_outputs = [Output(s, R.owner[s], "signal", None, e, "")
+    probe_outputs = [Output(s, R.owner[s], "signal", None, e, c.signal_units.get(s.name, ""))
                      for s, e in zip(probes, probe_exprs, strict=True)]
     known = {T, *(s.symbol for s in states), *inputs, *R.input_derivatives.values(),
              *(z for b in algebraic for z in b.unknowns)}
@@ -431,6 +444,7 @@ def assemble(d: Diagram) -> Assembly:
         outputs=tuple([*outputs, *probe_outputs]),
         graph_symbols=frozenset(c.graph_symbols | block_params),
         definitions=definitions,
+        input_units={s.name: c.signal_units[s.name] for s in inputs if s.name in c.signal_units},
     )
     numeric = eqs
     if probes:
@@ -439,7 +453,7 @@ def assemble(d: Diagram) -> Assembly:
         numeric = replace(eqs, states=(*eqs.states, *pseudo), rhs=(*eqs.rhs, *probe_exprs))
     signals = {s: R.unused[s][0].signal for s in c.extra_outputs if s in R.unused}
     return Assembly(eqs, numeric, dict(R.exo), c.shell, c.initial, R.graph, R.owner, probes,
-                    signals)
+                    signals, c.signal_units)
 
 
 def _unique(items: list[str]) -> list[str]:

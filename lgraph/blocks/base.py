@@ -155,6 +155,22 @@ class Exogenous:
         return f"Exogenous({self.symbol}, {self.signal!r})"
 
 
+def _unit_problem(unit: object) -> str | None:
+    """Why ``unit`` cannot label a signal (values in lgraph are SI), or ``None``."""
+    from ..units import parse_unit
+
+    if not isinstance(unit, str):
+        return f"unit must be a string such as 'A' or 'm^3/s', got {unit!r}"
+    try:
+        u = parse_unit(unit)
+    except ValueError as exc:
+        return str(exc)
+    if u.factor != 1:
+        return (f"unit {unit!r} is not an SI unit (signals are in SI units); give the SI "
+                "unit of its dimension and show display units in res.plot(units=...)")
+    return None
+
+
 class HasPorts:
     """Port lookup shared by blocks and plants: ``_ports`` maps names to :class:`Port`, and
     ``_no_port(name)`` makes the error for a name that is not there."""
@@ -195,6 +211,9 @@ class Block(HasPorts):
 
     #: ``"continuous"`` (symbolic), ``"function"`` (Python, continuous) or ``"discrete"``.
     kind: ClassVar[str] = "continuous"
+    #: Groups of ports whose signals share one unit (``(("u", "y"),)`` for a filter): where one
+    #: of them has a unit, results show it for the others (:mod:`lgraph.blocks.signal_units`).
+    same_unit: ClassVar[tuple[tuple[str, ...], ...]] = ()
 
     def __init__(self, name: str, *, inputs: Mapping[str, int] | Sequence[str] | None = None,
                  outputs: Mapping[str, int] | Sequence[str] | None = None,
@@ -209,6 +228,10 @@ class Block(HasPorts):
         bad = sorted(set(units) - set(ins) - set(outs))
         if bad:
             raise BlockError(f"block {name!r}: units given for unknown ports {bad}")
+        problems = [f"block {name!r}, port {n!r}: {msg}" for n, u in units.items()
+                    if (msg := _unit_problem(u))]
+        if problems:
+            raise BlockError(problems)
         self._ports: dict[str, Port] = {}
         for n, s in ins.items():
             self._ports[n] = Port(self, n, "input", s, units.get(n, ""))

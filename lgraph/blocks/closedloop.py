@@ -441,4 +441,5 @@ class ClosedLoopModel:
         res = _simulate(self.model, t_span, x0=start, inputs=mapping, t_eval=t_eval,
                         method=method, rtol=rtol, atol=atol, max_step=max_step,
                         first_step=first_step, jacobian=jacobian, progress=progress)
-        return add_signals(res, self.closed_loop.assembly.extra_signals)
+        asm = self.closed_loop.assembly
+        return add_signals(res, asm.extra_signals, asm.units)

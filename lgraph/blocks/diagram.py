@@ -62,7 +62,8 @@ class Plant(HasPorts):
         self.derived: list[str] = []
         units = {o.symbol.name: o.unit for o in equations.outputs}
         for u in equations.inputs:  # a source's value has the unit of its variable
-            unit = next((o.unit for o in equations.outputs if o.expr == u), "")
+            unit = equations.input_units.get(u.name) or next(
+                (o.unit for o in equations.outputs if o.expr == u), "")
             self._ports[u.name] = Port(self, u.name, "input", 1, unit)
         for s in equations.states:
             self._add_output(s.name, s.symbol, s.unit)

@@ -397,6 +397,8 @@ class UnitDelay(DiscreteBlock):
     ([0.0], 2)
     """
 
+    same_unit = (("u", "y"),)
+
     def __init__(self, name: str, *, sample_time: float, samples: int = 1, size: int = 1,
                  initial: float = 0.0, offset: float = 0.0):
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
@@ -427,6 +429,8 @@ class ZeroOrderHold(DiscreteBlock):
     >>> ZeroOrderHold("h", sample_time=1e-3).prepare({}).step(0.0, [], [2.5])
     ([2.5], [])
     """
+
+    same_unit = (("u", "y"),)
 
     def __init__(self, name: str, *, sample_time: float, size: int = 1, offset: float = 0.0):
         super().__init__(name, sample_time=sample_time, offset=offset, inputs={"u": size},

@@ -41,6 +41,8 @@ class _FirstOrder(SymbolicBlock):
         taus = broadcast(tau, n, block=name, what="tau")
         ks = broadcast(gain, n, block=name, what="gain")
         x0 = broadcast(initial, n, block=name, what="initial")
+        if any(k != 1 for k in ks):  # a gain may carry a unit: u and y are no longer alike
+            self.same_unit = ()
         ys = []
         for i, u in enumerate(self.input_symbols("u")):
             _positive(name, "tau", taus[i])
@@ -64,6 +66,8 @@ class LowPass(_FirstOrder):
     >>> b.rhs, b.outputs["y"]
     ((100.0*f.u - 100.0*f.x,), (f.x,))
     """
+
+    same_unit = (("u", "y"),)  # with gain 1
 
     @staticmethod
     def _law(u, x, k, tau):
@@ -154,6 +158,8 @@ class RateLimiter(SymbolicBlock):
     >>> RateLimiter("rl", 5.0, tau=1e-3).rhs
     (Min(5.0, Max(-5.0, 1000.0*rl.u - 1000.0*rl.x)),)
     """
+
+    same_unit = (("u", "y"),)
 
     def __init__(self, name: str, rising: object, falling: object = None, *,
                  tau: object = 1e-3, initial: object = 0.0, size: int = 1):
@@ -302,6 +308,8 @@ class PID(SymbolicBlock):
     >>> c.outputs["u"]
     (Min(1, Max(-1, c.I + 2.0*c.e)),)
     """
+
+    same_unit = (("r", "y"),)
 
     def __init__(self, name: str, kp: object, ki: object = 0.0, kd: object = 0.0, *,
                  tau: object = None, lower: object = None, upper: object = None,

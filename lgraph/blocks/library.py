@@ -94,6 +94,7 @@ class Sum(SymbolicBlock):
                     raise BlockError(f"sum {name!r}: sign of {k!r} is {v!r}; use '+' or '-'")
                 items.append((k, s))
         super().__init__(name, inputs={k: n for k, _ in items}, outputs={"y": n})
+        self.same_unit = ((*(k for k, _ in items), "y"),)
         self.signs = dict(items)
         ins = [(self.input_symbols(k), s) for k, s in items]
         self.set_output("y", [sp.Add(*(s * u[i] for u, s in ins)) for i in range(n)])
@@ -137,6 +138,8 @@ class Saturation(SymbolicBlock):
     (Min(10, Max(-10, sat.u)),)
     """
 
+    same_unit = (("u", "y"),)
+
     def __init__(self, name: str, lower: object, upper: object, *, size: int = 1):
         n = _size(size, name)
         super().__init__(name, inputs={"u": n}, outputs={"y": n})
@@ -154,6 +157,8 @@ class DeadZone(SymbolicBlock):
     >>> DeadZone("dz", -1, 1).outputs["y"]
     (Piecewise((dz.u - 1, dz.u > 1), (dz.u + 1, dz.u < -1), (0, True)),)
     """
+
+    same_unit = (("u", "y"),)
 
     def __init__(self, name: str, lower: object, upper: object, *, size: int = 1):
         n = _size(size, name)

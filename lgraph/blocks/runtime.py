@@ -65,8 +65,10 @@ def sample_instants(blocks, t0: float, tf: float) -> list[tuple[float, list]]:
     return sorted(hits.items())
 
 
-def add_signals(res: SimulationResult, signals: Mapping) -> SimulationResult:
-    """Add columns for numeric-source outputs that the model itself does not use."""
+def add_signals(res: SimulationResult, signals: Mapping,
+                units: Mapping[str, str] | None = None) -> SimulationResult:
+    """Add columns for numeric-source outputs that the model itself does not use (of
+    ``units[name]`` where known)."""
     for sym, sig in signals.items():
         src = getattr(sig, "source", None)
         if src is not None and hasattr(src, "evaluate"):
@@ -74,7 +76,8 @@ def add_signals(res: SimulationResult, signals: Mapping) -> SimulationResult:
         else:  # pragma: no cover - every numeric source has evaluate()
             vals = np.array([sig.value(float(v)) for v in res.t])
         res.data[sym.name] = vals
-        res.info[sym.name] = VariableInfo(sym.name, "output", "", str(sym.name).split(".")[0])
+        res.info[sym.name] = VariableInfo(sym.name, "output", (units or {}).get(sym.name, ""),
+                                          str(sym.name).split(".")[0])
     return res
 
 
@@ -259,7 +262,8 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
     rec["message"] = f"{rec['message']}; {segments} segments"
     res.solver = SolverRecord(**rec, wall_time=wall, output_time=_time.perf_counter() - start,
                               rtol=rtol, atol=atol_v)
-    return add_signals(res, clm.closed_loop.assembly.extra_signals)
+    asm = clm.closed_loop.assembly
+    return add_signals(res, asm.extra_signals, asm.units)
 
 
 def _assemble(clm, sh: _Shell, t, Y, U, D) -> SimulationResult:
@@ -292,11 +296,11 @@ def _assemble(clm, sh: _Shell, t, Y, U, D) -> SimulationResult:
             k += 1
     for j, zn in enumerate(model.algebraic):
         data[zn] = Z[:, j].copy()
-        info[zn] = VariableInfo(zn, "algebraic")
+        info[zn] = VariableInfo(zn, "algebraic", clm.closed_loop.assembly.units.get(zn, ""))
     names_u = [*model.inputs, *model.input_derivatives]
     for j, un in enumerate(names_u):
         data[un] = U[:, j].copy()
-        info[un] = VariableInfo(un, "input")
+        info[un] = VariableInfo(un, "input", clm.closed_loop.assembly.units.get(un, ""))
     for o in model.output_info:
         nm = o.symbol.name
         if nm not in data:

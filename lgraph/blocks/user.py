@@ -39,6 +39,8 @@ class UserBlock(SymbolicBlock):
         State name -> initial value.
     derivatives : mapping, optional
         State name -> derivative expression (one for every state).
+    units : mapping, optional
+        Port name -> SI unit (``{"i": "A"}``): checked when connected, shown in results.
 
     Examples
     --------
@@ -54,7 +56,8 @@ class UserBlock(SymbolicBlock):
 
     def __init__(self, name: str, *, inputs: Sequence[str] | Mapping[str, int] = (),
                  outputs: Mapping[str, object], states: Mapping[str, object] | None = None,
-                 derivatives: Mapping[str, object] | None = None):
+                 derivatives: Mapping[str, object] | None = None,
+                 units: Mapping[str, str] | None = None):
         if not isinstance(outputs, Mapping) or not outputs:
             raise BlockError(f"user block {name!r}: outputs must be a mapping name -> "
                              "expression with at least one entry")
@@ -64,7 +67,7 @@ class UserBlock(SymbolicBlock):
                 list(v))
 
         super().__init__(name, inputs=inputs, outputs={k: size_of(v) for k, v in
-                                                       outputs.items()})
+                                                       outputs.items()}, units=units)
         states = dict(states or {})
         derivatives = dict(derivatives or {})
         local: dict[sp.Symbol, sp.Symbol] = {}
@@ -119,6 +122,8 @@ class FunctionBlock(Block):
     feedthrough : bool
         Whether ``output`` uses ``u`` (default True). A block without feedthrough breaks
         algebraic loops; one with feedthrough is evaluated after the signals it reads.
+    units : mapping, optional
+        Port name -> SI unit (``{"y": "N"}``): checked when connected, shown in results.
 
     Notes
     -----
@@ -142,8 +147,8 @@ class FunctionBlock(Block):
                  outputs: Sequence[str] | Mapping[str, int],
                  output: Callable, derivative: Callable | None = None,
                  states: Mapping[str, float] | Sequence[str] | None = None,
-                 feedthrough: bool = True):
-        super().__init__(name, inputs=inputs, outputs=outputs)
+                 feedthrough: bool = True, units: Mapping[str, str] | None = None):
+        super().__init__(name, inputs=inputs, outputs=outputs, units=units)
         if not self.output_ports:
             raise BlockError(f"function block {name!r}: give at least one output")
         if not callable(output) or (derivative is not None and not callable(derivative)):

@@ -530,9 +530,10 @@ def _assemble(run: Run, te: np.ndarray, Y: np.ndarray, inp: InputSet,
         data[name] = Z[:, i].copy()
         info[name] = VariableInfo(name, "algebraic", units.get(name, ""))
     names_u = [*model.inputs, *model.input_derivatives]
+    in_units = getattr(model.equations, "input_units", {})
     for i, name in enumerate(names_u):
         data.setdefault(name, U[:, i].copy())
-        info.setdefault(name, VariableInfo(name, "input", ""))
+        info.setdefault(name, VariableInfo(name, "input", in_units.get(name, "")))
     for o in model.output_info:
         name = o.symbol.name
         kind = "state" if name in model.states else "output"
