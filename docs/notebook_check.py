@@ -1,12 +1,13 @@
 """Build a notebook from the README and check what Jupyter shows: each rich output once.
 
-The notebook runs the README's "In Python" code blocks as printed (in an empty folder), then
-shows, one per cell, the state equations, the derivation report, the linear matrices, the
-picture of the graph and one plot of the simulation. After running it in a fresh kernel the
-check asserts that each of those cells shows its rich output exactly once, in the expected
-format (LaTeX, Markdown, Markdown, SVG, PNG), with the names and units a reader needs (state
-names in the equations and matrices, element names in the picture, units on the plot's axes),
-and that no cell failed.
+The notebook runs the code blocks of the README's "In Python" section up to its Jupyter
+paragraph (the RLC example) as printed, in an empty folder, then shows, one per cell, the state
+equations, the derivation report, the linear matrices, the picture of the graph and one plot of
+the simulation. The check runs it twice, in a fresh kernel and with ``%matplotlib inline``
+first, and asserts that each of those cells shows its rich output exactly once, in the expected
+format (LaTeX, Markdown, Markdown, SVG, PNG) and no second rendering, that the equations, report
+and matrices name the states and the input, that the plot's axes carry units, and that no cell
+failed.
 
 Run it (from a clone, in the project's environment)::
 
@@ -32,8 +33,8 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 #: (code, the rich mime type it must show once, texts that output must contain)
 DISPLAYS: list[tuple[str, str, tuple[str, ...]]] = [
     ("eqs", "text/latex", (r"\dot", "V_{C}", "I_{L}")),
-    ("eqs.report()", "text/markdown", ("Normal tree", "V_C", "I_L")),
-    ("eqs.to_matrices()", "text/markdown", ("V_C", "I_L", "V_s")),
+    ("eqs.report()", "text/markdown", ("Normal tree", "$V_{C}$", "$I_{L}$")),
+    ("eqs.to_matrices()", "text/markdown", ("*A*", "| $V_{C}$ |", "| $I_{L}$ |", "$V_{s}$")),
     ("g", "image/svg+xml", ("<svg",)),
     ('res.plot("V_C", "I_L")', "image/png", ()),
 ]
@@ -43,21 +44,28 @@ LABELS = ('fig = res.plot("V_C", "I_L")\n'
 RICH = ("text/latex", "text/markdown", "text/html", "image/svg+xml", "image/png")
 
 
-def readme_blocks(path: Path = README, section: str = "## In Python") -> list[str]:
-    """The ```python blocks of ``section`` of the README, as printed."""
+def readme_blocks(path: Path = README, section: str = "## In Python",
+                  until: str = "\nIn Jupyter") -> list[str]:
+    """The ```python blocks of the README's ``section`` before the text ``until`` (the RLC
+    example: build, derive, simulate, draw, plot), as printed."""
     text = path.read_text(encoding="utf-8")
     start = text.index(section)
-    end = text.find("\n## ", start + len(section))
+    end = text.find(until, start)
     body = text[start:end if end >= 0 else None]
     return [m.group(1) for m in re.finditer(r"```python\n(.*?)```", body, re.S)]
 
 
-def build_notebook(path: Path = README) -> Any:
-    """The notebook: the README's blocks, then one cell per rich display and the labels."""
+def build_notebook(path: Path = README, *, inline: bool = False) -> Any:
+    """The notebook: the README's blocks, then one cell per rich display and the labels;
+    ``inline`` starts with ``%matplotlib inline`` (pyplot's inline backend active, as in
+    many notebooks: a figure must still show once, not twice)."""
     import nbformat
 
     nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_code_cell(code) for code in readme_blocks(path)]
+    blocks = readme_blocks(path)
+    if inline:
+        blocks[0] = "%matplotlib inline\n" + blocks[0]
+    nb.cells = [nbformat.v4.new_code_cell(code) for code in blocks]
     nb.cells += [nbformat.v4.new_code_cell(code) for code, _, _ in DISPLAYS]
     nb.cells.append(nbformat.v4.new_code_cell(LABELS))
     return nb
@@ -122,16 +130,20 @@ def summary(nb: Any) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--save", metavar="FILE", help="write the executed notebook there")
+    ap.add_argument("--save", metavar="FILE",
+                    help="write the executed notebook (the %%matplotlib inline one) there")
     ap.add_argument("--timeout", type=int, default=600, help="seconds per cell")
     args = ap.parse_args(argv)
-    nb = execute(build_notebook(), timeout=args.timeout)
+    problems = []
+    for inline in (False, True):
+        nb = execute(build_notebook(inline=inline), timeout=args.timeout)
+        print(f"-- {'with' if inline else 'without'} %matplotlib inline")
+        print("\n".join(summary(nb)))
+        problems += check(nb)
     if args.save:
         import nbformat
 
         nbformat.write(nb, args.save)
-    print("\n".join(summary(nb)))
-    problems = check(nb)
     for p in problems:
         print("PROBLEM:", p, file=sys.stderr)
     print("notebook check: " + ("ok" if not problems else f"{len(problems)} problems"))

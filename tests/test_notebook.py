@@ -20,9 +20,10 @@ def load_check():
     return mod
 
 
-def test_readme_notebook_renders_each_rich_output_once():
+@pytest.mark.parametrize("inline", [False, True], ids=["fresh kernel", "matplotlib inline"])
+def test_readme_notebook_renders_each_rich_output_once(inline):
     nbc = load_check()
-    nb = nbc.execute(nbc.build_notebook(), timeout=600)
+    nb = nbc.execute(nbc.build_notebook(inline=inline), timeout=600)
     assert nbc.check(nb) == []
 
 

@@ -292,7 +292,8 @@ class SimulationResult:
             axes: Mapping[str, Any] = dict.fromkeys(groups, ax)
             fig = ax.figure
         else:
-            fig = Figure(figsize=(7, 2.2 + 1.8 * len(groups)), layout="constrained")
+            fig = _figure_class(Figure)(figsize=(7, 2.2 + 1.8 * len(groups)),
+                                        layout="constrained")
             axs = fig.subplots(len(groups), 1, sharex=True, squeeze=False)
             axes = {u: a for u, a in zip(groups, axs[:, 0], strict=True)}
         for unit, ns in groups.items():
@@ -306,3 +307,23 @@ class SimulationResult:
         last.set_xlabel("time [s]")
         fig.suptitle(title or self.model_name)
         return fig
+
+
+_FIGURE: Any = None
+
+
+def _figure_class(base: type) -> type:
+    """``matplotlib.figure.Figure`` with ``_repr_png_``: Jupyter shows it once, as the cell's
+    value, also in a kernel where no pyplot backend has registered a display for figures (a
+    fresh kernel that never imported pyplot); where one has, IPython uses that one (its
+    printers registered by type come before ``_repr_png_``), so never twice."""
+    global _FIGURE
+    if _FIGURE is None:
+        class PlotFigure(base):  # type: ignore[misc, valid-type]
+            def _repr_png_(self) -> bytes:
+                buf = io.BytesIO()
+                self.savefig(buf, format="png")
+                return buf.getvalue()
+
+        _FIGURE = PlotFigure
+    return _FIGURE
