@@ -27,7 +27,7 @@ Examples
 >>> _ = g.add_displacement("x", "translational", ("m", "ground"))
 >>> d = Diagram("pd")
 >>> plant = d.plant(g.formulate())
->>> pd = PD("pd", "k_p", "k_d")
+>>> pd = PD("pd", "k_p", "k_d", derivative_on="measurement")
 >>> d.connect(Step("r", 0.01), pd["r"])
 >>> d.connect(plant["x"], pd["y"])
 >>> d.connect(pd, plant["F_in"])
