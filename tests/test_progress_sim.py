@@ -38,7 +38,8 @@ def test_slow_run_shows_progress_while_it_runs(plain, capsys):
     m = rc_model()
     res = simulate(m, 5e-3, inputs={"V_s": slow_source}, t_eval=501, rtol=1e-8, atol=1e-11)
     assert res.solver.wall_time > 0.4  # really slower than the delay
-    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("lgraph:")]
+    # the progress lines (not the log lines of a handler another test may have left)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "output times" in ln]
     assert lines, "a run longer than the delay shows progress"
     assert all("simulating 'RC' to t = 0.005 s" in ln for ln in lines)
     first = lines[0].split(": ")[2].split(" ")[0]
@@ -59,7 +60,7 @@ def test_quick_run_is_silent_and_progress_changes_no_number(capsys):
 
 def test_progress_false_is_silent_even_for_a_slow_run(plain, capsys):
     simulate(rc_model(), 5e-3, inputs={"V_s": slow_source}, t_eval=101, progress=False)
-    assert capsys.readouterr().err == ""
+    assert "output times" not in capsys.readouterr().err
 
 
 def test_closed_loops_show_progress(capsys):
