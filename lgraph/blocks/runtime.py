@@ -28,6 +28,7 @@ import numpy as np
 from ..numerics.errors import InputError, SimulationError
 from ..numerics.result import SimulationResult, SolverRecord, VariableInfo
 from ..numerics.signals import InputSet, as_signal
+from ..numerics.sim_progress import check_option, tracked
 from ..numerics.simulate import integrate, time_grid
 
 __all__ = ["add_signals", "run_shell", "sample_instants"]
@@ -64,8 +65,10 @@ def sample_instants(blocks, t0: float, tf: float) -> list[tuple[float, list]]:
     return sorted(hits.items())
 
 
-def add_signals(res: SimulationResult, signals: Mapping) -> SimulationResult:
-    """Add columns for numeric-source outputs that the model itself does not use."""
+def add_signals(res: SimulationResult, signals: Mapping,
+                units: Mapping[str, str] | None = None) -> SimulationResult:
+    """Add columns for numeric-source outputs that the model itself does not use (of
+    ``units[name]`` where known)."""
     for sym, sig in signals.items():
         src = getattr(sig, "source", None)
         if src is not None and hasattr(src, "evaluate"):
@@ -73,7 +76,8 @@ def add_signals(res: SimulationResult, signals: Mapping) -> SimulationResult:
         else:  # pragma: no cover - every numeric source has evaluate()
             vals = np.array([sig.value(float(v)) for v in res.t])
         res.data[sym.name] = vals
-        res.info[sym.name] = VariableInfo(sym.name, "output", "", str(sym.name).split(".")[0])
+        res.info[sym.name] = VariableInfo(sym.name, "output", (units or {}).get(sym.name, ""),
+                                          str(sym.name).split(".")[0])
     return res
 
 
@@ -221,8 +225,10 @@ class _Shell:
 
 
 def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
-              first_step=None, jacobian: bool = True) -> SimulationResult:
+              first_step=None, jacobian: bool = True,
+              progress: bool | None = None) -> SimulationResult:
     """Simulate a closed loop with discrete or Python blocks (see the module notes)."""
+    check_option(progress)
     sh = _Shell(clm, inputs)
     t0, tf, te = time_grid(t_span, t_eval)
     y = np.array(clm.initial_vector(x0, sh), dtype=float)
@@ -242,11 +248,14 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
         rows_d.append(sh.discrete_row())
 
     start = _time.perf_counter()
-    Y, rec = integrate(sh.rhs, sh.jac_discrete if jacobian and not sh.python else None, y, te,
-                       t_span=(t0, tf), method=method, rtol=rtol, atol=atol_v,
-                       max_step=max_step, first_step=first_step,
-                       breakpoints=sh.inset.breakpoints, instants=keys, at_instant=at_instant,
-                       at_output=at_output, names=clm.state_names(sh))
+    with tracked(sh.rhs, te, progress=progress,
+                 description=f"simulating {clm.name!r} to t = {tf:g} s") as rhs:
+        Y, rec = integrate(rhs, sh.jac_discrete if jacobian and not sh.python else None, y, te,
+                           t_span=(t0, tf), method=method, rtol=rtol, atol=atol_v,
+                           max_step=max_step, first_step=first_step,
+                           breakpoints=sh.inset.breakpoints, instants=keys,
+                           at_instant=at_instant, at_output=at_output,
+                           names=clm.state_names(sh))
     wall = _time.perf_counter() - start
     start = _time.perf_counter()
     res = _assemble(clm, sh, np.asarray(te, dtype=float), Y, np.array(rows_u),
@@ -255,7 +264,8 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
     rec["message"] = f"{rec['message']}; {segments} segments"
     res.solver = SolverRecord(**rec, wall_time=wall, output_time=_time.perf_counter() - start,
                               rtol=rtol, atol=atol_v)
-    return add_signals(res, clm.closed_loop.assembly.extra_signals)
+    asm = clm.closed_loop.assembly
+    return add_signals(res, asm.extra_signals, asm.units)
 
 
 def _assemble(clm, sh: _Shell, t, Y, U, D) -> SimulationResult:
@@ -288,11 +298,11 @@ def _assemble(clm, sh: _Shell, t, Y, U, D) -> SimulationResult:
             k += 1
     for j, zn in enumerate(model.algebraic):
         data[zn] = Z[:, j].copy()
-        info[zn] = VariableInfo(zn, "algebraic")
+        info[zn] = VariableInfo(zn, "algebraic", clm.closed_loop.assembly.units.get(zn, ""))
     names_u = [*model.inputs, *model.input_derivatives]
     for j, un in enumerate(names_u):
         data[un] = U[:, j].copy()
-        info[un] = VariableInfo(un, "input")
+        info[un] = VariableInfo(un, "input", clm.closed_loop.assembly.units.get(un, ""))
     for o in model.output_info:
         nm = o.symbol.name
         if nm not in data:
