@@ -101,3 +101,25 @@ def test_a_worker_that_dies_loses_only_its_point(tmp_path):
     with sqlite3.connect(db) as con:
         assert con.execute("SELECT status FROM points WHERE point = 3").fetchone() == \
             ("failed",)
+
+
+def test_a_pool_whose_workers_vanished_unnoticed_loses_its_pending_tasks(monkeypatch):
+    # concurrent.futures can wait forever when a worker dies while the pool's queue is being
+    # fed; the sweep's watchdog sees that no worker is alive and hands the points back
+    from concurrent.futures import Executor, Future
+
+    from lgraph.sweeps import run
+    from lgraph.sweeps.design import grid_design
+
+    class Silent(Executor):  # accepts tasks, never runs them, has no worker processes
+        def submit(self, fn, /, *args, **kwargs):
+            return Future()
+
+    monkeypatch.setattr(run, "WATCHDOG", 0.05)
+    # no living worker (other tests' processes must not keep this one waiting)
+    monkeypatch.setattr(run.multiprocessing, "active_children", list)
+    design = grid_design({"k": [0, 1, 2, 3, 4]})
+    done = []
+    lost, hung = run._submit(Silent(), "token", None, design, [[0, 1], [2, 3], [4]],
+                             done.extend, own=True)
+    assert (lost, hung, done) == ([0, 1, 2, 3, 4], True, [])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+import multiprocessing
 import os
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
@@ -199,12 +200,13 @@ def _run(tgt, design: Design, todo: list[int], executor, workers, chunksize,
              f"{n} local processes" if own else type(executor).__name__)
     if own:
         pool = ProcessPoolExecutor(max_workers=n, initializer=install, initargs=(token, blob))
+        hung = False
         try:
-            lost = _submit(pool, token, None, design, chunks, finish, own=True)
+            lost, hung = _submit(pool, token, None, design, chunks, finish, own=True)
             if lost:
                 _isolate(token, blob, design, lost, finish)
         finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+            pool.shutdown(wait=not hung, cancel_futures=True)
     else:
         _submit(executor, token, blob, design, chunks, finish, own=False)
 
@@ -220,34 +222,62 @@ def _warm(tgt) -> None:
 
 
 def _submit(ex: Executor, token, blob, design: Design, chunks, finish, *, own: bool
-            ) -> list[int]:
-    """Run every chunk; return the points of chunks lost to a broken pool (own pool)."""
+            ) -> tuple[list[int], bool]:
+    """Run every chunk; return the points of chunks lost to a broken pool (own pool), and
+    whether the pool hung (its workers gone without it noticing: do not wait for it)."""
     futures: dict[Future, list[int]] = {}
     for c in chunks:
         items = [(i, design.points[i]) for i in c]
         futures[ex.submit(run_chunk, token, blob, design.names, items)] = c
     lost: list[int] = []
+    hung = False
+    pending = set(futures)
     try:
-        for fut in as_completed(futures):
+        while pending:
             try:
-                rows = fut.result()
-            except BrokenProcessPool:
-                if not own:
-                    raise SweepError("the executor's process pool broke (a worker process "
-                                     "died); finished points are kept in the store, run "
-                                     "again to resume") from None
-                lost += futures[fut]
-                continue
-            except Exception as exc:  # the executor lost the task (e.g. Dask's KilledWorker)
-                msg = f"{type(exc).__name__}: {exc}"
-                rows = [(i, "failed", f"the executor lost this point's task: {msg}", {}, 0.0)
-                        for i in futures[fut]]
-            finish(rows)
+                for fut in as_completed(pending, timeout=WATCHDOG if own else None):
+                    pending.discard(fut)
+                    rows = _rows(fut, futures[fut], own, lost)
+                    if rows is not None:
+                        finish(rows)
+            except TimeoutError:
+                if not multiprocessing.active_children():
+                    # every worker of our pool is gone but the pool never said so (a
+                    # worker that died while the pool's queue was being fed can leave
+                    # concurrent.futures waiting forever): the pending tasks are lost
+                    log.warning("sweep: the process pool's workers are gone with %d tasks "
+                                "pending; running their points one by one", len(pending))
+                    for fut in pending:
+                        fut.cancel()
+                        lost += futures[fut]
+                    pending.clear()
+                    hung = True
     except BaseException:
         for f in futures:
             f.cancel()
         raise
-    return sorted(lost)
+    return sorted(lost), hung
+
+
+#: Seconds between checks that an own pool still has living workers.
+WATCHDOG = 5.0
+
+
+def _rows(fut: Future, points: list[int], own: bool, lost: list[int]) -> list[tuple] | None:
+    """One finished task's rows; ``None`` (its points added to ``lost``) for a broken pool."""
+    try:
+        return fut.result()
+    except BrokenProcessPool:
+        if not own:
+            raise SweepError("the executor's process pool broke (a worker process "
+                             "died); finished points are kept in the store, run "
+                             "again to resume") from None
+        lost += points
+        return None
+    except Exception as exc:  # the executor lost the task (e.g. Dask's KilledWorker)
+        msg = f"{type(exc).__name__}: {exc}"
+        return [(i, "failed", f"the executor lost this point's task: {msg}", {}, 0.0)
+                for i in points]
 
 
 def _isolate(token, blob, design: Design, lost: list[int], finish) -> None:
