@@ -173,7 +173,7 @@ def _scale(q) -> sp.Expr:
     from sympy.physics.units import convert_to
 
     base = _si()[2]
-    return sp.sympify(convert_to(q, list(base))).xreplace({b: sp.Integer(1) for b in base})
+    return convert_to(q, list(base)).xreplace({b: sp.Integer(1) for b in base})
 
 
 def _check_structure(e, text: str) -> None:

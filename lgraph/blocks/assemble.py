@@ -110,7 +110,7 @@ def substitute(expr: sp.Expr, mapping: dict, memo: dict | None = None) -> sp.Exp
         memo[e] = out
         return out
 
-    return rec(sp.sympify(expr))
+    return rec(expr if isinstance(expr, sp.Basic) else sp.Number(expr))
 
 
 def _node_name(n) -> str:
