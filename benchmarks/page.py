@@ -1,11 +1,12 @@
 """Regenerate docs/benchmarks.md: run every benchmark script in one go and collect its table.
 
 Each script in ``benchmarks/`` (``derive.py``, ``simulate.py``, ``servo.py``,
-``intermediates.py``, ``sweep.py``) runs in its own process, one after the other, in this
-single run, so the figures on the page were measured side by side on the same machine under
-the same load. The page records, per script, its printed table, its wall time and its peak
-memory (the largest resident set of the script's process and the processes it waited for,
-from ``os.wait4``), and once the machine (CPUs, load average, Python and library versions).
+``intermediates.py``, ``sweep.py``, ``closedloop.py``, ``reproduce.py``, ``scale.py``) runs in
+its own process, one after the other, in this single run, so the figures on the page were
+measured side by side on the same machine under the same load. The page records, per script,
+its printed table, its wall time and its peak memory (the largest resident set of the script's
+process and the processes it waited for, from ``os.wait4``), and once the machine (CPUs, load
+average, Python and library versions).
 
     python benchmarks/page.py --output docs/benchmarks.md        # the full page
     python benchmarks/page.py --quick --output docs/benchmarks.md  # each script's --quick
@@ -33,6 +34,9 @@ SCRIPTS = {
     "servo.py": ["--repeat", "1"],
     "intermediates.py": ["--repeat", "1"],
     "sweep.py": ["--quick"],
+    "closedloop.py": [],
+    "reproduce.py": ["--repeat", "1"],
+    "scale.py": ["--sizes", "100", "1000", "--sim-states", "2000", "--sim-time", "0.01"],
 }
 TITLES = {
     "derive.py": "Derivation time against graph size",
@@ -40,6 +44,9 @@ TITLES = {
     "servo.py": "The prebuilt servo: derivation, command-line answer, comparison",
     "intermediates.py": "Named intermediates against expanded equations",
     "sweep.py": "Parameter sweeps: processes, Dask, overhead",
+    "closedloop.py": "The paper's closed loops: build and compile, cold and cached",
+    "reproduce.py": "The fig6b closed loop against the open-loop plant: times real time",
+    "scale.py": "Large models: formulate, matrices, compile, sparse simulation",
 }
 
 
