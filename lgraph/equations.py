@@ -19,144 +19,13 @@ from .constraints import Constraint, violations
 from .errors import ElementError, FormulationError
 from .expressions import ValueProblem, parse_value
 from .intermediates import Definition, expansion
-from .linear import Nonlinear, linear_form
+from .matrices import LinearMatrices, _as_rows, is_linear, linear_matrices
+from .variables import AlgebraicBlock, Output, State, t
 
 if TYPE_CHECKING:  # pragma: no cover
     from .derivation import Derivation
 
 __all__ = ["AlgebraicBlock", "Definition", "LinearMatrices", "Output", "State", "StateEquations"]
-
-#: The time symbol used in every expression.
-t = sp.Symbol("t")
-
-
-@dataclass(frozen=True)
-class State:
-    """A state variable and where it comes from.
-
-    Attributes
-    ----------
-    symbol : sympy.Symbol
-        The state, e.g. ``P_C1``.
-    element : str
-        The element (or displacement declaration) that owns it.
-    variable : str
-        ``"across"`` (A-type in the tree), ``"through"`` (T-type link) or ``"displacement"``.
-    domain : str
-        The element's domain.
-    unit : str
-        SI unit of the state.
-    """
-
-    symbol: sp.Symbol
-    element: str
-    variable: str
-    domain: str
-    unit: str
-
-    @property
-    def name(self) -> str:
-        """The state's symbol name."""
-        return self.symbol.name
-
-
-@dataclass(frozen=True)
-class Output:
-    """An element variable available as an output.
-
-    Attributes
-    ----------
-    symbol : sympy.Symbol
-        The variable's symbol, e.g. ``Q_R1``.
-    element : str
-        Owning element.
-    variable : str
-        ``"across"`` or ``"through"``.
-    port : int or None
-        1 or 2 for a two-port, ``None`` for a one-port.
-    expr : sympy.Expr
-        Its value in terms of states, algebraic unknowns, inputs (and input derivatives), time.
-    unit : str
-        SI unit.
-    """
-
-    symbol: sp.Symbol
-    element: str
-    variable: str
-    port: int | None
-    expr: sp.Expr
-    unit: str
-
-
-@dataclass(frozen=True)
-class AlgebraicBlock:
-    """One block of algebraic unknowns solved together: ``0 = residuals(unknowns, ...)``.
-
-    Attributes
-    ----------
-    unknowns : tuple of sympy.Symbol
-        The block's unknowns ``z`` (element variables kept implicit).
-    residuals : tuple of sympy.Expr
-        As many residuals as unknowns; they may use states, inputs, time, the block's
-        unknowns and unknowns of earlier blocks.
-    elements : tuple of str
-        Elements whose laws make up the block.
-    """
-
-    unknowns: tuple[sp.Symbol, ...]
-    residuals: tuple[sp.Expr, ...]
-    elements: tuple[str, ...] = ()
-
-    @property
-    def size(self) -> int:
-        """Number of unknowns."""
-        return len(self.unknowns)
-
-    def jacobian(self) -> sp.Matrix:
-        """Symbolic Jacobian ``d residuals / d unknowns``."""
-        return sp.Matrix(self.residuals).jacobian(sp.Matrix(self.unknowns))
-
-
-@dataclass(frozen=True)
-class LinearMatrices:
-    """Matrices of a linear model ``x' = A x + B u + E u'``, ``y = C x + D u + F u'``.
-
-    Attributes
-    ----------
-    A, B, C, D, E, F : sympy.ImmutableSparseMatrix or numpy.ndarray
-        Symbolic, or numeric arrays once every parameter has a value.
-    states, inputs, outputs : tuple of str
-        Row/column names.
-    """
-
-    A: Any
-    B: Any
-    C: Any
-    D: Any
-    E: Any
-    F: Any
-    states: tuple[str, ...]
-    inputs: tuple[str, ...]
-    outputs: tuple[str, ...]
-
-    def _repr_markdown_(self) -> str:
-        from .display import matrices_markdown
-
-        mats = {k: v.toarray() if hasattr(v, "toarray") else v for k, v in vars(self).items()}
-        return matrices_markdown("Linear matrices", mats, self.states, self.inputs,
-                                 self.outputs)
-
-
-def _linear_coefficients(expr: sp.Expr, variables, forbidden=()) -> dict[sp.Symbol, sp.Expr] | None:
-    """Coefficients of ``expr`` in ``variables`` (a set) if ``expr`` is linear in them with no
-    offset, else ``None`` (one walk over the expression, :func:`lgraph.linear.linear_form`)."""
-    try:
-        coeffs, offset = linear_form(expr, variables, forbidden=forbidden)
-    except Nonlinear:
-        return None
-    if offset != 0 and sp.simplify(offset) != 0:
-        return None
-    return {v: c for v, c in coeffs.items() if c != 0}
 
 
 @dataclass(frozen=True)
@@ -315,13 +184,7 @@ class StateEquations:
     @property
     def linear(self) -> bool:
         """True if there are no algebraic unknowns and rhs and outputs are linear (no offset)."""
-        if self.algebraic:
-            return False
-        if self.definitions:
-            return self.expand().linear
-        variables = {*self.state_symbols, *self.inputs, *self.input_derivative_symbols}
-        exprs = [*self.rhs, *(o.expr for o in self.outputs)]
-        return all(_linear_coefficients(e, variables, (self.time,)) is not None for e in exprs)
+        return is_linear(self)
 
     def to_matrices(self, values: Mapping[str | sp.Symbol, Any] | None = None, *,
                     sparse: bool = False) -> LinearMatrices:
@@ -357,44 +220,7 @@ class StateEquations:
         >>> m.A.toarray(), m.B.toarray()
         (array([[-1000.]]), array([[1000.]]))
         """
-        eqs = (self.subs(values) if values else self).expand()
-        x, u = list(eqs.state_symbols), list(eqs.inputs)
-        ud = [eqs.input_derivatives.get(s, sp.Symbol(f"{s.name}_dot")) for s in u]
-        nx, nu = len(x), len(u)
-        column = {v: j for j, v in enumerate([*x, *u, *ud])}
-        problems = []
-        if eqs.algebraic:
-            problems.append(
-                "the equations keep algebraic unknowns "
-                f"{[z.name for z in eqs.algebraic_symbols]} (nonlinear resistive laws)"
-            )
-
-        def rows(exprs, names):
-            out = []
-            for e, n in zip(exprs, names, strict=True):
-                c = _linear_coefficients(e, column, (eqs.time,))
-                if c is None:
-                    problems.append(f"{n} = {e} is not linear in states and inputs")
-                    c = {}
-                out.append({column[v]: value for v, value in c.items()})
-            return out
-
-        rx = rows(eqs.rhs, [f"d{s}/dt" for s in x])
-        ry = rows([o.expr for o in eqs.outputs], [o.symbol.name for o in eqs.outputs])
-        if problems:
-            raise FormulationError(["to_matrices() needs linear equations:", *problems])
-        spans = {"A": (rx, 0, nx), "B": (rx, nx, nx + nu), "E": (rx, nx + nu, nx + 2 * nu),
-                 "C": (ry, 0, nx), "D": (ry, nx, nx + nu), "F": (ry, nx + nu, nx + 2 * nu)}
-        if eqs.parameters:
-            mats = {k: _symbolic_block(*span) for k, span in spans.items()}
-        else:
-            mats = {k: _numeric_block(*span, sparse=sparse) for k, span in spans.items()}
-        return LinearMatrices(
-            **mats,
-            states=tuple(s.name for s in x),
-            inputs=tuple(s.name for s in u),
-            outputs=tuple(o.symbol.name for o in eqs.outputs),
-        )
+        return linear_matrices(self, values, sparse=sparse)
 
     # ----------------------------------------------------------- substitution
     def subs(self, values: Mapping[str | sp.Symbol, Any]) -> StateEquations:
@@ -584,31 +410,3 @@ class StateEquations:
                 for k in ("A", "B", "C", "D", "E")
             }
         return out
-
-
-def _symbolic_block(rows, c0, c1) -> sp.ImmutableSparseMatrix:
-    data = {(i, j - c0): v for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1}
-    return sp.ImmutableSparseMatrix(len(rows), c1 - c0, data)
-
-
-def _numeric_block(rows, c0, c1, *, sparse: bool):
-    import numpy as np
-
-    entries = [(i, j - c0, v) for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1]
-    i = np.array([e[0] for e in entries], dtype=np.intp)
-    j = np.array([e[1] for e in entries], dtype=np.intp)
-    data = np.array([float(e[2]) for e in entries], dtype=float)
-    shape = (len(rows), c1 - c0)
-    if sparse:
-        from scipy.sparse import csr_array
-
-        return csr_array((data, (i, j)), shape=shape)
-    out = np.zeros(shape)
-    out[i, j] = data
-    return out
-
-
-def _as_rows(m) -> list[list[Any]]:
-    if hasattr(m, "toarray"):
-        m = m.toarray()
-    return m.tolist() if hasattr(m, "tolist") else list(m)

@@ -1,0 +1,163 @@
+"""Linear matrices of state equations: ``A, B, C, D, E, F`` read off their linear structure.
+
+:class:`LinearMatrices` holds the matrices of ``x' = A x + B u + E u'``,
+``y = C x + D u + F u'``; :func:`linear_matrices` extracts them from
+:class:`lgraph.StateEquations` (what ``StateEquations.to_matrices`` returns) in one walk over
+each expression (:func:`lgraph.linear.linear_form`): cost proportional to the number of terms,
+no symbolic differentiation, numeric matrices built from coordinate lists (``scipy.sparse`` when
+asked for).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import sympy as sp
+
+from .errors import FormulationError
+from .linear import Nonlinear, linear_form
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .equations import StateEquations
+
+__all__ = ["LinearMatrices", "is_linear", "linear_matrices"]
+
+
+@dataclass(frozen=True)
+class LinearMatrices:
+    """Matrices of a linear model ``x' = A x + B u + E u'``, ``y = C x + D u + F u'``.
+
+    Attributes
+    ----------
+    A, B, C, D, E, F : sympy.ImmutableSparseMatrix or numpy.ndarray
+        Symbolic, or numeric arrays once every parameter has a value.
+    states, inputs, outputs : tuple of str
+        Row/column names.
+    """
+
+    A: Any
+    B: Any
+    C: Any
+    D: Any
+    E: Any
+    F: Any
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+    def _repr_markdown_(self) -> str:
+        from .display import matrices_markdown
+
+        mats = {k: v.toarray() if hasattr(v, "toarray") else v for k, v in vars(self).items()}
+        return matrices_markdown("Linear matrices", mats, self.states, self.inputs,
+                                 self.outputs)
+
+
+def _linear_coefficients(expr: sp.Expr, variables, forbidden=()) -> dict[sp.Symbol, sp.Expr] | None:
+    """Coefficients of ``expr`` in ``variables`` (a set) if ``expr`` is linear in them with no
+    offset, else ``None`` (one walk over the expression, :func:`lgraph.linear.linear_form`)."""
+    try:
+        coeffs, offset = linear_form(expr, variables, forbidden=forbidden)
+    except Nonlinear:
+        return None
+    if offset != 0 and sp.simplify(offset) != 0:
+        return None
+    return {v: c for v, c in coeffs.items() if c != 0}
+
+
+def is_linear(eqs: StateEquations) -> bool:
+    """Whether ``eqs`` has no algebraic unknowns and its right-hand sides and outputs are
+    linear in states, inputs and input derivatives with no offset (``StateEquations.linear``)."""
+    if eqs.algebraic:
+        return False
+    if eqs.definitions:
+        return is_linear(eqs.expand())
+    variables = {*eqs.state_symbols, *eqs.inputs, *eqs.input_derivative_symbols}
+    exprs = [*eqs.rhs, *(o.expr for o in eqs.outputs)]
+    return all(_linear_coefficients(e, variables, (eqs.time,)) is not None for e in exprs)
+
+
+def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] | None = None,
+                    *, sparse: bool = False) -> LinearMatrices:
+    """The matrices of ``eqs`` (see :meth:`lgraph.StateEquations.to_matrices`, which calls
+    this).
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> from lgraph.matrices import linear_matrices
+    >>> g = lgraph.LinearGraph("RC")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    >>> linear_matrices(g.formulate(), {"R": 2.0, "C": 0.5}).A
+    array([[-1.]])
+    """
+    eqs = (eqs.subs(values) if values else eqs).expand()
+    x, u = list(eqs.state_symbols), list(eqs.inputs)
+    ud = [eqs.input_derivatives.get(s, sp.Symbol(f"{s.name}_dot")) for s in u]
+    nx, nu = len(x), len(u)
+    column = {v: j for j, v in enumerate([*x, *u, *ud])}
+    problems = []
+    if eqs.algebraic:
+        problems.append(
+            "the equations keep algebraic unknowns "
+            f"{[z.name for z in eqs.algebraic_symbols]} (nonlinear resistive laws)"
+        )
+
+    def rows(exprs, names):
+        out = []
+        for e, n in zip(exprs, names, strict=True):
+            c = _linear_coefficients(e, column, (eqs.time,))
+            if c is None:
+                problems.append(f"{n} = {e} is not linear in states and inputs")
+                c = {}
+            out.append({column[v]: value for v, value in c.items()})
+        return out
+
+    rx = rows(eqs.rhs, [f"d{s}/dt" for s in x])
+    ry = rows([o.expr for o in eqs.outputs], [o.symbol.name for o in eqs.outputs])
+    if problems:
+        raise FormulationError(["to_matrices() needs linear equations:", *problems])
+    spans = {"A": (rx, 0, nx), "B": (rx, nx, nx + nu), "E": (rx, nx + nu, nx + 2 * nu),
+             "C": (ry, 0, nx), "D": (ry, nx, nx + nu), "F": (ry, nx + nu, nx + 2 * nu)}
+    if eqs.parameters:
+        mats = {k: _symbolic_block(*span) for k, span in spans.items()}
+    else:
+        mats = {k: _numeric_block(*span, sparse=sparse) for k, span in spans.items()}
+    return LinearMatrices(
+        **mats,
+        states=tuple(s.name for s in x),
+        inputs=tuple(s.name for s in u),
+        outputs=tuple(o.symbol.name for o in eqs.outputs),
+    )
+
+
+def _symbolic_block(rows, c0, c1) -> sp.ImmutableSparseMatrix:
+    data = {(i, j - c0): v for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1}
+    return sp.ImmutableSparseMatrix(len(rows), c1 - c0, data)
+
+
+def _numeric_block(rows, c0, c1, *, sparse: bool):
+    import numpy as np
+
+    entries = [(i, j - c0, v) for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1]
+    i = np.array([e[0] for e in entries], dtype=np.intp)
+    j = np.array([e[1] for e in entries], dtype=np.intp)
+    data = np.array([float(e[2]) for e in entries], dtype=float)
+    shape = (len(rows), c1 - c0)
+    if sparse:
+        from scipy.sparse import csr_array
+
+        return csr_array((data, (i, j)), shape=shape)
+    out = np.zeros(shape)
+    out[i, j] = data
+    return out
+
+
+def _as_rows(m) -> list[list[Any]]:
+    if hasattr(m, "toarray"):
+        m = m.toarray()
+    return m.tolist() if hasattr(m, "tolist") else list(m)
