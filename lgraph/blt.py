@@ -41,8 +41,10 @@ class Equation:
         When given, the law is ``owner = rhs`` (``owner`` not in ``rhs``).
     residual : sympy.Expr or None
         The law as ``residual = 0`` when it is not explicit (computed from ``rhs`` otherwise).
-    alt : sympy.Expr or None
-        The same law in its other form (admittance for an impedance and vice versa).
+    alt : sympy.Expr, callable or None
+        The same law in its other form (admittance for an impedance and vice versa), or a
+        function of no arguments that builds it (only a torn block needs it: thousands of
+        explicit laws never build theirs).
     """
 
     element: str
@@ -58,6 +60,13 @@ class Equation:
         if self.residual is None:
             self.residual = self.owner - self.rhs
         return self.residual
+
+    @property
+    def alternative(self) -> sp.Expr | None:
+        """:attr:`alt`, built if it was given as a function."""
+        if callable(self.alt) and not isinstance(self.alt, sp.Basic):
+            self.alt = self.alt()
+        return self.alt
 
     @property
     def symbols(self) -> set:
@@ -185,7 +194,7 @@ def _solve_block(eqs, vars_, values, sol, never_tear, prefer_tear) -> None:
             sol.assign(vars_[0], s)
             sol.steps.append(("explicit", list(vars_), els))
             return
-    alts = [e.alt.xreplace(values) if e.alt is not None else None for e in eqs]
+    alts = [a.xreplace(values) if (a := e.alternative) is not None else None for e in eqs]
     local, tears, residuals = _tear(eqs, exprs, alts, vars_, never_tear, prefer_tear, els)
     linear = all(
         v not in sp.diff(r, w).free_symbols for r in residuals for w in tears for v in tears

@@ -33,6 +33,7 @@ from .equations import AlgebraicBlock, Output, State, StateEquations, t
 from .errors import FormulationError
 from .intermediates import Definition, expansion
 from .kinds import Kind
+from .progress import slow
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -272,7 +273,7 @@ class _Formulation:
         exp_, other = (imp, adm) if branch else (adm, imp)
         sec = own[f] if branch else own[a]  # the secondary variable
         if exp_ is not None:
-            alt = sec - other.xreplace(own) if other is not None else None
+            alt = (lambda: sec - other.xreplace(own)) if other is not None else None
             self.add_eq(el.name, prim, role, rhs=exp_.xreplace(own), alt=alt)
         else:  # only the implicit form exists: the block solver keeps it implicit if needed
             self.add_eq(el.name, prim, role, residual=sec - other.xreplace(own))
@@ -480,6 +481,18 @@ def formulate(graph: LinearGraph, tree: NormalTree, *,
     return derive(graph, tree, parameters=parameters)
 
 
+#: CPU seconds per element of a formulation (measured on the fluid line, 10,000 states): the
+#: basis of the estimate a long derivation logs.
+SECONDS_PER_ELEMENT = 1e-3
+
+
+def _describe(graph: LinearGraph, tree: NormalTree, **_) -> str:
+    n = len(tree.edges)
+    return (f"deriving the state equations of {graph.name!r} ({n} edges; expected about "
+            f"{n * SECONDS_PER_ELEMENT:.0f} s of CPU)")
+
+
+@slow(_describe)
 def derive(graph: LinearGraph, tree: NormalTree, *,
            parameters: Mapping[str, object] | None = None) -> StateEquations:
     """:func:`formulate` without the checks (for a graph just validated and its tree)."""

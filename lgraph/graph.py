@@ -79,6 +79,7 @@ class LinearGraph(FormulationOptions):
         self._definitions: dict = {}  # name -> lgraph.intermediates.Definition
         self._keep: list[str] = []
         self._constraints: list[Constraint] = []
+        self._variable_index: dict[str, str] | None = None  # built by _variables()
 
     # ------------------------------------------------------------ building
     def add_element(
@@ -135,18 +136,24 @@ class LinearGraph(FormulationOptions):
             raise ElementError(problems)
         assert el is not None
         self._elements[el.name] = el
+        if self._variable_index is not None and not self._displacements:
+            self._variable_index.update(_element_variables(el))  # kept up to date: O(1)
+        else:
+            self._variable_index = None
         return el
 
     def _variables(self) -> dict[str, str]:
-        """Every variable name of the graph -> what it is (for clash messages)."""
-        out = {}
-        for el in self._elements.values():
-            for e in el.edges:
-                out[e.across.name] = f"the across variable of element {el.name!r}"
-                out[e.through.name] = f"the through variable of element {el.name!r}"
-        for d in self._displacements.values():
-            out[d.name] = f"displacement {d.name!r}"
-        return out
+        """Every variable name of the graph -> what it is (for clash messages); built once
+        and kept up to date as elements are added (a graph of thousands of elements is built
+        in linear time), rebuilt after a removal or a displacement."""
+        if self._variable_index is None:
+            out: dict[str, str] = {}
+            for el in self._elements.values():
+                out.update(_element_variables(el))
+            for d in self._displacements.values():
+                out[d.name] = f"displacement {d.name!r}"
+            self._variable_index = out
+        return self._variable_index
 
     def _variable_clashes(self, el: Element) -> list[str]:
         taken = self._variables()
@@ -273,6 +280,7 @@ class LinearGraph(FormulationOptions):
         key = [f"{REFERENCE}@{domain}" if str(n) == REFERENCE else str(n) for n in nodes]
         d = Displacement(name, domain, key[0], key[1])
         self._displacements[name] = d
+        self._variable_index = None
         return d
 
     def declare_inputs(self, *names: str, units: Mapping[str, str] | None = None) -> None:
@@ -316,6 +324,7 @@ class LinearGraph(FormulationOptions):
         """Remove an element, a displacement or a definition by name (and any tree
         preference for it)."""
         self._preference.pop(name, None)
+        self._variable_index = None
         if name in self._definitions:
             del self._definitions[name]
         elif name in self._elements:
@@ -563,6 +572,15 @@ def name_clashes(graph: LinearGraph, names: Iterable[str], what: str) -> list[st
             out.append(f"{what} {n!r}: {_RESERVED[n]}")
         elif n in funcs:
             out.append(f"{what} {n!r} is the name of a function; rename it")
+    return out
+
+
+def _element_variables(el: Element) -> dict[str, str]:
+    """An element's variable names -> what they are (for clash messages)."""
+    out = {}
+    for e in el.edges:
+        out[e.across.name] = f"the across variable of element {el.name!r}"
+        out[e.through.name] = f"the through variable of element {el.name!r}"
     return out
 
 

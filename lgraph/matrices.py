@@ -18,6 +18,7 @@ import sympy as sp
 
 from .errors import FormulationError
 from .linear import Nonlinear, linear_form
+from .progress import slow
 
 if TYPE_CHECKING:  # pragma: no cover
     from .equations import StateEquations
@@ -79,6 +80,18 @@ def is_linear(eqs: StateEquations) -> bool:
     return all(_linear_coefficients(e, variables, (eqs.time,)) is not None for e in exprs)
 
 
+#: CPU seconds per expression (right-hand side or output) read by :func:`linear_matrices`
+#: (measured on the symbolic RLC ladder, 10,000 states): the basis of the logged estimate.
+SECONDS_PER_EXPRESSION = 2.5e-4
+
+
+def _describe(eqs: StateEquations, *_, **__) -> str:
+    n = eqs.order + len(eqs.outputs)
+    return (f"reading the linear matrices of {eqs.name!r} ({n} expressions; expected at most "
+            f"about {n * SECONDS_PER_EXPRESSION:.0f} s of CPU)")
+
+
+@slow(_describe)
 def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] | None = None,
                     *, sparse: bool = False) -> LinearMatrices:
     """The matrices of ``eqs`` (see :meth:`lgraph.StateEquations.to_matrices`, which calls

@@ -387,7 +387,14 @@ def element_value_unit(kind: str, domain: str) -> str | None:
     d = DOMAINS.get(domain) if isinstance(domain, str) else None
     if d is None:
         return None
-    a, t = f"({d.across_unit})", f"({d.through_unit})"
+    return _value_unit(kind, d.across_unit, d.through_unit)
+
+
+@cache
+def _value_unit(kind: str, across_unit: str, through_unit: str) -> str | None:
+    """The unit of :func:`element_value_unit`, computed once per kind and units (a graph of
+    thousands of elements asks for the same few)."""
+    a, t = f"({across_unit})", f"({through_unit})"
     text = {"A": f"{t} s/{a}", "T": f"{a} s/{t}", "D": f"{a}/{t}", "across_source": a,
             "through_source": t}.get(kind)
     return None if text is None else canonical(text)
