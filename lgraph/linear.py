@@ -116,6 +116,11 @@ def linear_form(expr: sp.Expr, variables: Collection[sp.Symbol], *,
     return ({v: sp.Add(*terms) for v, terms in (c or {}).items()}, sp.Add(*o))
 
 
+def _times(scale: sp.Expr, e: sp.Expr) -> sp.Expr:
+    """``scale * e``, without building a product when ``scale`` is one (the usual case)."""
+    return e if scale is sp.S.One else scale * e
+
+
 def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,
                  constant: Collection[sp.Symbol]) -> tuple[dict[sp.Symbol, sp.Expr], sp.Expr]:
     """Split ``expr`` into ``sum(coeffs[v] * v) + remainder``, the remainder holding every term
@@ -163,11 +168,11 @@ def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,
             if len(sums) == 1:
                 others = [a for a in e.args if a is not sums[0]]
                 if all(is_constant(a) for a in others):
-                    go(sums[0], scale * sp.Mul(*others))
+                    go(sums[0], _times(scale, sp.Mul(*others)))
                     return
         fs = e.free_symbols
         if fs <= constant:
-            rest.append(scale * e)
+            rest.append(_times(scale, e))
             return
         if fs <= (constant | variables):
             try:
@@ -176,10 +181,10 @@ def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,
                 pass
             else:
                 for v, terms in (c or {}).items():
-                    coeffs.setdefault(v, []).append(scale * sp.Add(*terms))
-                rest.extend(scale * t for t in o)
+                    coeffs.setdefault(v, []).append(_times(scale, sp.Add(*terms)))
+                rest.extend(_times(scale, t) for t in o)
                 return
-        rest.append(scale * e)
+        rest.append(_times(scale, e))
 
     constant = frozenset(constant)
     variables = frozenset(variables)

@@ -264,6 +264,28 @@ def test_graph_name_clashes():
         g.add_A("C2", "electrical", ("a", "ground@hydraulic"), 1.0)
 
 
+def test_graph_name_clashes_follow_changes():
+    """The variable names an element takes are checked against the graph as it is now:
+    after a removal the name is free again, a displacement's name is taken, and a graph of
+    many elements still finds a clash with its first element."""
+    g = LinearGraph()
+    g.add_A("C", "electrical", ("a", "ground"), 1.0)
+    g.remove("C")
+    g.add_displacement("V_C", "electrical", ("a", "ground"))  # V_C is free again
+    with pytest.raises(ElementError, match="V_C is also displacement 'V_C'"):
+        g.add_A("C", "electrical", ("a", "ground"), 1.0)
+    g.remove("V_C")
+    g.add_A("C", "electrical", ("a", "ground"), 1.0)
+    for k in range(200):
+        g.add_D(f"R{k}", "electrical", ("a", f"n{k}"), 1.0)
+    g.add_transformer("X", "electrical", (("a", "ground"), ("b", "ground")), 2.0)
+    with pytest.raises(ElementError, match="I_X_1 is also the through variable of element 'X'"):
+        g.add_D("X_1", "electrical", ("b", "c"), 1.0)
+    with pytest.raises(ElementError, match="'V_R0': the name is already the across variable of "
+                       "element 'R0'"):
+        g.add_displacement("V_R0", "electrical", ("a", "ground"))
+
+
 def test_source_naming_another_variable_is_a_controlled_source_not_an_input():
     """Vs2 = V_C (a state): the graph has no input V_C; the model is the right one."""
     g = LinearGraph()

@@ -147,9 +147,20 @@ def _entries_source(pr, name, entries, parameters, names, *, unpack: bool):
     if unpack and parameters:
         lines.append("    " + ", ".join(names[s] for s in parameters) + ", = p")
     lines.append("    return [")
-    lines += [f"        {pr.doprint(c)}," for _, _, c in entries]
+    lines += [f"        {_number(c) if _plain_number(c) else pr.doprint(c)},"
+              for _, _, c in entries]
     lines.append("    ]")
     return lines
+
+
+def _plain_number(c) -> bool:
+    """A finite real number (Integer, Rational, Float): printed as ``repr(float(c))``, the
+    printer's form, without its complex conversion (thousands of matrix entries)."""
+    return bool((c.is_Rational or c.is_Float) and c.is_finite)
+
+
+def _number(c) -> str:
+    return repr(float(c))
 
 
 def _ints(name, values) -> str:
