@@ -276,3 +276,39 @@ def test_auto_is_python_unless_told_otherwise(monkeypatch):
     assert compile(eqs, BRIDGE).backend == "python"
     monkeypatch.setenv(jit.ENV, "numba")
     assert jit.auto_backend() == "numba"
+
+
+@numba_missing
+@pytest.mark.parametrize("case", ["bridge", "two-unknown blocks"])
+def test_compiled_jacobian_equals_the_python_one(case):
+    """The numba Jacobian (the integrators' ``jac``) is the generated Python Jacobian to
+    rounding at random points, implicit derivatives of one- and two-unknown blocks included,
+    and agrees with central differences of the right-hand side."""
+    if case == "bridge":
+        eqs, values = bridge_graph().formulate(parameters=BRIDGE), BRIDGE
+        x = np.array([X0[s] for s in ("Q_L1", "Q_L2", "P_CA", "P_CB")])
+        scale, inputs = np.abs(x), {"i_v": i_of_t}
+    else:
+        eqs, values = vector_block_equations(), {"k": 0.1}
+        x, scale, inputs = np.array([1.5, 0.0]), np.array([1.0, 1.0]), None
+    nb = compile(eqs, values, backend="numba")
+    py = compile(eqs, values, backend="python")
+    assert nb.compiled_jac() is not None
+    from lgraph.numerics.signals import InputSet
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        y = x + scale * rng.uniform(-0.3, 0.3, size=x.size)
+        t = float(rng.uniform(0.0, 0.02))
+        inp = InputSet(nb, inputs) if inputs else InputSet(nb, {})
+        _, jac_nb = nb.new_run().ode_functions(inp)
+        _, jac_py = py.new_run().ode_functions(InputSet(py, inputs or {}))
+        a, b = np.asarray(jac_nb(t, y)), np.asarray(jac_py(t, y), dtype=float)
+        assert a.shape == b.shape == (x.size, x.size)
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(b))), case
+        fun, _ = py.new_run().ode_functions(InputSet(py, inputs or {}))
+        h = 1e-6 * scale
+        num = np.column_stack([(np.asarray(fun(t, y + h[j] * e)) -
+                                np.asarray(fun(t, y - h[j] * e))) / (2 * h[j])
+                               for j, e in enumerate(np.eye(x.size))])
+        assert np.allclose(a, num, rtol=1e-4, atol=1e-6 * np.max(np.abs(a))), case

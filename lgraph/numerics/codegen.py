@@ -308,21 +308,32 @@ class CodeModule:
                 jj = [exprs[i * n : (i + 1) * n] for i in range(n)]
                 m = len(step.targets[0])
                 mm = [exprs[n * n + i * m : n * n + (i + 1) * m] for i in range(n)]
-                tg = ", ".join(names[s] for s in step.flat_targets())
-                body.append(f"    {tg}, = _lsolve_m({_nested(pr, jj)}, {_nested(pr, mm)})")
+                flat_t = [names[s] for s in step.flat_targets()]
+                call = f"_lsolve_m({_nested(pr, jj)}, {_nested(pr, mm)})"
+                if self.jit:  # an array: indexed (a singular block gives NaN, status -1)
+                    body.append(f"    _m = {call}")
+                    body += [f"    {tg} = _m[{i}]" for i, tg in enumerate(flat_t)]
+                else:
+                    body.append(f"    {', '.join(flat_t)}, = {call}")
                 emit(mine, "    ")
 
         fin = groups[-1]
-        if self.jit:  # numba flavour: results into F, status as return value
-            if shape is not None:
-                raise ValueError("the numba flavour generates vector functions only")
-            tmp = [f"_f{i}" for i in range(len(fin))]
-            body += [f"    {t_} = {pr.doprint(e)}" for t_, e in zip(tmp, fin, strict=True)]
+        if self.jit:  # numba flavour: results into F (a vector, or rows x cols), status
+            if shape is None:
+                slots = [(f"_f{i}", f"F[{i}]", e) for i, e in enumerate(fin)]
+            else:
+                rows, cols = shape
+                slots = [(f"_j{i}_{j}", f"F[{i}, {j}]", fin[i * cols + j])
+                         for i in range(rows) for j in range(cols)]
+                body.append("    F[:, :] = 0.0")
+                slots = [s_ for s_ in slots if not s_[2].is_zero]
+            tmp = [t_ for t_, _, _ in slots]
+            body += [f"    {t_} = {pr.doprint(e)}" for t_, _, e in slots]
             if finite_check:
                 body.append(f"    _c = {' + '.join(tmp) if tmp else '0.0'}")
                 body.append("    if _c - _c != 0.0:")
                 body.append("        return -1")
-            body += [f"    F[{i}] = {t_}" for i, t_ in enumerate(tmp)]
+            body += [f"    {dst} = {t_}" for t_, dst, _ in slots]
             body.append("    return 0")
             self.lines += [*body, ""]
             return

@@ -84,7 +84,7 @@ class Spec:
     block_sizes: tuple[int, ...]
     scalar_source: str
     vector_source: str
-    jit_source: str  # numba flavour of ``rhs`` (see :mod:`lgraph.numerics.jit`)
+    jit_source: str  # numba flavour of ``rhs`` and ``jac`` (see :mod:`lgraph.numerics.jit`)
     warm_layout: WarmLayout  # where the warm starts are in ``W`` (both flavours)
     scalar_code: Any
     vector_code: Any
@@ -565,6 +565,9 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
     if not split:  # a split model runs on the Python backend
         jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
                           finite_check="_", predict=True)
+        jmod.add_function("jac", "t, x, u, P, K, W, F", jpro, [*newton, *dsteps],
+                          [e for row in dfdx for e in row], shape=(n, n), finite_check="_",
+                          predict=True)
     if split:  # its generated functions hoist constants: before _prepare
         wrappers = linear_split.emit_scalar(split, mod, newton, blocks_sym, xs, ps)
     mod.add_prepare(ps)

@@ -6,9 +6,11 @@ simulation of the model (the numba flavour in :mod:`lgraph.numerics.codegen`: pa
 hoisted constants and warm starts are arrays, results go into an output array, and where the
 Python code would call a fallback solver or report a non-finite value the compiled code
 returns a status). A nonzero status hands that one call to
-the Python right-hand side, which runs the bracketing fallback or raises the usual error, so
-results and messages are those of the Python backend. The Jacobian, the output grid and
-steady states stay in Python (they are called far less often).
+the Python code, which runs the bracketing fallback or raises the usual error, so
+results and messages are those of the Python backend. The analytic Jacobian the integrators
+call is compiled the same way (:func:`jit_jac`: on the servo's closed loops it cost as much as
+all right-hand-side calls together when it ran as Python); the output grid and steady states
+stay in Python (they are called far less often).
 
 The generated source is written once to ``$LGRAPH_CACHE_DIR`` (default ``~/.cache/lgraph``;
 an empty value means the default) under a name made from its hash, so numba's on-disk cache
@@ -43,7 +45,8 @@ from . import printer, roots
 from .codegen import MAXIT, RRES, RTOL
 from .errors import CompileError
 
-__all__ = ["ENV", "auto_backend", "available", "cache_dir", "jit_rhs", "missing", "namespace"]
+__all__ = ["ENV", "auto_backend", "available", "cache_dir", "jit_jac", "jit_rhs", "missing",
+           "namespace"]
 
 #: Environment variable that fixes what ``backend="auto"`` means ("python" or "numba").
 ENV = "LGRAPH_BACKEND"
@@ -159,6 +162,22 @@ def _lsolve_jit(a, b):
     return x
 
 
+def _lsolve_m_jit(a, m):
+    """Solve ``a X = m`` (nested lists, ``m`` n x k) and return ``X`` flattened row-major;
+    NaN where ``a`` is singular (the finite check hands the call to Python)."""
+    n = len(a)
+    k = len(m[0])
+    x = np.empty(n * k)
+    col = np.empty(n)
+    for j in range(k):
+        for i in range(n):
+            col[i] = m[i][j]
+        s = _lsolve_jit(a, col)
+        for i in range(n):
+            x[i * k + j] = s[i]
+    return x
+
+
 def namespace() -> dict[str, Any]:
     """Globals of a generated numba module: math functions, helpers that numba compiles when
     they are called from compiled code, and the Newton constants."""
@@ -168,13 +187,13 @@ def namespace() -> dict[str, Any]:
     if not _REGISTERED:
         for fn in (printer._sign, printer._heaviside, printer._ssqrt, printer._ssq, printer._rss,
                    printer._rss_slope, roots._phi, roots._kink_signs, roots._one_law,
-                   roots.two_root, _lsolve_jit, printer._ranged,
+                   roots.two_root, _lsolve_jit, _lsolve_m_jit, printer._ranged,
                    *printer.INLINE_AS_CALLS.values(), *printer.CHECKED.values()):
             register_jitable(fn)
         _REGISTERED = True
     ns = dict(printer.runtime_helpers())
     ns.update(printer.INLINE_AS_CALLS)
-    ns.update(_two_root=roots.two_root, _lsolve=_lsolve_jit, _RRES=RRES,
+    ns.update(_two_root=roots.two_root, _lsolve=_lsolve_jit, _lsolve_m=_lsolve_m_jit, _RRES=RRES,
               _RTOL=RTOL, _nan=math.nan, _inf=math.inf)
     ns.update(printer.CHECKED)
     return ns
@@ -239,23 +258,37 @@ def _load(source: str, name: str):
 def jit_rhs(spec):
     """The numba-compiled ``rhs(t, x, u, P, K, W, F) -> status`` of a model spec (cached;
     one compilation per spec even when threads ask at once; a failure is remembered)."""
-    hit = spec.cache.get("jit_rhs")
+    return _cached(spec, "rhs")
+
+
+def jit_jac(spec):
+    """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` of a model spec
+    (``J`` a C-contiguous n x n float64 array, filled with ``dx'/dx``; a nonzero status hands
+    the call to the Python Jacobian); cached like :func:`jit_rhs`."""
+    return _cached(spec, "jac")
+
+
+def _cached(spec, which: str):
+    key = f"jit_{which}"
+    hit = spec.cache.get(key)
     if hit is None:
         with _LOCK:
-            hit = spec.cache.get("jit_rhs")
+            hit = spec.cache.get(key)
             if hit is None:
                 try:
-                    hit = _compile(spec)
+                    hit = _compile(spec) if which == "rhs" else _compile(spec, which)
                 except CompileError as exc:
                     hit = exc
-                spec.cache["jit_rhs"] = hit
+                spec.cache[key] = hit
     if isinstance(hit, CompileError):
         raise hit
     return hit
 
 
-@slow(lambda spec: f"compiling {spec.name!r} with numba (cached on disk afterwards)")
-def _compile(spec):
+@slow(lambda spec, which="rhs": f"compiling the "
+      f"{'Jacobian' if which == 'jac' else 'right-hand side'} of {spec.name!r} with numba "
+      "(cached on disk afterwards)")
+def _compile(spec, which: str = "rhs"):
     if not available():
         raise missing()
     try:
@@ -264,25 +297,33 @@ def _compile(spec):
         raise CompileError(f"numba is installed but does not import ({exc}); use "
                            "backend='python' or repair the installation") from exc
 
-    module, in_file = _load(spec.jit_source, spec.name)
+    loaded = spec.cache.get("jit_module")
+    if loaded is None:
+        loaded = spec.cache["jit_module"] = _load(spec.jit_source, spec.name)
+    module, in_file = loaded
+    fn_py = getattr(module, which, None)
+    if fn_py is None:  # pragma: no cover - a split model has neither
+        raise CompileError(f"{spec.name!r} has no numba flavour of {which}")
     any_ = numba.float64[:]  # states and inputs may be strided (scipy's numerical Jacobian)
     vec = numba.float64[::1]
-    sig = numba.int64(numba.float64, any_, any_, vec, vec, vec, vec)
+    out = numba.float64[:, ::1] if which == "jac" else vec
+    sig = numba.int64(numba.float64, any_, any_, vec, vec, vec, out)
     try:
         try:
-            fn = numba.njit(sig, cache=in_file, error_model="python")(module.rhs)
+            fn = numba.njit(sig, cache=in_file, error_model="python")(fn_py)
         except Exception:
             if not in_file:
                 raise
             # a cache entry that cannot be loaded (corrupted, truncated, foreign): drop this
-            # module's entries and compile afresh
+            # function's entries and compile afresh
             stem = module.__name__
-            for f in (cache_dir() / "__pycache__").glob(f"{stem}.*"):
+            for f in (cache_dir() / "__pycache__").glob(f"{stem}.{which}-*"):
                 f.unlink(missing_ok=True)
-            fn = numba.njit(sig, cache=True, error_model="python")(module.rhs)
+            fn = numba.njit(sig, cache=True, error_model="python")(fn_py)
     except Exception as exc:  # pragma: no cover - depends on numba's coverage of the code
+        what = "Jacobian" if which == "jac" else "right-hand side"
         raise CompileError(
-            f"numba cannot compile the right-hand side of {spec.name!r}: {exc}; "
+            f"numba cannot compile the {what} of {spec.name!r}: {exc}; "
             "use backend='python'"
         ) from exc
     return fn

@@ -86,7 +86,8 @@ class NumericModel:
     8. Backend. :attr:`backend` is ``"python"`` or ``"numba"``; :meth:`compiled_rhs` is the
        numba-compiled right-hand side ``rhs(t, x, u, P, K, W, F) -> status`` (``P`` the
        parameter vector, ``K`` the derived constants, ``W`` a run's warm starts, ``F`` the
-       result; a nonzero status hands the call to the Python code), or ``None``.
+       result; a nonzero status hands the call to the Python code), or ``None``;
+       :meth:`compiled_jac` the same for the Jacobian.
     9. Diagnostics. :attr:`fallback_calls` counts the robust block solves after Newton gave
        way; :meth:`math_error` turns a math exception at a point into a
        :class:`~lgraph.numerics.errors.NonFiniteError` that names the point.
@@ -566,6 +567,23 @@ class NumericModel:
             warnings.warn(f"{exc}; simulating {self.name!r} with the Python right-hand side",
                           RuntimeWarning, stacklevel=3)
             self._backend = "python"
+            return None
+
+
+    def compiled_jac(self):
+        """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` (``J`` an
+        n x n array it fills), compiled at the first call, or ``None`` for the Python
+        backend. Where numba cannot compile it, the integrators use the Python Jacobian (with
+        a warning) and the right-hand side stays compiled."""
+        if self._backend != "numba" or self.compiled_rhs() is None:
+            return None
+        try:
+            return jit.jit_jac(self._spec)
+        except CompileError as exc:
+            if not self._spec.cache.get("jit_jac_warned"):
+                self._spec.cache["jit_jac_warned"] = True
+                warnings.warn(f"{exc}; {self.name!r} uses the Python Jacobian",
+                              RuntimeWarning, stacklevel=3)
             return None
 
 

@@ -7,7 +7,7 @@ is the vector ``W`` that every block-solving function takes as its last argument
 flavours of generated code (layout :class:`~lgraph.numerics.warmcode.WarmLayout`). A
 :class:`Run` owns one ``W``: a Python list for the generated Python code, a float64 array for
 the numba-compiled right-hand side. When the compiled code hands a call to Python (a fallback
-solve, a non-finite value) or the Python Jacobian runs, the call gets a list copy of the array
+solve, a non-finite value) or a Python function runs, the call gets a list copy of the array
 and writes it back, so both continue from the same solutions; nothing else is synchronised.
 
 Several runs of one model are independent: threads may each drive their own.
@@ -197,20 +197,43 @@ class Run:
         n = self.model.n_states
         Uc = None if U is None else np.asarray(U, dtype=float)
 
-        def fun_jit(t, y):
-            F = np.empty(n)
+        jjac = self.model.compiled_jac()
+        empty = np.empty
+        if Uc is not None and not rec_next:
+            def fun_jit(t, y):  # the hot path: constant inputs, no recorder
+                F = empty(n)
+                try:
+                    status = jit(t, y, Uc, P, K, W, F)
+                except MATH_ERRORS:
+                    status = -1
+                return python_rhs(t, y) if status else F
+        else:
+            def fun_jit(t, y):
+                F = empty(n)
+                u = Uc if Uc is not None else np.asarray(vec(t), dtype=float)
+                try:
+                    status = jit(t, y, u, P, K, W, F)
+                except MATH_ERRORS:  # a domain or range error where Python raises too
+                    status = -1
+                if status:  # a fallback solve, a non-finite value or an error: Python's turn
+                    F = python_rhs(t, y)
+                if rec_next and t >= recorder.next:
+                    recorder.take(t)
+                return F
+
+        if jjac is None:
+            return fun_jit, dfun_py
+
+        def dfun_jit(t, y):
+            J = empty((n, n))
             u = Uc if Uc is not None else np.asarray(vec(t), dtype=float)
             try:
-                status = jit(t, y, u, P, K, W, F)
-            except MATH_ERRORS:  # a domain or range error where Python raises too
+                status = jjac(t, y, u, P, K, W, J)
+            except MATH_ERRORS:
                 status = -1
-            if status:  # a fallback solve, a non-finite value or an error: Python's turn
-                F = python_rhs(t, y)
-            if rec_next and t >= recorder.next:
-                recorder.take(t)
-            return F
+            return dfun_py(t, y) if status else J
 
-        return fun_jit, dfun_py
+        return fun_jit, dfun_jit
 
     def _split_functions(self, vec, recorder) -> tuple[Callable, Callable]:
         """:meth:`ode_functions` of a split model: arrays in, the sparse Jacobian."""
