@@ -174,7 +174,9 @@ class _Resolver:
 
     def expand(self, e: sp.Expr, node: Any) -> sp.Expr:
         rep = {}
-        for f in e.free_symbols:
+        # in name order: the order of the definitions (and so the compiled code and its
+        # cache key) must not depend on the process's string hashing
+        for f in sorted(e.free_symbols, key=str):
             if f in self.defs or f in self.deriv_of:
                 rep[f] = self.value(f)
                 self.graph.add_edge(f, node)

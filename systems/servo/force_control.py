@@ -37,9 +37,10 @@ from functools import lru_cache
 import sympy as sp
 
 from lgraph.blocks import UserBlock, linearizing_controller
+from lgraph.blocks.store import remember
 
 from .parameters import ServoParameters
-from .plant import symbolic_equations
+from .plant import SOURCES, symbolic_equations
 
 __all__ = ["FORCE", "force_branches", "servo_force_law"]
 
@@ -50,7 +51,13 @@ FORCE = "A_1*P_1 - A_2*P_2"
 @lru_cache(maxsize=8)
 def _generated(variant: str, model: ServoParameters):
     """``(law, branches)``: the generated ``i_sv = ...`` in ``y_d``, ``y_d_dot``, ``K_F`` and
-    the plant symbols, and ``F_p' = a i_sv + b`` per side, the controller's numbers in."""
+    the plant symbols, and ``F_p' = a i_sv + b`` per side, the controller's numbers in
+    (derived once per content, then loaded: :func:`lgraph.blocks.store.remember`)."""
+    return remember("servo force law", (variant, model), lambda: _generate(variant, model),
+                    sources=SOURCES, expect=tuple)
+
+
+def _generate(variant: str, model: ServoParameters):
     eqs = symbolic_equations(variant, ideal_supply=True)
     names = {q.name for q in eqs.parameters}
     values = {k: v for k, v in model.symbol_values().items() if k in names}

@@ -26,11 +26,12 @@ from functools import lru_cache
 
 from lgraph.blocks import Constant, Diagram, Sine, Step
 from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
+from lgraph.blocks.store import remember
 
 from .force_control import servo_force_law
 from .motion_control import model_based_motion, pd_motion
 from .parameters import ServoParameters
-from .plant import symbolic_equations
+from .plant import SOURCES, symbolic_equations
 
 __all__ = [
     "ControllerSettings",
@@ -152,6 +153,22 @@ def constrained_force_loop(*, model: ServoParameters | None = None, feedback: st
     step : (initial, final, time)
         The desired force [N] before and after the step time [s].
     """
+    return _remembered("constrained force loop", (model, feedback, ideal_supply, step),
+                       lambda: _constrained(model, feedback, ideal_supply, step))
+
+
+def _remembered(kind: str, arguments: tuple, build) -> LoopSpec:
+    """``build()`` (a LoopSpec), or the same closed loop stored by an earlier process: its
+    diagram, assembly and the equations ``compile`` needs (lgraph.blocks.store)."""
+    def make():
+        spec = build()
+        spec.closed_loop.numeric_equations  # noqa: B018 - derived now, stored with the loop
+        return spec
+
+    return remember(kind, arguments, make, sources=SOURCES, expect=LoopSpec)
+
+
+def _constrained(model, feedback, ideal_supply, step) -> LoopSpec:
     d = Diagram("constrained-force")
     plant = _plant(d, "servo-constrained", ideal_supply)
     F_s = plant.output("F_Ks + F_FS_B", name="F_s")
@@ -187,6 +204,11 @@ def motion_loop(kind: str = "model_based", *, model: ServoParameters | None = No
         from lgraph.blocks import BlockError
 
         raise BlockError(f"motion loop: kind must be 'model_based' or 'pd', got {kind!r}")
+    return _remembered("motion loop", (kind, model, ideal_supply),
+                       lambda: _motion(kind, model, ideal_supply))
+
+
+def _motion(kind, model, ideal_supply) -> LoopSpec:
     p = model or ServoParameters()
     d = Diagram(f"motion-{kind}")
     plant = _plant(d, "servo", ideal_supply)

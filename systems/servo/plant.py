@@ -38,10 +38,13 @@ Examples
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 
+import components
 import lgraph
 from components.hydraulic import Cylinder, Line, PressureSource, Servovalve
 from components.mechanical import ForceSensor, Gravity, Mass
+from lgraph.blocks.store import remember
 
 __all__ = ["PAPER_NAMES", "VARIANTS", "servo_graph", "symbolic_equations"]
 
@@ -103,10 +106,15 @@ def servo_graph(variant: str = "servo", *, ideal_supply: bool = False,
     return g
 
 
+#: What the servo's derived data depend on besides lgraph: the components and this package.
+SOURCES = (components, Path(__file__).parent)
+
+
 @lru_cache(maxsize=8)
 def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
                        switching: str = "piecewise") -> lgraph.StateEquations:
-    """The derived state equations with the paper's names (cached per variant).
+    """The derived state equations with the paper's names (cached per variant, in memory
+    and across processes: :func:`lgraph.blocks.store.remember`).
 
     The land conductances ``G_PA``, ``G_PB`` (Eq. 17) and the land flows ``Q_R1`` ...
     ``Q_R4`` stay named intermediates (``eqs.definitions``; ``eqs.expand()`` substitutes
@@ -118,7 +126,13 @@ def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
     >>> eqs.order, "v_L" in [s.name for s in eqs.states]
     (9, False)
     """
-    eqs = servo_graph(variant, ideal_supply=ideal_supply, switching=switching).formulate()
-    names = ({o.symbol.name for o in eqs.outputs} | {s.name for s in eqs.states}
-             | {d.name for d in eqs.definitions})
-    return eqs.rename({k: v for k, v in PAPER_NAMES.items() if k in names})
+    def derive():
+        eqs = servo_graph(variant, ideal_supply=ideal_supply, switching=switching).formulate()
+        names = ({o.symbol.name for o in eqs.outputs} | {s.name for s in eqs.states}
+                 | {d.name for d in eqs.definitions})
+        return eqs.rename({k: v for k, v in PAPER_NAMES.items() if k in names})
+
+    # derived once per content (variant, options, the source of lgraph, the components and
+    # this package), then loaded from the private disk memo (lgraph.blocks.store)
+    return remember("servo plant equations", (variant, bool(ideal_supply), switching), derive,
+                    sources=SOURCES, expect=lgraph.StateEquations)
