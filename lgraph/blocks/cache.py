@@ -23,15 +23,13 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import os
-import pickle
 import platform
-import tempfile
 from pathlib import Path
 
 import sympy as sp
 
 from ..equations import StateEquations
+from . import store
 
 __all__ = ["ENV", "cache_folder", "clear", "key", "load_spec", "store_spec"]
 
@@ -53,7 +51,7 @@ def cache_folder() -> Path:
 
 
 def _enabled() -> bool:
-    return os.environ.get(ENV, "1").strip().lower() not in ("0", "no", "false", "off")
+    return store.enabled()
 
 
 @functools.cache
@@ -127,20 +125,8 @@ def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bo
     if folder is None:
         return False
     k = key(eqs, regularize=regularize, transition=transition)
-    path = folder / f"{k}.pickle"
-    try:
-        st = path.stat()
-    except OSError:
-        return False
-    if (hasattr(os, "getuid") and st.st_uid != os.getuid()) or st.st_mode & 0o077:
-        return False  # not the user's own private file: never unpickled
-    try:
-        with open(path, "rb") as fh:
-            stored_key, spec = pickle.load(fh)
-    except Exception:
-        path.unlink(missing_ok=True)
-        return False
-    if stored_key != k or not isinstance(spec, _numerics().Spec):
+    spec = store.read(folder / f"{k}.pickle", k)  # only the user's own private files
+    if not isinstance(spec, _numerics().Spec):
         return False
     spec.equations = eqs
     cache[sk] = spec
@@ -157,20 +143,7 @@ def store_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> N
     if spec is None or folder is None:
         return
     k = key(eqs, regularize=regularize, transition=transition)
-    path = folder / f"{k}.pickle"
-    try:
-        data = pickle.dumps((k, spec), protocol=pickle.HIGHEST_PROTOCOL)
-    except Exception:
-        return
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
-    try:
-        if hasattr(os, "fchmod"):
-            os.fchmod(fd, 0o600)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except OSError:
-        Path(tmp).unlink(missing_ok=True)
+    store.write(folder / f"{k}.pickle", k, spec)
     eqs.__dict__["_lgraph_closedloop_cached"] = True
 
 

@@ -41,7 +41,8 @@ def derivative_code(spec, key: str) -> tuple[Any, tuple[str, ...]]:
     hit = spec.cache.get(key)
     if hit is not None:
         return hit
-    from .compile import _scale, implicit_derivative
+    from .symbolic import implicit_derivative
+    from .symbolic import residual_scale as _scale
 
     name = f"_d_{key}"
     sy = spec.symbols

@@ -45,8 +45,8 @@ from . import printer, roots
 from .codegen import MAXIT, RRES, RTOL
 from .errors import CompileError
 
-__all__ = ["ENV", "auto_backend", "available", "cache_dir", "jit_jac", "jit_rhs", "missing",
-           "namespace"]
+__all__ = ["ENV", "auto_backend", "available", "cache_dir", "jit_jac", "jit_jac_or_none",
+           "jit_rhs", "missing", "namespace"]
 
 #: Environment variable that fixes what ``backend="auto"`` means ("python" or "numba").
 ENV = "LGRAPH_BACKEND"
@@ -266,6 +266,21 @@ def jit_jac(spec):
     (``J`` a C-contiguous n x n float64 array, filled with ``dx'/dx``; a nonzero status hands
     the call to the Python Jacobian); cached like :func:`jit_rhs`."""
     return _cached(spec, "jac")
+
+
+def jit_jac_or_none(spec):
+    """:func:`jit_jac`, or None with a warning (once per spec) where numba cannot compile
+    the Jacobian: the right-hand side stays compiled and the Python Jacobian is used."""
+    try:
+        return jit_jac(spec)
+    except CompileError as exc:
+        if not spec.cache.get("jit_jac_warned"):
+            spec.cache["jit_jac_warned"] = True
+            import warnings
+
+            warnings.warn(f"{exc}; {spec.name!r} uses the Python Jacobian", RuntimeWarning,
+                          stacklevel=3)
+        return None
 
 
 def _cached(spec, which: str):

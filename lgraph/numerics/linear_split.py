@@ -161,7 +161,7 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
     ``mod`` (before its ``_prepare``: they hoist constants); return the source lines to append
     after it: ``rhs``, ``jac`` (dense), ``_sjac`` (sparse) and a ``_prepare`` that also builds
     ``A`` and ``B`` from the parameter vector."""
-    from .compile import implicit_derivative
+    from .symbolic import implicit_derivative
 
     names = mod.namer.names
     pr = mod.printer

@@ -20,9 +20,9 @@ import sympy as sp
 
 from ..equations import LinearMatrices, StateEquations
 from ..expressions import ValueProblem, parse_value
-from .compile import implicit_derivative, realify
 from .errors import InputError, SimulationError
 from .model import NumericModel
+from .symbolic import implicit_derivative, realify
 
 __all__ = ["LinearModel", "linearize"]
 

@@ -14,13 +14,13 @@ from ..constraints import violations
 from ..expressions import ValueProblem, parse_number
 from . import diagnose, jit, vectors
 from .blocks import BlockSolver
-from .compile import runtime_namespace
 from .derivcode import derivative_code
 from .errors import CompileError, NonFiniteError, ParameterError
 from .grid import solve_on_grid
 from .printer import vector_helpers
 from .run import MATH_ERRORS, Run
 from .signals import InputSet
+from .spec import runtime_namespace
 
 __all__ = ["BACKENDS", "MATH_ERRORS", "NumericModel"]
 
@@ -571,20 +571,12 @@ class NumericModel:
 
 
     def compiled_jac(self):
-        """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` (``J`` an
-        n x n array it fills), compiled at the first call, or ``None`` for the Python
-        backend. Where numba cannot compile it, the integrators use the Python Jacobian (with
-        a warning) and the right-hand side stays compiled."""
+        """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` (fills the
+        n x n ``J``), or ``None`` for the Python backend or where numba cannot compile it
+        (the integrators then use the Python Jacobian: :func:`jit.jit_jac_or_none`)."""
         if self._backend != "numba" or self.compiled_rhs() is None:
             return None
-        try:
-            return jit.jit_jac(self._spec)
-        except CompileError as exc:
-            if not self._spec.cache.get("jit_jac_warned"):
-                self._spec.cache["jit_jac_warned"] = True
-                warnings.warn(f"{exc}; {self.name!r} uses the Python Jacobian",
-                              RuntimeWarning, stacklevel=3)
-            return None
+        return jit.jit_jac_or_none(self._spec)
 
 
 def _restore(spec, values, z, backend) -> NumericModel:
