@@ -1,12 +1,18 @@
-"""Closed loops on the prebuilt servo: ``Diagram.build`` plus ``compile``, cold and cached.
+"""Closed loops on the prebuilt servo: derive, build and compile, cold and cached.
 
-Three representative loops: the linearising force controller (generated from the controller's
-ideal-supply view) on ``servo-constrained``, the same force controller on ``servo`` in free
-motion, and a PD on the piston position of ``servo``. Each is measured in a new process twice:
-*cold* (an empty cache folder) and *cached* (a second process with the folder the first one
-filled). The baseline, measured in the same run, is compiling the open-loop plant (also in a
-new process). ``--main DIR`` also times a checkout of another version (e.g. ``main``) the same
-way, with ``--timeout`` seconds per loop.
+The paper's four closed loops as the figures build them (``systems.servo.loops``: the
+constrained force loop of Figs. 5a-5b, the free-motion force loop of Fig. 5c, the
+model-based and the PD motion loops of Fig. 6), and three loops assembled here from the
+generic blocks (the linearising force controller generated from the controller's ideal-supply
+view on ``servo-constrained`` and on ``servo``, a PD on the piston position). Each is measured
+in a new process twice: *cold* (an empty cache folder: the plant's equations derived, the
+control law generated, the loop assembled and its code generated) and *cached* (a second
+process with the folder the first one filled). Times are of deriving the plant and the
+controller, ``Diagram.build`` and ``compile``, without the imports; CPU time is given beside
+wall time because on a shared machine the wall time grows with the load. Targets: under 5 s
+cold and under 1 s cached for the paper's loops. The baseline, measured in the same run, is
+compiling the open-loop plant (also in a new process). ``--main DIR`` also times a checkout of
+another version (e.g. ``main``) the same way, with ``--timeout`` seconds per loop.
 
     python benchmarks/closedloop.py [--main ../main] [--timeout 300]
 """
@@ -26,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 CHILD = r'''
 import json, sys, time
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 from lgraph.blocks import Constant, Diagram, PD, Step, linearizing_controller
 from lgraph.numerics import compile
 from systems.servo import ServoParameters, symbolic_equations
@@ -60,12 +66,20 @@ def pd():
     return d, {**values(plant_eqs), "k_p": 1.0, "k_d": 0.01, "P_sup": 2.1e7}
 
 which = sys.argv[1]
-t1 = time.perf_counter()
+t1, c1 = time.perf_counter(), time.process_time()
 if which.startswith("plant:"):
     eqs = symbolic_equations(which[6:])
     t2 = time.perf_counter()
     t3 = t2
     compile(eqs, values(eqs))
+elif which.startswith("paper:"):
+    from systems.servo.loops import compiled
+    from lgraph.blocks import RandomSignal
+    name = which[6:]
+    args = (RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=5),) \
+        if name == "free" else ()
+    t2 = t3 = time.perf_counter()  # derive + build + compile, as the figures do
+    compiled(name, *args)
 else:
     d, vals = {"force-constrained": lambda: force("servo-constrained"),
                "force-free": lambda: force("servo"), "pd-position": pd}[which]()
@@ -73,11 +87,15 @@ else:
     cl = d.build()
     t3 = time.perf_counter()
     cl.compile(vals)
-t4 = time.perf_counter()
-print(json.dumps({"import": t1 - t0, "setup": t2 - t1, "build": t3 - t2, "compile": t4 - t3}))
+t4, c4 = time.perf_counter(), time.process_time()
+print(json.dumps({"import": t1 - t0, "setup": t2 - t1, "build": t3 - t2, "compile": t4 - t3,
+                  "total": t4 - t1, "cpu": c4 - c1}))
 '''
 
-LOOPS = ("force-constrained", "force-free", "pd-position")
+PAPER = ("paper:constrained", "paper:free", "paper:model_based", "paper:pd")
+LOOPS = (*PAPER, "force-constrained", "force-free", "pd-position")
+#: seconds (build + compile of each of the paper's loops): cold, cached across processes
+TARGET_COLD, TARGET_CACHED = 5.0, 1.0
 
 
 def run(root: Path, which: str, cache: str, timeout: float) -> dict | None:
@@ -97,45 +115,49 @@ def main(argv=None) -> int:
     ap.add_argument("--main", type=Path, help="a checkout of the version to compare with")
     ap.add_argument("--timeout", type=float, default=300.0)
     args = ap.parse_args(argv)
-    rows = []
+    load0 = os.getloadavg()[0]
+    rows, base = [], {}
     with tempfile.TemporaryDirectory() as tmp:
-        base = {}
         for variant in ("servo-constrained", "servo"):
             r = run(ROOT, f"plant:{variant}", str(Path(tmp) / f"p-{variant}"), args.timeout)
-            base[variant] = r["compile"]
-            rows.append((f"open-loop {variant} compile (baseline)", r["compile"], None, None))
+            base[variant] = r
         for loop in LOOPS:
-            folder = str(Path(tmp) / loop)
+            folder = str(Path(tmp) / loop.replace(":", "-"))
             cold = run(ROOT, loop, folder, args.timeout)
             hot = run(ROOT, loop, folder, args.timeout)
-            ref = base["servo-constrained" if loop == "force-constrained" else "servo"]
             other = None
-            if args.main is not None:
+            if args.main is not None and not loop.startswith("paper:"):
                 t0 = time.perf_counter()
                 m = run(args.main.resolve(), loop, str(Path(tmp) / f"main-{loop}"),
                         args.timeout)
-                other = (m["build"] + m["compile"]) if m else -(time.perf_counter() - t0)
-            rows.append((loop, cold["build"] + cold["compile"], hot["build"] + hot["compile"],
-                         other, ref, cold, hot))
-    print(f"{'closed loop':<42} {'cold [s]':>9} {'cached [s]':>10} {'cold/plant':>10} "
-          f"{'main [s]':>9}")
-    for row in rows:
-        if row[2] is None:
-            print(f"{row[0]:<42} {row[1]:9.2f}")
-            continue
-        label, cold, hot, other, ref = row[:5]
-        main_txt = "" if other is None else (f"{other:9.2f}" if other > 0
-                                             else f">{-other:8.0f}")
-        print(f"{label:<42} {cold:9.2f} {hot:10.2f} {cold / ref:10.2f} {main_txt}")
-    print("\ncold = Diagram.build + ClosedLoop.compile in a new process with an empty cache; "
-          "cached = the same in a second process;\nmain = the same under --main (a negative "
-          "entry '>N' timed out after N s). Details (build | compile):")
-    for row in rows:
-        if row[2] is not None:
-            c, h = row[5], row[6]
-            print(f"  {row[0]:<20} cold {c['build']:.2f} | {c['compile']:.2f}   cached "
-                  f"{h['build']:.2f} | {h['compile']:.2f}   (setup: derive + controller "
-                  f"{c['setup']:.2f})")
+                other = m["total"] if m else -(time.perf_counter() - t0)
+            rows.append((loop, cold, hot, other))
+    load1 = os.getloadavg()[0]
+    print(f"load average (1 min) {load0:.1f} at the start, {load1:.1f} at the end; "
+          "times in s, wall | CPU\n")
+    print(f"{'':<36} {'cold':>13} {'cached':>13}   targets (CPU): cold < {TARGET_COLD:g} s, "
+          f"cached < {TARGET_CACHED:g} s")
+    for variant, r in base.items():
+        print(f"{'open-loop ' + variant + ' compile':<36} {r['compile']:6.2f} |{'':>5} "
+              "(baseline: derived equations compiled)")
+    for loop, cold, hot, other in rows:
+        line = (f"{loop:<36} {cold['total']:6.2f} |{cold['cpu']:5.2f} "
+                f"{hot['total']:6.2f} |{hot['cpu']:5.2f}")
+        if loop in PAPER:
+            ok = cold["cpu"] < TARGET_COLD and hot["cpu"] < TARGET_CACHED
+            wall = cold["total"] < TARGET_COLD and hot["total"] < TARGET_CACHED
+            line += f"   {'met' if ok else 'NOT met'} (wall time: {'met' if wall else 'not met'})"
+        if other is not None:
+            line += f"   main {other:.2f}" if other > 0 else f"   main >{-other:.0f} (timeout)"
+        print(line)
+    print("\ncold = derive the plant and the controller, Diagram.build and compile in a new "
+          "process with an empty cache;\ncached = the same in a second process (plant, law, "
+          "loop and generated code from the private disk caches).\nDetails, wall "
+          "(setup: derive + controller | build | compile):")
+    for loop, cold, hot, _ in rows:
+        print(f"  {loop:<22} cold {cold['setup']:.2f} | {cold['build']:.2f} | "
+              f"{cold['compile']:.2f}   cached {hot['setup']:.2f} | {hot['build']:.2f} | "
+              f"{hot['compile']:.2f}")
     return 0
 
 

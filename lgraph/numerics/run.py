@@ -131,13 +131,16 @@ class Run:
         solved one by one."""
         return self.model.algebraic_on_grid(t, X, U, guess, run=self)
 
-    def ode_functions(self, inputs, recorder=None) -> tuple[Callable, Callable]:
+    def ode_functions(self, inputs, recorder=None, *, reuse: bool = False
+                      ) -> tuple[Callable, Callable]:
         """``(fun(t, y), jac(t, y))`` for any integrator (``y`` a numpy array), with the
-        model's backend for ``fun``. For a model compiled sparse, ``fun`` takes ``y`` as it is
-        (no list round trip) and ``jac`` returns a ``scipy.sparse.csr_array``.
+        model's backend for ``fun`` (and ``jac``). For a model compiled sparse, ``fun`` takes
+        ``y`` as it is (no list round trip) and ``jac`` returns a ``scipy.sparse.csr_array``.
 
         ``inputs``: an :class:`~lgraph.numerics.signals.InputSet` of the model;
-        ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds.
+        ``recorder``: a :class:`~lgraph.numerics.warmstart.GridRecorder` that ``fun`` feeds;
+        ``reuse``: the numba functions return the same output array at every call (for an
+        integrator that copies each result before the next call, as odeint does).
         """
         jit = self.model.compiled_rhs() if self._array else None
         if self._array and jit is None:  # numba could not compile: the Python code, a list
@@ -198,7 +201,13 @@ class Run:
         Uc = None if U is None else np.asarray(U, dtype=float)
 
         jjac = self.model.compiled_jac()
-        empty = np.empty
+        if reuse:
+            out_f, out_j = np.empty(n), np.empty((n, n))
+
+            def empty(shape):
+                return out_f if shape == n else out_j
+        else:
+            empty = np.empty
         if Uc is not None and not rec_next:
             def fun_jit(t, y):  # the hot path: constant inputs, no recorder
                 F = empty(n)

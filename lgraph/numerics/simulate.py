@@ -197,7 +197,7 @@ def simulate(
         raise InputError(f"initial state is not finite: {', '.join(bad)}")
     at = _atol(model, atol)
     recorder = GridRecorder(run.warm_values, te)
-    fun, dfun = run.ode_functions(inp, recorder)
+    fun, dfun = run.ode_functions(inp, recorder, reuse=method in (None, "odeint"))
 
     import scipy.integrate  # noqa: F401  (imported here, once, outside the timed integration)
 
