@@ -93,7 +93,8 @@ def main(argv=None) -> int:
         return f"max |dx_p| {np.max(np.abs(res['x_p'] - x_ref)):.1e} m"
     cases = [] if args.no_solvers else [
         ("LSODA, finite-difference Jacobian", {"jacobian": False}),
-        ("Radau", {"method": "Radau"}), ("BDF", {"method": "BDF"})]
+        ("Radau", {"method": "Radau", "progress": False}),
+        ("BDF", {"method": "BDF", "progress": False})]
     for label, kw in cases:
         closed(**kw)()
         w, c, res = best(closed(**kw), max(1, args.repeat - 1))
