@@ -36,7 +36,7 @@ SCRIPTS = {
     "sweep.py": ["--quick"],
     "closedloop.py": [],
     "reproduce.py": ["--repeat", "1"],
-    "scale.py": ["--sizes", "100", "1000", "--sim-states", "2000", "--sim-time", "0.01"],
+    "scale.py": ["--sizes", "100", "1000", "--sim-states", "500", "--sim-time", "0.01"],
 }
 TITLES = {
     "derive.py": "Derivation time against graph size",
@@ -70,7 +70,8 @@ def run(script: str, options: list[str]) -> dict:
 
 def _versions() -> str:
     out = []
-    for name in ("lgraph", "numpy", "scipy", "sympy", "numba", "dask", "distributed"):
+    for name in ("lgraph", "numpy", "scipy", "sympy", "numba", "dask", "distributed", "lcapy",
+                 "BondGraphTools"):
         try:
             out.append(f"{name} {md.version(name)}")
         except md.PackageNotFoundError:
@@ -88,7 +89,8 @@ def page(quick: bool, only: list[str] | None = None) -> str:
         "the other in one run, so the figures below were measured side by side. Each "
         "script prints its own baseline, measured in the same run, and its ratios against "
         "it. Regenerate the page with the same command (about as long as the wall times "
-        "below add up to).",
+        "below add up to). The peers' columns (lcapy, BondGraphTools) and the Dask rows "
+        "need the optional extras: `pip install -e \".[all,distributed,bench]\"`.",
         "",
         f"- date: {_dt.datetime.now(_dt.UTC).strftime('%Y-%m-%d %H:%M UTC')}",
         f"- machine: {platform.machine()}, {os.cpu_count()} CPUs, {platform.system()} "
