@@ -48,7 +48,8 @@ def check_option(progress: object) -> None:
 
 @contextlib.contextmanager
 def tracked(fun: Callable, t_eval, *, progress: bool | None, description: str,
-            file: IO[str] | None = None, backend: str = "auto") -> Iterator[Callable]:
+            file: IO[str] | None = None, backend: str = "auto",
+            recorder=None) -> Iterator[Callable]:
     """``fun`` wrapped to advance a progress bar over the output times ``t_eval``.
 
     Parameters
@@ -64,6 +65,10 @@ def tracked(fun: Callable, t_eval, *, progress: bool | None, description: str,
         What runs (``"simulating 'servo' to t = 0.5 s"``).
     file, backend
         As for :class:`lgraph.progress.Progress`.
+    recorder : GridRecorder, optional
+        The run's :class:`~lgraph.numerics.warmstart.GridRecorder`, which ``fun`` feeds at
+        every output time it passes: the bar advances from there and ``fun`` is returned
+        unwrapped (no cost per call).
 
     Examples
     --------
@@ -80,6 +85,19 @@ def tracked(fun: Callable, t_eval, *, progress: bool | None, description: str,
     delay = 0.0 if progress else _progress.DELAY
     with _progress.Progress(len(te), description, unit="output times", file=file,
                             delay=delay, backend=backend) as bar:
+        if recorder is not None:
+            def reached(k):
+                if k > bar.done:
+                    bar.update(k - bar.done)
+
+            recorder.hook = reached
+            try:
+                yield fun
+            finally:
+                recorder.hook = None
+            if bar.done < len(te):
+                bar.update(len(te) - bar.done)
+            return
         calls = 0
 
         def wrapped(t, y):

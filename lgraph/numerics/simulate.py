@@ -202,7 +202,7 @@ def simulate(
     import scipy.integrate  # noqa: F401  (imported here, once, outside the timed integration)
 
     start = _time.perf_counter()
-    with tracked(fun, te, progress=progress, description=f"simulating "
+    with tracked(fun, te, progress=progress, recorder=recorder, description=f"simulating "
                  f"{getattr(model, 'name', '?')!r} to t = {tf:g} s") as fun:
         Y, rec = integrate(fun, dfun if jacobian else None, y0, te, t_span=(t0, tf),
                            method=method, rtol=rtol, atol=at, max_step=max_step,

@@ -45,6 +45,8 @@ class GridRecorder:
         self._k = 0
         self.next = self._te[0] if self._te else math.inf
         self._snaps: list[tuple[int, float, list[float], list[float]]] = []
+        #: called with the number of output times reached after each snapshot (progress)
+        self.hook = None
 
     def take(self, t: float) -> None:
         """Snapshot at time ``t`` (called when ``t >= self.next``)."""
@@ -52,6 +54,8 @@ class GridRecorder:
         self._snaps.append((self._k, t, z, zs))
         self._k = bisect.bisect_right(self._te, t, self._k)
         self.next = self._te[self._k] if self._k < len(self._te) else math.inf
+        if self.hook is not None:
+            self.hook(self._k)
 
     def guesses(self, nz: int) -> np.ndarray | None:
         """``(n_t, nz)`` guesses, or None when there are no usable snapshots."""
