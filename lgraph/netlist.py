@@ -36,6 +36,8 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+import sympy as sp
+
 from .constraints import violations
 from .elements import KINDS
 from .errors import (
@@ -47,13 +49,15 @@ from .errors import (
 )
 from .expressions import ValueProblem, parse_number
 from .graph import LinearGraph, name_clashes
+from .netlist_subsystems import expand
 from .netlist_write import FORMAT_VERSION, dump, dumps
 
 __all__ = ["FORMAT_VERSION", "LIMITS", "Netlist", "component_kinds", "dump", "dumps", "load",
            "loads", "parse"]
 
 TOP_KEYS = {"format_version", "name", "description", "inputs", "parameters", "element",
-            "displacement", "names", "definition", "keep", "prefer_tree", "prefer_link"}
+            "displacement", "names", "definition", "keep", "prefer_tree", "prefer_link",
+            "subsystem"}
 DEFINITION_KEYS = {"name", "value", "unit", "description"}
 ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
 DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
@@ -179,11 +183,25 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     if not elements:
         bad("no [[element]] entries; a netlist needs at least one element")
     limit = LIMITS["elements"]
+    kinds = None
+
+    def registered():
+        nonlocal kinds
+        if kinds is None:
+            kinds = component_kinds()
+            _refuse_shadowing(kinds, source)
+        return kinds
+
+    try:
+        elements, sub_disps, origin, pending = expand(data, elements, bad, registered, limit)
+    except NetlistError as exc:
+        raise NetlistError(f"{source}: {exc}") from None
+    if elements is None:  # a subsystem uses itself: nothing can be built
+        raise_collected(problems)
     if len(elements) > limit:  # a bound on the work: refused before anything is built
         raise NetlistError(f"{source}: {len(elements)} [[element]] entries; the limit is "
                            f"{limit} (lgraph.netlist.LIMITS['elements'])")
-    kinds = None
-    pending: set[str] = set()  # nodes of elements that could not be built
+    # pending: nodes of elements (and instances) that could not be built
     maybe_used: set[str] = set()  # names in the fields of those elements
     for i, spec in enumerate(elements):
         where = f"element #{i + 1}"
@@ -196,12 +214,11 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
                                f"{len(graph.elements)} graph elements; the limit is {limit} "
                                "(lgraph.netlist.LIMITS['elements'])")
         label = f"element {spec.get('name', where)!r}"
+        if spec.get("name") in origin:
+            label = f"{origin[spec['name']]} ({label})"
         kind = spec.get("kind")
         if isinstance(kind, str) and "." in kind:
-            if kinds is None:
-                kinds = component_kinds()
-                _refuse_shadowing(kinds, source)
-            _add_component(graph, spec, kind, kinds, label, bad)
+            _add_component(graph, spec, kind, registered(), label, bad)
             if len(problems) > before:
                 _remember(spec, pending, maybe_used)
             continue
@@ -225,11 +242,13 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
                               info={"description": str(spec["description"])}
                               if "description" in spec else None)
         except LGraphError as exc:
-            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+            inside = f"{origin[spec['name']]}: " if spec["name"] in origin else ""
+            problems.extend((type(exc), f"{source}: {inside}{p}") for p in exc.problems)
         if len(problems) > before:
             _remember(spec, pending, maybe_used)
 
     disps = data.get("displacement", [])
+    disps = [*disps, *sub_disps] if isinstance(disps, list) else disps
     for i, spec in enumerate(disps if isinstance(disps, list) else []):
         label = f"displacement {spec.get('name', i + 1)!r}" if isinstance(spec, Mapping) else ""
         if not isinstance(spec, Mapping) or not {"name", "domain", "nodes"} <= set(spec):
@@ -390,7 +409,7 @@ def _remember(spec, pending: set[str], maybe_used: set[str]) -> None:
         elif isinstance(v, list | tuple):
             for x in v:
                 yield from leaves(x)
-        elif isinstance(v, str | int) and not isinstance(v, bool):
+        elif isinstance(v, str | int | sp.Basic) and not isinstance(v, bool):
             yield str(v)
 
     if isinstance(spec, Mapping):
