@@ -125,3 +125,89 @@ def test_bad_block_units_are_refused_with_block_and_port():
     text = str(exc.value)
     assert "block 'c', port 'u'" in text and "not an SI unit" in text
     assert "block 'c', port 'e'" in text and "unknown unit 'furlong'" in text
+
+
+def test_derivative_integrator_and_source_derivatives_derive_their_units():
+    from lgraph.blocks import Derivative, FilteredDerivative, Integrator, LowPass
+
+    d = Diagram("rates")
+    plant = d.plant(msd().formulate())
+    dx, fd, ix, lp = (Derivative("dx"), FilteredDerivative("fd", 0.01), Integrator("ix"),
+                      LowPass("lp", 0.01, gain=3.0, gain_unit="N/m"))
+    d.connect(plant["x"], dx["u"], fd["u"], ix["u"], lp["u"])
+    r = Step("r", 1.0)
+    d.connect(r, plant["F_in"])
+    units = port_units(d)
+    assert units[("dx", "y")] == "m/s" and units[("fd", "y")] == "m/s"
+    assert units[("ix", "y")] == "m*s" and units[("lp", "y")] == "N"
+    assert units[("r", "y_dot")] == "N/s" and units[("r", "y_ddot")] == "N/s^2"
+    # carried backwards too: an integrator whose output is a position takes a velocity
+    d2 = Diagram("back")
+    p2 = d2.plant(msd().formulate())
+    i2 = Integrator("i2")
+    d2.connect(i2, p2["F_in"])
+    assert port_units(d2)[("i2", "u")] == "N/s"
+
+
+def test_a_gain_with_a_unit_sets_its_output_and_a_gain_without_one_leaves_it_unknown():
+    from lgraph.blocks import Gain
+
+    d = Diagram("spring")
+    plant = d.plant(msd().formulate())
+    k = Gain("k", "k_s", unit="N/m")
+    d.connect(plant["x"], k["u"])
+    d.connect(k, plant["F_in"])
+    assert port_units(d)[("k", "y")] == "N"
+    d = Diagram("bare")
+    plant = d.plant(msd().formulate())
+    g = Gain("g", "k_s")
+    d.connect(plant["x"], g["u"])
+    d.connect(g, plant["F_in"])
+    assert ("g", "y") in port_units(d) and port_units(d)[("g", "y")] == "N"  # from the plant
+    assert port_units(d)[("g", "u")] == "m"  # nothing derived: both ends are the plant's
+    with pytest.raises(BlockError, match="block 'bad', unit of the gain: unit 'mm' is not an SI"):
+        Gain("bad", 2.0, unit="mm")
+
+
+def test_a_gain_of_the_wrong_unit_is_an_error_naming_the_block():
+    from lgraph.blocks import Gain
+
+    d = Diagram("wrong")
+    plant = d.plant(msd().formulate())
+    k = Gain("k", "k_s", unit="N*s/m")  # a damping gain on a position
+    d.connect(plant["x"], k["u"])
+    d.connect(k, plant["F_in"])
+    with pytest.raises(BlockError) as exc:
+        d.build()
+    text = str(exc.value)
+    assert "unit mismatch at block 'k' (Gain, y is u times N*s/m)" in text
+    assert "is in m (from msd.x)" in text and "(from msd.F_in)" in text
+
+
+def test_a_sum_of_different_units_is_an_error_naming_the_blocks_and_the_sources():
+    from lgraph.blocks import Sum
+
+    d = Diagram("sum")
+    plant = d.plant(msd().formulate())
+    e = Sum("e", {"r": "+", "m": "-"})
+    d.connect(plant["x"], e["r"])
+    d.connect(plant["v_M"], e["m"])
+    d.connect(e, UserBlock("c", inputs=["z"], outputs={"f": "g*z"})["z"])
+    d.connect("c.f", plant["F_in"])
+    with pytest.raises(BlockError) as exc:
+        d.build()
+    text = str(exc.value)
+    assert "unit mismatch at block 'e' (Sum, its ports share one unit)" in text
+    assert "(from msd.x)" in text and "(from msd.v_M)" in text and "m/s" in text
+
+
+def test_a_pid_comparing_different_units_is_an_error():
+    d = Diagram("cmp")
+    plant = d.plant(msd().formulate())
+    pd = PD("pd", "k_p", "k_d", derivative_on="measurement")
+    d.connect(Step("r", 0.01, unit="N"), pd["r"])
+    d.connect(plant["x"], pd["y"])
+    d.connect(pd, plant["F_in"])
+    with pytest.raises(BlockError, match=r"unit mismatch at block 'pd' \(PD, its ports share "
+                                         r"one unit\).*pd\.r.* N \(from r\.y\)"):
+        d.build()

@@ -35,7 +35,7 @@ from ..equations import t as T
 from ..intermediates import Definition
 from .base import Block, BlockError, Exogenous, Port, SymbolicBlock
 from .diagram import Diagram, Plant
-from .signal_units import port_units
+from .signal_units import signal_units
 
 __all__ = ["Assembly", "ExoInput", "ShellBlock", "assemble", "substitute"]
 
@@ -276,7 +276,8 @@ class _Collector:
         self.graph_symbols: set[str] = set()
         self.units: dict[sp.Symbol, str] = {}
         self.exposed = {(p.owner.name, p.name): n for p, n in d.exposed.items()}
-        self.port_units = port_units(d)
+        self.port_units, unit_problems = signal_units(d)
+        self.problems += unit_problems
         self.signal_units = {n: self.port_units[(p.owner.name, p.name)]
                              for p, n in d.exposed.items()
                              if (p.owner.name, p.name) in self.port_units}

@@ -155,6 +155,27 @@ class Exogenous:
         return f"Exogenous({self.symbol}, {self.signal!r})"
 
 
+def gain_factor(block: str, gain_unit: object, gains: Sequence[sp.Expr], base: str = "1"
+                ) -> str | None:
+    """The unit factor from a block's input to its output: ``base`` (``"1/s"`` for a
+    derivative, ``"s"`` for an integrator) times the unit of its gain; ``None`` (unknown) for
+    a gain other than 1 without a declared unit.
+
+    Raises
+    ------
+    BlockError
+        If ``gain_unit`` is not an SI unit.
+    """
+    if gain_unit is None:
+        return base if all(k == 1 for k in gains) else None
+    msg = _unit_problem(gain_unit)
+    if msg:
+        raise BlockError(f"block {block!r}, unit of the gain: {msg}")
+    from ..units import canonical
+
+    return canonical(f"({gain_unit or '1'})*({base})")
+
+
 def _unit_problem(unit: object) -> str | None:
     """Why ``unit`` cannot label a signal (values in lgraph are SI), or ``None``."""
     from ..units import parse_unit
@@ -214,6 +235,10 @@ class Block(HasPorts):
     #: Groups of ports whose signals share one unit (``(("u", "y"),)`` for a filter): where one
     #: of them has a unit, results show it for the others (:mod:`lgraph.blocks.signal_units`).
     same_unit: ClassVar[tuple[tuple[str, ...], ...]] = ()
+    #: ``(output, input, factor)``: the output's unit is the input's times the unit ``factor``
+    #: (``("y", "u", "1/s")`` for a derivative); carried both ways and checked
+    #: (:mod:`lgraph.blocks.signal_units`).
+    unit_relations: ClassVar[tuple[tuple[str, str, str], ...]] = ()
 
     def __init__(self, name: str, *, inputs: Mapping[str, int] | Sequence[str] | None = None,
                  outputs: Mapping[str, int] | Sequence[str] | None = None,

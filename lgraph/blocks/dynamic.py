@@ -10,6 +10,12 @@ derivative symbol ``<block>.u_dot``: the closed loop replaces it by the exact to
 the connected signal (a state's derivative is its right-hand side, a symbolic source's derivative
 its sympy derivative); a signal without an exact derivative (a held discrete output, an
 algebraic unknown of the plant, a Python block's output) is an error at build time.
+
+Units (:mod:`lgraph.blocks.signal_units`): with gain 1 the output of :class:`Derivative` and
+:class:`FilteredDerivative` is in the input's unit per second, of :class:`Integrator` in the
+input's unit times seconds, of :class:`LowPass` in the input's unit; ``gain_unit="N/m"``
+declares the unit of a gain other than 1 (the output is then in that unit times the above);
+without it such a gain leaves the output's unit unknown.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from .base import BlockError, SymbolicBlock, broadcast, parse
+from .base import BlockError, SymbolicBlock, broadcast, gain_factor, parse
 from .library import _size
 
 __all__ = ["PD", "PID", "Delay", "Derivative", "FilteredDerivative", "Integrator", "LowPass",
@@ -34,15 +40,19 @@ class _FirstOrder(SymbolicBlock):
     """Element-wise first-order block: a state ``x`` per element and ``_law(u, x, gain, tau)
     -> (x', y)``."""
 
+    #: Unit of ``y`` over the unit of ``u`` with gain 1 (``"1/s"`` for a derivative).
+    per = "1"
+
     def __init__(self, name: str, tau: object, *, gain: object = 1, initial: object = 0.0,
-                 size: int = 1):
+                 size: int = 1, gain_unit: str | None = None):
         n = _size(size, name)
         super().__init__(name, inputs={"u": n}, outputs={"y": n})
         taus = broadcast(tau, n, block=name, what="tau")
         ks = broadcast(gain, n, block=name, what="gain")
         x0 = broadcast(initial, n, block=name, what="initial")
-        if any(k != 1 for k in ks):  # a gain may carry a unit: u and y are no longer alike
-            self.same_unit = ()
+        self.same_unit = ()  # the rule below says it (and with a gain's unit, too)
+        factor = gain_factor(name, gain_unit, ks, self.per)
+        self.unit_relations = (("y", "u", factor),) if factor is not None else ()
         ys = []
         for i, u in enumerate(self.input_symbols("u")):
             _positive(name, "tau", taus[i])
@@ -67,8 +77,6 @@ class LowPass(_FirstOrder):
     ((100.0*f.u - 100.0*f.x,), (f.x,))
     """
 
-    same_unit = (("u", "y"),)  # with gain 1
-
     @staticmethod
     def _law(u, x, k, tau):
         return (k * u - x) / tau, x
@@ -88,6 +96,8 @@ class FilteredDerivative(_FirstOrder):
     ((d.u - d.x)/tau_d,)
     """
 
+    per = "1/s"
+
     @staticmethod
     def _law(u, x, k, tau):
         return (u - x) / tau, k * (u - x) / tau
@@ -102,12 +112,15 @@ class Derivative(SymbolicBlock):
     (d.u_dot,)
     """
 
-    def __init__(self, name: str, *, gain: object = 1, size: int = 1):
+    def __init__(self, name: str, *, gain: object = 1, size: int = 1,
+                 gain_unit: str | None = None):
         n = _size(size, name)
         super().__init__(name, inputs={"u": n}, outputs={"y": n})
         ks = broadcast(gain, n, block=name, what="gain")
         self.set_output("y", [k * d for k, d in zip(ks, self.input_derivative_symbols("u"),
                                                         strict=True)])
+        factor = gain_factor(name, gain_unit, ks, "1/s")
+        self.unit_relations = (("y", "u", factor),) if factor is not None else ()
 
 
 class Integrator(SymbolicBlock):
@@ -123,10 +136,13 @@ class Integrator(SymbolicBlock):
     """
 
     def __init__(self, name: str, *, gain: object = 1, initial: object = 0.0,
-                 lower: object = None, upper: object = None, size: int = 1):
+                 lower: object = None, upper: object = None, size: int = 1,
+                 gain_unit: str | None = None):
         n = _size(size, name)
         super().__init__(name, inputs={"u": n}, outputs={"y": n})
         ks = broadcast(gain, n, block=name, what="gain")
+        factor = gain_factor(name, gain_unit, ks, "s")
+        self.unit_relations = (("y", "u", factor),) if factor is not None else ()
         x0 = broadcast(initial, n, block=name, what="initial")
         lo = broadcast(lower, n, block=name, what="lower") if lower is not None else None
         hi = broadcast(upper, n, block=name, what="upper") if upper is not None else None

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import sympy as sp
 
-from .base import BlockError, SymbolicBlock, broadcast, parse
+from .base import BlockError, SymbolicBlock, broadcast, gain_factor, parse
 
 __all__ = ["DeadZone", "Demux", "Gain", "Mux", "Product", "Saturation", "Sum"]
 
@@ -31,6 +31,10 @@ class Gain(SymbolicBlock):
         A matrix ``K`` (m x n) maps an input of size n to an output of size m.
     size : int
         Signal size for a scalar or per-element gain.
+    unit : str, optional
+        SI unit of the gain itself (``"N/m"``): the output is in this unit times the input's,
+        carried and checked in a diagram (:mod:`lgraph.blocks.signal_units`). Without it, a
+        gain of 1 keeps the input's unit and any other gain leaves the output's unit unknown.
 
     Examples
     --------
@@ -38,9 +42,11 @@ class Gain(SymbolicBlock):
     (K.u*K_p,)
     >>> Gain("L", [[1, 2], [0, 3]]).outputs["y"]
     (L.u[0] + 2*L.u[1], 3*L.u[1])
+    >>> Gain("Kf", "k_f", unit="N/m").unit_relations
+    (('y', 'u', 'N/m'),)
     """
 
-    def __init__(self, name: str, k: object, *, size: int = 1):
+    def __init__(self, name: str, k: object, *, size: int = 1, unit: str | None = None):
         matrix = None
         if isinstance(k, sp.MatrixBase) or (
             not isinstance(k, str | sp.Basic) and hasattr(k, "__len__")
@@ -61,6 +67,10 @@ class Gain(SymbolicBlock):
         else:
             self.set_output("y", list(matrix * u))
         self.k = matrix if matrix is not None else k
+        gains = list(matrix) if matrix is not None else broadcast(k, n_in, block=name,
+                                                                   what="gain")
+        factor = gain_factor(name, unit, gains)
+        self.unit_relations = (("y", "u", factor),) if factor is not None else ()
 
 
 class Sum(SymbolicBlock):

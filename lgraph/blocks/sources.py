@@ -62,6 +62,8 @@ class Source(SymbolicBlock):
     (0.02*pi*cos(2*pi*t),)
     """
 
+    unit_relations = (("y_dot", "y", "1/s"), ("y_ddot", "y", "1/s^2"))
+
     def __init__(self, name: str, expr: object, *, breakpoints: Iterable[float] = (),
                  unit: str = ""):
         super().__init__(name, outputs=dict.fromkeys(PORTS, 1),
