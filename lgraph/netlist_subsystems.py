@@ -176,6 +176,11 @@ def _read(raw: Any, bad: Bad) -> dict[str, Subsystem]:
                         str(spec.get("description", "")))
         sub.uses = {e["subsystem"] for e in elements
                     if isinstance(e, Mapping) and isinstance(e.get("subsystem"), str)}
+        for e in elements:
+            if isinstance(e, Mapping) and "subsystem" in e and not isinstance(e["subsystem"],
+                                                                                str):
+                bad(f"{where}: element {e.get('name')!r}: subsystem must be a subsystem's "
+                    f"name, got {e['subsystem']!r}")
         out[name] = sub
     return out
 
@@ -188,10 +193,14 @@ def _cycles(subs: dict[str, Subsystem], bad: Bad) -> bool:
     g.add_nodes_from(subs)
     g.add_edges_from((s.name, u) for s in subs.values() for u in s.uses if u in subs)
     found = False
-    for cyc in sorted(nx.simple_cycles(g), key=lambda c: (len(c), sorted(c))):
+    # one cycle per strongly connected component (enumerating every cycle could take
+    # exponential time on a hostile file)
+    for comp in sorted(sorted(c) for c in nx.strongly_connected_components(g)
+                        if len(c) > 1 or g.has_edge(next(iter(c)), next(iter(c)))):
         found = True
-        k = cyc.index(min(cyc))
-        cyc = cyc[k:] + cyc[:k]
+        sg, u0 = g.subgraph(comp), comp[0]  # a shortest cycle through the first name
+        cyc = min(([u0, *nx.shortest_path(sg, v, u0)[:-1]] for v in sorted(sg.successors(u0))),
+                  key=len)
         path = " -> ".join(f"{n!r}" for n in [*cyc, cyc[0]])
         bad(f"subsystem {cyc[0]!r} uses itself ({path}); a subsystem cannot contain itself")
     return found
@@ -203,8 +212,9 @@ def _sizes(subs: dict[str, Subsystem]) -> dict[str, int]:
 
     def size(n: str) -> int:
         if n not in memo:
-            memo[n] = sum(size(e["subsystem"]) if isinstance(e, Mapping) and e.get("subsystem")
-                          in subs else 1 for e in subs[n].elements)
+            memo[n] = sum(size(e["subsystem"]) if isinstance(e, Mapping) and isinstance(
+                e.get("subsystem"), str) and e["subsystem"] in subs else 1
+                for e in subs[n].elements)
         return memo[n]
 
     for n in subs:
@@ -295,7 +305,7 @@ class _Expander:
             self.bad(f"instance {name!r}: the name must be letters, digits and '_', starting "
                      "with a letter")
             return []
-        sub = self.subs.get(spec["subsystem"])
+        sub = self.subs.get(spec["subsystem"]) if isinstance(spec["subsystem"], str) else None
         if sub is None:
             self.pending |= {nodes_of(n) for n in _leaves(spec.get("nodes"))}
             self.bad(f"{label}: unknown subsystem {spec['subsystem']!r}; defined subsystems: "
@@ -482,8 +492,8 @@ def expand(data: Mapping[str, Any], elements: list[Any], bad: Bad, kinds: Callab
     if _cycles(subs, bad):
         return None, [], {}, set()
     sizes = _sizes(subs)
-    total = sum(sizes.get(e.get("subsystem"), 0) if isinstance(e, Mapping) and "subsystem" in e
-                else 1 for e in elements)
+    total = sum(sizes.get(str(e.get("subsystem")), 0)
+                if isinstance(e, Mapping) and "subsystem" in e else 1 for e in elements)
     if total > limit:
         raise NetlistError(f"the subsystem instances expand to {total} elements; the limit is "
                            f"{limit} (lgraph.netlist.LIMITS['elements'])")

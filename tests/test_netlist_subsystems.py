@@ -333,6 +333,23 @@ nodes = ["n"]
     assert "subsystem 'a' uses itself ('a' -> 'b' -> 'a')" in text
 
 
+def test_many_mutual_uses_are_refused_without_enumerating_every_cycle():
+    n = 25  # a complete graph of uses has more elementary cycles than could ever be listed
+    text = "".join(
+        f'[[subsystem]]\nname = "s{i}"\nports = ["p"]\n' + "".join(
+            f'[[subsystem.element]]\nname = "k{j}"\nsubsystem = "s{j}"\nnodes = ["p"]\n'
+            for j in range(n) if j != i) for i in range(n))
+    text += '[[element]]\nname = "top"\nsubsystem = "s0"\nnodes = ["n"]\n'
+    found = problems(text)
+    assert len(found) == 1 and "subsystem 's0' uses itself ('s0' -> 's1' -> 's0')" in found[0]
+
+
+def test_a_subsystem_name_that_is_not_text_is_refused():
+    text = line_text(1).replace('name = "sec1"\nsubsystem = "line_section"',
+                                'name = "sec1"\nsubsystem = ["line_section"]')
+    assert any("instance 'sec1': unknown subsystem ['line_section']" in p for p in problems(text))
+
+
 def test_an_exponential_expansion_is_refused_before_it_is_built():
     levels = ['[[subsystem]]\nname = "s0"\nports = ["p"]\n[[subsystem.element]]\nname = "R"\n'
               'kind = "D"\ndomain = "electrical"\nnodes = ["p", "ground"]\nvalue = 1.0\n']
