@@ -170,6 +170,10 @@ def _read(raw: Any, bad: Bad) -> dict[str, Subsystem]:
             if p not in tokens and not any(p in _tokens(params.get(q)) for q in order if q != p):
                 bad(f"{where}: parameter {p!r} is not used by any of its elements; remove it "
                     "or fix its name")
+        for d in disps:
+            if isinstance(d, Mapping) and d.get("name") in order:
+                bad(f"{where}: displacement {d['name']!r} has the name of one of its "
+                    "parameters; rename one of them")
         if len(found) > n0:
             continue
         sub = Subsystem(name, list(ports), dict(params), order, elements, disps,
@@ -289,9 +293,10 @@ class _Expander:
         if sub.name not in self._units:
             from .netlist import _parameter_units
 
+            own = [e for e in sub.elements if isinstance(e, Mapping) and "subsystem" not in e]
+            uses_components = any("." in str(e.get("kind", "")) for e in own)
             self._units[sub.name] = _parameter_units(
-                [e for e in sub.elements if isinstance(e, Mapping) and "subsystem" not in e],
-                set(sub.order), self.kinds(),
+                own, set(sub.order), self.kinds() if uses_components else None,
                 lambda msg, cls=None: self.bad(f"subsystem {sub.name!r}: {msg}", ElementError))
         return self._units[sub.name]
 

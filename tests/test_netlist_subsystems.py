@@ -472,3 +472,10 @@ rho = 870.0
             assert (x is None and y is None) or sp.simplify(x - y) == 0, a.name
     wrong = COMPONENTS.replace('A = "30 mm^2"', 'A = "30 mm"')
     assert any("instance 'r1'" in p and "30 mm" in p for p in problems(wrong))
+
+
+def test_a_displacement_named_like_a_parameter_is_refused_once():
+    text = DRIVE.replace('parameters = {M = 10.0, k = 1e5, R_in = 1e10}',
+                         'parameters = {M = 10.0, k = 1e5, R_in = 1e10, x = 1.0}')
+    found = [p for p in problems(text) if "displacement 'x' has the name" in p]
+    assert len(found) == 1 and "subsystem 'drive'" in found[0]
