@@ -33,6 +33,7 @@ from .equations import AlgebraicBlock, Output, State, StateEquations, t
 from .errors import FormulationError
 from .intermediates import Definition, expansion
 from .kinds import Kind
+from .twoport_loops import check_two_port_loops
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -98,6 +99,8 @@ class _Formulation:
         self.dependent: list[str] = []
         self._deriv_memo: dict[sp.Symbol, sp.Expr] = {}
         self._derivs: set[sp.Symbol] = set()
+        self._free: dict[sp.Dummy, tuple[sp.Symbol, str]] = {}
+        self._edge_vars: set[sp.Symbol] | None = None
         self.branch_across = {tree.edges[b].across for b in tree.branches}
         self.defined = expansion(graph.definitions)  # user definitions, fully expanded
         self.keep = {sp.Symbol(n) for n in graph.kept}
@@ -190,14 +193,12 @@ class _Formulation:
         if s in self.defined:  # a named intermediate of parameters, inputs, displacements
             return self.dt(self.defined[s], why)
         eq = self.owner.get(s)
-        if eq is None:
+        if eq is None and s not in self.edge_variables():
             return sp.S.Zero  # a parameter
-        if eq.role.startswith("dependent"):
-            raise FormulationError(
-                f"{why}: needs the time derivative of {s}, itself a dependent storage "
-                f"variable of {eq.element!r} (an index > 2 system); add a small resistance "
-                "or capacitance to decouple them"
-            )
+        if eq is None or eq.role.startswith("dependent"):
+            # a dependent storage variable (its law written later, or already): its own
+            # derivative would need a second one; kept as a symbol that must cancel
+            return self._free_derivative(s, why)
         sd = sp.Dummy(f"d{s.name}")
         self._deriv_memo[s] = sd
         self._derivs.add(sd)
@@ -207,6 +208,57 @@ class _Formulation:
         else:
             self.add_eq(eq.element, sd, f"d/dt of {eq.role}", residual=self.dt(eq.expr, why))
         return sd
+
+    def edge_variables(self) -> set[sp.Symbol]:
+        if self._edge_vars is None:
+            self._edge_vars = {v for e in self.graph.edges for v in (e.across, e.through)}
+        return self._edge_vars
+
+    def _free_derivative(self, s: sp.Symbol, why: str) -> sp.Dummy:
+        """``ds/dt`` of a dependent storage variable as a symbol without a law of its own.
+
+        It enters the differentiated laws that need it (which stay true as recorded), and
+        must cancel from everything the formulation returns (a loop or cutset in which the
+        variable's contributions sum to zero); :meth:`drop_free_derivatives` checks that."""
+        sd = sp.Dummy(f"d{s.name}")
+        self._deriv_memo[s] = sd
+        self._derivs.add(sd)
+        self._free[sd] = (s, why)
+        return sd
+
+    def drop_free_derivatives(self, solution) -> None:
+        """Remove the free derivatives from the solution, or raise where one stays."""
+        free = set(self._free)
+        problems = {}
+
+        def clean(expr):
+            for d in free & expr.free_symbols:
+                c = _insert_numbers(sp.diff(expr, d), self.numbers, {})
+                if c != 0 and sp.simplify(c) != 0:
+                    problems.setdefault(d, None)
+                    continue
+                expr = expr.xreplace({d: sp.S.Zero})  # exact: expr does not depend on d
+            return expr
+
+        for var, value in solution.values.items():
+            if var not in self._derivs:  # a derivative law may hold one; nothing else
+                solution.values[var] = clean(value)
+        for var, value in solution.kept.items():
+            solution.kept[var] = clean(value)
+        for b in solution.implicit:
+            b.residuals = [clean(r) for r in b.residuals]
+        if problems:
+            raise FormulationError("; ".join(
+                f"{self._free[d][1]}: needs the time derivative of {self._free[d][0]}, itself "
+                f"a dependent storage variable of {self._owner_element(self._free[d][0])!r} "
+                "(an index > 2 system); add a small resistance or capacitance to decouple "
+                "them" for d in problems))
+
+    def _owner_element(self, s: sp.Symbol) -> str:
+        eq = self.owner.get(s)
+        if eq is not None:
+            return eq.element
+        return next(e.element for e in self.graph.edges if s in (e.across, e.through))
 
     def value(self, el: Element) -> sp.Expr | None:
         """The element's value; a number is replaced by a placeholder until the end, since
@@ -340,6 +392,8 @@ class _Formulation:
             prefer_tear=self.branch_across,
             keep=frozenset(self.keep),
         )
+        if self._free:
+            self.drop_free_derivatives(solution)
         sub = solution.values
         nums = self.numbers
 
@@ -469,6 +523,7 @@ def formulate(graph: LinearGraph, tree: NormalTree, *,
     True
     """
     graph.validate()
+    check_two_port_loops(graph)
     mine = {e.id for e in graph.edges}
     if set(tree.edges) != mine:
         other = sorted(set(tree.edges) ^ mine)

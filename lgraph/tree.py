@@ -35,6 +35,7 @@ from .domains import REFERENCE
 from .elements import Edge, Element
 from .errors import FormulationError
 from .kinds import PREFERABLE_KINDS, Kind
+from .twoport_loops import check_two_port_loops
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -148,6 +149,7 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
     ('Vs', 'C')
     """
     graph.validate()
+    check_two_port_loops(graph)
     return _normal_tree(graph)
 
 
