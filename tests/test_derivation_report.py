@@ -187,12 +187,8 @@ def test_laws_are_the_formulation_equations_not_the_element_statements():
     assert_laws_hold(eqs)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: among these 25 networks, one with "
-                   "gyrators records a 'd/dt of gyrator law 2' that does not hold at the "
-                   "formulation's solution (residual 0.13 against a scale of 1.7); random "
-                   "seeds also find the transformer loop of the next test")
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck),
-          derandomize=True)  # the same 25 networks on every run, so the xfail is exact
+          derandomize=True)  # the same 25 networks on every run
 @given(strategies.networks(max_domains=2, max_edges=9))
 def test_random_networks_record_laws_that_hold(mapping):
     eqs = netlist.parse(mapping).graph.formulate()
@@ -200,10 +196,6 @@ def test_random_networks_record_laws_that_hold(mapping):
     assert_report_renders_the_record(eqs)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: formulate() accepts two ideal "
-                   "transformers in parallel whose loop gain is 1 (a singular algebraic loop: "
-                   "it forces Q_L1 = 0 and leaves the force indeterminate) and returns "
-                   "dQ_L1/dt = 0; it should refuse the network naming TF1 and TF2")
 def test_a_unity_gain_loop_of_transformers_is_refused():
     # found by the random-network test above with a random seed
     g = lgraph.LinearGraph("transformer loop")
@@ -215,3 +207,55 @@ def test_a_unity_gain_loop_of_transformers_is_refused():
                           (("ground", "h1"), ("ground", "m1")), 0.2)
     with pytest.raises(lgraph.FormulationError, match="TF1"):
         g.formulate()
+
+
+def gyrators_around_a_dependent_inertance():
+    """Found by the random-network test: L1 is forced into the tree, and both ports of GY2 are
+    in its cutset, so its law needs d/dt of GY2's flows, and those need dP_L1/dt."""
+    el = [("C1", "A", "hydraulic", ["ground", "h1"]),
+          ("C2", "A", "translational", ["m1", "ground"]),
+          ("C3", "A", "translational", ["ground", "m1"]),
+          ("C4", "A", "translational", ["m1", "ground"]),
+          ("C5", "A", "translational", ["m2", "ground"]),
+          ("L1", "T", "hydraulic", ["h2", "ground"]),
+          ("C6", "A", "hydraulic", ["h3", "h2"]),
+          ("GY1", "gyrator", ["hydraulic", "translational"], [["h1", "ground"], ["ground", "m2"]]),
+          ("GY2", "gyrator", ["hydraulic", "hydraulic"], [["ground", "h2"], ["h1", "h3"]])]
+    return {"name": "random network", "parameters": {f"k_{n}": 0.2 for n, *_ in el},
+            "element": [{"name": n, "kind": k, "domain": d, "nodes": nodes, "value": f"k_{n}"}
+                        for n, k, d, nodes in el]}
+
+
+def test_a_derivative_of_dependent_storage_is_recorded_where_it_cancels():
+    """d/dt of GY2's laws hold only with dP_L1/dt in them (it cancels in L1's cutset, so the
+    state equations never need it): the record keeps it, and the spectrum is the oracle's."""
+    import numpy as np
+    import oracle_tableau as oracle
+
+    mapping = gyrators_around_a_dependent_inertance()
+    nl = netlist.parse(mapping)
+    eqs = nl.graph.formulate()
+    laws = {q.role: q for q in eqs.derivation.equations if q.element == "GY2"}
+    dpl = sp.Derivative(sp.Symbol("P_L1"), t)
+    assert laws["d/dt of gyrator law 1"].rhs.has(dpl)
+    assert laws["d/dt of gyrator law 2"].rhs.has(dpl)
+    assert not any(f.has(sp.Symbol("P_L1")) for f in eqs.rhs)
+    assert_laws_hold(eqs, seeds=(5, 6))
+    assert_report_renders_the_record(eqs)
+    n = len(eqs.states)
+    a = np.asarray(eqs.to_matrices(nl.parameters).A, dtype=float).reshape(n, n)
+    assert not oracle.match_spectra(np.linalg.eigvals(a), oracle.finite_eigenvalues(mapping))
+
+
+def test_a_derivative_of_dependent_storage_that_stays_is_refused():
+    """With a tree that is not normal (an inductor in the tree beside a resistor), the
+    inductor's law needs its own derivative: refused, where it used to be taken as zero."""
+    from lgraph.tree import _build
+
+    g = lgraph.LinearGraph("inductor in the tree")
+    g.add_through_source("S", EL, ("ground", "a"), "u")
+    g.add_T("L", EL, ("a", "ground"), "L")
+    g.add_D("R", EL, ("a", "ground"), "R")
+    tree = _build(g, {e.id: e for e in g.edges}, {"L"})
+    with pytest.raises(lgraph.FormulationError, match=r"needs the time derivative of V_L.*'L'"):
+        lgraph.formulate(g, tree)
