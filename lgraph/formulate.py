@@ -510,7 +510,7 @@ def formulate(graph: LinearGraph, tree: NormalTree, *,
         The error ``graph.formulate()`` raises on an ill-posed graph, with every problem.
     FormulationError
         If ``tree`` is not a normal tree of ``graph`` (built for another graph, or before the
-        graph last changed).
+        graph last changed), or two-ports close a singular loop (as ``lgraph.normal_tree``).
 
     Examples
     --------

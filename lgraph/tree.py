@@ -136,7 +136,8 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
         :class:`~lgraph.errors.TopologyError` for a loop of across sources), with every
         problem found.
     FormulationError
-        If no placement of the two-ports gives a spanning tree (names the two-ports).
+        If two-ports close a loop whose laws are singular (:mod:`lgraph.twoport_loops`), or
+        no placement of the two-ports gives a spanning tree (names the two-ports).
 
     Examples
     --------
@@ -165,7 +166,8 @@ def _normal_tree(graph: LinearGraph) -> NormalTree:
     Raises
     ------
     FormulationError
-        If no placement of the two-ports gives a spanning tree (names the two-ports).
+        If two-ports close a loop whose laws are singular (:mod:`lgraph.twoport_loops`), or
+        no placement of the two-ports gives a spanning tree (names the two-ports).
     """
     elements = graph.elements
     preference = graph.tree_preferences
