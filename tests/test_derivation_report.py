@@ -15,7 +15,7 @@ import random
 import pytest
 import strategies
 import sympy as sp
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from scipy.optimize import brentq
 
 import lgraph
@@ -191,8 +191,10 @@ def test_laws_are_the_formulation_equations_not_the_element_statements():
                    "gyrators records a 'd/dt of gyrator law 2' that does not hold at the "
                    "formulation's solution (residual 0.13 against a scale of 1.7); random "
                    "seeds also find the transformer loop of the next test")
+# the same 25 networks on every run, so the xfail is exact; no shrinking: the known failure is
+# not minimised on every run (minutes of formulations), which changes only the report
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck),
-          derandomize=True)  # the same 25 networks on every run, so the xfail is exact
+          derandomize=True, phases=(Phase.explicit, Phase.generate))
 @given(strategies.networks(max_domains=2, max_edges=9))
 def test_random_networks_record_laws_that_hold(mapping):
     eqs = netlist.parse(mapping).graph.formulate()
