@@ -8,4 +8,19 @@ the numba backend ask for it by name.
 
 import os
 
+import pytest
+
 os.environ.setdefault("LGRAPH_BACKEND", "python")
+
+
+
+@pytest.fixture
+def shared_comparison(monkeypatch):
+    """``compare-paper`` on views and findings computed once per process (``servo_memo``)."""
+    import servo_memo
+
+    from systems.servo import report
+
+    monkeypatch.setattr(report, "model_views", servo_memo.model_views)
+    monkeypatch.setattr(report, "compare", servo_memo.compare)
+    return servo_memo

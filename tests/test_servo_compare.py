@@ -8,18 +8,18 @@ import json
 from pathlib import Path
 
 import pytest
+import servo_memo
 
 from systems.servo.compare import compare, compare_equation
 from systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
 from systems.servo.report import compare_paper
-from systems.servo.views import model_views
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def views():
-    return model_views()
+    return servo_memo.model_views()  # computed once per process, shared with compare_paper
 
 
 def check(views, left, right, *, kind="dynamics", assumptions=(), number="x"):
@@ -99,7 +99,7 @@ def test_assumptions_select_the_controllers_view_and_the_branch(views):
 # ------------------------------------------------------------------ the paper as printed
 @pytest.fixture(scope="module")
 def findings(views):
-    return compare(views)
+    return servo_memo.compare(views)  # as compare(views), computed once per process
 
 
 def test_one_finding_per_printed_equation_with_reasons(findings):
@@ -140,7 +140,7 @@ def test_every_printed_symbol_has_a_unit_or_is_reported(findings):
                     assert name in by_number[eq.number].reason, (eq.number, name)
 
 
-def test_json_document_has_the_fixed_keys(views):
+def test_json_document_has_the_fixed_keys(shared_comparison):
     data = json.loads(compare_paper("servo", fmt="json"))
     assert data["system"] == "servo"
     assert [f["equation"] for f in data["findings"]] == [e.number for e in PRINTED]
@@ -148,7 +148,7 @@ def test_json_document_has_the_fixed_keys(views):
         assert set(f) == {"equation", "status", "printed", "derived", "difference", "reason"}
 
 
-def test_docs_servo_equations_is_up_to_date():
+def test_docs_servo_equations_is_up_to_date(shared_comparison):
     text = compare_paper("servo", fmt="markdown")
     path = ROOT / "docs" / "servo-equations.md"
     assert path.read_text() == text, (
