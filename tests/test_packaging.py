@@ -6,10 +6,12 @@ import sys
 import tomllib
 import zipfile
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from lgraph import gallery
+from lgraph.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
@@ -71,13 +73,22 @@ def test_wheel_ships_examples_license_and_packages(wheel):
         assert pkg.replace(".", "/") + "/__init__.py" in wheel
 
 
-def test_example_command_writes_and_lists(tmp_path):
-    def run(*args):
-        return subprocess.run([sys.executable, "-m", "lgraph", "example", *args], cwd=tmp_path,
-                              capture_output=True, text=True, timeout=120)
-
-    r = run()
+def test_example_command_writes_and_lists(tmp_path, capsys, monkeypatch):
+    # the listing as a user runs it (a fresh process), the rest through main() in this one
+    r = subprocess.run([sys.executable, "-m", "lgraph", "example"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "line_tank" in r.stdout
+    monkeypatch.chdir(tmp_path)
+
+    def run(*args):
+        capsys.readouterr()
+        try:
+            code = main(["example", *args])
+        except SystemExit as exc:  # argparse's usage errors, as the process would exit
+            code = exc.code
+        out = capsys.readouterr()
+        return SimpleNamespace(returncode=code, stdout=out.out, stderr=out.err)
+
     assert run("line_tank").returncode == 0
     assert (tmp_path / "line_tank.toml").read_text() == (ROOT / "examples" /
                                                          "line_tank.toml").read_text()
