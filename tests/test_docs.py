@@ -127,3 +127,13 @@ def test_page_runs_as_printed(page, tmp_path, monkeypatch, capsys):
             _run_python(b, namespace)
     if skipped:
         print("not run, as marked:", *skipped, sep="\n  ")
+
+
+def test_ci_runs_the_readme_install_and_test_commands():
+    """.ci/run runs the README's install command and, word for word, its test command."""
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    readme = {tuple(b.code.split()[:3]): b.code.strip() for b in ALL if b.skip}
+    test_command = readme[("python", "-m", "pytest")]
+    assert test_command in ci.splitlines(), test_command
+    assert 'pip install --quiet -e ".[all,test,dev]"' in ci
+    assert 'pip install -e ".[all,test,dev]"' in readme[("python3", "-m", "venv")]
