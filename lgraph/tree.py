@@ -35,6 +35,7 @@ from .domains import REFERENCE
 from .elements import Edge, Element
 from .errors import FormulationError
 from .kinds import PREFERABLE_KINDS, Kind
+from .twoport_loops import check_two_port_loops
 
 if TYPE_CHECKING:  # pragma: no cover
     from .graph import LinearGraph
@@ -135,7 +136,8 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
         :class:`~lgraph.errors.TopologyError` for a loop of across sources), with every
         problem found.
     FormulationError
-        If no placement of the two-ports gives a spanning tree (names the two-ports).
+        If two-ports close a loop whose laws are singular (:mod:`lgraph.twoport_loops`), or
+        no placement of the two-ports gives a spanning tree (names the two-ports).
 
     Examples
     --------
@@ -148,6 +150,7 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
     ('Vs', 'C')
     """
     graph.validate()
+    check_two_port_loops(graph)
     return _normal_tree(graph)
 
 
@@ -163,7 +166,8 @@ def _normal_tree(graph: LinearGraph) -> NormalTree:
     Raises
     ------
     FormulationError
-        If no placement of the two-ports gives a spanning tree (names the two-ports).
+        If two-ports close a loop whose laws are singular (:mod:`lgraph.twoport_loops`), or
+        no placement of the two-ports gives a spanning tree (names the two-ports).
     """
     elements = graph.elements
     preference = graph.tree_preferences

@@ -14,13 +14,13 @@ from ..constraints import violations
 from ..expressions import ValueProblem, parse_number
 from . import diagnose, jit, vectors
 from .blocks import BlockSolver
-from .compile import runtime_namespace
 from .derivcode import derivative_code
 from .errors import CompileError, NonFiniteError, ParameterError
 from .grid import solve_on_grid
 from .printer import vector_helpers
 from .run import MATH_ERRORS, Run
 from .signals import InputSet
+from .spec import runtime_namespace
 
 __all__ = ["BACKENDS", "MATH_ERRORS", "NumericModel"]
 
@@ -86,7 +86,8 @@ class NumericModel:
     8. Backend. :attr:`backend` is ``"python"`` or ``"numba"``; :meth:`compiled_rhs` is the
        numba-compiled right-hand side ``rhs(t, x, u, P, K, W, F) -> status`` (``P`` the
        parameter vector, ``K`` the derived constants, ``W`` a run's warm starts, ``F`` the
-       result; a nonzero status hands the call to the Python code), or ``None``.
+       result; a nonzero status hands the call to the Python code), or ``None``;
+       :meth:`compiled_jac` the same for the Jacobian.
     9. Diagnostics. :attr:`fallback_calls` counts the robust block solves after Newton gave
        way; :meth:`math_error` turns a math exception at a point into a
        :class:`~lgraph.numerics.errors.NonFiniteError` that names the point.
@@ -567,6 +568,15 @@ class NumericModel:
                           RuntimeWarning, stacklevel=3)
             self._backend = "python"
             return None
+
+
+    def compiled_jac(self):
+        """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` (fills the
+        n x n ``J``), or ``None`` for the Python backend or where numba cannot compile it
+        (the integrators then use the Python Jacobian: :func:`jit.jit_jac_or_none`)."""
+        if self._backend != "numba" or self.compiled_rhs() is None:
+            return None
+        return jit.jit_jac_or_none(self._spec)
 
 
 def _restore(spec, values, z, backend) -> NumericModel:
