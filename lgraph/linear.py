@@ -174,7 +174,7 @@ def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,
         if fs <= constant:
             rest.append(_times(scale, e))
             return
-        if fs <= (constant | variables):
+        if fs <= allowed:  # (one union for the whole walk: it has every state)
             try:
                 c, o = _walk(e, variables, ())
             except Nonlinear:
@@ -188,5 +188,6 @@ def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,
 
     constant = frozenset(constant)
     variables = frozenset(variables)
+    allowed = constant | variables
     go(expr, sp.S.One)
     return {v: sp.Add(*terms) for v, terms in coeffs.items()}, sp.Add(*rest)
