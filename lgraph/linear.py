@@ -174,7 +174,7 @@ def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,
         if fs <= constant:
             rest.append(_times(scale, e))
             return
-        if fs <= allowed:  # (one union for the whole walk: it has every state)
+        if all(s in constant or s in variables for s in fs):  # no union of big sets
             try:
                 c, o = _walk(e, variables, ())
             except Nonlinear:
@@ -188,6 +188,5 @@ def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,
 
     constant = frozenset(constant)
     variables = frozenset(variables)
-    allowed = constant | variables
     go(expr, sp.S.One)
     return {v: sp.Add(*terms) for v, terms in coeffs.items()}, sp.Add(*rest)
