@@ -35,8 +35,8 @@ SCRIPTS = {
     "intermediates.py": ["--repeat", "1"],
     "sweep.py": ["--quick"],
     "closedloop.py": [],
-    "reproduce.py": ["--repeat", "1"],
-    "scale.py": ["--sizes", "100", "1000", "--sim-states", "500", "--sim-time", "0.01"],
+    "reproduce.py": ["--repeat", "5"],
+    "scale.py": ["--sizes", "100", "1000", "--sim-states", "0"],
 }
 TITLES = {
     "derive.py": "Derivation time against graph size",

@@ -37,7 +37,7 @@ FIGURES = {
     "quarter_car": ["--t-end", "1", "--x0", "steady"],
     "dc_motor_gear": ["--t-end", "0.3", "--input", "V_in=24"],
 }
-SCRIPTS = {"water_hammer"}
+SCRIPTS = {"water_hammer", "servo_modes"}
 
 
 def test_every_example_is_covered_here():
@@ -151,3 +151,25 @@ def test_water_hammer_against_the_wave_solution(tmp_path, capsys):
     png = tmp_path / "wh.png"
     assert wh.main(["--plot", str(png), "--sections", "20", "--backend", "python"]) == 0
     assert png.read_bytes()[:4] == b"\x89PNG" and "wave solution" in capsys.readouterr().out
+
+
+def test_servo_modes_against_the_hydraulic_natural_frequency(tmp_path, capsys):
+    sm = _script("servo_modes")
+    ratios = {}
+    for m_l in (100.0, 500.0):
+        _lin, op, all_modes, piston, omega_h = sm.run({"M_L": m_l})
+        assert op.x["x_p"] == pytest.approx(0.10) and abs(op.x["v_p"]) < 1e-9
+        # Merritt's oil-spring frequency, from the parameters by hand (not by the script)
+        p = sm.get_system("servo").values({"M_L": m_l})
+        v1 = p["V_01"] + p["A_1"] * 0.10
+        v2 = p["V_02"] + p["A_2"] * (p["L_s"] - 0.10)
+        w = math.sqrt(p["beta"] * (p["A_1"] ** 2 / v1 + p["A_2"] ** 2 / v2) / (p["M_p"] + m_l))
+        assert omega_h == pytest.approx(w, rel=1e-12)
+        assert piston.oscillatory and piston in all_modes
+        ratios[m_l] = piston.frequency_hz * 2 * math.pi / w
+    # the derived piston mode is the oil-spring mode, shifted a little by valve, lines, sensor
+    assert ratios[100.0] == pytest.approx(1.0, abs=0.02)
+    assert ratios[500.0] == pytest.approx(1.0, abs=0.06)
+    png = tmp_path / "modes.png"
+    assert sm.main(["--plot", str(png), "--set", "M_L=100"]) == 0
+    assert png.read_bytes()[:4] == b"\x89PNG" and "<- piston" in capsys.readouterr().out
