@@ -26,6 +26,7 @@ Numeric ratios are tested in floating point, after scaling, with a relative tole
 
 from __future__ import annotations
 
+import numbers
 import random
 from typing import TYPE_CHECKING
 
@@ -154,12 +155,25 @@ def _components(rows, ncols):
         yield (sorted(k for t, k in comp if t == "r"), sorted(k for t, k in comp if t == "c"))
 
 
+def _expr(v) -> sp.Expr:
+    """A law coefficient or a two-port's value (a number or a sympy expression, never text)
+    as a sympy expression."""
+    if isinstance(v, sp.Basic):
+        return v
+    if isinstance(v, numbers.Integral):
+        return sp.Integer(int(v))
+    if isinstance(v, numbers.Real):
+        return sp.Float(float(v))
+    raise TypeError(f"a two-port law coefficient must be a number or a sympy expression, "
+                    f"not {type(v).__name__}")
+
+
 def _generic_null_space(rows, cols, values) -> np.ndarray:
     """Null space of the rows with the two-ports' ``values`` put in (a two-port not in
     ``values`` gets a random one), every remaining symbol at random: the smaller of two
     random points, i.e. the null space for generic values of the symbols."""
     index = {c: j for j, c in enumerate(cols)}
-    entries = {s for row in rows for v in row.values() for s in sp.sympify(v).free_symbols}
+    entries = {s for row in rows for v in row.values() for s in _expr(v).free_symbols}
     nulls = []
     for seed in (1, 2):
         rnd = random.Random(seed)
@@ -167,13 +181,13 @@ def _generic_null_space(rows, cols, values) -> np.ndarray:
         for d in sorted(entries, key=str):
             v = values.get(d)
             env[d] = v if v is not None else sp.Float(rnd.uniform(0.5, 2.0))
-        rest = sorted({s for v in env.values() for s in sp.sympify(v).free_symbols}, key=str)
+        rest = sorted({s for v in env.values() for s in _expr(v).free_symbols}, key=str)
         draw = {s: sp.Float(rnd.uniform(0.5, 2.0)) for s in rest}
-        env = {d: sp.sympify(v).xreplace(draw) for d, v in env.items()}
+        env = {d: _expr(v).xreplace(draw) for d, v in env.items()}
         a = np.zeros((len(rows), len(cols)))
         for i, row in enumerate(rows):
             for c, v in row.items():
-                a[i, index[c]] = float(sp.sympify(v).xreplace(env))
+                a[i, index[c]] = float(_expr(v).xreplace(env))
         nulls.append(_null_space(a))
         if not rest and entries <= values.keys():  # nothing random: one point is enough
             break
