@@ -27,6 +27,13 @@ Usage::
 
     python benchmarks/scale.py                      # 100, 1000, 10000 states; 1 s step
     python benchmarks/scale.py --sizes 100 1000 --sim-time 0.01
+    python benchmarks/scale.py --sizes --sim-states 2000 --sim-time 0.01 0.1 --sim-timeout 120
+
+Each simulation case (solver x Jacobian form) runs in its own process, killed after
+``--sim-timeout`` seconds; its row (wall and CPU time, steps, Jacobian evaluations, LU
+decompositions, peak resident memory) is printed as soon as it ends. A case that did not end is
+shown as ``> N s (timed out)`` and its ratio as a lower bound. Where both forms end, the final
+states are compared in units of the solver tolerance (``atol + rtol |y|``).
 """
 
 from __future__ import annotations
@@ -124,36 +131,133 @@ def measure(states: int) -> dict:
     return res
 
 
-def simulate_ratio(states: int, t_end: float) -> list[str]:
-    """The line (with numbers) from rest, a 1 MPa pressure step: Radau and BDF with the sparse
-    Jacobian and with the same Jacobian as a dense array (same right-hand side, same solver)."""
+SIM_METHODS = ("Radau", "BDF")
+SIM_KINDS = ("sparse", "dense")
+SIM_RTOL, SIM_ATOL = 1e-6, 1e-3
+
+
+def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | None) -> dict:
+    """One simulation case, in this process: the line (with numbers) from rest, a 1 MPa
+    pressure step, ``method`` with the sparse Jacobian or the same Jacobian as a dense array
+    (same right-hand side, same solver). The final state is saved to ``out`` (``.npy``)."""
     import numpy as np
     from derive import fluid_line
     from scipy.integrate import solve_ivp
 
     from lgraph.numerics import compile
-
-    model = compile(fluid_line(states // 2, numeric=True).formulate(), sparse=True)
     from lgraph.numerics.signals import InputSet
 
+    model = compile(fluid_line(states // 2, numeric=True).formulate(), sparse=True)
     fun, sjac = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
 
     def djac(t, y):
         return sjac(t, y).toarray()
 
-    out = [f"{states}-state line, {t_end:g} s of a 1 MPa pressure step (rtol 1e-6, atol 1e-3):"]
-    for method in ("Radau", "BDF"):
-        times = {}
-        for kind, jac in (("sparse", sjac), ("dense", djac)):
-            t0 = time.perf_counter()
-            r = solve_ivp(fun, (0.0, t_end), np.zeros(model.n_states), method=method, jac=jac,
-                          rtol=1e-6, atol=1e-3)
-            times[kind] = time.perf_counter() - t0
-            out.append(f"  {method:5s} {kind:6s}: {times[kind]:8.2f} s  ({r.nfev} rhs, "
-                       f"{r.njev} jac, {r.nlu} LU, {'ok' if r.success else r.message})")
-        out.append(f"  {method:5s} dense / sparse: {times['dense'] / times['sparse']:.1f}x "
-                   "(target >= 10x)")
-    return out
+    print("solving", flush=True)  # the parent's time limit counts from here
+    c0, t0 = time.process_time(), time.perf_counter()
+    r = solve_ivp(fun, (0.0, t_end), np.zeros(model.n_states), method=method,
+                  jac=sjac if kind == "sparse" else djac, rtol=SIM_RTOL, atol=SIM_ATOL)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    if out:
+        np.save(out, r.y[:, -1])
+    return {"wall": wall, "cpu": cpu, "steps": len(r.t) - 1, "nfev": int(r.nfev),
+            "njev": int(r.njev), "nlu": int(r.nlu), "peak": peak_mb(),
+            "status": "ok" if r.success else str(r.message)}
+
+
+def _vm_hwm_mb(pid: int) -> float | None:
+    """Peak resident memory of a live process (Linux ``/proc``), MB; None where unknown."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def run_case(states: int, t_end: float, method: str, kind: str, timeout: float,
+             out: str) -> dict:
+    """:func:`simulate_case` in its own process, killed ``timeout`` seconds (wall) after its
+    integration started (building the model is not counted).
+
+    Returns its row, or ``{"timeout": timeout, "peak": MB at the kill}`` if it did not end."""
+    cmd = [sys.executable, __file__, "--sim-case", method, kind, "--sim-states", str(states),
+           "--sim-time", str(t_end), "--sim-out", out]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.readline()  # "solving": the model is built, the integration starts
+    t0 = time.perf_counter()
+    try:
+        stdout, stderr = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        peak = _vm_hwm_mb(proc.pid)
+        proc.kill()
+        proc.communicate()
+        return {"timeout": timeout, "peak": peak, "elapsed": time.perf_counter() - t0}
+    if proc.returncode:
+        return {"failed": stderr.strip().splitlines()[-1] if stderr.strip() else
+                f"exit status {proc.returncode}"}
+    return json.loads(stdout.strip().splitlines()[-1])
+
+
+def case_row(method: str, kind: str, r: dict) -> str:
+    """One printed row of the simulation table."""
+    head = f"  {method:5s} {kind:6s}"
+    if "failed" in r:
+        return f"{head}  failed: {r['failed']}"
+    peak = f"{r['peak']:8.0f}" if r.get("peak") is not None else f"{'?':>8s}"
+    if "timeout" in r:
+        limit = f"> {r['timeout']:g} s (timed out)"
+        return f"{head}  {limit:>34s}{peak}"
+    return (f"{head}  {r['wall']:10.2f} {r['cpu']:8.2f} {r['steps']:7d} {r['njev']:5d} "
+            f"{r['nlu']:6d}{peak}  {r['status']}")
+
+
+def ratio_line(method: str, sparse: dict, dense: dict) -> str:
+    """dense / sparse wall time (CPU time beside it), a lower bound if dense timed out."""
+    head = f"  {method:5s} dense / sparse:"
+    if "wall" not in sparse:
+        return f"{head} unknown (sparse did not finish)"
+    if "timeout" in dense:
+        return (f"{head} > {dense['timeout'] / sparse['wall']:.1f}x wall (sparse at least "
+                f"{dense['timeout'] / sparse['wall']:.1f}x faster; target >= 10x)")
+    if "wall" not in dense:
+        return f"{head} unknown (dense failed)"
+    return (f"{head} {dense['wall'] / sparse['wall']:.1f}x wall, "
+            f"{dense['cpu'] / max(sparse['cpu'], 1e-9):.1f}x CPU (target >= 10x)")
+
+
+def simulate_ratio(states: int, t_end: float, timeout: float) -> list[str]:
+    """Radau and BDF, sparse and dense Jacobian, each case in its own process with a time
+    limit; every row is printed as soon as its case ends. Returns the lines printed."""
+    import tempfile
+
+    import numpy as np
+
+    printed: list[str] = []
+
+    def emit(line: str) -> None:
+        printed.append(line)
+        print(line, flush=True)
+
+    emit(f"{states}-state line, {t_end:g} s of a 1 MPa pressure step (rtol {SIM_RTOL:g}, "
+         f"atol {SIM_ATOL:g}), each case in its own process, limit {timeout:g} s wall:")
+    emit(f"  {'solver':5s} {'jac':6s}  {'wall s':>10s} {'cpu s':>8s} {'steps':>7s} {'jac':>5s} "
+         f"{'LU':>6s}{'peak MB':>8s}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for method in SIM_METHODS:
+            rows = {}
+            for kind in SIM_KINDS:
+                out = str(Path(tmp) / f"{method}-{kind}.npy")
+                rows[kind] = run_case(states, t_end, method, kind, timeout, out)
+                emit(case_row(method, kind, rows[kind]))
+            emit(ratio_line(method, rows["sparse"], rows["dense"]))
+            if all("wall" in rows[k] for k in SIM_KINDS):
+                ys, yd = (np.load(str(Path(tmp) / f"{method}-{k}.npy")) for k in SIM_KINDS)
+                err = np.max(np.abs(ys - yd) / (SIM_ATOL + SIM_RTOL * np.abs(ys)))
+                emit(f"  {method:5s} sparse vs dense at t = {t_end:g} s: max |difference| = "
+                     f"{err:.2g} x (atol + rtol |y|)")
+    return printed
 
 
 def fmt(v) -> str:
@@ -168,13 +272,24 @@ def fmt(v) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[100, 1000, 10000])
+    ap.add_argument("--sizes", type=int, nargs="*", default=[100, 1000, 10000])
     ap.add_argument("--sim-states", type=int, default=2000, help="0: no simulation")
-    ap.add_argument("--sim-time", type=float, default=1.0)
+    ap.add_argument("--sim-time", type=float, nargs="+", default=[1.0],
+                    help="simulated seconds; several values: one table each")
+    ap.add_argument("--sim-timeout", type=float, default=120.0,
+                    help="wall-time limit of each simulation case, seconds (default 120)")
+    ap.add_argument("--no-peers", action="store_true", help="skip the lcapy/BondGraphTools part")
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--sim-case", nargs=2, metavar=("METHOD", "KIND"), help=argparse.SUPPRESS)
+    ap.add_argument("--sim-out", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
         print(json.dumps(measure(args.one)))
+        return 0
+    if args.sim_case:
+        method, kind = args.sim_case
+        print(json.dumps(simulate_case(args.sim_states, args.sim_time[0], method, kind,
+                                       args.sim_out)))
         return 0
     rows = {}
     for n in args.sizes:
@@ -188,8 +303,9 @@ def main(argv: list[str] | None = None) -> int:
     sizes = list(rows)
     head = f"{'step':18s}" + "".join(f"{f'{n} st':>11s}{'cpu':>10s}{'peak MB':>8s}{'before':>9s}"
                                         for n in sizes)
-    print(head + f"{'exponent':>10s}")
-    for step in STEPS:
+    if sizes:
+        print(head + f"{'exponent':>10s}")
+    for step in STEPS if sizes else []:
         line = f"{step:18s}"
         for n in sizes:
             v = rows[n].get(step)
@@ -202,8 +318,10 @@ def main(argv: list[str] | None = None) -> int:
                 line += f"{math.log(b / a) / math.log(10):10.2f}"
         print(line)
     if args.sim_states:
-        for line in simulate_ratio(args.sim_states, args.sim_time):
-            print(line, flush=True)
+        for t_end in args.sim_time:
+            simulate_ratio(args.sim_states, t_end, args.sim_timeout)
+    if args.no_peers:
+        return 0
     try:
         from derive import compare_tools
 
