@@ -153,9 +153,18 @@ def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | 
     def djac(t, y):
         return sjac(t, y).toarray()
 
+    # progress for a case that is killed: the simulated time reached, written about once a second
+    progress, last = Path(f"{out}.t") if out else None, [time.perf_counter()]
+
+    def rhs(t, y):
+        if progress is not None and time.perf_counter() - last[0] > 1.0:
+            last[0] = time.perf_counter()
+            progress.write_text(repr(float(t)))
+        return fun(t, y)
+
     print("solving", flush=True)  # the parent's time limit counts from here
     c0, t0 = time.process_time(), time.perf_counter()
-    r = solve_ivp(fun, (0.0, t_end), np.zeros(model.n_states), method=method,
+    r = solve_ivp(rhs, (0.0, t_end), np.zeros(model.n_states), method=method,
                   jac=sjac if kind == "sparse" else djac, rtol=SIM_RTOL, atol=SIM_ATOL)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     if out:
@@ -186,14 +195,17 @@ def run_case(states: int, t_end: float, method: str, kind: str, timeout: float,
            "--sim-time", str(t_end), "--sim-out", out]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     proc.stdout.readline()  # "solving": the model is built, the integration starts
-    t0 = time.perf_counter()
     try:
         stdout, stderr = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         peak = _vm_hwm_mb(proc.pid)
         proc.kill()
         proc.communicate()
-        return {"timeout": timeout, "peak": peak, "elapsed": time.perf_counter() - t0}
+        try:
+            reached = float(Path(f"{out}.t").read_text())
+        except (OSError, ValueError):
+            reached = None
+        return {"timeout": timeout, "peak": peak, "reached": reached}
     if proc.returncode:
         return {"failed": stderr.strip().splitlines()[-1] if stderr.strip() else
                 f"exit status {proc.returncode}"}
@@ -208,7 +220,9 @@ def case_row(method: str, kind: str, r: dict) -> str:
     peak = f"{r['peak']:8.0f}" if r.get("peak") is not None else f"{'?':>8s}"
     if "timeout" in r:
         limit = f"> {r['timeout']:g} s (timed out)"
-        return f"{head}  {limit:>34s}{peak}"
+        reached = (f"  reached t = {r['reached']:.3g} s" if r.get("reached") is not None
+                   else "  reached t = ?")
+        return f"{head}  {limit:>34s}{peak}{reached}"
     return (f"{head}  {r['wall']:10.2f} {r['cpu']:8.2f} {r['steps']:7d} {r['njev']:5d} "
             f"{r['nlu']:6d}{peak}  {r['status']}")
 
@@ -216,6 +230,12 @@ def case_row(method: str, kind: str, r: dict) -> str:
 def ratio_line(method: str, sparse: dict, dense: dict) -> str:
     """dense / sparse wall time (CPU time beside it), a lower bound if dense timed out."""
     head = f"  {method:5s} dense / sparse:"
+    if "timeout" in sparse and "timeout" in dense:
+        if sparse.get("reached") and dense.get("reached"):
+            rate = (sparse["reached"] / sparse["timeout"]) / (dense["reached"] / dense["timeout"])
+            return (f"{head} both timed out; simulated time reached per wall second, sparse / "
+                    f"dense: {rate:.1f}x (an estimate; target >= 10x)")
+        return f"{head} unknown (both timed out)"
     if "wall" not in sparse:
         return f"{head} unknown (sparse did not finish)"
     if "timeout" in dense:
