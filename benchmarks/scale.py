@@ -169,7 +169,7 @@ def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | 
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     if out:
         np.save(out, r.y[:, -1])
-    return {"wall": wall, "cpu": cpu, "steps": len(r.t) - 1, "nfev": int(r.nfev),
+    return {"t_end": t_end, "wall": wall, "cpu": cpu, "steps": len(r.t) - 1, "nfev": int(r.nfev),
             "njev": int(r.njev), "nlu": int(r.nlu), "peak": peak_mb(),
             "status": "ok" if r.success else str(r.message)}
 
@@ -239,8 +239,13 @@ def ratio_line(method: str, sparse: dict, dense: dict) -> str:
     if "wall" not in sparse:
         return f"{head} unknown (sparse did not finish)"
     if "timeout" in dense:
-        return (f"{head} > {dense['timeout'] / sparse['wall']:.1f}x wall (sparse at least "
-                f"{dense['timeout'] / sparse['wall']:.1f}x faster; target >= 10x)")
+        bound = dense["timeout"] / sparse["wall"]
+        rate = ""
+        if dense.get("reached"):
+            est = (sparse["t_end"] / sparse["wall"]) / (dense["reached"] / dense["timeout"])
+            rate = f"; by simulated time per wall second about {est:.0f}x"
+        return (f"{head} > {bound:.1f}x wall (sparse at least {bound:.1f}x faster{rate}; "
+                "target >= 10x)")
     if "wall" not in dense:
         return f"{head} unknown (dense failed)"
     return (f"{head} {dense['wall'] / sparse['wall']:.1f}x wall, "
