@@ -21,6 +21,7 @@ Target: the Fig. 6b loop at least 20 times faster than real time with the defaul
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import os
 import sys
@@ -32,9 +33,16 @@ TARGET = 20.0  # x real time, Fig. 6b loop at 10 Hz, default backend
 
 
 def best(fn, repeat: int) -> tuple[float, float, object]:
-    """(wall, cpu, last result): the smallest of ``repeat`` runs."""
+    """(wall, cpu, last result): the smallest of ``repeat`` runs.
+
+    The garbage collector runs before each run: deriving and compiling the models (sympy)
+    and importing numba leave some 10^5 to 10^6 tracked objects, and the full collection
+    they trigger (0.1-0.15 s on the shared machine) otherwise lands in whichever run comes
+    next, so that one run (``--repeat 1``) measured it instead of the simulation.
+    """
     wall, cpu, out = math.inf, math.inf, None
     for _ in range(repeat):
+        gc.collect()
         t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         wall = min(wall, time.perf_counter() - t0)
