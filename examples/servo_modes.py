@@ -26,7 +26,7 @@ import argparse
 import math
 
 import lgraph
-from lgraph.expressions import parse_number
+from lgraph.cli_target import TargetError, name_values
 from lgraph.numerics.modes import modes
 from lgraph.prebuilt import get_system
 
@@ -72,12 +72,10 @@ def main(argv=None) -> int:
                     help="change a setting of the servo, e.g. M_L=500 (repeatable)")
     ap.add_argument("--plot", metavar="FILE", help="save the modes (frequency, damping)")
     args = ap.parse_args(argv)
-    changes = {}
-    for item in args.set:
-        name, sep, value = item.partition("=")
-        if not sep:
-            ap.error(f"--set {item!r}: write NAME=VALUE, e.g. M_L=500")
-        changes[name.strip()] = parse_number(value)
+    try:  # the command line's own NAME=VALUE reader: the safe parser, every bad pair at once
+        changes = name_values(args.set, "--set", "M_L=500")
+    except TargetError as exc:
+        ap.error(str(exc))
     _lin, op, all_modes, piston, omega_h = run(changes)
     print(f"operating point: x_p = {op.x['x_p'] * 1e3:.1f} mm, bias current "
           f"i_sv = {op.u['i_sv'] * 1e3:.4f} mA, P_1 = {op.x['P_1'] / 1e5:.2f} bar, "
