@@ -27,6 +27,7 @@ from ..equations import StateEquations
 from ..equations import t as T
 from .base import BlockError, SymbolicBlock, check_name, parse
 from .diagram import Plant
+from .substitution import substitute
 
 __all__ = ["LinearizingController", "linearizing_controller"]
 
@@ -192,10 +193,10 @@ class LinearizingController(SymbolicBlock):
                y_d_dot: self.input_derivative_symbols(reference)[0]}
         for s in measured:
             rep[s] = self.input_symbols(s.name)[0]
-        u = law.rhs.xreplace(dict(values)).xreplace(rep)
-        if u_max is not None:
+        u = substitute(substitute(law.rhs, dict(values)), rep)
+        if u_max is not None:  # unevaluated: comparing the law with the limits takes seconds
             lim = u_max.xreplace(dict(values))
-            u = sp.Min(lim, sp.Max(-lim, u))
+            u = sp.Min(lim, sp.Max(-lim, u, evaluate=False), evaluate=False)
         self.set_output("u", u)
 
     def latex(self) -> str:

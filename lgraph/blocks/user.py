@@ -17,6 +17,7 @@ import sympy as sp
 
 from ..equations import t as T
 from .base import Block, BlockError, SymbolicBlock, check_name, parse
+from .substitution import substitute
 
 __all__ = ["FunctionBlock", "UserBlock"]
 
@@ -95,8 +96,10 @@ class UserBlock(SymbolicBlock):
         if problems:
             raise BlockError(problems)
 
+        memo: dict = {}
+
         def read(v, what):
-            return parse(v, block=name, what=what).xreplace(local)
+            return substitute(parse(v, block=name, what=what), local, memo)
 
         for s, e in derivatives.items():
             self.set_derivative(local[sp.Symbol(s)], read(e, f"derivative of {s}"))

@@ -165,7 +165,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
         vmod.add_function(f"_vg{step.index}", "zb, t, x, u, zp", pro, [],
                           step.residual_exprs())
     # the numba flavour of the right-hand side (compiled only when a model asks for it)
-    jmod = CodeModule(namer, hoister, layout=layout, jit=True)
+    jmod = CodeModule(namer, hoister, layout=layout, jit=True, cse_memo=mod.cse_memo)
     jpro = [*prologue, *(f"{names[p]} = P[{i}]" for i, p in enumerate(ps)), _K_LOADS]
     if not split:  # a split model runs on the Python backend
         jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),

@@ -170,6 +170,10 @@ class CodeModule:
     layout: WarmLayout | None = None
     #: the numba flavour: parameters and constants in arrays, status codes, no exceptions
     jit: bool = False
+    #: ``cse`` results by the expressions they were computed for, shared between the modules
+    #: of one compile (the numba flavour repeats the Python module's right-hand side and
+    #: Jacobian; the temporaries are registered with the shared namer once)
+    cse_memo: dict = field(default_factory=dict)
 
     @property
     def printer(self) -> ScalarPrinter:
@@ -235,9 +239,11 @@ class CodeModule:
         groups: list[list[sp.Expr]] = [s.exprs() for s in steps] + [final]
         flat = [e for g in groups for e in g]
         nonzero = [i for i, e in enumerate(flat) if not (e.is_Number or e.is_Atom)]
-        reps, red = sp.cse(
-            [flat[i] for i in nonzero], symbols=_temps(self.namer, "_t"), order="none"
-        )
+        key = tuple(flat[i] for i in nonzero)
+        if key not in self.cse_memo:
+            self.cse_memo[key] = sp.cse(list(key), symbols=_temps(self.namer, "_t"),
+                                        order="none")
+        reps, red = self.cse_memo[key]
         flat = list(flat)
         for i, e in zip(nonzero, red, strict=True):
             flat[i] = e
