@@ -11,7 +11,10 @@ process with the folder the first one filled). Times are of deriving the plant a
 controller, ``Diagram.build`` and ``compile``, without the imports; CPU time is given beside
 wall time because on a shared machine the wall time grows with the load. Targets: under 5 s
 cold and under 1 s cached for the paper's loops. The baseline, measured in the same run, is
-compiling the open-loop plant (also in a new process). ``--main DIR`` also times a checkout of
+compiling the open-loop plant (also in a new process). The paper's loops run on numba (the
+figures' backend), which compiles the right-hand side and the Jacobian lazily at the first
+``simulate()``: that time is printed separately, cold (numba's own compilation) and cached
+(loaded from numba's disk cache). ``--main DIR`` also times a checkout of
 another version (e.g. ``main``) the same way, with ``--timeout`` seconds per loop.
 
     python benchmarks/closedloop.py [--main ../main] [--timeout 300]
@@ -66,6 +69,7 @@ def pd():
     return d, {**values(plant_eqs), "k_p": 1.0, "k_d": 0.01, "P_sup": 2.1e7}
 
 which = sys.argv[1]
+loop = None
 t1, c1 = time.perf_counter(), time.process_time()
 if which.startswith("plant:"):
     eqs = symbolic_equations(which[6:])
@@ -79,7 +83,7 @@ elif which.startswith("paper:"):
     args = (RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=5),) \
         if name == "free" else ()
     t2 = t3 = time.perf_counter()  # derive + build + compile, as the figures do
-    compiled(name, *args)
+    _, loop = compiled(name, *args)
 else:
     d, vals = {"force-constrained": lambda: force("servo-constrained"),
                "force-free": lambda: force("servo"), "pd-position": pd}[which]()
@@ -88,8 +92,12 @@ else:
     t3 = time.perf_counter()
     cl.compile(vals)
 t4, c4 = time.perf_counter(), time.process_time()
+jit = None  # numba's compilation (or disk-cache load) of the rhs and Jacobian, done lazily
+if loop is not None and loop.model.backend == "numba":  # at the first simulate()
+    loop.model.compiled_rhs(), loop.model.compiled_jac()
+    jit = time.perf_counter() - t4
 print(json.dumps({"import": t1 - t0, "setup": t2 - t1, "build": t3 - t2, "compile": t4 - t3,
-                  "total": t4 - t1, "cpu": c4 - c1}))
+                  "total": t4 - t1, "cpu": c4 - c1, "jit": jit}))
 '''
 
 PAPER = ("paper:constrained", "paper:free", "paper:model_based", "paper:pd")
@@ -158,6 +166,14 @@ def main(argv=None) -> int:
         print(f"  {loop:<22} cold {cold['setup']:.2f} | {cold['build']:.2f} | "
               f"{cold['compile']:.2f}   cached {hot['setup']:.2f} | {hot['build']:.2f} | "
               f"{hot['compile']:.2f}")
+    jits = [(loop, cold["jit"], hot["jit"]) for loop, cold, hot, _ in rows
+            if cold.get("jit") is not None]
+    if jits:
+        print("\nnumba (the figures' backend) compiles the right-hand side and the Jacobian "
+              "at the first simulate(),\nnot in compile(); once per machine, then loaded "
+              "from its disk cache (wall s, not in the targets):")
+        for loop, cold_j, hot_j in jits:
+            print(f"  {loop:<22} cold {cold_j:6.2f}   cached {hot_j:5.2f}")
     return 0
 
 

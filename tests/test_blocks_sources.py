@@ -114,6 +114,25 @@ def test_random_signal_reproducible_band_limited_and_of_the_given_rms():
     assert a.value(1.3) == pytest.approx(a.value(1.3 + 4.0), abs=1e-9)  # periodic
 
 
+def test_random_signal_content_names_everything_that_determines_it():
+    """The derived-data store keys a loop with this source by ``content``: equal content,
+    equal signal; any change of what determines the signal changes the content."""
+    kw = dict(rms=250.0, band=(2.0, 12.0), period=4.0, mean=1000.0, seed=7)
+    a = RandomSignal("F_d", **kw)
+    assert a.content == RandomSignal("F_d", **kw).content
+    t = np.linspace(0.0, 4.0, 97)
+    for change in ({"seed": 8}, {"rms": 251.0}, {"band": (2.0, 11.0)}, {"period": 5.0},
+                   {"mean": 0.0}, {"unit": "N"}):
+        other = RandomSignal("F_d", **{**kw, **change})
+        assert other.content != a.content, change
+    assert RandomSignal("G", **kw).content != a.content
+    assert " at 0x" not in repr(a.content)
+    assert np.array_equal(RandomSignal("F_d", **kw)(t), a(t))
+    from lgraph.blocks import FunctionSource
+
+    assert FunctionSource("f", math.sin).content is None  # a callable is not content
+
+
 def test_random_signal_rejects_an_empty_band():
     with pytest.raises(BlockError, match="no frequency"):
         RandomSignal("n", band=(0.26, 0.3), period=2.0)

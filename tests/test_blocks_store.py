@@ -144,3 +144,28 @@ def test_closed_loop_cache_key_does_not_depend_on_string_hashing():
                              capture_output=True, text=True)
         keys.add(out.stdout.strip().splitlines()[-1])
     assert len(keys) == 1
+
+
+def test_free_force_loop_is_stored_by_the_content_of_its_reference(cache):
+    """Fig. 5c's loop is stored with its random reference: a second build with the same
+    content loads it (the same signal), one with another seed is its own loop, never the
+    stored one with the other signal."""
+    from lgraph.blocks import RandomSignal
+    from systems.servo.loops import free_force_loop
+
+    def ref(seed):
+        return RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=seed)
+
+    def signal(spec):
+        return spec.closed_loop.diagram.blocks["F_d"]
+
+    first = free_force_loop(ref(5))
+    stored = sorted(cache.glob("*.pickle"))
+    again = free_force_loop(ref(5))
+    assert sorted(cache.glob("*.pickle")) == stored  # loaded, nothing new derived
+    assert signal(again) is not signal(first)
+    other = free_force_loop(ref(6))
+    assert len(list(cache.glob("*.pickle"))) == len(stored) + 1
+    for t in (0.1, 0.77, 2.3):
+        assert signal(again).value(t) == signal(first).value(t) == ref(5).value(t)
+        assert signal(other).value(t) == ref(6).value(t) != ref(5).value(t)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Callable, Iterable, Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -55,11 +56,18 @@ class SignalSource(SymbolicBlock):
         ``derivative_name(symbol, order)`` (default symbol ``<name>.y``)."""
         base = symbol or f"{self.name}.y"
         return Exogenous(sp.Symbol(derivative_name(base, order)), _Derived(self, order),
-                         lambda: self.exogenous_signal(order + 1, base))
+                         partial(self.exogenous_signal, order + 1, base))  # picklable
 
     @property
     def breakpoints(self) -> tuple[float, ...]:
         return ()
+
+    @property
+    def content(self) -> tuple | None:
+        """Plain values that determine the signal completely (a key of the derived-data
+        store, :func:`lgraph.blocks.store.remember`), or None where they do not exist (a
+        Python callable): a loop with this source is then not stored."""
+        return None
 
     def evaluate(self, t, order: int = 0):  # pragma: no cover - abstract
         raise NotImplementedError
@@ -360,7 +368,15 @@ class RandomSignal(SignalSource):
         self.omega = 2 * math.pi * self.frequencies
         self.rms, self.mean, self.period, self.seed = float(rms), float(mean), float(period), seed
         self.band = (lo, hi)
+        self._unit = unit
         super().__init__(name, unit=unit)
+
+    @property
+    def content(self) -> tuple:
+        """``("RandomSignal", name, rms, band, period, seed, mean, unit)``: same content,
+        same signal."""
+        return ("RandomSignal", self.name, self.rms, self.band, self.period, int(self.seed),
+                self.mean, self._unit)
 
     def evaluate(self, t, order: int = 0):
         w = self.omega

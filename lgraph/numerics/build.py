@@ -14,7 +14,7 @@ import sympy as sp
 from ..equations import StateEquations
 from ..progress import slow
 from .blocks import BlockInfo
-from .codegen import CodeModule, Hoister, Namer, Newton
+from .codegen import CodeModule, Hoister, Namer, Newton, explicit_solution
 from .errors import CompileError
 from .printer import runtime_helpers
 from .regularize import regularize as _regularize
@@ -108,16 +108,20 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
     newton: list[Newton] = []
     earlier: list[sp.Symbol] = []
     for b, blk in enumerate(num.algebraic):
+        jacobian = [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals]
+        solution = (explicit_solution(blk.residuals[0], blk.unknowns[0], jacobian[0][0])
+                    if len(blk.unknowns) == 1 else None)
         newton.append(
             Newton(
                 b,
                 list(blk.unknowns),
                 list(blk.residuals),
-                [[sp.diff(r, z) for z in blk.unknowns] for r in blk.residuals],
+                jacobian,
                 [residual_scale(r) for r in blk.residuals],
                 list(earlier),
-                two_root_form(blk.residuals[0], blk.unknowns[0]) if len(blk.unknowns) == 1
-                else None,
+                two_root_form(blk.residuals[0], blk.unknowns[0])
+                if len(blk.unknowns) == 1 and solution is None else None,
+                solution,
             )
         )
         earlier += list(blk.unknowns)

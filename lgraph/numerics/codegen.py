@@ -24,7 +24,8 @@ import sympy as sp
 from .printer import JitPrinter, ScalarPrinter, VectorPrinter
 from .warmcode import WarmLayout, WarmText, two_root_start
 
-__all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton", "WarmLayout"]
+__all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton", "WarmLayout",
+           "explicit_solution"]
 
 #: Newton stops when a step is below RTOL*|z| or a residual below RRES*(sum of its |terms|).
 RTOL = 1e-11
@@ -46,8 +47,13 @@ class Newton:
     #: ``[c0, a1, s1, b1, a2, s2, b2]`` of a two-root scalar block (see ``roots.py``): the
     #: iteration starts from the closed-form root.
     closed: list[sp.Expr] | None = None
+    #: The unknown's value, for a one-unknown block explicit in it (:func:`explicit_solution`):
+    #: assigned, no iteration (a named intermediate lowered to a block is one).
+    solution: sp.Expr | None = None
 
     def exprs(self) -> list[sp.Expr]:
+        if self.solution is not None:
+            return [self.solution]
         return [*self.residual_exprs(), *(self.closed or ())]
 
     def residual_exprs(self) -> list[sp.Expr]:
@@ -56,6 +62,15 @@ class Newton:
 
     def targets(self) -> list[sp.Symbol]:
         return list(self.unknowns)
+
+
+def explicit_solution(residual: sp.Expr, unknown: sp.Symbol, slope: sp.Expr) -> sp.Expr | None:
+    """``z`` from ``residual = slope*z + rest = 0`` when ``slope = d residual/dz`` is a nonzero
+    number and ``rest`` is free of ``z`` (one Newton step would be exact), else None."""
+    if not (slope.is_Number and slope != 0):
+        return None
+    value = -(residual - slope * unknown) / slope
+    return None if value.has(unknown) else value
 
 
 @dataclass
@@ -292,7 +307,12 @@ class CodeModule:
         emit([s for s in order if temp_level[s] == 0], "    ")
         for k, (step, exprs) in enumerate(zip(steps, groups, strict=False)):
             mine = [s for s in order if temp_level[s] == k + 1]
-            if isinstance(step, Newton):
+            if isinstance(step, Newton) and step.solution is not None:
+                z = names[step.unknowns[0]]
+                body.append(f"    {z} = {pr.doprint(exprs[0])}")
+                body += [f"    {line}" for line in WarmText(step.index, 1, self.layout).store([z])]
+                emit(mine, "    ")
+            elif isinstance(step, Newton):
                 nu = len(step.unknowns)
                 res_part = exprs[:nu] + exprs[nu + nu * nu:]
                 inner_r = [s for s in closure(res_part) if temp_level[s] == k + 1]
@@ -512,6 +532,7 @@ def _hoist_step(s: Step, h: Hoister) -> Step:
             [h(e) for e in s.scales],
             s.earlier,
             None if s.closed is None else [h(e) for e in s.closed],
+            None if s.solution is None else h(s.solution),
         )
     if isinstance(s, Assign):
         return Assign(s.targets, [h(e) for e in s.exprs_])

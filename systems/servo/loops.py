@@ -184,7 +184,17 @@ def _constrained(model, feedback, ideal_supply, step) -> LoopSpec:
 
 def free_force_loop(reference, *, model: ServoParameters | None = None) -> LoopSpec:
     """Eq. (30) with Eq. (31) on the free servo, tracking ``reference`` (a source whose
-    ``y`` is the desired force and ``y_dot`` its derivative, e.g. a ``RandomSignal``)."""
+    ``y`` is the desired force and ``y_dot`` its derivative, e.g. a ``RandomSignal``).
+
+    A reference with :attr:`~lgraph.blocks.numeric.SignalSource.content` (a ``RandomSignal``)
+    is stored with the loop across processes; another one is built every time."""
+    content = getattr(reference, "content", None)
+    if content is None:
+        return _free(reference, model)
+    return _remembered("free force loop", (content, model), lambda: _free(reference, model))
+
+
+def _free(reference, model) -> LoopSpec:
     d = Diagram("free-force")
     plant = _plant(d, "servo", False)
     F_s = plant.output("F_Ks + F_FS_B", name="F_s")
