@@ -64,12 +64,12 @@ def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
                 consts.extend(o)
         if linear is None:
             return None, [e]
-        scale = sp.Mul(*consts)
+        scale = _product(consts)
         c, o = linear
-        if scale == 1:
+        if scale is sp.S.One or (scale.is_Number and scale == 1):  # scale == 1, faster
             return c, o
-        return ({v: [scale * sp.Add(*terms)] for v, terms in c.items()},
-                [scale * sp.Add(*o)] if o else [])
+        return ({v: [_times(scale, _sum(terms))] for v, terms in c.items()},
+                [_times(scale, _sum(o))] if o else [])
     # a power, a function, a piecewise ...: linear only if no argument uses a variable
     for a in e.args:
         c, _ = _walk(a, variables, forbidden)
@@ -112,13 +112,53 @@ def linear_form(expr: sp.Expr, variables: Collection[sp.Symbol], *,
     >>> linear_form(k * (u - x) + 2, {x, u})
     ({u: k, x: -k}, 2)
     """
-    c, o = _walk(expr, variables, forbidden)
-    return ({v: sp.Add(*terms) for v, terms in (c or {}).items()}, sp.Add(*o))
+    c, o = _walk(expr, variables, frozenset(forbidden))
+    return ({v: _sum(terms) for v, terms in (c or {}).items()}, _sum(o))
+
+
+# The helpers below give exactly what ``sp.Add(*terms)``, ``sp.Mul(*factors)`` and
+# ``scale * e`` give (the same expression, not just an equal one), skipping sympy's constructor
+# where its result is known: a sum of one term is the term, a product with a factor one is the
+# other factor, and minus a plain symbol (or a power of one) is the unevaluated ``Mul(-1, x)``
+# that ``-x`` builds directly. sympy's ``Mul`` costs tens of microseconds; coefficients of a
+# 10,000-state model need tens of thousands of such products.
+def _sum(terms: list) -> sp.Expr:
+    """``sp.Add(*terms)``."""
+    if len(terms) == 1:
+        return terms[0]
+    return sp.Add(*terms) if terms else sp.S.Zero
+
+
+def _negatable(e: sp.Expr) -> bool:
+    """Whether ``-e`` (``Mul(-1, e)`` unevaluated) is what ``sp.Mul(-1, e)`` evaluates to: a
+    commutative symbol, or one raised to an integer power."""
+    if type(e) is sp.Pow:
+        if not e.exp.is_Integer:
+            return False
+        e = e.base
+    return type(e) is sp.Symbol and e.is_commutative is True
 
 
 def _times(scale: sp.Expr, e: sp.Expr) -> sp.Expr:
-    """``scale * e``, without building a product when ``scale`` is one (the usual case)."""
-    return e if scale is sp.S.One else scale * e
+    """``scale * e``."""
+    if scale is sp.S.One:
+        return e
+    if e is sp.S.One:
+        return scale
+    if e is sp.S.NegativeOne and _negatable(scale):
+        return -scale
+    if scale is sp.S.NegativeOne and _negatable(e):
+        return -e
+    return scale * e
+
+
+def _product(factors: list) -> sp.Expr:
+    """``sp.Mul(*factors)``."""
+    if len(factors) == 1:
+        return factors[0]
+    if len(factors) == 2:
+        return _times(*factors)
+    return sp.Mul(*factors)
 
 
 def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,

@@ -10,7 +10,9 @@ asked for).
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -19,6 +21,7 @@ import sympy as sp
 from .errors import FormulationError
 from .linear import Nonlinear, linear_form
 from .progress import slow
+from .sparse_sympy import immutable_sparse
 
 if TYPE_CHECKING:  # pragma: no cover
     from .equations import StateEquations
@@ -63,9 +66,10 @@ def _linear_coefficients(expr: sp.Expr, variables, forbidden=()) -> dict[sp.Symb
         coeffs, offset = linear_form(expr, variables, forbidden=forbidden)
     except Nonlinear:
         return None
-    if offset != 0 and sp.simplify(offset) != 0:
+    if offset is not sp.S.Zero and offset != 0 and sp.simplify(offset) != 0:
         return None
-    return {v: c for v, c in coeffs.items() if c != 0}
+    # c != 0, which only a number can fail
+    return {v: c for v, c in coeffs.items() if not c.is_Number or c != 0}
 
 
 def is_linear(eqs: StateEquations) -> bool:
@@ -108,6 +112,28 @@ def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] |
     >>> linear_matrices(g.formulate(), {"R": 2.0, "C": 0.5}).A
     array([[-1.]])
     """
+    with _collector_paused():
+        return _linear_matrices(eqs, values, sparse=sparse)
+
+
+@contextmanager
+def _collector_paused():
+    """Pause Python's cyclic garbage collector (if it runs) for the duration.
+
+    Reading the matrices allocates a few objects per entry, all kept or freed by reference
+    counting (no cycles); with the collector running, its full passes over every live object
+    (a large model's equations are millions) cost as much as the work itself.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _linear_matrices(eqs: StateEquations, values, *, sparse: bool) -> LinearMatrices:
     eqs = (eqs.subs(values) if values else eqs).expand()
     x, u = list(eqs.state_symbols), list(eqs.inputs)
     ud = [eqs.input_derivatives.get(s, sp.Symbol(f"{s.name}_dot")) for s in u]
@@ -150,7 +176,7 @@ def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] |
 
 def _symbolic_block(rows, c0, c1) -> sp.ImmutableSparseMatrix:
     data = {(i, j - c0): v for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1}
-    return sp.ImmutableSparseMatrix(len(rows), c1 - c0, data)
+    return immutable_sparse(len(rows), c1 - c0, data)
 
 
 def _numeric_block(rows, c0, c1, *, sparse: bool):
