@@ -32,7 +32,10 @@ class Nonlinear(ValueError):
 
 def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
     """``(coeffs, offset)``: ``coeffs`` maps a variable to a list of terms, ``offset`` is a list
-    of terms; a subexpression free of the variables is returned whole as one offset term."""
+    of terms; a subexpression free of the variables is returned whole as one offset term.
+
+    Arguments that are atoms (a variable, a symbol, a number) are handled in place, without a
+    recursive call: most arguments are, and the calls were half the cost."""
     if e in variables:
         return {e: [sp.S.One]}, []
     if not e.args:
@@ -45,6 +48,14 @@ def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
         coeffs: dict = {}
         offset: list = []
         for a in e.args:
+            if a in variables:
+                coeffs.setdefault(a, []).append(sp.S.One)
+                continue
+            if not a.args:
+                if a in forbidden:
+                    raise Nonlinear(f"uses {a}")
+                offset.append(a)
+                continue
             c, o = _walk(a, variables, forbidden)
             if c:
                 for v, terms in c.items():
@@ -55,7 +66,15 @@ def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
         linear = None
         consts = []
         for a in e.args:
-            c, o = _walk(a, variables, forbidden)
+            if a in variables:
+                c, o = {a: [sp.S.One]}, []
+            elif not a.args:
+                if a in forbidden:
+                    raise Nonlinear(f"uses {a}")
+                consts.append(a)
+                continue
+            else:
+                c, o = _walk(a, variables, forbidden)
             if c:
                 if linear is not None:
                     raise Nonlinear(f"{e} is a product of variables")
@@ -72,6 +91,12 @@ def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
                 [_times(scale, _sum(o))] if o else [])
     # a power, a function, a piecewise ...: linear only if no argument uses a variable
     for a in e.args:
+        if a in variables:
+            raise Nonlinear(f"{e} is not linear in {a}")
+        if not a.args:
+            if a in forbidden:
+                raise Nonlinear(f"uses {a}")
+            continue
         c, _ = _walk(a, variables, forbidden)
         if c:
             raise Nonlinear(f"{e} is not linear in {', '.join(map(str, c))}")

@@ -4,7 +4,8 @@ sympy's own constructor orders the entries of the matrix's ``Dict`` argument wit
 ``sympy.ordered``, whose tie-breaker computes the full ``default_sort_key`` of every entry (its
 expression included): for the matrices of a model with 10,000 states that is most of the cost
 of ``to_matrices()``. The order it settles on is known in advance: entries grouped by node count
-(``sympy.core.sorting._nodes``) and, within a group, by position ``(row, column)``, because the
+(``sympy.core.sorting._nodes``, which counts a ``Tuple`` with
+``_node_count``) and, within a group, by position ``(row, column)``, because the
 positions are distinct and come first in the sort key. :func:`immutable_sparse` sorts by exactly
 that and assembles the same object sympy would (same arguments in the same order, so the same
 hash, the same internal ``DomainMatrix``); with a sympy whose internals differ from the ones
@@ -32,7 +33,7 @@ from sympy.core.basic import Basic
 __all__ = ["immutable_sparse"]
 
 try:  # the pieces of sympy's constructor used below (sympy >= 1.9)
-    from sympy.core.sorting import _nodes
+    from sympy.core.sorting import _node_count
 
     _CLS = sp.ImmutableSparseMatrix
     _TO_REP = _CLS._smat_to_DomainMatrix
@@ -87,7 +88,6 @@ def immutable_sparse(rows: int, cols: int,
     dok = rep.to_sympy().to_dok()
     Tup, Int = sp.Tuple, sp.Integer
     columns: dict[int, sp.Integer] = {}
-    nodes: dict[sp.Basic, float] = {}  # an entry's node count, by its expression
     keyed = []
     row, zi = None, None
     for i, j in sorted(dok):
@@ -97,11 +97,8 @@ def immutable_sparse(rows: int, cols: int,
         if zj is None:
             zj = columns[j] = Int(j)
         v = dok[i, j]
-        item = Tup(Tup(zi, zj, sympify=False), v, sympify=False)
-        n = nodes.get(v)
-        if n is None:  # the position adds the same count to every entry
-            n = nodes[v] = _nodes(item)
-        keyed.append((n, item))
+        # _nodes of the item Tuple((i, j), v) is 4 + _node_count(v)
+        keyed.append((_node_count(v), Tup(Tup(zi, zj, sympify=False), v, sympify=False)))
     # Dict sorts its items with sympy.ordered: by _nodes, then (ties) by default_sort_key,
     # whose first distinct component here is the position; the sort is stable, and the
     # entries are in position order already
