@@ -146,26 +146,38 @@ def _linear_matrices(eqs: StateEquations, values, *, sparse: bool) -> LinearMatr
             f"{[z.name for z in eqs.algebraic_symbols]} (nonlinear resistive laws)"
         )
 
-    def rows(exprs, names):
-        out = []
-        for e, n in zip(exprs, names, strict=True):
+    def blocks(exprs, name):
+        """The coefficients of ``exprs`` as three ``{(row, column): value}`` blocks: the
+        columns of states, of inputs, of input derivatives."""
+        parts: tuple[dict, dict, dict] = ({}, {}, {})
+        state, inp, der = parts
+        for i, e in enumerate(exprs):
             c = _linear_coefficients(e, column, (eqs.time,))
             if c is None:
-                problems.append(f"{n} = {e} is not linear in states and inputs")
-                c = {}
-            out.append({column[v]: value for v, value in c.items()})
-        return out
+                problems.append(f"{name(i)} = {e} is not linear in states and inputs")
+                continue
+            for v, value in c.items():
+                j = column[v]
+                if j < nx:
+                    state[i, j] = value
+                elif j < nx + nu:
+                    inp[i, j - nx] = value
+                else:
+                    der[i, j - nx - nu] = value
+        return parts
 
-    rx = rows(eqs.rhs, [f"d{s}/dt" for s in x])
-    ry = rows([o.expr for o in eqs.outputs], [o.symbol.name for o in eqs.outputs])
+    ax, bx, ex = blocks(eqs.rhs, lambda i: f"d{x[i]}/dt")
+    cy, dy, fy = blocks([o.expr for o in eqs.outputs], lambda i: eqs.outputs[i].symbol.name)
     if problems:
         raise FormulationError(["to_matrices() needs linear equations:", *problems])
-    spans = {"A": (rx, 0, nx), "B": (rx, nx, nx + nu), "E": (rx, nx + nu, nx + 2 * nu),
-             "C": (ry, 0, nx), "D": (ry, nx, nx + nu), "F": (ry, nx + nu, nx + 2 * nu)}
+    ny = len(eqs.outputs)
+    shapes = {"A": (ax, nx, nx), "B": (bx, nx, nu), "E": (ex, nx, nu),
+              "C": (cy, ny, nx), "D": (dy, ny, nu), "F": (fy, ny, nu)}
     if eqs.parameters:
-        mats = {k: _symbolic_block(*span) for k, span in spans.items()}
+        mats = {k: immutable_sparse(r, c, part) for k, (part, r, c) in shapes.items()}
     else:
-        mats = {k: _numeric_block(*span, sparse=sparse) for k, span in spans.items()}
+        mats = {k: _numeric_block(part, r, c, sparse=sparse)
+                for k, (part, r, c) in shapes.items()}
     return LinearMatrices(
         **mats,
         states=tuple(s.name for s in x),
@@ -174,24 +186,18 @@ def _linear_matrices(eqs: StateEquations, values, *, sparse: bool) -> LinearMatr
     )
 
 
-def _symbolic_block(rows, c0, c1) -> sp.ImmutableSparseMatrix:
-    data = {(i, j - c0): v for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1}
-    return immutable_sparse(len(rows), c1 - c0, data)
-
-
-def _numeric_block(rows, c0, c1, *, sparse: bool):
+def _numeric_block(part: dict, rows: int, cols: int, *, sparse: bool):
     import numpy as np
 
-    entries = [(i, j - c0, v) for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1]
-    i = np.array([e[0] for e in entries], dtype=np.intp)
-    j = np.array([e[1] for e in entries], dtype=np.intp)
-    data = np.array([float(e[2]) for e in entries], dtype=float)
-    shape = (len(rows), c1 - c0)
+    n = len(part)
+    i = np.fromiter((k[0] for k in part), dtype=np.intp, count=n)
+    j = np.fromiter((k[1] for k in part), dtype=np.intp, count=n)
+    data = np.fromiter((float(v) for v in part.values()), dtype=float, count=n)
     if sparse:
         from scipy.sparse import csr_array
 
-        return csr_array((data, (i, j)), shape=shape)
-    out = np.zeros(shape)
+        return csr_array((data, (i, j)), shape=(rows, cols))
+    out = np.zeros((rows, cols))
     out[i, j] = data
     return out
 
