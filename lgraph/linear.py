@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Collection
 
 import sympy as sp
+from sympy.core.mul import _mulsort
 
 __all__ = ["Nonlinear", "linear_form", "split_linear"]
 
@@ -144,9 +145,11 @@ def linear_form(expr: sp.Expr, variables: Collection[sp.Symbol], *,
 # The helpers below give exactly what ``sp.Add(*terms)``, ``sp.Mul(*factors)`` and
 # ``scale * e`` give (the same expression, not just an equal one), skipping sympy's constructor
 # where its result is known: a sum of one term is the term, a product with a factor one is the
-# other factor, and minus a plain symbol (or a power of one) is the unevaluated ``Mul(-1, x)``
-# that ``-x`` builds directly. sympy's ``Mul`` costs tens of microseconds; coefficients of a
-# 10,000-state model need tens of thousands of such products.
+# other factor, minus a plain symbol (or a power of one) is the unevaluated ``Mul(-1, x)``
+# that ``-x`` builds directly, and a product of rational numbers and powers of distinct
+# symbols is their canonically ordered ``Mul`` (what ``Mul.flatten`` returns for them).
+# sympy's ``Mul`` costs tens of microseconds; coefficients of a 10,000-state model need tens
+# of thousands of such products.
 def _sum(terms: list) -> sp.Expr:
     """``sp.Add(*terms)``."""
     if len(terms) == 1:
@@ -174,7 +177,38 @@ def _times(scale: sp.Expr, e: sp.Expr) -> sp.Expr:
         return -scale
     if scale is sp.S.NegativeOne and _negatable(e):
         return -e
-    return scale * e
+    a = _monomial(scale)
+    b = _monomial(e) if a is not None else None
+    if b is None or not a[1].keys().isdisjoint(b[1]):
+        return scale * e
+    # what Mul.flatten makes of such factors: the product of the numbers first, then the
+    # powers in its canonical order (none combines: their bases are distinct)
+    coeff, factors = a[0] * b[0], [*a[1].values(), *b[1].values()]
+    if not factors:
+        return coeff
+    _mulsort(factors)
+    if coeff is not sp.S.One:
+        factors.insert(0, coeff)
+    return factors[0] if len(factors) == 1 else sp.Mul._from_args(factors, True)
+
+
+def _monomial(e: sp.Expr) -> tuple[sp.Rational, dict[sp.Symbol, sp.Expr]] | None:
+    """``(number, {base: factor})`` of a product of a non-zero rational number and powers of
+    distinct symbols (see :func:`_negatable`), else ``None``."""
+    number, factors = sp.S.One, {}
+    for f in (e.args if type(e) is sp.Mul else (e,)):
+        if f.is_Rational:
+            if f is sp.S.Zero:
+                return None
+            number = number * f
+        elif _negatable(f):
+            base = f.base if type(f) is sp.Pow else f
+            if base in factors:
+                return None
+            factors[base] = f
+        else:
+            return None
+    return number, factors
 
 
 def _product(factors: list) -> sp.Expr:
