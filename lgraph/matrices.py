@@ -5,7 +5,8 @@
 :class:`lgraph.StateEquations` (what ``StateEquations.to_matrices`` returns) in one walk over
 each expression (:func:`lgraph.linear.linear_form`): cost proportional to the number of terms,
 no symbolic differentiation, numeric matrices built from coordinate lists (``scipy.sparse`` when
-asked for).
+asked for), symbolic ones assembled by :func:`lgraph.sparse_sympy.immutable_sparse` (sympy's
+own constructor sorts the entries at a cost that dominated at 10,000 states).
 """
 
 from __future__ import annotations
@@ -85,8 +86,9 @@ def is_linear(eqs: StateEquations) -> bool:
 
 
 #: CPU seconds per expression (right-hand side or output) read by :func:`linear_matrices`
-#: (measured on the symbolic RLC ladder, 10,000 states): the basis of the logged estimate.
-SECONDS_PER_EXPRESSION = 2.5e-4
+#: (measured on the symbolic RLC ladder, 10,000 states, 40,002 expressions: 2-4 s on a
+#: shared machine): the basis of the logged estimate.
+SECONDS_PER_EXPRESSION = 1e-4
 
 
 def _describe(eqs: StateEquations, *_, **__) -> str:
