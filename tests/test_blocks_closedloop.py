@@ -330,3 +330,38 @@ def test_gains_change_without_recompiling():
     res = stiffer.simulate(2.0, rtol=1e-10, atol=1e-13)
     # static gain k_p r/(k + k_p) with the new k_p
     assert res["x"][-1] == pytest.approx(800.0 * 0.01 / 850.0, rel=1e-4)
+
+
+def test_a_closed_loop_keeps_the_plant_range_constraints():
+    """A plant's declared ranges hold in a closed loop as in the plant alone: a parameter
+    out of range is refused at compile, and a run that leaves a range (here the mass passes
+    an end position at x = 6 mm on the way to 7.9 mm) is refused with a RangeError at the
+    first output time beyond it, the analytic crossing of the step response."""
+    g = lgraph.LinearGraph("msd")
+    g.add_through_source("F", "translational", ("ground", "m"), "F_in")
+    g.add_A("M", "translational", ("m", "ground"), "m")
+    g.add_D("B", "translational", ("m", "ground"), "1/b")
+    g.add_T("K", "translational", ("m", "ground"), "1/k")
+    g.add_displacement("x", "translational", ("m", "ground"))
+    g.add_constraint("0.006 - x", "positive", "element 'K': travel to the end 0.006 - x",
+                     owner="K", hint="move the end further out")
+    d = Diagram("pd")
+    plant = d.plant(g.formulate())
+    ctl = PD("pd", "k_p", "k_d", derivative_on="measurement")
+    d.connect(Step("r", 0.01), ctl["r"])
+    d.connect(plant["x"], ctl["y"])
+    d.connect(ctl, plant["F_in"])
+    cl = d.build()
+    assert any("travel to the end" in c.what for c in cl.equations.constraints)
+    values = {**MSD, **GAINS}
+    with pytest.raises(lgraph.ParameterError, match=r"'M'.*must be positive"):
+        cl.compile({**values, "m": -2.0})
+    m = cl.compile(values)
+    t = np.linspace(0.0, 0.5, 5001)
+    x = step_response(t)
+    first = t[np.argmax(x >= 0.006)]
+    with pytest.raises(lgraph.RangeError, match=r"travel to the end.*move the end") as info:
+        m.simulate(0.5, t_eval=t, rtol=1e-10, atol=1e-13)
+    assert info.value.time == pytest.approx(first)
+    ok = m.simulate(first - 1e-4, t_eval=t[t < first], rtol=1e-10, atol=1e-13)  # up to it
+    assert np.max(np.abs(ok["x"] - step_response(ok.t))) < 1e-9

@@ -45,10 +45,18 @@ def test_model_based_beats_pd_in_every_case_of_fig6a_and_every_frequency_of_fig6
     a = json.loads(json.dumps(fig6a(tmp_path)["metrics"]))
     assert set(a) == {"figure", "cases"} and a["figure"] == "6a"
     assert [(c["M_L"], c["theta_deg"]) for c in a["cases"]] == list(FIG6A_CASES)
+    left = []
     for c in a["cases"]:
         assert set(c) == {"M_L", "theta_deg", "model_based", "pd"}
-        assert set(c["model_based"]) == set(c["pd"]) == {"rms_error"}
+        assert set(c["model_based"]) == {"rms_error"}
+        assert set(c["pd"]) in ({"rms_error"}, {"rms_error", "left_stroke_at"})
         assert c["model_based"]["rms_error"] < c["pd"]["rms_error"], c
+        if "left_stroke_at" in c["pd"]:
+            left.append((c["M_L"], c["theta_deg"]))
+            assert 0.5 < c["pd"]["left_stroke_at"] < 2.0, c
+    # the PD cannot hold 500 kg: the rod leaves its stroke (a chamber volume reaches zero,
+    # docs/reproduction.md); every other run stays inside it
+    assert left == [(500.0, 30.0), (500.0, 90.0)]
     b = json.loads((lambda m: json.dumps(m))(fig6b(tmp_path)["metrics"]))
     assert set(b) == {"figure", "frequencies_hz", "model_based", "pd"} and b["figure"] == "6b"
     assert b["frequencies_hz"] == list(FIG6B_FREQUENCIES)

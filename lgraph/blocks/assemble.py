@@ -245,6 +245,7 @@ class _Collector:
         self.extra_outputs: list[sp.Symbol] = []  # numeric source outputs, not in the model
         self.plant_symbols: dict[str, str] = {}
         self.graph_symbols: set[str] = set()
+        self.constraints: list = []  # the plants' range constraints
         self.units: dict[sp.Symbol, str] = {}
         self.exposed = {(p.owner.name, p.name): n for p, n in d.exposed.items()}
         self.port_units, unit_problems = signal_units(d)
@@ -301,6 +302,7 @@ class _Collector:
                 self.problems.append(f"plants {other!r} and {pl.name!r} both use the variable "
                                      f"{s.name}; rename elements of one graph")
         self.graph_symbols |= set(eqs.graph_symbols)
+        self.constraints += list(eqs.constraints)
         self.states += list(eqs.states)
         for s, f in zip(eqs.state_symbols, eqs.rhs, strict=True):
             R.rhs[s] = f
@@ -417,6 +419,9 @@ def assemble(d: Diagram) -> Assembly:
         graph_symbols=frozenset(c.graph_symbols | block_params),
         definitions=definitions,
         input_units={s.name: c.signal_units[s.name] for s in inputs if s.name in c.signal_units},
+        # the plants' range constraints (a chamber volume stays positive), in closed-loop terms
+        constraints=tuple(replace(k, expr=R.expand(k.expr, ("constraint", i)))
+                          for i, k in enumerate(c.constraints)),
     )
     numeric = eqs
     if probes:

@@ -30,6 +30,7 @@ from .errors import (
     InputError,
     NonFiniteError,
     ParameterError,
+    RangeError,
     SimulationError,
     SolverError,
 )
@@ -56,6 +57,7 @@ __all__ = [
     "NumericModel",
     "OperatingPoint",
     "ParameterError",
+    "RangeError",
     "Run",
     "Signal",
     "SimulationError",

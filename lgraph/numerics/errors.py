@@ -71,3 +71,8 @@ class NonFiniteError(SimulationError):
 
 class SolverError(SimulationError):
     """The time integrator failed."""
+
+
+class RangeError(SimulationError):
+    """A run left the range a declared constraint allows (a chamber volume reached zero);
+    ``time`` is the first output time where a constraint fails."""

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..constraints import CONSTRAINTS
-from .errors import SimulationError
+from .errors import RangeError
 
 __all__ = ["check_constraints", "constraint_functions"]
 
@@ -35,7 +35,7 @@ def constraint_functions(spec, parameters: Set[str]) -> tuple[Any, ...]:
 def check_constraints(model, result) -> None:
     """Refuse a run along which a declared range constraint fails (a chamber volume that
     reaches zero), naming the element, the quantity and the first output time."""
-    problems, owners = [], set()
+    problems, owners, first = [], set(), None
     pvals = model.parameters
     for c, names, fn in model.run_constraints:
         if c.owner in owners:
@@ -62,9 +62,11 @@ def check_constraints(model, result) -> None:
             if bad:
                 k = bad[0]
                 owners.add(c.owner)
+                t_k = float(result.time[k])
+                first = t_k if first is None else min(first, t_k)
                 problems.append(f"{c.what} {phrase}, but it is {vals[k]:.6g} at "
                                 f"t = {result.time[k]:.6g} s (the first output time where it "
                                 "fails); the run is refused from there on"
                                 + (f"; {c.hint}" if c.hint else ""))
     if problems:
-        raise SimulationError(problems)
+        raise RangeError(problems, time=first)

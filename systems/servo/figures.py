@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from lgraph.blocks import RandomSignal
-from lgraph.numerics import SolverError
+from lgraph.numerics import RangeError, SolverError
 
 from .loops import ControllerSettings, compiled, loop_values
 from .parameters import ServoParameters
@@ -186,17 +186,33 @@ def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end:
             controller: ControllerSettings | None = None, progress: Progress = _quiet):
     """One motion run with the default method (LSODA); a run LSODA gives up on (a PD loop
     whose current saturates and chatters between the valve's branches) is re-run with BDF,
-    and ``progress`` says so."""
+    and ``progress`` says so. A run that drives the piston out of its stroke (a chamber
+    volume reaches zero: the model has no end stops, :class:`~lgraph.numerics.RangeError`)
+    is kept up to the last output time before that; ``(spec, result, left)`` with ``left``
+    the time it left the stroke, or None."""
     spec, model = compiled(kind)
     m = model.with_parameters(loop_values(plant, controller, x_a=x_a, f_d=f_d))
     x0 = held(plant, plant.F_gL)
-    n = int(t_end * 2000) + 1
+    rate = 2000.0  # output points per second
+    method = None
+
+    def run(until: float):
+        n = round(until * rate) + 1
+        return m.simulate(until, x0=x0, t_eval=n, **({"method": method} if method else {}))
+
     try:
-        res = m.simulate(t_end, x0=x0, t_eval=n)
-    except SolverError as err:
-        progress(f"  {kind}: {str(err).splitlines()[1].strip(' -')}; re-run with BDF")
-        res = m.simulate(t_end, x0=x0, t_eval=n, method="BDF")
-    return spec, res
+        try:
+            return spec, run(t_end), None
+        except SolverError as err:
+            progress(f"  {kind}: {str(err).splitlines()[1].strip(' -')}; re-run with BDF")
+            method = "BDF"
+            return spec, run(t_end), None
+    except RangeError as err:
+        left = float(err.time)
+        kept = (math.ceil(left * rate - 1e-9) - 1) / rate  # the output time before
+        progress(f"  {kind}: the piston leaves its stroke at t = {left:g} s (a chamber "
+                 f"volume reaches zero; no end stops); kept up to t = {kept:g} s")
+        return spec, run(kept), left
 
 
 def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
@@ -213,11 +229,14 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
         runs = {}
         for kind in ("model_based", "pd"):
             progress(f"fig6a: {kind} M_L={M_L:g} kg theta={th:g} deg")
-            _spec, res = _motion(kind, p, x_a=0.02, f_d=1.0, t_end=t_end,
-                                 progress=progress)
+            _spec, res, left = _motion(kind, p, x_a=0.02, f_d=1.0, t_end=t_end,
+                                       progress=progress)
             e = res["x_p"] - res["x_d.y"]
             w = res.t >= 0.5
-            case[kind] = {"rms_error": float(np.sqrt(np.mean(e[w] ** 2)))}
+            case[kind] = {"rms_error": float(np.sqrt(np.mean(e[w] ** 2))) if w.any()
+                          else math.nan}
+            if left is not None:  # the rms is over [0.5 s, left): the model ends there
+                case[kind]["left_stroke_at"] = left
             runs[kind] = (res.t, res["x_d.y"], res["x_p"], e)
         rows.append(case)
         data.append(runs)
@@ -226,7 +245,7 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
     t, xd, x, _ = data[0]["model_based"]
     axes[0].plot(t, xd * 1e3, "k--", label="desired")
     axes[0].plot(t, x * 1e3, label="model-based")
-    axes[0].plot(t, data[0]["pd"][2] * 1e3, label="PD")
+    axes[0].plot(data[0]["pd"][0], data[0]["pd"][2] * 1e3, label="PD")
     axes[0].set_ylabel("x_p [mm]")
     axes[0].legend(fontsize=8)
     for (M_L, th), runs in zip(cases, data, strict=True):
@@ -255,7 +274,11 @@ def fig6b(out: Path | str | None = None, *, progress: Progress = _quiet,
         for f in frequencies:
             progress(f"fig6b: {kind} {f:g} Hz")
             t_end = 1.0 + 2.0 / f
-            _, res = _motion(kind, p, x_a=x_a, f_d=f, t_end=t_end, progress=progress)
+            _, res, left = _motion(kind, p, x_a=x_a, f_d=f, t_end=t_end, progress=progress)
+            if left is not None:
+                raise RangeError(f"fig6b: the {kind} run at {f:g} Hz leaves the piston's "
+                                 f"stroke at t = {left:g} s; its amplitude and phase are not "
+                                 "defined", time=left)
             w = res.t >= t_end - 2.0 / f
             t, xd, x = res.t[w], res["x_d.y"][w], res["x_p"][w]
             ad, pd_ = sine_fit(t, xd, f)
