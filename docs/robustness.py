@@ -201,7 +201,9 @@ def heatmap(tables: Mapping[str, lgraph.SweepTable], metric: str = "rms_error",
     axes[0][0].set_ylabel("plant load mass M_L [kg]")
     fig.colorbar(mesh, ax=axes[0].tolist(), extend="max",
                  label=f"{metric} [mm], worst over the angles\n"
-                       f"red: > {OFF_STROKE * 1e3:g} mm (left the stroke); xx: a run failed")
+                       f"red: > {OFF_STROKE * 1e3:g} mm (past an end of the stroke); "
+                       "xx: a run failed\n(left the stroke: a chamber volume reached zero, "
+                       "or the integrator gave up)")
     if title:
         fig.suptitle(title, fontsize=10)
     if path is not None:
