@@ -203,16 +203,20 @@ def test_exposed_inputs_are_given_at_simulation():
     d.connect(g, plant["F_in"])
     cl = d.build()
     assert name == "r" and cl.external_inputs == ["r"]
-    p = {"m": 1.0, "b": 0.0, "k": 0.0, "k_p": 4.0}
+    # (b = k = 0 would be refused, as by the plant alone: resistance 1/b, inductance 1/k)
+    p = {"m": 1.0, "b": 2.0, "k": 1.0, "k_p": 4.0}
     model = cl.compile(p)
     with pytest.raises(InputError, match="without a value: r"):
         model.simulate(1.0)
     with pytest.raises(InputError, match="not inputs"):
         model.simulate(1.0, inputs={"r": 1.0, "q": 2.0})
     res = model.simulate(1.0, inputs={"r": 1.0}, rtol=1e-10, atol=1e-12)
-    assert np.allclose(res["x"], 1 - np.cos(2.0 * res.t), atol=1e-8)  # x'' = 4 (1 - x)
+    # x'' + 2 x' + x = 4 (1 - x): x = 0.8 (1 - exp(-t) (cos 2t + sin(2t)/2))
+    t = res.t
+    assert np.allclose(res["x"], 0.8 * (1 - np.exp(-t) * (np.cos(2 * t) + 0.5 * np.sin(2 * t))),
+                       atol=1e-8)
     with pytest.raises(ParameterError, match=r"without a value in 'ext': \['k_p'\]"):
-        cl.compile({"m": 1.0, "b": 0.0, "k": 0.0})
+        cl.compile({"m": 1.0, "b": 2.0, "k": 1.0})
     with pytest.raises(ParameterError, match="not parameters"):
         cl.compile({**p, "zeta": 1.0})
 
@@ -231,12 +235,12 @@ def test_vector_signals_state_feedback_through_mux_and_matrix_gain():
     d.connect(mux, split)
     d.add(split)
     cl = d.build()
-    res = cl.simulate(2.0, parameters={"m": 1.0, "b": 0.0, "k": 70.0},
+    res = cl.simulate(2.0, parameters={"m": 1.0, "b": 1.0, "k": 70.0},
                       x0={"x": 1.0, "F_K": 70.0},  # spring force k x(0)
                       rtol=1e-10, atol=1e-12)
-    # x'' + 4 x' + 100 x = 0, x(0) = 1, x'(0) = 0
-    wd = math.sqrt(100 - 4)
-    want = np.exp(-2 * res.t) * (np.cos(wd * res.t) + 2 / wd * np.sin(wd * res.t))
+    # x'' + 5 x' + 100 x = 0, x(0) = 1, x'(0) = 0 (b = 0 would be refused: resistance 1/b)
+    wd = math.sqrt(100 - 2.5**2)
+    want = np.exp(-2.5 * res.t) * (np.cos(wd * res.t) + 2.5 / wd * np.sin(wd * res.t))
     assert np.max(np.abs(res["x"] - want)) < 1e-8
     assert np.array_equal(res["split.y1"], res["x"]) and np.array_equal(res["mux.y[1]"],
                                                                          res["v_M"])

@@ -168,6 +168,9 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
             pro.append(", ".join(names[z] for z in step.earlier) + ", = zp")
         vmod.add_function(f"_vg{step.index}", "zb, t, x, u, zp", pro, [],
                           step.residual_exprs())
+        if step.solution is not None:  # explicit: the unknown over the grid in one call
+            vmod.add_function(f"_vs{step.index}", "zb, t, x, u, zp", pro, [],
+                              [step.solution])
     # the numba flavour of the right-hand side (compiled only when a model asks for it)
     jmod = CodeModule(namer, hoister, layout=layout, jit=True, cse_memo=mod.cse_memo)
     jpro = [*prologue, *(f"{names[p]} = P[{i}]" for i, p in enumerate(ps)), _K_LOADS]

@@ -16,7 +16,8 @@ def solve_on_grid(residuals: Mapping[str, Callable], block_sizes: Sequence[int],
     """Algebraic unknowns at every grid point (``n_t x n_z``).
 
     ``residuals``: the vector module's ``_vg<b>`` functions (residuals, Jacobian and scales of
-    block ``b`` over arrays); ``zsolve(t, x, u)``: the scalar solve of one point (with the
+    block ``b`` over arrays) and, for a block explicit in its unknown, ``_vs<b>`` (its value,
+    assigned without iterating); ``zsolve(t, x, u)``: the scalar solve of one point (with the
     fallback), used where vectorised Newton does not converge. ``guess`` (``n_t x n_z``), e.g.
     from a :class:`~lgraph.numerics.warmstart.GridRecorder`; without it the start is
     interpolated between scalar solutions at up to 65 points. Each iteration works on the
@@ -45,7 +46,12 @@ def solve_on_grid(residuals: Mapping[str, Callable], block_sizes: Sequence[int],
             z = Z[:, col: col + size].T.copy()
             zp = Z[:, :col].T
             act = np.arange(n)
-            for _ in range(8):
+            explicit = residuals.get(f"_vs{b}")
+            if explicit is not None:  # exact: no iteration (a non-finite value is redone below)
+                (v,) = explicit(list(z), t, Xt, Ut, list(zp))
+                z[0] = np.broadcast_to(np.asarray(v, dtype=float), (n,))
+                act = act[:0]
+            for _ in range(8 if act.size else 0):
                 out = g(list(z[:, act]), t[act], Xt[:, act], Ut[:, act], list(zp[:, act]))
                 m = act.size
                 out = [np.broadcast_to(np.asarray(v, dtype=float), (m,)) for v in out]
