@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import sympy as sp
 
+from .canonical import replace
 from .errors import FormulationError
 
 __all__ = ["Block", "Equation", "Solution", "solve_blocks"]
@@ -96,6 +97,9 @@ class Solution:
     #: so that later expressions use them by name).
     kept: dict[sp.Symbol, sp.Expr] = field(default_factory=dict)
     keep: frozenset = frozenset()
+    #: ``xreplace(values)`` of the explicit blocks' subexpressions (their unknowns were all
+    #: solved when they were substituted, so the entries hold for the final ``values``).
+    memo: dict = field(default_factory=dict)
 
     def assign(self, var: sp.Symbol, value: sp.Expr) -> None:
         """Record ``var = value`` (by name for a kept unknown)."""
@@ -183,7 +187,7 @@ def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
 
 def _solve_block(eqs, vars_, values, sol, never_tear, prefer_tear) -> None:
     if len(eqs) == 1 and eqs[0].rhs is not None and eqs[0].owner == vars_[0]:
-        sol.assign(vars_[0], eqs[0].rhs.xreplace(values))
+        sol.assign(vars_[0], replace(eqs[0].rhs, values, sol.memo))
         sol.steps.append(("explicit", list(vars_), [eqs[0].element]))
         return
     exprs = [e.expr.xreplace(values) for e in eqs]

@@ -8,11 +8,12 @@ inputs. The report renders that record; nothing in it is derived a second time.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import sympy as sp
+from sympy.core.parameters import distribute, global_parameters
 from sympy.printing.latex import LatexPrinter
 
 from .kinds import Kind
@@ -22,7 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .equations import StateEquations
     from .tree import NormalTree
 
-__all__ = ["Derivation", "Law", "record_laws"]
+__all__ = ["Derivation", "Law", "deferred", "record_laws"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,29 @@ class Law:
     role: str
     lhs: sp.Expr
     rhs: sp.Expr
+
+
+class _Deferred:
+    """A :attr:`Derivation.equations` built when first read, with sympy's evaluation switches
+    as they were when the record was made (so it is the tuple an eager build gave)."""
+
+    __slots__ = ("build", "switches")
+
+    def __init__(self, build: Callable[[], Iterable[Law]]):
+        self.build = build
+        self.switches = (global_parameters.evaluate, global_parameters.distribute)
+
+    def __call__(self) -> tuple[Law, ...]:
+        evaluate, dist = self.switches
+        with sp.evaluate(evaluate), distribute(dist):
+            return tuple(self.build())
+
+
+def deferred(build: Callable[[], Iterable[Law]]) -> _Deferred:
+    """``Derivation(equations=deferred(build))``: the law records are made by ``build()`` on
+    first access to :attr:`Derivation.equations` (a large formulation makes thousands that
+    only a report reads)."""
+    return _Deferred(build)
 
 
 def record_laws(sources: Iterable[tuple[str, str, sp.Symbol, sp.Expr]], equations: Iterable,
@@ -119,7 +143,8 @@ class Derivation:
     xdot : dict
         Internal derivative placeholders -> state symbols (for display).
     equations : tuple of Law
-        The equations the formulation solved, in the order it wrote them.
+        The equations the formulation solved, in the order it wrote them (made when first
+        read if given as :func:`deferred`).
     """
 
     tree: NormalTree
@@ -131,6 +156,17 @@ class Derivation:
     steps: list = field(default_factory=list)
     xdot: dict = field(default_factory=dict)
     equations: tuple[Law, ...] = ()
+
+    def __getstate__(self) -> dict:  # pickles and copies hold the records, not their recipe
+        state = dict(self.__dict__)
+        state["_equations"] = self.equations
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        if "equations" in state:  # pickled before the records could be deferred
+            state["_equations"] = state.pop("equations")
+        self.__dict__.update(state)
 
     def laws(self) -> list[tuple[str, sp.Expr, sp.Expr]]:
         """The equations the formulation solved, ``(element, lhs, rhs)``, in its order (see
@@ -255,3 +291,20 @@ class Derivation:
             out.append(h("8. State equations"))
             out.append(f"$$\n{eqs.latex()}\n$$")
         return Report("\n\n".join(out) + "\n", fmt)
+
+
+def _get_equations(self: Derivation) -> tuple[Law, ...]:
+    value = self.__dict__["_equations"]
+    if isinstance(value, _Deferred):
+        value = value()
+        self.__dict__["_equations"] = value  # made once (the instance is otherwise frozen)
+    return value
+
+
+def _set_equations(self: Derivation, value) -> None:  # the dataclass __init__ only
+    self.__dict__["_equations"] = value
+
+
+Derivation.equations = property(  # type: ignore[assignment]
+    _get_equations, _set_equations,
+    doc="The equations the formulation solved (tuple of :class:`Law`), in its order.")

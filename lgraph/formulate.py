@@ -21,13 +21,17 @@ ever inverted.
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Mapping
+from contextlib import contextmanager
+from functools import partial
 from typing import TYPE_CHECKING
 
 import sympy as sp
 
 from .blt import Equation, solve_blocks
-from .derivation import Derivation, record_laws
+from .canonical import add, free_symbols, insert_numbers, inverse, mul, non_finite, replace
+from .derivation import Derivation, deferred, record_laws
 from .elements import Edge, Element
 from .equations import AlgebraicBlock, Output, State, StateEquations, t
 from .errors import FormulationError
@@ -43,31 +47,36 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["formulate"]
 
 
-def _insert_numbers(expr: sp.Expr, nums: dict, memo: dict) -> sp.Expr:
-    """Replace placeholders by numbers, evaluating everything except a number times a sum
-    (``(Q_1 - Q_2)/2.0e-13`` stays as written: distributing it is slow and less readable).
+@contextmanager
+def collector_paused():
+    """Python's cyclic garbage collector off for the duration (restored after).
 
-    One walk over the expression (no free-symbol queries); a subexpression without
-    placeholders is returned as it is, never rebuilt."""
-    out = memo.get(expr)
-    if out is not None:
-        return out
-    if not expr.args:
-        out = nums.get(expr, expr)
-    else:
-        args = [_insert_numbers(a, nums, memo) for a in expr.args]
-        if all(x is y for x, y in zip(args, expr.args, strict=True)):
-            out = expr
-        elif isinstance(expr, sp.Mul) and any(isinstance(a, sp.Add) for a in args):
-            num = [a for a in args if a.is_Number]
-            rest = [a for a in args if not a.is_Number]
-            coeff = sp.Mul(*num) if num else sp.S.One
-            rest_expr = sp.Mul(*rest, evaluate=False) if len(rest) > 1 else rest[0]
-            out = rest_expr if coeff == 1 else sp.Mul(coeff, rest_expr, evaluate=False)
-        else:
-            out = expr.func(*args)
-    memo[expr] = out
-    return out
+    A formulation allocates hundreds of thousands of sympy objects that form no reference
+    cycles; with the collector on, its passes over the growing heap took a quarter of the
+    time at 10,000 states. Whatever cycles the block leaves are collected by the next pass
+    after it."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+
+
+_UNITS = (sp.S.Zero, sp.S.One, sp.S.NegativeOne)
+_UNIT_MPF = {sp.Float(x)._mpf_ for x in (0.0, 1.0, -1.0)}
+
+
+def _number_inserter(numbers: dict):
+    """A function putting ``numbers`` in place of their placeholders (its own memo)."""
+    memo: dict = {}
+
+    def finish(expr):
+        return insert_numbers(expr, numbers, memo) if numbers else expr
+
+    return finish
 
 
 def _signed_sum(terms) -> sp.Expr:
@@ -75,7 +84,7 @@ def _signed_sum(terms) -> sp.Expr:
     out = []
     for c, x in terms:
         out.append(x if c == 1 else -x if c == -1 else c * x)
-    return sp.Add(*out)
+    return add(out)
 
 
 class _Formulation:
@@ -234,7 +243,7 @@ class _Formulation:
 
         def clean(expr):
             for d in free & expr.free_symbols:
-                c = _insert_numbers(sp.diff(expr, d), self.numbers, {})
+                c = insert_numbers(sp.diff(expr, d), self.numbers, {})
                 if c != 0 and sp.simplify(c) != 0:
                     problems.setdefault(d, None)
                     continue
@@ -267,8 +276,10 @@ class _Formulation:
         is ten times slower than on symbols. The numbers go in unevaluated at the end, so a
         capacitor reads ``(Q_1 - Q_2)/2.0e-13``."""
         v = el.value
-        if v is None or not v.is_Number or v in (0, 1, -1):
+        if v is None or not v.is_Number:
             return v
+        if not (type(v) is sp.Float and v._mpf_ not in _UNIT_MPF) and v in _UNITS:
+            return v  # 0, 1, -1 (a float other than 0.0, 1.0, -1.0 never equals them)
         if el.name not in self.placeholders:
             ph = sp.Dummy(f"{el.name}_value")
             self.placeholders[el.name] = ph
@@ -290,7 +301,7 @@ class _Formulation:
         if kind is Kind.A:
             if branch:
                 xd = self.add_state(a, el.name, "across", dom.name, dom.across_unit)
-                self.add_eq(el.name, xd, "A-type branch", rhs=own[f] / value)
+                self.add_eq(el.name, xd, "A-type branch", rhs=mul([own[f], inverse(value)]))
             else:
                 why = f"A-type {el.name!r} (dependent storage: its across is fixed by a loop)"
                 self.dependent.append(f"{el.name}: A-type forced into a link; "
@@ -301,7 +312,7 @@ class _Formulation:
         elif kind is Kind.T:
             if not branch:
                 xd = self.add_state(f, el.name, "through", dom.name, dom.through_unit)
-                self.add_eq(el.name, xd, "T-type link", rhs=own[a] / value)
+                self.add_eq(el.name, xd, "T-type link", rhs=mul([own[a], inverse(value)]))
             else:
                 why = f"T-type {el.name!r} (dependent storage: its through is fixed by a cutset)"
                 self.dependent.append(f"{el.name}: T-type forced into the tree; "
@@ -316,19 +327,25 @@ class _Formulation:
 
     def resistor(self, el: Element, e: Edge, branch: bool, own, value) -> None:
         a, f = e.across, e.through
-        imp = value * f if value is not None else el.law
-        adm = a / value if value is not None else el.admittance
+        # (impedance across = g(through), admittance through = h(across)), each built when
+        # needed: the form for the placement now, the other only if a torn block asks for it
+        if value is not None:
+            forms = (lambda: mul([value, f]), lambda: mul([a, inverse(value)]))
+        else:
+            forms = (lambda: el.law, lambda: el.admittance)
+        explicit, other = forms if branch else forms[::-1]
         prim = self.primary(e)
         self.unknowns.append(prim)
         role = "D-type " + ("branch" if branch else "link")
-        # the explicit form for the placement, the other form kept as an alternative
-        exp_, other = (imp, adm) if branch else (adm, imp)
+        exp_ = explicit()
         sec = own[f] if branch else own[a]  # the secondary variable
         if exp_ is not None:
-            alt = (lambda: sec - other.xreplace(own)) if other is not None else None
-            self.add_eq(el.name, prim, role, rhs=exp_.xreplace(own), alt=alt)
+            alt = None
+            if value is not None or other() is not None:  # (a value gives both forms)
+                alt = lambda: sec - other().xreplace(own)  # noqa: E731
+            self.add_eq(el.name, prim, role, rhs=replace(exp_, own, {}), alt=alt)
         else:  # only the implicit form exists: the block solver keeps it implicit if needed
-            self.add_eq(el.name, prim, role, residual=sec - other.xreplace(own))
+            self.add_eq(el.name, prim, role, residual=sec - other().xreplace(own))
 
     def two_port(self, el: Element) -> None:
         e1, e2 = el.edges
@@ -393,24 +410,27 @@ class _Formulation:
             prefer_tear=self.branch_across,
             keep=frozenset(self.keep),
         )
+        memo = solution.memo  # the explicit blocks' substitutions, valid for the final values
         if self._free:
             self.drop_free_derivatives(solution)
+            memo = {}  # some values changed
         sub = solution.values
         nums = self.numbers
 
-        memo: dict = {}
+        numbers_memo: dict = {}
 
         def fin(ex):
-            return _insert_numbers(ex, nums, memo) if nums else ex
+            return insert_numbers(ex, nums, numbers_memo) if nums else ex
 
         rhs = []
+        finite: set = set()
         for s in self.states:
             xd = self.xdot[s.symbol]
             if xd not in sub:
                 raise FormulationError(f"the derivative of state {s.name} could not be made "
                                        "explicit (it enters a nonlinear law)")
             rhs.append(fin(sub[xd]))
-            if rhs[-1].has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+            if non_finite(rhs[-1], finite):  # rhs.has(zoo, nan, oo, -oo)
                 by_ph = {v: k for k, v in self.placeholders.items()}
                 els = sorted(by_ph[p] for p in sub[xd].free_symbols if p in by_ph)
                 raise FormulationError(
@@ -426,16 +446,16 @@ class _Formulation:
                 ("across", e.across, self.across(e), dom.across_unit),
                 ("through", e.through, self.through(e), dom.through_unit),
             ):
-                outputs.append(Output(sym, e.element, var, e.port, fin(expr.xreplace(sub)), unit))
+                outputs.append(Output(sym, e.element, var, e.port, fin(replace(expr, sub, memo)),
+                                      unit))
         blocks = tuple(AlgebraicBlock(tuple(b.unknowns), tuple(fin(r) for r in b.residuals),
                                      tuple(b.elements))
                        for b in solution.implicit)
         zs = {z for b in blocks for z in b.unknowns}
         definitions = self.definitions(solution, sub, fin)
-        used = set()
-        for ex in (*rhs, *(o.expr for o in outputs), *(r for b in blocks for r in b.residuals),
-                   *(d.expr for d in definitions)):
-            used |= ex.free_symbols
+        used = free_symbols((*rhs, *(o.expr for o in outputs),
+                             *(r for b in blocks for r in b.residuals),
+                             *(d.expr for d in definitions)))
         dots = {u: d for u, d in self.input_dots.items() if d in used}
         skip = set(state_syms) | self.input_set | set(dots.values()) | zs | {t}
         skip |= {d.symbol for d in definitions}
@@ -450,7 +470,8 @@ class _Formulation:
             continuity=[(self.tree.edges[b].through, self.through(self.tree.edges[b]))
                         for b in self.tree.branches],
             dependent=list(self.dependent), steps=solution.steps, xdot=derivs,
-            equations=record_laws(sources, self.equations, derivs, fin),
+            equations=deferred(partial(record_laws, sources, self.equations, derivs,
+                                       _number_inserter(nums))),
         )
         return StateEquations(
             name=self.graph.name, states=tuple(self.states), rhs=tuple(rhs),
@@ -551,6 +572,7 @@ def _describe(graph: LinearGraph, tree: NormalTree, **_) -> str:
 def derive(graph: LinearGraph, tree: NormalTree, *,
            parameters: Mapping[str, object] | None = None) -> StateEquations:
     """:func:`formulate` without the checks (for a graph just validated and its tree)."""
-    eqs = _Formulation(graph, tree, parameters).run()
-    names = graph.variable_names
-    return eqs.rename(names) if names else eqs
+    with collector_paused():
+        eqs = _Formulation(graph, tree, parameters).run()
+        names = graph.variable_names
+        return eqs.rename(names) if names else eqs

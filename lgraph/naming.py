@@ -167,6 +167,8 @@ def _swap(rep: Mapping[sp.Symbol, sp.Symbol]):
 def rename_derivation(d: Derivation | None, rep: Mapping[sp.Symbol, sp.Symbol]):
     """The derivation record with symbols renamed (tree edges, elements, displacements,
     compatibility and continuity, dependent storage notes, elimination steps)."""
+    from .derivation import deferred
+
     if d is None:
         return None
     x = _swap(rep)
@@ -188,7 +190,8 @@ def rename_derivation(d: Derivation | None, rep: Mapping[sp.Symbol, sp.Symbol]):
         dependent=[words(s) for s in d.dependent],
         steps=[(how, [x(u) for u in unknowns], els) for how, unknowns, els in d.steps],
         xdot={k: x(v) for k, v in d.xdot.items()},
-        equations=tuple(replace(q, lhs=x(q.lhs), rhs=x(q.rhs)) for q in d.equations),
+        equations=deferred(lambda: (replace(q, lhs=x(q.lhs), rhs=x(q.rhs))
+                                    for q in d.equations)),
     )
 
 
