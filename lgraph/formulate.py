@@ -557,9 +557,10 @@ def formulate(graph: LinearGraph, tree: NormalTree, *,
     return derive(graph, tree, parameters=parameters)
 
 
-#: CPU seconds per element of a formulation (measured on the fluid line, 10,000 states): the
-#: basis of the estimate a long derivation logs.
-SECONDS_PER_ELEMENT = 1e-3
+#: CPU seconds per element of a formulation (measured on the fluid line with numbers, 10,000
+#: states, 15,001 elements: 8.9 s on a loaded machine): the basis of the estimate a long
+#: derivation logs.
+SECONDS_PER_ELEMENT = 6e-4
 
 
 def _describe(graph: LinearGraph, tree: NormalTree, **_) -> str:
