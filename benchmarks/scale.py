@@ -133,22 +133,40 @@ def measure(states: int) -> dict:
 
 SIM_METHODS = ("Radau", "BDF")
 SIM_KINDS = ("sparse", "dense")
-SIM_RTOL, SIM_ATOL = 1e-6, 1e-3
+SIM_RTOL = 1e-6
+SIM_STEP = 1e6  # Pa, the pressure step
+#: Output points of a simulation case (the integrator keeps only these, not every step).
+SIM_POINTS = 101
+
+
+def sim_atol(model):
+    """One absolute tolerance per state: ``rtol`` times the state's scale, the step for the
+    pressures (1 Pa) and the line's surge flow ``P_s / sqrt(I / C)`` (2.2e-4 m^3/s) for the
+    flows (2.2e-10 m^3/s). One number for both (1e-3 before) leaves the flows, whose size is
+    below it, uncontrolled, and compares them between sparse and dense runs in units that
+    cannot show a difference."""
+    import numpy as np
+    from derive import NUMERIC
+
+    surge = SIM_STEP / math.sqrt(NUMERIC["I"] / NUMERIC["C"])
+    scale = {"Pa": SIM_STEP, "m^3/s": surge}
+    return SIM_RTOL * np.array([scale[u] for u in model.state_units])
 
 
 def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | None) -> dict:
     """One simulation case, in this process: the line (with numbers) from rest, a 1 MPa
     pressure step, ``method`` with the sparse Jacobian or the same Jacobian as a dense array
-    (same right-hand side, same solver). The final state is saved to ``out`` (``.npy``)."""
+    (same right-hand side, same solver), through lgraph's integration driver
+    (:func:`lgraph.numerics.integrate`, as :func:`~lgraph.numerics.simulate` runs it) on
+    :data:`SIM_POINTS` output times. The final state is saved to ``out`` (``.npy``)."""
     import numpy as np
     from derive import fluid_line
-    from scipy.integrate import solve_ivp
 
-    from lgraph.numerics import compile
+    from lgraph.numerics import compile, integrate
     from lgraph.numerics.signals import InputSet
 
     model = compile(fluid_line(states // 2, numeric=True).formulate(), sparse=True)
-    fun, sjac = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
+    fun, sjac = model.new_run().ode_functions(InputSet(model, {"P_s": SIM_STEP}))
 
     def djac(t, y):
         return sjac(t, y).toarray()
@@ -162,16 +180,20 @@ def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | 
             progress.write_text(repr(float(t)))
         return fun(t, y)
 
+    atol = sim_atol(model)
+    te = np.linspace(0.0, t_end, SIM_POINTS)
     print("solving", flush=True)  # the parent's time limit counts from here
     c0, t0 = time.process_time(), time.perf_counter()
-    r = solve_ivp(rhs, (0.0, t_end), np.zeros(model.n_states), method=method,
-                  jac=sjac if kind == "sparse" else djac, rtol=SIM_RTOL, atol=SIM_ATOL)
+    Y, rec = integrate(rhs, sjac if kind == "sparse" else djac, np.zeros(model.n_states), te,
+                       t_span=(0.0, t_end), method=method, rtol=SIM_RTOL, atol=atol,
+                       names=model.states, sparse_jac=kind == "sparse")
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     if out:
-        np.save(out, r.y[:, -1])
-    return {"t_end": t_end, "wall": wall, "cpu": cpu, "steps": len(r.t) - 1, "nfev": int(r.nfev),
-            "njev": int(r.njev), "nlu": int(r.nlu), "peak": peak_mb(),
-            "status": "ok" if r.success else str(r.message)}
+        np.save(out, Y[-1])
+        np.save(f"{out}.atol.npy", atol)
+    return {"t_end": t_end, "wall": wall, "cpu": cpu, "steps": rec["n_steps"],
+            "nfev": rec["n_rhs"], "njev": rec["n_jac"], "nlu": rec["n_lu"], "peak": peak_mb(),
+            "status": rec["message"]}
 
 
 def _vm_hwm_mb(pid: int) -> float | None:
@@ -265,8 +287,9 @@ def simulate_ratio(states: int, t_end: float, timeout: float) -> list[str]:
         printed.append(line)
         print(line, flush=True)
 
-    emit(f"{states}-state line, {t_end:g} s of a 1 MPa pressure step (rtol {SIM_RTOL:g}, "
-         f"atol {SIM_ATOL:g}), each case in its own process, limit {timeout:g} s wall:")
+    emit(f"{states}-state line, {t_end:g} s of a 1 MPa pressure step (rtol {SIM_RTOL:g}, atol "
+         f"rtol x scale: 1 Pa, 2.2e-10 m^3/s), each case in its own process, limit "
+         f"{timeout:g} s wall:")
     emit(f"  {'solver':5s} {'jac':6s}  {'wall s':>10s} {'cpu s':>8s} {'steps':>7s} {'jac':>5s} "
          f"{'LU':>6s}{'peak MB':>8s}")
     with tempfile.TemporaryDirectory() as tmp:
@@ -279,7 +302,8 @@ def simulate_ratio(states: int, t_end: float, timeout: float) -> list[str]:
             emit(ratio_line(method, rows["sparse"], rows["dense"]))
             if all("wall" in rows[k] for k in SIM_KINDS):
                 ys, yd = (np.load(str(Path(tmp) / f"{method}-{k}.npy")) for k in SIM_KINDS)
-                err = np.max(np.abs(ys - yd) / (SIM_ATOL + SIM_RTOL * np.abs(ys)))
+                atol = np.load(str(Path(tmp) / f"{method}-sparse.npy.atol.npy"))
+                err = np.max(np.abs(ys - yd) / (atol + SIM_RTOL * np.abs(ys)))
                 emit(f"  {method:5s} sparse vs dense at t = {t_end:g} s: max |difference| = "
                      f"{err:.2g} x (atol + rtol |y|)")
     return printed

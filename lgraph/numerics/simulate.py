@@ -15,6 +15,7 @@ class; implicit ones get the analytic Jacobian.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import time as _time
@@ -33,6 +34,7 @@ from .result import SimulationResult, SolverRecord, VariableInfo
 from .run import Run
 from .signals import InputSet
 from .sim_progress import check_option, tracked
+from .threads import blas_single_thread
 from .warmstart import GridRecorder
 
 __all__ = ["DEFAULT_POINTS", "check_finite_grid", "integrate", "simulate", "time_grid"]
@@ -277,7 +279,8 @@ def integrate(
     sparse_jac : bool
         ``jac`` returns ``scipy.sparse`` matrices (a split model's,
         :meth:`NumericModel.jacobian_band <lgraph.numerics.NumericModel.jacobian_band>`):
-        Radau and BDF get them as they are (sparse LU), LSODA a dense copy.
+        Radau and BDF get them as they are (sparse LU), LSODA a dense copy; BLAS runs on one
+        thread meanwhile (:mod:`lgraph.numerics.threads`).
     band : (int, int), optional
         ``(ml, mu)``, the lower and upper bandwidth of ``jac``: odeint (LSODA) gets the
         Jacobian in banded form (banded LU).
@@ -323,33 +326,35 @@ def integrate(
     counts = {"n_steps": 0, "n_rhs": 0, "n_jac": 0, "n_lu": 0, "stiff": 0, "lsoda": 0}
     rows: list[np.ndarray] = []
     msg = ""
-    for i, (a, b) in enumerate(itertools.pairwise(edges)):
-        if (i > 0 or first) and at_instant is not None:
-            new = at_instant(a, y)
-            y = y if new is None else np.array(new, dtype=float)
-        last = i == len(edges) - 2
-        pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
-        inner = [c for c in bps if a + eps < c < b - eps]
-        if y.size == 0:
-            Ys, y_end = np.zeros((len(pts), 0)), y
-        else:
-            Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls, rtol=rtol,
-                                   atol=atol, max_step=max_step, first_step=first_step,
-                                   counts=counts, names=names, y0=y0, **jac_options)
-        sample_end = (last and final and at_instant is not None and len(pts) > 0
-                      and pts[-1] >= b - eps)
-        if at_output is not None:
-            for p, row in zip(pts[:-1] if sample_end else pts, Ys, strict=False):
-                at_output(float(p), row)
-        if sample_end:  # right-continuous at the final instant too
-            new = at_instant(b, Ys[-1])
-            if new is not None:
-                Ys = Ys.copy()
-                Ys[-1] = new
+    # a sparse Jacobian: SuperLU on one thread, BLAS only in small vector products
+    with blas_single_thread() if sparse_jac else contextlib.nullcontext():
+        for i, (a, b) in enumerate(itertools.pairwise(edges)):
+            if (i > 0 or first) and at_instant is not None:
+                new = at_instant(a, y)
+                y = y if new is None else np.array(new, dtype=float)
+            last = i == len(edges) - 2
+            pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
+            inner = [c for c in bps if a + eps < c < b - eps]
+            if y.size == 0:
+                Ys, y_end = np.zeros((len(pts), 0)), y
+            else:
+                Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls, rtol=rtol,
+                                       atol=atol, max_step=max_step, first_step=first_step,
+                                       counts=counts, names=names, y0=y0, **jac_options)
+            sample_end = (last and final and at_instant is not None and len(pts) > 0
+                          and pts[-1] >= b - eps)
             if at_output is not None:
-                at_output(float(pts[-1]), Ys[-1])
-        rows.append(Ys)
-        y = np.asarray(y_end, dtype=float)
+                for p, row in zip(pts[:-1] if sample_end else pts, Ys, strict=False):
+                    at_output(float(p), row)
+            if sample_end:  # right-continuous at the final instant too
+                new = at_instant(b, Ys[-1])
+                if new is not None:
+                    Ys = Ys.copy()
+                    Ys[-1] = new
+                if at_output is not None:
+                    at_output(float(pts[-1]), Ys[-1])
+            rows.append(Ys)
+            y = np.asarray(y_end, dtype=float)
     Y = np.vstack(rows) if rows else np.zeros((0, y.size))
     stiff = counts["stiff"] / max(1, counts["n_steps"]) if counts["lsoda"] else None
     name = ("none" if y.size == 0 else "odeint" if cls is None else cls.__name__)

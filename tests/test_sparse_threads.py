@@ -1,0 +1,60 @@
+"""BLAS threads during integrations of sparse models (:mod:`lgraph.numerics.threads`): one
+thread while a sparse-Jacobian integration runs (Radau's and BDF's small vector products are
+slower split over threads), the previous setting restored after it, dense integrations left
+alone; and the results equal to the ones computed with the threads."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lgraph.numerics import compile, integrate, simulate
+from lgraph.numerics.errors import SolverError
+from lgraph.numerics.signals import InputSet
+
+threadpoolctl = pytest.importorskip("threadpoolctl")
+from test_sparse_split import _line  # noqa: E402
+
+
+def _blas_threads() -> set[int]:
+    return {i["num_threads"] for i in threadpoolctl.threadpool_info()
+            if i["user_api"] == "blas"}
+
+
+@pytest.mark.parametrize("method", ["Radau", "BDF", None])
+def test_sparse_integration_runs_blas_on_one_thread(method):
+    model = compile(_line(30).formulate(), sparse=True)
+    fun, jac = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
+    seen: set[int] = set()
+
+    def rhs(t, y):
+        seen.update(_blas_threads())
+        return fun(t, y)
+
+    te = np.linspace(0.0, 1e-3, 11)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        before = _blas_threads()
+        assert before == {2}
+        Y1, rec = integrate(rhs, jac, np.zeros(model.n_states), te, t_span=(0.0, 1e-3),
+                            method=method, rtol=1e-8, atol=1e-6, sparse_jac=True,
+                            band=model.jacobian_band)
+        assert seen == {1}, "BLAS on one thread during the sparse integration"
+        assert _blas_threads() == before, "the setting is restored after it"
+        seen.clear()
+        # the same integration with a dense Jacobian keeps the threads ...
+        Y2, _ = integrate(rhs, lambda t, y: jac(t, y).toarray(), np.zeros(model.n_states), te,
+                          t_span=(0.0, 1e-3), method=method, rtol=1e-8, atol=1e-6)
+        assert seen == {2}
+    # ... and gives the same states to solver tolerance (the wave has reached the far end)
+    assert rec["n_steps"] > 50 and np.abs(Y1[-1]).max() > 1e5
+    scale = np.abs(Y2).max(axis=0) + 1e-30
+    np.testing.assert_allclose(Y1 / scale, Y2 / scale, atol=1e-5)
+
+
+def test_simulate_of_a_split_model_restores_threads_after_a_failure():
+    model = compile(_line(30).formulate(), sparse=True)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        with pytest.raises(SolverError, match=r"BDF failed at t = 0\.0005"):
+            simulate(model, (0, 1e-3), inputs={"P_s": lambda t: 1e6 / (t - 5e-4)},
+                     method="BDF")
+        assert _blas_threads() == {2}
