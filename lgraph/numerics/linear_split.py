@@ -208,12 +208,22 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
         " shape=(_N, _N))",
         "    _LIN['B'] = _sps.csr_array((_np.array(_lin_u(p), dtype=float), (_BI, _BJ)),"
         " shape=(_N, _NU))",
+        "    _LIN['Bu'] = (None, None)",
         "    return _prepare_base(p)",
+        # B u for the last input values (one tuple, replaced whole: safe between threads);
+        # inputs constant over a run cost one comparison per call instead of a product
+        "def _bu(u):",
+        "    key = tuple(u)",
+        "    last = _LIN['Bu']",
+        "    if last[0] != key:",
+        "        last = (key, _LIN['B'] @ _np.asarray(u, dtype=float))",
+        "        _LIN['Bu'] = last",
+        "    return last[1]",
         # x, u: lists or float arrays; the remainder's scalar code gets Python floats
         "def rhs(t, x, u, W):",
         "    f = _LIN['A'] @ _np.asarray(x, dtype=float)",
         "    if _NU:",
-        "        f += _LIN['B'] @ _np.asarray(u, dtype=float)",
+        "        f += _bu(u)",
         "    if len(_NLR):",
         "        f[_NLR] += _nl(t, _plain(x), _plain(u), W)",
         "    if not _np.isfinite(f).all():",
