@@ -27,13 +27,15 @@ Usage::
 
     python benchmarks/scale.py                      # 100, 1000, 10000 states; 1 s step
     python benchmarks/scale.py --sizes 100 1000 --sim-time 0.01
-    python benchmarks/scale.py --sizes --sim-states 2000 --sim-time 0.01 0.1 --sim-timeout 120
+    python benchmarks/scale.py --sizes --sim-states 2000 --sim-time 0.001 --sim-timeout 900
 
-Each simulation case (solver x Jacobian form) runs in its own process, killed after
-``--sim-timeout`` seconds; its row (wall and CPU time, steps, Jacobian evaluations, LU
-decompositions, peak resident memory) is printed as soon as it ends. A case that did not end is
-shown as ``> N s (timed out)`` and its ratio as a lower bound. Where both forms end, the final
-states are compared in units of the solver tolerance (``atol + rtol |y|``).
+Each simulation case (solver x Jacobian form) runs through lgraph's integration driver on 101
+output times (rtol 1e-6, atol per state: rtol times the state's scale, :func:`sim_atol`) in its
+own process, killed after ``--sim-timeout`` seconds; its row (wall and CPU time, steps,
+Jacobian evaluations, LU decompositions, peak resident memory) is printed as soon as it ends.
+A case that did not end is shown as ``> N s (timed out)`` and its ratio as a lower bound. Where
+both forms end, the final states are compared in units of the solver tolerance
+(``atol + rtol |y|``).
 """
 
 from __future__ import annotations
