@@ -29,9 +29,12 @@ def test_sparse_integration_runs_blas_on_one_thread(method):
     model = compile(_line(30).formulate(), sparse=True)
     fun, jac = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
     seen: set[int] = set()
+    calls = [0]
 
-    def rhs(t, y):
-        seen.update(_blas_threads())
+    def rhs(t, y):  # the thread count seen from inside the integration (a costly query:
+        calls[0] += 1  # on the first call and every 300th after it)
+        if calls[0] % 300 == 1:
+            seen.update(_blas_threads())
         return fun(t, y)
 
     te = np.linspace(0.0, 1e-3, 11)
