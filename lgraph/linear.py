@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Collection
 
 import sympy as sp
+from sympy.core.mul import _mulsort
 
 __all__ = ["Nonlinear", "linear_form", "split_linear"]
 
@@ -32,7 +33,10 @@ class Nonlinear(ValueError):
 
 def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
     """``(coeffs, offset)``: ``coeffs`` maps a variable to a list of terms, ``offset`` is a list
-    of terms; a subexpression free of the variables is returned whole as one offset term."""
+    of terms; a subexpression free of the variables is returned whole as one offset term.
+
+    Arguments that are atoms (a variable, a symbol, a number) are handled in place, without a
+    recursive call: most arguments are, and the calls were half the cost."""
     if e in variables:
         return {e: [sp.S.One]}, []
     if not e.args:
@@ -45,6 +49,14 @@ def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
         coeffs: dict = {}
         offset: list = []
         for a in e.args:
+            if a in variables:
+                coeffs.setdefault(a, []).append(sp.S.One)
+                continue
+            if not a.args:
+                if a in forbidden:
+                    raise Nonlinear(f"uses {a}")
+                offset.append(a)
+                continue
             c, o = _walk(a, variables, forbidden)
             if c:
                 for v, terms in c.items():
@@ -55,7 +67,15 @@ def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
         linear = None
         consts = []
         for a in e.args:
-            c, o = _walk(a, variables, forbidden)
+            if a in variables:
+                c, o = {a: [sp.S.One]}, []
+            elif not a.args:
+                if a in forbidden:
+                    raise Nonlinear(f"uses {a}")
+                consts.append(a)
+                continue
+            else:
+                c, o = _walk(a, variables, forbidden)
             if c:
                 if linear is not None:
                     raise Nonlinear(f"{e} is a product of variables")
@@ -64,14 +84,20 @@ def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
                 consts.extend(o)
         if linear is None:
             return None, [e]
-        scale = sp.Mul(*consts)
+        scale = _product(consts)
         c, o = linear
-        if scale == 1:
+        if scale is sp.S.One or (scale.is_Number and scale == 1):  # scale == 1, faster
             return c, o
-        return ({v: [scale * sp.Add(*terms)] for v, terms in c.items()},
-                [scale * sp.Add(*o)] if o else [])
+        return ({v: [_times(scale, _sum(terms))] for v, terms in c.items()},
+                [_times(scale, _sum(o))] if o else [])
     # a power, a function, a piecewise ...: linear only if no argument uses a variable
     for a in e.args:
+        if a in variables:
+            raise Nonlinear(f"{e} is not linear in {a}")
+        if not a.args:
+            if a in forbidden:
+                raise Nonlinear(f"uses {a}")
+            continue
         c, _ = _walk(a, variables, forbidden)
         if c:
             raise Nonlinear(f"{e} is not linear in {', '.join(map(str, c))}")
@@ -112,13 +138,86 @@ def linear_form(expr: sp.Expr, variables: Collection[sp.Symbol], *,
     >>> linear_form(k * (u - x) + 2, {x, u})
     ({u: k, x: -k}, 2)
     """
-    c, o = _walk(expr, variables, forbidden)
-    return ({v: sp.Add(*terms) for v, terms in (c or {}).items()}, sp.Add(*o))
+    c, o = _walk(expr, variables, frozenset(forbidden))
+    return ({v: _sum(terms) for v, terms in (c or {}).items()}, _sum(o))
+
+
+# The helpers below give exactly what ``sp.Add(*terms)``, ``sp.Mul(*factors)`` and
+# ``scale * e`` give (the same expression, not just an equal one), skipping sympy's constructor
+# where its result is known: a sum of one term is the term, a product with a factor one is the
+# other factor, minus a plain symbol (or a power of one) is the unevaluated ``Mul(-1, x)``
+# that ``-x`` builds directly, and a product of rational numbers and powers of distinct
+# symbols is their canonically ordered ``Mul`` (what ``Mul.flatten`` returns for them).
+# sympy's ``Mul`` costs tens of microseconds; coefficients of a 10,000-state model need tens
+# of thousands of such products.
+def _sum(terms: list) -> sp.Expr:
+    """``sp.Add(*terms)``."""
+    if len(terms) == 1:
+        return terms[0]
+    return sp.Add(*terms) if terms else sp.S.Zero
+
+
+def _negatable(e: sp.Expr) -> bool:
+    """Whether ``-e`` (``Mul(-1, e)`` unevaluated) is what ``sp.Mul(-1, e)`` evaluates to: a
+    commutative symbol, or one raised to an integer power."""
+    if type(e) is sp.Pow:
+        if not e.exp.is_Integer:
+            return False
+        e = e.base
+    return type(e) is sp.Symbol and e.is_commutative is True
 
 
 def _times(scale: sp.Expr, e: sp.Expr) -> sp.Expr:
-    """``scale * e``, without building a product when ``scale`` is one (the usual case)."""
-    return e if scale is sp.S.One else scale * e
+    """``scale * e``."""
+    if scale is sp.S.One:
+        return e
+    if e is sp.S.One:
+        return scale
+    if e is sp.S.NegativeOne and _negatable(scale):
+        return -scale
+    if scale is sp.S.NegativeOne and _negatable(e):
+        return -e
+    a = _monomial(scale)
+    b = _monomial(e) if a is not None else None
+    if b is None or not a[1].keys().isdisjoint(b[1]):
+        return scale * e
+    # what Mul.flatten makes of such factors: the product of the numbers first, then the
+    # powers in its canonical order (none combines: their bases are distinct)
+    coeff, factors = a[0] * b[0], [*a[1].values(), *b[1].values()]
+    if not factors:
+        return coeff
+    _mulsort(factors)
+    if coeff is not sp.S.One:
+        factors.insert(0, coeff)
+    return factors[0] if len(factors) == 1 else sp.Mul._from_args(factors, True)
+
+
+def _monomial(e: sp.Expr) -> tuple[sp.Rational, dict[sp.Symbol, sp.Expr]] | None:
+    """``(number, {base: factor})`` of a product of a non-zero rational number and powers of
+    distinct symbols (see :func:`_negatable`), else ``None``."""
+    number, factors = sp.S.One, {}
+    for f in (e.args if type(e) is sp.Mul else (e,)):
+        if f.is_Rational:
+            if f is sp.S.Zero:
+                return None
+            number = number * f
+        elif _negatable(f):
+            base = f.base if type(f) is sp.Pow else f
+            if base in factors:
+                return None
+            factors[base] = f
+        else:
+            return None
+    return number, factors
+
+
+def _product(factors: list) -> sp.Expr:
+    """``sp.Mul(*factors)``."""
+    if len(factors) == 1:
+        return factors[0]
+    if len(factors) == 2:
+        return _times(*factors)
+    return sp.Mul(*factors)
 
 
 def split_linear(expr: sp.Expr, variables: Collection[sp.Symbol], *,

@@ -5,12 +5,15 @@
 :class:`lgraph.StateEquations` (what ``StateEquations.to_matrices`` returns) in one walk over
 each expression (:func:`lgraph.linear.linear_form`): cost proportional to the number of terms,
 no symbolic differentiation, numeric matrices built from coordinate lists (``scipy.sparse`` when
-asked for).
+asked for), symbolic ones assembled by :func:`lgraph.sparse_sympy.immutable_sparse` (sympy's
+own constructor sorts the entries at a cost that dominated at 10,000 states).
 """
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -19,6 +22,7 @@ import sympy as sp
 from .errors import FormulationError
 from .linear import Nonlinear, linear_form
 from .progress import slow
+from .sparse_sympy import immutable_sparse
 
 if TYPE_CHECKING:  # pragma: no cover
     from .equations import StateEquations
@@ -63,9 +67,10 @@ def _linear_coefficients(expr: sp.Expr, variables, forbidden=()) -> dict[sp.Symb
         coeffs, offset = linear_form(expr, variables, forbidden=forbidden)
     except Nonlinear:
         return None
-    if offset != 0 and sp.simplify(offset) != 0:
+    if offset is not sp.S.Zero and offset != 0 and sp.simplify(offset) != 0:
         return None
-    return {v: c for v, c in coeffs.items() if c != 0}
+    # c != 0, which only a number can fail
+    return {v: c for v, c in coeffs.items() if not c.is_Number or c != 0}
 
 
 def is_linear(eqs: StateEquations) -> bool:
@@ -81,8 +86,9 @@ def is_linear(eqs: StateEquations) -> bool:
 
 
 #: CPU seconds per expression (right-hand side or output) read by :func:`linear_matrices`
-#: (measured on the symbolic RLC ladder, 10,000 states): the basis of the logged estimate.
-SECONDS_PER_EXPRESSION = 2.5e-4
+#: (measured on the symbolic RLC ladder, 10,000 states, 40,002 expressions: 2-4 s on a
+#: shared machine): the basis of the logged estimate.
+SECONDS_PER_EXPRESSION = 1e-4
 
 
 def _describe(eqs: StateEquations, *_, **__) -> str:
@@ -108,6 +114,28 @@ def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] |
     >>> linear_matrices(g.formulate(), {"R": 2.0, "C": 0.5}).A
     array([[-1.]])
     """
+    with _collector_paused():
+        return _linear_matrices(eqs, values, sparse=sparse)
+
+
+@contextmanager
+def _collector_paused():
+    """Pause Python's cyclic garbage collector (if it runs) for the duration.
+
+    Reading the matrices allocates a few objects per entry, all kept or freed by reference
+    counting (no cycles); with the collector running, its full passes over every live object
+    (a large model's equations are millions) cost as much as the work itself.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _linear_matrices(eqs: StateEquations, values, *, sparse: bool) -> LinearMatrices:
     eqs = (eqs.subs(values) if values else eqs).expand()
     x, u = list(eqs.state_symbols), list(eqs.inputs)
     ud = [eqs.input_derivatives.get(s, sp.Symbol(f"{s.name}_dot")) for s in u]
@@ -120,26 +148,38 @@ def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] |
             f"{[z.name for z in eqs.algebraic_symbols]} (nonlinear resistive laws)"
         )
 
-    def rows(exprs, names):
-        out = []
-        for e, n in zip(exprs, names, strict=True):
+    def blocks(exprs, name):
+        """The coefficients of ``exprs`` as three ``{(row, column): value}`` blocks: the
+        columns of states, of inputs, of input derivatives."""
+        parts: tuple[dict, dict, dict] = ({}, {}, {})
+        state, inp, der = parts
+        for i, e in enumerate(exprs):
             c = _linear_coefficients(e, column, (eqs.time,))
             if c is None:
-                problems.append(f"{n} = {e} is not linear in states and inputs")
-                c = {}
-            out.append({column[v]: value for v, value in c.items()})
-        return out
+                problems.append(f"{name(i)} = {e} is not linear in states and inputs")
+                continue
+            for v, value in c.items():
+                j = column[v]
+                if j < nx:
+                    state[i, j] = value
+                elif j < nx + nu:
+                    inp[i, j - nx] = value
+                else:
+                    der[i, j - nx - nu] = value
+        return parts
 
-    rx = rows(eqs.rhs, [f"d{s}/dt" for s in x])
-    ry = rows([o.expr for o in eqs.outputs], [o.symbol.name for o in eqs.outputs])
+    ax, bx, ex = blocks(eqs.rhs, lambda i: f"d{x[i]}/dt")
+    cy, dy, fy = blocks([o.expr for o in eqs.outputs], lambda i: eqs.outputs[i].symbol.name)
     if problems:
         raise FormulationError(["to_matrices() needs linear equations:", *problems])
-    spans = {"A": (rx, 0, nx), "B": (rx, nx, nx + nu), "E": (rx, nx + nu, nx + 2 * nu),
-             "C": (ry, 0, nx), "D": (ry, nx, nx + nu), "F": (ry, nx + nu, nx + 2 * nu)}
+    ny = len(eqs.outputs)
+    shapes = {"A": (ax, nx, nx), "B": (bx, nx, nu), "E": (ex, nx, nu),
+              "C": (cy, ny, nx), "D": (dy, ny, nu), "F": (fy, ny, nu)}
     if eqs.parameters:
-        mats = {k: _symbolic_block(*span) for k, span in spans.items()}
+        mats = {k: immutable_sparse(r, c, part) for k, (part, r, c) in shapes.items()}
     else:
-        mats = {k: _numeric_block(*span, sparse=sparse) for k, span in spans.items()}
+        mats = {k: _numeric_block(part, r, c, sparse=sparse)
+                for k, (part, r, c) in shapes.items()}
     return LinearMatrices(
         **mats,
         states=tuple(s.name for s in x),
@@ -148,24 +188,18 @@ def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] |
     )
 
 
-def _symbolic_block(rows, c0, c1) -> sp.ImmutableSparseMatrix:
-    data = {(i, j - c0): v for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1}
-    return sp.ImmutableSparseMatrix(len(rows), c1 - c0, data)
-
-
-def _numeric_block(rows, c0, c1, *, sparse: bool):
+def _numeric_block(part: dict, rows: int, cols: int, *, sparse: bool):
     import numpy as np
 
-    entries = [(i, j - c0, v) for i, r in enumerate(rows) for j, v in r.items() if c0 <= j < c1]
-    i = np.array([e[0] for e in entries], dtype=np.intp)
-    j = np.array([e[1] for e in entries], dtype=np.intp)
-    data = np.array([float(e[2]) for e in entries], dtype=float)
-    shape = (len(rows), c1 - c0)
+    n = len(part)
+    i = np.fromiter((k[0] for k in part), dtype=np.intp, count=n)
+    j = np.fromiter((k[1] for k in part), dtype=np.intp, count=n)
+    data = np.fromiter((float(v) for v in part.values()), dtype=float, count=n)
     if sparse:
         from scipy.sparse import csr_array
 
-        return csr_array((data, (i, j)), shape=shape)
-    out = np.zeros(shape)
+        return csr_array((data, (i, j)), shape=(rows, cols))
+    out = np.zeros((rows, cols))
     out[i, j] = data
     return out
 
