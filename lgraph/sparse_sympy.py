@@ -29,6 +29,7 @@ from collections.abc import Mapping
 
 import sympy as sp
 from sympy.core.basic import Basic
+from sympy.core.sympify import _sympify
 
 __all__ = ["immutable_sparse"]
 
@@ -76,8 +77,8 @@ def immutable_sparse(rows: int, cols: int,
     for (i, j), v in entries.items():
         if not (0 <= i < rows and 0 <= j < cols):
             raise ValueError(f"entry {(i, j)} is outside a {rows} x {cols} matrix")
-        if not isinstance(v, Basic):
-            v = sp.sympify(v)
+        if not isinstance(v, Basic):  # a Python number; never text (strict: refuses str)
+            v = _sympify(v)
         if v:  # as sympy's constructor; its DomainMatrix then drops what is != 0
             smat[i, j] = v
     if not _FAST:  # pragma: no cover
