@@ -31,7 +31,7 @@ MSD = dict(m=2.0, b=1.0, k=50.0)
 GAINS = dict(k_p=400.0, k_d=40.0)
 
 
-def msd_equations():
+def msd_graph():
     """Mass m on spring k and damper b, force input F_in, position state x."""
     g = lgraph.LinearGraph("msd")
     g.add_through_source("F", "translational", ("ground", "m"), "F_in")
@@ -39,7 +39,11 @@ def msd_equations():
     g.add_D("B", "translational", ("m", "ground"), "1/b")
     g.add_T("K", "translational", ("m", "ground"), "1/k")
     g.add_displacement("x", "translational", ("m", "ground"))
-    return g.formulate()
+    return g
+
+
+def msd_equations():
+    return msd_graph().formulate()
 
 
 def pd_loop(controller, r=0.01):
@@ -337,12 +341,7 @@ def test_a_closed_loop_keeps_the_plant_range_constraints():
     out of range is refused at compile, and a run that leaves a range (here the mass passes
     an end position at x = 6 mm on the way to 7.9 mm) is refused with a RangeError at the
     first output time beyond it, the analytic crossing of the step response."""
-    g = lgraph.LinearGraph("msd")
-    g.add_through_source("F", "translational", ("ground", "m"), "F_in")
-    g.add_A("M", "translational", ("m", "ground"), "m")
-    g.add_D("B", "translational", ("m", "ground"), "1/b")
-    g.add_T("K", "translational", ("m", "ground"), "1/k")
-    g.add_displacement("x", "translational", ("m", "ground"))
+    g = msd_graph()
     g.add_constraint("0.006 - x", "positive", "element 'K': travel to the end 0.006 - x",
                      owner="K", hint="move the end further out")
     d = Diagram("pd")
