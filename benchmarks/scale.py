@@ -16,8 +16,10 @@ wall and CPU time (the machine is shared: CPU time is the load-independent figur
 peak resident memory of the process after each step (each size runs in its own process),
 the growth exponent (log-log slope) from 1,000 to 10,000 states, and the numbers of the first
 measurement (before this work, same machine class: 2 cores) side by side. Then the 2,000-state
-line simulates a pressure step with Radau and BDF, once with the sparse Jacobian and once with
-the same Jacobian dense, and prints the ratio. Last, lcapy and BondGraphTools on the ladder if
+line simulates 1 s of a 1 MPa pressure step that rises over 10 ms (:class:`RaisedStep`, as a
+valve opens it; ``--sim-rise 0`` for a sharp step) with Radau (``--sim-methods Radau BDF`` adds
+BDF), once with the sparse Jacobian and once with the same Jacobian dense, and prints the
+ratio. Last, lcapy and BondGraphTools on the ladder if
 importable (``benchmarks/derive.py``).
 
 Targets: 10,000-state line formulate < 10 s, to_matrices < 5 s, compile < 10 s, exponent
@@ -27,7 +29,8 @@ Usage::
 
     python benchmarks/scale.py                      # 100, 1000, 10000 states; 1 s step
     python benchmarks/scale.py --sizes 100 1000 --sim-time 0.01
-    python benchmarks/scale.py --sizes --sim-states 2000 --sim-time 0.001 --sim-timeout 900
+    python benchmarks/scale.py --sizes --sim-states 2000 --sim-time 0.001 --sim-rise 0 \
+        --sim-methods Radau BDF --sim-timeout 900   # a sharp step: every mode rings
 
 Each simulation case (solver x Jacobian form) runs through lgraph's integration driver on 101
 output times (rtol 1e-6, atol per state: rtol times the state's scale, :func:`sim_atol`) in its
@@ -133,10 +136,14 @@ def measure(states: int) -> dict:
     return res
 
 
-SIM_METHODS = ("Radau", "BDF")
+#: Solvers of the simulation table by default (``--sim-methods``; BDF is also offered: on this
+#: lightly damped line its step is held to the fastest mode's period, see ``docs/numerics.md``).
+SIM_METHODS = ("Radau",)
 SIM_KINDS = ("sparse", "dense")
 SIM_RTOL = 1e-6
 SIM_STEP = 1e6  # Pa, the pressure step
+#: Rise time of the pressure step, seconds (a raised cosine, :class:`RaisedStep`); 0: sharp.
+SIM_RISE = 0.01
 #: Output points of a simulation case (the integrator keeps only these, not every step).
 SIM_POINTS = 101
 
@@ -155,10 +162,40 @@ def sim_atol(model):
     return SIM_RTOL * np.array([scale[u] for u in model.state_units])
 
 
-def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | None) -> dict:
+class RaisedStep:
+    """The pressure step as a source opens it: ``P (1 - cos(pi t / rise)) / 2`` for
+    ``0 <= t <= rise``, ``P`` after, with its exact derivative (``rise = 0``: a sharp step).
+
+    A sharp step excites every mode of the lumped line alike, and each rings for the whole
+    run (all are damped at ``R / (2 I) = 2`` 1/s): resolving the fastest (a 2.9 us period at
+    2,000 states) to rtol 1e-6 takes about 4 million steps for 1 s, with any method. A valve
+    opens in milliseconds; over ``rise`` the raised cosine's spectrum falls off as
+    ``1 / w^3`` above ``1 / rise``, so only the line's first modes ring and an L-stable
+    implicit method steps over the rest (what the sparse Jacobian is for)."""
+
+    def __init__(self, amplitude: float, rise: float):
+        self.amplitude, self.rise = float(amplitude), float(rise)
+        self.breakpoints = (self.rise,) if self.rise > 0 else ()
+
+    def value(self, t: float) -> float:
+        if t >= self.rise:
+            return self.amplitude
+        if t <= 0.0:
+            return 0.0
+        return 0.5 * self.amplitude * (1.0 - math.cos(math.pi * t / self.rise))
+
+    def derivative(self, t: float) -> float:
+        if t <= 0.0 or t >= self.rise:
+            return 0.0
+        return 0.5 * self.amplitude * math.pi / self.rise * math.sin(math.pi * t / self.rise)
+
+
+def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | None, *,
+                  rise: float = SIM_RISE) -> dict:
     """One simulation case, in this process: the line (with numbers) from rest, a 1 MPa
-    pressure step, ``method`` with the sparse Jacobian or the same Jacobian as a dense array
-    (same right-hand side, same solver), through lgraph's integration driver
+    pressure step rising over ``rise`` seconds (:class:`RaisedStep`), ``method`` with the
+    sparse Jacobian or the same Jacobian as a dense array (same right-hand side, same solver),
+    through lgraph's integration driver
     (:func:`lgraph.numerics.integrate`, as :func:`~lgraph.numerics.simulate` runs it) on
     :data:`SIM_POINTS` output times. The final state is saved to ``out`` (``.npy``)."""
     import numpy as np
@@ -168,7 +205,9 @@ def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | 
     from lgraph.numerics.signals import InputSet
 
     model = compile(fluid_line(states // 2, numeric=True).formulate(), sparse=True)
-    fun, sjac = model.new_run().ode_functions(InputSet(model, {"P_s": SIM_STEP}))
+    step = RaisedStep(SIM_STEP, rise)
+    inputs = InputSet(model, {"P_s": step})
+    fun, sjac = model.new_run().ode_functions(inputs)
 
     def djac(t, y):
         return sjac(t, y).toarray()
@@ -188,7 +227,8 @@ def simulate_case(states: int, t_end: float, method: str, kind: str, out: str | 
     c0, t0 = time.process_time(), time.perf_counter()
     Y, rec = integrate(rhs, sjac if kind == "sparse" else djac, np.zeros(model.n_states), te,
                        t_span=(0.0, t_end), method=method, rtol=SIM_RTOL, atol=atol,
-                       names=model.states, sparse_jac=kind == "sparse")
+                       names=model.states, sparse_jac=kind == "sparse",
+                       breakpoints=[b for b in inputs.breakpoints if 0.0 < b < t_end])
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     if out:
         np.save(out, Y[-1])
@@ -210,13 +250,13 @@ def _vm_hwm_mb(pid: int) -> float | None:
 
 
 def run_case(states: int, t_end: float, method: str, kind: str, timeout: float,
-             out: str) -> dict:
+             out: str, *, rise: float = SIM_RISE) -> dict:
     """:func:`simulate_case` in its own process, killed ``timeout`` seconds (wall) after its
     integration started (building the model is not counted).
 
     Returns its row, or ``{"timeout": timeout, "peak": MB at the kill}`` if it did not end."""
     cmd = [sys.executable, __file__, "--sim-case", method, kind, "--sim-states", str(states),
-           "--sim-time", str(t_end), "--sim-out", out]
+           "--sim-time", str(t_end), "--sim-rise", str(rise), "--sim-out", out]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     proc.stdout.readline()  # "solving": the model is built, the integration starts
     try:
@@ -276,8 +316,9 @@ def ratio_line(method: str, sparse: dict, dense: dict) -> str:
             f"{dense['cpu'] / max(sparse['cpu'], 1e-9):.1f}x CPU (target >= 10x)")
 
 
-def simulate_ratio(states: int, t_end: float, timeout: float) -> list[str]:
-    """Radau and BDF, sparse and dense Jacobian, each case in its own process with a time
+def simulate_ratio(states: int, t_end: float, timeout: float, *, rise: float = SIM_RISE,
+                   methods: tuple[str, ...] = SIM_METHODS) -> list[str]:
+    """``methods``, sparse and dense Jacobian, each case in its own process with a time
     limit; every row is printed as soon as its case ends. Returns the lines printed."""
     import tempfile
 
@@ -289,17 +330,19 @@ def simulate_ratio(states: int, t_end: float, timeout: float) -> list[str]:
         printed.append(line)
         print(line, flush=True)
 
-    emit(f"{states}-state line, {t_end:g} s of a 1 MPa pressure step (rtol {SIM_RTOL:g}, atol "
+    shape = f"rising over {rise * 1e3:g} ms (raised cosine)" if rise > 0 else "sharp"
+    emit(f"{states}-state line, {t_end:g} s of a 1 MPa pressure step {shape} (rtol "
+         f"{SIM_RTOL:g}, atol "
          f"rtol x scale: 1 Pa, 2.2e-10 m^3/s), each case in its own process, limit "
          f"{timeout:g} s wall:")
     emit(f"  {'solver':5s} {'jac':6s}  {'wall s':>10s} {'cpu s':>8s} {'steps':>7s} {'jac':>5s} "
          f"{'LU':>6s}{'peak MB':>8s}")
     with tempfile.TemporaryDirectory() as tmp:
-        for method in SIM_METHODS:
+        for method in methods:
             rows = {}
             for kind in SIM_KINDS:
                 out = str(Path(tmp) / f"{method}-{kind}.npy")
-                rows[kind] = run_case(states, t_end, method, kind, timeout, out)
+                rows[kind] = run_case(states, t_end, method, kind, timeout, out, rise=rise)
                 emit(case_row(method, kind, rows[kind]))
             emit(ratio_line(method, rows["sparse"], rows["dense"]))
             if all("wall" in rows[k] for k in SIM_KINDS):
@@ -327,8 +370,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sim-states", type=int, default=2000, help="0: no simulation")
     ap.add_argument("--sim-time", type=float, nargs="+", default=[1.0],
                     help="simulated seconds; several values: one table each")
-    ap.add_argument("--sim-timeout", type=float, default=120.0,
-                    help="wall-time limit of each simulation case, seconds (default 120)")
+    ap.add_argument("--sim-timeout", type=float, default=600.0,
+                    help="wall-time limit of each simulation case, seconds (default 600)")
+    ap.add_argument("--sim-rise", type=float, default=SIM_RISE,
+                    help="rise time of the pressure step, seconds (raised cosine; default "
+                         f"{SIM_RISE:g}); 0: a sharp step")
+    ap.add_argument("--sim-methods", nargs="+", choices=("Radau", "BDF"),
+                    default=list(SIM_METHODS), help="solvers (default: Radau)")
     ap.add_argument("--no-peers", action="store_true", help="skip the lcapy/BondGraphTools part")
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--sim-case", nargs=2, metavar=("METHOD", "KIND"), help=argparse.SUPPRESS)
@@ -340,7 +388,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.sim_case:
         method, kind = args.sim_case
         print(json.dumps(simulate_case(args.sim_states, args.sim_time[0], method, kind,
-                                       args.sim_out)))
+                                       args.sim_out, rise=args.sim_rise)))
         return 0
     rows = {}
     for n in args.sizes:
@@ -370,7 +418,8 @@ def main(argv: list[str] | None = None) -> int:
         print(line)
     if args.sim_states:
         for t_end in args.sim_time:
-            simulate_ratio(args.sim_states, t_end, args.sim_timeout)
+            simulate_ratio(args.sim_states, t_end, args.sim_timeout, rise=args.sim_rise,
+                           methods=tuple(args.sim_methods))
     if args.no_peers:
         return 0
     try:
