@@ -174,14 +174,15 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
     # the numba flavour of the right-hand side (compiled only when a model asks for it)
     jmod = CodeModule(namer, hoister, layout=layout, jit=True, cse_memo=mod.cse_memo)
     jpro = [*prologue, *(f"{names[p]} = P[{i}]" for i, p in enumerate(ps)), _K_LOADS]
-    if not split:  # a split model runs on the Python backend
+    if not split:  # a split model's numba flavour: linear_split.emit_scalar
         jmod.add_function("rhs", "t, x, u, P, K, W, F", jpro, newton, list(num.rhs),
                           finite_check="_", predict=True)
         jmod.add_function("jac", "t, x, u, P, K, W, F", jpro, [*newton, *dsteps],
                           [e for row in dfdx for e in row], shape=(n, n), finite_check="_",
                           predict=True)
     if split:  # its generated functions hoist constants: before _prepare
-        wrappers = linear_split.emit_scalar(split, mod, newton, blocks_sym, xs, ps)
+        wrappers = linear_split.emit_scalar(split, mod, newton, blocks_sym, xs, ps, jmod,
+                                            _K_LOADS)
     mod.add_prepare(ps)
     if split:
         mod.lines += wrappers  # rhs, jac, and a _prepare that also builds A and B
@@ -189,6 +190,10 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
     jit_source = "\n".join(
         ln for line in jmod.lines for ln in (loads if line.strip() == _K_LOADS else [line])
     ) + "\n"
+    if split:  # only the loads each function reads (not every parameter of a large model)
+        from .jit_split import prune_loads
+
+        jit_source = prune_loads(jit_source)
 
     scalar_source = mod.source()
     vector_source = vmod.source()

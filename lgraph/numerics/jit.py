@@ -264,7 +264,8 @@ def jit_rhs(spec):
 def jit_jac(spec):
     """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` of a model spec
     (``J`` a C-contiguous n x n float64 array, filled with ``dx'/dx``; a nonzero status hands
-    the call to the Python Jacobian); cached like :func:`jit_rhs`."""
+    the call to the Python Jacobian); cached like :func:`jit_rhs`. A split model's kernels
+    take its matrices too (:mod:`lgraph.numerics.jit_split`)."""
     return _cached(spec, "jac")
 
 
@@ -317,12 +318,17 @@ def _compile(spec, which: str = "rhs"):
         loaded = spec.cache["jit_module"] = _load(spec.jit_source, spec.name)
     module, in_file = loaded
     fn_py = getattr(module, which, None)
-    if fn_py is None:  # pragma: no cover - a split model has neither
+    if fn_py is None:  # pragma: no cover - every model has both
         raise CompileError(f"{spec.name!r} has no numba flavour of {which}")
-    any_ = numba.float64[:]  # states and inputs may be strided (scipy's numerical Jacobian)
-    vec = numba.float64[::1]
-    out = numba.float64[:, ::1] if which == "jac" else vec
-    sig = numba.int64(numba.float64, any_, any_, vec, vec, vec, out)
+    if spec.split:  # the kernels of a split model take its matrices as arrays
+        from .jit_split import signature
+
+        sig = signature(numba, which)
+    else:
+        any_ = numba.float64[:]  # states, inputs may be strided (scipy's numerical Jacobian)
+        vec = numba.float64[::1]
+        out = numba.float64[:, ::1] if which == "jac" else vec
+        sig = numba.int64(numba.float64, any_, any_, vec, vec, vec, out)
     try:
         try:
             fn = numba.njit(sig, cache=in_file, error_model="python")(fn_py)

@@ -167,11 +167,14 @@ def _ints(name, values) -> str:
     return f"{name} = _np.array([{', '.join(map(str, values))}], dtype=_np.intp)"
 
 
-def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
+def emit_scalar(split: Split, mod, newton, blocks, xs, ps, jmod=None,
+                k_loads: str = "") -> list[str]:
     """Add the remainder ``_nl`` and its Jacobian entries ``_nlj`` to the scalar module
     ``mod`` (before its ``_prepare``: they hoist constants); return the source lines to append
     after it: ``rhs``, ``jac`` (dense), ``_sjac`` (sparse) and a ``_prepare`` that also builds
-    ``A`` and ``B`` from the parameter vector."""
+    ``A`` and ``B`` from the parameter vector. ``jmod``: the numba module, which gets the
+    numba flavour of both and the kernels (:func:`lgraph.numerics.jit_split.emit`; ``k_loads``
+    its placeholder for the loads of the hoisted constants)."""
     from .symbolic import implicit_derivative
 
     names = mod.namer.names
@@ -194,6 +197,10 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps) -> list[str]:
                 jj.append(vcol[k])
                 jexprs.append(e)
     mod.add_function("_nlj", "t, x, u, W", prologue, [*newton, *dsteps], jexprs)
+    if jmod is not None:
+        from .jit_split import emit
+
+        emit(jmod, split, xs, ps, newton, dsteps, jexprs, used, k_loads)
     text = ["import numpy as _np", "from scipy import sparse as _sps", "_LIN = {}"]
     text += _entries_source(pr, "_lin_x", split.lin_x, ps, names, unpack=True)
     text += _entries_source(pr, "_lin_u", split.lin_u, ps, names, unpack=True)

@@ -17,6 +17,7 @@ from .blocks import BlockSolver
 from .derivcode import derivative_code
 from .errors import CompileError, NonFiniteError, ParameterError
 from .grid import solve_on_grid
+from .linear_split import jacobian_pattern, narrow_band
 from .printer import vector_helpers
 from .run import MATH_ERRORS, Run
 from .signals import InputSet
@@ -26,7 +27,6 @@ __all__ = ["BACKENDS", "MATH_ERRORS", "NumericModel"]
 
 #: Right-hand-side backends: generated Python, numba-compiled, numba when importable.
 BACKENDS = ("python", "numba", "auto")
-
 
 
 def _fmt(names: Sequence[str], values: Sequence[float], limit: int = 24) -> str:
@@ -87,7 +87,8 @@ class NumericModel:
        numba-compiled right-hand side ``rhs(t, x, u, P, K, W, F) -> status`` (``P`` the
        parameter vector, ``K`` the derived constants, ``W`` a run's warm starts, ``F`` the
        result; a nonzero status hands the call to the Python code), or ``None``;
-       :meth:`compiled_jac` the same for the Jacobian.
+       :meth:`compiled_jac` the same for the Jacobian (split models:
+       :mod:`lgraph.numerics.jit_split`).
     9. Diagnostics. :attr:`fallback_calls` counts the robust block solves after Newton gave
        way; :meth:`math_error` turns a math exception at a point into a
        :class:`~lgraph.numerics.errors.NonFiniteError` that names the point.
@@ -99,7 +100,8 @@ class NumericModel:
         ``scipy.sparse`` plus a nonlinear remainder); :attr:`jacobian_sparsity` gives the
         structure of its Jacobian and :attr:`jacobian_band` its band when narrow; a run's
         ``jac_sparse(t, x, u)`` and the ``jac`` of ``ode_functions`` return the Jacobian
-        as a ``scipy.sparse.csr_array`` (Radau and BDF factor it sparse, odeint banded).
+        as a ``scipy.sparse.csr_array`` (Radau and BDF factor it sparse, odeint banded);
+        with backend ``"numba"`` the ``ode_functions`` run compiled, the matrices as data.
 
     Attributes
     ----------
@@ -147,11 +149,8 @@ class NumericModel:
         if backend not in BACKENDS:
             raise ParameterError(f"backend {backend!r}: use one of {', '.join(BACKENDS)}")
         self._requested = backend
-        if backend == "auto":  # a sparse (split) model has no numba flavour
-            backend = "python" if spec.split else jit.auto_backend()
-        if backend == "numba" and spec.split:
-            raise CompileError(f"{spec.name!r} is compiled sparse (linear split), which runs "
-                               "on the Python backend; compile with sparse=False for numba")
+        if backend == "auto":
+            backend = jit.auto_backend()
         if backend == "numba" and not jit.available():
             raise jit.missing()
         self._backend = backend
@@ -231,8 +230,6 @@ class NumericModel:
         compiled sparse (entries may repeat), or ``None`` (dense)."""
         if not self._spec.split:
             return None
-        from .linear_split import jacobian_pattern
-
         return jacobian_pattern(self._ns)
 
     @property
@@ -243,8 +240,6 @@ class NumericModel:
         pattern = self.jacobian_sparsity
         if pattern is None:
             return None
-        from .linear_split import narrow_band
-
         return narrow_band(*pattern, self.n_states)
 
     @property
@@ -489,6 +484,14 @@ class NumericModel:
             M = self._derived.setdefault("linear part", M)
         return M
 
+    def _split_arrays(self):
+        """A split model's matrices at its parameter values as the numba kernels take them
+        (:func:`lgraph.numerics.jit_split.installed`), built at the first compiled run."""
+        from .jit_split import installed
+
+        return self._derived.get("split arrays") or self._derived.setdefault(
+            "split arrays", installed(self._spec, self._ns, self._P.tolist()))
+
     def algebraic_derivative_matrix(self, t: float, x, u) -> np.ndarray:
         """``dz / d[x, u, u']`` of the algebraic unknowns at a point (see
         :meth:`derivative_matrix`)."""
@@ -568,7 +571,6 @@ class NumericModel:
                           RuntimeWarning, stacklevel=3)
             self._backend = "python"
             return None
-
 
     def compiled_jac(self):
         """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` (fills the

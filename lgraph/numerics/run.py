@@ -155,8 +155,14 @@ class Run:
             vec = inputs.vector
         rec_next = recorder is not None
         call = self._call
-        if self._sjac is not None:
-            return self._split_functions(vec, recorder)
+        if self._sjac is not None:  # a split model: the kernels of jit_split when compiled
+            fun, dfun = self._split_functions(vec, None if jit else recorder)
+            if jit is None:
+                return fun, dfun
+            from .jit_split import ode_functions
+
+            return ode_functions(self.model, jit, self.model.compiled_jac(), self.W, U, vec,
+                                 recorder, reuse, fun, dfun)
 
         def dfun_py(t, y):
             x = y.tolist()
@@ -245,23 +251,26 @@ class Run:
         return fun_jit, dfun_jit
 
     def _split_functions(self, vec, recorder) -> tuple[Callable, Callable]:
-        """:meth:`ode_functions` of a split model: arrays in, the sparse Jacobian."""
+        """:meth:`ode_functions` of a split model in Python: arrays in, the sparse Jacobian
+        (with the numba backend, the calls the compiled kernels hand to Python)."""
         rhs, sjac, W = self._rhs, self._sjac, self.W
         err = self.model.math_error
+        call = self._call if self._array else (lambda fn, t, x, u: fn(t, x, u, W))
 
         def fun(t, y):
             try:
-                f = rhs(t, y, vec(t), W)
+                f = call(rhs, t, y, vec(t))
             except MATH_ERRORS as exc:
-                raise err(exc, t, y.tolist(), vec(t), "the right-hand side", warm=W) from exc
+                raise err(exc, t, y.tolist(), vec(t), "the right-hand side",
+                          warm=self.W) from exc
             if recorder is not None and t >= recorder.next:
                 recorder.take(t)
             return f
 
         def jac(t, y):
             try:
-                return sjac(t, y, vec(t), W)
+                return call(sjac, t, y, vec(t))
             except MATH_ERRORS as exc:
-                raise err(exc, t, y.tolist(), vec(t), "the Jacobian", warm=W) from exc
+                raise err(exc, t, y.tolist(), vec(t), "the Jacobian", warm=self.W) from exc
 
         return fun, jac
