@@ -116,14 +116,15 @@ def test_sparse_jacobian_simulation_equals_dense(method):
     np.testing.assert_allclose(xs / scale, xd / scale, atol=1e-5)
 
 
-def test_threshold_default_and_numba_refused():
+def test_threshold_default():
     small = _line(3).formulate()
     assert compile(small).linear_split is None
     assert linear_split.wanted(linear_split.THRESHOLD, None)
+    assert not linear_split.wanted(linear_split.THRESHOLD - 1, None)
     m = compile(small, sparse=True)
-    assert m.backend == "python"
-    with pytest.raises(lgraph.numerics.errors.CompileError, match="sparse"):
-        compile(small, sparse=True, backend="numba")
+    assert m.linear_split is not None
+    assert m.backend == "python"  # "auto" as for unsplit models (the suite pins Python);
+    # the numba flavour of a split model: tests/test_jit_split.py
 
 
 def test_split_model_pickles_and_takes_new_parameters():
