@@ -7,10 +7,17 @@ For each size (states) the table gives wall time of
 - ``formulate()``: line with numbers / line with symbols / RLC ladder;
 - ``to_matrices()``: numeric line (``sparse=True``) / symbolic ladder;
 - ``compile()`` (Python backend; at this size the sparse linear split);
-- the first numba compile (cold cache), where a model has a numba flavour (the split models
-  do not: they run ``A @ x`` in scipy.sparse), measured on ``compile(sparse=False)`` up to
-  :data:`NUMBA_MAX` states;
-- one right-hand-side call of the compiled model;
+- ``numba split``: the first numba compile (cold cache: an empty ``$LGRAPH_CACHE_DIR``) of
+  the split model (``compile(sparse=True, backend="numba")``: its right-hand side and its
+  Jacobian, the two kernels the integrators call), at every size;
+- ``numba dense``: the first numba compile (cold cache) of the right-hand side of the unsplit
+  model (``compile(sparse=False)``), up to :data:`NUMBA_MAX` states (its generated code grows
+  with the states: 48-49 s at 1,000 in the first measurement). This row was ``numba`` before
+  split models had a numba flavour. numba is imported before both (about 1 s, not counted);
+- ``rhs`` and ``rhs numba``: one right-hand-side call as an integrator makes it
+  (``fun(t, y)`` of ``ode_functions``) of the Python-backend model (split from 400 states) and
+  of the numba split model. The "before" column of the numba rows holds the first
+  measurement's figures for the unsplit numba model (the only numba form then);
 
 wall and CPU time (the machine is shared: CPU time is the load-independent figure), the
 peak resident memory of the process after each step (each size runs in its own process),
@@ -54,14 +61,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 #: First measurement (issue text), seconds: states -> step -> value.
 BEFORE = {
-    1000: {"formulate num": 1.5, "compile": 15.5, "numba": 48.5, "rhs": 160e-6},
+    1000: {"formulate num": 1.5, "compile": 15.5, "numba dense": 48.5, "numba split": 48.5,
+           "rhs": 160e-6, "rhs numba": 5e-6},
     2000: {"formulate num": 3.0, "formulate sym": 2.6, "to_matrices num": 35.3,
            "to_matrices sym": 24.6, "compile": math.inf},
     10000: {"formulate num": 21.0, "formulate sym": 12.9, "to_matrices num": 200.8},
 }
 NUMBA_MAX = 100
 STEPS = ["formulate num", "formulate sym", "formulate ladder", "to_matrices num",
-         "to_matrices sym", "compile", "numba", "rhs"]
+         "to_matrices sym", "compile", "numba split", "numba dense", "rhs", "rhs numba"]
 
 
 def peak_mb() -> float:
@@ -77,6 +85,24 @@ def timed(fn):
 
 
 CPU = [0.0]
+
+
+def per_call(model, states: int) -> tuple:
+    """One right-hand-side call as an integrator makes it (``fun(t, y)``, ``y`` a numpy
+    array, constant input): (wall seconds, peak MB, CPU seconds), each per call."""
+    import numpy as np
+
+    from lgraph.numerics.signals import InputSet
+
+    f, _ = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
+    y = np.zeros(model.n_states)
+    f(0.0, y)
+    n_calls = max(20, 200000 // states)
+    c0, t0 = time.process_time(), time.perf_counter()
+    for _ in range(n_calls):
+        f(0.0, y)
+    return ((time.perf_counter() - t0) / n_calls, peak_mb(),
+            (time.process_time() - c0) / n_calls)
 
 
 def measure(states: int) -> dict:
@@ -101,33 +127,31 @@ def measure(states: int) -> dict:
     res["to_matrices sym"] = (s, peak_mb(), CPU[0])
     model, s = timed(lambda: compile(eqs, backend="python"))
     res["compile"] = (s, peak_mb(), CPU[0])
-    import numpy as np
+    res["rhs"] = per_call(model, states)
+    import os
+    import tempfile
 
-    from lgraph.numerics.signals import InputSet
+    from lgraph.numerics import jit
 
-    # the right-hand side as an integrator calls it: fun(t, y), y a numpy array
-    f, _ = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
-    y = np.zeros(model.n_states)
-    n_calls = max(20, 200000 // states)
-    c0, t0 = time.process_time(), time.perf_counter()
-    for _ in range(n_calls):
-        f(0.0, y)
-    res["rhs"] = ((time.perf_counter() - t0) / n_calls, peak_mb(),
-                  (time.process_time() - c0) / n_calls)
-    if states <= NUMBA_MAX:
-        import os
-        import tempfile
+    if jit.available():
+        import numba  # noqa: F401 - imported before the timings (about 1 s)
 
-        from lgraph.numerics import jit
-
-        if jit.available():
-            os.environ["LGRAPH_CACHE_DIR"] = tempfile.mkdtemp()  # a cold cache
+        os.environ["LGRAPH_CACHE_DIR"] = tempfile.mkdtemp()  # a cold cache
+        try:  # first: numba's in-process caches are cold too
+            m = compile(eqs, sparse=True, backend="numba")
+            _, s = timed(lambda: (m.compiled_rhs(), m.compiled_jac()))
+            res["numba split"] = (s, peak_mb(), CPU[0])
+            res["rhs numba"] = per_call(m, states)
+        except Exception as exc:
+            res["numba split"] = (f"failed: {type(exc).__name__}", peak_mb())
+        if states <= NUMBA_MAX:
+            os.environ["LGRAPH_CACHE_DIR"] = tempfile.mkdtemp()
             try:
                 m = compile(eqs, sparse=False, backend="numba")
                 _, s = timed(m.compiled_rhs)
-                res["numba"] = (s, peak_mb(), CPU[0])
+                res["numba dense"] = (s, peak_mb(), CPU[0])
             except Exception as exc:
-                res["numba"] = (f"failed: {type(exc).__name__}", peak_mb())
+                res["numba dense"] = (f"failed: {type(exc).__name__}", peak_mb())
     split = model.linear_split
     res["split"] = split.describe() if split else "not split"
     return res

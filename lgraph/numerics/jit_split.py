@@ -243,14 +243,14 @@ def installed(spec, ns, p) -> Installed:
                      place(pat.b_pos, bu, pat.BIJ.shape[1]), place(pat.ja_pos, ax, len(pat.Jj)))
 
 
-def ode_functions(model, rhs_k, jac_k, W, U, vec, recorder, reuse: bool, python_rhs,
-                  python_jac):
-    """``(fun(t, y), jac(t, y))`` of a split model on the compiled kernels ``rhs_k`` and
-    ``jac_k`` (``None``: the Python Jacobian), for a run with warm starts ``W`` (a float
-    array); ``U`` the constant input vector or ``None`` (then ``vec(t)``); a nonzero status
-    hands the call to ``python_rhs`` / ``python_jac`` (the run's Python functions, which
-    raise the usual errors). ``reuse``: ``fun`` returns the same array at every call."""
-    inst = model._split_arrays()
+def ode_functions(model, inst: Installed, rhs_k, jac_k, W, U, vec, recorder, reuse: bool,
+                  python_rhs, python_jac):
+    """``(fun(t, y), jac(t, y))`` of a split model with the matrices ``inst`` on the
+    compiled kernels ``rhs_k`` and ``jac_k`` (``None``: the Python Jacobian), for a run with
+    warm starts ``W`` (a float array); ``U`` the constant input vector or ``None`` (then
+    ``vec(t)``); a nonzero status hands the call to ``python_rhs`` / ``python_jac`` (the
+    run's Python functions, which raise the usual errors). ``reuse``: ``fun`` returns the
+    same array at every call."""
     pat = inst.pattern
     P = np.asarray(model.parameter_vector, dtype=float)
     K = np.asarray(model.derived_constants, dtype=float)

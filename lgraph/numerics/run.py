@@ -161,8 +161,9 @@ class Run:
                 return fun, dfun
             from .jit_split import ode_functions
 
-            return ode_functions(self.model, jit, self.model.compiled_jac(), self.W, U, vec,
-                                 recorder, reuse, fun, dfun)
+            return ode_functions(self.model, self.model._split_arrays(), jit,
+                                 self.model.compiled_jac(), self.W, U, vec, recorder, reuse,
+                                 fun, dfun)
 
         def dfun_py(t, y):
             x = y.tolist()
