@@ -97,7 +97,7 @@ def test_generated_code_does_not_grow_with_the_states():
     a, b = short._spec.jit_source, long_._spec.jit_source
     assert len(a.splitlines()) == len(b.splitlines())
     assert abs(len(b) - len(a)) < 200  # names only (x_P_C10 against x_P_C300)
-    assert "def rhs(t, x, u, P, K, W, F, AIJ, Ax, BIJ, Bx, NLR):" in b
+    assert "def rhs(t, x, u, P, K, W, F, Ap, Aj, Ax, BIJ, Bx, NLR):" in b
 
 
 @numba_missing
@@ -149,10 +149,12 @@ def test_fallback_solves_and_errors_are_python_s():
     arr = m._split_arrays()
     pat = arr.pattern
     F = np.empty(m.n_states)
-    status = m.compiled_rhs()(0.0, np.array([1e-6]), np.array([1e6]), m.parameter_vector,
-                              m.derived_constants, run.W, F, pat.AIJ, arr.Ax, pat.BIJ,
-                              arr.Bx, pat.NLR)
-    assert status == 1
+    x = np.array(m.state_vector({"Q_L": 1e-6}))
+    assert len(x) == 4 and not m.inputs
+    status = m.compiled_rhs()(0.0, x, np.zeros(0), m.parameter_vector,
+                              m.derived_constants, run.W, F, pat.Ap, pat.Aj, arr.Ax,
+                              pat.BIJ, arr.Bx, pat.NLR)
+    assert status == 1, status
     # a non-finite value: the same error as the Python split model, at the same time
     eqs, values = _bridge()
     errors = {}

@@ -72,8 +72,9 @@ def compile(
         Split each right-hand side into ``A x + B u`` (scipy.sparse, coefficients from the
         parameters) plus the nonlinear remainder, with a sparse Jacobian for the implicit
         solvers (:mod:`lgraph.numerics.linear_split`): the form for models of thousands of
-        states. Default: split from ``linear_split.THRESHOLD`` (400) states on. A split model
-        runs on the Python backend.
+        states. Default: split from ``linear_split.THRESHOLD`` (400) states on. With
+        ``backend="numba"`` its right-hand side and sparse Jacobian are compiled kernels over
+        the matrices as data (:mod:`lgraph.numerics.jit_split`).
 
     Returns
     -------

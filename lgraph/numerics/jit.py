@@ -10,7 +10,9 @@ the Python code, which runs the bracketing fallback or raises the usual error, s
 results and messages are those of the Python backend. The analytic Jacobian the integrators
 call is compiled the same way (:func:`jit_jac`: on the servo's closed loops it cost as much as
 all right-hand-side calls together when it ran as Python); the output grid and steady states
-stay in Python (they are called far less often).
+stay in Python (they are called far less often). A model compiled sparse (the linear split)
+has a numba flavour of its own, the matrices as data and the remainder in this flavour
+(:mod:`lgraph.numerics.jit_split`), compiled and cached here the same way.
 
 The generated source is written once to ``$LGRAPH_CACHE_DIR`` (default ``~/.cache/lgraph``;
 an empty value means the default) under a name made from its hash, so numba's on-disk cache

@@ -3,8 +3,8 @@
 A split model's right-hand side is ``A x + B u`` plus a nonlinear remainder in the rows that
 have one (:mod:`lgraph.numerics.linear_split`). Its numba flavour keeps that structure:
 
-- the matrices are data, not code: ``A`` and ``B`` are entry lists (rows, columns and values,
-  sorted by row then column) that one fixed compiled kernel multiplies with ``x`` and ``u``
+- the matrices are data, not code: ``A`` (in CSR) and ``B`` (an entry list sorted by row
+  then column) are arrays that one fixed compiled kernel multiplies with ``x`` and ``u``
   (summing as scipy's ``A @ x + B @ u`` does). Their pattern is computed once per compiled
   equations, their values once per parameter vector
   (:meth:`NumericModel.with_parameters <lgraph.numerics.NumericModel.with_parameters>`,
@@ -24,9 +24,9 @@ have one (:mod:`lgraph.numerics.linear_split`). Its numba flavour keeps that str
 
 The compiled functions are
 
-- ``rhs(t, x, u, P, K, W, F, AIJ, Ax, BIJ, Bx, NLR) -> status``: ``F = A x + B u`` (``AIJ``
-  the rows and columns of ``A``'s entries, shape ``(2, nnz)``, ``Ax`` their values; ``B``
-  likewise) plus the remainder in the rows ``NLR``;
+- ``rhs(t, x, u, P, K, W, F, Ap, Aj, Ax, BIJ, Bx, NLR) -> status``: ``F = A x + B u`` (``A``
+  in CSR: ``Ap``, ``Aj``, ``Ax``; ``BIJ`` the rows and columns of ``B``'s entries, shape
+  ``(2, nnz)``, ``Bx`` their values) plus the remainder in the rows ``NLR``;
 - ``jac(t, x, u, P, K, W, D, base, pos) -> status``: ``D`` the Jacobian's data array, from
   ``base`` (``A`` in the union pattern) and the remainder's entries at ``pos``.
 
@@ -59,14 +59,15 @@ _nl = _jitable(_nl)
 _nlj = _jitable(_nlj)
 
 
-def rhs(t, x, u, P, K, W, F, AIJ, Ax, BIJ, Bx, NLR):
-    # A x entry by entry (rows, then columns, ascending), then B u with each row's sum
-    # apart (as scipy's A @ x + B @ u), then the remainder in the rows NLR
+def rhs(t, x, u, P, K, W, F, Ap, Aj, Ax, BIJ, Bx, NLR):
+    # A x row by row (CSR), then B u with each row's sum apart (as scipy's A @ x + B @ u),
+    # then the remainder in the rows NLR; indices unsigned (no negative-index fix-up)
     n = F.shape[0]
     for i in range(n):
-        F[i] = 0.0
-    for q in range(Ax.shape[0]):
-        F[AIJ[0, q]] += Ax[q] * x[AIJ[1, q]]
+        acc = 0.0
+        for q in range(Ap[i], Ap[i + 1]):
+            acc += Ax[q] * x[Aj[q]]
+        F[i] = acc
     nb = Bx.shape[0]
     q = 0
     while q < nb:
@@ -168,25 +169,27 @@ def signature(numba, which: str):
     be strided, as scipy's numerical Jacobian passes them)."""
     any_ = numba.float64[:]
     vec = numba.float64[::1]
-    ind = numba.intp[::1]
+    ind = numba.uintp[::1]  # unsigned: numba then skips the negative-index fix-up
     if which == "jac":
         return numba.int64(numba.float64, any_, any_, vec, vec, vec, vec, vec, ind)
-    ij = numba.intp[:, ::1]
-    return numba.int64(numba.float64, any_, any_, vec, vec, vec, vec, ij, vec, ij, vec, ind)
+    ij = numba.uintp[:, ::1]
+    return numba.int64(numba.float64, any_, any_, vec, vec, vec, vec, ind, ind, vec, ij, vec,
+                       ind)
 
 
 @dataclass(frozen=True)
 class Pattern:
-    """The structure of a split model's matrices, once per compiled equations: ``A`` and
-    ``B`` as sorted entry lists (row, column; each position once), the Jacobian's union
-    pattern in CSR, and where each coefficient goes."""
+    """The structure of a split model's matrices, once per compiled equations: ``A`` in CSR,
+    ``B`` as a sorted entry list (row, column; each position once), the Jacobian's union
+    pattern in CSR, and where each coefficient goes. The kernels' index arrays are unsigned."""
 
-    AIJ: np.ndarray  # (2, nnz) rows and columns of A, ascending
+    Ap: np.ndarray  # A in CSR: row pointers, columns
+    Aj: np.ndarray
     a_pos: np.ndarray  # the position of each coefficient of A (linear_split order) in them
-    BIJ: np.ndarray
+    BIJ: np.ndarray  # (2, nnz) rows and columns of B, ascending
     b_pos: np.ndarray
     NLR: np.ndarray  # rows with a remainder
-    Jp: np.ndarray  # the Jacobian's union pattern in CSR
+    Jp: np.ndarray  # the Jacobian's union pattern in CSR (scipy's signed indices)
     Jj: np.ndarray
     ja_pos: np.ndarray  # where each coefficient of A goes in the Jacobian's data
     nl_pos: np.ndarray  # where each remainder entry goes in it
@@ -201,6 +204,12 @@ def _entries(rows, cols, width: int) -> tuple[np.ndarray, np.ndarray]:
     return ij, pos.astype(np.intp).ravel()
 
 
+def _indptr(rows, n: int) -> np.ndarray:
+    out = np.zeros(n + 1, dtype=np.intp)
+    np.cumsum(np.bincount(rows, minlength=n), out=out[1:])
+    return out
+
+
 def pattern(spec, ns) -> Pattern:
     """The :class:`Pattern` of a split model's spec (``ns``: its scalar namespace, which
     holds the entry rows and columns), computed once and kept in ``spec.cache``."""
@@ -212,10 +221,13 @@ def pattern(spec, ns) -> Pattern:
     AIJ, a_pos = _entries(AI, AJ, max(n, 1))
     BIJ, b_pos = _entries(BI, BJ, max(n_u, 1))
     JIJ, j_pos = _entries(np.concatenate([AI, JI]), np.concatenate([AJ, JJ]), max(n, 1))
-    Jp = np.zeros(n + 1, dtype=np.intp)
-    np.cumsum(np.bincount(JIJ[0], minlength=n), out=Jp[1:])
-    pat = Pattern(AIJ, a_pos, BIJ, b_pos, np.asarray(ns["_NLR"], dtype=np.intp), Jp,
-                  np.ascontiguousarray(JIJ[1]), j_pos[:len(AI)], j_pos[len(AI):])
+
+    def unsigned(a):
+        return np.ascontiguousarray(a, dtype=np.uintp)
+
+    pat = Pattern(unsigned(_indptr(AIJ[0], n)), unsigned(AIJ[1]), a_pos, unsigned(BIJ),
+                  b_pos, unsigned(ns["_NLR"]), _indptr(JIJ[0], n), np.ascontiguousarray(JIJ[1]),
+                  j_pos[:len(AI)], unsigned(j_pos[len(AI):]))
     return spec.cache.setdefault("split pattern", pat)
 
 
@@ -224,7 +236,7 @@ class Installed:
     """A split model's matrices at one parameter vector, as the kernels take them."""
 
     pattern: Pattern
-    Ax: np.ndarray  # A's values at pattern.AIJ
+    Ax: np.ndarray  # A's values (CSR data)
     Bx: np.ndarray
     base: np.ndarray  # A in the Jacobian's union pattern
 
@@ -239,7 +251,7 @@ def installed(spec, ns, p) -> Installed:
     def place(pos, values, size):
         return np.bincount(pos, weights=values, minlength=size).astype(float)
 
-    return Installed(pat, place(pat.a_pos, ax, pat.AIJ.shape[1]),
+    return Installed(pat, place(pat.a_pos, ax, len(pat.Aj)),
                      place(pat.b_pos, bu, pat.BIJ.shape[1]), place(pat.ja_pos, ax, len(pat.Jj)))
 
 
@@ -255,7 +267,7 @@ def ode_functions(model, inst: Installed, rhs_k, jac_k, W, U, vec, recorder, reu
     P = np.asarray(model.parameter_vector, dtype=float)
     K = np.asarray(model.derived_constants, dtype=float)
     n = model.n_states
-    AIJ, Ax, BIJ, Bx, NLR = pat.AIJ, inst.Ax, pat.BIJ, inst.Bx, pat.NLR
+    Ap, Aj, Ax, BIJ, Bx, NLR = pat.Ap, pat.Aj, inst.Ax, pat.BIJ, inst.Bx, pat.NLR
     Uc = None if U is None else np.asarray(U, dtype=float)
     out = np.empty(n) if reuse else None
     rec = recorder
@@ -264,7 +276,7 @@ def ode_functions(model, inst: Installed, rhs_k, jac_k, W, U, vec, recorder, reu
         F = np.empty(n) if out is None else out
         u = Uc if Uc is not None else np.asarray(vec(t), dtype=float)
         try:
-            status = rhs_k(t, y, u, P, K, W, F, AIJ, Ax, BIJ, Bx, NLR)
+            status = rhs_k(t, y, u, P, K, W, F, Ap, Aj, Ax, BIJ, Bx, NLR)
         except MATH_ERRORS:  # a domain or range error where Python raises too
             status = -1
         if status:  # a fallback solve, a non-finite value or an error: Python's turn

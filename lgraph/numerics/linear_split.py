@@ -17,7 +17,9 @@ The Jacobian is ``A`` plus the remainder's sparse Jacobian, a ``scipy.sparse.csr
 as it is to Radau and BDF (sparse LU); LSODA (``odeint``, the default) gets it in banded form when
 the band is narrow, else dense (:func:`integrator_jacobian`, used by
 :func:`lgraph.numerics.integrate`). Linearisation adds the linear part (:func:`linear_matrix`)
-to the remainder's derivatives.
+to the remainder's derivatives. With ``backend="numba"`` the right-hand side and the sparse
+Jacobian the integrators call run as compiled kernels over ``A`` and ``B`` as data plus the
+remainder's numba flavour (:mod:`lgraph.numerics.jit_split`).
 
 :func:`wanted` decides: ``compile(..., sparse=None)`` splits models of at least
 :data:`THRESHOLD` states.
