@@ -87,9 +87,11 @@ def timed(fn):
 CPU = [0.0]
 
 
-def per_call(model, states: int) -> tuple:
+def per_call(model, states: int, batches: int = 5) -> tuple:
     """One right-hand-side call as an integrator makes it (``fun(t, y)``, ``y`` a numpy
-    array, constant input): (wall seconds, peak MB, CPU seconds), each per call."""
+    array, constant input): (wall seconds, peak MB, CPU seconds), each per call, the best of
+    ``batches`` batches of at least 200 calls (one batch of 20 calls at 10,000 states was
+    noise on the shared machine)."""
     import numpy as np
 
     from lgraph.numerics.signals import InputSet
@@ -97,12 +99,15 @@ def per_call(model, states: int) -> tuple:
     f, _ = model.new_run().ode_functions(InputSet(model, {"P_s": 1e6}))
     y = np.zeros(model.n_states)
     f(0.0, y)
-    n_calls = max(20, 200000 // states)
-    c0, t0 = time.process_time(), time.perf_counter()
-    for _ in range(n_calls):
-        f(0.0, y)
-    return ((time.perf_counter() - t0) / n_calls, peak_mb(),
-            (time.process_time() - c0) / n_calls)
+    n_calls = max(200, 2_000_000 // states)
+    wall = cpu = math.inf
+    for _ in range(batches):
+        c0, t0 = time.process_time(), time.perf_counter()
+        for _ in range(n_calls):
+            f(0.0, y)
+        wall = min(wall, (time.perf_counter() - t0) / n_calls)
+        cpu = min(cpu, (time.process_time() - c0) / n_calls)
+    return wall, peak_mb(), cpu
 
 
 def measure(states: int) -> dict:
