@@ -15,8 +15,8 @@ For each size (states) the table gives wall time of
   with the states: 48-49 s at 1,000 in the first measurement). This row was ``numba`` before
   split models had a numba flavour. numba is imported before both (about 1 s, not counted);
 - ``rhs`` and ``rhs numba``: one right-hand-side call as an integrator makes it
-  (``fun(t, y)`` of ``ode_functions``) of the Python-backend model (split from 400 states) and
-  of the numba split model. The "before" column of the numba rows holds the first
+  (``fun(t, y)`` of ``ode_functions``; best of 5 batches) of the Python-backend model (split
+  from 400 states) and of the numba split model. The "before" column of the numba rows holds the first
   measurement's figures for the unsplit numba model (the only numba form then);
 
 wall and CPU time (the machine is shared: CPU time is the load-independent figure), the

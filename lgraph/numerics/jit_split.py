@@ -85,10 +85,19 @@ def rhs(t, x, u, P, K, W, F, Ap, Aj, Ax, BIJ, Bx, NLR):
             return s
         for k in range(m):
             F[NLR[k]] += G[k]
-    for i in range(n):
-        if F[i] - F[i] != 0.0:
-            return -1
-    return 0
+    return _nonfinite(F)
+
+
+@_jitable
+def _nonfinite(v):
+    # -1 if an entry is NaN or infinite (all exponent bits set), else 0: an integer max over
+    # the bit patterns, which LLVM vectorises (a float comparison loop costs 5x more)
+    bits = v.view(_np.uint64)
+    top = _np.uint64(0x7FF0000000000000)
+    e = _np.uint64(0)
+    for i in range(bits.shape[0]):
+        e = max(e, bits[i] & top)
+    return -1 if e == top else 0
 
 
 def jac(t, x, u, P, K, W, D, base, pos):
@@ -103,10 +112,7 @@ def jac(t, x, u, P, K, W, D, base, pos):
             return s
         for k in range(m):
             D[pos[k]] += G[k]
-    for q in range(D.shape[0]):
-        if D[q] - D[q] != 0.0:
-            return -1
-    return 0
+    return _nonfinite(D)
 '''
 
 
