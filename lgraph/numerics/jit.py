@@ -10,7 +10,9 @@ the Python code, which runs the bracketing fallback or raises the usual error, s
 results and messages are those of the Python backend. The analytic Jacobian the integrators
 call is compiled the same way (:func:`jit_jac`: on the servo's closed loops it cost as much as
 all right-hand-side calls together when it ran as Python); the output grid and steady states
-stay in Python (they are called far less often).
+stay in Python (they are called far less often). A model compiled sparse (the linear split)
+has a numba flavour of its own, the matrices as data and the remainder in this flavour
+(:mod:`lgraph.numerics.jit_split`), compiled and cached here the same way.
 
 The generated source is written once to ``$LGRAPH_CACHE_DIR`` (default ``~/.cache/lgraph``;
 an empty value means the default) under a name made from its hash, so numba's on-disk cache
@@ -264,7 +266,8 @@ def jit_rhs(spec):
 def jit_jac(spec):
     """The numba-compiled Jacobian ``jac(t, x, u, P, K, W, J) -> status`` of a model spec
     (``J`` a C-contiguous n x n float64 array, filled with ``dx'/dx``; a nonzero status hands
-    the call to the Python Jacobian); cached like :func:`jit_rhs`."""
+    the call to the Python Jacobian); cached like :func:`jit_rhs`. A split model's kernels
+    take its matrices too (:mod:`lgraph.numerics.jit_split`)."""
     return _cached(spec, "jac")
 
 
@@ -317,12 +320,17 @@ def _compile(spec, which: str = "rhs"):
         loaded = spec.cache["jit_module"] = _load(spec.jit_source, spec.name)
     module, in_file = loaded
     fn_py = getattr(module, which, None)
-    if fn_py is None:  # pragma: no cover - a split model has neither
+    if fn_py is None:  # pragma: no cover - every model has both
         raise CompileError(f"{spec.name!r} has no numba flavour of {which}")
-    any_ = numba.float64[:]  # states and inputs may be strided (scipy's numerical Jacobian)
-    vec = numba.float64[::1]
-    out = numba.float64[:, ::1] if which == "jac" else vec
-    sig = numba.int64(numba.float64, any_, any_, vec, vec, vec, out)
+    if spec.split:  # the kernels of a split model take its matrices as arrays
+        from .jit_split import signature
+
+        sig = signature(numba, which)
+    else:
+        any_ = numba.float64[:]  # states, inputs may be strided (scipy's numerical Jacobian)
+        vec = numba.float64[::1]
+        out = numba.float64[:, ::1] if which == "jac" else vec
+        sig = numba.int64(numba.float64, any_, any_, vec, vec, vec, out)
     try:
         try:
             fn = numba.njit(sig, cache=in_file, error_model="python")(fn_py)
