@@ -16,8 +16,9 @@ For each size (states) the table gives wall time of
   split models had a numba flavour. numba is imported before both (about 1 s, not counted);
 - ``rhs`` and ``rhs numba``: one right-hand-side call as an integrator makes it
   (``fun(t, y)`` of ``ode_functions``; best of 5 batches) of the Python-backend model (split
-  from 400 states) and of the numba split model. The "before" column of the numba rows holds the first
-  measurement's figures for the unsplit numba model (the only numba form then);
+  from 400 states) and of the numba split model. The "before" column of the numba rows
+  holds the first measurement's figures for the unsplit numba model (the only numba form
+  then);
 
 wall and CPU time (the machine is shared: CPU time is the load-independent figure), the
 peak resident memory of the process after each step (each size runs in its own process),
@@ -26,11 +27,11 @@ measurement (before this work, same machine class: 2 cores) side by side. Then t
 line simulates 1 s of a 1 MPa pressure step that rises over 10 ms (:class:`RaisedStep`, as a
 valve opens it; ``--sim-rise 0`` for a sharp step) with Radau (``--sim-methods Radau BDF`` adds
 BDF), once with the sparse Jacobian and once with the same Jacobian dense, and prints the
-ratio. Last, lcapy and BondGraphTools on the ladder if
-importable (``benchmarks/derive.py``).
+ratio. Last, lcapy and BondGraphTools on the ladder if importable (``benchmarks/derive.py``).
 
-Targets: 10,000-state line formulate < 10 s, to_matrices < 5 s, compile < 10 s, exponent
-<= 1.1 per step; sparse/dense simulation ratio >= 10; no step above 2 GB.
+Targets: 10,000-state line formulate < 10 s, to_matrices < 5 s, compile < 10 s, numba
+compile < 30 s cold, exponent <= 1.1 per step; sparse/dense simulation ratio >= 10; no step
+above 2 GB.
 
 Usage::
 
