@@ -21,9 +21,7 @@ ever inverted.
 
 from __future__ import annotations
 
-import gc
 from collections.abc import Mapping
-from contextlib import contextmanager
 from functools import partial
 from typing import TYPE_CHECKING
 
@@ -31,6 +29,7 @@ import sympy as sp
 
 from .blt import Equation, solve_blocks
 from .canonical import add, free_symbols, insert_numbers, inverse, mul, non_finite, replace
+from .collector import collector_paused
 from .derivation import Derivation, deferred, record_laws
 from .elements import Edge, Element
 from .equations import AlgebraicBlock, Output, State, StateEquations, t
@@ -45,24 +44,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from .tree import NormalTree
 
 __all__ = ["formulate"]
-
-
-@contextmanager
-def collector_paused():
-    """Python's cyclic garbage collector off for the duration (restored after).
-
-    A formulation allocates hundreds of thousands of sympy objects that form no reference
-    cycles; with the collector on, its passes over the growing heap took a quarter of the
-    time at 10,000 states. Whatever cycles the block leaves are collected by the next pass
-    after it."""
-    if not gc.isenabled():
-        yield
-        return
-    gc.disable()
-    try:
-        yield
-    finally:
-        gc.enable()
 
 
 _UNITS = (sp.S.Zero, sp.S.One, sp.S.NegativeOne)

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import sympy as sp
 
+from .collector import collector_paused
 from .constraints import Constraint
 from .domains import DOMAINS, REFERENCE
 from .elements import Edge, Element, make_element
@@ -527,7 +528,8 @@ class LinearGraph(FormulationOptions):
         """Validate and return the normal tree (see :class:`lgraph.tree.NormalTree`)."""
         from .tree import normal_tree
 
-        return normal_tree(self)  # validates
+        with collector_paused():
+            return normal_tree(self)  # validates
 
     def formulate(self, *, parameters: Mapping[str, object] | None = None) -> StateEquations:
         """Validate, build the normal tree and derive the state equations.
@@ -544,7 +546,8 @@ class LinearGraph(FormulationOptions):
         """
         from .formulate import derive
 
-        return derive(self, self.normal_tree(), parameters=parameters)
+        with collector_paused():  # validation and the tree allocate as much as the rest
+            return derive(self, self.normal_tree(), parameters=parameters)
 
 
 #: Names with a fixed meaning in expressions, refused as inputs or parameters.

@@ -11,14 +11,13 @@ own constructor sorts the entries at a cost that dominated at 10,000 states).
 
 from __future__ import annotations
 
-import gc
 from collections.abc import Mapping
-from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import sympy as sp
 
+from .collector import collector_paused
 from .errors import FormulationError
 from .linear import Nonlinear, linear_form
 from .progress import slow
@@ -114,25 +113,8 @@ def linear_matrices(eqs: StateEquations, values: Mapping[str | sp.Symbol, Any] |
     >>> linear_matrices(g.formulate(), {"R": 2.0, "C": 0.5}).A
     array([[-1.]])
     """
-    with _collector_paused():
+    with collector_paused():
         return _linear_matrices(eqs, values, sparse=sparse)
-
-
-@contextmanager
-def _collector_paused():
-    """Pause Python's cyclic garbage collector (if it runs) for the duration.
-
-    Reading the matrices allocates a few objects per entry, all kept or freed by reference
-    counting (no cycles); with the collector running, its full passes over every live object
-    (a large model's equations are millions) cost as much as the work itself.
-    """
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was:
-            gc.enable()
 
 
 def _linear_matrices(eqs: StateEquations, values, *, sparse: bool) -> LinearMatrices:

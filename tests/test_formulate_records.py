@@ -4,14 +4,12 @@ the formulation leaves Python's garbage collector as it found it."""
 
 import copy
 import gc
-import importlib
 import pickle
 
 import sympy as sp
 
 import lgraph
-
-formulate_module = importlib.import_module("lgraph.formulate")
+from lgraph import collector
 
 
 def line(n: int = 3) -> lgraph.LinearGraph:
@@ -81,6 +79,6 @@ def test_collector_is_left_as_it_was():
         assert not gc.isenabled()
     finally:
         gc.enable()
-    with formulate_module.collector_paused():
+    with collector.collector_paused():
         assert not gc.isenabled()
     assert gc.isenabled()
