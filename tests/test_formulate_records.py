@@ -82,3 +82,39 @@ def test_collector_is_left_as_it_was():
     with collector.collector_paused():
         assert not gc.isenabled()
     assert gc.isenabled()
+
+
+def test_collector_pauses_overlap_across_threads():
+    # thread A enters, B enters, A leaves: the collector stays off until B leaves too
+    import threading
+
+    a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
+    seen = {}
+
+    def first():
+        with collector.collector_paused():
+            a_in.set()
+            b_in.wait(5)
+        a_out.set()
+
+    def second():
+        a_in.wait(5)
+        with collector.collector_paused():
+            b_in.set()
+            a_out.wait(5)
+            seen["inside after A left"] = gc.isenabled()
+        seen["after both"] = gc.isenabled()
+
+    threads = [threading.Thread(target=f) for f in (first, second)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(10)
+    assert seen == {"inside after A left": False, "after both": True}
+    try:  # an error inside nested pauses restores the collector once, at the outermost
+        with collector.collector_paused():
+            with collector.collector_paused():
+                raise RuntimeError("inside")
+    except RuntimeError:
+        pass
+    assert gc.isenabled()

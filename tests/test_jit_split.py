@@ -241,3 +241,25 @@ def test_kernel_text_is_load_pruned():
            "    F[0] = a*c\n    return 0\n\nY = 1\n")
     assert prune_loads(src) == ("def f(t, x, u, P, K, W, F):\n    a = x[0]\n    c = P[3]\n"
                                 "    F[0] = a*c\n    return 0\n\nY = 1\n")
+
+
+@numba_missing
+def test_jacobians_do_not_share_their_pattern():
+    # a caller's in-place edit of one returned Jacobian (scipy's eliminate_zeros drops the
+    # explicit zero d(x1^2)/dx1 at x1 = 0) must not change the next ones, as with Python
+    import sympy as sp
+
+    from lgraph.equations import State, StateEquations
+
+    x0, x1, u0 = sp.symbols("x0 x1 u0")
+    states = tuple(State(x, f"C{i}", "across", "electrical", "V") for i, x in enumerate((x0, x1)))
+    eqs = StateEquations("shared", states, (-2 * x0 + x1**2, -x1 + u0), (u0,), {}, (), (), ())
+    want = np.array([[-2.0, 4.0], [0.0, -1.0]])
+    for backend in ("python", "numba"):
+        m = compile(eqs, sparse=True, backend=backend)
+        _, jac = m.new_run().ode_functions(InputSet(m, {"u0": 1.0}))
+        J = jac(0.0, np.array([1.0, 0.0]))
+        J.eliminate_zeros()
+        np.testing.assert_array_equal(jac(0.0, np.array([1.0, 2.0])).toarray(), want)
+        _, jac2 = m.new_run().ode_functions(InputSet(m, {"u0": 1.0}))
+        np.testing.assert_array_equal(jac2(0.0, np.array([1.0, 2.0])).toarray(), want, backend)

@@ -231,8 +231,13 @@ def pattern(spec, ns) -> Pattern:
     def unsigned(a):
         return np.ascontiguousarray(a, dtype=np.uintp)
 
+    def frozen(a):  # every Jacobian shares these: an in-place edit of one must not spread
+        a = np.ascontiguousarray(a)
+        a.setflags(write=False)
+        return a
+
     pat = Pattern(unsigned(_indptr(AIJ[0], n)), unsigned(AIJ[1]), a_pos, unsigned(BIJ),
-                  b_pos, unsigned(ns["_NLR"]), _indptr(JIJ[0], n), np.ascontiguousarray(JIJ[1]),
+                  b_pos, unsigned(ns["_NLR"]), frozen(_indptr(JIJ[0], n)), frozen(JIJ[1]),
                   j_pos[:len(AI)], unsigned(j_pos[len(AI):]))
     return spec.cache.setdefault("split pattern", pat)
 
@@ -304,6 +309,8 @@ def ode_functions(model, inst: Installed, rhs_k, jac_k, W, U, vec, recorder, reu
             status = -1
         if status:
             return python_jac(t, y)
-        return sps.csr_array((D, Jj, Jp), shape=(n, n))
+        # its own index arrays, as the Python backend's: a caller may edit it in place
+        # (eliminate_zeros, sort_indices); a copy is cheap beside the solvers' factorisation
+        return sps.csr_array((D, Jj.copy(), Jp.copy()), shape=(n, n))
 
     return fun, jac
