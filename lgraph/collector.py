@@ -35,10 +35,11 @@ def collector_paused() -> Iterator[None]:
     --------
     >>> import gc
     >>> from lgraph.collector import collector_paused
+    >>> before = gc.isenabled()
     >>> with collector_paused():
     ...     gc.isenabled()
     False
-    >>> gc.isenabled()
+    >>> gc.isenabled() == before
     True
     """
     global _depth, _ours
