@@ -528,8 +528,7 @@ class LinearGraph(FormulationOptions):
         """Validate and return the normal tree (see :class:`lgraph.tree.NormalTree`)."""
         from .tree import normal_tree
 
-        with collector_paused():
-            return normal_tree(self)  # validates
+        return normal_tree(self)  # validates
 
     def formulate(self, *, parameters: Mapping[str, object] | None = None) -> StateEquations:
         """Validate, build the normal tree and derive the state equations.
@@ -546,7 +545,9 @@ class LinearGraph(FormulationOptions):
         """
         from .formulate import derive
 
-        with collector_paused():  # validation and the tree allocate as much as the rest
+        # one pause over both: re-enabled in between, the collector would make a full pass
+        # over everything the tree allocated at the derivation's first allocations
+        with collector_paused():
             return derive(self, self.normal_tree(), parameters=parameters)
 
 

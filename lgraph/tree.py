@@ -31,6 +31,7 @@ import networkx as nx
 from networkx.algorithms.tree.mst import EdgePartition, kruskal_mst_edges
 from networkx.utils import UnionFind
 
+from .collector import collector_paused
 from .domains import REFERENCE
 from .elements import Edge, Element
 from .errors import FormulationError
@@ -149,9 +150,10 @@ def normal_tree(graph: LinearGraph) -> NormalTree:
     >>> lgraph.normal_tree(g).branches
     ('Vs', 'C')
     """
-    graph.validate()
-    check_two_port_loops(graph)
-    return _normal_tree(graph)
+    with collector_paused():  # validation and the tree allocate as much as a derivation
+        graph.validate()
+        check_two_port_loops(graph)
+        return _normal_tree(graph)
 
 
 def _normal_tree(graph: LinearGraph) -> NormalTree:
