@@ -43,6 +43,25 @@ _IGNORE = shutil.ignore_patterns(".git", ".venv*", "build", "dist", "*.egg-info"
 _SKIP = re.compile(r"^<!--\s*docs-test:\s*skip\b")
 
 
+#: The README main job from Python: derive the prebuilt servo, simulate it, and check that
+#: the user's own ``components``/``systems`` folders are what ``import components`` gives.
+PYTHON_MAIN_JOB = """
+import components, systems, lgraph
+from lgraph.systems.servo import symbolic_equations
+from lgraph.systems.servo.system import SERVO
+assert 'site-packages' not in components.__file__, components.__file__
+assert 'site-packages' not in systems.__file__, systems.__file__
+eqs = symbolic_equations()
+settings = {'M_L': 250.0, 'theta_deg': 45.0}
+model = lgraph.compile(eqs, SERVO.values(settings))
+nom = SERVO.nominal_point(settings)
+op = lgraph.trim(model, nom.inputs, fix=nom.fix, solve_for=nom.solve_for, guess=nom.guess)
+res = lgraph.simulate(model, (0, 0.01), x0=op.x, inputs=op.u)
+assert len(eqs.states) == 10 and abs(res.t[-1] - 0.01) < 1e-12
+print('python main job ok:', len(eqs.states), 'states, i_sv =', op.u['i_sv'])
+"""
+
+
 def fail(msg: str) -> None:
     print(f"wheel check FAILED: {msg}", file=sys.stderr)
     sys.exit(1)
@@ -61,7 +80,7 @@ def build_wheel(work: Path) -> Path:
     shutil.copytree(ROOT, src, ignore=_IGNORE)
     run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(work / "dist"),
          str(src)])
-    wheels = list((work / "dist").glob("lgraph-*.whl"))
+    wheels = list((work / "dist").glob("lgraph_dynamics-*.whl"))
     if len(wheels) != 1:
         fail(f"expected one lgraph wheel, got {wheels}")
     return wheels[0]
@@ -191,11 +210,20 @@ def main() -> None:
         for own in ("components", "systems"):
             (folder / own).mkdir(parents=True)
             (folder / own / "__init__.py").write_text("# a user's own package\n")
-        where = run([str(py), "-c", "import lgraph, components, systems; "
-                     "print(lgraph.__file__); print(components.__file__)"],
-                    env=env, cwd=venv).stdout.split()
+        tops = sorted(p.name for p in site.iterdir() if p.is_dir()
+                      and (p / "__init__.py").exists() and not p.name.startswith("_"))
+        own = {str(p.relative_to(site)) for p in site.glob("*/__init__.py")}
+        if "lgraph/__init__.py" not in own or any(t in tops for t in ("components", "systems")):
+            fail(f"the wheel must install one top-level package, lgraph; site-packages has "
+                 f"{tops}")
+        where = run([str(py), "-c", "import lgraph, lgraph.components, lgraph.systems; "
+                     "print(lgraph.__file__); print(lgraph.components.__file__); "
+                     "print(lgraph.systems.__file__)"],
+                    env=env, cwd=folder).stdout.split()
         if not all(Path(w).resolve().is_relative_to(site.resolve()) for w in where):
             fail(f"lgraph is not imported from the fresh environment ({site}): {where}")
+        # the main job from Python, in the folder with its own components/ and systems/
+        run([str(py), "-c", PYTHON_MAIN_JOB], env=env, cwd=folder)
         t_install = time.perf_counter()
         env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
         env["VIRTUAL_ENV"] = str(venv)

@@ -18,7 +18,7 @@ import tempfile
 CASE = r"""
 import sys, time
 from lgraph import numerics
-from lgraph.prebuilt import get_system
+from lgraph.io.prebuilt import get_system
 s = get_system("servo")
 eqs = s.derive({})
 nom = s.nominal_point({})

@@ -1,6 +1,6 @@
 """Closed loops on the prebuilt servo: derive, build and compile, cold and cached.
 
-The paper's four closed loops as the figures build them (``systems.servo.loops``: the
+The paper's four closed loops as the figures build them (``lgraph.systems.servo.loops``: the
 constrained force loop of Figs. 5a-5b, the free-motion force loop of Fig. 5c, the
 model-based and the PD motion loops of Fig. 6), and three loops assembled here from the
 generic blocks (the linearising force controller generated from the controller's ideal-supply
@@ -38,7 +38,7 @@ import json, sys, time
 t0, c0 = time.perf_counter(), time.process_time()
 from lgraph.blocks import Constant, Diagram, PD, Step, linearizing_controller
 from lgraph.numerics import compile
-from systems.servo import ServoParameters, symbolic_equations
+from lgraph.systems.servo import ServoParameters, symbolic_equations
 
 def values(eqs):
     names = {q.name for q in eqs.parameters}
@@ -77,7 +77,7 @@ if which.startswith("plant:"):
     t3 = t2
     compile(eqs, values(eqs))
 elif which.startswith("paper:"):
-    from systems.servo.loops import compiled
+    from lgraph.systems.servo.loops import compiled
     from lgraph.blocks import RandomSignal
     name = which[6:]
     args = (RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=5),) \

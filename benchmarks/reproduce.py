@@ -1,6 +1,6 @@
 """Benchmark: the paper's fig6b closed loop (model-based motion control at 10 Hz) against the
 open-loop servo it contains, both with the backend the figures use
-(``systems.servo.loops.backend()``: numba when installed), measured in the same run.
+(``lgraph.systems.servo.loops.backend()``: numba when installed), measured in the same run.
 
 Prints build/compile times and the simulated-time / time ratio ("x real time", from the best
 of ``--repeat`` runs, in wall time and in CPU time: on a shared machine the wall time grows
@@ -57,10 +57,11 @@ def main(argv=None) -> int:
     ap.add_argument("--no-solvers", action="store_true", help="skip the solver comparison")
     args = ap.parse_args(argv)
     load0 = os.getloadavg()[0]
+    from lgraph.systems.servo import ServoParameters, symbolic_equations
+    from lgraph.systems.servo.figures import held
+    from lgraph.systems.servo.loops import backend, compiled, loop_values
+
     from lgraph import numerics
-    from systems.servo import ServoParameters, symbolic_equations
-    from systems.servo.figures import held
-    from systems.servo.loops import backend, compiled, loop_values
 
     T = args.t_end
     p = ServoParameters()

@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import sympy as sp
 
 import lgraph
-from lgraph.functions import signed_sqrt
+from lgraph.expressions.functions import signed_sqrt
 from lgraph.numerics import compile, jit, simulate
 from lgraph.numerics.signals import InputSet
 

@@ -43,7 +43,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import lgraph
-from lgraph.prebuilt import get_system
+from lgraph.io.prebuilt import get_system
 
 T_END = 0.2
 

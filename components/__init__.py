@@ -4,7 +4,7 @@ Each component is a small class stating its law, sign convention, parameters (wi
 an example; see ``docs/components.md`` (generated from the docstrings). Use them from Python::
 
     import lgraph
-    from components.hydraulic import Orifice
+    from lgraph.components.hydraulic import Orifice
     g = lgraph.LinearGraph()
     Orifice("R1", ("a", "b"), C_R=3.49e13).add_to(g)
 
@@ -22,26 +22,26 @@ from __future__ import annotations
 import importlib
 import sys
 
-from .base import REGISTRY, Component, GroundedPort, Macro, OnePort, TwoPort
-from .parameters import REQUIRED, Parameter, Port
+from lgraph.components.base import REGISTRY, Component, GroundedPort, Macro, OnePort, TwoPort
+from lgraph.components.parameters import REQUIRED, Parameter, Port
 
 __all__ = ["MODULES", "REQUIRED", "Component", "GroundedPort", "Macro", "OnePort", "Parameter",
            "Port", "TwoPort", "catalog"]
 
 #: Modules that define the library's components.
 MODULES = (
-    "components.hydraulic.sources",
-    "components.hydraulic.capacitance",
-    "components.hydraulic.inertance",
-    "components.hydraulic.resistance",
-    "components.hydraulic.orifice",
-    "components.hydraulic.valves",
-    "components.hydraulic.line",
-    "components.hydraulic.servovalve",
-    "components.hydraulic.cylinder",
-    "components.mechanical.translational",
-    "components.mechanical.rotational",
-    "components.electrical",
+    "lgraph.components.hydraulic.sources",
+    "lgraph.components.hydraulic.capacitance",
+    "lgraph.components.hydraulic.inertance",
+    "lgraph.components.hydraulic.resistance",
+    "lgraph.components.hydraulic.orifice",
+    "lgraph.components.hydraulic.valves",
+    "lgraph.components.hydraulic.line",
+    "lgraph.components.hydraulic.servovalve",
+    "lgraph.components.hydraulic.cylinder",
+    "lgraph.components.mechanical.translational",
+    "lgraph.components.mechanical.rotational",
+    "lgraph.components.electrical",
 )
 
 

@@ -1,6 +1,7 @@
 """Base classes of the component library.
 
-A component is a small class that declares its ports and :class:`~components.parameters.Parameter`
+A component is a small class that declares its ports and
+:class:`~lgraph.components.parameters.Parameter`
 s and says how it adds element(s) to a :class:`lgraph.LinearGraph`. The base class does the rest,
 the same way for every component:
 
@@ -50,11 +51,16 @@ from types import MappingProxyType
 from typing import Any, ClassVar
 
 import sympy as sp
+from lgraph.components.builder import Builder, toml_value
+from lgraph.components.parameters import (
+    Parameter,
+    Port,
+    describe_constraint,
+    read_parameter,
+    to_plain,
+)
 
 from lgraph import ElementError, Kind, LGraphError, LinearGraph
-
-from .builder import Builder, toml_value
-from .parameters import Parameter, Port, describe_constraint, read_parameter, to_plain
 
 __all__ = ["REGISTRY", "Component", "GroundedPort", "Macro", "OnePort", "Parameter", "Port",
            "TwoPort", "params"]
@@ -507,6 +513,6 @@ class Macro(Component):
     ``<name>_<local>``. Leaves implement :meth:`build`: each part that a leaf component
     models is added as that component, ``b.add(Leaf(self.internal(local), nodes, ...))``, so
     that its law is written once; ``b.element(local, ...)`` is for a law of the macro's own
-    (see :class:`~components.builder.Builder`)."""
+    (see :class:`~lgraph.components.builder.Builder`)."""
 
     layout = "named"

@@ -9,9 +9,9 @@ from typing import TYPE_CHECKING, Any
 from lgraph import parse_value
 
 if TYPE_CHECKING:  # pragma: no cover
-    from lgraph import Kind, LinearGraph
+    from lgraph.components.base import Component
 
-    from .base import Component
+    from lgraph import Kind, LinearGraph
 
 __all__ = ["Builder", "toml_value"]
 
@@ -31,8 +31,8 @@ class Builder:
     Examples
     --------
     >>> import lgraph
-    >>> from components.base import Macro, Port
-    >>> from components.hydraulic import Capacitance, Orifice
+    >>> from lgraph.components.base import Macro, Port
+    >>> from lgraph.components.hydraulic import Capacitance, Orifice
     >>> class TwoVolumes(Macro):
     ...     "Two volumes joined by an orifice (Q = C dP/dt each, Q = G sqrt(dp))."
     ...     kind = "doc.TwoVolumes"

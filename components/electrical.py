@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from lgraph import Kind
+from lgraph.components.base import Macro, OnePort, Parameter, Port, TwoPort, params
+from lgraph.components.mechanical.rotational import Inertia, RotaryDamper
 
-from .base import Macro, OnePort, Parameter, Port, TwoPort, params
-from .mechanical.rotational import Inertia, RotaryDamper
+from lgraph import Kind
 
 __all__ = ["Capacitor", "CurrentSource", "DCMotor", "Inductor", "Resistor", "Transformer",
            "VoltageSource"]
@@ -26,7 +26,7 @@ class Resistor(OnePort):
 
     Examples
     --------
-    >>> from components.electrical import Resistor
+    >>> from lgraph.components.electrical import Resistor
     >>> Resistor("R1", ("a", "b"), R=10.0).value
     10.0000000000000
     """
@@ -56,7 +56,7 @@ class Capacitor(OnePort):
 
     Examples
     --------
-    >>> from components.electrical import Capacitor
+    >>> from lgraph.components.electrical import Capacitor
     >>> Capacitor("C1", ("a", "ground"), C=1e-6).value
     1.00000000000000e-6
     """
@@ -85,7 +85,7 @@ class Inductor(OnePort):
 
     Examples
     --------
-    >>> from components.electrical import Inductor
+    >>> from lgraph.components.electrical import Inductor
     >>> Inductor("L1", ("a", "b"), L=1e-3).value
     0.00100000000000000
     """
@@ -115,7 +115,7 @@ class VoltageSource(OnePort):
 
     Examples
     --------
-    >>> from components.electrical import VoltageSource
+    >>> from lgraph.components.electrical import VoltageSource
     >>> VoltageSource("Vs", ("a", "ground"), V="V_in").value
     V_in
     """
@@ -145,7 +145,7 @@ class CurrentSource(OnePort):
 
     Examples
     --------
-    >>> from components.electrical import CurrentSource
+    >>> from lgraph.components.electrical import CurrentSource
     >>> CurrentSource("Is", ("ground", "n"), I="i_c").value
     i_c
     """
@@ -175,7 +175,7 @@ class Transformer(TwoPort):
 
     Examples
     --------
-    >>> from components.electrical import Transformer
+    >>> from lgraph.components.electrical import Transformer
     >>> Transformer("TR", (("p1", "ground"), ("p2", "ground")), n_1=100, n_2=10).value
     1/10
     """
@@ -211,13 +211,13 @@ class DCMotor(Macro):
     Current into ``p`` (out of ``n``) drives the ``shaft`` positively relative to ``frame``.
     Internal elements ``<name>_Ra`` (a :class:`Resistor`), ``<name>_La`` (an
     :class:`Inductor`), ``<name>_k`` (the transducer), ``<name>_J`` (an
-    :class:`~components.mechanical.Inertia`), ``<name>_B`` (a
-    :class:`~components.mechanical.RotaryDamper`).
+    :class:`~lgraph.components.mechanical.Inertia`), ``<name>_B`` (a
+    :class:`~lgraph.components.mechanical.RotaryDamper`).
 
     Examples
     --------
     >>> import lgraph
-    >>> from components.electrical import DCMotor, VoltageSource
+    >>> from lgraph.components.electrical import DCMotor, VoltageSource
     >>> g = lgraph.LinearGraph()
     >>> _ = VoltageSource("Vs", ("v", "ground"), V="V_in").add_to(g)
     >>> _ = DCMotor("mot", {"p": "v", "n": "ground", "shaft": "w"}, k=0.05, R_a=1.0,

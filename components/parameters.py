@@ -4,7 +4,8 @@ A :class:`Parameter` says what a component needs; :func:`read_parameter` turns w
 into a value and the list of problems with it. Values of ``real`` parameters may be numbers,
 strings (parsed with :func:`lgraph.parse_value`) or sympy expressions; only numeric ones are
 range-checked, so a component stays usable symbolically. A number may carry a unit
-(``"19 L/min"``, ``"1 GPa"``; see :mod:`lgraph.units`): it is checked against the declared unit
+(``"19 L/min"``, ``"1 GPa"``; see :mod:`lgraph.expressions.units`): it is checked against the
+declared unit
 and converted to SI; a bare number is in the declared SI unit.
 
 Examples
@@ -29,7 +30,7 @@ import sympy as sp
 
 from lgraph import parse_value
 from lgraph.constraints import CONSTRAINTS as CORE_CONSTRAINTS
-from lgraph.expressions import ACROSS, THROUGH, ValueProblem
+from lgraph.expressions.parser import ACROSS, THROUGH, ValueProblem
 
 __all__ = [
     "CONSTRAINTS",

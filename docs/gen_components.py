@@ -110,7 +110,7 @@ def _cell(text: str) -> str:
 
 
 def _parameter_table(cls) -> list[str]:
-    from components.parameters import describe_constraint
+    from lgraph.components.parameters import describe_constraint
 
     if not cls.parameters:
         return []
@@ -172,9 +172,9 @@ def render() -> str:
     """The whole reference as Markdown."""
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
-    import components
+    import lgraph.components
 
-    catalog = components.catalog()
+    catalog = lgraph.components.catalog()
     out = [HEADER, "## Contents", ""]
     for key, title, _ in DOMAINS:
         out.append(f"- {title}: " + ", ".join(

@@ -5,11 +5,11 @@ The paper varies the load mass (50-500 kg), the cylinder's angle (0-90 deg) and 
 frequency of the demanded motion (1-10 Hz) and compares its model-based motion controller
 (Eq. 32 feeding the force law, Eq. 30) with a PD controller tuned for the nominal load.
 Each point here is one run of a compiled closed loop of the prebuilt servo
-(:func:`systems.servo.loops.compiled`, compiled once per process): the plant's load mass and
+(:func:`lgraph.systems.servo.loops.compiled`, compiled once per process): the plant's load mass and
 angle and the reference frequency change only the loop's parameter vector
-(:meth:`ClosedLoopModel.with_parameters` with :func:`systems.servo.loops.loop_values`).
+(:meth:`ClosedLoopModel.with_parameters` with :func:`lgraph.systems.servo.loops.loop_values`).
 
-The run is set up as Figs. 6a/6b set up theirs (:mod:`systems.servo.figures`): the rod starts
+The run is set up as Figs. 6a/6b set up theirs (:mod:`lgraph.systems.servo.figures`): the rod starts
 at rest at ``x_0`` holding the plant's load, tracks ``x_d = x_0 + X_A sin(2 pi f t)``
 (``X_A = 2 mm``, the amplitude of Fig. 6b), and the error ``e = x_p - x_d`` is measured over
 the last two periods after a 1 s settling time: ``rms_error`` and ``peak_error`` [m].
@@ -108,7 +108,7 @@ class MotionTracking:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         if beliefs not in BELIEFS:
             raise ValueError(f"beliefs must be one of {BELIEFS}, got {beliefs!r}")
-        from systems.servo.loops import compiled
+        from lgraph.systems.servo.loops import compiled
 
         self.kind, self.beliefs = kind, beliefs
         self.model = compiled(kind)[1]
@@ -116,9 +116,9 @@ class MotionTracking:
     def setup(self, M_L: float, theta_deg: float, f: float) -> dict[str, Any]:
         """The run at one point: ``{"model", "t_end", "x0", "t_eval"}`` (the model with the
         point's parameter vector, the rest keyword arguments of ``simulate``)."""
-        from systems.servo.figures import held
-        from systems.servo.loops import ControllerSettings, loop_values
-        from systems.servo.parameters import ServoParameters
+        from lgraph.systems.servo.figures import held
+        from lgraph.systems.servo.loops import ControllerSettings, loop_values
+        from lgraph.systems.servo.parameters import ServoParameters
 
         plant = ServoParameters(M_L=M_L, theta_deg=theta_deg)
         nominal = ServoParameters()

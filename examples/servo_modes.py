@@ -26,9 +26,9 @@ import argparse
 import math
 
 import lgraph
-from lgraph.cli_target import TargetError, name_values
+from lgraph.cli.target import TargetError, name_values
+from lgraph.io.prebuilt import get_system
 from lgraph.numerics.modes import modes
-from lgraph.prebuilt import get_system
 
 
 def textbook(values: dict[str, float], x_p: float) -> float:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 import lgraph
-from lgraph import netlist
+from lgraph.io import netlist
 
 RHO = 1000.0          # water density [kg/m^3]
 BETA = 2.2e9          # bulk modulus of water [Pa]

@@ -18,8 +18,7 @@ os.environ.setdefault("LGRAPH_BACKEND", "python")
 def shared_comparison(monkeypatch):
     """``compare-paper`` on views and findings computed once per process (``servo_memo``)."""
     import servo_memo
-
-    from systems.servo import report
+    from lgraph.systems.servo import report
 
     monkeypatch.setattr(report, "model_views", servo_memo.model_views)
     monkeypatch.setattr(report, "compare", servo_memo.compare)

@@ -10,9 +10,10 @@ from __future__ import annotations
 import math
 import random
 
+from lgraph.components.hydraulic import Cylinder, Line, PressureSource, Servovalve
+from lgraph.components.mechanical import Damper, Gravity, Mass, Spring
+
 import lgraph
-from components.hydraulic import Cylinder, Line, PressureSource, Servovalve
-from components.mechanical import Damper, Gravity, Mass, Spring
 
 LPM = 1e-3 / 60
 PS = 70e5

@@ -105,7 +105,7 @@ def test_valve_branches_and_pressure_tracking():
     c = linearizing_controller("c", eqs, output="P_C1", input="u", gain=50.0,
                                parameters=par, assumptions={"P_s": "p_s"})
     P, Ps, C, G0, Km, Kl, R_out = sp.symbols("P_C1 p_s C G0 Km Kl R_out")
-    root = lgraph.functions.signed_sqrt(Ps - P)
+    root = lgraph.expressions.functions.signed_sqrt(Ps - P)
     for tag, slope in (("u > 0", Km), ("u < 0", Kl)):
         a, b = c.branches[tag]
         pts = np.random.default_rng(1).uniform(1e5, 9e6, 5)
@@ -171,8 +171,8 @@ def test_servo_force_law_has_the_derived_K_sv_and_K_svo():
     """y = F_p = A_1 P_1 - A_2 P_2, u = i_sv on the ideal-supply servo, no cross-port leakage:
     on each branch a = K_sv and b = K_sv,o - A_p v_p as derived for docs/servo-equations.md
     (A_p = beta (A_1^2/C_1 + A_2^2/C_2), the chamber stiffness per unit velocity): Eq. (27)."""
-    from systems.servo import ServoParameters, symbolic_equations
-    from systems.servo.report import derived_gains
+    from lgraph.systems.servo import ServoParameters, symbolic_equations
+    from lgraph.systems.servo.report import derived_gains
 
     eqs = symbolic_equations(ideal_supply=True)
     names = {q.name for q in eqs.parameters}
@@ -203,7 +203,7 @@ def test_servo_slope_is_the_printed_Eq_21_on_both_branches():
     """Eq. (21): K_sv = K_m (A_1/C_1 sqrt(P_s - P_1) + A_2/C_2 sqrt(P_2))
     + K_l (A_1/C_1 sqrt(P_1) + A_2/C_2 sqrt(P_s - P_2)), C_i = V_i/beta the chamber
     capacitances; K_m and K_l swap for a negative current (0 < P_1, P_2 < P_s)."""
-    from systems.servo import ServoParameters, symbolic_equations
+    from lgraph.systems.servo import ServoParameters, symbolic_equations
 
     eqs = symbolic_equations(ideal_supply=True)
     names = {q.name for q in eqs.parameters}

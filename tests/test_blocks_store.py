@@ -1,4 +1,4 @@
-"""The private disk memo of derived symbolic data (lgraph.blocks.store) and the closed-loop
+"""The private disk memo of derived symbolic data (lgraph.memo) and the closed-loop
 cache's keys across processes."""
 
 import os
@@ -11,7 +11,7 @@ import pytest
 import sympy as sp
 
 import lgraph
-from lgraph.blocks import store
+from lgraph import memo as store
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -32,12 +32,13 @@ def _fields(eqs):
 def test_fast_pickle_rebuilds_the_same_expression_trees():
     """Unevaluated rebuilding gives the stored trees exactly (srepr), Min, Max, Piecewise,
     relations and the project's own functions included, and the equations compare equal."""
-    from systems.servo import symbolic_equations
+    from lgraph.systems.servo import symbolic_equations
 
     x, y = sp.symbols("x y", real=True)
     odd = [sp.Min(x, 2 * y + 1, evaluate=False), sp.Max(x, y) + sp.Abs(x - y),
            sp.Piecewise((x, x > y), (y, True)), sp.And(x > 0, sp.Not(y < 1)),
-           lgraph.functions.signed_sqrt(x - y) * sp.Heaviside(x), sp.Rational(3, 7) * x ** -2,
+           lgraph.expressions.functions.signed_sqrt(x - y) * sp.Heaviside(x),
+           sp.Rational(3, 7) * x ** -2,
            sp.Add(x, x, evaluate=False)]
     for e in odd:
         back = store.loads(store.dumps(e))
@@ -108,7 +109,7 @@ def test_remember_is_off_with_the_environment_switch(cache, monkeypatch):
 
 CHILD = textwrap.dedent('''
     from lgraph.blocks import Constant, Diagram, PD, Sine, UserBlock
-    from lgraph.blocks.cache import key
+    from lgraph.numerics.loopcache import key
     import lgraph
     g = lgraph.LinearGraph("msd")
     g.add_through_source("F", "translational", ("ground", "m"), "F_in")
@@ -150,8 +151,9 @@ def test_free_force_loop_is_stored_by_the_content_of_its_reference(cache):
     """Fig. 5c's loop is stored with its random reference: a second build with the same
     content loads it (the same signal), one with another seed is its own loop, never the
     stored one with the other signal."""
+    from lgraph.systems.servo.loops import free_force_loop
+
     from lgraph.blocks import RandomSignal
-    from systems.servo.loops import free_force_loop
 
     def ref(seed):
         return RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=seed)

@@ -1,6 +1,7 @@
 """The fast sum and product constructors build exactly sympy's trees.
 
-``lgraph.canonical.add``/``mul``/``inverse``/``replace`` replace ``sympy.Add``, ``sympy.Mul``,
+``lgraph.formulation.canonical.add``/``mul``/``inverse``/``replace`` replace ``sympy.Add``,
+``sympy.Mul``,
 ``sympy.Pow(x, -1)`` and ``xreplace`` in the formulation; the equations must not change in the
 least, so every result is compared with sympy's own, tree for tree (``srepr`` and the argument
 tuples), on random arguments of every form (plain ones built directly, the others handed to
@@ -11,7 +12,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lgraph import canonical
+from lgraph.formulation import canonical
 
 x, y, z = sp.symbols("x y z")
 d = sp.Dummy("d")

@@ -1,7 +1,7 @@
 """The `lgraph` command: output formats, JSON keys, and errors without tracebacks.
 
 Two tests run the command as a user does (`python -m lgraph` in a fresh process: exit status,
-stdout and stderr of the real entry point); the others call ``lgraph.cli.main`` in this
+stdout and stderr of the real entry point); the others call ``lgraph.cli.main.main`` in this
 process, which is what `python -m lgraph` runs (``sys.exit(main())``), without the seconds of
 start-up per command.
 """
@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import pytest
 
 import lgraph.numerics
-from lgraph.cli import main
+from lgraph.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "line_tank.toml"

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import lgraph
-from lgraph.cli import main
-from lgraph.netlist import component_kinds
+from lgraph.cli.main import main
+from lgraph.io.netlist import component_kinds
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "line_tank.toml"
 

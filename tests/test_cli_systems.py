@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from lgraph.cli import main
-from lgraph.prebuilt import NominalPoint, PrebuiltSystem, Setting, SystemError_, systems
+from lgraph.cli.main import main
+from lgraph.io.prebuilt import NominalPoint, PrebuiltSystem, Setting, SystemError_, systems
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = str(ROOT / "examples" / "line_tank.toml")

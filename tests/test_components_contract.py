@@ -8,13 +8,14 @@ import inspect
 import tomllib
 from importlib.metadata import entry_points
 
+import lgraph.components
 import pytest
 import sympy as sp
 
-import components
-from lgraph import ElementError, LinearGraph, netlist
+from lgraph import ElementError, LinearGraph
+from lgraph.io import netlist
 
-CATALOG = components.catalog()
+CATALOG = lgraph.components.catalog()
 CLASSES = list(CATALOG.values())
 IDS = list(CATALOG)
 
@@ -188,7 +189,7 @@ def test_missing_unknown_and_node_errors_are_collected(cls):
 
 
 def test_name_clash_is_reported_and_graph_untouched():
-    from components.hydraulic import Line, Orifice
+    from lgraph.components.hydraulic import Line, Orifice
 
     g = LinearGraph()
     Orifice("L1_I2", ("x", "y"), C_R=1e13).add_to(g)
@@ -198,7 +199,7 @@ def test_name_clash_is_reported_and_graph_untouched():
 
 
 def test_alternative_parameter_sets():
-    from components.hydraulic import Cylinder, Orifice
+    from lgraph.components.hydraulic import Cylinder, Orifice
 
     with pytest.raises(ElementError, match="give C_R or C_d, A, rho"):
         Orifice("R", ("a", "b"))

@@ -7,14 +7,14 @@ import importlib
 import importlib.util
 from pathlib import Path
 
+import lgraph.components
 import pytest
 from doctest_util import run_doctests
 
-import components
-
 ROOT = Path(__file__).resolve().parent.parent
-MODULES = ["components", "components.base", "components.parameters", "components.smooth",
-           *components.MODULES]
+MODULES = ["lgraph.components", "lgraph.components.base", "lgraph.components.parameters",
+           "lgraph.components.smooth",
+           *lgraph.components.MODULES]
 
 
 def _generator():
@@ -33,7 +33,7 @@ def test_reference_is_up_to_date():
 
 def test_reference_covers_every_component():
     text = (ROOT / "docs" / "components.md").read_text(encoding="utf-8")
-    for kind, cls in components.catalog().items():
+    for kind, cls in lgraph.components.catalog().items():
         assert f"### `{kind}`" in text
         for p in cls.parameters:
             assert f"| `{p.name}` |" in text
@@ -44,4 +44,4 @@ def test_docstring_examples(name):
     mod = importlib.import_module(name)
     result = run_doctests(mod)
     assert result.failed == 0, f"{result.failed} failing example(s) in {name}"
-    assert result.attempted > 0 or name == "components.parameters"
+    assert result.attempted > 0 or name == "lgraph.components.parameters"

@@ -7,10 +7,7 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from scipy.optimize import brentq
-
-import lgraph
-from components.electrical import (
+from lgraph.components.electrical import (
     Capacitor,
     DCMotor,
     Inductor,
@@ -18,7 +15,7 @@ from components.electrical import (
     Transformer,
     VoltageSource,
 )
-from components.hydraulic import (
+from lgraph.components.hydraulic import (
     Capacitance,
     Chamber,
     CheckValve,
@@ -35,7 +32,7 @@ from components.hydraulic import (
     TableOrifice,
     VariableOrifice,
 )
-from components.mechanical import (
+from lgraph.components.mechanical import (
     Damper,
     ForceSensor,
     ForceSource,
@@ -51,6 +48,9 @@ from components.mechanical import (
     TorsionSpring,
     VelocitySource,
 )
+from scipy.optimize import brentq
+
+import lgraph
 
 LPM = 1e-3 / 60  # 1 l/min in m^3/s
 RHO, MU, BETA = 870.0, 0.02784, 1.0e9  # ISO VG32 at 40 C; effective bulk modulus
@@ -90,7 +90,7 @@ def test_orifice_regularised_law_is_exact_above_transition_and_finite_at_zero():
     slope0 = float(sp.diff(R.admittance, x).subs(x, 0))
     assert math.isfinite(slope0) and slope0 > 0
     exact = Orifice("E", ("a", "b"), C_R=3.49e13)
-    assert exact.admittance.has(lgraph.functions.signed_sqrt)
+    assert exact.admittance.has(lgraph.expressions.functions.signed_sqrt)
 
 
 def test_linear_variable_orifice_is_eq17():

@@ -8,9 +8,9 @@ from itertools import pairwise
 import numpy as np
 import pytest
 import sympy as sp
+from lgraph.components.hydraulic import Line, PressureSource
 
 import lgraph
-from components.hydraulic import Line, PressureSource
 
 L, D, RHO, BETA, MU = 1.0, 0.016, 870.0, 1.0e9, 0.02784
 C_WAVE = math.sqrt(BETA / RHO)  # 1072 m/s
@@ -168,7 +168,7 @@ def test_geometry_and_lumped_values_are_mutually_exclusive():
 
 
 def test_resistance_and_inertance_take_values_directly():
-    from components.hydraulic import Inertance, LaminarResistance
+    from lgraph.components.hydraulic import Inertance, LaminarResistance
 
     assert LaminarResistance("R1", ("a", "b"), R="R_L1").value == S("R_L1")
     assert LaminarResistance("R1", ("a", "b"), R=2e7).value == pytest.approx(2e7)

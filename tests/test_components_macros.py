@@ -9,11 +9,9 @@ from __future__ import annotations
 
 import pytest
 import sympy as sp
-
-import lgraph
-from components.base import Macro, Port
-from components.electrical import DCMotor, Inductor, Resistor, VoltageSource
-from components.hydraulic import (
+from lgraph.components.base import Macro, Port
+from lgraph.components.electrical import DCMotor, Inductor, Resistor, VoltageSource
+from lgraph.components.hydraulic import (
     Capacitance,
     Chamber,
     Cylinder,
@@ -26,7 +24,7 @@ from components.hydraulic import (
     Servovalve,
     VariableOrifice,
 )
-from components.mechanical import (
+from lgraph.components.mechanical import (
     Damper,
     ForceSensor,
     Friction,
@@ -35,6 +33,8 @@ from components.mechanical import (
     RotaryDamper,
     Spring,
 )
+
+import lgraph
 
 S = sp.Symbol
 CYL = dict(A_1="A_1", A_2="A_2", L="L_s", V_01="V_01", V_02="V_02", beta="beta", M_p="M_p",

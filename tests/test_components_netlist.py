@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from lgraph import ElementError, ValidationError, netlist
+from lgraph import ElementError, ValidationError
+from lgraph.io import netlist
 
 RIG = '''
 name = "valve-controlled cylinder"

@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
+from lgraph.components.hydraulic import Capacitance, Leakage, PressureSource, Servovalve
 from scipy.optimize import fsolve
 
 import lgraph
-from components.hydraulic import Capacitance, Leakage, PressureSource, Servovalve
-from lgraph.functions import signed_sqrt
+from lgraph.expressions.functions import signed_sqrt
 
 LPM = 1e-3 / 60
 PS = 70e5
@@ -185,8 +185,8 @@ def test_non_physical_parameters_are_named():
 
 def _holding_rig(switching):
     """Supply at P, tank at T, cylinder (M 105 kg, gravity on a 30 degree incline)."""
-    from components.hydraulic import Cylinder
-    from components.mechanical import Gravity
+    from lgraph.components.hydraulic import Cylinder
+    from lgraph.components.mechanical import Gravity
 
     g = lgraph.LinearGraph("hold")
     PressureSource("Ps", ("p", "ground"), p=PS).add_to(g)

@@ -16,14 +16,14 @@ import pytest
 import strategies
 import sympy as sp
 from hypothesis import HealthCheck, given, settings
+from lgraph.components.hydraulic import Cylinder, PressureSource
+from lgraph.components.mechanical import ForceSource, Spring
 from scipy.optimize import brentq
 
 import lgraph
-from components.hydraulic import Cylinder, PressureSource
-from components.mechanical import ForceSource, Spring
-from lgraph import netlist
-from lgraph.derivation import latex
-from lgraph.equations import t
+from lgraph.equations.derivation import latex
+from lgraph.equations.state_equations import t
+from lgraph.io import netlist
 
 EL = "electrical"
 
@@ -125,7 +125,7 @@ def cylinder_on_a_mass():
 
 
 def servo():
-    from systems.servo.plant import symbolic_equations
+    from lgraph.systems.servo.plant import symbolic_equations
 
     return symbolic_equations("servo")
 
@@ -250,7 +250,7 @@ def test_a_derivative_of_dependent_storage_is_recorded_where_it_cancels():
 def test_a_derivative_of_dependent_storage_that_stays_is_refused():
     """With a tree that is not normal (an inductor in the tree beside a resistor), the
     inductor's law needs its own derivative: refused, where it used to be taken as zero."""
-    from lgraph.tree import _build
+    from lgraph.formulation.tree import _build
 
     g = lgraph.LinearGraph("inductor in the tree")
     g.add_through_source("S", EL, ("ground", "a"), "u")
@@ -258,4 +258,4 @@ def test_a_derivative_of_dependent_storage_that_stays_is_refused():
     g.add_D("R", EL, ("a", "ground"), "R")
     tree = _build(g, {e.id: e for e in g.edges}, {"L"})
     with pytest.raises(lgraph.FormulationError, match=r"needs the time derivative of V_L.*'L'"):
-        lgraph.formulate(g, tree)
+        lgraph.formulation.formulate(g, tree)

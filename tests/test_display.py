@@ -10,8 +10,8 @@ import pytest
 import sympy as sp
 
 import lgraph
-from lgraph import netlist
-from lgraph.display import Report, dot_latex
+from lgraph.display.render import Report, dot_latex
+from lgraph.io import netlist
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "line_tank.toml"
 

@@ -4,16 +4,16 @@ docstrings_test idea)."""
 import importlib
 import pkgutil
 
+import lgraph.systems
 import pytest
 from doctest_util import run_doctests
 
 import lgraph
-import systems
 
 CORE = sorted(
     m.name for m in pkgutil.walk_packages(lgraph.__path__, "lgraph.")
     if m.name not in ("lgraph.__main__",)
-) + sorted(m.name for m in pkgutil.walk_packages(systems.__path__, "systems."))
+) + sorted(m.name for m in pkgutil.walk_packages(lgraph.systems.__path__, "systems."))
 
 
 @pytest.mark.parametrize("name", CORE)

@@ -13,8 +13,9 @@ import matplotlib
 from matplotlib.patches import FancyArrowPatch
 
 import lgraph
-from lgraph import draw, netlist
-from lgraph.cli import main
+from lgraph.cli.main import main
+from lgraph.display import draw
+from lgraph.io import netlist
 
 matplotlib.use("Agg")
 ROOT = Path(__file__).resolve().parents[1]

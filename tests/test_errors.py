@@ -217,7 +217,7 @@ def _netlist(elements):
 
 
 def _parse_problems(elements, family):
-    netlist = pytest.importorskip("lgraph.netlist")
+    netlist = pytest.importorskip("lgraph.io.netlist")
     return _raises_once(lambda: netlist.parse(_netlist(elements)).graph.validate(), family)
 
 

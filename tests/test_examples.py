@@ -10,8 +10,8 @@ import pytest
 from scipy.optimize import brentq
 
 import lgraph
-from lgraph import gallery, netlist
-from lgraph.cli import main
+from lgraph.cli.main import main
+from lgraph.io import gallery, netlist
 
 ROOT = Path(__file__).resolve().parents[1]
 EX = ROOT / "examples"

@@ -1,4 +1,4 @@
-"""Property-based fuzzing of the safe expression parser (:mod:`lgraph.expressions`).
+"""Property-based fuzzing of the safe expression parser (:mod:`lgraph.expressions.parser`).
 
 Random token soups (names, dangerous builtins, strings, operators, brackets, keywords, huge
 numbers) and random text must never run code (the soups try to create a marker file), never
@@ -17,7 +17,7 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from lgraph.expressions import ValueProblem, parse_value
+from lgraph.expressions.parser import ValueProblem, parse_value
 
 MARKER = Path(tempfile.gettempdir()) / f"lgraph-fuzz-{os.getpid()}"
 M = str(MARKER)

@@ -1,4 +1,5 @@
-"""The free functions ``lgraph.normal_tree(g)`` and ``lgraph.formulate(g, tree)`` check the
+"""The free functions ``lgraph.normal_tree(g)`` and ``lgraph.formulation.formulate(g, tree)`` check
+the
 graph exactly as ``g.formulate()`` does: same error class, same message, every problem."""
 
 import pytest
@@ -43,7 +44,7 @@ def test_free_functions_raise_what_the_method_raises(build):
     # a tree built before the graph went bad does not bypass the checks
     good = rc()
     tree = lgraph.normal_tree(good)
-    assert error_of(lambda: lgraph.formulate(g, tree)) == expected
+    assert error_of(lambda: lgraph.formulation.formulate(g, tree)) == expected
 
 
 def test_loop_of_across_sources_is_named():
@@ -61,7 +62,7 @@ def test_several_problems_are_reported_together():
 def test_a_tree_of_another_graph_is_refused():
     g = rc()
     tree = lgraph.normal_tree(g)
-    assert lgraph.formulate(g, tree) == g.formulate()
+    assert lgraph.formulation.formulate(g, tree) == g.formulate()
     g.add_D("Rp", "electrical", ("b", "ground"), "R_p")  # the graph changed after the tree
     with pytest.raises(FormulationError, match=r"Rp.*lgraph\.normal_tree"):
-        lgraph.formulate(g, tree)
+        lgraph.formulation.formulate(g, tree)

@@ -29,8 +29,8 @@ import sympy as sp
 
 import lgraph
 from lgraph import ElementError, LinearGraph, NetlistError, parse_value
-from lgraph.cli import main
-from lgraph.expressions import ValueProblem, parse_number
+from lgraph.cli.main import main
+from lgraph.expressions.parser import ValueProblem, parse_number
 from lgraph.numerics import compile, linearize, simulate
 from lgraph.numerics.errors import ConvergenceError, InputError, ParameterError
 
@@ -184,15 +184,15 @@ def test_graph_builder_payloads(marker):
 
 
 def test_component_parameter_payload(marker):
-    from components.hydraulic import Orifice
+    from lgraph.components.hydraulic import Orifice
 
     with pytest.raises(ElementError, match=r"'O1'.*parameter 'C_R'"):
         Orifice("O1", ("a", "b"), C_R=PAYLOAD.format(m=marker))
 
 
 def test_component_helpers_payload(marker):
-    from components.hydraulic import Servovalve
-    from components.smooth import ramp
+    from lgraph.components.hydraulic import Servovalve
+    from lgraph.components.smooth import ramp
 
     with pytest.raises(ValueProblem):
         ramp(PAYLOAD.format(m=marker))
@@ -238,7 +238,7 @@ def test_compile_refuses_names_that_are_not_parameters(name, why):
 
 
 def test_component_constraint_reaches_compile():
-    from components.hydraulic import Capacitance, Line, PressureSource
+    from lgraph.components.hydraulic import Capacitance, Line, PressureSource
 
     g = LinearGraph("line")
     PressureSource("Ps", ("s", "ground"), p="P_s").add_to(g)
@@ -302,9 +302,9 @@ def test_source_naming_another_variable_is_a_controlled_source_not_an_input():
 def test_netlist_element_limit():
     el = ('[[element]]\nname = "R{i}"\nkind = "D"\ndomain = "electrical"\n'
           'nodes = ["a", "ground"]\nvalue = 1.0\n')
-    text = "".join(el.format(i=i) for i in range(lgraph.netlist.LIMITS["elements"] + 1))
+    text = "".join(el.format(i=i) for i in range(lgraph.io.netlist.LIMITS["elements"] + 1))
     with bounded(), pytest.raises(NetlistError, match="the limit is"):
-        lgraph.netlist.loads(text)
+        lgraph.io.netlist.loads(text)
 
 
 def test_threads_give_the_numbers_of_a_serial_run():
@@ -412,8 +412,8 @@ def test_corrupted_numba_cache_is_replaced(tmp_path, monkeypatch):
 
 
 def test_renamed_position_keeps_its_chamber_check():
-    from components.hydraulic import Cylinder, FlowSource, Orifice
-    from components.mechanical import Damper
+    from lgraph.components.hydraulic import Cylinder, FlowSource, Orifice
+    from lgraph.components.mechanical import Damper
 
     g = LinearGraph("push")
     FlowSource("Q", ("ground", "a"), q=1e-4).add_to(g)

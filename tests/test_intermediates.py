@@ -10,11 +10,11 @@ import re
 import numpy as np
 import pytest
 import sympy as sp
+from lgraph.components.hydraulic import Servovalve
 from paper_servo import LPM, PS, components_of
 
 import lgraph
-from components.hydraulic import Servovalve
-from lgraph.functions import signed_sqrt
+from lgraph.expressions.functions import signed_sqrt
 
 S = sp.Symbol
 
@@ -264,7 +264,7 @@ def test_symbolic_linearization_sees_through_intermediates():
 
 
 def test_netlist_round_trip_keeps_definitions_kept_variables_preferences_and_names():
-    from lgraph import netlist
+    from lgraph.io import netlist
 
     g = servo("named")
     g.prefer_in_tree("SV_R2", "SV_R4")

@@ -249,7 +249,7 @@ def test_jacobians_do_not_share_their_pattern():
     # explicit zero d(x1^2)/dx1 at x1 = 0) must not change the next ones, as with Python
     import sympy as sp
 
-    from lgraph.equations import State, StateEquations
+    from lgraph.equations.state_equations import State, StateEquations
 
     x0, x1, u0 = sp.symbols("x0 x1 u0")
     states = tuple(State(x, f"C{i}", "across", "electrical", "V") for i, x in enumerate((x0, x1)))

@@ -9,9 +9,10 @@ import pytest
 import sympy as sp
 
 import lgraph
-from lgraph import KINDS, Kind, netlist
-from lgraph.elements import Edge, Element
-from lgraph.tree import PREFERABLE_KINDS
+from lgraph import KINDS, Kind
+from lgraph.formulation.tree import PREFERABLE_KINDS
+from lgraph.graph.elements import Edge, Element
+from lgraph.io import netlist
 
 EL = "electrical"
 
@@ -105,6 +106,6 @@ def test_netlist_kind_strings_keep_working():
 
 
 def test_draw_colours_are_found_by_string_or_kind():
-    from lgraph.draw import KIND_COLOURS
+    from lgraph.display.draw import KIND_COLOURS
 
     assert KIND_COLOURS["A"] == KIND_COLOURS[Kind.A] and set(KIND_COLOURS) == set(KINDS)

@@ -1,10 +1,11 @@
 """The shortcuts that make symbolic ``to_matrices()`` fast build exactly what sympy builds.
 
-- :func:`lgraph.sparse_sympy.immutable_sparse` against ``sympy.ImmutableSparseMatrix``: the same
+- :func:`lgraph.equations.sparse_sympy.immutable_sparse` against ``sympy.ImmutableSparseMatrix``:
+the same
   object (equal, same ``args`` in the same order, same hash, same internal ``DomainMatrix``
   and domain) for random shapes and entries (integers only, rationals only, floats including
   a float zero, symbols, products, sums, functions, derivatives).
-- The product and sum helpers of :mod:`lgraph.linear` against ``a * b``, ``sympy.Mul`` and
+- The product and sum helpers of :mod:`lgraph.equations.linear` against ``a * b``, ``sympy.Mul`` and
   ``sympy.Add`` on random factors (rationals, floats, symbols with and without assumptions,
   non-commutative symbols, dummies, powers with integer and fractional exponents, repeated
   bases, sums, functions).
@@ -25,9 +26,9 @@ from hypothesis import strategies as st
 from test_sparse_matrices import NAMES, _line, reference
 
 import lgraph
+from lgraph.equations.linear import _product, _sum, _times
+from lgraph.equations.sparse_sympy import immutable_sparse
 from lgraph.errors import FormulationError
-from lgraph.linear import _product, _sum, _times
-from lgraph.sparse_sympy import immutable_sparse
 
 SYMBOLS = [*sp.symbols("a b c x y R1 R10 R2 L_1 C_k I_L1 V_C1"), sp.Symbol("p", positive=True),
            sp.Symbol("q", real=True), sp.Symbol("n", commutative=False), sp.Dummy("d")]

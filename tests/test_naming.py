@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from lgraph.components.hydraulic import Cylinder, Leakage, PressureSource, Servovalve
+from lgraph.components.mechanical import Damper, Gravity, Mass, Spring
 
 import lgraph
-from components.hydraulic import Cylinder, Leakage, PressureSource, Servovalve
-from components.mechanical import Damper, Gravity, Mass, Spring
-from lgraph.naming import NamingError
+from lgraph.equations.naming import NamingError
 
 ROOT = Path(__file__).resolve().parents[1]
 LPM = 1e-3 / 60
@@ -73,7 +73,7 @@ def test_rename_reaches_states_unknowns_outputs_and_equals_the_original(rig):
     pt_new = {rep.get(k, k): v for k, v in pt_old.items()}
 
     def num(e, pt):
-        return complex(e.xreplace(pt).replace(lgraph.functions.signed_sqrt,
+        return complex(e.xreplace(pt).replace(lgraph.expressions.functions.signed_sqrt,
                                              lambda x: sp.sign(x) * sp.sqrt(abs(x)))).real
 
     for f_old, f_new in zip(rig.rhs, eqs.rhs, strict=True):

@@ -6,7 +6,8 @@ import textwrap
 import pytest
 import sympy as sp
 
-from lgraph import ElementError, NetlistError, TopologyError, ValidationError, netlist
+from lgraph import ElementError, NetlistError, TopologyError, ValidationError
+from lgraph.io import netlist
 
 MINIMUM = '''
 name = "pressure source, line, tank"

@@ -6,8 +6,8 @@ import pytest
 import sympy as sp
 
 import lgraph
-from lgraph import netlist
 from lgraph.errors import LGraphError, NetlistError
+from lgraph.io import netlist
 
 SECTION = """
 [[subsystem]]

@@ -9,8 +9,8 @@ import pytest
 import sympy as sp
 
 import lgraph
-from lgraph import netlist
 from lgraph.errors import NetlistError
+from lgraph.io import netlist
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))

@@ -198,7 +198,7 @@ def _one_state(rhs, block=None, inputs=()):
     """x' = rhs (sympy, in x, z, u, k), with an optional scalar block 0 = block(z)."""
     import sympy as sp
 
-    from lgraph.equations import AlgebraicBlock, State, StateEquations
+    from lgraph.equations.state_equations import AlgebraicBlock, State, StateEquations
 
     x, z, k = sp.symbols("x z k")
     blocks = (AlgebraicBlock((z,), (block,), ("e",)),) if block is not None else ()

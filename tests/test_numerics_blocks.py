@@ -8,7 +8,7 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
-from lgraph.equations import AlgebraicBlock, Output, State, StateEquations
+from lgraph.equations.state_equations import AlgebraicBlock, Output, State, StateEquations
 from lgraph.numerics import ConvergenceError, compile, simulate
 
 x, y, z1, z2, w, k = sp.symbols("x y z1 z2 w k")

@@ -19,7 +19,7 @@ import sympy as sp
 from sympy.core.cache import clear_cache
 
 import lgraph
-from lgraph.functions import signed_sqrt
+from lgraph.expressions.functions import signed_sqrt
 from lgraph.numerics import compile, simulate
 
 numba_missing = pytest.mark.skipif(

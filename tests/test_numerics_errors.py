@@ -7,7 +7,7 @@ import pytest
 import sympy as sp
 
 import lgraph
-from lgraph.equations import State, StateEquations
+from lgraph.equations.state_equations import State, StateEquations
 from lgraph.errors import LGraphError
 from lgraph.numerics import (
     InputError,

@@ -1,4 +1,4 @@
-"""lgraph.functions and the regularisation of square-root laws (issue 3, item 5)."""
+"""lgraph.expressions.functions and the regularisation of square-root laws (issue 3, item 5)."""
 
 import math
 
@@ -8,8 +8,8 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import lgraph.functions as lf
-from lgraph.functions import reg_signed_sqrt, signed_sqrt, signed_square
+import lgraph.expressions.functions as lf
+from lgraph.expressions.functions import reg_signed_sqrt, signed_sqrt, signed_square
 from lgraph.numerics import regularize
 from lgraph.numerics.printer import ScalarPrinter, runtime_helpers, vector_helpers
 

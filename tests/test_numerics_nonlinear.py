@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import lgraph
-from lgraph.functions import signed_sqrt
+from lgraph.expressions.functions import signed_sqrt
 from lgraph.numerics import compile, simulate
 
 

@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 from test_numerics_nonlinear import BRIDGE, bridge_graph
 
 import lgraph
-from lgraph.functions import reg_signed_sqrt, signed_sqrt
+from lgraph.expressions.functions import reg_signed_sqrt, signed_sqrt
 from lgraph.numerics import compile, simulate
 from lgraph.numerics.roots import two_root, two_root_form
 

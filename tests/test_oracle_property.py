@@ -19,7 +19,7 @@ import pytest
 import strategies
 from hypothesis import HealthCheck, assume, given, settings
 
-from lgraph import netlist
+from lgraph.io import netlist
 
 #: Accepted random examples that must really run.
 MIN_EXAMPLES = 200

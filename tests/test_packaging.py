@@ -10,19 +10,33 @@ from types import SimpleNamespace
 
 import pytest
 
-from lgraph import gallery
-from lgraph.cli import main
+from lgraph.cli.main import main
+from lgraph.io import gallery
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 
 
+#: Repository folder -> the import package it installs as (pyproject's package-dir).
+HOMES = {"lgraph": "lgraph", "components": "lgraph.components", "systems": "lgraph.systems"}
+
+
 def _source_packages() -> set[str]:
     out = set()
-    for top in ("lgraph", "components", "systems"):
+    for top, home in HOMES.items():
         for init in (ROOT / top).rglob("__init__.py"):
-            out.add(".".join(init.parent.relative_to(ROOT).parts))
+            out.add(".".join([home, *init.parent.relative_to(ROOT / top).parts]))
     return out
+
+
+def test_package_dir_maps_the_library_folders_under_lgraph():
+    mapping = PYPROJECT["tool"]["setuptools"]["package-dir"]
+    assert mapping == {"lgraph.examples": "examples", "lgraph.components": "components",
+                       "lgraph.systems": "systems"}
+    assert PYPROJECT["project"]["name"] != "lgraph"  # taken on the index by another project
+    for group in ("lgraph.components", "lgraph.systems", "lgraph.reproductions"):
+        for target in PYPROJECT["project"]["entry-points"][group].values():
+            assert target.startswith("lgraph."), target
 
 
 def test_every_package_is_listed():
@@ -40,7 +54,8 @@ def test_license_matches_metadata():
 
 def test_all_extra_covers_the_optional_test_dependencies():
     extras = PYPROJECT["project"]["optional-dependencies"]
-    assert extras["all"] == ["lgraph[plot,control,pandas,fast,progress]"]
+    name = PYPROJECT["project"]["name"]
+    assert extras["all"] == [f"{name}[plot,control,pandas,fast,progress]"]
     assert not any(d.startswith("ruff") for d in extras["test"])
     assert any(d.startswith("ruff") for d in extras["dev"])
 
@@ -60,7 +75,7 @@ def wheel(tmp_path_factory):
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w",
                         str(out), str(ROOT)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    (whl,) = out.glob("lgraph-*.whl")
+    (whl,) = out.glob("lgraph_dynamics-*.whl")
     with zipfile.ZipFile(whl) as z:
         return set(z.namelist())
 
@@ -71,6 +86,9 @@ def test_wheel_ships_examples_license_and_packages(wheel):
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in wheel)
     for pkg in _source_packages():
         assert pkg.replace(".", "/") + "/__init__.py" in wheel
+    assert "lgraph/py.typed" in wheel
+    tops = {n.split("/")[0] for n in wheel if not n.split("/")[0].endswith(".dist-info")}
+    assert tops == {"lgraph"}, f"the wheel installs top-level {sorted(tops)}"
 
 
 def test_example_command_writes_and_lists(tmp_path, capsys, monkeypatch):

@@ -7,9 +7,9 @@ import json
 import math
 
 import pytest
+from lgraph.systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
 
-from lgraph.cli import main
-from systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
+from lgraph.cli.main import main
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -17,7 +17,7 @@ def _command_backend():
     """The figures run on the backend ``lgraph reproduce`` uses (``loops.backend()``: numba
     when installed, else Python), not the Python right-hand side the suite pins (conftest.py): the
     Fig. 6a PD run whose current saturates and chatters takes minutes on the Python backend.
-    The loops are compiled once per session (``systems.servo.loops.compiled``) and their
+    The loops are compiled once per session (``lgraph.systems.servo.loops.compiled``) and their
     generated code comes from the closed-loop disk cache when present."""
     mp = pytest.MonkeyPatch()
     mp.delenv("LGRAPH_BACKEND", raising=False)

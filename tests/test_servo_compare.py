@@ -9,10 +9,9 @@ from pathlib import Path
 
 import pytest
 import servo_memo
-
-from systems.servo.compare import compare, compare_equation
-from systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
-from systems.servo.report import compare_paper
+from lgraph.systems.servo.compare import compare, compare_equation
+from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
+from lgraph.systems.servo.report import compare_paper
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -121,8 +120,9 @@ def test_the_comparison_does_not_depend_on_the_random_points(views, findings):
 def test_every_printed_symbol_has_a_unit_or_is_reported(findings):
     """Every printed name has a unit and a meaning, or the finding of its equation names it:
     nothing printed is passed over silently."""
-    from lgraph.dimensions import unit_dimension
-    from systems.servo.reading import read_printed
+    from lgraph.systems.servo.reading import read_printed
+
+    from lgraph.expressions.dimensions import unit_dimension
 
     for meaning in NOMENCLATURE.values():
         unit_dimension(meaning.unit)

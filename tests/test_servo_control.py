@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 import pytest
-
-from systems.servo import ServoParameters
-from systems.servo.figures import STEP, crossing_time, held
-from systems.servo.loops import compiled, loop_values
+from lgraph.systems.servo import ServoParameters
+from lgraph.systems.servo.figures import STEP, crossing_time, held
+from lgraph.systems.servo.loops import compiled, loop_values
 
 
 def test_generated_force_law_gives_an_exact_exponential_error_on_the_ideal_supply_plant():

@@ -24,9 +24,9 @@ from scipy import sparse as sps
 from test_oracle_property import DEPENDENT, KNOWN
 
 import lgraph
-from lgraph import gallery, netlist
+from lgraph.equations.linear import Nonlinear, linear_form, split_linear
 from lgraph.errors import FormulationError
-from lgraph.linear import Nonlinear, linear_form, split_linear
+from lgraph.io import gallery, netlist
 
 NAMES = ("A", "B", "C", "D", "E", "F")
 

@@ -11,8 +11,8 @@ from scipy import sparse as sps
 from test_textbook import bridge_graph
 
 import lgraph
+from lgraph.io.prebuilt import get_system
 from lgraph.numerics import compile, linear_split, simulate
-from lgraph.prebuilt import get_system
 
 RNG = np.random.default_rng(20261217)
 

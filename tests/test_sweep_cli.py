@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from lgraph.cli import main
+from lgraph.cli.main import main
 
 TANK = str(Path(__file__).resolve().parents[1] / "examples" / "line_tank.toml")
 P_S, R_LINE = 7e6, 4.53e8

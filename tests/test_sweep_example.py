@@ -30,9 +30,9 @@ def quick(example):
 def by_hand(kind, M_L, theta_deg, f, *, beliefs="plant"):
     """The same run written out: plant at (M_L, theta), controller's load per ``beliefs``,
     x_d = x_0 + 2 mm sin(2 pi f t), error over the last two periods after 1 s."""
-    from systems.servo.figures import held
-    from systems.servo.loops import ControllerSettings, compiled, loop_values
-    from systems.servo.parameters import ServoParameters
+    from lgraph.systems.servo.figures import held
+    from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
+    from lgraph.systems.servo.parameters import ServoParameters
 
     plant = ServoParameters(M_L=M_L, theta_deg=theta_deg)
     c = None if beliefs == "plant" else ControllerSettings(M_L=100.0, theta_deg=30.0)

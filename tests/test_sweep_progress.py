@@ -82,7 +82,7 @@ def test_simulate_and_compile_are_watched(monkeypatch, caplog):
 
 
 def test_the_cli_prints_library_messages_on_stderr(monkeypatch, capsys, tmp_path):
-    from lgraph.cli import main
+    from lgraph.cli.main import main
 
     monkeypatch.setattr(progress, "DELAY", 0.0)
     assert main(["example", "line_tank", "--out", str(tmp_path)]) == 0

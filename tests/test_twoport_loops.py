@@ -13,8 +13,8 @@ import pytest
 import sympy as sp
 
 import lgraph
-from lgraph import netlist
 from lgraph.errors import FormulationError
+from lgraph.io import netlist
 
 H, T, R = "hydraulic", "translational", "rotational"
 
@@ -183,7 +183,7 @@ def test_the_free_formulate_checks_the_loop_too():
     tree = lgraph.normal_tree(g)
     bad = graph(parallel_transformers(0.2, 0.2))
     with pytest.raises(FormulationError, match="TF1, TF2 close a loop") as info:
-        lgraph.formulate(bad, tree)
+        lgraph.formulation.formulate(bad, tree)
     with pytest.raises(FormulationError) as method:
         bad.formulate()
     assert str(info.value) == str(method.value)

@@ -16,9 +16,15 @@ import sympy as sp
 
 import lgraph
 from lgraph import ElementError, parse_value
-from lgraph.cli import main
-from lgraph.expressions import ValueProblem, parse_number, unit_of
-from lgraph.units import UnitProblem, element_value_unit, from_si, known_units, parse_unit
+from lgraph.cli.main import main
+from lgraph.expressions.parser import ValueProblem, parse_number, unit_of
+from lgraph.expressions.units import (
+    UnitProblem,
+    element_value_unit,
+    from_si,
+    known_units,
+    parse_unit,
+)
 
 CASES = [
     ("70 bar", "Pa", 70e5),
@@ -91,10 +97,10 @@ def test_unit_names_colliding_with_functions_are_units():
 
 
 def test_every_declared_component_unit_is_readable_or_not_fixed():
-    import components.electrical
-    import components.hydraulic
-    import components.mechanical  # noqa: F401
-    from components.base import REGISTRY
+    import lgraph.components.electrical
+    import lgraph.components.hydraulic
+    import lgraph.components.mechanical  # noqa: F401
+    from lgraph.components.base import REGISTRY
 
     not_fixed = []
     for cls in REGISTRY.values():
@@ -120,7 +126,7 @@ def test_element_value_units_follow_the_domain():
 
 
 def test_component_call_with_units_equals_si_call():
-    from components.hydraulic import Capacitance, ReliefValve
+    from lgraph.components.hydraulic import Capacitance, ReliefValve
 
     a = Capacitance("C1", ["a", "ground"], V="1 L", beta="1.5 GPa")
     b = Capacitance("C1", ["a", "ground"], V=1e-3, beta=1.5e9)
@@ -130,9 +136,8 @@ def test_component_call_with_units_equals_si_call():
 
 
 def test_component_call_with_sympy_units():
+    from lgraph.components.hydraulic import Capacitance
     from sympy.physics import units as u
-
-    from components.hydraulic import Capacitance
 
     c = Capacitance("C1", ["a", "ground"], V=2 * u.liter, beta=1 * u.giga * u.pascal)
     assert float(c.V) == pytest.approx(2e-3) and float(c.beta) == pytest.approx(1e9)
@@ -141,7 +146,7 @@ def test_component_call_with_sympy_units():
 
 
 def test_component_wrong_unit_names_element_parameter_and_units():
-    from components.hydraulic import Capacitance
+    from lgraph.components.hydraulic import Capacitance
 
     with pytest.raises(ElementError) as exc:
         Capacitance("C9", ["a", "ground"], V="1 bar", beta="1 GPa m")
@@ -190,7 +195,7 @@ beta = {beta}
 
 
 def test_netlist_quantities_give_the_same_equations_as_si():
-    from lgraph import netlist
+    from lgraph.io import netlist
 
     with_units = netlist.loads(NETLIST.format(ps='"70 bar"', r='"1 bar/(L/min)"',
                                               c='"0.5 L"', beta='"1.4 GPa"'))
@@ -203,7 +208,7 @@ def test_netlist_quantities_give_the_same_equations_as_si():
 
 
 def test_netlist_wrong_parameter_unit_reported_with_other_problems():
-    from lgraph import netlist
+    from lgraph.io import netlist
 
     text = NETLIST.format(ps='"70 m"', r='"-1 bar/(L/min)"', c='"0.5 L"', beta='"1.4 GPa"')
     with pytest.raises(lgraph.ValidationError) as exc:

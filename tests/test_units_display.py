@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lgraph import netlist, numerics
-from lgraph.units import UnitProblem
+from lgraph import numerics
+from lgraph.expressions.units import UnitProblem
+from lgraph.io import netlist
 
 TANK = """
 [parameters]

@@ -1,8 +1,9 @@
 """A user's own ``components/`` or ``systems/`` folder in the working directory.
 
-Python imports a top-level package from the current folder first; lgraph must refuse with the
-folder that shadows its library and how to fix it, instead of failing with
-``No module named 'components.hydraulic'`` (or silently importing the user's code).
+Python imports a top-level package from the current folder first. lgraph's library installs
+inside its own package (``lgraph.components``, ``lgraph.systems``), so a user's folder of
+either name is the user's and nothing else: lgraph's netlists and prebuilt systems load as
+usual, and ``import components`` gives the user's package.
 """
 
 from __future__ import annotations
@@ -46,32 +47,28 @@ def test_netlist_loads_without_a_shadowing_folder(folder):
 
 
 @pytest.mark.parametrize("init", [True, False], ids=["package", "namespace"])
-def test_own_components_folder_is_named_in_the_error(folder, init):
+def test_own_components_folder_is_the_users_own(folder, init):
     own = folder / "components"
     own.mkdir()
     if init:
         (own / "__init__.py").write_text("MARK = 'the user package'\n")
-    code = "from lgraph import netlist; netlist.load('n.toml')"
-    r = run(folder, "-c", code)
-    shadowed = run(folder, "-c", "import components, sys; "
-                   "sys.exit(0 if str(components.__path__[0]).startswith(sys.argv[1]) else 1)",
-                   str(folder))
-    if shadowed.returncode != 0:
-        pytest.skip("this installation imports lgraph's components first")
-    assert r.returncode != 0
-    assert "No module named" not in r.stderr
-    assert f"the folder '{own.resolve()}' shadows lgraph's package 'components'" in r.stderr
-    assert "Rename your folder" in r.stderr
+    code = ("from lgraph.io import netlist; import components, lgraph.components, sys; "
+            "print(netlist.load('n.toml').name); "
+            "print(str(components.__path__[0]) == sys.argv[1], "
+            "str(lgraph.components.__path__[0]) != sys.argv[1])")
+    r = run(folder, "-c", code, str(own))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["n", "True", "True"]
     cli = run(folder, "-m", "lgraph", "equations", "n.toml")
-    assert cli.returncode == 2, cli.stderr
-    assert "shadows lgraph's package 'components'" in cli.stderr
-    assert "internal error" not in cli.stderr
+    assert cli.returncode == 0, cli.stderr
 
 
-def test_own_systems_folder_is_named_in_the_error(folder):
+def test_own_systems_folder_is_the_users_own(folder):
     own = folder / "systems"
     own.mkdir()
-    (own / "__init__.py").write_text("")
+    (own / "__init__.py").write_text("MARK = 'the user package'\n")
     r = run(folder, "-m", "lgraph", "equations", "servo")
-    assert r.returncode == 2, r.stderr
-    assert f"the folder '{own.resolve()}' shadows lgraph's package 'systems'" in r.stderr
+    assert r.returncode == 0, r.stderr
+    assert "P_1" in r.stdout
+    r = run(folder, "-c", "import systems; print(systems.MARK)")
+    assert r.stdout.strip() == "the user package"

@@ -4,15 +4,21 @@ Pressures ``P`` [Pa] are gauge pressures relative to the hydraulic reference nod
 ``"ground"`` (tank / atmosphere); flows ``Q`` [m^3/s].
 """
 
-from .capacitance import Capacitance, Chamber
-from .cylinder import Cylinder, Piston
-from .inertance import Inertance
-from .line import Line
-from .orifice import LinearOrifice, Orifice, PolynomialOrifice, TableOrifice, VariableOrifice
-from .resistance import LaminarResistance, Leakage
-from .servovalve import Servovalve
-from .sources import FlowSource, PressureSource, Tank
-from .valves import CheckValve, ReliefValve
+from lgraph.components.hydraulic.capacitance import Capacitance, Chamber
+from lgraph.components.hydraulic.cylinder import Cylinder, Piston
+from lgraph.components.hydraulic.inertance import Inertance
+from lgraph.components.hydraulic.line import Line
+from lgraph.components.hydraulic.orifice import (
+    LinearOrifice,
+    Orifice,
+    PolynomialOrifice,
+    TableOrifice,
+    VariableOrifice,
+)
+from lgraph.components.hydraulic.resistance import LaminarResistance, Leakage
+from lgraph.components.hydraulic.servovalve import Servovalve
+from lgraph.components.hydraulic.sources import FlowSource, PressureSource, Tank
+from lgraph.components.hydraulic.valves import CheckValve, ReliefValve
 
 __all__ = [
     "Capacitance",

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from lgraph import Kind
+from lgraph.components.base import OnePort, Parameter, params
+from lgraph.components.parameters import as_expr
 
-from ..base import OnePort, Parameter, params
-from ..parameters import as_expr
+from lgraph import Kind
 
 __all__ = ["Capacitance", "Chamber"]
 
@@ -26,7 +26,7 @@ class Capacitance(OnePort):
 
     Examples
     --------
-    >>> from components.hydraulic import Capacitance
+    >>> from lgraph.components.hydraulic import Capacitance
     >>> Capacitance("C1", ("n", "ground"), V=2.0e-4, beta=1.0e9).value
     2.00000000000000e-13
     >>> Capacitance("C2", ("n", "ground"), C="C_L1").value
@@ -67,12 +67,12 @@ class Chamber(OnePort):
     ``x`` is any expression of the piston position that grows with this chamber's volume:
     ``"x_p"`` for the head side, ``"L - x_p"`` for the rod side of a stroke ``L``. Declare the
     position as a displacement state (``graph.add_displacement("x_p", "translational",
-    (rod_node, "ground"))``), or let :class:`~components.hydraulic.Cylinder` do it. ``P`` is
+    (rod_node, "ground"))``), or let :class:`~lgraph.components.hydraulic.Cylinder` do it. ``P`` is
     ``P_a - P_b`` with ``b`` normally ``"ground"``.
 
     Examples
     --------
-    >>> from components.hydraulic import Chamber
+    >>> from lgraph.components.hydraulic import Chamber
     >>> Chamber("C1", ("A", "ground"), V0=3e-5, A=1.9635e-3, x="x_p", beta=1e9).value
     1.9635e-12*x_p + 3.0e-14
     """

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import sympy as sp
+from lgraph.components.base import Macro, Parameter, Port, TwoPort, params
+from lgraph.components.hydraulic.capacitance import Chamber
+from lgraph.components.hydraulic.resistance import Leakage
+from lgraph.components.mechanical import Damper, ForceSource, Friction, Mass
+from lgraph.components.parameters import as_expr, numeric
+from lgraph.components.smooth import ramp, step
 
 from lgraph import Kind, across
-
-from ..base import Macro, Parameter, Port, TwoPort, params
-from ..mechanical import Damper, ForceSource, Friction, Mass
-from ..parameters import as_expr, numeric
-from ..smooth import ramp, step
-from .capacitance import Chamber
-from .resistance import Leakage
 
 __all__ = ["Cylinder", "Piston"]
 
@@ -34,7 +33,7 @@ class Piston(TwoPort):
     Examples
     --------
     >>> import lgraph
-    >>> from components.hydraulic import Piston
+    >>> from lgraph.components.hydraulic import Piston
     >>> g = lgraph.LinearGraph()
     >>> _ = Piston("pist", (("A", "ground"), ("rod", "ground")), A=1.9635e-3).add_to(g)
     >>> g.element("pist").value
@@ -60,9 +59,9 @@ class Cylinder(Macro):
     ---
     Position ``x`` of the rod relative to the frame (0 = fully retracted, ``L`` = full
     stroke) is a displacement state, ``x' = v_rod - v_frame``. Parts (each law is the leaf
-    component's: :class:`Chamber`, :class:`Piston`, :class:`~components.mechanical.Mass`,
-    :class:`~components.mechanical.Damper`, :class:`~components.mechanical.Friction`,
-    :class:`Leakage`, :class:`~components.mechanical.ForceSource`):
+    component's: :class:`Chamber`, :class:`Piston`, :class:`~lgraph.components.mechanical.Mass`,
+    :class:`~lgraph.components.mechanical.Damper`, :class:`~lgraph.components.mechanical.Friction`,
+    :class:`Leakage`, :class:`~lgraph.components.mechanical.ForceSource`):
 
     - head chamber ``C1(x) = (V_01 + A_1 x)/beta`` and rod chamber
       ``C2(x) = (V_02 + A_2 (L - x))/beta`` [m^3/Pa], each ``Q_C = C(x) dP/dt`` to ground;
@@ -91,7 +90,7 @@ class Cylinder(Macro):
 
     Examples
     --------
-    >>> from components.hydraulic import Cylinder
+    >>> from lgraph.components.hydraulic import Cylinder
     >>> cyl = Cylinder("cyl", {"A": "a", "B": "b", "rod": "r"}, D=0.05, d=0.035, L=0.2,
     ...                V_01=3e-5, V_02=3e-5, beta=1e9, M_p=5.0, B_p=1000.0, F_c=50.0,
     ...                x="x_p")

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from lgraph import Kind
+from lgraph.components.base import OnePort, Parameter, params
 
-from ..base import OnePort, Parameter, params
+from lgraph import Kind
 
 __all__ = ["Inertance"]
 
@@ -23,7 +23,7 @@ class Inertance(OnePort):
 
     Examples
     --------
-    >>> from components.hydraulic import Inertance
+    >>> from lgraph.components.hydraulic import Inertance
     >>> f"{float(Inertance('I1', ('a', 'b'), rho=870, L=1.0, A=2.0106e-4).value):.4g}"
     '4.327e+06'
     >>> Inertance("I2", ("a", "b"), I="I_L1").value

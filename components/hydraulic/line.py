@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import sympy as sp
-
-from ..base import Macro, Parameter, Port, params
-from ..parameters import numeric
-from .capacitance import Capacitance
-from .inertance import Inertance
-from .resistance import LaminarResistance
+from lgraph.components.base import Macro, Parameter, Port, params
+from lgraph.components.hydraulic.capacitance import Capacitance
+from lgraph.components.hydraulic.inertance import Inertance
+from lgraph.components.hydraulic.resistance import LaminarResistance
+from lgraph.components.parameters import numeric
 
 __all__ = ["Line"]
 
@@ -56,7 +55,7 @@ class Line(Macro):
     Examples
     --------
     >>> import lgraph
-    >>> from components.hydraulic import Line
+    >>> from lgraph.components.hydraulic import Line
     >>> line = Line("L1", ["s", "p"], L=1.0, d=0.016, rho=870, mu=0.02784, beta=1e9, N=2)
     >>> round(float(line.wave_speed))          # m/s
     1072

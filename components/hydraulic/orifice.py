@@ -7,12 +7,11 @@ from itertools import pairwise
 
 import numpy as np
 import sympy as sp
+from lgraph.components.base import OnePort, Parameter, params
+from lgraph.components.parameters import as_expr
 
 from lgraph import Kind, across, through
-from lgraph.functions import reg_signed_sqrt, signed_sqrt, signed_square
-
-from ..base import OnePort, Parameter, params
-from ..parameters import as_expr
+from lgraph.expressions.functions import reg_signed_sqrt, signed_sqrt, signed_square
 
 __all__ = ["LinearOrifice", "ModulatedOrifice", "Orifice", "PolynomialOrifice", "TableOrifice",
            "VariableOrifice"]
@@ -49,7 +48,7 @@ class Orifice(OnePort):
 
     Examples
     --------
-    >>> from components.hydraulic import Orifice
+    >>> from lgraph.components.hydraulic import Orifice
     >>> R = Orifice("R1", ("a", "b"), C_d=0.61, A=5.8e-6, rho=870.0)
     >>> q = R.flow(35e5)          # at 35 bar, in m^3/s
     >>> round(q * 60e3, 1)        # l/min
@@ -150,7 +149,7 @@ class VariableOrifice(ModulatedOrifice):
 
     Examples
     --------
-    >>> from components.hydraulic import VariableOrifice
+    >>> from lgraph.components.hydraulic import VariableOrifice
     >>> VariableOrifice("R1", ("p", "a"), G="G_0 + K_m*i_sv", u="i_sv").admittance
     (G_0 + K_m*i_sv)*signed_sqrt(across)
     """
@@ -188,7 +187,7 @@ class LinearOrifice(ModulatedOrifice):
     C_R,o^(-1/2)`` the conductance at null (the leakage of a closed land), ``K`` the gain
     (``K_m > 0`` for an opening land, ``-K_l`` for a closing one). Keep ``G(u) >= 0`` over the
     input range (a servovalve saturates the current; see
-    :class:`~components.hydraulic.Servovalve`).
+    :class:`~lgraph.components.hydraulic.Servovalve`).
 
     Sign convention
     ---------------
@@ -197,7 +196,7 @@ class LinearOrifice(ModulatedOrifice):
 
     Examples
     --------
-    >>> from components.hydraulic import LinearOrifice
+    >>> from lgraph.components.hydraulic import LinearOrifice
     >>> R = LinearOrifice("R1", ("p", "a"), G_0=2.227e-9, K=4.176e-6, u="i_sv")
     >>> R.conductance
     4.176e-6*i_sv + 2.227e-9
@@ -234,7 +233,7 @@ class PolynomialOrifice(ModulatedOrifice):
 
     Examples
     --------
-    >>> from components.hydraulic import PolynomialOrifice
+    >>> from lgraph.components.hydraulic import PolynomialOrifice
     >>> u = [0.0, 0.01, 0.02, 0.03, 0.04]
     >>> G = [2.0e-9 + 4.0e-6 * x + 1.0e-5 * x**2 for x in u]
     >>> R = PolynomialOrifice.fit("R1", ("p", "a"), u=u, G=G, degree=2, input="i_sv")
@@ -283,7 +282,7 @@ class TableOrifice(ModulatedOrifice):
 
     Examples
     --------
-    >>> from components.hydraulic import TableOrifice
+    >>> from lgraph.components.hydraulic import TableOrifice
     >>> R = TableOrifice("R1", ("p", "a"), u_points=[0, 0.04], G_points=[2e-9, 1.69e-7],
     ...                  u="i_sv")
     >>> float(R.conductance.subs("i_sv", 0.02))

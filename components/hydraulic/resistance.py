@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import sympy as sp
+from lgraph.components.base import OnePort, Parameter, params
+from lgraph.components.parameters import numeric
 
 from lgraph import Kind, across, through
-
-from ..base import OnePort, Parameter, params
-from ..parameters import numeric
 
 __all__ = ["LaminarResistance", "Leakage"]
 
@@ -28,7 +27,7 @@ class LaminarResistance(OnePort):
 
     Examples
     --------
-    >>> from components.hydraulic import LaminarResistance
+    >>> from lgraph.components.hydraulic import LaminarResistance
     >>> R = LaminarResistance("R1", ("a", "b"), mu=0.02784, L=1.0, d=0.016)
     >>> f"{float(R.value):.4g}"
     '1.731e+07'
@@ -76,7 +75,7 @@ class Leakage(OnePort):
 
     Examples
     --------
-    >>> from components.hydraulic import Leakage
+    >>> from lgraph.components.hydraulic import Leakage
     >>> Leakage("Lk", ("A", "B"), G_lk=1e-13).admittance
     1.0e-13*across
     """

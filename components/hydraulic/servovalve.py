@@ -5,14 +5,13 @@ from __future__ import annotations
 import math
 
 import sympy as sp
+from lgraph.components.base import Macro, Parameter, Port, params
+from lgraph.components.hydraulic.orifice import VariableOrifice
+from lgraph.components.mechanical import Damper, ForceSource, Mass
+from lgraph.components.parameters import as_expr
+from lgraph.components.smooth import clip, ramp
 
 from lgraph import parse_value
-
-from ..base import Macro, Parameter, Port, params
-from ..mechanical import Damper, ForceSource, Mass
-from ..parameters import as_expr
-from ..smooth import clip, ramp
-from .orifice import VariableOrifice
 
 __all__ = ["Servovalve"]
 
@@ -52,9 +51,10 @@ class Servovalve(Macro):
 
     Spool dynamics (optional, ``f_n`` given): ``s'' + 2 zeta w s' + w^2 s = w^2 clip(i)``,
     ``w = 2 pi f_n``, modelled as a normalised translational
-    :class:`~components.mechanical.Mass` (1, in units of current) with a
-    :class:`~components.mechanical.Damper` ``2 zeta w`` and a
-    :class:`~components.mechanical.ForceSource` ``w^2 (clip(i) - s)``; states ``v_<name>_spool``
+    :class:`~lgraph.components.mechanical.Mass` (1, in units of current) with a
+    :class:`~lgraph.components.mechanical.Damper` ``2 zeta w`` and a
+    :class:`~lgraph.components.mechanical.ForceSource` ``w^2 (clip(i) - s)``; states
+    ``v_<name>_spool``
     and the displacement ``<name>_xs`` (spool position in A, 1 A of position = the opening of
     1 A of steady current); the conductances then use ``clip(s)``. Without ``f_n`` the valve
     is static, as in the paper.
@@ -76,7 +76,7 @@ class Servovalve(Macro):
     --------
     A MOOG G761-class valve from its datasheet (19 l/min at 70 bar, 0.5 l/min null leakage):
 
-    >>> from components.hydraulic import Servovalve
+    >>> from lgraph.components.hydraulic import Servovalve
     >>> sv = Servovalve.from_datasheet("SV", {"P": "p", "T": "ground", "A": "a", "B": "b"},
     ...                                Q_N=19/60e3, dp_N=70e5, Q_lk=0.5/60e3, P_s=70e5,
     ...                                i_N=0.04)
@@ -118,7 +118,7 @@ class Servovalve(Macro):
     def from_datasheet(cls, name: str, nodes, *, Q_N: float, dp_N: float, Q_lk: float,
                        P_s: float, i_N: float, closing_fraction: float = 0.5,
                        **options) -> Servovalve:
-        """Parameters from catalogue data (as in :class:`systems.servo.ServoParameters`).
+        """Parameters from catalogue data (as in :class:`lgraph.systems.servo.ServoParameters`).
 
         Parameters
         ----------

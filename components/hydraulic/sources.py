@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from lgraph import Kind
+from lgraph.components.base import GroundedPort, OnePort, Parameter, params
 
-from ..base import GroundedPort, OnePort, Parameter, params
+from lgraph import Kind
 
 __all__ = ["FlowSource", "PressureSource", "Tank"]
 
@@ -26,7 +26,7 @@ class PressureSource(OnePort):
     Examples
     --------
     >>> import lgraph
-    >>> from components.hydraulic import PressureSource, LaminarResistance
+    >>> from lgraph.components.hydraulic import PressureSource, LaminarResistance
     >>> g = lgraph.LinearGraph()
     >>> _ = PressureSource("Ps", ("s", "ground"), p="P_s").add_to(g)
     >>> _ = LaminarResistance("R1", ("s", "ground"), mu=0.02784, L=1.0, d=0.016).add_to(g)
@@ -61,7 +61,7 @@ class FlowSource(OnePort):
     Examples
     --------
     >>> import lgraph
-    >>> from components.hydraulic import FlowSource, Capacitance
+    >>> from lgraph.components.hydraulic import FlowSource, Capacitance
     >>> g = lgraph.LinearGraph()
     >>> _ = FlowSource("Qs", ("ground", "n"), q="Q_s").add_to(g)
     >>> _ = Capacitance("C1", ("n", "ground"), V=1e-3, beta=1e9).add_to(g)
@@ -97,7 +97,7 @@ class Tank(GroundedPort):
     Examples
     --------
     >>> import lgraph
-    >>> from components.hydraulic import Tank
+    >>> from lgraph.components.hydraulic import Tank
     >>> g = lgraph.LinearGraph()
     >>> Tank("T", ["t"]).add_to(g).to_netlist()
     {'name': 'T', 'kind': 'hydraulic.Tank', 'nodes': ['t']}

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import sympy as sp
+from lgraph.components.base import OnePort, Parameter, params
+from lgraph.components.smooth import opening
 
 from lgraph import Kind, across
-
-from ..base import OnePort, Parameter, params
-from ..smooth import opening
 
 __all__ = ["CheckValve", "PressureControlledValve", "ReliefValve"]
 
@@ -79,7 +78,7 @@ class CheckValve(PressureControlledValve):
 
     Examples
     --------
-    >>> from components.hydraulic import CheckValve
+    >>> from lgraph.components.hydraulic import CheckValve
     >>> v = CheckValve("CV", ("a", "b"), G=1e-7, p_crack=1e5, p_open=2e5)
     >>> v.flow(-50e5) < 1e-9 < v.flow(50e5)
     True
@@ -102,7 +101,7 @@ class ReliefValve(PressureControlledValve):
     ``f(dp) = (1 + tanh(4 (dp - p_set)/p_open - 2))/2``: the valve cracks at ``p_set``
     (2 % open) and is fully open (98 %) at ``p_set + p_open`` (the override pressure), where
     the flow is ``G sqrt(dp)``; ``r`` is the smooth ramp of
-    :class:`~components.hydraulic.CheckValve`. Below the setting only the leakage ``G_lk dp``
+    :class:`~lgraph.components.hydraulic.CheckValve`. Below the setting only the leakage ``G_lk dp``
     passes. Strictly increasing in ``dp``.
 
     Sign convention
@@ -112,7 +111,7 @@ class ReliefValve(PressureControlledValve):
 
     Examples
     --------
-    >>> from components.hydraulic import ReliefValve
+    >>> from lgraph.components.hydraulic import ReliefValve
     >>> v = ReliefValve("RV", ("p", "ground"), G=2e-7, p_set=100e5, p_open=10e5)
     >>> v.flow(90e5) < 1e-6 < v.flow(115e5)
     True

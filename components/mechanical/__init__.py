@@ -2,7 +2,7 @@
 (``Omega`` [rad/s], ``T`` [N m]). The other end of masses and inertias is the inertial
 reference ``"ground"``."""
 
-from .rotational import (
+from lgraph.components.mechanical.rotational import (
     Gear,
     Inertia,
     RackPinion,
@@ -11,7 +11,7 @@ from .rotational import (
     TorqueSource,
     TorsionSpring,
 )
-from .translational import (
+from lgraph.components.mechanical.translational import (
     Damper,
     ForceSensor,
     ForceSource,

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from lgraph import Kind
+from lgraph.components.base import GroundedPort, OnePort, Parameter, TwoPort, params
 
-from ..base import GroundedPort, OnePort, Parameter, TwoPort, params
+from lgraph import Kind
 
 __all__ = ["Gear", "Inertia", "RackPinion", "RotaryDamper", "SpeedSource", "TorqueSource",
            "TorsionSpring"]
@@ -25,7 +25,7 @@ class Inertia(GroundedPort):
 
     Examples
     --------
-    >>> from components.mechanical import Inertia
+    >>> from lgraph.components.mechanical import Inertia
     >>> Inertia("J", ["w"], J=0.01).value
     0.0100000000000000
     """
@@ -55,7 +55,7 @@ class TorsionSpring(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import TorsionSpring
+    >>> from lgraph.components.mechanical import TorsionSpring
     >>> TorsionSpring("K", ("a", "b"), K=500.0).value
     0.00200000000000000
     """
@@ -85,7 +85,7 @@ class RotaryDamper(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import RotaryDamper
+    >>> from lgraph.components.mechanical import RotaryDamper
     >>> RotaryDamper("B", ("w", "ground"), B=0.5).value
     2.00000000000000
     """
@@ -116,7 +116,7 @@ class TorqueSource(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import TorqueSource
+    >>> from lgraph.components.mechanical import TorqueSource
     >>> TorqueSource("Tq", ("ground", "w"), T="T_L").value
     T_L
     """
@@ -146,7 +146,7 @@ class SpeedSource(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import SpeedSource
+    >>> from lgraph.components.mechanical import SpeedSource
     >>> SpeedSource("W", ("w", "ground"), Omega=150.0).value
     150.000000000000
     """
@@ -178,7 +178,7 @@ class Gear(TwoPort):
 
     Examples
     --------
-    >>> from components.mechanical import Gear
+    >>> from lgraph.components.mechanical import Gear
     >>> Gear("G", (("w1", "ground"), ("w2", "ground")), ratio=10).value
     1/10
     """
@@ -210,7 +210,7 @@ class RackPinion(TwoPort):
 
     Examples
     --------
-    >>> from components.mechanical import RackPinion
+    >>> from lgraph.components.mechanical import RackPinion
     >>> RackPinion("rp", (("w", "ground"), ("x", "ground")), r=0.02).value
     0.0200000000000000
     """

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import sympy as sp
+from lgraph.components.base import GroundedPort, Macro, OnePort, Parameter, Port, TwoPort, params
+from lgraph.components.parameters import as_expr
 
 from lgraph import Kind, across
-
-from ..base import GroundedPort, Macro, OnePort, Parameter, Port, TwoPort, params
-from ..parameters import as_expr
 
 __all__ = ["Damper", "ForceSensor", "ForceSource", "Friction", "Gravity", "Lever", "Mass",
            "Spring", "VelocitySource"]
@@ -30,7 +29,7 @@ class Mass(GroundedPort):
     Examples
     --------
     >>> import lgraph
-    >>> from components.mechanical import Mass, ForceSource
+    >>> from lgraph.components.mechanical import Mass, ForceSource
     >>> g = lgraph.LinearGraph()
     >>> _ = Mass("M", ["n"], M=100.0).add_to(g)
     >>> _ = ForceSource("F", ("ground", "n"), F="F_in").add_to(g)
@@ -64,7 +63,7 @@ class Spring(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import Spring
+    >>> from lgraph.components.mechanical import Spring
     >>> Spring("K", ("a", "b"), K=2.0e8).value
     5.00000000000000e-9
     """
@@ -94,7 +93,7 @@ class Damper(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import Damper
+    >>> from lgraph.components.mechanical import Damper
     >>> Damper("B", ("a", "ground"), B=1000.0).value
     0.00100000000000000
     """
@@ -127,7 +126,7 @@ class Friction(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import Friction
+    >>> from lgraph.components.mechanical import Friction
     >>> f = Friction("Ff", ("r", "ground"), F_c=50.0, F_s=80.0, v_st=0.01, B=1000.0)
     >>> round(f.force(1.0), 6), round(f.force(-1.0), 6)
     (1050.0, -1050.0)
@@ -184,7 +183,7 @@ class ForceSource(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import ForceSource
+    >>> from lgraph.components.mechanical import ForceSource
     >>> ForceSource("F", ("ground", "n"), F="F_d").to_netlist()
     {'name': 'F', 'kind': 'translational.ForceSource', 'nodes': ['ground', 'n'], 'F': 'F_d'}
     """
@@ -216,7 +215,7 @@ class Gravity(GroundedPort):
 
     Examples
     --------
-    >>> from components.mechanical import Gravity
+    >>> from lgraph.components.mechanical import Gravity
     >>> round(float(Gravity("Fg", ["n"], m=100.0, theta="pi/6").value), 3)
     490.5
     """
@@ -250,7 +249,7 @@ class VelocitySource(OnePort):
 
     Examples
     --------
-    >>> from components.mechanical import VelocitySource
+    >>> from lgraph.components.mechanical import VelocitySource
     >>> VelocitySource("Vs", ("n", "ground"), v="v_d").value
     v_d
     """
@@ -284,7 +283,7 @@ class ForceSensor(Macro):
 
     Examples
     --------
-    >>> from components.mechanical import ForceSensor
+    >>> from lgraph.components.mechanical import ForceSensor
     >>> round(ForceSensor.damping(K_s=2e8, zeta=0.7, m_r=5 * 100 / 105))
     43205
     >>> [el.name for el in ForceSensor("FS", ["r", "l"], K_s=2e8, B_s=4.32e4).graph().elements]
@@ -330,7 +329,7 @@ class Lever(TwoPort):
 
     Examples
     --------
-    >>> from components.mechanical import Lever
+    >>> from lgraph.components.mechanical import Lever
     >>> Lever("lev", (("a", "ground"), ("b", "ground")), l_1=0.1, l_2=0.3).value
     3.00000000000000
     """

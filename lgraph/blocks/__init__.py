@@ -31,10 +31,10 @@ First-order plant ``x' = -x + u`` with a model-inverting controller
 True
 """
 
-from .base import Block, BlockError, Exogenous, Port, SymbolicBlock
-from .closedloop import ClosedLoop, ClosedLoopModel
-from .diagram import Diagram, Plant
-from .discrete import (
+from lgraph.blocks.base import Block, BlockError, Exogenous, Port, SymbolicBlock
+from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
+from lgraph.blocks.diagram import Diagram, Plant
+from lgraph.blocks.discrete import (
     Discrete,
     DiscreteBlock,
     DiscreteFunction,
@@ -43,7 +43,7 @@ from .discrete import (
     UnitDelay,
     ZeroOrderHold,
 )
-from .dynamic import (
+from lgraph.blocks.dynamic import (
     PD,
     PID,
     Delay,
@@ -55,12 +55,12 @@ from .dynamic import (
     TransferFunction,
     pade,
 )
-from .library import DeadZone, Demux, Gain, Mux, Product, Saturation, Sum
-from .linearizing import LinearizingController, linearizing_controller
-from .numeric import FunctionSource, RandomSignal, SignalSource, TableSource
-from .sensors import SampledSensor, Sensor
-from .sources import Chirp, Constant, Multisine, Ramp, Sine, Source, Step
-from .user import FunctionBlock, UserBlock
+from lgraph.blocks.library import DeadZone, Demux, Gain, Mux, Product, Saturation, Sum
+from lgraph.blocks.linearizing import LinearizingController, linearizing_controller
+from lgraph.blocks.numeric import FunctionSource, RandomSignal, SignalSource, TableSource
+from lgraph.blocks.sensors import SampledSensor, Sensor
+from lgraph.blocks.sources import Chirp, Constant, Multisine, Ramp, Sine, Source, Step
+from lgraph.blocks.user import FunctionBlock, UserBlock
 
 __all__ = [
     "PD",

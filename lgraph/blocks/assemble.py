@@ -10,7 +10,8 @@ derivative is ``dE/dt = sum_x dE/dx x' + dE/dt|explicit + sum_w dE/dw w'`` with 
 resolved right-hand sides and ``w'`` the exact derivatives of numeric sources.
 
 Block outputs are *kept*: a symbolic block's output ``pd.u`` stays a symbol in every use and
-becomes a named intermediate (:class:`~lgraph.intermediates.Definition`) of the closed loop,
+becomes a named intermediate (:class:`~lgraph.equations.intermediates.Definition`) of the closed
+loop,
 ``pd.u = <its expression>``, in dependency order. The equations stay the size of the plant's
 plus the controller's (a controller output is not copied into every use of the valve current),
 and the compiled code computes each output once. An output that resolves to a bare symbol or
@@ -30,13 +31,13 @@ from typing import Any
 import networkx as nx
 import sympy as sp
 
-from ..equations import AlgebraicBlock, Output, State, StateEquations
-from ..equations import t as T
-from ..intermediates import Definition
-from .base import Block, BlockError, Exogenous, Port, SymbolicBlock
-from .diagram import Diagram, Plant
-from .signal_units import signal_units
-from .substitution import substitute
+from lgraph.blocks.base import Block, BlockError, Exogenous, Port, SymbolicBlock
+from lgraph.blocks.diagram import Diagram, Plant
+from lgraph.blocks.signal_units import signal_units
+from lgraph.blocks.substitution import substitute
+from lgraph.equations.intermediates import Definition
+from lgraph.equations.state_equations import AlgebraicBlock, Output, State, StateEquations
+from lgraph.equations.state_equations import t as T
 
 __all__ = ["Assembly", "ExoInput", "ShellBlock", "assemble", "substitute"]
 

@@ -25,9 +25,9 @@ from typing import Any, ClassVar
 
 import sympy as sp
 
-from ..equations import t as T
-from ..errors import LGraphError
-from ..expressions import ValueProblem, parse_value
+from lgraph.equations.state_equations import t as T
+from lgraph.errors import LGraphError
+from lgraph.expressions.parser import ValueProblem, parse_value
 
 __all__ = ["Block", "BlockError", "Exogenous", "Port", "SymbolicBlock"]
 
@@ -171,14 +171,14 @@ def gain_factor(block: str, gain_unit: object, gains: Sequence[sp.Expr], base: s
     msg = _unit_problem(gain_unit)
     if msg:
         raise BlockError(f"block {block!r}, unit of the gain: {msg}")
-    from ..units import canonical
+    from lgraph.expressions.units import canonical
 
     return canonical(f"({gain_unit or '1'})*({base})")
 
 
 def _unit_problem(unit: object) -> str | None:
     """Why ``unit`` cannot label a signal (values in lgraph are SI), or ``None``."""
-    from ..units import parse_unit
+    from lgraph.expressions.units import parse_unit
 
     if not isinstance(unit, str):
         return f"unit must be a string such as 'A' or 'm^3/s', got {unit!r}"

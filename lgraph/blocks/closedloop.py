@@ -12,7 +12,7 @@ sources ``<source>.y``, held discrete outputs, Python block outputs and exposed 
 :attr:`ClosedLoop.named_equations` keeps every symbolic block output under its name (a named
 intermediate ``pd.u = ...`` that the plant's equations use as a symbol); that form is compiled,
 each output once (:mod:`lgraph.blocks.lowering`), and the generated code is cached on disk
-across processes (:mod:`lgraph.blocks.cache`). :attr:`ClosedLoop.equations` is its expansion.
+across processes (:mod:`lgraph.numerics.loopcache`). :attr:`ClosedLoop.equations` is its expansion.
 
 :meth:`ClosedLoop.compile` gives one :class:`~lgraph.numerics.NumericModel`; a loop of symbolic
 blocks simulates through :func:`lgraph.numerics.simulate`, a loop with discrete or Python
@@ -29,17 +29,17 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
-from ..equations import StateEquations
-from ..expressions import ValueProblem, parse_number
-from ..numerics import compile as _compile
-from ..numerics import simulate as _simulate
-from ..numerics.errors import CompileError, InputError, ParameterError
-from ..numerics.regularize import DEFAULT_TRANSITION
-from ..numerics.result import SimulationResult
-from .assemble import Assembly
-from .cache import load_spec, store_spec
-from .lowering import blame, expand_definitions, lower_definitions
-from .runtime import add_signals, run_shell
+from lgraph.blocks.assemble import Assembly
+from lgraph.blocks.lowering import blame, expand_definitions, lower_definitions
+from lgraph.blocks.runtime import add_signals, run_shell
+from lgraph.equations.state_equations import StateEquations
+from lgraph.expressions.parser import ValueProblem, parse_number
+from lgraph.numerics import compile as _compile
+from lgraph.numerics import simulate as _simulate
+from lgraph.numerics.errors import CompileError, InputError, ParameterError
+from lgraph.numerics.loopcache import load_spec, store_spec
+from lgraph.numerics.regularize import DEFAULT_TRANSITION
+from lgraph.numerics.result import SimulationResult
 
 __all__ = ["ClosedLoop", "ClosedLoopModel"]
 
@@ -175,7 +175,7 @@ class ClosedLoop:
             Accept names that are not parameters of the closed loop.
         cache : bool
             Reuse the code generated for the same closed loop by an earlier process (the
-            private disk cache of :mod:`lgraph.blocks.cache`); ``False`` generates it afresh.
+            private disk cache of :mod:`lgraph.numerics.loopcache`); ``False`` generates it afresh.
 
         Raises
         ------

@@ -16,9 +16,9 @@ from typing import Any, ClassVar
 
 import sympy as sp
 
-from ..equations import StateEquations
-from ..equations import t as T
-from .base import Block, BlockError, HasPorts, Port, check_name, parse
+from lgraph.blocks.base import Block, BlockError, HasPorts, Port, check_name, parse
+from lgraph.equations.state_equations import StateEquations
+from lgraph.equations.state_equations import t as T
 
 __all__ = ["Diagram", "Plant"]
 
@@ -353,8 +353,8 @@ class Diagram:
             With every problem: unconnected inputs, algebraic loops (naming the blocks on each
             loop), derivatives that do not exist, name clashes.
         """
-        from .assemble import assemble
-        from .closedloop import ClosedLoop
+        from lgraph.blocks.assemble import assemble
+        from lgraph.blocks.closedloop import ClosedLoop
 
         return ClosedLoop(self, assemble(self))
 

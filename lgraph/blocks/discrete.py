@@ -24,9 +24,9 @@ from typing import ClassVar
 import numpy as np
 import sympy as sp
 
-from ..equations import t as T
-from .base import Block, BlockError, SymbolicBlock, check_name, parse
-from .user import FunctionBlock, UserBlock
+from lgraph.blocks.base import Block, BlockError, SymbolicBlock, check_name, parse
+from lgraph.blocks.user import FunctionBlock, UserBlock
+from lgraph.equations.state_equations import t as T
 
 __all__ = ["Discrete", "DiscreteBlock", "DiscreteFunction", "DiscretePID", "DiscreteUserBlock",
            "Stepper", "UnitDelay", "ZeroOrderHold"]

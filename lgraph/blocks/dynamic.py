@@ -25,8 +25,8 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from .base import BlockError, SymbolicBlock, broadcast, gain_factor, parse
-from .library import _size
+from lgraph.blocks.base import BlockError, SymbolicBlock, broadcast, gain_factor, parse
+from lgraph.blocks.library import _size
 
 __all__ = ["PD", "PID", "Delay", "Derivative", "FilteredDerivative", "Integrator", "LowPass",
            "RateLimiter", "TransferFunction", "pade"]

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import sympy as sp
 
-from .base import BlockError, SymbolicBlock, broadcast, gain_factor, parse
+from lgraph.blocks.base import BlockError, SymbolicBlock, broadcast, gain_factor, parse
 
 __all__ = ["DeadZone", "Demux", "Gain", "Mux", "Product", "Saturation", "Sum"]
 

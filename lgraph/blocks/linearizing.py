@@ -23,11 +23,11 @@ from collections.abc import Mapping, Sequence
 
 import sympy as sp
 
-from ..equations import StateEquations
-from ..equations import t as T
-from .base import BlockError, SymbolicBlock, check_name, parse
-from .diagram import Plant
-from .substitution import substitute
+from lgraph.blocks.base import BlockError, SymbolicBlock, check_name, parse
+from lgraph.blocks.diagram import Plant
+from lgraph.blocks.substitution import substitute
+from lgraph.equations.state_equations import StateEquations
+from lgraph.equations.state_equations import t as T
 
 __all__ = ["LinearizingController", "linearizing_controller"]
 

@@ -21,10 +21,10 @@ from dataclasses import replace
 
 import sympy as sp
 
-from ..equations import AlgebraicBlock, StateEquations
-from ..numerics.errors import CompileError
-from ..numerics.printer import ScalarPrinter
-from .assemble import substitute
+from lgraph.blocks.assemble import substitute
+from lgraph.equations.state_equations import AlgebraicBlock, StateEquations
+from lgraph.numerics.errors import CompileError
+from lgraph.numerics.printer import ScalarPrinter
 
 __all__ = ["blame", "expand_definitions", "lower_definitions"]
 

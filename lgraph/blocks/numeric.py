@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from .base import BlockError, Exogenous, SymbolicBlock
-from .sources import PORTS, _check_order, derivative_name
+from lgraph.blocks.base import BlockError, Exogenous, SymbolicBlock
+from lgraph.blocks.sources import PORTS, _check_order, derivative_name
 
 __all__ = ["FunctionSource", "RandomSignal", "SignalSource", "TableSource"]
 
@@ -65,7 +65,7 @@ class SignalSource(SymbolicBlock):
     @property
     def content(self) -> tuple | None:
         """Plain values that determine the signal completely (a key of the derived-data
-        store, :func:`lgraph.blocks.store.remember`), or None where they do not exist (a
+        store, :func:`lgraph.memo.remember`), or None where they do not exist (a
         Python callable): a loop with this source is then not stored."""
         return None
 

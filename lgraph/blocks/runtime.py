@@ -25,11 +25,11 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from ..numerics.errors import InputError, SimulationError
-from ..numerics.result import SimulationResult, SolverRecord, VariableInfo
-from ..numerics.signals import InputSet, as_signal
-from ..numerics.sim_progress import check_option, tracked
-from ..numerics.simulate import integrate, time_grid
+from lgraph.numerics.errors import InputError, SimulationError
+from lgraph.numerics.result import SimulationResult, SolverRecord, VariableInfo
+from lgraph.numerics.signals import InputSet, as_signal
+from lgraph.numerics.sim_progress import check_option, tracked
+from lgraph.numerics.simulate import integrate, time_grid
 
 __all__ = ["add_signals", "run_shell", "sample_instants"]
 

@@ -30,10 +30,10 @@ from collections.abc import Mapping
 import numpy as np
 import sympy as sp
 
-from .base import BlockError, Port, SymbolicBlock, parse
-from .discrete import DiscreteBlock, Stepper
-from .dynamic import normalized, pade, realize
-from .numeric import RandomSignal
+from lgraph.blocks.base import BlockError, Port, SymbolicBlock, parse
+from lgraph.blocks.discrete import DiscreteBlock, Stepper
+from lgraph.blocks.dynamic import normalized, pade, realize
+from lgraph.blocks.numeric import RandomSignal
 
 __all__ = ["SampledSensor", "Sensor"]
 

@@ -51,8 +51,8 @@ from collections import deque
 from itertools import pairwise
 from typing import Any
 
-from ..units import UnitProblem, canonical, parse_unit
-from .base import BlockError
+from lgraph.blocks.base import BlockError
+from lgraph.expressions.units import UnitProblem, canonical, parse_unit
 
 __all__ = ["port_units", "signal_units"]
 

@@ -21,8 +21,8 @@ from collections.abc import Callable, Iterable, Sequence
 
 import sympy as sp
 
-from ..equations import t as T
-from .base import BlockError, SymbolicBlock, parse
+from lgraph.blocks.base import BlockError, SymbolicBlock, parse
+from lgraph.equations.state_equations import t as T
 
 __all__ = ["Chirp", "Constant", "Multisine", "Ramp", "Sine", "Source", "Step"]
 

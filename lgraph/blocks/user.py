@@ -15,9 +15,9 @@ from typing import ClassVar
 import numpy as np
 import sympy as sp
 
-from ..equations import t as T
-from .base import Block, BlockError, SymbolicBlock, check_name, parse
-from .substitution import substitute
+from lgraph.blocks.base import Block, BlockError, SymbolicBlock, check_name, parse
+from lgraph.blocks.substitution import substitute
+from lgraph.equations.state_equations import t as T
 
 __all__ = ["FunctionBlock", "UserBlock"]
 

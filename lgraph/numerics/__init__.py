@@ -23,8 +23,8 @@ Examples
 0.9933
 """
 
-from .compile import compile
-from .errors import (
+from lgraph.numerics.compile import compile
+from lgraph.numerics.errors import (
     CompileError,
     ConvergenceError,
     InputError,
@@ -34,15 +34,15 @@ from .errors import (
     SimulationError,
     SolverError,
 )
-from .linearize import LinearModel, linearize
-from .model import NumericModel
-from .regularize import DEFAULT_TRANSITION, regularize
-from .result import ElementSignals, SimulationResult, SolverRecord
-from .run import Run
-from .signals import Constant, FunctionSignal, Signal, as_signal
-from .simulate import integrate, simulate
-from .steady import OperatingPoint, steady_state
-from .trim import trim
+from lgraph.numerics.linearize import LinearModel, linearize
+from lgraph.numerics.model import NumericModel
+from lgraph.numerics.regularize import DEFAULT_TRANSITION, regularize
+from lgraph.numerics.result import ElementSignals, SimulationResult, SolverRecord
+from lgraph.numerics.run import Run
+from lgraph.numerics.signals import Constant, FunctionSignal, Signal, as_signal
+from lgraph.numerics.simulate import integrate, simulate
+from lgraph.numerics.steady import OperatingPoint, steady_state
+from lgraph.numerics.trim import trim
 
 __all__ = [
     "DEFAULT_TRANSITION",

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 
-from .errors import ConvergenceError, NonFiniteError
+from lgraph.numerics.errors import ConvergenceError, NonFiniteError
 
 __all__ = ["RECOVER", "BlockInfo", "BlockSolver", "NotConverged", "lsolve", "lsolve_m"]
 

@@ -11,18 +11,23 @@ import time as _time
 
 import sympy as sp
 
-from ..equations import StateEquations
-from ..progress import slow
-from .blocks import BlockInfo
-from .codegen import CodeModule, Hoister, Namer, Newton, explicit_solution
-from .errors import CompileError
-from .printer import runtime_helpers
-from .regularize import regularize as _regularize
-from .resolve import out_of_range
-from .roots import two_root_form
-from .spec import _RUNTIME, Spec, _code_objects
-from .symbolic import implicit_derivative, realify, regularized_equations, residual_scale
-from .warmcode import WarmLayout
+from lgraph.equations.state_equations import StateEquations
+from lgraph.numerics.blocks import BlockInfo
+from lgraph.numerics.codegen import CodeModule, Hoister, Namer, Newton, explicit_solution
+from lgraph.numerics.errors import CompileError
+from lgraph.numerics.printer import runtime_helpers
+from lgraph.numerics.regularize import regularize as _regularize
+from lgraph.numerics.resolve import out_of_range
+from lgraph.numerics.roots import two_root_form
+from lgraph.numerics.spec import _RUNTIME, Spec, _code_objects
+from lgraph.numerics.symbolic import (
+    implicit_derivative,
+    realify,
+    regularized_equations,
+    residual_scale,
+)
+from lgraph.numerics.warmcode import WarmLayout
+from lgraph.progress import slow
 
 __all__ = ["build_spec"]
 
@@ -37,7 +42,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
     start = _time.perf_counter()
     expanded = eqs.expand()  # named intermediates substituted; cse computes each once
     if split:  # large models: A x + B u (scipy.sparse) + the nonlinear remainder
-        from . import linear_split
+        from lgraph.numerics import linear_split
 
         split, shown, num = linear_split.prepare(
             expanded, realify=realify, regularize=(
@@ -191,7 +196,7 @@ def build_spec(eqs: StateEquations, *, regularize: bool, transition: float,
         ln for line in jmod.lines for ln in (loads if line.strip() == _K_LOADS else [line])
     ) + "\n"
     if split:  # only the loads each function reads (not every parameter of a large model)
-        from .jit_split import prune_loads
+        from lgraph.numerics.jit_split import prune_loads
 
         jit_source = prune_loads(jit_source)
 

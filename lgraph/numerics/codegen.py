@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .printer import JitPrinter, ScalarPrinter, VectorPrinter
-from .warmcode import WarmLayout, WarmText, two_root_start
+from lgraph.numerics.printer import JitPrinter, ScalarPrinter, VectorPrinter
+from lgraph.numerics.warmcode import WarmLayout, WarmText, two_root_start
 
 __all__ = ["Assign", "CodeModule", "Hoister", "LinSolve", "Namer", "Newton", "WarmLayout",
            "explicit_solution"]

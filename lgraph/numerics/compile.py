@@ -14,14 +14,14 @@ from typing import Any
 
 import sympy as sp
 
-from ..equations import StateEquations
-from ..expressions import ValueProblem, parse_number
-from .build import build_spec
-from .errors import CompileError, ParameterError
-from .regularize import DEFAULT_TRANSITION
-from .resolve import resolve_parameters
-from .spec import Spec, runtime_namespace
-from .symbolic import implicit_derivative, realify
+from lgraph.equations.state_equations import StateEquations
+from lgraph.expressions.parser import ValueProblem, parse_number
+from lgraph.numerics.build import build_spec
+from lgraph.numerics.errors import CompileError, ParameterError
+from lgraph.numerics.regularize import DEFAULT_TRANSITION
+from lgraph.numerics.resolve import resolve_parameters
+from lgraph.numerics.spec import Spec, runtime_namespace
+from lgraph.numerics.symbolic import implicit_derivative, realify
 
 # Spec, runtime_namespace, implicit_derivative, realify and build_spec live in their own
 # modules (spec, symbolic, build) and are importable from here as before
@@ -87,7 +87,7 @@ def compile(
     CompileError
         If an expression cannot be turned into numeric code.
     """
-    from .model import NumericModel
+    from lgraph.numerics.model import NumericModel
 
     if not isinstance(equations, StateEquations):
         raise CompileError(f"compile() needs StateEquations, got {type(equations).__name__}")
@@ -126,7 +126,7 @@ def spec_key(eqs: StateEquations, *, regularize: bool, transition: float | None,
              sparse: bool | None = None) -> tuple:
     """The key under which :func:`compile` keeps the compiled code of ``eqs`` on them: the
     regularisation and whether the model is split (``sparse``, see :func:`compile`)."""
-    from .linear_split import wanted
+    from lgraph.numerics.linear_split import wanted
 
     return ("spec", bool(regularize), float(transition) if regularize else None,
             wanted(eqs.order, sparse))

@@ -17,7 +17,7 @@ from typing import Any
 
 import sympy as sp
 
-from .codegen import CodeModule, Hoister, Newton
+from lgraph.numerics.codegen import CodeModule, Hoister, Newton
 
 __all__ = ["KINDS", "derivative_code"]
 
@@ -41,8 +41,8 @@ def derivative_code(spec, key: str) -> tuple[Any, tuple[str, ...]]:
     hit = spec.cache.get(key)
     if hit is not None:
         return hit
-    from .symbolic import implicit_derivative
-    from .symbolic import residual_scale as _scale
+    from lgraph.numerics.symbolic import implicit_derivative
+    from lgraph.numerics.symbolic import residual_scale as _scale
 
     name = f"_d_{key}"
     sy = spec.symbols

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import NonFiniteError
+from lgraph.numerics.errors import NonFiniteError
 
 __all__ = ["math_error", "nonfinite_jac", "nonfinite_rhs", "point_report"]
 

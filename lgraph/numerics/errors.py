@@ -19,7 +19,7 @@
 
 from __future__ import annotations
 
-from ..errors import LGraphError
+from lgraph.errors import LGraphError
 
 __all__ = [
     "CompileError",

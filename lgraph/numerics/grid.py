@@ -6,7 +6,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .codegen import RRES
+from lgraph.numerics.codegen import RRES
 
 __all__ = ["solve_on_grid"]
 

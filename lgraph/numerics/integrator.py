@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import NonFiniteError, SimulationError, SolverError
-from .linear_split import integrator_jacobian
-from .model import MATH_ERRORS
-from .threads import blas_single_thread
+from lgraph.numerics.errors import NonFiniteError, SimulationError, SolverError
+from lgraph.numerics.linear_split import integrator_jacobian
+from lgraph.numerics.model import MATH_ERRORS
+from lgraph.numerics.threads import blas_single_thread
 
 __all__ = ["MXSTEP", "integrate"]
 

@@ -42,10 +42,12 @@ from typing import Any
 
 import numpy as np
 
-from ..progress import slow
-from . import printer, roots
-from .codegen import MAXIT, RRES, RTOL
-from .errors import CompileError
+from lgraph import cachedir
+
+from lgraph.numerics import printer, roots
+from lgraph.numerics.codegen import MAXIT, RRES, RTOL
+from lgraph.numerics.errors import CompileError
+from lgraph.progress import slow
 
 __all__ = ["ENV", "auto_backend", "available", "cache_dir", "jit_jac", "jit_jac_or_none",
            "jit_rhs", "missing", "namespace"]
@@ -97,39 +99,15 @@ def auto_backend() -> str:
 
 
 def cache_dir() -> Path:
-    """Where generated modules and numba's cache live (``$LGRAPH_CACHE_DIR`` or
+    """Where generated modules and numba's cache live (:func:`lgraph.cachedir.folder`
+    ``("numba")``: ``$LGRAPH_CACHE_DIR/numba``, else under ``$XDG_CACHE_HOME`` or
     ``~/.cache/lgraph``)."""
-    env = os.environ.get("LGRAPH_CACHE_DIR", "").strip()
-    return (Path(env).expanduser() if env else Path.home() / ".cache" / "lgraph") / "numba"
-
-
-_WARNED: set[str] = set()
+    return cachedir.folder("numba")
 
 
 def _private(folder: Path) -> bool:
-    """Create ``folder`` (mode 0700) or make it private; False if it is not safe to load code
-    from it (owned by someone else, or writable by others and not ours to fix)."""
-    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-    st = folder.stat()
-    if hasattr(os, "getuid") and st.st_uid != os.getuid():
-        return _unsafe(folder, "it is owned by another user")
-    if st.st_mode & 0o077:
-        try:
-            os.chmod(folder, 0o700)
-        except OSError:
-            return _unsafe(folder, "it is readable or writable by others")
-    return True
-
-
-def _unsafe(folder: Path, why: str) -> bool:
-    import warnings
-
-    if str(folder) not in _WARNED:
-        _WARNED.add(str(folder))
-        warnings.warn(f"lgraph: not using the numba cache {str(folder)!r}: {why}; set "
-                      "LGRAPH_CACHE_DIR to a folder only you can write (compiling in memory)",
-                      RuntimeWarning, stacklevel=3)
-    return False
+    """:func:`lgraph.cachedir.private` for the numba cache."""
+    return cachedir.private(folder, "numba cache")
 
 
 def _lsolve_jit(a, b):
@@ -215,7 +193,7 @@ def _fingerprint() -> str:
     the helpers it calls and the globals it reads, and its cache does not see their changes."""
     import numba
 
-    from . import codegen, warmcode
+    from lgraph.numerics import codegen, warmcode
 
     h = hashlib.sha256()
     for mod in (printer, roots, codegen, warmcode, sys.modules[__name__]):
@@ -323,7 +301,7 @@ def _compile(spec, which: str = "rhs"):
     if fn_py is None:  # pragma: no cover - every model has both
         raise CompileError(f"{spec.name!r} has no numba flavour of {which}")
     if spec.split:  # the kernels of a split model take its matrices as arrays
-        from .jit_split import signature
+        from lgraph.numerics.jit_split import signature
 
         sig = signature(numba, which)
     else:

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse as sps
 
-from .run import MATH_ERRORS
+from lgraph.numerics.run import MATH_ERRORS
 
 __all__ = ["Installed", "Pattern", "emit", "installed", "ode_functions", "pattern",
            "prune_loads", "signature"]

@@ -4,7 +4,7 @@ A model of thousands of states is almost all linear (a long fluid line, a shaft 
 and printing every state equation as its own expression, differentiating it against every state
 and running one common-subexpression elimination over the whole system does not scale (Python's
 compiler overflows on a dense Jacobian literal or a sum of thousands of names). Here each
-right-hand side and output is split once (:func:`lgraph.linear.split_linear`) into
+right-hand side and output is split once (:func:`lgraph.equations.linear.split_linear`) into
 
 - a linear part ``A x + B u`` (``B`` covering the inputs and their derivative slots) whose
   coefficients depend on the parameters only: they are computed when the parameters are
@@ -35,7 +35,7 @@ import numpy as np
 import sympy as sp
 from scipy import sparse as sps
 
-from ..linear import split_linear
+from lgraph.equations.linear import split_linear
 
 __all__ = ["THRESHOLD", "Split", "integrator_jacobian", "jacobian_pattern", "linear_matrix",
            "narrow_band", "prepare", "wanted"]
@@ -177,7 +177,7 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps, jmod=None,
     ``A`` and ``B`` from the parameter vector. ``jmod``: the numba module, which gets the
     numba flavour of both and the kernels (:func:`lgraph.numerics.jit_split.emit`; ``k_loads``
     its placeholder for the loads of the hoisted constants)."""
-    from .symbolic import implicit_derivative
+    from lgraph.numerics.symbolic import implicit_derivative
 
     names = mod.namer.names
     pr = mod.printer
@@ -200,7 +200,7 @@ def emit_scalar(split: Split, mod, newton, blocks, xs, ps, jmod=None,
                 jexprs.append(e)
     mod.add_function("_nlj", "t, x, u, W", prologue, [*newton, *dsteps], jexprs)
     if jmod is not None:
-        from .jit_split import emit
+        from lgraph.numerics.jit_split import emit
 
         emit(jmod, split, xs, ps, newton, dsteps, jexprs, used, k_loads)
     text = ["import numpy as _np", "from scipy import sparse as _sps", "_LIN = {}"]

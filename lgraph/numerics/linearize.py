@@ -18,11 +18,11 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..equations import LinearMatrices, StateEquations
-from ..expressions import ValueProblem, parse_value
-from .errors import InputError, SimulationError
-from .model import NumericModel
-from .symbolic import implicit_derivative, realify
+from lgraph.equations.state_equations import LinearMatrices, StateEquations
+from lgraph.expressions.parser import ValueProblem, parse_value
+from lgraph.numerics.errors import InputError, SimulationError
+from lgraph.numerics.model import NumericModel
+from lgraph.numerics.symbolic import implicit_derivative, realify
 
 __all__ = ["LinearModel", "linearize"]
 
@@ -63,7 +63,7 @@ class LinearModel:
         )
 
     def _repr_markdown_(self) -> str:
-        from ..display import matrices_markdown
+        from lgraph.display.render import matrices_markdown
 
         kind = "symbolic" if self.symbolic else "numeric"
         text = matrices_markdown(f"LinearModel {self.name} ({kind})", vars(self), self.states,
@@ -147,7 +147,7 @@ def _nonzero(m) -> bool:
 
 # ------------------------------------------------------------------------------ numeric
 def _numeric(model: NumericModel, x0, u0, t: float, outputs) -> LinearModel:
-    from .steady import OperatingPoint, steady_state
+    from lgraph.numerics.steady import OperatingPoint, steady_state
 
     if isinstance(x0, OperatingPoint):
         if u0 is None:

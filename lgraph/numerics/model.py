@@ -10,18 +10,18 @@ from typing import Any
 
 import numpy as np
 
-from ..constraints import violations
-from ..expressions import ValueProblem, parse_number
-from . import diagnose, jit, vectors
-from .blocks import BlockSolver
-from .derivcode import derivative_code
-from .errors import CompileError, NonFiniteError, ParameterError
-from .grid import solve_on_grid
-from .linear_split import jacobian_pattern, narrow_band
-from .printer import vector_helpers
-from .run import MATH_ERRORS, Run
-from .signals import InputSet
-from .spec import runtime_namespace
+from lgraph.constraints import violations
+from lgraph.expressions.parser import ValueProblem, parse_number
+from lgraph.numerics import diagnose, jit, vectors
+from lgraph.numerics.blocks import BlockSolver
+from lgraph.numerics.derivcode import derivative_code
+from lgraph.numerics.errors import CompileError, NonFiniteError, ParameterError
+from lgraph.numerics.grid import solve_on_grid
+from lgraph.numerics.linear_split import jacobian_pattern, narrow_band
+from lgraph.numerics.printer import vector_helpers
+from lgraph.numerics.run import MATH_ERRORS, Run
+from lgraph.numerics.signals import InputSet
+from lgraph.numerics.spec import runtime_namespace
 
 __all__ = ["BACKENDS", "MATH_ERRORS", "NumericModel"]
 
@@ -285,7 +285,7 @@ class NumericModel:
         """The declared range constraints that depend on a run (states, inputs, time): tuples
         ``(constraint, variable names, numpy function of them)``, built once per compiled
         equations (constant ones were checked when the parameters were given)."""
-        from .ranges import constraint_functions
+        from lgraph.numerics.ranges import constraint_functions
 
         return constraint_functions(self._spec, set(self.parameter_names))
 
@@ -478,7 +478,7 @@ class NumericModel:
         """``[[A, B], [C, D]]`` of a model compiled sparse, dense, at its parameter values."""
         M = self._derived.get("linear part")
         if M is None:
-            from .linear_split import linear_matrix
+            from lgraph.numerics.linear_split import linear_matrix
 
             M = linear_matrix(self._spec.split, self._ns, self._vns, self._P.tolist())
             M = self._derived.setdefault("linear part", M)
@@ -487,7 +487,7 @@ class NumericModel:
     def _split_arrays(self):
         """A split model's matrices at its parameter values as the numba kernels take them
         (:func:`lgraph.numerics.jit_split.installed`), built at the first compiled run."""
-        from .jit_split import installed
+        from lgraph.numerics.jit_split import installed
 
         return self._derived.get("split arrays") or self._derived.setdefault(
             "split arrays", installed(self._spec, self._ns, self._P.tolist()))

@@ -13,8 +13,8 @@ import math
 
 import sympy as sp
 
-from .. import functions as lf
-from .errors import CompileError
+from lgraph.expressions import functions as lf
+from lgraph.numerics.errors import CompileError
 
 __all__ = ["JitPrinter", "ScalarPrinter", "VectorPrinter", "runtime_helpers", "vector_helpers"]
 
@@ -117,7 +117,7 @@ def runtime_helpers() -> dict[str, object]:
 def _band(e) -> tuple[float, tuple[float, float, float]]:
     """Transition ``d`` of a regularised root (or its slope) and the coefficients of its
     laminar-band polynomial in ``x``: ``x (c1 + x^2 (c3 + c5 x^2))`` for the root,
-    ``c0 + x^2 (c2 + c4 x^2)`` for the slope (see :mod:`lgraph.functions`)."""
+    ``c0 + x^2 (c2 + c4 x^2)`` for the slope (see :mod:`lgraph.expressions.functions`)."""
     d = float(e.args[1])
     if not d > 0.0:
         raise CompileError(f"{e}: the transition must be > 0")
@@ -246,7 +246,7 @@ class ScalarPrinter:
             if name is None:
                 raise CompileError(
                     f"function {type(e).__name__} in {e} has no numeric implementation; use "
-                    "math functions or those of lgraph.functions"
+                    "math functions or those of lgraph.expressions.functions"
                 )
             return f"{name}({', '.join(self.doprint(a) for a in e.args)})"
         raise CompileError(f"cannot generate numeric code for {e!r} ({type(e).__name__})")

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from ..constraints import CONSTRAINTS
-from .errors import RangeError
+from lgraph.constraints import CONSTRAINTS
+from lgraph.numerics.errors import RangeError
 
 __all__ = ["check_constraints", "constraint_functions"]
 

@@ -7,7 +7,8 @@ oscillates around the root. :func:`regularize` replaces every
 - ``signed_sqrt(a)`` and
 - the literal product ``sign(a) * sqrt(Abs(a))`` (in either sign of ``a``)
 
-by ``reg_signed_sqrt(a, delta)`` (see :mod:`lgraph.functions`): exact for ``|a| >= delta``,
+by ``reg_signed_sqrt(a, delta)`` (see :mod:`lgraph.expressions.functions`): exact for ``|a| >=
+delta``,
 a C2 odd quintic below, strictly monotone, with finite slope ``45/(32 sqrt(delta))`` at zero.
 
 Default transition ``delta = 1e3`` Pa (10 mbar). Reasons: it is below 0.1 % of any working
@@ -30,8 +31,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..expressions import ValueProblem, parse_value
-from ..functions import reg_signed_sqrt, signed_sqrt
+from lgraph.expressions.functions import reg_signed_sqrt, signed_sqrt
+from lgraph.expressions.parser import ValueProblem, parse_value
 
 __all__ = ["DEFAULT_TRANSITION", "regularize"]
 

@@ -10,10 +10,10 @@ from typing import Any
 
 import sympy as sp
 
-from ..constraints import violations
-from ..equations import StateEquations
-from ..expressions import ValueProblem, parse_number
-from .errors import ParameterError
+from lgraph.constraints import violations
+from lgraph.equations.state_equations import StateEquations
+from lgraph.expressions.parser import ValueProblem, parse_number
+from lgraph.numerics.errors import ParameterError
 
 __all__ = ["out_of_range", "resolve_parameters"]
 

@@ -196,7 +196,7 @@ class SimulationResult:
         return list(cols)
 
     def _display(self, names: Sequence[str], units) -> dict[str, tuple[str, float]]:
-        from ..units import display_factors
+        from lgraph.expressions.units import display_factors
 
         si = {n: self.info[n].unit if n in self.info else "" for n in names}
         return display_factors(si, None if units is True else units)
@@ -209,7 +209,8 @@ class SimulationResult:
         ``units=True`` writes the unit in each header (``P_1 [Pa]``, ``time [s]``; a name
         without brackets has no known unit; the name is the text before `` [``); a mapping
         also converts to display units (``{"P_1": "bar"}`` or ``{"Pa": "bar"}``, see
-        :func:`lgraph.units.display_factors`). Returns the text when ``path`` is ``None``.
+        :func:`lgraph.expressions.units.display_factors`). Returns the text when ``path`` is
+        ``None``.
         """
         cols = list(columns) if columns is not None else self.columns()
         buf = io.StringIO()
@@ -268,7 +269,7 @@ class SimulationResult:
         units : mapping, optional
             Display units by signal name or SI unit, e.g. ``{"P_1": "bar"}`` or
             ``{"Pa": "bar", "m^3/s": "L/min", "m": "mm"}`` (checked and converted by
-            :func:`lgraph.units.display_factors`).
+            :func:`lgraph.expressions.units.display_factors`).
 
         Returns
         -------

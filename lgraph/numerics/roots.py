@@ -25,7 +25,7 @@ import math
 
 import sympy as sp
 
-from ..functions import reg_signed_sqrt, signed_sqrt
+from lgraph.expressions.functions import reg_signed_sqrt, signed_sqrt
 
 __all__ = ["two_root", "two_root_form"]
 
@@ -38,7 +38,7 @@ def two_root_form(residual: sp.Expr, z: sp.Symbol) -> list[sp.Expr] | None:
     Examples
     --------
     >>> import sympy as sp
-    >>> from lgraph.functions import signed_sqrt
+    >>> from lgraph.expressions.functions import signed_sqrt
     >>> z, q, p, g = sp.symbols("z q p g")
     >>> c0, *laws = two_root_form(q - g*signed_sqrt(z) - 2*signed_sqrt(p - z), z)
     >>> c0, sorted([tuple(laws[:3]), tuple(laws[3:])], key=str)

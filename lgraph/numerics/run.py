@@ -159,7 +159,7 @@ class Run:
             fun, dfun = self._split_functions(vec, None if jit else recorder)
             if jit is None:
                 return fun, dfun
-            from .jit_split import ode_functions
+            from lgraph.numerics.jit_split import ode_functions
 
             return ode_functions(self.model, self.model._split_arrays(), jit,
                                  self.model.compiled_jac(), self.W, U, vec, recorder, reuse,

@@ -20,7 +20,7 @@ import numbers
 from collections.abc import Callable, Iterable, Mapping
 from typing import Protocol, runtime_checkable
 
-from .errors import InputError
+from lgraph.numerics.errors import InputError
 
 __all__ = ["Constant", "FunctionSignal", "InputSet", "Signal", "as_signal"]
 

@@ -29,8 +29,8 @@ from typing import IO
 
 import numpy as np
 
-from .. import progress as _progress
-from .errors import InputError
+from lgraph import progress as _progress
+from lgraph.numerics.errors import InputError
 
 __all__ = ["EVERY", "check_option", "tracked"]
 

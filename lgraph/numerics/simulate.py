@@ -22,16 +22,16 @@ from typing import Any
 
 import numpy as np
 
-from ..progress import slow
-from .errors import InputError, NonFiniteError, SimulationError
-from .integrator import MXSTEP, _reached, integrate  # noqa: F401  (re-exported)
-from .model import NumericModel
-from .ranges import check_constraints
-from .result import SimulationResult, SolverRecord, VariableInfo
-from .run import Run
-from .signals import InputSet
-from .sim_progress import check_option, tracked
-from .warmstart import GridRecorder
+from lgraph.numerics.errors import InputError, NonFiniteError, SimulationError
+from lgraph.numerics.integrator import MXSTEP, _reached, integrate  # noqa: F401  (re-exported)
+from lgraph.numerics.model import NumericModel
+from lgraph.numerics.ranges import check_constraints
+from lgraph.numerics.result import SimulationResult, SolverRecord, VariableInfo
+from lgraph.numerics.run import Run
+from lgraph.numerics.signals import InputSet
+from lgraph.numerics.sim_progress import check_option, tracked
+from lgraph.numerics.warmstart import GridRecorder
+from lgraph.progress import slow
 
 __all__ = ["DEFAULT_POINTS", "check_finite_grid", "integrate", "simulate", "time_grid"]
 
@@ -96,7 +96,7 @@ def _initial_state(model: NumericModel, x0, inputs: InputSet, t0: float) -> list
     if isinstance(x0, str):
         if x0 != "steady":
             raise InputError(f"x0 = {x0!r}: give values, a mapping by state name, or 'steady'")
-        from .steady import steady_state
+        from lgraph.numerics.steady import steady_state
 
         op = steady_state(model, inputs.values(t0), t=t0)
         return [op.x[s] for s in model.states]

@@ -7,13 +7,13 @@ import builtins
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..equations import StateEquations
-from .blocks import RECOVER, BlockInfo, NotConverged, lsolve, lsolve_m
-from .codegen import MAXIT, RRES, RTOL, Namer
-from .errors import CompileError
-from .printer import runtime_helpers
-from .roots import two_root
-from .warmcode import WarmLayout
+from lgraph.equations.state_equations import StateEquations
+from lgraph.numerics.blocks import RECOVER, BlockInfo, NotConverged, lsolve, lsolve_m
+from lgraph.numerics.codegen import MAXIT, RRES, RTOL, Namer
+from lgraph.numerics.errors import CompileError
+from lgraph.numerics.printer import runtime_helpers
+from lgraph.numerics.roots import two_root
+from lgraph.numerics.warmcode import WarmLayout
 
 __all__ = ["Spec", "runtime_namespace"]
 

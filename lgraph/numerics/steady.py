@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConvergenceError, NonFiniteError
-from .model import MATH_ERRORS, NumericModel
-from .signals import InputSet
+from lgraph.numerics.errors import ConvergenceError, NonFiniteError
+from lgraph.numerics.model import MATH_ERRORS, NumericModel
+from lgraph.numerics.signals import InputSet
 
 __all__ = ["OperatingPoint", "steady_state"]
 

@@ -8,9 +8,9 @@ from dataclasses import replace
 
 import sympy as sp
 
-from ..equations import StateEquations
-from .codegen import Assign, LinSolve
-from .regularize import regularize as _regularize
+from lgraph.equations.state_equations import StateEquations
+from lgraph.numerics.codegen import Assign, LinSolve
+from lgraph.numerics.regularize import regularize as _regularize
 
 __all__ = ["implicit_derivative", "realify", "regularized_equations", "residual_scale"]
 

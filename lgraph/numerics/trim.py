@@ -28,9 +28,9 @@ import numpy as np
 import scipy.optimize as so
 import sympy as sp
 
-from .errors import ConvergenceError, InputError
-from .model import NumericModel
-from .steady import (
+from lgraph.numerics.errors import ConvergenceError, InputError
+from lgraph.numerics.model import NumericModel
+from lgraph.numerics.steady import (
     NEGLIGIBLE,
     OperatingPoint,
     _derivatives,

@@ -7,8 +7,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .errors import InputError
-from .signals import InputSet
+from lgraph.numerics.errors import InputError
+from lgraph.numerics.signals import InputSet
 
 __all__ = ["input_vector", "state_vector"]
 

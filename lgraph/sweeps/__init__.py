@@ -13,11 +13,11 @@ Examples
 [1.0, 4.0, 9.0]
 """
 
-from .design import METHODS, Design, SweepError, grid_design, sample_design
-from .metrics import KINDS, Final, Peak, RmsError, SettlingTime, parse_metric
-from .run import sweep
-from .store import SQLiteStore
-from .table import SweepTable
+from lgraph.sweeps.design import METHODS, Design, SweepError, grid_design, sample_design
+from lgraph.sweeps.metrics import KINDS, Final, Peak, RmsError, SettlingTime, parse_metric
+from lgraph.sweeps.run import sweep
+from lgraph.sweeps.store import SQLiteStore
+from lgraph.sweeps.table import SweepTable
 
 __all__ = [
     "KINDS",

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import LGraphError
+from lgraph.errors import LGraphError
 
 __all__ = ["METHODS", "Design", "SweepError", "grid_design", "sample_design"]
 

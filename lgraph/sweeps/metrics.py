@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .design import SweepError
+from lgraph.sweeps.design import SweepError
 
 __all__ = ["KINDS", "Final", "Peak", "RmsError", "SettlingTime", "metric_table", "parse_metric"]
 

@@ -11,11 +11,11 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_complet
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
-from ..progress import Progress
-from .design import Design, SweepError, grid_design, sample_design
-from .store import open_store
-from .table import SweepTable
-from .targets import evaluate, install, make_target, pack, run_chunk
+from lgraph.progress import Progress
+from lgraph.sweeps.design import Design, SweepError, grid_design, sample_design
+from lgraph.sweeps.store import open_store
+from lgraph.sweeps.table import SweepTable
+from lgraph.sweeps.targets import evaluate, install, make_target, pack, run_chunk
 
 __all__ = ["sweep"]
 

@@ -23,7 +23,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from .design import Design, SweepError
+from lgraph.sweeps.design import Design, SweepError
 
 __all__ = ["FORMAT_VERSION", "RESERVED", "SQLiteStore", "open_store"]
 

@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from .design import SweepError
+from lgraph.sweeps.design import SweepError
 
 __all__ = ["CallableTarget", "ClosedLoopTarget", "ModelTarget", "make_target"]
 
@@ -60,7 +60,7 @@ class ModelTarget:
                              f"{', '.join(sorted(inputs)) or 'none'}")
 
     def run(self, point: Mapping[str, float]):
-        from ..numerics import simulate
+        from lgraph.numerics import simulate
 
         params = {k: v for k, v in point.items() if k in self.model.parameter_names}
         inputs = {**self.inputs, **{k: v for k, v in point.items() if k in self.model.inputs}}
@@ -124,9 +124,9 @@ class CallableTarget:
 
 def make_target(target, *, metrics, t_span, inputs, options):
     """The target object for :func:`lgraph.sweep`'s ``target`` argument."""
-    from ..blocks import ClosedLoopModel
-    from ..numerics import NumericModel
-    from .metrics import metric_table
+    from lgraph.blocks import ClosedLoopModel
+    from lgraph.numerics import NumericModel
+    from lgraph.sweeps.metrics import metric_table
 
     if isinstance(target, (NumericModel, ClosedLoopModel)):
         kind = "a closed loop" if isinstance(target, ClosedLoopModel) else "a compiled model"

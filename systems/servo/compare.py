@@ -1,8 +1,8 @@
 """Hold the paper's printed equations against the derived model, by code.
 
-Each printed line ``left = right`` (:mod:`systems.servo.printed`) is read with the safe
+Each printed line ``left = right`` (:mod:`lgraph.systems.servo.printed`) is read with the safe
 expression parser, every printed symbol is replaced by what it means in the derived model
-(:data:`~systems.servo.printed.NOMENCLATURE`), time derivatives ``d(X)`` are taken along the
+(:data:`~lgraph.systems.servo.printed.NOMENCLATURE`), time derivatives ``d(X)`` are taken along the
 derived state equations, and the difference is tested: symbolically (simplified) and at random
 points of the model (states, current and parameters drawn at random, the algebraic bridge
 unknowns solved there). Every term is also checked for units.
@@ -30,14 +30,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import sympy as sp
-
-from lgraph import parse_value
-
-from .modelview import ModelView
-from .printed import NOMENCLATURE, PRINTED, PrintedEquation
-from .reading import NotComparable, Printed, UnknownSymbol, displayed, read_printed, show
-from .repair import explain, unit_check, unknown_name
-from .resolve import (
+from lgraph.systems.servo.modelview import ModelView
+from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
+from lgraph.systems.servo.reading import (
+    NotComparable,
+    Printed,
+    UnknownSymbol,
+    displayed,
+    read_printed,
+    show,
+)
+from lgraph.systems.servo.repair import explain, unit_check, unknown_name
+from lgraph.systems.servo.resolve import (
     K_SV,
     Context,
     close_gain,
@@ -47,6 +51,8 @@ from .resolve import (
     to_model,
     vanishes,
 )
+
+from lgraph import parse_value
 
 __all__ = ["Finding", "ModelView", "compare", "compare_equation", "findings_to_json"]
 
@@ -252,7 +258,7 @@ def compare(views: Mapping[str, ModelView], *,
     Parameters
     ----------
     views : mapping
-        ``{"full": ModelView, "ideal": ModelView}`` (see :func:`systems.servo.model_views`).
+        ``{"full": ModelView, "ideal": ModelView}`` (see :func:`lgraph.systems.servo.model_views`).
     equations : sequence of PrintedEquation
         Default: the paper's Eqs. (5)-(21); tests pass altered copies.
     seed : int

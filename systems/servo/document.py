@@ -11,10 +11,9 @@ import math
 from collections.abc import Mapping, Sequence
 
 import sympy as sp
-
-from .compare import Finding, ModelView
-from .parameters import DERIVED, ServoParameters
-from .printed import NOMENCLATURE, PRINTED
+from lgraph.systems.servo.compare import Finding, ModelView
+from lgraph.systems.servo.parameters import DERIVED, ServoParameters
+from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED
 
 __all__ = ["document"]
 
@@ -78,10 +77,10 @@ def _state_of(eq_number: str) -> str | None:
 
 
 def _modes_section(variant: str, params: ServoParameters) -> list[str]:
+    from lgraph.systems.servo.system import SERVO, SERVO_CONSTRAINED
+
     import lgraph
     from lgraph.numerics.modes import modes
-
-    from .system import SERVO, SERVO_CONSTRAINED
 
     system = SERVO if variant == "servo" else SERVO_CONSTRAINED
     eqs = system.derive()
@@ -119,8 +118,8 @@ def _modes_section(variant: str, params: ServoParameters) -> list[str]:
 def document(variant: str, views: Mapping[str, ModelView], findings: Sequence[Finding],
              params: ServoParameters) -> str:
     """The whole Markdown document for ``variant``."""
-    from .plant import symbolic_equations
-    from .report import COMMAND, derived_gains
+    from lgraph.systems.servo.plant import symbolic_equations
+    from lgraph.systems.servo.report import COMMAND, derived_gains
 
     eqs = views["full"].equations
     named = symbolic_equations(variant)

@@ -1,7 +1,8 @@
 """The paper's Figs. 5a-5c and 6a-6b reproduced: each function returns the data, writes a PNG
 and a JSON of metrics into ``out``.
 
-The loops are built and compiled once per process (:func:`systems.servo.loops.compiled`); load
+The loops are built and compiled once per process (:func:`lgraph.systems.servo.loops.compiled`);
+load
 mass, angle and frequency change by parameter values only. Progress goes to ``progress`` (a
 callable taking a line, e.g. a writer to stderr).
 """
@@ -14,12 +15,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
+from lgraph.systems.servo.parameters import ServoParameters
 
 from lgraph.blocks import RandomSignal
 from lgraph.numerics import RangeError, SolverError
-
-from .loops import ControllerSettings, compiled, loop_values
-from .parameters import ServoParameters
 
 __all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "fig5a", "fig5b", "fig5c", "fig6a", "fig6b",
            "held", "sine_fit"]

@@ -23,7 +23,7 @@ Force law (one block, ``servo_force_law``)::
   through its reference: ``y_d = F_d + F_p - F`` and ``y_d' = F_d' + B_p a_hat`` make its
   ``y_d' + K_F (y_d - F_p)`` the ``v`` above.
 
-The controller's parameters are its own (a :class:`~systems.servo.parameters.ServoParameters`
+The controller's parameters are its own (a :class:`~lgraph.systems.servo.parameters.ServoParameters`
 of its own, possibly different from the plant's). The load estimates used at run time stay
 parameters of the closed loop so a sweep never recompiles: ``M_L_c`` (estimated load mass),
 ``F_gL_c`` (estimated load gravity along the axis), ``B_p_c`` (estimated viscous friction),
@@ -35,12 +35,11 @@ from __future__ import annotations
 from functools import lru_cache
 
 import sympy as sp
+from lgraph.systems.servo.parameters import ServoParameters
+from lgraph.systems.servo.plant import SOURCES, symbolic_equations
 
 from lgraph.blocks import UserBlock, linearizing_controller
-from lgraph.blocks.store import remember
-
-from .parameters import ServoParameters
-from .plant import SOURCES, symbolic_equations
+from lgraph.memo import remember
 
 __all__ = ["FORCE", "force_branches", "servo_force_law"]
 
@@ -52,7 +51,7 @@ FORCE = "A_1*P_1 - A_2*P_2"
 def _generated(variant: str, model: ServoParameters):
     """``(law, branches)``: the generated ``i_sv = ...`` in ``y_d``, ``y_d_dot``, ``K_F`` and
     the plant symbols, and ``F_p' = a i_sv + b`` per side, the controller's numbers in
-    (derived once per content, then loaded: :func:`lgraph.blocks.store.remember`)."""
+    (derived once per content, then loaded: :func:`lgraph.memo.remember`)."""
     return remember("servo force law", (variant, model), lambda: _generate(variant, model),
                     sources=SOURCES, expect=tuple)
 

@@ -24,14 +24,14 @@ import os
 from dataclasses import dataclass
 from functools import lru_cache
 
+from lgraph.systems.servo.force_control import servo_force_law
+from lgraph.systems.servo.motion_control import model_based_motion, pd_motion
+from lgraph.systems.servo.parameters import ServoParameters
+from lgraph.systems.servo.plant import SOURCES, symbolic_equations
+
 from lgraph.blocks import Constant, Diagram, Sine, Step
 from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
-from lgraph.blocks.store import remember
-
-from .force_control import servo_force_law
-from .motion_control import model_based_motion, pd_motion
-from .parameters import ServoParameters
-from .plant import SOURCES, symbolic_equations
+from lgraph.memo import remember
 
 __all__ = [
     "ControllerSettings",
@@ -147,7 +147,7 @@ def constrained_force_loop(*, model: ServoParameters | None = None, feedback: st
     model : ServoParameters
         The controller's model (default nominal).
     feedback : {"sensor", "pressure"}
-        See :func:`~systems.servo.force_control.servo_force_law`.
+        See :func:`~lgraph.systems.servo.force_control.servo_force_law`.
     ideal_supply : bool
         Plant without lines (the controller's own view).
     step : (initial, final, time)
@@ -159,7 +159,7 @@ def constrained_force_loop(*, model: ServoParameters | None = None, feedback: st
 
 def _remembered(kind: str, arguments: tuple, build) -> LoopSpec:
     """``build()`` (a LoopSpec), or the same closed loop stored by an earlier process: its
-    diagram, assembly and the equations ``compile`` needs (lgraph.blocks.store)."""
+    diagram, assembly and the equations ``compile`` needs (lgraph.memo)."""
     def make():
         spec = build()
         spec.closed_loop.numeric_equations  # noqa: B018 - derived now, stored with the loop

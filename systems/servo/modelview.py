@@ -9,8 +9,7 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-
-from .reading import NotComparable
+from lgraph.systems.servo.reading import NotComparable
 
 __all__ = ["ModelView"]
 

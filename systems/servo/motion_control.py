@@ -1,7 +1,7 @@
 """Position controllers that feed the force law: the paper's Eq. (32) and the PD baseline.
 
 Both produce a desired force ``F_d`` and its rate ``F_d_rate`` for
-:func:`~systems.servo.force_control.servo_force_law` (free motion). The rate is computed with
+:func:`~lgraph.systems.servo.force_control.servo_force_law` (free motion). The rate is computed with
 the load acceleration of Eq. (31), ``a_hat = (F_s - F_gL_c)/M_L_c``, so no signal is
 differentiated numerically and the plant's acceleration is not used.
 

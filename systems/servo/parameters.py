@@ -14,7 +14,7 @@ hardware recomputes everything.
 
 Examples
 --------
->>> from systems.servo import ServoParameters
+>>> from lgraph.systems.servo import ServoParameters
 >>> p = ServoParameters()
 >>> f"{p.A_1:.4e} {p.A_2:.4e} {p.K_m:.4g} {p.R_L1:.4g}"
 '1.9635e-03 1.0014e-03 4.176e-06 1.731e+07'

@@ -10,7 +10,7 @@ on both masses along the incline.
 
 The equations are derived symbolically once per variant, with the paper's symbols as parameters
 (``R_L1``, ``C_L1``, ``A_1``, ``K_m`` ...) and the paper's names for states and unknowns;
-numbers come from :class:`~systems.servo.parameters.ServoParameters` at compile time.
+numbers come from :class:`~lgraph.systems.servo.parameters.ServoParameters` at compile time.
 
 Variants
 --------
@@ -23,11 +23,11 @@ Variants
 
 Switching: the paper's Eq. (17) is the exact ``Max``/``Min`` form (``switching="piecewise"``,
 the default here). ``switching="smooth"`` gives the component's analytic form, which moves the
-null bias current by a few percent (see :class:`components.hydraulic.Servovalve`).
+null bias current by a few percent (see :class:`lgraph.components.hydraulic.Servovalve`).
 
 Examples
 --------
->>> from systems.servo import symbolic_equations
+>>> from lgraph.systems.servo import symbolic_equations
 >>> eqs = symbolic_equations()
 >>> [s.name for s in eqs.states]
 ['P_CL1', 'Q_L1', 'Q_L2', 'P_CL2', 'P_1', 'P_2', 'v_p', 'F_Ks', 'v_L', 'x_p']
@@ -40,11 +40,12 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-import components
+from lgraph.components.hydraulic import Cylinder, Line, PressureSource, Servovalve
+from lgraph.components.mechanical import ForceSensor, Gravity, Mass
+
 import lgraph
-from components.hydraulic import Cylinder, Line, PressureSource, Servovalve
-from components.mechanical import ForceSensor, Gravity, Mass
-from lgraph.blocks.store import remember
+from lgraph import components
+from lgraph.memo import remember
 
 __all__ = ["PAPER_NAMES", "VARIANTS", "servo_graph", "symbolic_equations"]
 
@@ -114,7 +115,7 @@ SOURCES = (components, Path(__file__).parent)
 def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
                        switching: str = "piecewise") -> lgraph.StateEquations:
     """The derived state equations with the paper's names (cached per variant, in memory
-    and across processes: :func:`lgraph.blocks.store.remember`).
+    and across processes: :func:`lgraph.memo.remember`).
 
     The land conductances ``G_PA``, ``G_PB`` (Eq. 17) and the land flows ``Q_R1`` ...
     ``Q_R4`` stay named intermediates (``eqs.definitions``; ``eqs.expand()`` substitutes
@@ -133,6 +134,6 @@ def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
         return eqs.rename({k: v for k, v in PAPER_NAMES.items() if k in names})
 
     # derived once per content (variant, options, the source of lgraph, the components and
-    # this package), then loaded from the private disk memo (lgraph.blocks.store)
+    # this package), then loaded from the private disk memo (lgraph.memo)
     return remember("servo plant equations", (variant, bool(ideal_supply), switching), derive,
                     sources=SOURCES, expect=lgraph.StateEquations)

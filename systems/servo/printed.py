@@ -4,7 +4,7 @@ Each :class:`PrintedEquation` keeps the LaTeX exactly as printed (``latex``) and
 transcription of it (``lines``: ``(left, right)`` pairs in the safe-expression syntax, symbol for
 symbol and term for term as printed, whatever is wrong in them). :data:`NOMENCLATURE` says what
 every printed symbol means in terms of the derived model (the paper's Table I and its text),
-with its unit; :mod:`systems.servo.compare` holds the two against each other.
+with its unit; :mod:`lgraph.systems.servo.compare` holds the two against each other.
 
 Nothing here says which equations are right: that is found by the comparison.
 
@@ -66,7 +66,7 @@ class Meaning:
         SI unit of the symbol as the paper uses it.
     model : str
         Its value in the derived model: a model symbol (state, algebraic unknown, output,
-        input or parameter of :func:`systems.servo.symbolic_equations`), or an expression in
+        input or parameter of :func:`lgraph.systems.servo.symbolic_equations`), or an expression in
         them, in the safe-expression syntax; ``""`` when the symbol is defined by a printed
         equation itself (``K_sv``, ``K_svo``).
     text : str

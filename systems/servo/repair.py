@@ -5,13 +5,19 @@ from __future__ import annotations
 from typing import Any
 
 import sympy as sp
+from lgraph.systems.servo.printed import NOMENCLATURE
+from lgraph.systems.servo.reading import (
+    TIME_DERIVATIVE,
+    NotComparable,
+    Printed,
+    UnknownSymbol,
+    rename_apps,
+    show,
+)
+from lgraph.systems.servo.resolve import Context, close_gain, resolve, simplified, vanishes
 
-from lgraph.dimensions import DimensionError, dimension_problems, format_dimension
-from lgraph.dimensions import dimension_of as _dim
-
-from .printed import NOMENCLATURE
-from .reading import TIME_DERIVATIVE, NotComparable, Printed, UnknownSymbol, rename_apps, show
-from .resolve import Context, close_gain, resolve, simplified, vanishes
+from lgraph.expressions.dimensions import DimensionError, dimension_problems, format_dimension
+from lgraph.expressions.dimensions import dimension_of as _dim
 
 
 def _units(p: Printed) -> dict[str, str]:

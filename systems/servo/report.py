@@ -13,10 +13,9 @@ from __future__ import annotations
 import json
 
 import sympy as sp
-
-from .compare import Finding, compare, findings_to_json
-from .parameters import ServoParameters
-from .views import model_views
+from lgraph.systems.servo.compare import Finding, compare, findings_to_json
+from lgraph.systems.servo.parameters import ServoParameters
+from lgraph.systems.servo.views import model_views
 
 __all__ = ["compare_paper", "derived_gains"]
 
@@ -42,7 +41,7 @@ def compare_paper(variant: str = "servo", params: ServoParameters | None = None,
     if fmt == "json":
         return json.dumps(findings_to_json(variant, findings), indent=2)
     if fmt == "markdown":
-        from .document import document
+        from lgraph.systems.servo.document import document
 
         return document(variant, views, findings, params or ServoParameters())
     return _text(variant, findings)
@@ -73,8 +72,8 @@ def derived_gains(views=None) -> dict[str, dict[str, sp.Expr]]:
     dict
         ``{"i_sv > 0": {"y": ..., "K_sv": ..., "K_svo": ...}, "i_sv < 0": {...}}``.
     """
-    from .reading import read_printed
-    from .resolve import Context, resolve
+    from lgraph.systems.servo.reading import read_printed
+    from lgraph.systems.servo.resolve import Context, resolve
 
     views = views or model_views()
     view = views["ideal"]

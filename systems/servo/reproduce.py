@@ -1,12 +1,12 @@
 """The figures ``lgraph reproduce`` knows, registered under the entry-point group
-``lgraph.reproductions`` (``servo = systems.servo.reproduce:REPRODUCTIONS``).
+``lgraph.reproductions`` (``servo = lgraph.systems.servo.reproduce:REPRODUCTIONS``).
 
-Each entry is ``f(out, *, progress) -> dict`` (:mod:`systems.servo.figures`).
+Each entry is ``f(out, *, progress) -> dict`` (:mod:`lgraph.systems.servo.figures`).
 """
 
 from __future__ import annotations
 
-from .figures import fig5a, fig5b, fig5c, fig6a, fig6b
+from lgraph.systems.servo.figures import fig5a, fig5b, fig5c, fig6a, fig6b
 
 __all__ = ["REPRODUCTIONS"]
 

@@ -7,12 +7,17 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+from lgraph.systems.servo.modelview import ModelView
+from lgraph.systems.servo.printed import NOMENCLATURE
+from lgraph.systems.servo.reading import (
+    TIME_DERIVATIVE,
+    NotComparable,
+    Printed,
+    UnknownSymbol,
+    show,
+)
 
 from lgraph import parse_value
-
-from .modelview import ModelView
-from .printed import NOMENCLATURE
-from .reading import TIME_DERIVATIVE, NotComparable, Printed, UnknownSymbol, show
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """The prebuilt systems ``servo`` and ``servo-constrained`` for the ``lgraph`` command line.
 
 Registered under the entry-point group ``lgraph.systems``. Settings are the primary fields of
-:class:`~systems.servo.parameters.ServoParameters` (``--set M_L=500``), plus ``ideal_supply``
+:class:`~lgraph.systems.servo.parameters.ServoParameters` (``--set M_L=500``), plus ``ideal_supply``
 (``--set ideal_supply=1``: the controller's view, lines removed) and, for the constrained
 variant, the contact force ``F_wall`` of its nominal point.
 
@@ -14,10 +14,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from lgraph.prebuilt import NominalPoint, PrebuiltSystem, Setting
+from lgraph.systems.servo.parameters import ServoParameters
+from lgraph.systems.servo.plant import servo_graph, symbolic_equations
 
-from .parameters import ServoParameters
-from .plant import servo_graph, symbolic_equations
+from lgraph.io.prebuilt import NominalPoint, PrebuiltSystem, Setting
 
 __all__ = ["SERVO", "SERVO_CONSTRAINED", "parameters_of"]
 
@@ -72,7 +72,7 @@ def _nominal(constrained: bool):
 
 def _compare(variant: str):
     def run(settings: Mapping[str, float], fmt: str) -> str:
-        from .report import compare_paper
+        from lgraph.systems.servo.report import compare_paper
 
         return compare_paper(variant, parameters_of(settings), fmt=fmt)
     return run

@@ -8,10 +8,9 @@ variables around the bridge; nothing here restates a law.
 from __future__ import annotations
 
 import sympy as sp
-
-from .compare import ModelView
-from .parameters import ServoParameters
-from .plant import servo_graph, symbolic_equations
+from lgraph.systems.servo.compare import ModelView
+from lgraph.systems.servo.parameters import ServoParameters
+from lgraph.systems.servo.plant import servo_graph, symbolic_equations
 
 __all__ = ["model_views"]
 

@@ -1,0 +1,402 @@
+"""The ``lgraph`` command line: equations, linearize, simulate, sweep, draw, components, example.
+
+Every error caused by input (a bad netlist, a missing parameter value, an unknown input, a
+solver failure) ends with a non-zero exit and the collected message on stderr, never a
+traceback. Set ``LGRAPH_DEBUG=1`` to see tracebacks of internal errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import traceback
+from collections.abc import Sequence
+
+from lgraph.cli.common import CLIError, writable, write_text
+from lgraph.errors import LGraphError
+
+__all__ = ["main"]
+
+EXIT_INPUT = 2
+EXIT_INTERNAL = 3
+
+
+def _inputs(pairs: Sequence[str]) -> dict[str, float]:
+    from lgraph.cli.target import name_values
+
+    return name_values(pairs, "--input", "P_s=7e6")
+
+
+def _target(args):
+    from lgraph.cli.target import Target, name_values
+
+    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250",
+                                              quantities=True))
+
+
+def cmd_equations(args) -> int:
+    eqs = _target(args).equations()
+    if args.format == "json":
+        print(json.dumps(eqs.to_dict(), indent=2))
+    elif args.format == "latex":
+        print(eqs.latex())
+    elif args.format == "markdown":
+        print(eqs.report())
+    else:
+        print(eqs)
+    return 0
+
+
+def _numeric_model(args):
+    target = _target(args)
+    eqs, model = target.compile(backend=getattr(args, "backend", "auto"))
+    return target, eqs, model, _inputs(args.input)
+
+
+def cmd_linearize(args) -> int:
+    import numpy as np
+
+    from lgraph import numerics
+
+    target, eqs, model, given = _numeric_model(args)
+    op = target.operating_point(model, eqs, given)
+    inputs = dict(op.u)
+    lin = numerics.linearize(model, op, inputs)
+    a = np.asarray(lin.A, dtype=float).reshape(len(lin.states), len(lin.states))
+    eig = np.linalg.eigvals(a) if eqs.order else np.array([])
+    out = {
+        "states": list(lin.states),
+        "inputs": dict(op.u),
+        "operating_point": {k: float(v) for k, v in op.x.items()},
+        "A": a.tolist(),
+        "B": np.asarray(lin.B, dtype=float).tolist(),
+        "C": np.asarray(lin.C, dtype=float).tolist(),
+        "D": np.asarray(lin.D, dtype=float).tolist(),
+        "outputs": list(lin.outputs),
+        "eigenvalues": [[float(z.real), float(z.imag)] for z in sorted(eig, key=_eig_key)],
+    }
+    if op.undetermined:
+        out["undetermined"] = list(op.undetermined)
+    solved = list(getattr(op, "solved", ()) or ())
+    if solved:
+        out["solved_inputs"] = solved
+    from lgraph.numerics.modes import modes
+
+    found = modes(a, list(lin.states)) if eqs.order else []
+    out["modes"] = [m.to_dict() for m in found]
+    if args.format == "json":
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"operating point of {eqs.name!r} (inputs {inputs or 'none'}):")
+    for k, v in out["operating_point"].items():
+        print(f"  {k} = {v:.6g}")
+    if solved:
+        print("solved inputs: " + ", ".join(f"{k} = {inputs[k]:.6g}" for k in solved))
+    print("eigenvalues [1/s]:")
+    for re_, im in out["eigenvalues"]:
+        print(f"  {re_:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}j")
+    from lgraph.cli.text import mode_table
+
+    print(mode_table(found))
+    from lgraph.cli.text import labelled_matrix
+
+    labels = {"A": (lin.states, lin.states), "B": (lin.states, lin.inputs),
+              "C": (lin.outputs, lin.states), "D": (lin.outputs, lin.inputs)}
+    print("states: " + (", ".join(lin.states) or "none"))
+    print("inputs: " + (", ".join(lin.inputs) or "none"))
+    print("outputs: " + (", ".join(lin.outputs) or "none"))
+    for k, (rows, cols) in labels.items():
+        print(labelled_matrix(k, out[k], rows, cols))
+    return 0
+
+
+def _eig_key(z):
+    return (round(float(z.real), 12), float(z.imag))
+
+
+def cmd_simulate(args) -> int:
+    from lgraph import numerics
+
+    for opt, v in (("--t-end", args.t_end), ("--rtol", args.rtol), ("--atol", args.atol)):
+        if not (math.isfinite(v) and v > 0):
+            raise CLIError(f"{opt} must be a positive number, got {v}")
+    if args.points < 2:
+        raise CLIError(f"--points must be at least 2, got {args.points}")
+    writable(args.output, "--output")
+    writable(args.plot, "--plot")
+    if args.plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise CLIError("--plot needs matplotlib, which is not installed: "
+                           "pip install 'lgraph[plot]'") from None
+    target, eqs, model, given = _numeric_model(args)
+    # a prebuilt system starts at its operating point unless told otherwise
+    if args.x0 == "steady" or (args.x0 is None and target.system is not None):
+        op = target.operating_point(model, eqs, given)
+        x0, inputs = op, {**dict(op.u), **given}
+    else:
+        x0, inputs = None, target.inputs(eqs, given)
+    res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
+                            method=None if args.method == "odeint" else args.method,
+                            rtol=args.rtol, atol=args.atol, t_eval=args.points)
+    text = (json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json"
+            else res.to_csv(units=True))
+    if args.output:
+        write_text(args.output, text, "--output")
+        print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    if args.plot:
+        fig = res.plot()
+        try:
+            fig.savefig(args.plot)
+        except (OSError, ValueError) as exc:  # ValueError: a format matplotlib cannot write
+            raise CLIError(f"--plot {args.plot!r}: cannot write: {exc}") from None
+        print(f"wrote the plot of the states to {args.plot}", file=sys.stderr)
+    return 0
+
+
+def cmd_draw(args) -> int:
+    from lgraph.display import draw
+
+    writable(args.out, "--out")
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise CLIError("lgraph draw needs matplotlib, which is not installed: "
+                       "pip install 'lgraph[plot]'") from None
+    nl = _target(args)
+    try:
+        draw.save(nl.graph(), args.out, layout=args.layout)
+    except (OSError, ValueError) as exc:  # ValueError: a format matplotlib cannot write
+        raise CLIError(f"--out {args.out!r}: cannot write: {exc}") from None
+    print(f"wrote the graph of {nl.graph().name!r} to {args.out}", file=sys.stderr)
+    return 0
+
+
+def cmd_systems(args) -> int:
+    from lgraph.io.prebuilt import systems
+
+    found = systems()
+    if not found:
+        print("no prebuilt systems installed")
+    width = max(map(len, found), default=0)
+    for name, system in found.items():
+        print(f"{name:<{width}}  {system.description}")
+    return 0
+
+
+def cmd_system_command(args) -> int:
+    target = _target(args)
+    if target.system is None:
+        raise CLIError(f"lgraph {args.command} works on a prebuilt system (lgraph systems "
+                       f"lists them), not on the file {args.file!r}")
+    text = target.system.command(args.command, target.settings, args.format)
+    if args.output:
+        write_text(args.output, text, "--output")
+        print(f"wrote {args.output}", file=sys.stderr)
+    else:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    return 0
+
+
+def cmd_components(args) -> int:
+    from lgraph.cli.text import component_detail, component_list
+    from lgraph.io.netlist import component_kinds
+
+    kinds = component_kinds()
+    if args.kind in kinds:
+        print(component_detail(args.kind, kinds[args.kind].load()))
+        return 0
+    prefix = (args.kind or "").rstrip(".")
+    chosen = {k: ep for k, ep in kinds.items() if not prefix or k.split(".")[0] == prefix}
+    if not chosen:
+        domains = sorted({k.split(".")[0] for k in kinds})
+        close = [k for k in kinds if k.lower() == prefix.lower()
+                 or k.split(".")[-1].lower() == prefix.lower()]
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise CLIError(f"no component kind or domain {args.kind!r}{hint}; domains: "
+                       f"{', '.join(domains) or 'none installed'} (`lgraph components` lists "
+                       "every kind)")
+    print(component_list({k: ep.load() for k, ep in chosen.items()}))
+    return 0
+
+
+def cmd_example(args) -> int:
+    from lgraph.io import gallery
+
+    if args.name is None:
+        width = max(map(len, gallery.names()), default=0)
+        for n in gallery.names():
+            print(f"{n:<{width}}  {gallery.filename(n):<{width + 5}}  {gallery.describe(n)}")
+        return 0
+    dest = gallery.write(args.name, args.out, force=args.force)
+    print(f"wrote {dest}", file=sys.stderr)
+    return 0
+
+
+_FILE_HELP = "a netlist file (TOML) or the name of a prebuilt system (lgraph systems)"
+
+
+def cmd_reproduce(args) -> int:
+    from lgraph.cli.reproduce import run
+
+    return run(args.figure, args.out)
+
+
+def _add_set(parser) -> None:
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="change a parameter (repeatable): a [parameters] value of the "
+                        "netlist or a setting of the prebuilt system; in SI or with a "
+                        "unit, e.g. P_s=\"70 bar\"")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``lgraph`` command."""
+    p = argparse.ArgumentParser(
+        prog="lgraph",
+        description="Derive, linearise and simulate the state equations of a linear-graph "
+                    "netlist (TOML, see docs/netlist.md).",
+    )
+    from lgraph.version import __version__
+
+    p.add_argument("--version", action="version", version=f"lgraph {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    e = sub.add_parser("equations", help="derive and print the state equations")
+    e.add_argument("file", help=_FILE_HELP)
+    _add_set(e)
+    e.add_argument("--format", choices=("text", "latex", "json", "markdown"), default="text",
+                   help="markdown prints the step-by-step derivation report")
+    e.set_defaults(func=cmd_equations)
+    for name, func, hlp in (
+        ("linearize", cmd_linearize, "operating point, linear matrices and eigenvalues"),
+        ("simulate", cmd_simulate, "simulate and write CSV"),
+    ):
+        s = sub.add_parser(name, help=hlp)
+        s.add_argument("file", help=_FILE_HELP)
+        _add_set(s)
+        s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
+                       help="constant input value (repeatable); inputs not given are zero")
+        if name == "linearize":
+            s.add_argument("--format", choices=("text", "json"), default="text")
+        else:
+            s.add_argument("--t-end", type=float, required=True, help="end time [s]")
+            s.add_argument("--output", metavar="FILE",
+                           help="file to write (default: standard output)")
+            s.add_argument("--format", choices=("csv", "json"), default="csv",
+                           help="csv (default): a time column and one column per signal, "
+                           "headed 'name [unit]'; "
+                           "json: time, signals, units and the solver record")
+            s.add_argument("--points", type=int, default=1001,
+                           help="number of evenly spaced output times (default 1001)")
+            s.add_argument("--method", default="odeint",
+                           choices=("odeint", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"),
+                           help="integrator: odeint (LSODA with the analytic Jacobian, default) "
+                           "or a scipy solve_ivp method")
+            s.add_argument("--rtol", type=float, default=1e-6,
+                           help="relative tolerance (default 1e-6)")
+            s.add_argument("--atol", type=float, default=1e-9,
+                           help="absolute tolerance in SI units of the states (default 1e-9)")
+            s.add_argument("--plot", metavar="FILE",
+                           help="also plot the states, one panel per unit, into FILE "
+                           "(.png, .svg, .pdf; needs matplotlib: pip install 'lgraph[plot]')")
+            s.add_argument("--x0", choices=("zero", "steady"), default=None,
+                           help="initial state: all zero (the default for a netlist) or the "
+                           "operating point (the default for a prebuilt system: its nominal "
+                           "trim)")
+            s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
+                           help="right-hand side: auto (default: Python unless "
+                           "LGRAPH_BACKEND says numba), python, or numba")
+        s.set_defaults(func=func)
+    from lgraph.cli.sweep import add_parser as add_sweep
+
+    add_sweep(sub, _FILE_HELP, _add_set)
+    d = sub.add_parser("draw", help="draw the linear graph (normal tree bold, links dashed)")
+    d.add_argument("file", help=_FILE_HELP)
+    _add_set(d)
+    d.add_argument("--out", required=True, metavar="FILE",
+                   help="picture to write: .svg, .png or .pdf (needs matplotlib)")
+    d.add_argument("--layout", default="kamada_kawai",
+                   choices=("kamada_kawai", "spring", "planar", "spectral"),
+                   help="networkx layout of the nodes (default kamada_kawai)")
+    d.set_defaults(func=cmd_draw)
+    y = sub.add_parser("systems", help="list the prebuilt systems, one line each")
+    y.set_defaults(func=cmd_systems)
+    cp = sub.add_parser("compare-paper", help="hold a prebuilt system's printed equations "
+                        "(its paper) against the derived ones")
+    cp.add_argument("file", metavar="SYSTEM", help="a prebuilt system (lgraph systems)")
+    _add_set(cp)
+    cp.add_argument("--format", choices=("text", "json", "markdown"), default="text",
+                    help="text (default), json ({system, findings: [...]}) or markdown (the "
+                    "whole document: derived beside printed equations, findings explained)")
+    cp.add_argument("--output", metavar="FILE", help="file to write (default: standard output)")
+    cp.set_defaults(func=cmd_system_command)
+    c = sub.add_parser("components", help="list the component kinds, or show one's parameters")
+    c.add_argument("kind", nargs="?",
+                   help="a kind (hydraulic.Orifice) for its ports and parameters, or a domain "
+                   "(hydraulic) to list only its kinds")
+    c.set_defaults(func=cmd_components)
+    x = sub.add_parser("example", help="list the shipped examples, or write one out")
+    x.add_argument("name", nargs="?", help="example to write (omit to list them)")
+    x.add_argument("--out", default=".", metavar="FOLDER",
+                   help="folder to write into (default: the current folder)")
+    x.add_argument("--force", action="store_true",
+                   help="overwrite a file of the same name that differs")
+    x.set_defaults(func=cmd_example)
+    r = sub.add_parser("reproduce", help="regenerate a paper's figures (PNG and JSON of "
+                       "metrics), e.g. fig5a or all")
+    r.add_argument("figure", help="a figure name (fig5a, fig5b, fig5c, fig6a, fig6b) or all")
+    r.add_argument("--out", required=True, metavar="DIR", help="folder to write into")
+    r.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def _log_to_stderr() -> None:
+    """Show the library's progress messages (logger ``lgraph``, INFO) on stderr."""
+    import logging
+
+    class Stderr(logging.StreamHandler):
+        """Writes to the current ``sys.stderr`` (which may be replaced after start-up)."""
+
+        @property
+        def stream(self):
+            return sys.stderr
+
+        @stream.setter
+        def stream(self, _value) -> None:
+            pass
+
+    log = logging.getLogger("lgraph")
+    if not any(getattr(h, "_lgraph_cli", False) for h in log.handlers):
+        handler = Stderr()
+        handler.setFormatter(logging.Formatter("lgraph: %(message)s"))
+        handler._lgraph_cli = True  # type: ignore[attr-defined]
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status."""
+    args = build_parser().parse_args(argv)
+    _log_to_stderr()
+    try:
+        return args.func(args)
+    except LGraphError as exc:
+        print(f"lgraph: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except BrokenPipeError:  # pragma: no cover - e.g. piped into head
+        return 0
+    except Exception as exc:  # no traceback for users; LGRAPH_DEBUG=1 shows it
+        if os.environ.get("LGRAPH_DEBUG"):
+            traceback.print_exc()
+        print(f"lgraph: internal error: {type(exc).__name__}: {exc} "
+              "(please report it; LGRAPH_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,237 @@
+"""``lgraph sweep``: a parameter study of a netlist or prebuilt system from the command line.
+
+``lgraph sweep SYSTEM_OR_FILE --grid NAME=a:b:n ... --metric KIND:SIGNAL ... --t-end T
+--out FILE`` simulates every point of a full-factorial grid (``a:b:n``: ``n`` evenly spaced
+values from ``a`` to ``b``; or a list ``v1,v2,...``), or ``--samples N`` points of a Latin
+hypercube (``--method lhs``, default) or random sample (``--method random``) in the box of
+the ``--range NAME=a:b`` options. Names are parameters of the netlist (its ``[parameters]``)
+or settings of the system (``lgraph systems``), or inputs (held constant). Each point runs as
+``lgraph simulate`` would (a prebuilt system starts at its nominal operating point, a netlist
+from rest), then the metrics are computed (see :mod:`lgraph.sweeps.metrics`).
+
+``--out`` writes ``.csv``, ``.json``, ``.parquet`` (pandas and pyarrow) or ``.sqlite``; a
+``.sqlite`` output (or ``--store FILE``) is also the study's store: run the same command
+again after an interruption and only the missing points are computed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from lgraph.cli.common import CLIError, writable, write_text
+from lgraph.cli.target import Target, TargetError, name_values
+
+__all__ = ["add_parser", "cmd_sweep", "parse_grid", "parse_ranges"]
+
+STORE_SUFFIXES = (".sqlite", ".sqlite3", ".db")
+OUT_SUFFIXES = (".csv", ".json", ".parquet", *STORE_SUFFIXES)
+
+
+def _float(text: str) -> float:
+    v = float(text)
+    if not math.isfinite(v):
+        raise ValueError(text)
+    return v
+
+
+def parse_grid(pairs: Sequence[str]) -> dict[str, list[float]]:
+    """``["M_L=50:500:4", "u=0,1"]`` -> ``{"M_L": [50, 200, 350, 500], "u": [0, 1]}``;
+    every bad pair named at once."""
+    out: dict[str, list[float]] = {}
+    problems = []
+    for p in pairs:
+        name, sep, spec = p.partition("=")
+        name = name.strip()
+        try:
+            if not sep or not name:
+                raise ValueError
+            if ":" in spec:
+                a, b, n = spec.split(":")
+                count = int(n)
+                if count < 1:
+                    raise ValueError
+                values = np.linspace(_float(a), _float(b), count).tolist()
+            else:
+                values = [_float(v) for v in spec.split(",")]
+            if name in out:
+                problems.append(f"--grid {name}: given twice")
+            out[name] = values
+        except ValueError:
+            problems.append(f"--grid {p!r}: write NAME=START:STOP:COUNT (e.g. M_L=50:500:10) "
+                            "or NAME=V1,V2,... with finite numbers")
+    if problems:
+        raise TargetError(problems)
+    return out
+
+
+def parse_ranges(pairs: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """``["M_L=50:500"]`` -> ``{"M_L": (50.0, 500.0)}``."""
+    out: dict[str, tuple[float, float]] = {}
+    problems = []
+    for p in pairs:
+        name, sep, spec = p.partition("=")
+        try:
+            a, b = spec.split(":")
+            if not sep or not name.strip():
+                raise ValueError
+            out[name.strip()] = (_float(a), _float(b))
+        except ValueError:
+            problems.append(f"--range {p!r}: write NAME=LOW:HIGH, e.g. M_L=50:500")
+    if problems:
+        raise TargetError(problems)
+    return out
+
+
+def _study_target(args, metrics, options):
+    from lgraph import numerics
+    from lgraph.cli.system_target import SystemTarget
+    from lgraph.sweeps.metrics import metric_table
+    from lgraph.sweeps.targets import ModelTarget
+
+    given = name_values(args.input, "--input", "P_s=7e6")
+    sets = name_values(args.set, "--set", "M_L=250")
+    target = Target.open(args.file, sets)
+    table = metric_table(metrics)
+    if target.system is not None:
+        _, model = target.compile(backend=args.backend)
+        steady = args.x0 != "zero"
+        return SystemTarget(target, model, table, args.t_end, given, steady, options)
+    nl = target.netlist
+    eqs = nl.graph.formulate(parameters=nl.parameters)  # parameters stay symbols: swappable
+    used = {p.name for p in eqs.parameters}
+    model = numerics.compile(eqs, {k: v for k, v in nl.parameters.items() if k in used},
+                             backend=args.backend)
+    inputs = target.inputs(eqs, given)
+    opts = dict(options)
+    if args.x0 == "steady":
+        opts["x0"] = "steady"
+    return ModelTarget(model, table, args.t_end, inputs, opts)
+
+
+def cmd_sweep(args) -> int:
+    """Run ``lgraph sweep``."""
+    from pathlib import Path
+
+    from lgraph.sweeps import sweep
+
+    if not (math.isfinite(args.t_end) and args.t_end > 0):
+        raise CLIError(f"--t-end must be a positive number, got {args.t_end}")
+    if args.points < 2:
+        raise CLIError(f"--points must be at least 2, got {args.points}")
+    if bool(args.grid) == (args.samples is not None):
+        raise CLIError("give --grid NAME=START:STOP:COUNT (repeatable), or --samples N with "
+                       "--range NAME=LOW:HIGH (repeatable)")
+    if args.range and args.samples is None:
+        raise CLIError("--range is for --samples; a grid gives its values with --grid")
+    if not args.metric:
+        raise CLIError("give at least one --metric KIND:SIGNAL, e.g. --metric peak:x_p")
+    if args.workers is not None and args.workers < 1:
+        raise CLIError(f"--workers must be at least 1, got {args.workers}")
+    for opt, path in (("--out", args.out), ("--store", args.store)):
+        writable(path, opt)
+    suffix = Path(args.out).suffix.lower() if args.out else ""
+    if args.out and suffix not in OUT_SUFFIXES:
+        raise CLIError(f"--out {args.out!r}: write .csv, .json, .parquet or .sqlite")
+    store = args.store or (args.out if suffix in STORE_SUFFIXES else None)
+    options = {"t_eval": args.points, "rtol": args.rtol, "atol": args.atol,
+               "method": None if args.integrator == "odeint" else args.integrator}
+    tgt = _study_target(args, args.metric, options)
+    executor: Any = "serial" if args.workers == 1 else None
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise CLIError("--scheduler needs dask.distributed: pip install "
+                           "'lgraph[distributed]'") from None
+        client = Client(args.scheduler)
+        executor = client.get_executor()
+    try:
+        if args.grid:
+            table = sweep(tgt, grid=parse_grid(args.grid), executor=executor,
+                          workers=args.workers, store=store)
+        else:
+            table = sweep(tgt, samples=args.samples, ranges=parse_ranges(args.range),
+                          method=args.method, seed=args.seed, executor=executor,
+                          workers=args.workers, store=store)
+    finally:
+        if client is not None:
+            client.close()
+    _output(table, args.out, suffix)
+    failed = len(table.failed)
+    where = args.out or "standard output"
+    print(f"lgraph: {len(table)} points ({table.computed} computed, {failed} failed) to "
+          f"{where}", file=sys.stderr)
+    for r in table.failed[:5]:
+        shown = ", ".join(f"{k} = {r[k]:.6g}" for k in table.parameters)
+        print(f"lgraph: failed at {shown}: {r['error']}", file=sys.stderr)
+    return 0
+
+
+def _output(table, out: str | None, suffix: str) -> None:
+
+    if out is None:
+        sys.stdout.write(table.to_csv())
+    elif suffix == ".csv":
+        write_text(out, table.to_csv(), "--out")
+    elif suffix == ".json":
+        data = {"parameters": list(table.parameters), "metrics": list(table.metrics),
+                "rows": [{k: (None if isinstance(v, float) and math.isnan(v) else v)
+                          for k, v in r.items()} for r in table.rows]}
+        write_text(out, json.dumps(data, indent=1) + "\n", "--out")
+    elif suffix == ".parquet":
+        try:
+            table.to_parquet(out)
+        except ImportError as exc:
+            raise CLIError(f"--out {out!r}: Parquet needs pandas and pyarrow ({exc}); write "
+                           ".csv or .sqlite instead") from None
+
+
+def add_parser(sub, file_help: str, add_set) -> None:
+    """The ``sweep`` subcommand."""
+    s = sub.add_parser("sweep", help="a parameter study: a grid or a sample of simulations "
+                       "with metrics per point")
+    s.add_argument("file", help=file_help)
+    add_set(s)
+    s.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                   help="values of a parameter, setting or input (repeatable; every "
+                   "combination runs); or NAME=V1,V2,...")
+    s.add_argument("--samples", type=int, metavar="N", help="N sampled points instead of a "
+                   "grid, in the box of the --range options")
+    s.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
+                   help="sampled interval of a name (repeatable; with --samples)")
+    s.add_argument("--method", choices=("lhs", "random"), default="lhs",
+                   help="sampling: Latin hypercube (default) or independent uniform")
+    s.add_argument("--seed", type=int, help="seed of the sample (default: drawn, and kept "
+                   "in the store)")
+    s.add_argument("--metric", action="append", default=[], metavar="KIND:SIGNAL",
+                   help="rms_error:SIGNAL[:REFERENCE], peak:SIGNAL, settling_time:SIGNAL or "
+                   "final:SIGNAL (repeatable)")
+    s.add_argument("--t-end", type=float, required=True, help="simulated time per point [s]")
+    s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
+                   help="constant input value (repeatable), as for lgraph simulate")
+    s.add_argument("--out", metavar="FILE", help=".csv, .json, .parquet or .sqlite (the "
+                   "store; default: CSV on standard output)")
+    s.add_argument("--store", metavar="FILE", help="SQLite store: rerun to resume")
+    s.add_argument("--workers", type=int, help="local processes (default: the number of "
+                   "CPUs; 1 runs in this process)")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler "
+                   "(tcp://host:8786; needs lgraph[distributed])")
+    s.add_argument("--points", type=int, default=1001, help="output times per simulation")
+    s.add_argument("--integrator", default="odeint",
+                   choices=("odeint", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"),
+                   help="integrator (default odeint: LSODA with the analytic Jacobian)")
+    s.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance")
+    s.add_argument("--atol", type=float, default=1e-9, help="absolute tolerance")
+    s.add_argument("--x0", choices=("zero", "steady"), default=None,
+                   help="initial state: zero (netlist default) or the operating point "
+                   "(system default)")
+    s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
+                   help="right-hand side backend, as for lgraph simulate")
+    s.set_defaults(func=cmd_sweep)

@@ -1,0 +1,413 @@
+"""`StateEquations`: the frozen result of formulating a linear graph.
+
+``x' = f(x, z, u, u', t)`` with algebraic unknowns ``z`` defined block by block by residuals
+``0 = g(x, z, u, t)`` (block lower triangular order: a block's residuals use only its own
+unknowns and those of earlier blocks), plus output expressions for every element variable.
+Input derivatives ``u'`` appear only where physics puts them (dependent energy storage driven by
+a source); they are separate symbols named ``<input>_dot``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+import sympy as sp
+
+from lgraph.constraints import Constraint, violations
+from lgraph.equations.intermediates import Definition, expansion
+from lgraph.equations.matrices import LinearMatrices, _as_rows, is_linear, linear_matrices
+from lgraph.equations.variables import AlgebraicBlock, Output, State, t
+from lgraph.errors import ElementError, FormulationError
+from lgraph.expressions.parser import ValueProblem, parse_value
+
+if TYPE_CHECKING:  # pragma: no cover
+    from lgraph.equations.derivation import Derivation
+
+__all__ = ["AlgebraicBlock", "Definition", "LinearMatrices", "Output", "State", "StateEquations"]
+
+
+@dataclass(frozen=True)
+class StateEquations:
+    """State equations of a linear graph, with provenance.
+
+    Produced by :func:`lgraph.formulation.formulate` (or ``LinearGraph.formulate()``); never built
+    by hand
+    except in tests of downstream layers.
+
+    Attributes
+    ----------
+    name : str
+        Name of the graph.
+    states : tuple of State
+    rhs : tuple of sympy.Expr
+        ``x'`` in state order.
+    inputs : tuple of sympy.Symbol
+    input_derivatives : dict
+        Input symbol -> symbol of its time derivative, for inputs whose derivative appears.
+    parameters : tuple of sympy.Symbol
+        Free symbols that are neither states, inputs, algebraic unknowns nor time.
+    algebraic : tuple of AlgebraicBlock
+        In solving order.
+    outputs : tuple of Output
+        Every element's across and through variable.
+    derivation : Derivation or None
+        The step-by-step record (normal tree, primary/secondary variables, equations).
+    definitions : tuple of Definition
+        Named intermediates (``G_PA = ...``, kept element variables), in order; ``rhs``,
+        residuals and outputs may use their symbols. :meth:`expand` substitutes them.
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> g = lgraph.LinearGraph("RC")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    >>> eqs = g.formulate()
+    >>> eqs.derivative("V_C")
+    (-V_C + V_s)/(C*R)
+    """
+
+    name: str
+    states: tuple[State, ...]
+    rhs: tuple[sp.Expr, ...]
+    inputs: tuple[sp.Symbol, ...]
+    input_derivatives: Mapping[sp.Symbol, sp.Symbol]
+    parameters: tuple[sp.Symbol, ...]
+    algebraic: tuple[AlgebraicBlock, ...]
+    outputs: tuple[Output, ...]
+    derivation: Derivation | None = field(default=None, compare=False, repr=False)
+    time: sp.Symbol = t
+    #: Names of every symbol the graph's elements use (a parameter may cancel out of the
+    #: equations, e.g. parallel capacitors with no source; ``subs`` still accepts its name).
+    graph_symbols: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
+    definitions: tuple[Definition, ...] = ()
+    #: Range constraints of symbolic values (:mod:`lgraph.constraints`), checked by ``subs``
+    #: and when compiling with parameter values.
+    constraints: tuple[Constraint, ...] = field(default=(), compare=False, repr=False)
+    #: SI unit of each input the graph knows one for (a source's variable, a declared unit).
+    input_units: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
+
+    # ------------------------------------------------------------------ access
+    @property
+    def order(self) -> int:
+        """Number of states."""
+        return len(self.states)
+
+    @property
+    def state_symbols(self) -> tuple[sp.Symbol, ...]:
+        """State symbols in order."""
+        return tuple(s.symbol for s in self.states)
+
+    @property
+    def algebraic_symbols(self) -> tuple[sp.Symbol, ...]:
+        """All algebraic unknowns, block after block."""
+        return tuple(z for b in self.algebraic for z in b.unknowns)
+
+    @property
+    def input_derivative_symbols(self) -> tuple[sp.Symbol, ...]:
+        """Symbols of input derivatives that appear, in input order."""
+        return tuple(self.input_derivatives[u] for u in self.inputs if u in self.input_derivatives)
+
+    @property
+    def definition_symbols(self) -> tuple[sp.Symbol, ...]:
+        """Symbols of the named intermediates, in order."""
+        return tuple(d.symbol for d in self.definitions)
+
+    def definition(self, name: str | sp.Symbol) -> Definition:
+        """The named intermediate called ``name``."""
+        key = str(name)
+        for d in self.definitions:
+            if d.name == key:
+                return d
+        raise KeyError(f"no named intermediate {key!r}; they are "
+                       f"{[d.name for d in self.definitions]}")
+
+    def expand(self) -> StateEquations:
+        """The same equations with every named intermediate substituted (none left).
+
+        This is the form that is differentiated and compiled: Jacobians, linearisations and
+        ``to_matrices`` see through the intermediates (the chain rule by substitution).
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("tank")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> G = g.define("G", "1/R", unit="m^3/(s Pa)", description="line conductance")
+        >>> _ = g.add_D("R1", "hydraulic", ("s", "n"), admittance="G*across")
+        >>> _ = g.add_A("C1", "hydraulic", ("n", "ground"), "C")
+        >>> eqs = g.formulate()
+        >>> eqs.rhs, eqs.expand().rhs
+        ((G*(-P_C1 + P_s)/C,), ((-P_C1 + P_s)/(C*R),))
+        """
+        if not self.definitions:
+            return self
+        full = expansion(self.definitions)
+
+        def x(e):
+            return e.xreplace(full)
+
+        return replace(
+            self,
+            rhs=tuple(x(e) for e in self.rhs),
+            algebraic=tuple(replace(b, residuals=tuple(x(r) for r in b.residuals))
+                            for b in self.algebraic),
+            outputs=tuple(replace(o, expr=x(o.expr)) for o in self.outputs),
+            definitions=(),
+        )
+
+    def derivative(self, state: str | sp.Symbol) -> sp.Expr:
+        """Right-hand side of the state named ``state``."""
+        name = str(state)
+        for s, f in zip(self.states, self.rhs, strict=True):
+            if s.name == name:
+                return f
+        raise KeyError(f"no state {name!r}; states are {[s.name for s in self.states]}")
+
+    def output(self, name: str) -> sp.Expr:
+        """Expression of the output (element variable) named ``name``, e.g. ``"Q_R1"``."""
+        for o in self.outputs:
+            if o.symbol.name == name:
+                return o.expr
+        raise KeyError(f"no output {name!r}; outputs are {[o.symbol.name for o in self.outputs]}")
+
+    def element_variable(self, element: str, variable: str, port: int | None = None) -> sp.Expr:
+        """Expression of ``element``'s ``"across"`` or ``"through"`` variable (port 1/2)."""
+        for o in self.outputs:
+            if o.element == element and o.variable == variable and o.port == port:
+                return o.expr
+        raise KeyError(f"element {element!r} has no {variable} variable at port {port}")
+
+    # ---------------------------------------------------------------- linear
+    @property
+    def linear(self) -> bool:
+        """True if there are no algebraic unknowns and rhs and outputs are linear (no offset)."""
+        return is_linear(self)
+
+    def to_matrices(self, values: Mapping[str | sp.Symbol, Any] | None = None, *,
+                    sparse: bool = False) -> LinearMatrices:
+        """Return ``A, B, C, D, E, F`` of ``x' = A x + B u + E u'``, ``y = C x + D u + F u'``.
+
+        The coefficients are read off the equations' linear structure in one walk over each
+        expression (cost proportional to the number of terms, no differentiation), so the
+        matrices of a model with thousands of states take seconds.
+
+        Parameters
+        ----------
+        values : mapping, optional
+            Parameter values (by name or symbol). If every parameter gets a number, the matrices
+            are numeric; otherwise sympy sparse matrices.
+        sparse : bool
+            Numeric matrices as ``scipy.sparse.csr_array`` (only the non-zero entries are
+            stored: the form for large models) instead of dense numpy arrays. Symbolic
+            matrices are ``sympy.ImmutableSparseMatrix`` either way.
+
+        Raises
+        ------
+        FormulationError
+            If the equations are not linear; the message names the offending state or output.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> m = g.formulate().to_matrices({"R": 1e3, "C": 1e-6}, sparse=True)
+        >>> m.A.toarray(), m.B.toarray()
+        (array([[-1000.]]), array([[1000.]]))
+        """
+        return linear_matrices(self, values, sparse=sparse)
+
+    # ----------------------------------------------------------- substitution
+    def subs(self, values: Mapping[str | sp.Symbol, Any]) -> StateEquations:
+        """Return a copy with parameters replaced by ``values`` (names or symbols).
+
+        Raises
+        ------
+        KeyError
+            If a name is neither a parameter of these equations nor a symbol of the graph's
+            elements (a parameter that cancelled out is accepted and has no effect).
+        lgraph.ElementError
+            If a value is not a number or an expression the safe parser accepts (strings are
+            parsed, never evaluated), or violates a range constraint (a negative capacitance).
+        """
+        by_name = {p.name: p for p in self.parameters}
+        rep: dict[sp.Symbol, sp.Expr] = {}
+        unknown, bad = [], []
+        for k, v in values.items():
+            key = k.name if isinstance(k, sp.Symbol) else str(k)
+            if key not in by_name:
+                if key not in self.graph_symbols:
+                    unknown.append(key)
+                continue
+            try:
+                rep[by_name[key]] = parse_value(v)
+            except ValueProblem as exc:
+                bad.append(f"parameter {key}: {exc}")
+        numbers = {s.name: v for s, v in rep.items() if v.is_number}
+        bad += violations(self.constraints, numbers)
+        if bad:
+            raise ElementError(bad)
+        if unknown:
+            raise KeyError(
+                f"not parameters of {self.name!r}: {unknown}; "
+                f"parameters are {sorted(by_name)}"
+            )
+
+        def s(e):
+            return e.xreplace(rep)
+
+        return replace(
+            self,
+            rhs=tuple(s(e) for e in self.rhs),
+            algebraic=tuple(
+                replace(b, residuals=tuple(s(r) for r in b.residuals)) for b in self.algebraic
+            ),
+            outputs=tuple(replace(o, expr=s(o.expr)) for o in self.outputs),
+            definitions=tuple(replace(d, expr=s(d.expr)) for d in self.definitions),
+            parameters=tuple(p for p in self.parameters if p not in rep),
+            constraints=tuple(replace(c, expr=s(c.expr)) for c in self.constraints),
+        )
+
+    # ---------------------------------------------------------------- naming
+    def rename(self, mapping: Mapping[str | sp.Symbol, str]) -> StateEquations:
+        """Return a copy with variables renamed to the names of one's own model.
+
+        The renaming reaches everything: states, right-hand sides, algebraic unknowns and
+        residuals, outputs, the derivation record (so :meth:`report` and :meth:`latex`), the
+        JSON of :meth:`to_dict`, and whatever is compiled or simulated from the result (state
+        and output columns use the new names). Units, owning elements and variable kinds stay
+        with the renamed symbol. Renames are simultaneous, so two names may be swapped.
+
+        Parameters
+        ----------
+        mapping : mapping
+            Old name (or symbol) -> new name, for states, algebraic unknowns and element
+            variables (the names listed in :attr:`outputs`). New names are identifiers;
+            ``t`` and ``time`` are reserved.
+
+        Returns
+        -------
+        StateEquations
+
+        Raises
+        ------
+        lgraph.equations.naming.NamingError
+            Listing every refused entry: an unknown name, a parameter or input (they keep the
+            names the element values give them), an invalid new name, or a new name that is
+            already a symbol of the equations (parameter, input, another variable) or is given
+            twice.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> eqs = g.formulate().rename({"V_C": "u_C", "I_R": "i"})
+        >>> eqs.rhs, eqs.output("i")
+        (((V_s - u_C)/(C*R),), (V_s - u_C)/R)
+        """
+        from lgraph.equations.naming import rename_equations
+
+        return rename_equations(self, mapping)
+
+    # ---------------------------------------------------------------- display
+    def __str__(self) -> str:
+        lines = [f"StateEquations {self.name!r}: order {self.order}"]
+        lines.append(
+            "states: "
+            + ", ".join(f"{s.name} ({s.element} {s.variable})" for s in self.states)
+        )
+        lines.append("inputs: " + (", ".join(u.name for u in self.inputs) or "none"))
+        lines.append("parameters: " + (", ".join(p.name for p in self.parameters) or "none"))
+        for d in self.definitions:
+            lines.append(f"  {d.name} = {d.expr}")
+        for s, f in zip(self.states, self.rhs, strict=True):
+            lines.append(f"  d{s.name}/dt = {f}")
+        for b in self.algebraic:
+            zs = ", ".join(z.name for z in b.unknowns)
+            for r in b.residuals:
+                lines.append(f"  0 = {r}    [solve for {zs}]")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (
+            f"<StateEquations {self.name!r}: {self.order} states, {len(self.inputs)} inputs, "
+            f"{len(self.algebraic_symbols)} algebraic unknowns>"
+        )
+
+    def latex(self) -> str:
+        """LaTeX ``aligned`` environment with the named intermediates, the state and the
+        algebraic equations."""
+        from lgraph.display.render import dot_latex
+
+        rows = [rf"{sp.latex(d.symbol)} &= {sp.latex(d.expr)}" for d in self.definitions]
+        rows += [
+            rf"{dot_latex(s.symbol)} &= {sp.latex(f)}"
+            for s, f in zip(self.states, self.rhs, strict=True)
+        ]
+        for b in self.algebraic:
+            rows += [rf"0 &= {sp.latex(r)}" for r in b.residuals]
+        return "\\begin{aligned}\n" + " \\\\\n".join(rows) + "\n\\end{aligned}"
+
+    def _repr_latex_(self) -> str:
+        return "$$" + self.latex() + "$$"
+
+    def report(self, fmt: str = "markdown") -> str:
+        """Step-by-step derivation report (normal tree, variables, equations, eliminations).
+
+        Parameters
+        ----------
+        fmt : {"markdown", "latex"}
+            Markdown with LaTeX math, or a standalone LaTeX body.
+
+        Returns
+        -------
+        lgraph.display.render.Report
+            A ``str`` that Jupyter renders (as Markdown or LaTeX) instead of quoting it.
+        """
+        if self.derivation is None:
+            raise FormulationError("these equations carry no derivation record")
+        return self.derivation.report(self, fmt=fmt)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the ``lgraph equations --format json`` payload)."""
+        out: dict[str, Any] = {
+            "name": self.name,
+            "order": self.order,
+            "states": [
+                {"symbol": s.name, "element": s.element, "variable": s.variable}
+                for s in self.states
+            ],
+            "inputs": [u.name for u in self.inputs],
+            "input_derivatives": {u.name: d.name for u, d in self.input_derivatives.items()},
+            "parameters": [p.name for p in self.parameters],
+            "rhs": [str(f) for f in self.rhs],
+            "algebraic": [
+                {"symbol": z.name, "residual": str(r), "block": i}
+                for i, b in enumerate(self.algebraic)
+                for z, r in zip(b.unknowns, b.residuals, strict=True)
+            ],
+            "outputs": {o.symbol.name: str(o.expr) for o in self.outputs},
+            "linear": self.linear,
+        }
+        if self.definitions:
+            out["definitions"] = [
+                {"symbol": d.name, "expr": str(d.expr), "unit": d.unit,
+                 "description": d.description, "element": d.element}
+                for d in self.definitions
+            ]
+        if out["linear"]:
+            m = self.to_matrices()
+            out["matrices"] = {
+                k: [[str(v) for v in row] for row in _as_rows(getattr(m, k))]
+                for k in ("A", "B", "C", "D", "E")
+            }
+        return out

@@ -1,0 +1,416 @@
+"""Netlist files: a circuit written in TOML (format in ``docs/netlist.md``).
+
+Examples
+--------
+>>> from lgraph import netlist
+>>> nl = netlist.loads('''
+... name = "tank"
+... [parameters]
+... R1 = 5.0e8
+... [[element]]
+... name = "Ps"
+... kind = "across_source"
+... domain = "hydraulic"
+... nodes = ["s", "ground"]
+... value = "P_s"
+... [[element]]
+... name = "Rout"
+... kind = "D"
+... domain = "hydraulic"
+... nodes = ["s", "ground"]
+... value = "R1"
+... ''')
+>>> nl.graph.formulate().inputs
+(P_s,)
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+import sympy as sp
+
+from lgraph.constraints import violations
+from lgraph.errors import ElementError, LGraphError, NetlistError, ValidationError, raise_collected
+from lgraph.expressions.parser import ValueProblem, parse_number
+from lgraph.graph.elements import KINDS
+from lgraph.graph.linear_graph import LinearGraph, name_clashes
+from lgraph.io.netlist_write import FORMAT_VERSION, dump, dumps
+from lgraph.io.subsystems import expand
+
+__all__ = ["FORMAT_VERSION", "LIMITS", "Netlist", "component_kinds", "dump", "dumps", "load",
+           "loads", "parse"]
+
+TOP_KEYS = {"format_version", "name", "description", "inputs", "parameters", "element",
+            "displacement", "names", "definition", "keep", "prefer_tree", "prefer_link",
+            "subsystem"}
+DEFINITION_KEYS = {"name", "value", "unit", "description"}
+ELEMENT_KEYS = {"name", "kind", "domain", "nodes", "value", "law", "admittance", "description"}
+DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
+COMPONENT_GROUP = "lgraph.components"
+_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+#: Bounds on the work a netlist may cause (formulation time grows with the element count:
+#: about 20 s for 3000 elements).
+LIMITS = {"elements": 10_000, "characters": 20_000_000}
+
+
+@dataclass
+class Netlist:
+    """A netlist read into a graph.
+
+    Attributes
+    ----------
+    name : str
+    graph : LinearGraph
+    parameters : dict
+        Numeric parameter values by name (from ``[parameters]``), in SI.
+    description : str
+    units : dict
+        SI unit of each parameter that is used whole as an element's value or a component's
+        parameter (where a value with a unit, ``"70 bar"``, is accepted for it).
+    """
+
+    name: str
+    graph: LinearGraph
+    parameters: dict[str, float] = field(default_factory=dict)
+    description: str = ""
+    units: dict[str, str] = field(default_factory=dict)
+
+    def dumps(self) -> str:
+        """This netlist as TOML text (:func:`lgraph.io.netlist.dumps`)."""
+        return dumps(self)
+
+    def formulate(self):
+        """State equations with the ``[parameters]`` values substituted."""
+        eqs = self.graph.formulate(parameters=self.parameters)
+        used = {p.name for p in eqs.parameters}
+        return eqs.subs({k: v for k, v in self.parameters.items() if k in used})
+
+
+def component_kinds() -> dict[str, Any]:
+    """Component kinds registered under the ``lgraph.components`` entry-point group."""
+    return {ep.name: ep for ep in entry_points(group=COMPONENT_GROUP)}
+
+
+def load(path: str | Path) -> Netlist:
+    """Read a netlist file.
+
+    Raises
+    ------
+    NetlistError
+        If the file is missing or not valid TOML (with the line and column).
+    ValidationError
+        Listing every element and topology problem.
+    """
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise NetlistError(f"cannot read netlist {str(p)!r}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise NetlistError(f"{p!s}: line {line}: not UTF-8 text (byte "
+                           f"0x{raw[exc.start]:02x}); save the netlist as UTF-8") from None
+    return loads(text, source=str(p))
+
+
+def loads(text: str, *, source: str = "<string>") -> Netlist:
+    """Read a netlist from TOML text (see :func:`load`)."""
+    if len(text) > LIMITS["characters"]:
+        raise NetlistError(f"{source}: the netlist has {len(text)} characters; the limit is "
+                           f"{LIMITS['characters']} (lgraph.io.netlist.LIMITS['characters'])")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise NetlistError(f"{source}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise NetlistError(f"{source}: not valid TOML: arrays or tables nested too "
+                           "deeply") from None
+    try:
+        return parse(data, source=source)
+    except RecursionError:
+        raise NetlistError(f"{source}: values nested too deeply") from None
+
+
+def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
+    """Build a :class:`Netlist` from a mapping shaped like the TOML file.
+
+    Every problem (unknown keys, bad elements, bad parameters, topology) is collected and
+    raised once.
+    """
+    problems: list[tuple[type[ValidationError], str]] = []
+
+    def bad(msg: str, cls: type[ValidationError] = NetlistError) -> None:
+        problems.append((cls, f"{source}: {msg}"))
+
+    if not isinstance(data, Mapping):
+        raise NetlistError(f"{source}: a netlist is a table, got {type(data).__name__}")
+    for k in sorted(set(data) - TOP_KEYS):
+        bad(f"unknown top-level key {k!r}; allowed: {', '.join(sorted(TOP_KEYS))}")
+    version = data.get("format_version", FORMAT_VERSION)
+    if isinstance(version, bool) or version != FORMAT_VERSION:
+        raise NetlistError(f"{source}: format_version = {version!r} is not supported; this "
+                           f"lgraph reads format_version = {FORMAT_VERSION} (write that, or omit "
+                           "the key)")
+    name = str(data.get("name", Path(source).stem))
+    graph = LinearGraph(name)
+    params, quantities = _parameters(data.get("parameters", {}), bad)
+    inputs = data.get("inputs", [])
+    if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
+        bad(f"inputs must be a list of names, got {inputs!r}")
+        inputs = []
+
+    elements = data.get("element", [])
+    if not isinstance(elements, list):
+        bad("[[element]] must be an array of tables")
+        elements = []
+    if not elements:
+        bad("no [[element]] entries; a netlist needs at least one element")
+    limit = LIMITS["elements"]
+    kinds = None
+
+    def registered():
+        nonlocal kinds
+        if kinds is None:
+            kinds = component_kinds()
+        return kinds
+
+    try:
+        elements, sub_disps, origin, pending = expand(data, elements, bad, registered, limit)
+    except NetlistError as exc:
+        raise NetlistError(f"{source}: {exc}") from None
+    if elements is None:  # a subsystem uses itself: nothing can be built
+        raise_collected(problems)
+    if len(elements) > limit:  # a bound on the work: refused before anything is built
+        raise NetlistError(f"{source}: {len(elements)} [[element]] entries; the limit is "
+                           f"{limit} (lgraph.io.netlist.LIMITS['elements'])")
+    # pending: nodes of elements (and instances) that could not be built
+    maybe_used: set[str] = set()  # names in the fields of those elements
+    for i, spec in enumerate(elements):
+        where = f"element #{i + 1}"
+        if not isinstance(spec, Mapping):
+            bad(f"{where} must be a table")
+            continue
+        before = len(problems)
+        if len(graph.elements) > limit:
+            raise NetlistError(f"{source}: the elements up to {where} expand to "
+                               f"{len(graph.elements)} graph elements; the limit is {limit} "
+                               "(lgraph.io.netlist.LIMITS['elements'])")
+        label = f"element {spec.get('name', where)!r}"
+        if spec.get("name") in origin:
+            label = f"{origin[spec['name']]} ({label})"
+        kind = spec.get("kind")
+        if isinstance(kind, str) and "." in kind:
+            _add_component(graph, spec, kind, registered(), label, bad)
+            if len(problems) > before:
+                _remember(spec, pending, maybe_used)
+            continue
+        for k in sorted(set(spec) - ELEMENT_KEYS):
+            bad(f"{label}: unknown key {k!r}; allowed: {', '.join(sorted(ELEMENT_KEYS))}",
+                NetlistError)
+        missing = [k for k in ("name", "kind", "domain", "nodes") if k not in spec]
+        if missing:
+            bad(f"{label}: missing {', '.join(missing)}")
+            _remember(spec, pending, maybe_used)
+            continue
+        if kind not in KINDS:
+            bad(f"{label}: unknown kind {kind!r}; use one of {', '.join(KINDS)} or a "
+                "component kind such as 'hydraulic.Orifice'", ElementError)
+            _remember(spec, pending, maybe_used)
+            continue
+        try:
+            graph.add_element(spec["name"], kind, spec["domain"], spec["nodes"],
+                              spec.get("value"), law=spec.get("law"),
+                              admittance=spec.get("admittance"),
+                              info={"description": str(spec["description"])}
+                              if "description" in spec else None)
+        except LGraphError as exc:
+            inside = f"{origin[spec['name']]}: " if spec["name"] in origin else ""
+            problems.extend((type(exc), f"{source}: {inside}{p}") for p in exc.problems)
+        if len(problems) > before:
+            _remember(spec, pending, maybe_used)
+
+    disps = data.get("displacement", [])
+    disps = [*disps, *sub_disps] if isinstance(disps, list) else disps
+    for i, spec in enumerate(disps if isinstance(disps, list) else []):
+        label = f"displacement {spec.get('name', i + 1)!r}" if isinstance(spec, Mapping) else ""
+        if not isinstance(spec, Mapping) or not {"name", "domain", "nodes"} <= set(spec):
+            bad(f"displacement #{i + 1} needs name, domain and nodes")
+            continue
+        for k in sorted(set(spec) - DISPLACEMENT_KEYS):
+            bad(f"{label}: unknown key {k!r}")
+        try:
+            graph.add_displacement(spec["name"], spec["domain"], spec["nodes"])
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+    graph.declare_inputs(*[n for n in inputs if n not in maybe_used])
+    _formulation_options(graph, data, bad, problems, source)
+    names = data.get("names", {})
+    if not isinstance(names, Mapping) or not all(isinstance(v, str) for v in names.values()):
+        bad(f"[names] must be a table of derived name = \"new name\", got {names!r}")
+    else:
+        try:
+            graph.name_variables(names)
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+
+    units = _parameter_units(elements, params.keys() | quantities.keys(), kinds, bad)
+    for k, text in quantities.items():
+        try:
+            params[k] = parse_number(text, unit=units.get(k))
+        except ValueProblem as exc:
+            bad(f"parameter {k!r}: {exc}", ElementError)
+    used = {s.name for s in graph.symbols()}
+    clashes = {p: name_clashes(graph, [p], "parameter") for p in params}
+    for p in params:
+        for msg in clashes[p]:
+            bad(msg, ElementError)
+        if p not in used and p not in maybe_used and not clashes[p]:
+            bad(f"parameter {p!r} is not used by any element; remove it or fix its name")
+    for msg in violations(graph.constraints, params):
+        bad(msg, ElementError)
+    problems += [(cls, f"{source}: {p}") for cls, p in graph.problems(pending=pending)]
+    raise_collected(problems)
+    return Netlist(name, graph, params, str(data.get("description", "")), units)
+
+
+def _formulation_options(graph, data, bad, problems, source) -> None:
+    """``[[definition]]`` (named intermediates), ``keep``, ``prefer_tree``, ``prefer_link``."""
+    defs = data.get("definition", [])
+    if not isinstance(defs, list):
+        bad("[[definition]] must be an array of tables")
+        defs = []
+    for i, spec in enumerate(defs):
+        if not isinstance(spec, Mapping) or not {"name", "value"} <= set(spec):
+            bad(f"definition #{i + 1} needs a name and a value")
+            continue
+        for k in sorted(set(spec) - DEFINITION_KEYS):
+            bad(f"definition {spec['name']!r}: unknown key {k!r}; allowed: "
+                f"{', '.join(sorted(DEFINITION_KEYS))}")
+        try:
+            graph.define(spec["name"], spec["value"], unit=str(spec.get("unit", "")),
+                         description=str(spec.get("description", "")))
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+    for key, method in (("keep", graph.keep), ("prefer_tree", graph.prefer_in_tree),
+                        ("prefer_link", graph.prefer_as_link)):
+        names = data.get(key, [])
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            bad(f"{key} must be a list of names, got {names!r}")
+            continue
+        try:
+            method(*names)
+        except LGraphError as exc:
+            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+
+
+def _parameters(raw, bad) -> tuple[dict[str, float], dict[str, str]]:
+    """Numbers by name, and the texts (``"70 bar"``, ``"2*pi"``) read once their units are
+    known."""
+    if not isinstance(raw, Mapping):
+        bad("[parameters] must be a table of name = number")
+        return {}, {}
+    out, texts = {}, {}
+    for k, v in raw.items():
+        if not _IDENT.fullmatch(str(k)):
+            bad(f"parameter name {k!r} is not a name (ASCII letters, digits and '_', starting "
+                "with a letter)")
+        elif isinstance(v, str):
+            texts[str(k)] = v
+        elif isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+            bad(f"parameter {k!r} must be a finite number or a quantity such as \"70 bar\", "
+                f"got {v!r}")
+        else:
+            out[str(k)] = float(v)
+    return out, texts
+
+
+def _parameter_units(elements, names, kinds, bad) -> dict[str, str]:
+    """The SI unit of each parameter used whole as an element's value or as a component
+    parameter; two uses that disagree in dimension are reported."""
+    from lgraph.expressions.units import UnitProblem, element_value_unit, parse_unit
+
+    seen: dict[str, tuple[str, str]] = {}
+
+    def use(name, unit, where):
+        if not isinstance(name, str) or name.strip() not in names or not unit:
+            return
+        name = name.strip()
+        try:
+            dim = parse_unit(unit).dimension
+        except UnitProblem:  # a unit that is not fixed ("unit of u"): no unit accepted
+            return
+        if name in seen and parse_unit(seen[name][0]).dimension != dim:
+            bad(f"parameter {name!r} is used as {seen[name][1]} [{seen[name][0]}] and as "
+                f"{where} [{unit}]; these differ in dimension, use two parameters",
+                ElementError)
+        seen.setdefault(name, (unit, where))
+
+    for i, spec in enumerate(elements if isinstance(elements, list) else []):
+        if not isinstance(spec, Mapping):
+            continue
+        label = f"element {spec.get('name', f'#{i + 1}')!r}"
+        kind = spec.get("kind")
+        if isinstance(kind, str) and "." in kind:
+            cls = _component_class(kind, kinds)
+            for p in getattr(cls, "parameters", ()):
+                use(spec.get(p.name), p.unit, f"{label} parameter {p.name!r}")
+        elif isinstance(spec.get("domain"), str):
+            use(spec.get("value"), element_value_unit(kind, spec["domain"]), f"{label} value")
+    return {k: u for k, (u, _) in seen.items()}
+
+
+def _component_class(kind, kinds):
+    ep = (kinds or {}).get(kind)
+    try:
+        return ep.load() if ep is not None else None
+    except Exception:  # reported when the element is built
+        return None
+
+
+def _remember(spec, pending: set[str], maybe_used: set[str]) -> None:
+    """Note the nodes and the names in the fields of an element that could not be built, so
+    that its absence does not cause follow-up errors (dangling nodes, unused parameters)."""
+    def leaves(v):
+        if isinstance(v, Mapping):
+            for x in v.values():
+                yield from leaves(x)
+        elif isinstance(v, list | tuple):
+            for x in v:
+                yield from leaves(x)
+        elif isinstance(v, str | int | sp.Basic) and not isinstance(v, bool):
+            yield str(v)
+
+    if isinstance(spec, Mapping):
+        pending.update(leaves(spec.get("nodes", [])))
+        for k, v in spec.items():
+            if k not in ("name", "kind", "domain", "nodes", "description"):
+                for text in leaves(v):
+                    maybe_used.update(_IDENT.findall(text))
+
+
+def _add_component(graph, spec, kind, kinds, label, bad) -> None:
+    ep = kinds.get(kind)
+    if ep is None:
+        known = ", ".join(sorted(kinds)) or "none installed"
+        bad(f"{label}: unknown component kind {kind!r}; registered component kinds: {known}")
+        return
+    try:
+        cls = ep.load()
+        cls.from_netlist(graph, spec)
+    except LGraphError as exc:
+        for p in exc.problems:
+            bad(f"{label}: {p}" if not p.startswith(label) else p, type(exc))
+    except Exception as exc:  # a broken third-party component must not give a traceback
+        bad(f"{label}: component {kind!r} failed: {type(exc).__name__}: {exc}")
+

@@ -1,0 +1,228 @@
+"""Prebuilt systems: named models that libraries ship, found through entry points.
+
+A library registers a :class:`PrebuiltSystem` under the entry-point group ``lgraph.systems``
+(``name = "package.module:object"``, the object being a ``PrebuiltSystem`` or a function
+returning one). The core never imports such a library; the command line finds the systems with
+:func:`systems` and accepts a system's name wherever it accepts a netlist file.
+
+Examples
+--------
+>>> import lgraph
+>>> from lgraph.io.prebuilt import PrebuiltSystem, Setting
+>>> def rc(settings):
+...     g = lgraph.LinearGraph("rc")
+...     _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+...     _ = g.add_D("R", "electrical", ("a", "b"), "R")
+...     _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+...     return g.formulate()
+>>> sys_rc = PrebuiltSystem("rc", "an RC low-pass", rc,
+...                         parameters=(Setting("R", 1e3, "Ohm", "resistance"),
+...                                     Setting("C", 1e-6, "F", "capacitance")))
+>>> sys_rc.values({"R": 2e3})
+{'R': 2000.0, 'C': 1e-06}
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any
+
+from lgraph.errors import LGraphError
+from lgraph.io.entrypoints import load
+
+__all__ = ["GROUP", "NominalPoint", "PrebuiltSystem", "Setting", "SystemError_", "get_system",
+           "systems"]
+
+#: The entry-point group that lists prebuilt systems.
+GROUP = "lgraph.systems"
+
+
+class SystemError_(LGraphError):
+    """An unknown system, a bad setting, or a system that does not provide what was asked."""
+
+
+@dataclass(frozen=True)
+class Setting:
+    """A parameter of a prebuilt system a user may change (``--set NAME=VALUE``).
+
+    Attributes
+    ----------
+    name : str
+    default : float
+    unit : str
+    description : str
+    source : str
+        Where the default comes from (a datasheet, a formula, a reference).
+    """
+
+    name: str
+    default: float
+    unit: str
+    description: str
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class NominalPoint:
+    """A system's nominal operating point, as a trim problem.
+
+    Attributes
+    ----------
+    inputs : mapping
+        Known input values.
+    fix : mapping
+        States held at these values.
+    solve_for : tuple of str
+        Inputs solved for (:func:`lgraph.trim`).
+    guess : mapping
+        Starting values of the other states and the solved inputs.
+    """
+
+    inputs: Mapping[str, float]
+    fix: Mapping[str, float] = field(default_factory=dict)
+    solve_for: tuple[str, ...] = ()
+    guess: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PrebuiltSystem:
+    """A named system: symbolic equations, parameter values and a nominal point.
+
+    Parameters
+    ----------
+    name : str
+        What users type (``lgraph equations NAME``).
+    description : str
+        One line for ``lgraph systems``.
+    equations : callable
+        ``equations(settings)`` returns the symbolic :class:`lgraph.StateEquations` (settings
+        may choose a variant; parameter values enter through :meth:`values`).
+    parameters : sequence of Setting
+        The settable primary parameters with their defaults.
+    resolve : callable, optional
+        ``resolve(settings)`` returns the value of every parameter symbol of the equations
+        from the settings (primary name -> value; derived values computed). Default: the
+        settings themselves.
+    nominal : callable, optional
+        ``nominal(settings)`` returns the :class:`NominalPoint`.
+    commands : mapping, optional
+        Extra command-line actions by name, ``f(settings, format) -> str`` (e.g.
+        ``"compare-paper"``).
+    graph : callable, optional
+        ``graph(settings)`` returns the :class:`lgraph.LinearGraph` (for ``lgraph draw``).
+    """
+
+    name: str
+    description: str
+    equations: Callable[[Mapping[str, float]], Any]
+    parameters: Sequence[Setting] = ()
+    resolve: Callable[[Mapping[str, float]], dict[str, float]] | None = None
+    nominal: Callable[[Mapping[str, float]], NominalPoint] | None = None
+    commands: Mapping[str, Callable[[Mapping[str, float], str], str]] = field(
+        default_factory=dict)
+    graph: Callable[[Mapping[str, float]], Any] | None = None
+
+    def settings(self, changes: Mapping[str, float] | None = None) -> dict[str, float]:
+        """Default settings with ``changes`` applied; every problem reported at once.
+
+        Raises
+        ------
+        SystemError_
+            Naming every unknown or non-finite setting and listing the known ones.
+        """
+        known = {s.name: float(s.default) for s in self.parameters}
+        problems = []
+        for k, v in (changes or {}).items():
+            if k not in known:
+                problems.append(f"system {self.name!r} has no parameter {k!r}")
+            elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                problems.append(f"parameter {k!r} of system {self.name!r} must be a finite "
+                                f"number, got {v!r}")
+            else:
+                known[k] = float(v)
+        if problems:
+            problems.append("settable parameters: " + ", ".join(s.name for s in self.parameters))
+            raise SystemError_(problems)
+        return known
+
+    def values(self, changes: Mapping[str, float] | None = None) -> dict[str, float]:
+        """The value of every parameter symbol of the equations for these settings (only
+        those the chosen variant uses)."""
+        s = self.settings(changes)
+        used = {p.name for p in self.equations(s).parameters}
+        return {k: v for k, v in (self.resolve(s) if self.resolve is not None else s).items()
+                if k in used}
+
+    def derive(self, changes: Mapping[str, float] | None = None):
+        """The symbolic state equations for these settings."""
+        return self.equations(self.settings(changes))
+
+    def build_graph(self, changes: Mapping[str, float] | None = None):
+        """The linear graph for these settings."""
+        if self.graph is None:
+            raise SystemError_(f"system {self.name!r} does not provide its linear graph")
+        return self.graph(self.settings(changes))
+
+    def nominal_point(self, changes: Mapping[str, float] | None = None) -> NominalPoint:
+        """The nominal operating point for these settings."""
+        if self.nominal is None:
+            raise SystemError_(f"system {self.name!r} defines no nominal operating point")
+        return self.nominal(self.settings(changes))
+
+    def command(self, name: str, changes: Mapping[str, float] | None = None,
+                fmt: str = "text") -> str:
+        """Run one of :attr:`commands`."""
+        if name not in self.commands:
+            have = ", ".join(sorted(self.commands)) or "none"
+            raise SystemError_(f"system {self.name!r} has no {name!r} (it provides: {have})")
+        return self.commands[name](self.settings(changes), fmt)
+
+
+def systems() -> dict[str, PrebuiltSystem]:
+    """Every prebuilt system registered under :data:`GROUP`, by name.
+
+    Raises
+    ------
+    SystemError_
+        If an entry point does not load or is not a :class:`PrebuiltSystem`.
+    """
+    out: dict[str, PrebuiltSystem] = {}
+    problems = []
+    for ep in sorted(metadata.entry_points(group=GROUP), key=lambda e: e.name):
+        try:
+            obj = load(ep)
+        except LGraphError:
+            raise
+        except Exception as exc:  # a broken third-party plug-in must not hide the others
+            problems.append(f"system {ep.name!r} ({ep.value}) does not load: "
+                            f"{type(exc).__name__}: {exc}")
+            continue
+        if callable(obj) and not isinstance(obj, PrebuiltSystem):
+            obj = obj()
+        if not isinstance(obj, PrebuiltSystem):
+            problems.append(f"system {ep.name!r} ({ep.value}) is a {type(obj).__name__}, "
+                            "not a lgraph.io.prebuilt.PrebuiltSystem")
+            continue
+        out[ep.name] = obj
+    if problems:
+        raise SystemError_(problems)
+    return out
+
+
+def get_system(name: str) -> PrebuiltSystem:
+    """The prebuilt system called ``name``.
+
+    Raises
+    ------
+    SystemError_
+        If there is none (the message lists the systems that exist).
+    """
+    found = systems()
+    if name not in found:
+        have = ", ".join(sorted(found)) or "none installed"
+        raise SystemError_(f"no netlist file or prebuilt system named {name!r} "
+                           f"(systems: {have})")
+    return found[name]
