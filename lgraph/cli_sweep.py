@@ -116,6 +116,16 @@ class SystemTarget(ModelTarget):
     def description(self) -> str:
         return f"system {self.name!r}"
 
+    def fingerprint_fields(self, swept=()) -> dict[str, Any]:
+        """The model target's fields, and the system's ``--set`` and ``--input`` values and
+        start (see :mod:`lgraph.sweeps.fingerprint`)."""
+        def fixed(d):
+            return {k: v for k, v in d.items() if k not in swept}
+
+        return {**super().fingerprint_fields(swept),
+                "settings": {"set": fixed(self.settings), "input": fixed(self.given),
+                             "start": "operating point" if self.steady else "zero"}}
+
     def check(self, names) -> None:
         unknown = [n for n in names if n not in self.settable and n not in self.model.inputs]
         if unknown:

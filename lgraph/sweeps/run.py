@@ -13,6 +13,7 @@ from typing import Any
 
 from ..progress import Progress
 from .design import Design, SweepError, grid_design, sample_design
+from .fingerprint import fingerprint
 from .store import open_store
 from .table import SweepTable
 from .targets import evaluate, install, make_target, pack, run_chunk
@@ -121,6 +122,7 @@ def sweep(
     db = open_store(store)
     design = _design(grid, samples, ranges, method, seed, db)
     tgt.check(design.names)
+    _check_names(design.names, list(getattr(tgt, "metrics", None) or {}))
     if executor is not None and executor != "serial" and not isinstance(executor, Executor):
         raise SweepError(f"executor: a concurrent.futures.Executor or 'serial', got "
                          f"{executor!r}")
@@ -133,7 +135,7 @@ def sweep(
     done: dict[int, tuple] = {}
     try:
         if db is not None:
-            done = db.open(design, tgt.description)
+            done = db.open(design, fingerprint(tgt, design.names))
             if retry_failed:
                 done = {i: r for i, r in done.items() if r[0] == "ok"}
         todo = [i for i in range(len(design.points)) if i not in done]
@@ -142,7 +144,13 @@ def sweep(
                      len(design.points), db.path, len(todo))
         results: dict[int, tuple] = dict(done)
 
+        seen: set[str] = set(getattr(tgt, "metrics", None) or {})
+
         def finish(rows: list[tuple]) -> None:
+            new = {m for r in rows for m in r[3]} - seen
+            if new:  # a function target's metrics are known when it returns them
+                _check_names(design.names, sorted(new))
+                seen.update(new)
             if db is not None:
                 db.record(rows)
             for i, *rest in rows:
@@ -158,6 +166,22 @@ def sweep(
         if db is not None:
             db.close()
     return _table(design, tgt, results, computed=len(todo))
+
+
+def _check_names(parameters: Sequence[str], metrics: Sequence[str]) -> None:
+    """Refuse parameter and metric names that are the table's own columns, and metrics named
+    as parameters (each would silently overwrite the other); every clash at once."""
+    problems = []
+    own = SweepTable.OWN
+    problems += [f"parameter {n!r} has the name of the table's column {n!r}; rename the "
+                 "parameter" for n in parameters if n in own]
+    problems += [f"metric {m!r} has the name of the table's column {m!r} "
+                 f"({', '.join(own)} are the table's own); rename the metric"
+                 for m in metrics if m in own]
+    problems += [f"metric {m!r} has the name of a parameter; rename the metric"
+                 for m in metrics if m in parameters]
+    if problems:
+        raise SweepError(problems)
 
 
 def _design(grid, samples, ranges, method, seed, db) -> Design:
@@ -306,7 +330,8 @@ def _isolate(token, blob, design: Design, lost: list[int], finish) -> None:
 
 
 def _table(design: Design, tgt, results: dict[int, tuple], computed: int) -> SweepTable:
-    names = list(getattr(tgt, "metrics", {}) or {})
+    expected = list(getattr(tgt, "metrics", {}) or {})
+    names = list(expected)
     for i in range(len(design.points)):
         r = results.get(i)
         if r is not None:
@@ -317,9 +342,11 @@ def _table(design: Design, tgt, results: dict[int, tuple], computed: int) -> Swe
     for i, values in enumerate(design.points):
         status, error, metrics, wall = results.get(i, ("failed", "not run", {}, math.nan))
         row: dict[str, Any] = dict(zip(design.names, values, strict=True))
-        clash = [m for m in metrics if m in row]
-        if clash:
-            raise SweepError(f"metric names {clash} are also parameter names; rename them")
+        missing = [m for m in expected if m not in metrics]
+        if status == "ok" and missing:  # a metric that was not computed is never ok
+            status = "failed"
+            error = (f"metrics {', '.join(missing)} were not computed for this point; run "
+                     "the study again with a new store")
         row.update({m: metrics.get(m, math.nan) for m in names})
         row.update(status=status, error=error, wall_time=wall)
         rows.append(row)

@@ -38,6 +38,9 @@ class SweepTable:
     (array([2.]), ['R', 'y', 'status', 'error', 'wall_time'])
     """
 
+    #: The table's own columns, after the parameters and metrics.
+    OWN = ("status", "error", "wall_time")
+
     def __init__(self, parameters: Sequence[str], metrics: Sequence[str],
                  rows: list[dict[str, Any]], *, computed: int | None = None):
         self.parameters, self.metrics = tuple(parameters), tuple(metrics)
@@ -46,7 +49,7 @@ class SweepTable:
 
     @property
     def columns(self) -> list[str]:
-        return [*self.parameters, *self.metrics, "status", "error", "wall_time"]
+        return [*self.parameters, *self.metrics, *self.OWN]
 
     def __len__(self) -> int:
         return len(self.rows)

@@ -50,6 +50,25 @@ class ModelTarget:
     def description(self) -> str:
         return f"model {self.model.name!r}"
 
+    def fingerprint_fields(self, swept=()) -> dict[str, Any]:
+        """What decides a point's result besides its values (see
+        :mod:`lgraph.sweeps.fingerprint`): the model's content, its fixed parameter values,
+        the time span, the inputs, the simulation options and the metric definitions (the
+        ``swept`` names are left out of the values and inputs: each point sets them)."""
+        return {"target": self.description, "model": self._content(),
+                "values": {k: v for k, v in self._values().items() if k not in swept},
+                "t_span": self.t_span,
+                "inputs": {k: v for k, v in self.inputs.items() if k not in swept},
+                "options": self.options, "metrics": self.metrics}
+
+    def _content(self) -> str:
+        from .fingerprint import model_content
+
+        return model_content(self.model)
+
+    def _values(self) -> dict[str, float]:
+        return dict(self.model.parameters)
+
     def check(self, names) -> None:
         params, inputs = set(self.model.parameter_names), set(self.model.inputs)
         unknown = [n for n in names if n not in params and n not in inputs]
@@ -79,6 +98,16 @@ class ClosedLoopTarget(ModelTarget):
     @property
     def description(self) -> str:
         return f"closed loop {self.model.name!r}"
+
+    def _content(self) -> str:
+        from .fingerprint import describe, digest, model_content
+
+        shell = self.model.closed_loop.assembly.shell  # discrete and Python blocks
+        blocks = [describe(sb.block, 3) for sb in shell]
+        return digest(repr((model_content(self.model.model), blocks)))
+
+    def _values(self) -> dict[str, float]:
+        return dict(self.model.values)
 
     def check(self, names) -> None:
         params = set(self.model.closed_loop.parameters)
@@ -110,6 +139,13 @@ class CallableTarget:
         fn = self.fn
         name = getattr(fn, "__qualname__", None) or type(fn).__qualname__
         return f"function {getattr(fn, '__module__', '?')}.{name}"
+
+    def fingerprint_fields(self, swept=()) -> dict[str, Any]:
+        """The function's qualified name and a digest of its code (not the values it reads
+        from elsewhere: globals, closures, attributes of a callable object)."""
+        from .fingerprint import code_digest
+
+        return {"target": self.description, "model": code_digest(self.fn)}
 
     def check(self, names) -> None:
         return None
