@@ -415,6 +415,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INPUT
     except BrokenPipeError:  # pragma: no cover - e.g. piped into head
         return 0
+    except KeyboardInterrupt:  # Ctrl-C: one line, the shell's code for SIGINT
+        print("lgraph: interrupted (a sweep with a store keeps its finished points: run "
+              "the same command again to resume)", file=sys.stderr)
+        return 130
     except Exception as exc:  # no traceback for users; LGRAPH_DEBUG=1 shows it
         if os.environ.get("LGRAPH_DEBUG"):
             traceback.print_exc()

@@ -16,7 +16,7 @@ from .design import Design, SweepError, grid_design, sample_design
 from .fingerprint import fingerprint
 from .store import open_store
 from .table import SweepTable
-from .targets import evaluate, install, make_target, pack, run_chunk
+from .targets import evaluate, install_worker, make_target, pack, run_chunk
 
 __all__ = ["sweep"]
 
@@ -223,16 +223,30 @@ def _run(tgt, design: Design, todo: list[int], executor, workers, chunksize,
     log.debug("sweep: %d points in %d tasks on %s", len(todo), len(chunks),
              f"{n} local processes" if own else type(executor).__name__)
     if own:
-        pool = ProcessPoolExecutor(max_workers=n, initializer=install, initargs=(token, blob))
+        pool = ProcessPoolExecutor(max_workers=n, initializer=install_worker,
+                                   initargs=(token, blob))
         hung = False
         try:
             lost, hung = _submit(pool, token, None, design, chunks, finish, own=True)
             if lost:
                 _isolate(token, blob, design, lost, finish)
+        except BaseException:  # Ctrl-C, or a store that cannot be written: stop at once
+            _terminate(pool)
+            raise
         finally:
             pool.shutdown(wait=not hung, cancel_futures=True)
     else:
         _submit(executor, token, blob, design, chunks, finish, own=False)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """End the workers of our own pool now: its queued tasks fail as a broken pool and
+    are never run (their points stay pending for the next run)."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.join(timeout=5)
 
 
 def _warm(tgt) -> None:
@@ -277,8 +291,9 @@ def _submit(ex: Executor, token, blob, design: Design, chunks, finish, *, own: b
                     pending.clear()
                     hung = True
     except BaseException:
-        for f in futures:
-            f.cancel()
+        if not own:  # our own pool is ended by _terminate (a cancelled future there trips
+            for f in futures:  # the pool's own clean-up when its workers are ended)
+                f.cancel()
         raise
     return sorted(lost), hung
 
@@ -313,7 +328,7 @@ def _isolate(token, blob, design: Design, lost: list[int], finish) -> None:
     try:
         for i in lost:
             if pool is None:
-                pool = ProcessPoolExecutor(max_workers=1, initializer=install,
+                pool = ProcessPoolExecutor(max_workers=1, initializer=install_worker,
                                            initargs=(token, blob))
             try:
                 rows = pool.submit(run_chunk, token, None, design.names,
@@ -324,6 +339,10 @@ def _isolate(token, blob, design: Design, lost: list[int], finish) -> None:
                 rows = [(i, "failed", "the worker process died while running this point "
                          "(a crash in native code, out of memory, or killed)", {}, 0.0)]
             finish(rows)
+    except BaseException:
+        if pool is not None:
+            _terminate(pool)
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True)

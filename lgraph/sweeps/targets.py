@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import pickle
+import signal
+import threading
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -234,6 +237,28 @@ def install(token: str, blob: bytes) -> None:
     if token not in _TARGETS:
         _TARGETS.clear()  # one study per worker at a time
         _TARGETS[token] = pickle.loads(blob)
+
+
+#: Seconds between a pool worker's checks that the sweep that started it is still alive.
+PARENT_POLL = 0.2
+
+
+def install_worker(token: str, blob: bytes) -> None:
+    """Initializer of the sweep's own process pool: :func:`install`, and make the worker
+    belong to the sweep. It ignores Ctrl-C (the sweep itself stops it: a Ctrl-C reaches
+    every process of the terminal's group), and it exits as soon as the process that
+    started it is gone (killed, even by SIGKILL), so no worker outlives its sweep."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="lgraph-sweep-parent").start()
+    install(token, blob)
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL)
+    os._exit(1)  # the sweep is gone: nobody reads this worker's results
 
 
 def run_chunk(token: str, blob: bytes | None, names: tuple[str, ...],
