@@ -78,14 +78,12 @@ def describe(obj: Any, depth: int = DEPTH) -> Any:
     Examples
     --------
     >>> describe({"V_s": 1, "t": (0, 2.5)})
-    {'V_s': 1, 't': ['0', '2.5']}
+    {'V_s': '1.0', 't': ['0.0', '2.5']}
     """
     if obj is None or isinstance(obj, (bool, str)):
         return obj
-    if isinstance(obj, (int, np.integer)) and not isinstance(obj, bool):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return repr(float(obj))
+    if isinstance(obj, (int, np.integer, float, np.floating)):  # 2 and 2.0 alike
+        return repr(float(obj)) if abs(obj) < 2**53 else repr(obj)
     if isinstance(obj, np.ndarray):
         a = np.ascontiguousarray(obj)
         if a.dtype == object:
