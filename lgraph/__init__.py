@@ -27,7 +27,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from lgraph import _legacy
-from lgraph.version import __version__
+from lgraph.version import __version__ as __version__
 
 #: Public name -> (module, attribute); attribute None for a module.
 _EXPORTS: dict[str, tuple[str, str | None]] = {

@@ -17,7 +17,7 @@ import lgraph
 from lgraph import _legacy
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import layers  # noqa: E402
+import layers
 
 ROOT = Path(lgraph.__file__).resolve().parent
 

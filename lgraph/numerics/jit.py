@@ -43,7 +43,6 @@ from typing import Any
 import numpy as np
 
 from lgraph import cachedir
-
 from lgraph.numerics import printer, roots
 from lgraph.numerics.codegen import MAXIT, RRES, RTOL
 from lgraph.numerics.errors import CompileError

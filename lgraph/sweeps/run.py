@@ -13,9 +13,10 @@ from typing import Any
 
 from lgraph.progress import Progress
 from lgraph.sweeps.design import Design, SweepError, grid_design, sample_design
+from lgraph.sweeps.fingerprint import fingerprint
 from lgraph.sweeps.store import open_store
 from lgraph.sweeps.table import SweepTable
-from lgraph.sweeps.targets import evaluate, install, make_target, pack, run_chunk
+from lgraph.sweeps.targets import evaluate, install_worker, make_target, pack, run_chunk
 
 __all__ = ["sweep"]
 
@@ -121,6 +122,7 @@ def sweep(
     db = open_store(store)
     design = _design(grid, samples, ranges, method, seed, db)
     tgt.check(design.names)
+    _check_names(design.names, list(getattr(tgt, "metrics", None) or {}))
     if executor is not None and executor != "serial" and not isinstance(executor, Executor):
         raise SweepError(f"executor: a concurrent.futures.Executor or 'serial', got "
                          f"{executor!r}")
@@ -133,7 +135,7 @@ def sweep(
     done: dict[int, tuple] = {}
     try:
         if db is not None:
-            done = db.open(design, tgt.description)
+            done = db.open(design, fingerprint(tgt, design.names))
             if retry_failed:
                 done = {i: r for i, r in done.items() if r[0] == "ok"}
         todo = [i for i in range(len(design.points)) if i not in done]
@@ -142,7 +144,13 @@ def sweep(
                      len(design.points), db.path, len(todo))
         results: dict[int, tuple] = dict(done)
 
+        seen: set[str] = set(getattr(tgt, "metrics", None) or {})
+
         def finish(rows: list[tuple]) -> None:
+            new = {m for r in rows for m in r[3]} - seen
+            if new:  # a function target's metrics are known when it returns them
+                _check_names(design.names, sorted(new))
+                seen.update(new)
             if db is not None:
                 db.record(rows)
             for i, *rest in rows:
@@ -158,6 +166,22 @@ def sweep(
         if db is not None:
             db.close()
     return _table(design, tgt, results, computed=len(todo))
+
+
+def _check_names(parameters: Sequence[str], metrics: Sequence[str]) -> None:
+    """Refuse parameter and metric names that are the table's own columns, and metrics named
+    as parameters (each would silently overwrite the other); every clash at once."""
+    problems = []
+    own = SweepTable.OWN
+    problems += [f"parameter {n!r} has the name of the table's column {n!r}; rename the "
+                 "parameter" for n in parameters if n in own]
+    problems += [f"metric {m!r} has the name of the table's column {m!r} "
+                 f"({', '.join(own)} are the table's own); rename the metric"
+                 for m in metrics if m in own]
+    problems += [f"metric {m!r} has the name of a parameter; rename the metric"
+                 for m in metrics if m in parameters]
+    if problems:
+        raise SweepError(problems)
 
 
 def _design(grid, samples, ranges, method, seed, db) -> Design:
@@ -199,16 +223,30 @@ def _run(tgt, design: Design, todo: list[int], executor, workers, chunksize,
     log.debug("sweep: %d points in %d tasks on %s", len(todo), len(chunks),
              f"{n} local processes" if own else type(executor).__name__)
     if own:
-        pool = ProcessPoolExecutor(max_workers=n, initializer=install, initargs=(token, blob))
+        pool = ProcessPoolExecutor(max_workers=n, initializer=install_worker,
+                                   initargs=(token, blob))
         hung = False
         try:
             lost, hung = _submit(pool, token, None, design, chunks, finish, own=True)
             if lost:
                 _isolate(token, blob, design, lost, finish)
+        except BaseException:  # Ctrl-C, or a store that cannot be written: stop at once
+            _terminate(pool)
+            raise
         finally:
             pool.shutdown(wait=not hung, cancel_futures=True)
     else:
         _submit(executor, token, blob, design, chunks, finish, own=False)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """End the workers of our own pool now: its queued tasks fail as a broken pool and
+    are never run (their points stay pending for the next run)."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.join(timeout=5)
 
 
 def _warm(tgt) -> None:
@@ -253,8 +291,9 @@ def _submit(ex: Executor, token, blob, design: Design, chunks, finish, *, own: b
                     pending.clear()
                     hung = True
     except BaseException:
-        for f in futures:
-            f.cancel()
+        if not own:  # our own pool is ended by _terminate (a cancelled future there trips
+            for f in futures:  # the pool's own clean-up when its workers are ended)
+                f.cancel()
         raise
     return sorted(lost), hung
 
@@ -289,7 +328,7 @@ def _isolate(token, blob, design: Design, lost: list[int], finish) -> None:
     try:
         for i in lost:
             if pool is None:
-                pool = ProcessPoolExecutor(max_workers=1, initializer=install,
+                pool = ProcessPoolExecutor(max_workers=1, initializer=install_worker,
                                            initargs=(token, blob))
             try:
                 rows = pool.submit(run_chunk, token, None, design.names,
@@ -300,13 +339,18 @@ def _isolate(token, blob, design: Design, lost: list[int], finish) -> None:
                 rows = [(i, "failed", "the worker process died while running this point "
                          "(a crash in native code, out of memory, or killed)", {}, 0.0)]
             finish(rows)
+    except BaseException:
+        if pool is not None:
+            _terminate(pool)
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True)
 
 
 def _table(design: Design, tgt, results: dict[int, tuple], computed: int) -> SweepTable:
-    names = list(getattr(tgt, "metrics", {}) or {})
+    expected = list(getattr(tgt, "metrics", {}) or {})
+    names = list(expected)
     for i in range(len(design.points)):
         r = results.get(i)
         if r is not None:
@@ -317,9 +361,11 @@ def _table(design: Design, tgt, results: dict[int, tuple], computed: int) -> Swe
     for i, values in enumerate(design.points):
         status, error, metrics, wall = results.get(i, ("failed", "not run", {}, math.nan))
         row: dict[str, Any] = dict(zip(design.names, values, strict=True))
-        clash = [m for m in metrics if m in row]
-        if clash:
-            raise SweepError(f"metric names {clash} are also parameter names; rename them")
+        missing = [m for m in expected if m not in metrics]
+        if status == "ok" and missing:  # a metric that was not computed is never ok
+            status = "failed"
+            error = (f"metrics {', '.join(missing)} were not computed for this point; run "
+                     "the study again with a new store")
         row.update({m: metrics.get(m, math.nan) for m in names})
         row.update(status=status, error=error, wall_time=wall)
         rows.append(row)
