@@ -79,7 +79,9 @@ def test_every_difference_is_named_at_once_and_other_values_or_models_are_refuse
 def test_another_lgraph_version_is_refused(tmp_path, monkeypatch):
     db = tmp_path / "s.sqlite"
     study(db)
-    monkeypatch.setattr(lgraph, "__version__", "99.0")
+    import lgraph.version
+
+    monkeypatch.setattr(lgraph.version, "__version__", "99.0")  # the one source of it
     with pytest.raises(SweepError, match=r"  - lgraph .*stored 0\..*this study 99\.0"):
         study(db)
 
