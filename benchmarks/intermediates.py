@@ -22,10 +22,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import lgraph
 from lgraph.components.hydraulic import Cylinder, Line, PressureSource, Servovalve
 from lgraph.components.mechanical import Damper, Gravity, Mass, Spring
-
-import lgraph
 
 LPM = 1e-3 / 60
 X = {"P_L1_C1": 6.9e6, "Q_L1_I1": 2e-5, "Q_L2_I1": 2e-5, "P_L2_C1": 1e4, "P_cyl_C1": 2.5e6,

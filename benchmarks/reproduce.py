@@ -57,11 +57,10 @@ def main(argv=None) -> int:
     ap.add_argument("--no-solvers", action="store_true", help="skip the solver comparison")
     args = ap.parse_args(argv)
     load0 = os.getloadavg()[0]
+    from lgraph import numerics
     from lgraph.systems.servo import ServoParameters, symbolic_equations
     from lgraph.systems.servo.figures import held
     from lgraph.systems.servo.loops import backend, compiled, loop_values
-
-    from lgraph import numerics
 
     T = args.t_end
     p = ServoParameters()

@@ -30,8 +30,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
-    from lgraph.systems.servo import plant
     from simulate import servo_graph as hand_graph
+
+    from lgraph.systems.servo import plant
 
     base = best(lambda: hand_graph().formulate(), args.repeat)
     rows = [("hand-wired servo formulate (baseline)", base)]

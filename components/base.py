@@ -51,6 +51,8 @@ from types import MappingProxyType
 from typing import Any, ClassVar
 
 import sympy as sp
+
+from lgraph import ElementError, Kind, LGraphError, LinearGraph
 from lgraph.components.builder import Builder, toml_value
 from lgraph.components.parameters import (
     Parameter,
@@ -59,8 +61,6 @@ from lgraph.components.parameters import (
     read_parameter,
     to_plain,
 )
-
-from lgraph import ElementError, Kind, LGraphError, LinearGraph
 
 __all__ = ["REGISTRY", "Component", "GroundedPort", "Macro", "OnePort", "Parameter", "Port",
            "TwoPort", "params"]

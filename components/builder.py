@@ -9,9 +9,8 @@ from typing import TYPE_CHECKING, Any
 from lgraph import parse_value
 
 if TYPE_CHECKING:  # pragma: no cover
-    from lgraph.components.base import Component
-
     from lgraph import Kind, LinearGraph
+    from lgraph.components.base import Component
 
 __all__ = ["Builder", "toml_value"]
 

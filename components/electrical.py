@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+from lgraph import Kind
 from lgraph.components.base import Macro, OnePort, Parameter, Port, TwoPort, params
 from lgraph.components.mechanical.rotational import Inertia, RotaryDamper
-
-from lgraph import Kind
 
 __all__ = ["Capacitor", "CurrentSource", "DCMotor", "Inductor", "Resistor", "Transformer",
            "VoltageSource"]

@@ -10,10 +10,9 @@ from __future__ import annotations
 import math
 import random
 
+import lgraph
 from lgraph.components.hydraulic import Cylinder, Line, PressureSource, Servovalve
 from lgraph.components.mechanical import Damper, Gravity, Mass, Spring
-
-import lgraph
 
 LPM = 1e-3 / 60
 PS = 70e5

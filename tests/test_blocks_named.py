@@ -84,9 +84,8 @@ def test_block_outputs_are_named_and_equal_the_substituted_loop():
 def test_servo_force_loop_is_the_substituted_loop_at_random_points():
     """The linearising force controller on the constrained servo: the compiled closed loop
     (controller computed once) equals the plant with the law substituted into i_sv."""
-    from lgraph.systems.servo import ServoParameters, symbolic_equations
-
     from lgraph.blocks import linearizing_controller
+    from lgraph.systems.servo import ServoParameters, symbolic_equations
 
     def values(eqs):
         names = {q.name for q in eqs.parameters}

@@ -151,9 +151,8 @@ def test_free_force_loop_is_stored_by_the_content_of_its_reference(cache):
     """Fig. 5c's loop is stored with its random reference: a second build with the same
     content loads it (the same signal), one with another seed is its own loop, never the
     stored one with the other signal."""
-    from lgraph.systems.servo.loops import free_force_loop
-
     from lgraph.blocks import RandomSignal
+    from lgraph.systems.servo.loops import free_force_loop
 
     def ref(seed):
         return RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=seed)

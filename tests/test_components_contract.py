@@ -8,10 +8,10 @@ import inspect
 import tomllib
 from importlib.metadata import entry_points
 
-import lgraph.components
 import pytest
 import sympy as sp
 
+import lgraph.components
 from lgraph import ElementError, LinearGraph
 from lgraph.io import netlist
 

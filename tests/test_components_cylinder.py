@@ -8,12 +8,12 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from lgraph.components.hydraulic import Cylinder, FlowSource, PressureSource, Servovalve
-from lgraph.components.mechanical import Damper, ForceSource, Gravity, Mass, Spring, VelocitySource
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
 import lgraph
+from lgraph.components.hydraulic import Cylinder, FlowSource, PressureSource, Servovalve
+from lgraph.components.mechanical import Damper, ForceSource, Gravity, Mass, Spring, VelocitySource
 
 LPM = 1e-3 / 60
 PS = 70e5

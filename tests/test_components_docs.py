@@ -7,9 +7,10 @@ import importlib
 import importlib.util
 from pathlib import Path
 
-import lgraph.components
 import pytest
 from doctest_util import run_doctests
+
+import lgraph.components
 
 ROOT = Path(__file__).resolve().parent.parent
 MODULES = ["lgraph.components", "lgraph.components.base", "lgraph.components.parameters",

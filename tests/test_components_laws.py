@@ -7,6 +7,9 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
+from scipy.optimize import brentq
+
+import lgraph
 from lgraph.components.electrical import (
     Capacitor,
     DCMotor,
@@ -48,9 +51,6 @@ from lgraph.components.mechanical import (
     TorsionSpring,
     VelocitySource,
 )
-from scipy.optimize import brentq
-
-import lgraph
 
 LPM = 1e-3 / 60  # 1 l/min in m^3/s
 RHO, MU, BETA = 870.0, 0.02784, 1.0e9  # ISO VG32 at 40 C; effective bulk modulus

@@ -8,9 +8,9 @@ from itertools import pairwise
 import numpy as np
 import pytest
 import sympy as sp
-from lgraph.components.hydraulic import Line, PressureSource
 
 import lgraph
+from lgraph.components.hydraulic import Line, PressureSource
 
 L, D, RHO, BETA, MU = 1.0, 0.016, 870.0, 1.0e9, 0.02784
 C_WAVE = math.sqrt(BETA / RHO)  # 1072 m/s

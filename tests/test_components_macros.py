@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import pytest
 import sympy as sp
+
+import lgraph
 from lgraph.components.base import Macro, Port
 from lgraph.components.electrical import DCMotor, Inductor, Resistor, VoltageSource
 from lgraph.components.hydraulic import (
@@ -33,8 +35,6 @@ from lgraph.components.mechanical import (
     RotaryDamper,
     Spring,
 )
-
-import lgraph
 
 S = sp.Symbol
 CYL = dict(A_1="A_1", A_2="A_2", L="L_s", V_01="V_01", V_02="V_02", beta="beta", M_p="M_p",

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from lgraph.components.hydraulic import Capacitance, Leakage, PressureSource, Servovalve
 from scipy.optimize import fsolve
 
 import lgraph
+from lgraph.components.hydraulic import Capacitance, Leakage, PressureSource, Servovalve
 from lgraph.expressions.functions import signed_sqrt
 
 LPM = 1e-3 / 60

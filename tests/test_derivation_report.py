@@ -16,11 +16,11 @@ import pytest
 import strategies
 import sympy as sp
 from hypothesis import HealthCheck, given, settings
-from lgraph.components.hydraulic import Cylinder, PressureSource
-from lgraph.components.mechanical import ForceSource, Spring
 from scipy.optimize import brentq
 
 import lgraph
+from lgraph.components.hydraulic import Cylinder, PressureSource
+from lgraph.components.mechanical import ForceSource, Spring
 from lgraph.equations.derivation import latex
 from lgraph.equations.state_equations import t
 from lgraph.io import netlist

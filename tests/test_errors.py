@@ -217,7 +217,8 @@ def _netlist(elements):
 
 
 def _parse_problems(elements, family):
-    netlist = pytest.importorskip("lgraph.io.netlist")
+    from lgraph.io import netlist
+
     return _raises_once(lambda: netlist.parse(_netlist(elements)).graph.validate(), family)
 
 

@@ -10,10 +10,10 @@ import re
 import numpy as np
 import pytest
 import sympy as sp
-from lgraph.components.hydraulic import Servovalve
 from paper_servo import LPM, PS, components_of
 
 import lgraph
+from lgraph.components.hydraulic import Servovalve
 from lgraph.expressions.functions import signed_sqrt
 
 S = sp.Symbol

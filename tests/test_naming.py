@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-from lgraph.components.hydraulic import Cylinder, Leakage, PressureSource, Servovalve
-from lgraph.components.mechanical import Damper, Gravity, Mass, Spring
 
 import lgraph
+from lgraph.components.hydraulic import Cylinder, Leakage, PressureSource, Servovalve
+from lgraph.components.mechanical import Damper, Gravity, Mass, Spring
 from lgraph.equations.naming import NamingError
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from lgraph.components.hydraulic import Cylinder, PressureSource, Servovalve
-from lgraph.components.mechanical import ForceSensor, Gravity, Mass
 from scipy.optimize import brentq
 
 import lgraph
+from lgraph.components.hydraulic import Cylinder, PressureSource, Servovalve
+from lgraph.components.mechanical import ForceSensor, Gravity, Mass
 from lgraph.expressions.functions import signed_sqrt
 from lgraph.numerics import (
     ConvergenceError,

@@ -7,9 +7,9 @@ import json
 import math
 
 import pytest
-from lgraph.systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
 
 from lgraph.cli.main import main
+from lgraph.systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import servo_memo
+
 from lgraph.systems.servo.compare import compare, compare_equation
 from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
 from lgraph.systems.servo.report import compare_paper
@@ -120,9 +121,8 @@ def test_the_comparison_does_not_depend_on_the_random_points(views, findings):
 def test_every_printed_symbol_has_a_unit_or_is_reported(findings):
     """Every printed name has a unit and a meaning, or the finding of its equation names it:
     nothing printed is passed over silently."""
-    from lgraph.systems.servo.reading import read_printed
-
     from lgraph.expressions.dimensions import unit_dimension
+    from lgraph.systems.servo.reading import read_printed
 
     for meaning in NOMENCLATURE.values():
         unit_dimension(meaning.unit)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from lgraph.systems.servo import ServoParameters
 from lgraph.systems.servo.figures import STEP, crossing_time, held
 from lgraph.systems.servo.loops import compiled, loop_values

@@ -9,12 +9,12 @@ import random
 
 import numpy as np
 import pytest
-from lgraph.systems.servo import ServoParameters, symbolic_equations
-from lgraph.systems.servo.system import SERVO, SERVO_CONSTRAINED
 from scipy.optimize import brentq
 
 import lgraph
 from lgraph.numerics.modes import modes
+from lgraph.systems.servo import ServoParameters, symbolic_equations
+from lgraph.systems.servo.system import SERVO, SERVO_CONSTRAINED
 
 P = ServoParameters()
 LEAK = 3e-13  # a cross-port leakage, so that its terms are tested too
@@ -176,6 +176,7 @@ def test_derived_gains_equal_the_printed_eq_21_at_random_points():
     """Eq. (21) written here from the paper; K_m and K_l exchanged for i < 0 (text below
     Eq. 17)."""
     import sympy as sp
+
     from lgraph.systems.servo.report import derived_gains
 
     gains = derived_gains()

@@ -3,11 +3,11 @@ component's modulating input), by a block (``units=``), or carried along connect
 through blocks whose ports share a unit, where that is unambiguous; shown in results."""
 
 import pytest
-from lgraph.components.hydraulic import Capacitance, PressureSource, Servovalve
 
 import lgraph
 from lgraph.blocks import PD, BlockError, Diagram, Step, UserBlock, ZeroOrderHold
 from lgraph.blocks.signal_units import port_units
+from lgraph.components.hydraulic import Capacitance, PressureSource, Servovalve
 from lgraph.errors import ElementError
 from lgraph.numerics import compile, simulate
 

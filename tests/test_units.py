@@ -136,8 +136,9 @@ def test_component_call_with_units_equals_si_call():
 
 
 def test_component_call_with_sympy_units():
-    from lgraph.components.hydraulic import Capacitance
     from sympy.physics import units as u
+
+    from lgraph.components.hydraulic import Capacitance
 
     c = Capacitance("C1", ["a", "ground"], V=2 * u.liter, beta=1 * u.giga * u.pascal)
     assert float(c.V) == pytest.approx(2e-3) and float(c.beta) == pytest.approx(1e9)

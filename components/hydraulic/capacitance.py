@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+from lgraph import Kind
 from lgraph.components.base import OnePort, Parameter, params
 from lgraph.components.parameters import as_expr
-
-from lgraph import Kind
 
 __all__ = ["Capacitance", "Chamber"]
 

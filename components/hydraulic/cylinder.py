@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import sympy as sp
+
+from lgraph import Kind, across
 from lgraph.components.base import Macro, Parameter, Port, TwoPort, params
 from lgraph.components.hydraulic.capacitance import Chamber
 from lgraph.components.hydraulic.resistance import Leakage
 from lgraph.components.mechanical import Damper, ForceSource, Friction, Mass
 from lgraph.components.parameters import as_expr, numeric
 from lgraph.components.smooth import ramp, step
-
-from lgraph import Kind, across
 
 __all__ = ["Cylinder", "Piston"]
 

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from lgraph.components.base import OnePort, Parameter, params
-
 from lgraph import Kind
+from lgraph.components.base import OnePort, Parameter, params
 
 __all__ = ["Inertance"]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sympy as sp
+
 from lgraph.components.base import Macro, Parameter, Port, params
 from lgraph.components.hydraulic.capacitance import Capacitance
 from lgraph.components.hydraulic.inertance import Inertance

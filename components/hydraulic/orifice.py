@@ -7,10 +7,10 @@ from itertools import pairwise
 
 import numpy as np
 import sympy as sp
-from lgraph.components.base import OnePort, Parameter, params
-from lgraph.components.parameters import as_expr
 
 from lgraph import Kind, across, through
+from lgraph.components.base import OnePort, Parameter, params
+from lgraph.components.parameters import as_expr
 from lgraph.expressions.functions import reg_signed_sqrt, signed_sqrt, signed_square
 
 __all__ = ["LinearOrifice", "ModulatedOrifice", "Orifice", "PolynomialOrifice", "TableOrifice",

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import sympy as sp
-from lgraph.components.base import OnePort, Parameter, params
-from lgraph.components.parameters import numeric
 
 from lgraph import Kind, across, through
+from lgraph.components.base import OnePort, Parameter, params
+from lgraph.components.parameters import numeric
 
 __all__ = ["LaminarResistance", "Leakage"]
 

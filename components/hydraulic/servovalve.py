@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 
 import sympy as sp
+
+from lgraph import parse_value
 from lgraph.components.base import Macro, Parameter, Port, params
 from lgraph.components.hydraulic.orifice import VariableOrifice
 from lgraph.components.mechanical import Damper, ForceSource, Mass
 from lgraph.components.parameters import as_expr
 from lgraph.components.smooth import clip, ramp
-
-from lgraph import parse_value
 
 __all__ = ["Servovalve"]
 

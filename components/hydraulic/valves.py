@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import sympy as sp
-from lgraph.components.base import OnePort, Parameter, params
-from lgraph.components.smooth import opening
 
 from lgraph import Kind, across
+from lgraph.components.base import OnePort, Parameter, params
+from lgraph.components.smooth import opening
 
 __all__ = ["CheckValve", "PressureControlledValve", "ReliefValve"]
 

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from lgraph.components.base import GroundedPort, OnePort, Parameter, TwoPort, params
-
 from lgraph import Kind
+from lgraph.components.base import GroundedPort, OnePort, Parameter, TwoPort, params
 
 __all__ = ["Gear", "Inertia", "RackPinion", "RotaryDamper", "SpeedSource", "TorqueSource",
            "TorsionSpring"]

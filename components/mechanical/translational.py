@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import sympy as sp
-from lgraph.components.base import GroundedPort, Macro, OnePort, Parameter, Port, TwoPort, params
-from lgraph.components.parameters import as_expr
 
 from lgraph import Kind, across
+from lgraph.components.base import GroundedPort, Macro, OnePort, Parameter, Port, TwoPort, params
+from lgraph.components.parameters import as_expr
 
 __all__ = ["Damper", "ForceSensor", "ForceSource", "Friction", "Gravity", "Lever", "Mass",
            "Spring", "VelocitySource"]

@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import sympy as sp
+
+from lgraph import parse_value
 from lgraph.systems.servo.modelview import ModelView
 from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
 from lgraph.systems.servo.reading import (
@@ -51,8 +53,6 @@ from lgraph.systems.servo.resolve import (
     to_model,
     vanishes,
 )
-
-from lgraph import parse_value
 
 __all__ = ["Finding", "ModelView", "compare", "compare_equation", "findings_to_json"]
 

@@ -11,6 +11,7 @@ import math
 from collections.abc import Mapping, Sequence
 
 import sympy as sp
+
 from lgraph.systems.servo.compare import Finding, ModelView
 from lgraph.systems.servo.parameters import DERIVED, ServoParameters
 from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED
@@ -77,10 +78,9 @@ def _state_of(eq_number: str) -> str | None:
 
 
 def _modes_section(variant: str, params: ServoParameters) -> list[str]:
-    from lgraph.systems.servo.system import SERVO, SERVO_CONSTRAINED
-
     import lgraph
     from lgraph.numerics.modes import modes
+    from lgraph.systems.servo.system import SERVO, SERVO_CONSTRAINED
 
     system = SERVO if variant == "servo" else SERVO_CONSTRAINED
     eqs = system.derive()

@@ -15,11 +15,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
-from lgraph.systems.servo.parameters import ServoParameters
 
 from lgraph.blocks import RandomSignal
 from lgraph.numerics import RangeError, SolverError
+from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
+from lgraph.systems.servo.parameters import ServoParameters
 
 __all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "fig5a", "fig5b", "fig5c", "fig6a", "fig6b",
            "held", "sine_fit"]

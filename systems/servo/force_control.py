@@ -35,11 +35,11 @@ from __future__ import annotations
 from functools import lru_cache
 
 import sympy as sp
-from lgraph.systems.servo.parameters import ServoParameters
-from lgraph.systems.servo.plant import SOURCES, symbolic_equations
 
 from lgraph.blocks import UserBlock, linearizing_controller
 from lgraph.memo import remember
+from lgraph.systems.servo.parameters import ServoParameters
+from lgraph.systems.servo.plant import SOURCES, symbolic_equations
 
 __all__ = ["FORCE", "force_branches", "servo_force_law"]
 

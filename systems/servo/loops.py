@@ -24,14 +24,13 @@ import os
 from dataclasses import dataclass
 from functools import lru_cache
 
+from lgraph.blocks import Constant, Diagram, Sine, Step
+from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
+from lgraph.memo import remember
 from lgraph.systems.servo.force_control import servo_force_law
 from lgraph.systems.servo.motion_control import model_based_motion, pd_motion
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.plant import SOURCES, symbolic_equations
-
-from lgraph.blocks import Constant, Diagram, Sine, Step
-from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
-from lgraph.memo import remember
 
 __all__ = [
     "ControllerSettings",

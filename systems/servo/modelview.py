@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+
 from lgraph.systems.servo.reading import NotComparable
 
 __all__ = ["ModelView"]

@@ -40,11 +40,10 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from lgraph.components.hydraulic import Cylinder, Line, PressureSource, Servovalve
-from lgraph.components.mechanical import ForceSensor, Gravity, Mass
-
 import lgraph
 from lgraph import components
+from lgraph.components.hydraulic import Cylinder, Line, PressureSource, Servovalve
+from lgraph.components.mechanical import ForceSensor, Gravity, Mass
 from lgraph.memo import remember
 
 __all__ = ["PAPER_NAMES", "VARIANTS", "servo_graph", "symbolic_equations"]

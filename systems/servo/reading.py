@@ -12,10 +12,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import sympy as sp
-from lgraph.systems.servo.printed import NOMENCLATURE
 
 from lgraph import parse_value
 from lgraph.expressions.parser import FUNCTIONS
+from lgraph.systems.servo.printed import NOMENCLATURE
 
 _KNOWN_FUNCTIONS = {*FUNCTIONS, "signed_sqrt", "reg_signed_sqrt", "signed_square"}
 

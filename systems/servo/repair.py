@@ -5,6 +5,9 @@ from __future__ import annotations
 from typing import Any
 
 import sympy as sp
+
+from lgraph.expressions.dimensions import DimensionError, dimension_problems, format_dimension
+from lgraph.expressions.dimensions import dimension_of as _dim
 from lgraph.systems.servo.printed import NOMENCLATURE
 from lgraph.systems.servo.reading import (
     TIME_DERIVATIVE,
@@ -15,9 +18,6 @@ from lgraph.systems.servo.reading import (
     show,
 )
 from lgraph.systems.servo.resolve import Context, close_gain, resolve, simplified, vanishes
-
-from lgraph.expressions.dimensions import DimensionError, dimension_problems, format_dimension
-from lgraph.expressions.dimensions import dimension_of as _dim
 
 
 def _units(p: Printed) -> dict[str, str]:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 
 import sympy as sp
+
 from lgraph.systems.servo.compare import Finding, compare, findings_to_json
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.views import model_views

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+
+from lgraph import parse_value
 from lgraph.systems.servo.modelview import ModelView
 from lgraph.systems.servo.printed import NOMENCLATURE
 from lgraph.systems.servo.reading import (
@@ -16,8 +18,6 @@ from lgraph.systems.servo.reading import (
     UnknownSymbol,
     show,
 )
-
-from lgraph import parse_value
 
 
 @dataclass

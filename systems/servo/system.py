@@ -14,10 +14,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from lgraph.io.prebuilt import NominalPoint, PrebuiltSystem, Setting
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.plant import servo_graph, symbolic_equations
-
-from lgraph.io.prebuilt import NominalPoint, PrebuiltSystem, Setting
 
 __all__ = ["SERVO", "SERVO_CONSTRAINED", "parameters_of"]
 

@@ -8,6 +8,7 @@ variables around the bridge; nothing here restates a law.
 from __future__ import annotations
 
 import sympy as sp
+
 from lgraph.systems.servo.compare import ModelView
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.plant import servo_graph, symbolic_equations
