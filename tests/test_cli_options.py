@@ -79,6 +79,7 @@ def test_simulate_json_points_and_solver_options(capsys, tmp_path):
                                atol=1.0)
 
 
+@pytest.mark.needs_extra("matplotlib")
 def test_simulate_writes_json_file_and_plot(capsys, tmp_path):
     out, png = tmp_path / "r.json", tmp_path / "r.png"
     code, stdout, err = _run(capsys, *SIM, "--format", "json", "--output", str(out),
@@ -94,7 +95,7 @@ def test_simulate_writes_json_file_and_plot(capsys, tmp_path):
 def test_plot_without_matplotlib_is_a_clear_input_error(capsys, monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     code, _, err = _run(capsys, *SIM, "--plot", str(tmp_path / "p.png"))
-    assert code == 2 and "needs matplotlib" in err and "lgraph[plot]" in err
+    assert code == 2 and "needs matplotlib" in err and "lgraph-dynamics[plot]" in err
 
 
 @pytest.mark.parametrize("option", ["--output", "--plot"])

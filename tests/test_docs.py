@@ -108,7 +108,13 @@ def _run_python(block: Block, namespace: dict) -> None:
 RUNNABLE = [p for p in PAGES if any(b.page == p for b in ALL)]
 
 
-@pytest.mark.parametrize("page", RUNNABLE, ids=[p.name for p in RUNNABLE])
+#: Pages whose examples use optional extras (plots, tables).
+PAGE_NEEDS = {"README.md": ("matplotlib", "pandas"), "sweeps.md": ("matplotlib", "pandas")}
+
+
+@pytest.mark.parametrize("page", [
+    pytest.param(p, marks=pytest.mark.needs_extra(*PAGE_NEEDS[p.name])) if p.name in PAGE_NEEDS
+    else p for p in RUNNABLE], ids=[p.name for p in RUNNABLE])
 def test_page_runs_as_printed(page, tmp_path, monkeypatch, capsys):
     todo = [b for b in ALL if b.page == page]
     monkeypatch.chdir(tmp_path)

@@ -38,7 +38,13 @@ def test_every_collected_module_checks_an_output():
     assert [n for n in CORE if not checked(n)] == []
 
 
-@pytest.mark.parametrize("name", CORE)
+#: Modules whose examples draw (matplotlib, the ``plot`` extra).
+MODULE_NEEDS = {"lgraph.display.draw": ("matplotlib",)}
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.needs_extra(*MODULE_NEEDS[n])) if n in MODULE_NEEDS
+    else n for n in CORE])
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
     result = run_doctests(mod)

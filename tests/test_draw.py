@@ -123,4 +123,4 @@ def test_draw_command_errors(tmp_path, capsys, monkeypatch):
     assert "cannot write" in capsys.readouterr().err
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     assert main(["draw", str(EXAMPLE), "--out", str(tmp_path / "g.svg")]) == 2
-    assert "lgraph[plot]" in capsys.readouterr().err
+    assert "lgraph-dynamics[plot]" in capsys.readouterr().err

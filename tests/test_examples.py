@@ -44,6 +44,7 @@ def test_every_example_is_covered_here():
     assert set(gallery.names()) == set(FIGURES) | SCRIPTS
 
 
+@pytest.mark.needs_extra("matplotlib")
 @pytest.mark.parametrize("name", sorted(FIGURES))
 def test_netlist_example_draws_its_figures(name, tmp_path, capsys):
     png, svg = tmp_path / f"{name}.png", tmp_path / f"{name}.svg"
@@ -138,6 +139,7 @@ def test_dc_motor_gear_steady_speed_and_modes():
     assert eqs.order == 2  # dependent storage: the gear joins the two inertias
 
 
+@pytest.mark.needs_extra("matplotlib")
 def test_water_hammer_against_the_wave_solution(tmp_path, capsys):
     wh = _script("water_hammer")
     _res, _p_valve, measured, wave = wh.run(sections=40, backend="python")
@@ -153,6 +155,7 @@ def test_water_hammer_against_the_wave_solution(tmp_path, capsys):
     assert png.read_bytes()[:4] == b"\x89PNG" and "wave solution" in capsys.readouterr().out
 
 
+@pytest.mark.needs_extra("matplotlib")
 def test_servo_modes_against_the_hydraulic_natural_frequency(tmp_path, capsys):
     sm = _script("servo_modes")
     ratios = {}

@@ -21,6 +21,7 @@ def model():
     return rc_model()
 
 
+@pytest.mark.needs_extra("pandas")
 def test_grid_of_a_model_matches_the_closed_form_serially_and_in_a_pool(model):
     serial = lgraph.sweep(model, grid=GRID, executor="serial", **RC)
     pool = lgraph.sweep(model, grid=GRID, workers=2, chunksize=2, **RC)

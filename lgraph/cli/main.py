@@ -132,7 +132,7 @@ def cmd_simulate(args) -> int:
             import matplotlib  # noqa: F401
         except ImportError:
             raise CLIError("--plot needs matplotlib, which is not installed: "
-                           "pip install 'lgraph[plot]'") from None
+                           "pip install 'lgraph-dynamics[plot]'") from None
     target, eqs, model, given = _numeric_model(args)
     # a prebuilt system starts at its operating point unless told otherwise
     if args.x0 == "steady" or (args.x0 is None and target.system is not None):
@@ -168,7 +168,7 @@ def cmd_draw(args) -> int:
         import matplotlib  # noqa: F401
     except ImportError:
         raise CLIError("lgraph draw needs matplotlib, which is not installed: "
-                       "pip install 'lgraph[plot]'") from None
+                       "pip install 'lgraph-dynamics[plot]'") from None
     nl = _target(args)
     try:
         draw.save(nl.graph(), args.out, layout=args.layout)
@@ -303,7 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
                            help="absolute tolerance in SI units of the states (default 1e-9)")
             s.add_argument("--plot", metavar="FILE",
                            help="also plot the states, one panel per unit, into FILE "
-                           "(.png, .svg, .pdf; needs matplotlib: pip install 'lgraph[plot]')")
+                           "(.png, .svg, .pdf; needs matplotlib: pip install "
+                           "'lgraph-dynamics[plot]')")
             s.add_argument("--x0", choices=("zero", "steady"), default=None,
                            help="initial state: all zero (the default for a netlist) or the "
                            "operating point (the default for a prebuilt system: its nominal "

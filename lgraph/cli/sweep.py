@@ -149,7 +149,7 @@ def cmd_sweep(args) -> int:
             from distributed import Client
         except ImportError:
             raise CLIError("--scheduler needs dask.distributed: pip install "
-                           "'lgraph[distributed]'") from None
+                           "'lgraph-dynamics[distributed]'") from None
         client = Client(args.scheduler)
         executor = client.get_executor()
     try:
@@ -222,7 +222,7 @@ def add_parser(sub, file_help: str, add_set) -> None:
     s.add_argument("--workers", type=int, help="local processes (default: the number of "
                    "CPUs; 1 runs in this process)")
     s.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler "
-                   "(tcp://host:8786; needs lgraph[distributed])")
+                   "(tcp://host:8786; needs lgraph-dynamics[distributed])")
     s.add_argument("--points", type=int, default=1001, help="output times per simulation")
     s.add_argument("--integrator", default="odeint",
                    choices=("odeint", "LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853"),

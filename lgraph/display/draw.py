@@ -63,7 +63,7 @@ def _matplotlib():
         from matplotlib.figure import Figure
     except ImportError:
         raise DrawError("drawing needs matplotlib, which is not installed: "
-                        "pip install 'lgraph[plot]'") from None
+                        "pip install 'lgraph-dynamics[plot]'") from None
     return Figure
 
 

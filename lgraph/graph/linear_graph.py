@@ -397,7 +397,8 @@ class LinearGraph(FormulationOptions):
     def draw(self, ax=None, *, layout: str = "kamada_kawai", seed: int = 1,
              title: str | None = None):
         """Draw the graph: oriented edges labelled by element, coloured by kind, normal tree
-        bold, links dashed, two-ports as coupled pairs (needs matplotlib, ``lgraph[plot]``).
+        bold, links dashed, two-ports as coupled pairs (needs matplotlib,
+        ``lgraph-dynamics[plot]``).
 
         Parameters
         ----------

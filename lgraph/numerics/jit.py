@@ -67,7 +67,7 @@ def available() -> bool:
 def missing() -> CompileError:
     """The error for backend "numba" without numba."""
     return CompileError(
-        "backend='numba' needs numba: pip install 'lgraph[fast]' (or numba), or use "
+        "backend='numba' needs numba: pip install 'lgraph-dynamics[fast]' (or numba), or use "
         "backend='python'"
     )
 

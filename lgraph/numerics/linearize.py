@@ -119,8 +119,8 @@ class LinearModel:
         try:
             import control
         except ImportError as exc:  # pragma: no cover - environment dependent
-            raise ImportError("to_control() needs python-control: pip install 'lgraph[control]'"
-                              ) from exc
+            raise ImportError("to_control() needs python-control: pip install "
+                              "'lgraph-dynamics[control]'") from exc
         m = self.select(outputs) if outputs is not None else self
         A, B, C, D, E, F = (np.asarray(v, dtype=float) for v in (m.A, m.B, m.C, m.D, m.E, m.F))
         states = list(m.states)

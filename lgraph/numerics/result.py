@@ -234,7 +234,7 @@ class SimulationResult:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError(
-                "to_pandas() needs pandas: pip install 'lgraph[pandas]'"
+                "to_pandas() needs pandas: pip install 'lgraph-dynamics[pandas]'"
             ) from exc
         cols = list(columns) if columns is not None else self.columns()
         df = pd.DataFrame({c: self[c] for c in cols}, index=pd.Index(self.t, name="time"))
@@ -281,7 +281,8 @@ class SimulationResult:
         try:
             from matplotlib.figure import Figure
         except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError("plot() needs matplotlib: pip install 'lgraph[plot]'") from exc
+            raise ImportError("plot() needs matplotlib: pip install "
+                              "'lgraph-dynamics[plot]'") from exc
         names = names or self.states
         for n in names:
             self[n]

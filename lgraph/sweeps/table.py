@@ -78,7 +78,7 @@ class SweepTable:
             import pandas as pd
         except ImportError:
             raise ImportError("SweepTable.to_pandas needs pandas: pip install "
-                              "'lgraph[pandas]'") from None
+                              "'lgraph-dynamics[pandas]'") from None
         return pd.DataFrame({c: self[c] for c in self.columns}, columns=self.columns)
 
     def to_csv(self, path: str | Path | None = None) -> str:
