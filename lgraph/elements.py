@@ -144,6 +144,15 @@ def _node_key(node: object, domain: str) -> str:
     return reference_node(domain) if name == REFERENCE else name
 
 
+def _shown(v: sp.Expr) -> str:
+    """``v`` as a message shows it; a large one cut short (sympy sorts the terms of a sum to
+    print it, which costs more than deriving with it)."""
+    from .expression_builder import measure
+
+    n = measure(v)[0]
+    return str(v) if n <= 500 else f"(an expression of {n} nodes)"
+
+
 def make_element(
     name: object,
     kind: object,
@@ -228,7 +237,7 @@ def make_element(
     v = exprs.get("value")
     if (kind in _POSITIVE or kind in _NONZERO) and v is not None and not v.is_number:
         constraints.append(Constraint(v, "positive" if kind in _POSITIVE else "nonzero",
-                                      f"{label}: {kind.value_name} {v}", str(name)))
+                                      f"{label}: {kind.value_name} {_shown(v)}", str(name)))
     info = dict(info or {})
     if kind is Kind.D and (exprs["law"] is None) != (exprs["admittance"] is None):
         a, f = edges[0].across, edges[0].through

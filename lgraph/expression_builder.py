@@ -47,6 +47,9 @@ LIMITS = {
     "nodes": 5_000,  # syntax-tree nodes
     "depth": 100,  # nesting depth
     "exponent": 1_000.0,  # magnitude of a numeric exponent
+    "arguments": 20,  # arguments of one Min/Max (nested ones merged, as sympy does)
+    "hyperbolic": 1,  # sinh/cosh/tanh nested in one another (sympy's work doubles per level)
+    "size": 20_000,  # tree nodes after subsystem arguments are substituted
 }
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
@@ -103,6 +106,11 @@ class _Refused(Exception):
     """Raised inside the builder; turned into a ValueProblem naming the text."""
 
 
+#: Operators of a sum or product applied one by one; the rest are flattened at once (one by one,
+#: sympy re-flattens the whole chain at each operator: quadratic work in the chain's length).
+_PAIRWISE = 16
+
+
 class _Builder:
     """Build a sympy expression from a whitelisted syntax tree.
 
@@ -114,6 +122,7 @@ class _Builder:
         self.text = text
         self.funcs = _functions()
         self.depth = 0
+        self.memo: dict = {}  # measure() of the subexpressions built so far
 
     def build(self, node: ast.AST, *, condition: bool = False):
         self.depth += 1
@@ -212,9 +221,16 @@ class _Builder:
             rights.append(node.right)
             node = node.left
         a, va = self.build(node)
-        for op, r in zip(reversed(ops), reversed(rights), strict=True):
+        rest = []  # after the first operators, the terms are flattened once at the end
+        for k, (op, r) in enumerate(zip(reversed(ops), reversed(rights), strict=True)):
             b, vb = self.build(r)
-            a, va = self._apply(op, a, va, b, vb)
+            if k < _PAIRWISE:  # as sympy reads ``a + b + c`` (the forms users know)
+                a, va = self._apply(op, a, va, b, vb)
+                continue
+            _, va = self._apply(op, sp.Integer(family[0] is not ast.Add), va, b, vb)
+            rest.append(-b if op is ast.Sub else 1 / b if op is ast.Div else b)
+        if rest:  # sympy flattens a long sum or product once, not once per operator
+            a = (sp.Add if family[0] is ast.Add else sp.Mul)(a, *rest)
         return a, va
 
     def _apply(self, op, a, va, b, vb):
@@ -307,6 +323,10 @@ class _Builder:
                 raise _Refused(f"{name}() of {_short(', '.join(map(str, args)))} is not a "
                                "finite real number") from None
             self._check_range(v, (1.0,), False)
+        if name in _BOUNDED:
+            problem = bound_call(self.funcs[name], args, self.memo)
+            if problem:
+                raise _Refused(problem)
         try:
             return self.funcs[name](*args), v
         except (TypeError, ValueError) as exc:
@@ -336,11 +356,75 @@ def _short(s: str, n: int = 40) -> str:
     return s if len(s) <= n else f"{s[:n]}... ({len(s)} characters)"
 
 
+#: sympy evaluates these through assumption queries whose work doubles per nesting level
+_HYPERBOLIC = (sp.sinh, sp.cosh, sp.tanh)
+#: n-ary functions whose evaluation compares every pair of (merged) arguments
+_NARY = (sp.Min, sp.Max)
+_BOUNDED = {"sinh", "cosh", "tanh", "Min", "Max", "min", "max"}
+
+
+def measure(expr: sp.Basic, replace: dict | None = None, memo: dict | None = None,
+            _plain: dict | None = None) -> tuple[int, int, int]:
+    """``(size, hyperbolic, arguments)`` of ``expr.xreplace(replace)``, without building it.
+
+    ``size`` counts the nodes of the tree (a shared subexpression at each occurrence, as
+    printing, substituting and differentiating visit it), ``hyperbolic`` is the depth of
+    sinh/cosh/tanh nested in one another and ``arguments`` the most arguments of one Min or
+    Max once sympy merges nested ones. Shared subexpressions are measured once (``memo``), so
+    the work is linear in the expression's distinct nodes even when its tree is exponential.
+    """
+    memo = {} if memo is None else memo
+    plain = {} if _plain is None else _plain
+    return _measure(expr, replace or {}, memo, plain)[:3]
+
+
+def _measure(e, replace, memo, plain):
+    """(size, hyperbolic, arguments, func, merged count, hyperbolic calls) of one node (see
+    :func:`measure`; the calls are counted at each occurrence, like the size)."""
+    if e in replace:
+        r = replace[e]
+        if r not in plain:
+            plain[r] = _measure(r, {}, plain, plain) if isinstance(r, sp.Basic) else (
+                1, 0, 0, None, 1, 0)
+        return plain[r]
+    if e in memo:
+        return memo[e]
+    parts = [_measure(a, replace, memo, plain) for a in e.args]
+    size = 1 + sum(p[0] for p in parts)
+    hyp = max((p[1] for p in parts), default=0) + (e.func in _HYPERBOLIC)
+    nary = max((p[2] for p in parts), default=0)
+    count = 1
+    if e.func in _NARY:
+        count = sum(p[4] if p[3] is e.func else 1 for p in parts)
+        nary = max(nary, count)
+    calls = sum(p[5] for p in parts) + (e.func in _HYPERBOLIC)
+    memo[e] = out = (size, hyp, nary, e.func, count, calls)
+    return out
+
+
+def bound_call(func, args, memo: dict) -> str | None:
+    """Why ``func(*args)`` would exceed :data:`LIMITS` (``None`` if it does not)."""
+    parts = [_measure(a, {}, memo, memo) for a in args]
+    name = func.__name__
+    if func in _HYPERBOLIC and max(p[1] for p in parts) >= LIMITS["hyperbolic"]:
+        return (f"{name}() of an expression that holds sinh, cosh or tanh: these may be nested "
+                f"at most {LIMITS['hyperbolic']} deep (sympy's work doubles with each level); "
+                "write the inner one with exp, e.g. tanh(x) = (exp(2*x) - 1)/(exp(2*x) + 1)")
+    if func in _NARY:
+        n = sum(p[4] if p[3] is func else 1 for p in parts)
+        if n > LIMITS["arguments"]:
+            return (f"{name}() of {n} arguments (nested {name}() merged, as sympy does); the "
+                    f"limit is {LIMITS['arguments']} (sympy compares every pair of them): use "
+                    "fewer, or raise lgraph.expressions.LIMITS['arguments'] if the model needs "
+                    "them")
+    return None
+
+
 def _count_nodes(tree: ast.AST) -> int:
     return sum(1 for _ in ast.walk(tree))
 
 
-def parse_text(text: str, *, units: bool = True) -> sp.Expr:
+def _parse_once(text: str, *, units: bool = True) -> sp.Expr:
     """The sympy expression of ``text`` (whitelisted constructs only).
 
     With ``units``, a text that is ``<number expression> <unit>`` raises
@@ -384,3 +468,36 @@ def parse_text(text: str, *, units: bool = True) -> sp.Expr:
     except RecursionError:  # pragma: no cover - bounded by LIMITS["depth"]
         raise ValueProblem(f"cannot read {shown!r}: nested too deeply") from None
     return expr
+
+
+#: Texts read recently -> their expression or the problem found (a netlist repeats the same
+#: argument in every instance: each text is read once, not once per use).
+_READ: dict[tuple, tuple[str, object]] = {}
+_READ_MOST = 4096
+
+
+def parse_text(text: str, *, units: bool = True) -> sp.Expr:
+    """The sympy expression of ``text`` (whitelisted constructs only); see :func:`_parse_once`.
+
+    The result (or the problem) of a text is remembered, so reading it again costs no work:
+    sympy expressions are immutable, and a problem is raised afresh."""
+    from .expression_quantities import Quantity
+
+    key = (text, units, tuple(LIMITS.items()))
+    hit = _READ.get(key)
+    if hit is None:
+        try:
+            hit = ("expr", _parse_once(text, units=units))
+        except ValueProblem as exc:
+            hit = ("problem", str(exc))
+        except Quantity as q:
+            hit = ("quantity", (q.number, q.unit))
+        if len(_READ) >= _READ_MOST:
+            _READ.clear()
+        _READ[key] = hit
+    kind, value = hit
+    if kind == "expr":
+        return value
+    if kind == "problem":
+        raise ValueProblem(value)
+    raise Quantity(*value)

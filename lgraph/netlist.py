@@ -65,7 +65,8 @@ COMPONENT_GROUP = "lgraph.components"
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: Bounds on the work a netlist may cause (formulation time grows with the element count:
 #: about 20 s for 3000 elements).
-LIMITS = {"elements": 10_000, "characters": 20_000_000}
+LIMITS = {"elements": 10_000, "characters": 20_000_000,
+          "expression_nodes": 100_000}  # all element expressions after expansion, in total
 
 
 @dataclass
@@ -201,6 +202,7 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     if len(elements) > limit:  # a bound on the work: refused before anything is built
         raise NetlistError(f"{source}: {len(elements)} [[element]] entries; the limit is "
                            f"{limit} (lgraph.netlist.LIMITS['elements'])")
+    _bound_expressions(elements, source)
     # pending: nodes of elements (and instances) that could not be built
     maybe_used: set[str] = set()  # names in the fields of those elements
     for i, spec in enumerate(elements):
@@ -319,6 +321,54 @@ def _formulation_options(graph, data, bad, problems, source) -> None:
             method(*names)
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+
+
+#: What one sinh/cosh/tanh counts as in LIMITS["expression_nodes"]: sympy's evaluation of one
+#: costs about as much as printing and deriving this many plain nodes.
+HYPERBOLIC_NODES = 20
+
+
+def _bound_expressions(elements: list[Any], source: str) -> None:
+    """Refuse a netlist whose element expressions, after subsystems are expanded, exceed
+    ``LIMITS["expression_nodes"]`` in total (before any of them is built into the graph)."""
+    from .expression_builder import _measure, parse_text
+    from .expression_quantities import Quantity
+
+    memo: dict = {}
+    heavy = {}  # expression -> its weighted size
+
+    def size(v: Any) -> int:
+        if isinstance(v, Mapping):
+            return sum(size(x) for x in v.values())
+        if isinstance(v, list | tuple):
+            return sum(size(x) for x in v)
+        if isinstance(v, str):
+            try:
+                v = parse_text(v.strip())
+            except (ValueProblem, Quantity):
+                return 1  # refused (or converted) where the element is built
+        if not isinstance(v, sp.Basic):
+            return 1
+        if v not in heavy:
+            m = _measure(v, {}, memo, memo)
+            heavy[v] = m[0] + HYPERBOLIC_NODES * m[5]
+        return heavy[v]
+
+    total, largest = 0, (0, "")
+    for spec in elements:
+        if not isinstance(spec, Mapping):
+            continue
+        n = sum(size(v) for k, v in spec.items()
+                if k not in ("name", "kind", "domain", "nodes", "description", "subsystem"))
+        total += n
+        largest = max(largest, (n, str(spec.get("name"))))
+    if total > LIMITS["expression_nodes"]:
+        raise NetlistError(f"{source}: the element values and laws total {total} expression "
+                           f"nodes after expansion (the largest, element {largest[1]!r}, has "
+                           f"{largest[0]}; each sinh, cosh or tanh counts {HYPERBOLIC_NODES}); "
+                           f"the limit is {LIMITS['expression_nodes']} "
+                           "(lgraph.netlist.LIMITS['expression_nodes']): name an expression "
+                           "used by many elements once with a [[definition]] and use its name")
 
 
 def _parameters(raw, bad) -> tuple[dict[str, float], dict[str, str]]:

@@ -275,6 +275,7 @@ class _Scope:
         sub = {sp.Symbol(n): self.expr(n) for n in names if n in self.raw}
         if not sub and not any(s in self.renamed for s in e.free_symbols):
             return value
+        _check_substitution(e, sub, what)
         return e.xreplace({**sub, **self.renamed})
 
 
@@ -440,6 +441,8 @@ class _Expander:
                                "so put those first")
         sub_ = {sp.Symbol(k): _Scope(label, raw, {}, self.units(sub)).expr(k)
                 for k in raw if sp.Symbol(k) in e.free_symbols}
+        if sub_:
+            _check_substitution(e, sub_, f"{label}: the default of {p!r}")
         return e.xreplace(sub_) if sub_ else v
 
     def _displacements(self, sub: Subsystem, flat_prefix: str, here: str, label: str,
@@ -521,6 +524,28 @@ def expand(data: Mapping[str, Any], elements: list[Any], bad: Bad, kinds: Callab
         bad(f"node {n!r} is used outside {ex.internal[n]}, where it is an internal node; "
             "rename the node (internal nodes of an instance are written 'instance.node')")
     return out, ex.displacements, ex.origin, ex.pending
+
+
+def _check_substitution(e: sp.Expr, sub: dict, what: str) -> None:
+    """Refuse ``e.xreplace(sub)`` before building it if the result exceeds the expression
+    limits (an argument used twice per level doubles the tree at every level of nesting)."""
+    from .expression_builder import LIMITS, measure
+
+    size, hyperbolic, arguments = measure(e, sub)
+    if size > LIMITS["size"]:
+        raise ValueProblem(f"{what}: with the arguments substituted the expression has {size} "
+                           f"nodes; the limit is {LIMITS['size']} "
+                           "(lgraph.expressions.LIMITS['size']); pass a shorter argument, or "
+                           "name the repeated part with a [[definition]] and pass its name")
+    if hyperbolic > LIMITS["hyperbolic"]:
+        raise ValueProblem(f"{what}: with the arguments substituted, sinh, cosh or tanh are "
+                           f"nested {hyperbolic} deep; the limit is {LIMITS['hyperbolic']} "
+                           "(lgraph.expressions.LIMITS['hyperbolic']; sympy's work doubles with "
+                           "each level): write the inner one with exp")
+    if arguments > LIMITS["arguments"]:
+        raise ValueProblem(f"{what}: with the arguments substituted, a Min or Max has "
+                           f"{arguments} arguments (nested ones merged); the limit is "
+                           f"{LIMITS['arguments']} (lgraph.expressions.LIMITS['arguments'])")
 
 
 def _tokens(v: Any) -> set[str]:
