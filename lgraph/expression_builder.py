@@ -48,9 +48,14 @@ LIMITS = {
     "depth": 100,  # nesting depth
     "exponent": 1_000.0,  # magnitude of a numeric exponent
     "arguments": 20,  # arguments of one Min/Max (nested ones merged, as sympy does)
-    "hyperbolic": 1,  # sinh/cosh/tanh nested in one another (sympy's work doubles per level)
-    "size": 20_000,  # tree nodes after subsystem arguments are substituted
-}
+    "hyperbolic": 2,  # sinh/cosh/tanh nested in one another (sympy's work doubles per level)
+    "size": 20_000,  # tree nodes (each sinh/cosh/tanh counts HYPERBOLIC_NODES), also after
+}                    # subsystem arguments are substituted
+
+#: What one sinh/cosh/tanh counts in LIMITS["size"] and in the netlist's budget, alone and
+#: holding another: sympy's evaluation of one costs about as much as deriving this many plain
+#: nodes (measured: ~1 ms alone, ~25-60 ms over another).
+HYPERBOLIC_NODES = (50, 2_000)
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
@@ -379,8 +384,9 @@ def measure(expr: sp.Basic, replace: dict | None = None, memo: dict | None = Non
 
 
 def _measure(e, replace, memo, plain):
-    """(size, hyperbolic, arguments, func, merged count, hyperbolic calls) of one node (see
-    :func:`measure`; the calls are counted at each occurrence, like the size)."""
+    """(size, hyperbolic, arguments, func, merged count, extra) of one node (see
+    :func:`measure`); ``extra`` is what its sinh/cosh/tanh count beyond one node each
+    (:data:`HYPERBOLIC_NODES`, at each occurrence, like the size)."""
     if e in replace:
         r = replace[e]
         if r not in plain:
@@ -397,9 +403,17 @@ def _measure(e, replace, memo, plain):
     if e.func in _NARY:
         count = sum(p[4] if p[3] is e.func else 1 for p in parts)
         nary = max(nary, count)
-    calls = sum(p[5] for p in parts) + (e.func in _HYPERBOLIC)
-    memo[e] = out = (size, hyp, nary, e.func, count, calls)
+    extra = sum(p[5] for p in parts)  # what sinh/cosh/tanh count beyond one node
+    if e.func in _HYPERBOLIC:
+        extra += HYPERBOLIC_NODES[hyp > 1] - 1
+    memo[e] = out = (size, hyp, nary, e.func, count, extra)
     return out
+
+
+def weight(parts) -> int:
+    """The size of the measured nodes ``parts`` (of :func:`_measure`) together, each
+    sinh/cosh/tanh counted as :data:`HYPERBOLIC_NODES` says."""
+    return sum(p[0] + p[5] for p in parts)
 
 
 def bound_call(func, args, memo: dict) -> str | None:
@@ -407,9 +421,17 @@ def bound_call(func, args, memo: dict) -> str | None:
     parts = [_measure(a, {}, memo, memo) for a in args]
     name = func.__name__
     if func in _HYPERBOLIC and max(p[1] for p in parts) >= LIMITS["hyperbolic"]:
-        return (f"{name}() of an expression that holds sinh, cosh or tanh: these may be nested "
-                f"at most {LIMITS['hyperbolic']} deep (sympy's work doubles with each level); "
+        return (f"{name}() of an expression that holds sinh, cosh or tanh nested "
+                f"{max(p[1] for p in parts)} deep: these may be nested at most "
+                f"{LIMITS['hyperbolic']} deep (sympy's work doubles with each level); "
                 "write the inner one with exp, e.g. tanh(x) = (exp(2*x) - 1)/(exp(2*x) + 1)")
+    if func in _HYPERBOLIC:
+        n = weight(parts) + HYPERBOLIC_NODES[max(p[1] for p in parts) > 0]
+        if n > LIMITS["size"]:
+            return (f"{name}(): the expression counts {n} nodes, more than "
+                    f"{LIMITS['size']} (lgraph.expressions.LIMITS['size']), as each sinh, "
+                    f"cosh or tanh counts {HYPERBOLIC_NODES[0]}, or {HYPERBOLIC_NODES[1]} if "
+                    "it holds another (sympy's work for them); use fewer of them")
     if func in _NARY:
         n = sum(p[4] if p[3] is func else 1 for p in parts)
         if n > LIMITS["arguments"]:

@@ -47,9 +47,10 @@ def filename(name: str) -> str:
     GalleryError
         If there is no such example (the message lists the available ones).
     """
-    for suffix in _SUFFIXES:
-        if (_folder() / f"{name}{suffix}").is_file():
-            return f"{name}{suffix}"
+    if name in names():  # only a listed name: never a path ('../x', '/etc/x', '__init__')
+        for suffix in _SUFFIXES:
+            if (_folder() / f"{name}{suffix}").is_file():
+                return f"{name}{suffix}"
     raise GalleryError(f"no example {name!r}; available examples: {', '.join(names())}")
 
 

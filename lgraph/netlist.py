@@ -323,15 +323,10 @@ def _formulation_options(graph, data, bad, problems, source) -> None:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
 
 
-#: What one sinh/cosh/tanh counts as in LIMITS["expression_nodes"]: sympy's evaluation of one
-#: costs about as much as printing and deriving this many plain nodes.
-HYPERBOLIC_NODES = 20
-
-
 def _bound_expressions(elements: list[Any], source: str) -> None:
     """Refuse a netlist whose element expressions, after subsystems are expanded, exceed
     ``LIMITS["expression_nodes"]`` in total (before any of them is built into the graph)."""
-    from .expression_builder import _measure, parse_text
+    from .expression_builder import HYPERBOLIC_NODES, _measure, parse_text, weight
     from .expression_quantities import Quantity
 
     memo: dict = {}
@@ -345,13 +340,14 @@ def _bound_expressions(elements: list[Any], source: str) -> None:
         if isinstance(v, str):
             try:
                 v = parse_text(v.strip())
-            except (ValueProblem, Quantity):
-                return 1  # refused (or converted) where the element is built
+            except Quantity:
+                return 1  # a number, converted where the element is built
+            except ValueProblem:
+                return len(v)  # refused where the element is built; reading it is work too
         if not isinstance(v, sp.Basic):
             return 1
         if v not in heavy:
-            m = _measure(v, {}, memo, memo)
-            heavy[v] = m[0] + HYPERBOLIC_NODES * m[5]
+            heavy[v] = weight([_measure(v, {}, memo, memo)])
         return heavy[v]
 
     total, largest = 0, (0, "")
@@ -362,11 +358,15 @@ def _bound_expressions(elements: list[Any], source: str) -> None:
                 if k not in ("name", "kind", "domain", "nodes", "description", "subsystem"))
         total += n
         largest = max(largest, (n, str(spec.get("name"))))
+        if total > LIMITS["expression_nodes"]:
+            break  # refused: the rest need not be read
     if total > LIMITS["expression_nodes"]:
-        raise NetlistError(f"{source}: the element values and laws total {total} expression "
-                           f"nodes after expansion (the largest, element {largest[1]!r}, has "
-                           f"{largest[0]}; each sinh, cosh or tanh counts {HYPERBOLIC_NODES}); "
-                           f"the limit is {LIMITS['expression_nodes']} "
+        raise NetlistError(f"{source}: the element values and laws total more than "
+                           f"{LIMITS['expression_nodes']} expression nodes after expansion "
+                           f"({total} up to element {spec.get('name')!r}; the largest, element "
+                           f"{largest[1]!r}, has "
+                           f"{largest[0]}; each sinh, cosh or tanh counts {HYPERBOLIC_NODES[0]}, "
+                           f"or {HYPERBOLIC_NODES[1]} if it holds another) "
                            "(lgraph.netlist.LIMITS['expression_nodes']): name an expression "
                            "used by many elements once with a [[definition]] and use its name")
 

@@ -170,6 +170,8 @@ def _read(raw: Any, bad: Bad) -> dict[str, Subsystem]:
             if p not in tokens and not any(p in _tokens(params.get(q)) for q in order if q != p):
                 bad(f"{where}: parameter {p!r} is not used by any of its elements; remove it "
                     "or fix its name")
+        for msg in _dotted_nodes(where, elements, disps):
+            bad(msg)
         for d in disps:
             if isinstance(d, Mapping) and d.get("name") in order:
                 bad(f"{where}: displacement {d['name']!r} has the name of one of its "
@@ -186,6 +188,29 @@ def _read(raw: Any, bad: Bad) -> dict[str, Subsystem]:
                 bad(f"{where}: element {e.get('name')!r}: subsystem must be a subsystem's "
                     f"name, got {e['subsystem']!r}")
         out[name] = sub
+    return out
+
+
+def _dotted_nodes(where: str, elements: list[Any], disps: Any) -> list[str]:
+    """Internal node names with a '.': flattened, ``b.m`` of this subsystem and node ``m`` of
+    its instance ``b`` would both be ``<instance>.b.m`` (one node where two were meant)."""
+    instances = {e.get("name"): e.get("subsystem") for e in elements
+                 if isinstance(e, Mapping) and "subsystem" in e}
+    out = []
+    tables = [("element", e) for e in elements] + [
+        ("displacement", d) for d in (disps if isinstance(disps, list) else [])]
+    for what, e in tables:
+        if not isinstance(e, Mapping):
+            continue
+        for n in sorted(x for x in _leaves(e.get("nodes")) if "." in x):
+            head, _, tail = n.partition(".")
+            clash = (f"the node {tail!r} of its instance {head!r} (subsystem "
+                     f"{instances[head]!r})" if head in instances else
+                     f"a node {tail!r} of an instance named {head!r}")
+            out.append(f"{where}: {what} {e.get('name')!r}: node {n!r} has a '.', which "
+                       f"separates an instance from its nodes once flattened: it would be the "
+                       f"same node as {clash}; rename it without '.' (e.g. "
+                       f"{n.replace('.', '_')!r})")
     return out
 
 
@@ -529,12 +554,15 @@ def expand(data: Mapping[str, Any], elements: list[Any], bad: Bad, kinds: Callab
 def _check_substitution(e: sp.Expr, sub: dict, what: str) -> None:
     """Refuse ``e.xreplace(sub)`` before building it if the result exceeds the expression
     limits (an argument used twice per level doubles the tree at every level of nesting)."""
-    from .expression_builder import LIMITS, measure
+    from .expression_builder import HYPERBOLIC_NODES, LIMITS, _measure, weight
 
-    size, hyperbolic, arguments = measure(e, sub)
+    m = _measure(e, sub, {}, {})
+    size, hyperbolic, arguments = weight([m]), m[1], m[2]
     if size > LIMITS["size"]:
         raise ValueProblem(f"{what}: with the arguments substituted the expression has {size} "
-                           f"nodes; the limit is {LIMITS['size']} "
+                           f"nodes (each sinh, cosh or tanh counts {HYPERBOLIC_NODES[0]}, or "
+                           f"{HYPERBOLIC_NODES[1]} if it holds another); the "
+                           f"limit is {LIMITS['size']} "
                            "(lgraph.expressions.LIMITS['size']); pass a shorter argument, or "
                            "name the repeated part with a [[definition]] and pass its name")
     if hyperbolic > LIMITS["hyperbolic"]:
