@@ -21,6 +21,9 @@ __all__ = ["main"]
 
 EXIT_INPUT = 2
 EXIT_INTERNAL = 3
+#: Bounds on what one command may ask for (raise them here if a study needs more): output
+#: times of one simulation, and points of one sweep (a grid's product, or --samples).
+LIMITS = {"points": 1_000_000, "sweep_points": 1_000_000}
 
 
 class CLIError(LGraphError):
@@ -148,8 +151,9 @@ def cmd_simulate(args) -> int:
     for opt, v in (("--t-end", args.t_end), ("--rtol", args.rtol), ("--atol", args.atol)):
         if not (math.isfinite(v) and v > 0):
             raise CLIError(f"{opt} must be a positive number, got {v}")
-    if args.points < 2:
-        raise CLIError(f"--points must be at least 2, got {args.points}")
+    if not 2 <= args.points <= LIMITS["points"]:
+        raise CLIError(f"--points must be from 2 to {LIMITS['points']} "
+                       f"(lgraph.cli.LIMITS['points']), got {args.points}")
     _writable(args.output, "--output")
     _writable(args.plot, "--plot")
     if args.plot:

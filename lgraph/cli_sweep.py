@@ -56,6 +56,13 @@ def parse_grid(pairs: Sequence[str]) -> dict[str, list[float]]:
                 count = int(n)
                 if count < 1:
                     raise ValueError
+                from .cli import LIMITS
+
+                if count > LIMITS["sweep_points"]:
+                    problems.append(f"--grid {name}: {count} values; the limit is "
+                                    f"{LIMITS['sweep_points']} points in all "
+                                    "(lgraph.cli.LIMITS['sweep_points'])")
+                    continue
                 values = np.linspace(_float(a), _float(b), count).tolist()
             else:
                 values = [_float(v) for v in spec.split(",")]
@@ -179,13 +186,18 @@ def cmd_sweep(args) -> int:
     """Run ``lgraph sweep``."""
     from pathlib import Path
 
-    from .cli import CLIError, _writable
+    from .cli import LIMITS, CLIError, _writable
     from .sweeps import sweep
 
     if not (math.isfinite(args.t_end) and args.t_end > 0):
         raise CLIError(f"--t-end must be a positive number, got {args.t_end}")
-    if args.points < 2:
-        raise CLIError(f"--points must be at least 2, got {args.points}")
+    if not 2 <= args.points <= LIMITS["points"]:
+        raise CLIError(f"--points must be from 2 to {LIMITS['points']} "
+                       f"(lgraph.cli.LIMITS['points']), got {args.points}")
+    most = LIMITS["sweep_points"]
+    if args.samples is not None and not 1 <= args.samples <= most:
+        raise CLIError(f"--samples must be from 1 to {most} (lgraph.cli.LIMITS['sweep_points']), "
+                       f"got {args.samples}")
     if bool(args.grid) == (args.samples is not None):
         raise CLIError("give --grid NAME=START:STOP:COUNT (repeatable), or --samples N with "
                        "--range NAME=LOW:HIGH (repeatable)")
@@ -216,7 +228,13 @@ def cmd_sweep(args) -> int:
         executor = client.get_executor()
     try:
         if args.grid:
-            table = sweep(tgt, grid=parse_grid(args.grid), executor=executor,
+            grid = parse_grid(args.grid)
+            if math.prod(len(v) for v in grid.values()) > most:
+                raise CLIError(f"the grid has {math.prod(len(v) for v in grid.values())} points "
+                               f"({' x '.join(str(len(v)) for v in grid.values())}); the limit "
+                               f"is {most} (lgraph.cli.LIMITS['sweep_points']): use fewer "
+                               "values per name, or --samples")
+            table = sweep(tgt, grid=grid, executor=executor,
                           workers=args.workers, store=store)
         else:
             table = sweep(tgt, samples=args.samples, ranges=parse_ranges(args.range),

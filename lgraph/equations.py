@@ -238,8 +238,17 @@ class StateEquations:
         by_name = {p.name: p for p in self.parameters}
         rep: dict[sp.Symbol, sp.Expr] = {}
         unknown, bad = [], []
+        special = {x.name: f"a state of {self.name!r}" for x in self.state_symbols}
+        special.update({u.name: f"an input of {self.name!r}" for u in self.inputs})
+        special.update({d.name: "an input derivative" for d in self.input_derivatives.values()})
+        special[self.time.name] = "time"
         for k, v in values.items():
             key = k.name if isinstance(k, sp.Symbol) else str(k)
+            if key in special and key not in by_name:  # as compile() refuses it
+                bad.append(f"{key!r} is {special[key]}, not a parameter: subs() would leave "
+                           "the equations unchanged; give inputs to simulate() and initial "
+                           "states as x0")
+                continue
             if key not in by_name:
                 if key not in self.graph_symbols:
                     unknown.append(key)

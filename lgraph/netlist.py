@@ -118,10 +118,15 @@ def load(path: str | Path) -> Netlist:
         Listing every element and topology problem.
     """
     p = Path(path)
+    most = LIMITS["characters"]
     try:
-        raw = p.read_bytes()
+        with p.open("rb") as f:  # a bounded read: /dev/zero or a huge file is not read whole
+            raw = f.read(most + 1)
     except OSError as exc:
         raise NetlistError(f"cannot read netlist {str(p)!r}: {exc.strerror}") from None
+    if len(raw) > most:
+        raise NetlistError(f"{p!s}: the netlist is larger than {most} bytes; the limit is "
+                           f"{most} characters (lgraph.netlist.LIMITS['characters'])")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

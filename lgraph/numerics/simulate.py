@@ -68,6 +68,11 @@ def time_grid(t_span, t_eval=None) -> tuple[float, float, np.ndarray]:
             raise SimulationError("t_eval as a number of points must be at least 2")
         return t0, tf, np.linspace(t0, tf, t_eval)
     te = np.asarray(t_eval, dtype=float).ravel()
+    if not np.all(np.isfinite(te)):  # NaN passes every comparison below as False
+        bad = te[~np.isfinite(te)][0]
+        raise SimulationError(f"t_eval holds {bad} at position "
+                              f"{int(np.flatnonzero(~np.isfinite(te))[0])}; give finite times, "
+                              "strictly increasing and inside t_span")
     if te.size == 0 or np.any(np.diff(te) <= 0) or te[0] < t0 or te[-1] > tf:
         raise SimulationError("t_eval must be strictly increasing and inside t_span")
     return t0, tf, te
