@@ -128,6 +128,7 @@ class _Builder:
         self.funcs = _functions()
         self.depth = 0
         self.memo: dict = {}  # measure() of the subexpressions built so far
+        self.hyperbolic = 0  # what the sinh/cosh/tanh built so far count (HYPERBOLIC_NODES)
 
     def build(self, node: ast.AST, *, condition: bool = False):
         self.depth += 1
@@ -332,6 +333,15 @@ class _Builder:
             problem = bound_call(self.funcs[name], args, self.memo)
             if problem:
                 raise _Refused(problem)
+        if self.funcs[name] in _HYPERBOLIC:  # each one built is sympy's work, wherever it is
+            self.hyperbolic += HYPERBOLIC_NODES[max(_measure(a, {}, self.memo, self.memo)[1]
+                                                    for a in args) > 0]
+            if self.hyperbolic > LIMITS["size"]:
+                raise _Refused(f"too many sinh, cosh or tanh: each counts "
+                               f"{HYPERBOLIC_NODES[0]} nodes, or {HYPERBOLIC_NODES[1]} if it "
+                               f"holds another (sympy's work for them), and the expression "
+                               f"counts more than {LIMITS['size']} "
+                               "(lgraph.expressions.LIMITS['size']); use fewer of them")
         try:
             return self.funcs[name](*args), v
         except (TypeError, ValueError) as exc:
@@ -423,7 +433,8 @@ def bound_call(func, args, memo: dict) -> str | None:
     if func in _HYPERBOLIC and max(p[1] for p in parts) >= LIMITS["hyperbolic"]:
         return (f"{name}() of an expression that holds sinh, cosh or tanh nested "
                 f"{max(p[1] for p in parts)} deep: these may be nested at most "
-                f"{LIMITS['hyperbolic']} deep (sympy's work doubles with each level); "
+                f"{LIMITS['hyperbolic']} deep (lgraph.expressions.LIMITS['hyperbolic']; "
+                "sympy's work doubles with each level); "
                 "write the inner one with exp, e.g. tanh(x) = (exp(2*x) - 1)/(exp(2*x) + 1)")
     if func in _HYPERBOLIC:
         n = weight(parts) + HYPERBOLIC_NODES[max(p[1] for p in parts) > 0]
