@@ -19,7 +19,11 @@ from pathlib import Path
 
 from lgraph.errors import LGraphError
 
-__all__ = ["CLIError", "writable", "write_text"]
+__all__ = ["LIMITS", "CLIError", "writable", "write_text"]
+
+#: Bounds on the work one command may ask for: output times per simulation (``--points``) and
+#: the points of one sweep (a grid's product, or ``--samples``).
+LIMITS = {"points": 1_000_000, "sweep_points": 1_000_000}
 
 
 class CLIError(LGraphError):

@@ -15,13 +15,15 @@ import sys
 import traceback
 from collections.abc import Sequence
 
-from lgraph.cli.common import CLIError, writable, write_text
+from lgraph.cli.common import LIMITS, CLIError, writable, write_text
 from lgraph.errors import LGraphError
 
 __all__ = ["main"]
 
 EXIT_INPUT = 2
 EXIT_INTERNAL = 3
+#: Bounds on what one command may ask for (raise them here if a study needs more): output
+#: times of one simulation, and points of one sweep (a grid's product, or --samples).
 
 
 def _inputs(pairs: Sequence[str]) -> dict[str, float]:
@@ -123,8 +125,9 @@ def cmd_simulate(args) -> int:
     for opt, v in (("--t-end", args.t_end), ("--rtol", args.rtol), ("--atol", args.atol)):
         if not (math.isfinite(v) and v > 0):
             raise CLIError(f"{opt} must be a positive number, got {v}")
-    if args.points < 2:
-        raise CLIError(f"--points must be at least 2, got {args.points}")
+    if not 2 <= args.points <= LIMITS["points"]:
+        raise CLIError(f"--points must be from 2 to {LIMITS['points']} "
+                       f"(lgraph.cli.common.LIMITS['points']), got {args.points}")
     writable(args.output, "--output")
     writable(args.plot, "--plot")
     if args.plot:

@@ -59,7 +59,8 @@ COMPONENT_GROUP = "lgraph.components"
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: Bounds on the work a netlist may cause (formulation time grows with the element count:
 #: about 20 s for 3000 elements).
-LIMITS = {"elements": 10_000, "characters": 20_000_000}
+LIMITS = {"elements": 10_000, "characters": 20_000_000,
+          "expression_nodes": 100_000}  # all element expressions after expansion, in total
 
 
 @dataclass
@@ -111,10 +112,15 @@ def load(path: str | Path) -> Netlist:
         Listing every element and topology problem.
     """
     p = Path(path)
+    most = LIMITS["characters"]
     try:
-        raw = p.read_bytes()
+        with p.open("rb") as f:  # a bounded read: /dev/zero or a huge file is not read whole
+            raw = f.read(most + 1)
     except OSError as exc:
         raise NetlistError(f"cannot read netlist {str(p)!r}: {exc.strerror}") from None
+    if len(raw) > most:
+        raise NetlistError(f"{p!s}: the netlist is larger than {most} bytes; the limit is "
+                           f"{most} characters (lgraph.io.netlist.LIMITS['characters'])")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -194,6 +200,7 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     if len(elements) > limit:  # a bound on the work: refused before anything is built
         raise NetlistError(f"{source}: {len(elements)} [[element]] entries; the limit is "
                            f"{limit} (lgraph.io.netlist.LIMITS['elements'])")
+    _bound_expressions(elements, source)
     # pending: nodes of elements (and instances) that could not be built
     maybe_used: set[str] = set()  # names in the fields of those elements
     for i, spec in enumerate(elements):
@@ -312,6 +319,54 @@ def _formulation_options(graph, data, bad, problems, source) -> None:
             method(*names)
         except LGraphError as exc:
             problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+
+
+def _bound_expressions(elements: list[Any], source: str) -> None:
+    """Refuse a netlist whose element expressions, after subsystems are expanded, exceed
+    ``LIMITS["expression_nodes"]`` in total (before any of them is built into the graph)."""
+    from lgraph.expressions.builder import HYPERBOLIC_NODES, measure_parts, parse_text, weight
+    from lgraph.expressions.quantities import Quantity
+
+    memo: dict = {}
+    heavy = {}  # expression -> its weighted size
+
+    def size(v: Any) -> int:
+        if isinstance(v, Mapping):
+            return sum(size(x) for x in v.values())
+        if isinstance(v, list | tuple):
+            return sum(size(x) for x in v)
+        if isinstance(v, str):
+            try:
+                v = parse_text(v.strip())
+            except Quantity:
+                return 1  # a number, converted where the element is built
+            except ValueProblem:
+                return len(v)  # refused where the element is built; reading it is work too
+        if not isinstance(v, sp.Basic):
+            return 1
+        if v not in heavy:
+            heavy[v] = weight([measure_parts(v, {}, memo, memo)])
+        return heavy[v]
+
+    total, largest = 0, (0, "")
+    for spec in elements:
+        if not isinstance(spec, Mapping):
+            continue
+        n = sum(size(v) for k, v in spec.items()
+                if k not in ("name", "kind", "domain", "nodes", "description", "subsystem"))
+        total += n
+        largest = max(largest, (n, str(spec.get("name"))))
+        if total > LIMITS["expression_nodes"]:
+            break  # refused: the rest need not be read
+    if total > LIMITS["expression_nodes"]:
+        raise NetlistError(f"{source}: the element values and laws total more than "
+                           f"{LIMITS['expression_nodes']} expression nodes after expansion "
+                           f"({total} up to element {spec.get('name')!r}; the largest, element "
+                           f"{largest[1]!r}, has "
+                           f"{largest[0]}; each sinh, cosh or tanh counts {HYPERBOLIC_NODES[0]}, "
+                           f"or {HYPERBOLIC_NODES[1]} if it holds another) "
+                           "(lgraph.io.netlist.LIMITS['expression_nodes']): name an expression "
+                           "used by many elements once with a [[definition]] and use its name")
 
 
 def _parameters(raw, bad) -> tuple[dict[str, float], dict[str, str]]:

@@ -178,6 +178,8 @@ def _read(raw: Any, bad: Bad) -> dict[str, Subsystem]:
             if p not in tokens and not any(p in _tokens(params.get(q)) for q in order if q != p):
                 bad(f"{where}: parameter {p!r} is not used by any of its elements; remove it "
                     "or fix its name")
+        for msg in _dotted_nodes(where, elements, disps):
+            bad(msg)
         for d in disps:
             if isinstance(d, Mapping) and d.get("name") in order:
                 bad(f"{where}: displacement {d['name']!r} has the name of one of its "
@@ -194,6 +196,29 @@ def _read(raw: Any, bad: Bad) -> dict[str, Subsystem]:
                 bad(f"{where}: element {e.get('name')!r}: subsystem must be a subsystem's "
                     f"name, got {e['subsystem']!r}")
         out[name] = sub
+    return out
+
+
+def _dotted_nodes(where: str, elements: list[Any], disps: Any) -> list[str]:
+    """Internal node names with a '.': flattened, ``b.m`` of this subsystem and node ``m`` of
+    its instance ``b`` would both be ``<instance>.b.m`` (one node where two were meant)."""
+    instances = {e.get("name"): e.get("subsystem") for e in elements
+                 if isinstance(e, Mapping) and "subsystem" in e}
+    out = []
+    tables = [("element", e) for e in elements] + [
+        ("displacement", d) for d in (disps if isinstance(disps, list) else [])]
+    for what, e in tables:
+        if not isinstance(e, Mapping):
+            continue
+        for n in sorted(x for x in _leaves(e.get("nodes")) if "." in x):
+            head, _, tail = n.partition(".")
+            clash = (f"the node {tail!r} of its instance {head!r} (subsystem "
+                     f"{instances[head]!r})" if head in instances else
+                     f"a node {tail!r} of an instance named {head!r}")
+            out.append(f"{where}: {what} {e.get('name')!r}: node {n!r} has a '.', which "
+                       f"separates an instance from its nodes once flattened: it would be the "
+                       f"same node as {clash}; rename it without '.' (e.g. "
+                       f"{n.replace('.', '_')!r})")
     return out
 
 
@@ -283,6 +308,7 @@ class _Scope:
         sub = {sp.Symbol(n): self.expr(n) for n in names if n in self.raw}
         if not sub and not any(s in self.renamed for s in e.free_symbols):
             return value
+        _check_substitution(e, sub, what)
         return e.xreplace({**sub, **self.renamed})
 
 
@@ -448,6 +474,8 @@ class _Expander:
                                "so put those first")
         sub_ = {sp.Symbol(k): _Scope(label, raw, {}, self.units(sub)).expr(k)
                 for k in raw if sp.Symbol(k) in e.free_symbols}
+        if sub_:
+            _check_substitution(e, sub_, f"{label}: the default of {p!r}")
         return e.xreplace(sub_) if sub_ else v
 
     def _displacements(self, sub: Subsystem, flat_prefix: str, here: str, label: str,
@@ -529,6 +557,31 @@ def expand(data: Mapping[str, Any], elements: list[Any], bad: Bad, kinds: Callab
         bad(f"node {n!r} is used outside {ex.internal[n]}, where it is an internal node; "
             "rename the node (internal nodes of an instance are written 'instance.node')")
     return out, ex.displacements, ex.origin, ex.pending
+
+
+def _check_substitution(e: sp.Expr, sub: dict, what: str) -> None:
+    """Refuse ``e.xreplace(sub)`` before building it if the result exceeds the expression
+    limits (an argument used twice per level doubles the tree at every level of nesting)."""
+    from lgraph.expressions.builder import HYPERBOLIC_NODES, LIMITS, measure_parts, weight
+
+    m = measure_parts(e, sub)
+    size, hyperbolic, arguments = weight([m]), m[1], m[2]
+    if size > LIMITS["size"]:
+        raise ValueProblem(f"{what}: with the arguments substituted the expression has {size} "
+                           f"nodes (each sinh, cosh or tanh counts {HYPERBOLIC_NODES[0]}, or "
+                           f"{HYPERBOLIC_NODES[1]} if it holds another); the "
+                           f"limit is {LIMITS['size']} "
+                           "(lgraph.expressions.LIMITS['size']); pass a shorter argument, or "
+                           "name the repeated part with a [[definition]] and pass its name")
+    if hyperbolic > LIMITS["hyperbolic"]:
+        raise ValueProblem(f"{what}: with the arguments substituted, sinh, cosh or tanh are "
+                           f"nested {hyperbolic} deep; the limit is {LIMITS['hyperbolic']} "
+                           "(lgraph.expressions.LIMITS['hyperbolic']; sympy's work doubles with "
+                           "each level): write the inner one with exp")
+    if arguments > LIMITS["arguments"]:
+        raise ValueProblem(f"{what}: with the arguments substituted, a Min or Max has "
+                           f"{arguments} arguments (nested ones merged); the limit is "
+                           f"{LIMITS['arguments']} (lgraph.expressions.LIMITS['arguments'])")
 
 
 def _tokens(v: Any) -> set[str]:
