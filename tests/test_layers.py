@@ -97,7 +97,7 @@ def test_importing_a_component_loads_no_numerics_and_no_scipy():
 def test_import_lgraph_and_version_load_nothing_heavy():
     mods = _loaded("import lgraph\nfrom lgraph.cli import main\n"
                    "try:\n    main(['--version'])\nexcept SystemExit:\n    pass")
-    assert [m for m in mods if m.startswith((*HEAVY, "sympy", "networkx"))] == []
+    assert [m for m in mods if m.startswith((*HEAVY, "sympy", "networkx", "numpy"))] == []
 
 
 def test_the_face_resolves_every_name_lazily():

@@ -22,8 +22,6 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
 from lgraph.cli.common import LIMITS, CLIError, writable, write_text
 from lgraph.cli.target import Target, TargetError, name_values
 
@@ -62,6 +60,8 @@ def parse_grid(pairs: Sequence[str]) -> dict[str, list[float]]:
                                     f"{LIMITS['sweep_points']} points in all "
                                     "(lgraph.cli.common.LIMITS['sweep_points'])")
                     continue
+                import numpy as np
+
                 values = np.linspace(_float(a), _float(b), count).tolist()
             else:
                 values = [_float(v) for v in spec.split(",")]
