@@ -39,6 +39,7 @@ from lgraph.numerics import simulate as _simulate
 from lgraph.numerics.errors import CompileError, InputError, ParameterError
 from lgraph.numerics.loopcache import load_spec, store_spec
 from lgraph.numerics.regularize import DEFAULT_TRANSITION
+from lgraph.numerics.resolve import parameter_values
 from lgraph.numerics.result import SimulationResult
 
 __all__ = ["ClosedLoop", "ClosedLoopModel"]
@@ -253,12 +254,8 @@ def _values(cl: ClosedLoop, parameters, ignore_unknown: bool = False) -> dict[st
     if unknown and not ignore_unknown:
         problems.append(f"not parameters of {cl.name!r}: {unknown}; parameters are "
                         f"{sorted(needed)}; pass ignore_unknown=True to allow extra names")
-    values = {}
-    for k, v in given.items():
-        try:
-            values[k] = float(v)
-        except (TypeError, ValueError):
-            problems.append(f"parameter {k} = {v!r} is not a number")
+    values, bad = parameter_values(given)  # the one check, as numerics.compile's
+    problems += bad
     if problems:
         raise ParameterError(problems)
     return values

@@ -101,7 +101,7 @@ def _study_target(args, metrics, options):
     from lgraph.sweeps.targets import ModelTarget
 
     given = name_values(args.input, "--input", "P_s=7e6")
-    sets = name_values(args.set, "--set", "M_L=250")
+    sets = name_values(args.set, "--set", "M_L=250", quantities=True)  # units as everywhere
     target = Target.open(args.file, sets)
     table = metric_table(metrics)
     if target.system is not None:

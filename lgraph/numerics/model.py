@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 
 from lgraph.constraints import violations
-from lgraph.expressions.parser import ValueProblem, parse_number
 from lgraph.numerics import diagnose, jit, vectors
 from lgraph.numerics.blocks import BlockSolver
 from lgraph.numerics.derivcode import derivative_code
@@ -19,6 +18,7 @@ from lgraph.numerics.errors import CompileError, NonFiniteError, ParameterError
 from lgraph.numerics.grid import solve_on_grid
 from lgraph.numerics.linear_split import jacobian_pattern, narrow_band
 from lgraph.numerics.printer import vector_helpers
+from lgraph.numerics.resolve import parameter_values
 from lgraph.numerics.run import MATH_ERRORS, Run
 from lgraph.numerics.signals import InputSet
 from lgraph.numerics.spec import runtime_namespace
@@ -327,12 +327,8 @@ class NumericModel:
                 f"not parameters of {self.name!r}: {', '.join(unknown)}; "
                 f"parameters are {', '.join(self._spec.parameters) or 'none'}"
             )
-        problems = []
-        for k, v in given.items():
-            try:
-                new[k] = parse_number(v)
-            except ValueProblem as exc:
-                problems.append(f"parameter {k}: {exc}")
+        checked, problems = parameter_values(given)
+        new.update(checked)
         problems += violations(self._spec.equations.constraints, {k: new[k] for k in given
                                                                    if k in new})
         if problems:

@@ -15,7 +15,45 @@ from lgraph.equations.state_equations import StateEquations
 from lgraph.expressions.parser import ValueProblem, parse_number
 from lgraph.numerics.errors import ParameterError
 
-__all__ = ["out_of_range", "resolve_parameters"]
+__all__ = ["out_of_range", "parameter_values", "resolve_parameters"]
+
+
+def parameter_values(given: Mapping[str, Any]) -> tuple[dict[str, float], list[str]]:
+    """The one check of parameter values, for every path that takes them (``compile``,
+    ``NumericModel.with_parameters``, ``ClosedLoop.compile``, netlists, prebuilt systems,
+    sweeps): each value a finite number, a sympy number or a string read by the safe
+    expression parser (``"1/10"``, ``"2*pi"``; a unit is read where the expected unit is
+    known, before this check: ``--set``, netlist parameters, component parameters).
+
+    Parameters
+    ----------
+    given : mapping
+        Parameter name -> value.
+
+    Returns
+    -------
+    values : dict
+        Name -> float, for the values that passed.
+    problems : list of str
+        One line per value that did not, naming the parameter.
+
+    Examples
+    --------
+    >>> parameter_values({"R": "1/10", "C": 2e-6})
+    ({'R': 0.1, 'C': 2e-06}, [])
+    >>> for problem in parameter_values({"R": "x+", "C": float("nan")})[1]:
+    ...     print(problem)
+    parameter R = 'x+': cannot read 'x+': not a valid expression (invalid syntax)
+    parameter C = nan: nan is not finite
+    """
+    values: dict[str, float] = {}
+    problems: list[str] = []
+    for n, v in given.items():
+        try:
+            values[n] = parse_number(v)
+        except ValueProblem as exc:
+            problems.append(f"parameter {n} = {_shown(v)}: {exc}")
+    return values, problems
 
 
 def resolve_parameters(
@@ -46,14 +84,8 @@ def resolve_parameters(
             f"not parameters of {eqs.name!r}: {', '.join(unknown)} (parameters are "
             f"{', '.join(names) or 'none'}); pass ignore_unknown=True to allow extra names"
         )
-    values: dict[str, float] = {}
-    for n in names:
-        if n not in given:
-            continue
-        try:
-            values[n] = parse_number(given[n])
-        except ValueProblem as exc:
-            problems.append(f"parameter {n} = {_shown(given[n])}: {exc}")
+    values, bad = parameter_values({n: given[n] for n in names if n in given})
+    problems += bad
     problems += violations(eqs.constraints, values)
     if problems:
         raise ParameterError(problems)
