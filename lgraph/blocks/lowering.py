@@ -38,27 +38,17 @@ def _full(eqs: StateEquations, which=None) -> dict[sp.Symbol, sp.Expr]:
     return full
 
 
-def _apply(eqs: StateEquations, full: dict, **changes) -> StateEquations:
+def _apply(eqs: StateEquations, full: dict) -> StateEquations:
+    """``eqs`` without its named intermediates, ``full`` substituted into every expression."""
     memo: dict = {}
-
-    def x(e):
-        return substitute(e, full, memo)
-
-    return replace(
-        eqs,
-        rhs=tuple(x(e) for e in eqs.rhs),
-        algebraic=tuple(replace(b, residuals=tuple(x(r) for r in b.residuals))
-                        for b in eqs.algebraic),
-        outputs=tuple(replace(o, expr=x(o.expr)) for o in eqs.outputs),
-        **changes,
-    )
+    return replace(eqs, definitions=()).map(lambda e: substitute(e, full, memo))
 
 
 def expand_definitions(eqs: StateEquations) -> StateEquations:
     """``eqs`` with every named intermediate substituted (``eqs.expand()``)."""
     if not eqs.definitions:
         return eqs
-    return _apply(eqs, _full(eqs), definitions=())
+    return _apply(eqs, _full(eqs))
 
 
 #: Functions that sympy re-evaluates by comparing or factoring their arguments (costly for a
@@ -110,12 +100,7 @@ def _no_ite(e):
 
 def lower_definitions(eqs: StateEquations) -> StateEquations:
     """Named intermediates as leading one-unknown algebraic blocks (see the module notes)."""
-    eqs = replace(
-        eqs,
-        rhs=tuple(_no_ite(e) for e in eqs.rhs),
-        outputs=tuple(replace(o, expr=_no_ite(o.expr)) for o in eqs.outputs),
-        definitions=tuple(replace(d, expr=_no_ite(d.expr)) for d in eqs.definitions),
-    )
+    eqs = eqs.map(_no_ite)
     if not eqs.definitions:
         return eqs
     zs = set(eqs.algebraic_symbols)
@@ -137,7 +122,7 @@ def lower_definitions(eqs: StateEquations) -> StateEquations:
             continue
         for sym, e in _outlined(d.symbol, d.expr):
             blocks.append(AlgebraicBlock((sym,), (sym - e,), (d.element,) if d.element else ()))
-    lowered = _apply(eqs, full, definitions=())
+    lowered = _apply(eqs, full)
     return replace(lowered, algebraic=(*blocks, *lowered.algebraic))
 
 

@@ -204,16 +204,7 @@ def rename_equations(eqs: StateEquations, mapping: Mapping) -> StateEquations:
 
     names = {k.name: v.name for k, v in rep.items()}
     return replace(
-        eqs,
-        states=tuple(replace(s, symbol=x(s.symbol)) for s in eqs.states),
-        rhs=tuple(x(e) for e in eqs.rhs),
-        algebraic=tuple(replace(b, unknowns=tuple(x(z) for z in b.unknowns),
-                                residuals=tuple(x(r) for r in b.residuals))
-                        for b in eqs.algebraic),
-        outputs=tuple(replace(o, symbol=x(o.symbol), expr=x(o.expr)) for o in eqs.outputs),
-        definitions=tuple(replace(d, symbol=x(d.symbol), expr=x(d.expr))
-                          for d in eqs.definitions),
+        eqs.map(x, symbols=True),
         derivation=rename_derivation(eqs.derivation, rep),
         graph_symbols=frozenset(names.get(n, n) for n in eqs.graph_symbols),
-        constraints=tuple(replace(c, expr=x(c.expr)) for c in eqs.constraints),
     )

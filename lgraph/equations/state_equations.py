@@ -9,7 +9,7 @@ a source); they are separate symbols named ``<input>_dot``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -26,6 +26,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from lgraph.equations.derivation import Derivation
 
 __all__ = ["AlgebraicBlock", "Definition", "LinearMatrices", "Output", "State", "StateEquations"]
+
+
+def _same(e):
+    return e
 
 
 @dataclass(frozen=True)
@@ -146,18 +150,7 @@ class StateEquations:
         if not self.definitions:
             return self
         full = expansion(self.definitions)
-
-        def x(e):
-            return e.xreplace(full)
-
-        return replace(
-            self,
-            rhs=tuple(x(e) for e in self.rhs),
-            algebraic=tuple(replace(b, residuals=tuple(x(r) for r in b.residuals))
-                            for b in self.algebraic),
-            outputs=tuple(replace(o, expr=x(o.expr)) for o in self.outputs),
-            definitions=(),
-        )
+        return replace(self, definitions=()).map(lambda e: e.xreplace(full))
 
     def derivative(self, state: str | sp.Symbol) -> sp.Expr:
         """Right-hand side of the state named ``state``."""
@@ -259,20 +252,83 @@ class StateEquations:
                 f"parameters are {sorted(by_name)}"
             )
 
-        def s(e):
-            return e.xreplace(rep)
+        kept = tuple(p for p in self.parameters if p not in rep)
+        return replace(self, parameters=kept).map(lambda e: e.xreplace(rep))
 
+    # -------------------------------------------------------------- transform
+    def map(self, f: Callable[[sp.Expr], sp.Expr], *, symbols: bool = False) -> StateEquations:
+        """Return a copy with ``f`` applied to every expression of the equations.
+
+        The one transform of equations: substituting parameters (:meth:`subs`), expanding the
+        named intermediates (:meth:`expand`), regularising or realifying them for code
+        generation all go through it, so every expression-holding field is transformed alike:
+        the right-hand sides, the residuals of every algebraic block, the outputs' expressions,
+        the named intermediates' expressions and the range constraints' quantities
+        (:meth:`expressions` lists them in the order ``f`` sees them).
+
+        Parameters
+        ----------
+        f : callable
+            ``sympy.Expr -> sympy.Expr``.
+        symbols : bool
+            Also apply ``f`` to every symbol field (states, inputs and their derivatives,
+            parameters, algebraic unknowns, outputs' and intermediates' symbols, time): for a
+            transform that replaces symbols by symbols (renaming, real symbols). By default the
+            symbols stay as they are.
+
+        Returns
+        -------
+        StateEquations
+            The :attr:`derivation` record, the graph's symbol names and the input units are
+            kept as they are (they describe the graph the equations come from).
+
+        Examples
+        --------
+        >>> import lgraph, sympy
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> eqs = g.formulate().map(lambda e: e.xreplace({sympy.Symbol("R"): 1000}))
+        >>> eqs.rhs, eqs.output("I_R")
+        (((-V_C + V_s)/(1000*C),), -V_C/1000 + V_s/1000)
+        """
+        s = f if symbols else _same
         return replace(
             self,
-            rhs=tuple(s(e) for e in self.rhs),
-            algebraic=tuple(
-                replace(b, residuals=tuple(s(r) for r in b.residuals)) for b in self.algebraic
-            ),
-            outputs=tuple(replace(o, expr=s(o.expr)) for o in self.outputs),
-            definitions=tuple(replace(d, expr=s(d.expr)) for d in self.definitions),
-            parameters=tuple(p for p in self.parameters if p not in rep),
-            constraints=tuple(replace(c, expr=s(c.expr)) for c in self.constraints),
+            states=tuple(replace(x, symbol=s(x.symbol)) for x in self.states)
+            if symbols else self.states,
+            rhs=tuple(f(e) for e in self.rhs),
+            inputs=tuple(s(u) for u in self.inputs),
+            input_derivatives={s(u): s(d) for u, d in self.input_derivatives.items()}
+            if symbols else self.input_derivatives,
+            parameters=tuple(s(p) for p in self.parameters),
+            algebraic=tuple(replace(b, unknowns=tuple(s(z) for z in b.unknowns),
+                                    residuals=tuple(f(r) for r in b.residuals))
+                            for b in self.algebraic),
+            outputs=tuple(replace(o, symbol=s(o.symbol), expr=f(o.expr)) for o in self.outputs),
+            time=s(self.time),
+            definitions=tuple(replace(d, symbol=s(d.symbol), expr=f(d.expr))
+                              for d in self.definitions),
+            constraints=tuple(replace(c, expr=f(c.expr)) for c in self.constraints),
         )
+
+    def expressions(self) -> tuple[sp.Expr, ...]:
+        """Every expression that :meth:`map` transforms, in the order it sees them.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> len(g.formulate().expressions())  # 1 rhs, 6 outputs, 2 constraints (R, C > 0)
+        9
+        """
+        return (*self.rhs, *(r for b in self.algebraic for r in b.residuals),
+                *(o.expr for o in self.outputs), *(d.expr for d in self.definitions),
+                *(c.expr for c in self.constraints))
 
     # ---------------------------------------------------------------- naming
     def rename(self, mapping: Mapping[str | sp.Symbol, str]) -> StateEquations:

@@ -100,17 +100,13 @@ def prepare(expanded, *, regularize, realify):
 
     cx, rx = split_rows(expanded.rhs)
     cy, ry = split_rows([o.expr for o in expanded.outputs])
-    blocks = tuple(replace(b, residuals=tuple(regularize(g) for g in b.residuals))
-                   for b in expanded.algebraic)
-    reduced = replace(expanded, rhs=tuple(rx), algebraic=blocks,
-                      outputs=tuple(replace(o, expr=r) for o, r in zip(expanded.outputs, ry,
+    # the regularised equations: every expression but the rows found linear (no remainder)
+    linear = {e for e, r in zip(expanded.rhs, rx, strict=True) if r == 0}
+    linear |= {o.expr for o, r in zip(expanded.outputs, ry, strict=True) if r == 0}
+    shown = expanded.map(lambda e: e if e in linear else regularize(e))
+    reduced = replace(shown, rhs=tuple(rx),
+                      outputs=tuple(replace(o, expr=r) for o, r in zip(shown.outputs, ry,
                                                                         strict=True)))
-    shown = replace(
-        reduced,
-        rhs=tuple(e if r == 0 else regularize(e) for e, r in zip(expanded.rhs, rx, strict=True)),
-        outputs=tuple(o if r == 0 else replace(o, expr=regularize(o.expr))
-                      for o, r in zip(expanded.outputs, ry, strict=True)),
-    )
     num, back = realify(reduced)
     rep = {v: k for k, v in back.items()}
     xs, us = list(num.state_symbols), [*num.inputs, *num.input_derivative_symbols]

@@ -4,8 +4,6 @@ blocks (implicit-function derivatives) that the Jacobians use."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import sympy as sp
 
 from lgraph.equations.state_equations import StateEquations
@@ -19,14 +17,7 @@ def regularized_equations(eqs: StateEquations, transition: float) -> StateEquati
     def r(e):
         return _regularize(e, transition, eqs.parameters)
 
-    return replace(
-        eqs,
-        rhs=tuple(r(e) for e in eqs.rhs),
-        algebraic=tuple(
-            replace(b, residuals=tuple(r(e) for e in b.residuals)) for b in eqs.algebraic
-        ),
-        outputs=tuple(replace(o, expr=r(o.expr)) for o in eqs.outputs),
-    )
+    return eqs.map(r)
 
 
 def realify(eqs: StateEquations) -> tuple[StateEquations, dict]:
@@ -34,30 +25,11 @@ def realify(eqs: StateEquations) -> tuple[StateEquations, dict]:
     terms); returns them and the map real symbol -> original symbol."""
     syms: set[sp.Symbol] = {eqs.time, *eqs.state_symbols, *eqs.inputs, *eqs.parameters,
                             *eqs.input_derivatives.values(), *eqs.algebraic_symbols}
-    for e in [*eqs.rhs, *(o.expr for o in eqs.outputs),
-              *(r for b in eqs.algebraic for r in b.residuals)]:
+    for e in eqs.expressions():
         syms |= {f for f in e.free_symbols if isinstance(f, sp.Symbol)}
     rep = {s: sp.Symbol(s.name, real=True) for s in syms if not s.is_real}
     back = {v: k for k, v in rep.items()}
-
-    def r(e):
-        return e.xreplace(rep)
-
-    real = replace(
-        eqs,
-        states=tuple(replace(s, symbol=r(s.symbol)) for s in eqs.states),
-        rhs=tuple(r(e) for e in eqs.rhs),
-        inputs=tuple(r(u) for u in eqs.inputs),
-        input_derivatives={r(k): r(v) for k, v in eqs.input_derivatives.items()},
-        parameters=tuple(r(p) for p in eqs.parameters),
-        algebraic=tuple(
-            replace(b, unknowns=tuple(r(z) for z in b.unknowns),
-                    residuals=tuple(r(e) for e in b.residuals))
-            for b in eqs.algebraic
-        ),
-        outputs=tuple(replace(o, expr=r(o.expr)) for o in eqs.outputs),
-        time=r(eqs.time),
-    )
+    real = eqs.map(lambda e: e.xreplace(rep), symbols=True)
     return real, back
 
 
