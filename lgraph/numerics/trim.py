@@ -175,6 +175,67 @@ def trim(
     (20.0, ('F_in',))
     """
     states, names_u = list(model.states), list(model.inputs)
+    fixed, solved, given, guess, fixv = _requests(model, inputs, fix, solve_for, guess)
+    for k in solved:
+        given[k] = float(guess.get(k, 0.0))
+    u = np.array(_input_values(model, given, t), dtype=float)
+    x = np.zeros(model.n_states)
+    for k, v in guess.items():
+        if k in states:
+            x[states.index(k)] = float(v)
+    for k, v in fixv.items():
+        x[states.index(k)] = v
+    at = np.broadcast_to(np.asarray(atol, dtype=float), x.shape).copy()
+
+    fi = [states.index(k) for k in fixed]
+    free = [i for i in range(model.n_states) if i not in fi]
+    ui = [names_u.index(k) for k in solved]
+    jxu = _jxu(model)
+    rows = _equations(model, t, x, u, free, ui, jxu, at, fixv, solved)
+
+    whole = _System(model, t, x, u, free, rows=rows, ui=ui, jxu=jxu, atol=at)
+    y, ok, its, last, method, note = _solve(model, whole, t, x, u, free, fi, ui, rows, jxu, at,
+                                            rtol, max_iter)
+    if not ok:
+        xs, us = whole.point(last)
+        f = whole.full(last)
+        raise ConvergenceError(
+            [
+                f"no trim found for {model.name!r} with {_values(fixv)}, solving for "
+                f"{', '.join(solved) or 'the free states only'}, after {its} iterations",
+                f"last {', '.join(f'{names_u[i]} = {us[i]:.6g}' for i in ui) or 'point'}; "
+                f"largest remaining derivatives: {_derivatives(model, f, xs, at, rows)}",
+                *([note] if method == "nested" and note else []),
+                "the inputs may not reach these fixed values (a saturated valve, a load the "
+                "supply cannot hold); otherwise give guess={...} near the expected point",
+            ],
+            time=t,
+            variables={**dict(zip(states, xs.tolist(), strict=True)),
+                       **{names_u[i]: float(us[i]) for i in ui}},
+        )
+    xs, us = whole.point(y)
+    f = whole.full(y)
+    undetermined = _undetermined(whole, y, [*(states[i] for i in free), *solved])
+    values = model.evaluate(t, xs, us)
+    return OperatingPoint(
+        x=dict(zip(states, xs.tolist(), strict=True)),
+        u=dict(zip(names_u, us[: len(names_u)].tolist(), strict=True)),
+        values=values,
+        residual=dict(zip(states, f.tolist(), strict=True)),
+        undetermined=undetermined,
+        iterations=its,
+        method=method,
+        t=float(t),
+        solved=tuple(solved),
+        fixed=tuple(fixed),
+    )
+
+
+def _requests(model, inputs, fix, solve_for, guess):
+    """The checked requests of :func:`trim`: ``(fixed, solved, given, guess, fixv)`` (fixed
+    states and solved inputs by name, the given inputs, the guess without the fixed states,
+    the fixed values as floats); raises one InputError listing every problem."""
+    states, names_u = list(model.states), list(model.inputs)
     problems: list[str] = []
     if isinstance(solve_for, str):
         problems.append(f"solve_for={solve_for!r}: give a sequence of input names, "
@@ -210,23 +271,16 @@ def trim(
             problems.append(f"fixed state {k} = {fix[k]!r} is not a number")
     if problems:
         raise InputError(problems)
-    for k in solved:
-        given[k] = float(guess.get(k, 0.0))
-    u = np.array(_input_values(model, given, t), dtype=float)
-    x = np.zeros(model.n_states)
-    for k, v in guess.items():
-        if k in states:
-            x[states.index(k)] = float(v)
-    for k, v in fixv.items():
-        x[states.index(k)] = v
-    at = np.broadcast_to(np.asarray(atol, dtype=float), x.shape).copy()
+    return fixed, solved, given, guess, fixv
 
-    fi = [states.index(k) for k in fixed]
-    free = [i for i in range(model.n_states) if i not in fi]
-    ui = [names_u.index(k) for k in solved]
-    unknown = {states[i] for i in free} | set(solved)
+
+def _equations(model, t, x, u, free, ui, jxu, at, fixv, solved) -> list[int]:
+    """The rows (derivatives) that involve an unknown: the trim's equations. Raises an
+    InputError if the start cannot be evaluated, if a derivative of fixed values alone is not
+    zero (no equilibrium), or if the system is not square (says what to fix or free)."""
+    states = list(model.states)
     deps = _dependencies(model)
-    jxu = _jxu(model)
+    unknown = {states[i] for i in free} | set(solved)
     probe = _System(model, t, x, u, free, ui=ui, jxu=jxu, atol=at)
     f0 = probe.full(probe.y0())
     if f0 is None:
@@ -276,10 +330,15 @@ def trim(
                 *([f"appearing in no equation: {', '.join(unused)}"] if unused else []),
             ]
         )
+    return rows
 
-    whole = _System(model, t, x, u, free, rows=rows, ui=ui, jxu=jxu, atol=at)
+
+def _solve(model, whole, t, x, u, free, fi, ui, rows, jxu, at, rtol, max_iter):
+    """Newton on the whole system, then with the free positions held, then nested (inputs
+    around steady states of the free states). Returns ``(y, ok, iterations, last, method,
+    note)``: ``last`` the point to report if none converged, ``note`` the nested solver's."""
     y, ok, its = _newton(whole, whole.y0(), rtol, whole.at, max_iter)
-    method = "newton"
+    method, note = "newton", ""
     last = y
     moving = [i for i in free if model.numeric_equations.states[i].variable == "displacement"]
     if not ok and moving:
@@ -301,39 +360,7 @@ def trim(
         if okn:
             y, ok, its3 = _newton(whole, yn, rtol, whole.at, max_iter)
             its += its3
-    if not ok:
-        xs, us = whole.point(last)
-        f = whole.full(last)
-        raise ConvergenceError(
-            [
-                f"no trim found for {model.name!r} with {_values(fixv)}, solving for "
-                f"{', '.join(solved) or 'the free states only'}, after {its} iterations",
-                f"last {', '.join(f'{names_u[i]} = {us[i]:.6g}' for i in ui) or 'point'}; "
-                f"largest remaining derivatives: {_derivatives(model, f, xs, at, rows)}",
-                *([note] if method == "nested" and note else []),
-                "the inputs may not reach these fixed values (a saturated valve, a load the "
-                "supply cannot hold); otherwise give guess={...} near the expected point",
-            ],
-            time=t,
-            variables={**dict(zip(states, xs.tolist(), strict=True)),
-                       **{names_u[i]: float(us[i]) for i in ui}},
-        )
-    xs, us = whole.point(y)
-    f = whole.full(y)
-    undetermined = _undetermined(whole, y, [*(states[i] for i in free), *solved])
-    values = model.evaluate(t, xs, us)
-    return OperatingPoint(
-        x=dict(zip(states, xs.tolist(), strict=True)),
-        u=dict(zip(names_u, us[: len(names_u)].tolist(), strict=True)),
-        values=values,
-        residual=dict(zip(states, f.tolist(), strict=True)),
-        undetermined=undetermined,
-        iterations=its,
-        method=method,
-        t=float(t),
-        solved=tuple(solved),
-        fixed=tuple(fixed),
-    )
+    return y, ok, its, last, method, note
 
 
 def _nested(model, t, x, u, free, fi, ui, rows, jxu, at, rtol, max_iter):
