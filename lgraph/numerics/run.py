@@ -145,16 +145,12 @@ class Run:
         jit = self.model.compiled_rhs() if self._array else None
         if self._array and jit is None:  # numba could not compile: the Python code, a list
             self.W, self._array = self.W.tolist(), False
-        rhs, jac, W = self._rhs, self._jac, self.W
-        err = self.model.math_error
         U = inputs.constant
         if U is not None:
             def vec(t):
                 return U
         else:
             vec = inputs.vector
-        rec_next = recorder is not None
-        call = self._call
         if self._sjac is not None:  # a split model: the kernels of jit_split when compiled
             fun, dfun = self._split_functions(vec, None if jit else recorder)
             if jit is None:
@@ -164,6 +160,17 @@ class Run:
             return ode_functions(self.model, self.model._split_arrays(), jit,
                                  self.model.compiled_jac(), self.W, U, vec, recorder, reuse,
                                  fun, dfun)
+        python_rhs, dfun_py = self._python_calls(vec)
+        if jit is None:
+            return self._python_rhs(vec, recorder), dfun_py
+        return self._jit_functions(jit, U, vec, recorder, reuse, python_rhs, dfun_py)
+
+    def _python_calls(self, vec) -> tuple[Callable, Callable]:
+        """``(rhs(t, y), jac(t, y))`` through the Python code (the fallback of the compiled
+        functions, and the Jacobian where none is compiled)."""
+        rhs, jac = self._rhs, self._jac
+        err = self.model.math_error
+        call = self._call
 
         def dfun_py(t, y):
             x = y.tolist()
@@ -179,29 +186,39 @@ class Run:
             except MATH_ERRORS as exc:
                 raise err(exc, t, x, vec(t), "the right-hand side", warm=self.W) from exc
 
-        if jit is None:
-            if not rec_next:
-                def fun_plain(t, y):  # python_rhs written out: one call less on the hot path
-                    try:
-                        return rhs(t, y.tolist(), vec(t), W)
-                    except MATH_ERRORS as exc:
-                        raise err(exc, t, y.tolist(), vec(t), "the right-hand side",
-                                  warm=W) from exc
+        return python_rhs, dfun_py
 
-                return fun_plain, dfun_py
-
-            def fun(t, y):
+    def _python_rhs(self, vec, recorder) -> Callable:
+        """:meth:`ode_functions`' ``fun`` in Python (feeding ``recorder`` if there is one)."""
+        rhs, W = self._rhs, self.W
+        err = self.model.math_error
+        if recorder is None:
+            def fun_plain(t, y):  # python_rhs written out: one call less on the hot path
                 try:
-                    f = rhs(t, y.tolist(), vec(t), W)
+                    return rhs(t, y.tolist(), vec(t), W)
                 except MATH_ERRORS as exc:
                     raise err(exc, t, y.tolist(), vec(t), "the right-hand side",
                               warm=W) from exc
-                if t >= recorder.next:
-                    recorder.take(t)
-                return f
 
-            return fun, dfun_py
+            return fun_plain
 
+        def fun(t, y):
+            try:
+                f = rhs(t, y.tolist(), vec(t), W)
+            except MATH_ERRORS as exc:
+                raise err(exc, t, y.tolist(), vec(t), "the right-hand side",
+                          warm=W) from exc
+            if t >= recorder.next:
+                recorder.take(t)
+            return f
+
+        return fun
+
+    def _jit_functions(self, jit, U, vec, recorder, reuse: bool, python_rhs: Callable,
+                       dfun_py: Callable) -> tuple[Callable, Callable]:
+        """:meth:`ode_functions` with the numba kernels (Python's turn on a nonzero status)."""
+        W = self.W
+        rec_next = recorder is not None
         P = np.asarray(self.model.parameter_vector, dtype=float)
         K = np.asarray(self.model.derived_constants, dtype=float)
         n = self.model.n_states
