@@ -291,11 +291,60 @@ def linearizing_controller(
                          f"(graph.formulate()), got {type(equations).__name__}")
     eqs = equations.expand()
     what = f"linearizing controller {name!r}"
+    states = set(eqs.state_symbols)
+    known = {s.name: s for s in [*eqs.state_symbols, *eqs.inputs, *eqs.parameters]}
+    known |= {n: sp.Symbol(n) for n in eqs.graph_symbols if n not in known}
+    y, sub, K, u_lim, values = _requests(name, what, eqs, known, output, input, gain,
+                                         parameters, assumptions, u_max)
+    y_name = str(output)
+    u = next(s for s in eqs.inputs if s.name == input)
+    ydot = _output_derivative(what, eqs, y, y_name, u, sub)
+    y = y.xreplace(sub)
+    numeric = {s: v for s, v in values.items() if v.is_number}
+    w_max = None
+    if u_lim is not None:
+        lim = u_lim.xreplace(numeric)
+        if not lim.is_number or not float(lim) > 0:
+            raise BlockError(f"{what}: u_max = {u_max!r} must be a positive number (or a "
+                             "parameter given in parameters=)")
+        w_max = float(lim)
+    branches = _branches(what, ydot, u, y_name, w_max, numeric)
+    y_d, y_d_dot = sp.Symbol(reference), sp.Symbol(f"{reference}_dot")
+    v = y_d_dot + K * (y_d - y)
+    laws = [_solve(v, a, b) for a, b in branches.values()]
+    if len(laws) == 1:
+        rhs = laws[0]
+    elif all(sp.expand(p - q) == 0 for p, q in zip(*branches.values(), strict=True)):
+        rhs = laws[0]
+        branches = {input: next(iter(branches.values()))}
+    else:
+        rhs = sp.Piecewise((laws[0], laws[0] > 0), (laws[1], laws[1] < 0), (0, True))
+    law = sp.Eq(u, rhs, evaluate=False)
+    free = rhs.free_symbols | (u_lim.free_symbols if u_lim is not None else set())
+    measured = sorted((free & (states | set(eqs.inputs))) - {u}, key=lambda q: q.name)
+    params = free - set(measured) - {u, y_d, y_d_dot, T}
+    shared_syms = _check_parameters(what, eqs, known, params, shared, values, u_lim,
+                                    reference, measured)
+    block = LinearizingController(
+        name, law=law, branches=branches, output_expr=y, input_symbol=u, gain=K, u_max=u_lim,
+        measured=measured, values={k: v for k, v in values.items() if k not in shared_syms},
+        reference=reference, y_d=y_d, y_d_dot=y_d_dot)
+    if measure is not None:
+        if not isinstance(measure, Plant):
+            raise BlockError(f"{what}: measure= takes a Plant, got {measure!r}")
+        for m in measured:
+            if m in states:
+                block.pending[m.name] = measure.port(m.name)
+    return block
+
+
+def _requests(name, what, eqs, known, output, input, gain, parameters, assumptions, u_max):
+    """The checked arguments of :func:`linearizing_controller`: ``(y, sub, K, u_lim, values)``
+    (the output in states and parameters, the assumptions, the gain, the current limit, the
+    controller's parameter values); raises one BlockError listing every problem."""
     problems: list[str] = []
     states = set(eqs.state_symbols)
     inputs = {s.name: s for s in eqs.inputs}
-    known = {s.name: s for s in [*eqs.state_symbols, *eqs.inputs, *eqs.parameters]}
-    known |= {n: sp.Symbol(n) for n in eqs.graph_symbols if n not in known}
     if input not in inputs:
         problems.append(f"{what}: {input!r} is not an input of {eqs.name!r}; inputs are "
                         f"{sorted(inputs)}")
@@ -328,7 +377,12 @@ def linearizing_controller(
         values[sp.Symbol(k)] = parse(v, block=name, what=f"parameter {k}")
     if problems:
         raise BlockError(problems)
-    u = inputs[input]
+    return y, sub, K, u_lim, values
+
+
+def _output_derivative(what, eqs, y, y_name, u, sub) -> sp.Expr:
+    """``y'`` along the equations (``sub`` substituted); it must use the input ``u`` and no
+    input derivative."""
     if eqs.algebraic and any(f.free_symbols & set(eqs.algebraic_symbols) for f in eqs.rhs):
         raise BlockError(f"{what}: the equations of {eqs.name!r} keep algebraic unknowns "
                          f"{[s.name for s in eqs.algebraic_symbols]}; y' cannot be written in "
@@ -338,19 +392,16 @@ def linearizing_controller(
     if dots:
         raise BlockError(f"{what}: the derivative of output {y_name!r} uses the input "
                          f"derivatives {dots}; the law needs y' = a(x) u + b(x)")
-    y = y.xreplace(sub)
     if not ydot.has(u):
         raise BlockError(f"{what}: the derivative of output {y_name!r} does not depend on input "
-                         f"{input!r} (relative degree > 1): d{y_name}/dt = {ydot}; choose an "
+                         f"{u.name!r} (relative degree > 1): d{y_name}/dt = {ydot}; choose an "
                          "output the input reaches in one integration")
-    numeric = {s: v for s, v in values.items() if v.is_number}
-    w_max = None
-    if u_lim is not None:
-        lim = u_lim.xreplace(numeric)
-        if not lim.is_number or not float(lim) > 0:
-            raise BlockError(f"{what}: u_max = {u_max!r} must be a positive number (or a "
-                             "parameter given in parameters=)")
-        w_max = float(lim)
+    return ydot
+
+
+def _branches(what, ydot, u, y_name, w_max, numeric) -> dict[str, tuple[sp.Expr, sp.Expr]]:
+    """``{side: (a, b)}`` of ``y' = a u + b``: one side ``input``, or ``input > 0`` and
+    ``input < 0`` for a piecewise-affine input."""
     w = sp.Dummy("w", positive=True)
     pieces = any(a.has(u) for a in ydot.atoms(*_PIECES))
     sides = [("u > 0", 1), ("u < 0", -1)] if pieces else [("u", 1)]
@@ -364,23 +415,17 @@ def linearizing_controller(
         a = sp.diff(e, u)
         b = e.xreplace({u: 0})
         if a.has(u) or a == 0 or sp.expand(e - a * u - b) != 0:
-            raise BlockError(f"{what}: d{y_name}/dt is not affine in {input!r}"
+            raise BlockError(f"{what}: d{y_name}/dt is not affine in {u.name!r}"
                              f"{'' if tag == 'u' else ' on the side ' + tag}: {e}")
-        branches[tag.replace("u", input)] = (a, b)
-    y_d, y_d_dot = sp.Symbol(reference), sp.Symbol(f"{reference}_dot")
-    v = y_d_dot + K * (y_d - y)
-    laws = [_solve(v, a, b) for a, b in branches.values()]
-    if len(laws) == 1:
-        rhs = laws[0]
-    elif all(sp.expand(p - q) == 0 for p, q in zip(*branches.values(), strict=True)):
-        rhs = laws[0]
-        branches = {input: next(iter(branches.values()))}
-    else:
-        rhs = sp.Piecewise((laws[0], laws[0] > 0), (laws[1], laws[1] < 0), (0, True))
-    law = sp.Eq(u, rhs, evaluate=False)
-    free = rhs.free_symbols | (u_lim.free_symbols if u_lim is not None else set())
-    measured = sorted((free & (states | set(eqs.inputs))) - {u}, key=lambda q: q.name)
-    params = free - set(measured) - {u, y_d, y_d_dot, T}
+        branches[tag.replace("u", u.name)] = (a, b)
+    return branches
+
+
+def _check_parameters(what, eqs, known, params, shared, values, u_lim, reference,
+                      measured) -> set[sp.Symbol]:
+    """The shared parameters' symbols; raises one BlockError listing every problem with the
+    parameters (shared, missing, extra) and the ports (a measured variable named like one)."""
+    problems: list[str] = []
     shared_syms = set()
     for n in shared:
         if sp.Symbol(n) not in params:
@@ -402,14 +447,4 @@ def linearizing_controller(
                         "another reference=")
     if problems:
         raise BlockError(problems)
-    block = LinearizingController(
-        name, law=law, branches=branches, output_expr=y, input_symbol=u, gain=K, u_max=u_lim,
-        measured=measured, values={k: v for k, v in values.items() if k not in shared_syms},
-        reference=reference, y_d=y_d, y_d_dot=y_d_dot)
-    if measure is not None:
-        if not isinstance(measure, Plant):
-            raise BlockError(f"{what}: measure= takes a Plant, got {measure!r}")
-        for m in measured:
-            if m in states:
-                block.pending[m.name] = measure.port(m.name)
-    return block
+    return shared_syms
