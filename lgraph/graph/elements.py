@@ -230,20 +230,28 @@ def make_element(
         constraints.append(Constraint(v, "positive" if kind in _POSITIVE else "nonzero",
                                       f"{label}: {kind.value_name} {v}", str(name)))
     info = dict(info or {})
-    if kind is Kind.D and (exprs["law"] is None) != (exprs["admittance"] is None):
-        a, f = edges[0].across, edges[0].through
-        if exprs["law"] is not None:
-            inv = invert_law(exprs["law"], f, a)
-            if inv is not None:
-                exprs["admittance"] = inv
-                info["derived"] = "admittance (exact inverse of law)"
-        else:
-            inv = invert_law(exprs["admittance"], a, f)
-            if inv is not None:
-                exprs["law"] = inv
-                info["derived"] = "law (exact inverse of admittance)"
+    if kind is Kind.D:
+        _derive_inverse(edges[0], exprs, info)
     return Element(name, kind, tuple(edges), exprs.get("value"), exprs.get("law"),
                    exprs.get("admittance"), info, tuple(constraints)), []
+
+
+def _derive_inverse(edge: Edge, exprs: dict, info: dict) -> None:
+    """A D-type's missing law or admittance, when the given one inverts exactly (in place:
+    ``exprs`` gets it, ``info["derived"]`` says which)."""
+    if (exprs["law"] is None) == (exprs["admittance"] is None):
+        return
+    a, f = edge.across, edge.through
+    if exprs["law"] is not None:
+        inv = invert_law(exprs["law"], f, a)
+        if inv is not None:
+            exprs["admittance"] = inv
+            info["derived"] = "admittance (exact inverse of law)"
+    else:
+        inv = invert_law(exprs["admittance"], a, f)
+        if inv is not None:
+            exprs["law"] = inv
+            info["derived"] = "law (exact inverse of admittance)"
 
 
 #: Sample values of the own variable and of other symbols for :func:`law_mismatch`.
