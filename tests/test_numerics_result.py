@@ -92,3 +92,25 @@ def test_to_dict_is_json_ready(piston):
 
     d = piston.to_dict()
     assert json.loads(json.dumps(d))["model"] == "piston"
+
+
+def test_a_result_is_frozen_and_with_signals_returns_a_new_one(piston):
+    import dataclasses
+
+    from lgraph.numerics.result import VariableInfo
+
+    res = piston
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        res.solver = None
+    names = list(res.names)
+    extra = np.linspace(0.0, 1.0, len(res.t))
+    more = res.with_signals({"ref.y": extra},
+                            {"ref.y": VariableInfo("ref.y", "output", "m", "ref")})
+    assert list(res.names) == names and "ref.y" not in res  # the original is unchanged
+    assert more.names == [*names, "ref.y"]
+    assert np.array_equal(more["ref.y"], extra) and more.info["ref.y"].unit == "m"
+    assert more.solver is res.solver and np.array_equal(more.t, res.t)
+    assert all(np.array_equal(more[n], res[n]) for n in names)
+    assert more.with_signals({"ref.y": 2 * extra}).info["ref.y"].element == "ref"
+    with pytest.raises(ValueError, match="'bad' has shape"):
+        res.with_signals({"bad": [1.0, 2.0]})

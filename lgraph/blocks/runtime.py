@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import networkx as nx
@@ -67,18 +68,19 @@ def sample_instants(blocks, t0: float, tf: float) -> list[tuple[float, list]]:
 
 def add_signals(res: SimulationResult, signals: Mapping,
                 units: Mapping[str, str] | None = None) -> SimulationResult:
-    """Add columns for numeric-source outputs that the model itself does not use (of
-    ``units[name]`` where known)."""
+    """``res`` with columns for numeric-source outputs that the model itself does not use (of
+    ``units[name]`` where known): a new result (``res`` itself when there are none)."""
+    data, info = {}, {}
     for sym, sig in signals.items():
         src = getattr(sig, "source", None)
         if src is not None and hasattr(src, "evaluate"):
             vals = np.asarray(src.evaluate(res.t, sig.order), dtype=float)
         else:  # pragma: no cover - every numeric source has evaluate()
             vals = np.array([sig.value(float(v)) for v in res.t])
-        res.data[sym.name] = vals
-        res.info[sym.name] = VariableInfo(sym.name, "output", (units or {}).get(sym.name, ""),
-                                          str(sym.name).split(".")[0])
-    return res
+        data[sym.name] = vals
+        info[sym.name] = VariableInfo(sym.name, "output", (units or {}).get(sym.name, ""),
+                                      str(sym.name).split(".")[0])
+    return res.with_signals(data, info) if data else res
 
 
 def _generations(graph: nx.DiGraph, blocks: list) -> list[list]:
@@ -262,8 +264,9 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
                     np.array(rows_d))
     segments = rec.pop("segments")
     rec["message"] = f"{rec['message']}; {segments} segments"
-    res.solver = SolverRecord(**rec, wall_time=wall, output_time=_time.perf_counter() - start,
-                              rtol=rtol, atol=atol_v)
+    res = replace(res, solver=SolverRecord(**rec, wall_time=wall,
+                                           output_time=_time.perf_counter() - start,
+                                           rtol=rtol, atol=atol_v))
     asm = clm.closed_loop.assembly
     return add_signals(res, asm.extra_signals, asm.units)
 

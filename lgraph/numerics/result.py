@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 import io
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -89,12 +89,13 @@ class ElementSignals:
         return self.across * self.through
 
 
-@dataclass
+@dataclass(frozen=True)
 class SimulationResult:
     """Time history of every state, algebraic unknown, input and element variable.
 
     ``res["P_C1"]`` is an array over ``res.t``; ``res.element("Orifice1").through`` the flow
-    through an element. ``res.solver`` records the integrator's work.
+    through an element. ``res.solver`` records the integrator's work. A result is built once
+    and not changed afterwards: :meth:`with_signals` returns a new one with more columns.
     """
 
     t: np.ndarray
@@ -185,6 +186,39 @@ class SimulationResult:
             f"t = {self.t[0]:g}..{self.t[-1]:g} s, {len(self.states)} states, "
             f"{len(self.data)} signals; {self.solver}>"
         )
+
+    def with_signals(self, signals: Mapping[str, Any],
+                     info: Mapping[str, VariableInfo] | None = None) -> SimulationResult:
+        """A new result with the columns ``signals`` added (a column of the same name is
+        replaced); this one is left as it is.
+
+        Parameters
+        ----------
+        signals : mapping
+            Name -> values on :attr:`t` (converted to a float array of the same length).
+        info : mapping, optional
+            Name -> :class:`VariableInfo` of the new columns (default: an output of no
+            unit, of the element named before the first ``.``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = SimulationResult(t=np.array([0.0, 1.0]), data={}, info={}, solver=None)
+        >>> r2 = r.with_signals({"c.y": [1.0, 2.0]})
+        >>> r2["c.y"], r2.info["c.y"].element, "c.y" in r
+        (array([1., 2.]), 'c', False)
+        """
+        info = dict(info or {})
+        data, meta = dict(self.data), dict(self.info)
+        for name, values in signals.items():
+            v = np.asarray(values, dtype=float)
+            if v.shape != self.t.shape:
+                raise ValueError(f"signal {name!r} has shape {v.shape}, the times "
+                                 f"{self.t.shape}")
+            data[name] = v
+            meta[name] = info.get(name) or VariableInfo(name, "output", "",
+                                                        str(name).split(".")[0])
+        return replace(self, data=data, info=meta)
 
     # ------------------------------------------------------------------ export
     def columns(self) -> list[str]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -211,7 +212,8 @@ def simulate(
     start = _time.perf_counter()
     result = _assemble(run, te, Y, inp, recorder.guesses(len(model.algebraic)))
     out_time = _time.perf_counter() - start
-    result.solver = SolverRecord(**rec, wall_time=wall, output_time=out_time, rtol=rtol, atol=at)
+    result = replace(result, solver=SolverRecord(**rec, wall_time=wall, output_time=out_time,
+                                                 rtol=rtol, atol=at))
     check_constraints(model, result)
     return result
 
