@@ -336,6 +336,17 @@ def test_gains_change_without_recompiling():
     assert res["x"][-1] == pytest.approx(800.0 * 0.01 / 850.0, rel=1e-4)
 
 
+def test_a_closed_loop_is_not_changed_after_it_is_built():
+    cl = pd_loop(PD("pd", "k_p", "k_d", derivative_on="measurement"))
+    with pytest.raises(AttributeError, match="not changed after it is built"):
+        cl.name = "other"
+    assert cl.name == "pd" and cl.equations is cl.equations  # derived once, then kept
+    assert cl.numeric_equations is cl.numeric_equations
+    model = cl.compile({**MSD, **GAINS}, backend="python", cache=False)
+    assert model.cached is False and model.with_parameters({"k_p": 1.0}).cached is False
+    assert not hasattr(cl, "cached")  # the compiled model tells whether it reused cached code
+
+
 def test_a_closed_loop_keeps_the_plant_range_constraints():
     """A plant's declared ranges hold in a closed loop as in the plant alone: a parameter
     out of range is refused at compile, and a run that leaves a range (here the mass passes

@@ -132,7 +132,7 @@ CHILD = textwrap.dedent("""
     d, vals = pd_loop()
     cl = d.build()
     m = cl.compile(vals, backend="python")
-    print(json.dumps({{"cached": cl.cached, "rhs": list(m.model.rhs(0.3, [0.1, -0.2, 0.3])),
+    print(json.dumps({{"cached": m.cached, "rhs": list(m.model.rhs(0.3, [0.1, -0.2, 0.3])),
                       "source": m.model.source}}))
 """)
 
