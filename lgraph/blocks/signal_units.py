@@ -81,6 +81,10 @@ def signal_units(diagram: Any) -> tuple[dict[Key, str], list[str]]:
     """The unit of every port of ``diagram`` that has one, and the unit mismatches found at
     blocks (messages naming the block and its ports).
 
+    Stages: the nets (a source port and the inputs it drives carry one signal), the units
+    declared on each net, the block rules as edges between nets, and the propagation of units
+    along the edges (a rule that meets two units is a mismatch at its block).
+
     Returns
     -------
     units : dict
@@ -91,17 +95,39 @@ def signal_units(diagram: Any) -> tuple[dict[Key, str], list[str]]:
     declared: dict[Key, str] = {
         (n, p.name): p.unit for n, node in nodes.items()
         for p in (*node.input_ports, *node.output_ports) if p.unit}
-    # nets: a source port and the inputs it drives carry one signal
+    net = _nets(diagram)
+
+    def root(k: Key) -> Key:
+        return net.get(k, k)
+
+    value, ambiguous = _seeds(declared, root)
+    edges = _rules(nodes, root)
+    problems = _propagate(nodes, value, ambiguous, edges)
+    units: dict[Key, str] = {}
+    for k in {*declared, *net, *((n, p) for n, node in nodes.items()
+                                 for p in getattr(node, "_ports", {}))}:
+        r = root(k)
+        if k in declared:
+            units[k] = declared[k]
+        elif r in value:
+            units[k] = value[r][0]
+    return units, problems
+
+
+def _nets(diagram: Any) -> dict[Key, Key]:
+    """Each connected port -> the source port of its net."""
     net: dict[Key, Key] = {}
     for src, dst in diagram.connections:
         a, b = (src.owner.name, src.name), (dst.owner.name, dst.name)
         net.setdefault(a, a)
         net[b] = net[a]
+    return net
 
-    def root(k: Key) -> Key:
-        return net.get(k, k)
 
-    value: dict[Key, tuple[str, str]] = {}  # net -> (unit, where it comes from)
+def _seeds(declared: dict[Key, str], root) -> tuple[dict[Key, tuple[str, str]], set[Key]]:
+    """The unit each net is declared in, with where it comes from; nets declared in two
+    different units are ambiguous (left to the blocks' rules)."""
+    value: dict[Key, tuple[str, str]] = {}
     ambiguous: set[Key] = set()
     for k in sorted(declared):
         r = root(k)
@@ -112,7 +138,11 @@ def signal_units(diagram: Any) -> tuple[dict[Key, str], list[str]]:
             del value[r]
         elif r not in value:
             value[r] = (declared[k], f"{k[0]}.{k[1]}")
-    # block rules: edges between nets, unit(b) = unit(a) * factor**power
+    return value, ambiguous
+
+
+def _rules(nodes: dict[str, Any], root) -> dict[Key, list[tuple[Key, str, int, str, Key, Key]]]:
+    """The blocks' unit rules as edges between nets: unit(b) = unit(a) * factor**power."""
     edges: dict[Key, list[tuple[Key, str, int, str, Key, Key]]] = {}
 
     def edge(blk: str, pa: str, pb: str, factor: str) -> None:
@@ -129,6 +159,12 @@ def signal_units(diagram: Any) -> tuple[dict[Key, str], list[str]]:
         for out, inp, factor in getattr(node, "unit_relations", ()):
             if out in ports and inp in ports:
                 edge(n, inp, out, factor)
+    return edges
+
+
+def _propagate(nodes, value, ambiguous, edges) -> list[str]:
+    """Carry units along the rules (breadth first from the declared nets, filling ``value``);
+    one problem per block whose rule meets two different units."""
     problems: list[str] = []
     blamed: set[str] = set()
     queue = deque(sorted(value))
@@ -153,15 +189,7 @@ def signal_units(diagram: Any) -> tuple[dict[Key, str], list[str]]:
                     f"{_show(ua)} (from {came}), so {pb[0]}.{pb[1]} would be in {_show(want)}, "
                     f"but it is in {_show(value[b][0])} (from {value[b][1]}); connect signals "
                     "of matching units (or convert with a Gain that has a unit)")
-    units: dict[Key, str] = {}
-    for k in {*declared, *net, *((n, p) for n, node in nodes.items()
-                                 for p in getattr(node, "_ports", {}))}:
-        r = root(k)
-        if k in declared:
-            units[k] = declared[k]
-        elif r in value:
-            units[k] = value[r][0]
-    return units, problems
+    return problems
 
 
 def port_units(diagram: Any) -> dict[tuple[str, str], str]:

@@ -31,6 +31,10 @@ class Nonlinear(ValueError):
     """The expression is not linear in the variables (or uses a forbidden symbol)."""
 
 
+# One function on purpose (McCabe 26): the recursive walk of every expression of a linear
+# split, where each call and each dispatch costs (10,000-state models, docs/numerics.md);
+# atoms are handled inline, without a call, because that halved the cost. Splitting the
+# cases into functions adds a call per node.
 def _walk(e: sp.Expr, variables: Collection, forbidden: Collection):
     """``(coeffs, offset)``: ``coeffs`` maps a variable to a list of terms, ``offset`` is a list
     of terms; a subexpression free of the variables is returned whole as one offset term.

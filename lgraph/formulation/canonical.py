@@ -50,6 +50,9 @@ def _plain_number(c) -> bool:
     return isinstance(c, sp.Rational) and c.p != 0
 
 
+# One function on purpose (McCabe 22): it runs for every sum the formulation builds, and its
+# branches are the checks that decide whether sympy's own Add may be skipped; a call per
+# check costs more than the check (the formulation's 10,000-state timings).
 def add(terms) -> sp.Expr:
     """``sympy.Add(*terms)``, built directly where the terms are plain.
 
