@@ -73,3 +73,20 @@ def test_sweep_takes_set_with_a_unit(tmp_path, capsys):
 
     assert rows(with_unit) == rows(plain) and len(rows(plain)) == 2
     assert all(r[2] == "ok" and not math.isnan(float(r[1])) for r in rows(plain))
+
+
+def test_a_prebuilt_system_resolves_its_settings_once_per_command(monkeypatch, capsys):
+    from lgraph.io.prebuilt import PrebuiltSystem
+
+    calls = []
+    original = PrebuiltSystem.settings
+
+    def counted(self, changes=None):
+        calls.append(dict(changes or {}))
+        return original(self, changes)
+
+    monkeypatch.setattr(PrebuiltSystem, "settings", counted)
+    assert main(["simulate", "servo", "--t-end", "0.0005", "--points", "3",
+                 "--set", "M_L=300 kg"]) == 0
+    assert calls == [{"M_L": 300.0}]
+    assert "M_L" not in capsys.readouterr().err

@@ -198,7 +198,7 @@ def cmd_system_command(args) -> int:
     if target.system is None:
         raise CLIError(f"lgraph {args.command} works on a prebuilt system (lgraph systems "
                        f"lists them), not on the file {args.file!r}")
-    text = target.system.command(args.command, target.settings, args.format)
+    text = target.point.command(args.command, args.format)
     if args.output:
         write_text(args.output, text, "--output")
         print(f"wrote {args.output}", file=sys.stderr)

@@ -66,7 +66,8 @@ class SystemTarget(ModelTarget):
         system = self.system
         settings = {**self.settings,
                     **{k: v for k, v in point.items() if k in self.settable}}
-        s = system.settings(settings)
+        at = system.at(settings)  # the point's settings, resolved once
+        s = dict(at.settings)
         values = system.resolve(s) if system.resolve is not None else s
         model = self.model.with_parameters({k: v for k, v in values.items()
                                             if k in self.model.parameter_names})
@@ -74,7 +75,7 @@ class SystemTarget(ModelTarget):
         base = {n: 0.0 for n in model.inputs}
         x0: Any = None
         if system.nominal is not None:
-            nom = system.nominal_point(settings)
+            nom = at.nominal
             base.update({k: v for k, v in nom.inputs.items() if k in base})
             if self.steady and not any(u in given for u in nom.solve_for):
                 known = {k: v for k, v in {**base, **given}.items() if k not in nom.solve_for}

@@ -86,12 +86,15 @@ class Target:
     system : lgraph.io.prebuilt.PrebuiltSystem or None
     settings : dict
         ``--set`` values.
+    point : lgraph.io.prebuilt.SystemPoint or None
+        A system at its settings, resolved once for the whole command.
     """
 
     name: str
     netlist: Any = None
     system: Any = None
     settings: dict[str, float] | None = None
+    point: Any = None  # a system at its settings, resolved once (PrebuiltSystem.at)
 
     @classmethod
     def open(cls, name: str, sets: Mapping[str, float] | None = None) -> Target:
@@ -109,8 +112,8 @@ class Target:
 
         system = get_system(name)
         sets = _to_si(sets, {p.name: p.unit for p in system.parameters}, f"system {name!r}")
-        system.settings(sets)  # validate now: every problem at once
-        return cls(name, system=system, settings=sets)
+        point = system.at(sets)  # validated now (every problem at once), and only now
+        return cls(name, system=system, settings=sets, point=point)
 
     # ------------------------------------------------------------------ model
     def equations(self):
@@ -121,13 +124,13 @@ class Target:
                 print(f"lgraph: {self.name!r} has {n} elements; deriving its equations takes "
                       f"about {max(1, round(n * 0.007))} s", file=sys.stderr, flush=True)
             return self.netlist.formulate()
-        return self.system.derive(self.settings)
+        return self.point.equations
 
     def graph(self):
         """The linear graph."""
         if self.netlist is not None:
             return self.netlist.graph
-        return self.system.build_graph(self.settings)
+        return self.point.graph
 
     def compile(self, *, backend: str = "auto"):
         """The numeric model (a system's parameter values enter as the runtime vector)."""
@@ -141,7 +144,7 @@ class Target:
                                   f"{names}. Add them to the netlist's [parameters] table or "
                                   "give them with --set NAME=VALUE")
             return eqs, numerics.compile(eqs, backend=backend)
-        return eqs, numerics.compile(eqs, self.system.values(self.settings), backend=backend)
+        return eqs, numerics.compile(eqs, self.point.values, backend=backend)
 
     def inputs(self, eqs, given: Mapping[str, float]) -> dict[str, float]:
         """Input values: the given ones; for a system the nominal ones fill in, for a netlist
@@ -153,7 +156,7 @@ class Target:
                               f"{', '.join(names) or 'none'}")
         base = {n: 0.0 for n in names}
         if self.system is not None and self.system.nominal is not None:
-            base.update({k: v for k, v in self.system.nominal_point(self.settings).inputs.items()
+            base.update({k: v for k, v in self.point.nominal.inputs.items()
                          if k in base})
         return {**base, **given}
 
@@ -164,7 +167,7 @@ class Target:
 
         inputs = self.inputs(eqs, given)
         if self.system is not None and self.system.nominal is not None:
-            nom = self.system.nominal_point(self.settings)
+            nom = self.point.nominal
             if not any(u in given for u in nom.solve_for):
                 known = {k: v for k, v in inputs.items() if k not in nom.solve_for}
                 return numerics.trim(model, known, fix=dict(nom.fix),

@@ -27,14 +27,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib import metadata
 from typing import Any
 
 from lgraph.errors import LGraphError
 from lgraph.io.entrypoints import load
 
-__all__ = ["GROUP", "NominalPoint", "PrebuiltSystem", "Setting", "SystemError_", "get_system",
-           "systems"]
+__all__ = ["GROUP", "NominalPoint", "PrebuiltSystem", "Setting", "SystemError_", "SystemPoint",
+           "get_system", "systems"]
 
 #: The entry-point group that lists prebuilt systems.
 GROUP = "lgraph.systems"
@@ -148,37 +149,98 @@ class PrebuiltSystem:
             raise SystemError_(problems)
         return known
 
+    def at(self, changes: Mapping[str, float] | None = None) -> SystemPoint:
+        """The system at these settings, resolved once: equations, parameter values, nominal
+        point and graph of one :class:`SystemPoint` (each computed once, when first asked)."""
+        return SystemPoint(self, self.settings(changes))
+
     def values(self, changes: Mapping[str, float] | None = None) -> dict[str, float]:
         """The value of every parameter symbol of the equations for these settings (only
         those the chosen variant uses)."""
-        s = self.settings(changes)
-        used = {p.name for p in self.equations(s).parameters}
-        return {k: v for k, v in (self.resolve(s) if self.resolve is not None else s).items()
-                if k in used}
+        return self.at(changes).values
 
     def derive(self, changes: Mapping[str, float] | None = None):
         """The symbolic state equations for these settings."""
-        return self.equations(self.settings(changes))
+        return self.at(changes).equations
 
     def build_graph(self, changes: Mapping[str, float] | None = None):
         """The linear graph for these settings."""
-        if self.graph is None:
-            raise SystemError_(f"system {self.name!r} does not provide its linear graph")
-        return self.graph(self.settings(changes))
+        return self.at(changes).graph
 
     def nominal_point(self, changes: Mapping[str, float] | None = None) -> NominalPoint:
         """The nominal operating point for these settings."""
-        if self.nominal is None:
-            raise SystemError_(f"system {self.name!r} defines no nominal operating point")
-        return self.nominal(self.settings(changes))
+        return self.at(changes).nominal
 
     def command(self, name: str, changes: Mapping[str, float] | None = None,
                 fmt: str = "text") -> str:
         """Run one of :attr:`commands`."""
-        if name not in self.commands:
-            have = ", ".join(sorted(self.commands)) or "none"
-            raise SystemError_(f"system {self.name!r} has no {name!r} (it provides: {have})")
-        return self.commands[name](self.settings(changes), fmt)
+        return self.at(changes).command(name, fmt)
+
+
+@dataclass(frozen=True)
+class SystemPoint:
+    """A :class:`PrebuiltSystem` at one set of settings, validated once (:meth:`PrebuiltSystem.at`).
+
+    Attributes
+    ----------
+    system : PrebuiltSystem
+    settings : dict
+        Every primary parameter's value (the defaults with the changes applied).
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> def rc(settings):
+    ...     g = lgraph.LinearGraph("rc")
+    ...     _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    ...     _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    ...     _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    ...     return g.formulate()
+    >>> point = PrebuiltSystem("rc", "an RC low-pass", rc,
+    ...                        parameters=(Setting("R", 1e3, "Ohm", "resistance"),
+    ...                                    Setting("C", 1e-6, "F", "capacitance"))).at({"R": 5})
+    >>> point.values
+    {'R': 5.0, 'C': 1e-06}
+    """
+
+    system: PrebuiltSystem
+    settings: Mapping[str, float]
+
+    @cached_property
+    def equations(self):
+        """The symbolic state equations."""
+        return self.system.equations(self.settings)
+
+    @cached_property
+    def values(self) -> dict[str, float]:
+        """The value of every parameter symbol the equations use."""
+        s = dict(self.settings)
+        used = {p.name for p in self.equations.parameters}
+        resolved = self.system.resolve(s) if self.system.resolve is not None else s
+        return {k: v for k, v in resolved.items() if k in used}
+
+    @cached_property
+    def nominal(self) -> NominalPoint:
+        """The nominal operating point."""
+        if self.system.nominal is None:
+            raise SystemError_(f"system {self.system.name!r} defines no nominal operating "
+                               "point")
+        return self.system.nominal(dict(self.settings))
+
+    @cached_property
+    def graph(self):
+        """The linear graph."""
+        if self.system.graph is None:
+            raise SystemError_(f"system {self.system.name!r} does not provide its linear graph")
+        return self.system.graph(dict(self.settings))
+
+    def command(self, name: str, fmt: str = "text") -> str:
+        """Run one of the system's :attr:`~PrebuiltSystem.commands`."""
+        if name not in self.system.commands:
+            have = ", ".join(sorted(self.system.commands)) or "none"
+            raise SystemError_(f"system {self.system.name!r} has no {name!r} (it provides: "
+                               f"{have})")
+        return self.system.commands[name](dict(self.settings), fmt)
 
 
 def systems() -> dict[str, PrebuiltSystem]:
@@ -194,8 +256,6 @@ def systems() -> dict[str, PrebuiltSystem]:
     for ep in sorted(metadata.entry_points(group=GROUP), key=lambda e: e.name):
         try:
             obj = load(ep)
-        except LGraphError:
-            raise
         except Exception as exc:  # a broken third-party plug-in must not hide the others
             problems.append(f"system {ep.name!r} ({ep.value}) does not load: "
                             f"{type(exc).__name__}: {exc}")
