@@ -10,12 +10,14 @@ and of the packages named in ``sources`` (the components and the prebuilt system
 of an argument or of that code gives another key; nothing is keyed by object identity.
 
 Security: the entries are pickles, and loading a pickle can run code, so they follow the rules
-of the other caches (``docs/security.md``): the folder is created with mode 0700 and made
-private, files are written 0600, a folder owned by someone else or writable by others is not
-used (a warning, nothing loaded or stored), and a file that is not the user's own or is
-readable or writable by others is never unpickled. An entry that cannot be loaded is deleted
-and derived again. Set ``LGRAPH_CLOSEDLOOP_CACHE=0`` to switch it off (with the closed-loop
-cache); deleting the folder is always safe.
+of the other caches (:mod:`lgraph.cachedir`, ``docs/security.md``): the folder is reached by a
+descriptor-relative walk that refuses a chain another user can write, it is created with mode
+0700 and made private, files are written 0600, a folder that fails the walk is not used (a
+warning, nothing loaded or stored), and only bytes read through the checked descriptor of the
+user's own private file and authenticated with the user's cache key are unpickled. An entry
+that fails this or cannot be loaded is deleted and derived again. Set
+``LGRAPH_CLOSEDLOOP_CACHE=0`` to switch it off (with the closed-loop cache); deleting the
+folder is always safe.
 
 Pickles of sympy expressions are rebuilt node by node with ``evaluate=False`` (the stored
 arguments are already canonical), which makes loading a closed loop 30 times cheaper than
@@ -31,7 +33,6 @@ import io
 import os
 import pickle
 import platform
-import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import ModuleType
@@ -110,51 +111,36 @@ def _fingerprint(folders: tuple[str, ...]) -> str:
     return h.hexdigest()
 
 
-def folder(kind: str) -> Path | None:
-    """``$LGRAPH_CACHE_DIR/<kind>``, created private; None if it is not safe to use."""
-    path = cachedir.folder(kind)
-    try:
-        return path if cachedir.private(path, f"{kind} cache") else None
-    except OSError:
-        return None
+def folder(kind: str) -> cachedir.Folder | None:
+    """The checked folder ``$LGRAPH_CACHE_DIR/<kind>`` (:func:`lgraph.cachedir.open_folder`;
+    close it, or use it in a ``with``), or None, with a warning, if it is not safe to use."""
+    return cachedir.open_folder(kind, f"{kind} cache")
 
 
-def read(path: Path, key: str) -> Any | None:
-    """The object stored at ``path`` under ``key``, or None (absent, not the user's own
-    private file, unreadable: a broken entry is deleted)."""
-    try:
-        st = path.stat()
-    except OSError:
+def read(where: cachedir.Folder, name: str, key: str) -> Any | None:
+    """The object stored in ``where`` at ``name`` under ``key``, or None: absent, not the
+    user's own private file, not authenticated by the user's cache key, or not loadable (such
+    an entry is deleted). Only the bytes read and authenticated through the checked
+    descriptor are unpickled."""
+    payload = where.load(name)
+    if payload is None:
         return None
-    if (hasattr(os, "getuid") and st.st_uid != os.getuid()) or st.st_mode & 0o077:
-        return None  # not the user's own private file: never unpickled
     try:
-        with open(path, "rb") as fh:
-            stored_key, obj = loads(fh.read())
+        stored_key, obj = loads(payload)
     except Exception:
-        path.unlink(missing_ok=True)
+        where.remove(name)
         return None
     return obj if stored_key == key else None
 
 
-def write(path: Path, key: str, obj: Any) -> bool:
-    """Store ``obj`` under ``key`` at ``path`` (mode 0600, atomically); False if it cannot
-    be pickled or written."""
+def write(where: cachedir.Folder, name: str, key: str, obj: Any) -> bool:
+    """Store ``obj`` under ``key`` in ``where`` at ``name`` (mode 0600, atomically,
+    authenticated); False if it cannot be pickled or written (a read-only cache warns once)."""
     try:
         data = dumps((key, obj))
     except Exception:
         return False
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
-    try:
-        if hasattr(os, "fchmod"):
-            os.fchmod(fd, 0o600)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except OSError:
-        Path(tmp).unlink(missing_ok=True)
-        return False
-    return True
+    return where.store(name, data)
 
 
 def remember(kind: str, arguments: Iterable[Any], make: Callable[[], T], *,
@@ -192,16 +178,20 @@ def remember(kind: str, arguments: Iterable[Any], make: Callable[[], T], *,
                             "shows an object id)")
     if not enabled():
         return make()
-    where = folder("derived")
-    if where is None:
-        return make()
     h = hashlib.sha256(fingerprint(*tuple(sources)).encode())
     h.update(repr((kind, args)).encode())
     key = h.hexdigest()[:32]
-    path = where / f"{key}.pickle"
-    hit = read(path, key)
+    name = f"{key}.pickle"
+    where = folder("derived")
+    if where is None:
+        return make()
+    with where:
+        hit = read(where, name, key)
     if hit is not None and isinstance(hit, expect):
         return hit
     out = make()
-    write(path, key, out)
+    where = folder("derived")  # walked again: make() may take long
+    if where is not None:
+        with where:
+            write(where, name, key, out)
     return out

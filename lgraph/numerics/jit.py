@@ -19,12 +19,14 @@ an empty value means the default) under a name made from its hash, so numba's on
 turns the compile time (seconds for a servo model) into a load time (a fraction of a second)
 in later processes.
 
-The cache must be private to the user: numba's cache files are pickles, and whoever can
-write them can run code in the process that loads them. lgraph creates the folder with mode
-0700 (and its files 0600), makes a folder it owns private, and does not use a folder owned by
-someone else or writable by others (it then compiles in memory, without a disk cache, and
-warns once). Cache files that cannot be loaded (corrupted, truncated) are deleted and the
-function is compiled again.
+The cache must be private to the user: numba's cache files are pickles, and whoever can write
+them can run code in the process that loads them. lgraph reaches the folder by a descriptor-
+relative walk that refuses a chain another user can write (:mod:`lgraph.cachedir`), creates it
+with mode 0700 (and its files 0600), makes a folder it owns private, reads the generated module
+back through the checked descriptor and executes that text (no import by path:
+:func:`_load_checked`), and does not use a folder that fails the walk or cannot be written (it
+then compiles in memory, without a disk cache, and warns once). Cache files that cannot be
+loaded (corrupted, truncated) are deleted and the function is compiled again.
 """
 
 from __future__ import annotations
@@ -35,15 +37,14 @@ import importlib.util
 import math
 import os
 import sys
-import tempfile
 import threading
+import types
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from lgraph import cachedir
-
 from lgraph.numerics import printer, roots
 from lgraph.numerics.codegen import MAXIT, RRES, RTOL
 from lgraph.numerics.errors import CompileError
@@ -203,36 +204,55 @@ def _fingerprint() -> str:
 
 
 def _load(source: str, name: str):
-    """Import the generated source as a module from the cache directory (numba caches only
-    functions that live in files); fall back to an in-memory module if it is not writable."""
+    """The generated source as a module whose file is in the cache folder (numba caches only
+    functions that live in files), or an in-memory module (no disk cache) where the cache
+    cannot be used; returns ``(module, in_file)``."""
     text = _HEADER.format(fingerprint=_fingerprint()) + source
     digest = hashlib.sha256(text.encode()).hexdigest()[:24]
     mod_name = f"lgraph_jit_{digest}"
-    try:
-        folder = cache_dir()
-        if not (_private(folder) and _private(folder / "__pycache__")):
-            raise OSError("cache folder not private")
-        path = folder / f"{mod_name}.py"
-        if not path.exists() or path.read_text() != text:
-            fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")  # unique: threads, processes
-            try:
-                with os.fdopen(fd, "w") as fh:
-                    fh.write(text)
-                os.replace(tmp, path)  # atomic: a reader sees the old or the whole new file
-            except OSError:
-                Path(tmp).unlink(missing_ok=True)
-                raise
-        spec = importlib.util.spec_from_file_location(mod_name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[mod_name] = module
-        spec.loader.exec_module(module)
+    module = _load_checked(text, mod_name)
+    if module is not None:
         return module, True
-    except OSError:
-        import types
+    module = types.ModuleType(mod_name)
+    exec(compile(text, f"<lgraph jit {name}>", "exec"), module.__dict__)
+    return module, False
 
-        module = types.ModuleType(mod_name)
-        exec(compile(text, f"<lgraph jit {name}>", "exec"), module.__dict__)
-        return module, False
+
+def _load_checked(text: str, mod_name: str):
+    """Put ``text`` at ``<numba cache>/<mod_name>.py`` and execute it as a module, or None.
+
+    The folder chain is walked and checked (:func:`lgraph.cachedir.open_folder`), the file is
+    read back through the checked descriptor and must hold exactly ``text``, and the module is
+    executed from that text (compiled with the checked path as its file name, so numba finds
+    its cache next to it): nothing is imported by path. numba then reads and writes its own
+    cache files in ``__pycache__`` by path; that folder was checked to be the user's own
+    (0700) in a chain no other user can write, entries of this module planted while it was
+    not private are deleted, and a folder numba could not write (it would cache elsewhere)
+    is not used."""
+    folder = cachedir.open_folder("numba", "numba cache")
+    if folder is None:
+        return None
+    data = text.encode()
+    with folder:
+        pycache = folder.sub("__pycache__")
+        if pycache is None:
+            return None
+        with pycache:
+            if not pycache.writable():
+                return None
+            pycache.sweep(mod_name + ".")
+        fname = f"{mod_name}.py"
+        if folder.read(fname) != data:
+            # unique temporary file, then an atomic rename: threads and processes see the
+            # old or the whole new file
+            if not folder.write(fname, data) or folder.read(fname) != data:
+                return None
+        path = str(folder.path / fname)
+    module = types.ModuleType(mod_name)
+    module.__file__ = path
+    sys.modules[mod_name] = module
+    exec(compile(text, path, "exec"), module.__dict__)
+    return module
 
 
 def jit_rhs(spec):

@@ -11,12 +11,13 @@ or lgraph itself gives another key.
 
 Security: the entries are pickles, and loading a pickle can run code, so they are kept only in
 a folder private to the user, ``$LGRAPH_CACHE_DIR/closedloop`` (default
-``~/.cache/lgraph/closedloop``), created with mode 0700 and files 0600, exactly as the numba
-cache (``docs/security.md``). A folder owned by someone else or writable by others is not used
-(nothing is loaded or stored; a warning is given once), and a file that is not the user's own,
-not private, or cannot be loaded is ignored and replaced. Set ``LGRAPH_CLOSEDLOOP_CACHE=0`` to
-switch the cache off, or pass ``cache=False`` to ``compile``; deleting the folder is always
-safe.
+``~/.cache/lgraph/closedloop``), created with mode 0700 and files 0600, reached and read only
+through checked descriptors and authenticated with the user's cache key
+(:mod:`lgraph.cachedir`, ``docs/security.md``). A folder that fails the check is not used
+(nothing is loaded or stored; a warning is given once), and an entry that is not the user's
+own, not private, not authenticated or cannot be loaded is ignored and replaced. Set
+``LGRAPH_CLOSEDLOOP_CACHE=0`` to switch the cache off, or pass ``cache=False`` to ``compile``;
+deleting the folder is always safe.
 """
 
 from __future__ import annotations
@@ -91,12 +92,8 @@ def key(eqs: StateEquations, *, regularize: bool, transition: float | None) -> s
     return h.hexdigest()[:32]
 
 
-def _folder() -> Path | None:
-    folder = cache_folder()
-    try:
-        return folder if cachedir.private(folder, "closed-loop cache") else None
-    except OSError:
-        return None
+def _folder() -> cachedir.Folder | None:
+    return cachedir.open_folder("closedloop", "closed-loop cache")
 
 
 def _spec_key(eqs: StateEquations, regularize: bool, transition: float | None) -> tuple:
@@ -117,7 +114,8 @@ def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bo
     if folder is None:
         return False
     k = key(eqs, regularize=regularize, transition=transition)
-    spec = store.read(folder / f"{k}.pickle", k)  # only the user's own private files
+    with folder:
+        spec = store.read(folder, f"{k}.pickle", k)  # authenticated, through the checked fd
     if not isinstance(spec, Spec):
         return False
     spec.equations = eqs
@@ -131,20 +129,22 @@ def store_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> N
     if not _enabled() or eqs.__dict__.get("_lgraph_closedloop_cached"):
         return
     spec = _spec_cache(eqs).get(_spec_key(eqs, regularize, transition))
-    folder = _folder()
-    if spec is None or folder is None:
+    folder = _folder() if spec is not None else None
+    if folder is None:
         return
     k = key(eqs, regularize=regularize, transition=transition)
-    store.write(folder / f"{k}.pickle", k, spec)
+    with folder:
+        store.write(folder, f"{k}.pickle", k, spec)
     eqs.__dict__["_lgraph_closedloop_cached"] = True
 
 
 def clear() -> int:
     """Delete every cached closed loop; returns how many entries were removed."""
-    folder = cache_folder()
-    n = 0
-    for f in folder.glob("*.pickle") if folder.is_dir() else ():
-        f.unlink(missing_ok=True)
-        n += 1
-    return n
+    if not cache_folder().is_dir():
+        return 0
+    folder = _folder()
+    if folder is None:
+        return 0
+    with folder:
+        return sum(folder.remove(n) for n in folder.names() if n.endswith(".pickle"))
 
