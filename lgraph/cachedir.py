@@ -215,7 +215,7 @@ class Folder:
         except OSError as exc:
             if exc.errno in _READ_ONLY or exc.errno == errno.ENOSPC:
                 _warn(self.path, self.what, f"it cannot be written ({exc.strerror})",
-                      "working without storing in it")
+                      "working without storing in it", fix="a writable folder of yours")
             return False
         return True
 
@@ -430,8 +430,9 @@ def _refuse(path: Path, what: str, why: str) -> None:
     return None
 
 
-def _warn(path: Path, what: str, why: str, then: str) -> None:
+def _warn(path: Path, what: str, why: str, then: str,
+          fix: str = "a folder only you can write") -> None:
     if (str(path), what) not in _WARNED:
         _WARNED.add((str(path), what))
-        warnings.warn(f"lgraph: not using the {what} {str(path)!r}: {why}; set {ENV} to a "
-                      f"folder only you can write ({then})", RuntimeWarning, stacklevel=4)
+        warnings.warn(f"lgraph: not using the {what} {str(path)!r}: {why}; set {ENV} to "
+                      f"{fix} ({then})", RuntimeWarning, stacklevel=4)
