@@ -7,6 +7,7 @@ system with a read-only bind mount in a private mount namespace (``unshare -m``)
 possible (root ignores file modes, so ``chmod 0500`` is tested only for other users).
 """
 
+import json
 import os
 import shutil
 import subprocess
@@ -16,7 +17,6 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
 import pytest
 import sympy as sp
 
@@ -389,8 +389,6 @@ def test_numba_modules_are_executed_from_the_checked_text_and_numba_still_caches
     env = dict(os.environ, PYTHONPATH=str(ROOT))
 
     def run():
-        import json
-
         r = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True,
                            text=True, check=True, cwd=ROOT)
         return json.loads(r.stdout.strip().splitlines()[-1])
@@ -451,7 +449,11 @@ READ_ONLY = textwrap.dedent("""
     assert memo.remember("ro", ("new",), lambda: x + 2) == x + 2
     d, vals = pd_loop()
     cl = d.build()
-    m = cl.compile({**vals, "k": 4.0}, backend="python")
+    m = cl.compile(vals, backend="python")  # stored: loaded
+    assert cl.cached
+    cl = d.build()
+    m = cl.compile(vals, backend="python", transition=2e3)  # new: compiled, not stored
+    assert not cl.cached
     print(json.dumps(list(m.model.rhs(0.3, [0.1, -0.2, 0.3]))))
 """)
 
@@ -459,24 +461,24 @@ READ_ONLY = textwrap.dedent("""
 @pytest.mark.skipif(not _read_only_mount_works(), reason="needs a private mount namespace")
 def test_a_read_only_cache_is_used_without_writing_with_one_warning(cache):
     assert store.remember("ro", ("old",), lambda: (sp.Symbol("x") + 1) ** 2)
-    before = sorted(p.name for p in (cache / "derived").iterdir())
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    r = _run_read_only(cache, READ_ONLY, env)
-    assert r.returncode == 0, r.stderr
-    warned = [line for line in r.stderr.splitlines() if "RuntimeWarning" in line]
-    assert len(warned) == 2, r.stderr  # one per cache folder (derived, closedloop)
-    assert all("Read-only file system" in w for w in warned)
-    assert sorted(p.name for p in (cache / "derived").iterdir()) == before
-    env.pop("LGRAPH_CACHE_DIR")
     sys.path.insert(0, str(ROOT / "tests"))
     try:
         from test_blocks_named import pd_loop
     finally:
         sys.path.remove(str(ROOT / "tests"))
     d, vals = pd_loop()
-    want = list(d.build().compile({**vals, "k": 4.0}, backend="python", cache=False)
+    d.build().compile(vals, backend="python")  # an existing closed-loop cache
+    before = sorted(p.name for p in cache.rglob("*"))
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = _run_read_only(cache, READ_ONLY, env)
+    assert r.returncode == 0, r.stderr
+    warned = [line for line in r.stderr.splitlines() if "RuntimeWarning" in line]
+    assert len(warned) == 2, r.stderr  # one per cache folder (derived, closedloop)
+    assert all("Read-only file system" in w for w in warned)
+    assert sorted(p.name for p in cache.rglob("*")) == before  # nothing written
+    want = list(d.build().compile(vals, backend="python", transition=2e3, cache=False)
                 .model.rhs(0.3, [0.1, -0.2, 0.3]))
-    assert np.allclose(eval(r.stdout.strip().splitlines()[-1]), want, rtol=0, atol=0)
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == want
 
 
 @pytest.mark.skipif(not _read_only_mount_works(), reason="needs a private mount namespace")
