@@ -254,7 +254,8 @@ class Folder:
 
     def sweep(self, prefix: str) -> None:
         """Delete entries starting with ``prefix`` that are not regular files of the user's
-        with no write permission for others (planted while the folder was not private)."""
+        (planted while the folder was not private). Their mode is not judged: in a folder
+        only the user can enter, a file made under ``umask 002`` is still the user's alone."""
         uid = _uid()
         for n in self.names():
             if not n.startswith(prefix):
@@ -263,8 +264,7 @@ class Folder:
                 st = os.stat(n, dir_fd=self.fd, follow_symlinks=False)
             except OSError:
                 continue
-            if not stat.S_ISREG(st.st_mode) or st.st_mode & 0o022 or (
-                    uid is not None and st.st_uid != uid):
+            if not stat.S_ISREG(st.st_mode) or (uid is not None and st.st_uid != uid):
                 self.remove(n)
 
     # ------------------------------------------------------------ authenticated entries

@@ -411,11 +411,13 @@ def test_planted_numba_cache_files_are_deleted(cache):
     planted = pyc / f"{module.__name__}.rhs-1.py311.nbi"
     planted.write_bytes(b"planted")
     os.chown(planted, OTHER, OTHER)
+    linked = pyc / f"{module.__name__}.rhs-2.py311.nbi"
+    linked.symlink_to(planted)
     mine = pyc / f"{module.__name__}.rhs-1.py311.nbc"
     mine.write_bytes(b"mine")
-    mine.chmod(0o600)
+    mine.chmod(0o664)  # numba's own file under umask 002: kept (the folder is 0700)
     jit._load(src, "sweep")
-    assert not planted.exists() and mine.exists()
+    assert not planted.exists() and not linked.is_symlink() and mine.exists()
 
 
 # ------------------------------------------------------------------ read-only caches
