@@ -21,7 +21,7 @@ import gc
 
 import pytest
 import sympy as sp
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from test_sparse_matrices import NAMES, _line, reference
 
@@ -89,6 +89,8 @@ def test_immutable_sparse_takes_numbers_and_refuses_outside_entries():
 @settings(max_examples=400, deadline=None)
 @given(a=products, b=products, fs=st.lists(factors, min_size=1, max_size=4),
        ts=st.lists(products, max_size=3))
+@example(a=sp.S.One, b=sp.Float(0.0), fs=[sp.Float(0.0)], ts=[])  # 1 * 0.0 is Integer 0
+@example(a=sp.Float(0.0), b=sp.S.NegativeOne, fs=[sp.S.One], ts=[sp.Float(0.0)])
 def test_products_and_sums_are_sympys(a, b, fs, ts):
     assert same(_times(a, b), a * b)
     assert same(_product(fs), sp.Mul(*fs))

@@ -173,6 +173,8 @@ def _negatable(e: sp.Expr) -> bool:
 
 def _times(scale: sp.Expr, e: sp.Expr) -> sp.Expr:
     """``scale * e``."""
+    if _special_float(scale) or _special_float(e):  # 1 * Float(0.0) is Integer 0 in sympy
+        return scale * e
     if scale is sp.S.One:
         return e
     if e is sp.S.One:
@@ -194,6 +196,11 @@ def _times(scale: sp.Expr, e: sp.Expr) -> sp.Expr:
     if coeff is not sp.S.One:
         factors.insert(0, coeff)
     return factors[0] if len(factors) == 1 else sp.Mul._from_args(factors, True)
+
+
+def _special_float(e: sp.Expr) -> bool:
+    """A ``Float`` zero, infinity or nan (mantissa 0): sympy's ``*`` rewrites it."""
+    return type(e) is sp.Float and e._mpf_[1] == 0
 
 
 def _monomial(e: sp.Expr) -> tuple[sp.Rational, dict[sp.Symbol, sp.Expr]] | None:
