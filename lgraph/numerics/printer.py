@@ -188,6 +188,24 @@ class ScalarPrinter:
 
     # -------------------------------------------------------------- printing
     def doprint(self, e) -> str:
+        """Python source of ``e`` (every symbol in it must have a name).
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x = sp.Symbol("x")
+        >>> ScalarPrinter({x: "x_0"}).doprint(sp.exp(-x/2) + sp.Abs(x)**sp.Rational(3, 2))
+        '_pow(abs(x_0), 1.5) + exp(-0.5*x_0)'
+        """
+        for part in (self._leaf, self._operation, self._logic, self._call):
+            got = part(e)
+            if got is not None:
+                return got
+        raise CompileError(f"cannot generate numeric code for {e!r} ({type(e).__name__})")
+
+    def _leaf(self, e) -> str | None:
+        """Booleans, symbols and numbers (None: something else, or a number expression that
+        does not evaluate to a real float and is printed as an expression)."""
         if isinstance(e, bool | sp.logic.boolalg.BooleanAtom):
             return "True" if bool(e) else "False"
         if isinstance(e, sp.Symbol):
@@ -206,6 +224,10 @@ class ScalarPrinter:
                 return self.number(sp.N(e, 17))
             except (TypeError, CompileError):
                 pass
+        return None
+
+    def _operation(self, e) -> str | None:
+        """Sums, products, powers, piecewise expressions and relations."""
         if e.is_Add:
             return self._add(e)
         if e.is_Mul:
@@ -219,12 +241,19 @@ class ScalarPrinter:
             if op is None:
                 raise CompileError(f"unsupported relation {e}")
             return f"({self.atom(e.lhs)} {op} {self.atom(e.rhs)})"
+        return None
+
+    def _logic(self, e) -> str | None:
         if isinstance(e, sp.And):
             return "(" + " and ".join(self.doprint(a) for a in e.args) + ")"
         if isinstance(e, sp.Or):
             return "(" + " or ".join(self.doprint(a) for a in e.args) + ")"
         if isinstance(e, sp.Not):
             return f"(not {self.doprint(e.args[0])})"
+        return None
+
+    def _call(self, e) -> str | None:
+        """Function applications: inlined helpers, math functions, lgraph's functions."""
         if isinstance(e, sp.DiracDelta):
             return "0.0"  # derivative of sign/Heaviside away from their jump
         if isinstance(e, sp.Min | sp.Max):
@@ -232,24 +261,21 @@ class ScalarPrinter:
             return f"{fn}({', '.join(self.doprint(a) for a in e.args)})"
         if isinstance(e, sp.log):
             return f"_log({', '.join(self.doprint(a) for a in e.args)})"
-        if isinstance(e, sp.Function):
-            if self.inline:
-                got = self._inlined(e)
-                if got is not None:
-                    return got
-            name = _FUNCTIONS.get(type(e))
-            if name is None:
-                for cls, n in _FUNCTIONS.items():
-                    if isinstance(e, cls):
-                        name = n
-                        break
-            if name is None:
-                raise CompileError(
-                    f"function {type(e).__name__} in {e} has no numeric implementation; use "
-                    "math functions or those of lgraph.expressions.functions"
-                )
-            return f"{name}({', '.join(self.doprint(a) for a in e.args)})"
-        raise CompileError(f"cannot generate numeric code for {e!r} ({type(e).__name__})")
+        if not isinstance(e, sp.Function):
+            return None
+        if self.inline:
+            got = self._inlined(e)
+            if got is not None:
+                return got
+        name = _FUNCTIONS.get(type(e))
+        if name is None:
+            name = next((n for cls, n in _FUNCTIONS.items() if isinstance(e, cls)), None)
+        if name is None:
+            raise CompileError(
+                f"function {type(e).__name__} in {e} has no numeric implementation; use "
+                "math functions or those of lgraph.expressions.functions"
+            )
+        return f"{name}({', '.join(self.doprint(a) for a in e.args)})"
 
     def _add(self, e) -> str:
         terms = list(e.args)
