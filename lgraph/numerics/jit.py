@@ -43,7 +43,6 @@ from typing import Any
 import numpy as np
 
 from lgraph import cachedir
-
 from lgraph.numerics import printer, roots
 from lgraph.numerics.codegen import MAXIT, RRES, RTOL
 from lgraph.numerics.errors import CompileError
@@ -193,10 +192,12 @@ def _fingerprint() -> str:
     the helpers it calls and the globals it reads, and its cache does not see their changes."""
     import numba
 
-    from lgraph.numerics import codegen, warmcode
+    from lgraph.numerics import codegen, steps, warmcode
+    from lgraph.numerics.flavours import base, numba_jit
 
     h = hashlib.sha256()
-    for mod in (printer, roots, codegen, warmcode, sys.modules[__name__]):
+    for mod in (printer, roots, codegen, steps, base, numba_jit, warmcode,
+                sys.modules[__name__]):
         h.update(Path(mod.__file__).read_bytes())
     h.update(f"{numba.__version__} {RRES} {RTOL} {MAXIT}".encode())
     return h.hexdigest()[:16]
