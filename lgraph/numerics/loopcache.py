@@ -21,6 +21,7 @@ safe.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import platform
@@ -120,8 +121,7 @@ def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bo
     spec = store.read(folder / f"{k}.pickle", k)  # only the user's own private files
     if not isinstance(spec, Spec):
         return False
-    spec.equations = eqs
-    cache[sk] = spec
+    cache[sk] = dataclasses.replace(spec, equations=eqs)  # the caller's equations object
     eqs.__dict__["_lgraph_closedloop_cached"] = True
     return True
 

@@ -44,10 +44,34 @@ def runtime_namespace(*, fallback=None, nonfinite_rhs=None, nonfinite_jac=None) 
 _RUNTIME = set(runtime_namespace()) | {"_prepare", "rhs", "jac", "zsolve", "outputs"}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Spec:
     """Everything generated for one set of equations; shared by models that differ only in
-    parameter values."""
+    parameter values.
+
+    Frozen: built once by :func:`lgraph.numerics.build.build_spec` (a changed copy is
+    ``dataclasses.replace(spec, ...)``). Only :attr:`cache` changes afterwards, a memo of what
+    is derived from the spec on demand (the numba functions, derivative code, the sparse
+    pattern): filled, never overwritten with something else.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> import lgraph
+    >>> from lgraph.numerics import compile
+    >>> g = lgraph.LinearGraph("RC")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+    >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+    >>> spec = compile(g.formulate(), {"R": 1e3, "C": 1e-6})._spec
+    >>> spec.states
+    ('V_C',)
+    >>> try:
+    ...     spec.name = "other"
+    ... except dataclasses.FrozenInstanceError:
+    ...     print("frozen")
+    frozen
+    """
 
     name: str
     equations: StateEquations  # as given
@@ -88,10 +112,11 @@ class Spec:
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self.scalar_code, self.vector_code = _code_objects(
-            self.name, self.scalar_source, self.vector_source
+        state = dict(state)
+        state["scalar_code"], state["vector_code"] = _code_objects(
+            state["name"], state["scalar_source"], state["vector_source"]
         )
+        self.__dict__.update(state)  # frozen: no attribute assignment, the state at once
 
 
 def _code_objects(name: str, scalar_source: str, vector_source: str) -> tuple[Any, Any]:
