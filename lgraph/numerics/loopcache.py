@@ -22,6 +22,7 @@ deleting the folder is always safe.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import platform
@@ -118,8 +119,7 @@ def load_spec(eqs: StateEquations, *, regularize: bool, transition: float) -> bo
         spec = store.read(folder, f"{k}.pickle", k)  # authenticated, through the checked fd
     if not isinstance(spec, Spec):
         return False
-    spec.equations = eqs
-    cache[sk] = spec
+    cache[sk] = dataclasses.replace(spec, equations=eqs)  # the caller's equations object
     eqs.__dict__["_lgraph_closedloop_cached"] = True
     return True
 
