@@ -19,7 +19,7 @@ from pathlib import Path
 
 from lgraph.errors import LGraphError
 
-__all__ = ["LIMITS", "CLIError", "writable", "write_text"]
+__all__ = ["LIMITS", "CLIError", "check_points", "writable", "write_text"]
 
 #: Bounds on the work one command may ask for: output times per simulation (``--points``) and
 #: the points of one sweep (a grid's product, or ``--samples``).
@@ -28,6 +28,15 @@ LIMITS = {"points": 1_000_000, "sweep_points": 1_000_000}
 
 class CLIError(LGraphError):
     """A command-line usage problem (unknown input name, bad NAME=VALUE...)."""
+
+
+def check_points(points: int) -> None:
+    """Refuse a ``--points`` count below 2 or above ``LIMITS["points"]``."""
+    if points < 2:
+        raise CLIError(f"--points must be at least 2, got {points}")
+    if points > LIMITS["points"]:
+        raise CLIError(f"--points must be at most {LIMITS['points']} "
+                       f"(lgraph.cli.common.LIMITS['points']), got {points}")
 
 
 def writable(path: str | None, option: str) -> None:

@@ -15,7 +15,7 @@ import sys
 import traceback
 from collections.abc import Sequence
 
-from lgraph.cli.common import LIMITS, CLIError, writable, write_text
+from lgraph.cli.common import CLIError, check_points, writable, write_text
 from lgraph.errors import LGraphError
 
 __all__ = ["main"]
@@ -125,9 +125,7 @@ def cmd_simulate(args) -> int:
     for opt, v in (("--t-end", args.t_end), ("--rtol", args.rtol), ("--atol", args.atol)):
         if not (math.isfinite(v) and v > 0):
             raise CLIError(f"{opt} must be a positive number, got {v}")
-    if not 2 <= args.points <= LIMITS["points"]:
-        raise CLIError(f"--points must be from 2 to {LIMITS['points']} "
-                       f"(lgraph.cli.common.LIMITS['points']), got {args.points}")
+    check_points(args.points)
     writable(args.output, "--output")
     writable(args.plot, "--plot")
     if args.plot:

@@ -22,7 +22,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from lgraph.cli.common import LIMITS, CLIError, writable, write_text
+from lgraph.cli.common import LIMITS, CLIError, check_points, writable, write_text
 from lgraph.cli.target import Target, TargetError, name_values
 
 __all__ = ["add_parser", "cmd_sweep", "parse_grid", "parse_ranges"]
@@ -95,7 +95,6 @@ def parse_ranges(pairs: Sequence[str]) -> dict[str, tuple[float, float]]:
 
 
 def _study_target(args, metrics, options):
-    from lgraph import numerics
     from lgraph.cli.system_target import SystemTarget
     from lgraph.sweeps.metrics import metric_table
     from lgraph.sweeps.targets import ModelTarget
@@ -108,11 +107,7 @@ def _study_target(args, metrics, options):
         _, model = target.compile(backend=args.backend)
         steady = args.x0 != "zero"
         return SystemTarget(target, model, table, args.t_end, given, steady, options)
-    nl = target.netlist
-    eqs = nl.graph.formulate(parameters=nl.parameters)  # parameters stay symbols: swappable
-    used = {p.name for p in eqs.parameters}
-    model = numerics.compile(eqs, {k: v for k, v in nl.parameters.items() if k in used},
-                             backend=args.backend)
+    eqs, model = target.compile(backend=args.backend)  # parameters a runtime vector: swappable
     inputs = target.inputs(eqs, given)
     opts = dict(options)
     if args.x0 == "steady":
@@ -128,9 +123,7 @@ def cmd_sweep(args) -> int:
 
     if not (math.isfinite(args.t_end) and args.t_end > 0):
         raise CLIError(f"--t-end must be a positive number, got {args.t_end}")
-    if not 2 <= args.points <= LIMITS["points"]:
-        raise CLIError(f"--points must be from 2 to {LIMITS['points']} "
-                       f"(lgraph.cli.common.LIMITS['points']), got {args.points}")
+    check_points(args.points)
     most = LIMITS["sweep_points"]
     if args.samples is not None and not 1 <= args.samples <= most:
         raise CLIError(f"--samples must be from 1 to {most} "

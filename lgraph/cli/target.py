@@ -119,12 +119,15 @@ class Target:
     def equations(self):
         """Netlist: equations with the parameter values; system: the symbolic equations."""
         if self.netlist is not None:
-            n = len(self.netlist.graph.elements)
-            if n >= LARGE:  # formulation takes about 7 ms per element: say so before the wait
-                print(f"lgraph: {self.name!r} has {n} elements; deriving its equations takes "
-                      f"about {max(1, round(n * 0.007))} s", file=sys.stderr, flush=True)
+            self._announce()
             return self.netlist.formulate()
         return self.point.equations
+
+    def _announce(self) -> None:
+        n = len(self.netlist.graph.elements)
+        if n >= LARGE:  # formulation takes about 7 ms per element: say so before the wait
+            print(f"lgraph: {self.name!r} has {n} elements; deriving its equations takes "
+                  f"about {max(1, round(n * 0.007))} s", file=sys.stderr, flush=True)
 
     def graph(self):
         """The linear graph."""
@@ -136,14 +139,16 @@ class Target:
         """The numeric model (a system's parameter values enter as the runtime vector)."""
         from lgraph import numerics
 
-        eqs = self.equations()
-        if self.netlist is not None:
-            if eqs.parameters:
-                names = ", ".join(p.name for p in eqs.parameters)
+        if self.netlist is not None:  # parameters as a runtime vector, as for a system
+            self._announce()
+            eqs, values = self.netlist.parametric()
+            missing = [p.name for p in eqs.parameters if p.name not in values]
+            if missing:
                 raise TargetError(f"{self.name}: needs a number for every parameter; missing: "
-                                  f"{names}. Add them to the netlist's [parameters] table or "
-                                  "give them with --set NAME=VALUE")
-            return eqs, numerics.compile(eqs, backend=backend)
+                                  f"{', '.join(missing)}. Add them to the netlist's "
+                                  "[parameters] table or give them with --set NAME=VALUE")
+            return eqs, numerics.compile(eqs, values, backend=backend)
+        eqs = self.equations()
         return eqs, numerics.compile(eqs, self.point.values, backend=backend)
 
     def inputs(self, eqs, given: Mapping[str, float]) -> dict[str, float]:

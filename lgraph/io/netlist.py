@@ -91,9 +91,16 @@ class Netlist:
 
     def formulate(self):
         """State equations with the ``[parameters]`` values substituted."""
+        eqs, values = self.parametric()
+        return eqs.subs(values)
+
+    def parametric(self):
+        """State equations with the ``[parameters]`` kept as symbols, and the values of those
+        the equations use: what :func:`lgraph.compile` takes, so that the values are a runtime
+        vector (a sweep or ``--set`` changes them without deriving or compiling again)."""
         eqs = self.graph.formulate(parameters=self.parameters)
         used = {p.name for p in eqs.parameters}
-        return eqs.subs({k: v for k, v in self.parameters.items() if k in used})
+        return eqs, {k: v for k, v in self.parameters.items() if k in used}
 
 
 def component_kinds() -> dict[str, Any]:

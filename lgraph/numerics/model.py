@@ -263,10 +263,13 @@ class NumericModel:
             ) from exc
         bad = [c for c in consts if not math.isfinite(c)]
         if bad:
-            raise ParameterError(
+            from lgraph.numerics.resolve import out_of_range
+
+            # the error path only: which equations hold the number a double cannot
+            where = out_of_range(spec.equations.subs(self._values)) if self._values else []
+            raise ParameterError([
                 f"parameter values of {spec.name!r} give non-finite derived constants; "
-                f"check {_fmt(list(self._values), list(self._values.values()))}"
-            )
+                f"check {_fmt(list(self._values), list(self._values.values()))}", *where])
         self._P = np.array(p, dtype=float)
         self._K = np.array(consts, dtype=float)
         upd = dict(zip(spec.parameter_idents, p, strict=True))
