@@ -151,8 +151,10 @@ def cmd_simulate(args) -> int:
     for opt, v in (("--t-end", args.t_end), ("--rtol", args.rtol), ("--atol", args.atol)):
         if not (math.isfinite(v) and v > 0):
             raise CLIError(f"{opt} must be a positive number, got {v}")
-    if not 2 <= args.points <= LIMITS["points"]:
-        raise CLIError(f"--points must be from 2 to {LIMITS['points']} "
+    if args.points < 2:
+        raise CLIError(f"--points must be at least 2, got {args.points}")
+    if args.points > LIMITS["points"]:
+        raise CLIError(f"--points must be at most {LIMITS['points']} "
                        f"(lgraph.cli.LIMITS['points']), got {args.points}")
     _writable(args.output, "--output")
     _writable(args.plot, "--plot")

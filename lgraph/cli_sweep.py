@@ -191,8 +191,10 @@ def cmd_sweep(args) -> int:
 
     if not (math.isfinite(args.t_end) and args.t_end > 0):
         raise CLIError(f"--t-end must be a positive number, got {args.t_end}")
-    if not 2 <= args.points <= LIMITS["points"]:
-        raise CLIError(f"--points must be from 2 to {LIMITS['points']} "
+    if args.points < 2:
+        raise CLIError(f"--points must be at least 2, got {args.points}")
+    if args.points > LIMITS["points"]:
+        raise CLIError(f"--points must be at most {LIMITS['points']} "
                        f"(lgraph.cli.LIMITS['points']), got {args.points}")
     most = LIMITS["sweep_points"]
     if args.samples is not None and not 1 <= args.samples <= most:

@@ -332,6 +332,7 @@ def _bound_expressions(elements: list[Any], source: str) -> None:
     """Refuse a netlist whose element expressions, after subsystems are expanded, exceed
     ``LIMITS["expression_nodes"]`` in total (before any of them is built into the graph)."""
     from .expression_builder import HYPERBOLIC_NODES, _measure, parse_text, weight
+    from .expression_builder import LIMITS as LIMITS_EXPR
     from .expression_quantities import Quantity
 
     memo: dict = {}
@@ -347,8 +348,8 @@ def _bound_expressions(elements: list[Any], source: str) -> None:
                 v = parse_text(v.strip())
             except Quantity:
                 return 1  # a number, converted where the element is built
-            except ValueProblem:
-                return len(v)  # refused where the element is built; reading it is work too
+            except ValueProblem:  # refused where the element is built; reading it was work
+                return min(len(v), LIMITS_EXPR["characters"])
         if not isinstance(v, sp.Basic):
             return 1
         if v not in heavy:

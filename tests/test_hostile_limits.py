@@ -144,9 +144,9 @@ def test_example_gallery_name_still_written(tmp_path):
 
 # ------------------------------------------------------------------ size limits
 @pytest.mark.parametrize("args, what", [
-    (["simulate", TANK, "--t-end", "1", "--points", "1000000000"], "--points must be from 2"),
+    (["simulate", TANK, "--t-end", "1", "--points", "1000000000"], "--points must be at most"),
     (["sweep", TANK, "--input", "P_s=7e6", "--metric", "final:P_Ctank", "--t-end", "1",
-      "--points", "1000000000", "--grid", "G_drain=1e-7:3e-7:2"], "--points must be from 2"),
+      "--points", "1000000000", "--grid", "G_drain=1e-7:3e-7:2"], "--points must be at most"),
     (["sweep", TANK, "--input", "P_s=7e6", "--metric", "final:P_Ctank", "--t-end", "1",
       "--samples", "1000000000", "--range", "G_drain=1e-7:3e-7"], "--samples must be from 1"),
     (["sweep", TANK, "--input", "P_s=7e6", "--metric", "final:P_Ctank", "--t-end", "1",
