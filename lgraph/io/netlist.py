@@ -159,143 +159,185 @@ def parse(data: Mapping[str, Any], *, source: str = "<netlist>") -> Netlist:
     """Build a :class:`Netlist` from a mapping shaped like the TOML file.
 
     Every problem (unknown keys, bad elements, bad parameters, topology) is collected and
-    raised once.
+    raised once. Stages: the header (keys, version, inputs, the element list), the expansion
+    of subsystems with its bounds, the elements, the displacements, the formulation options
+    and names, then the parameters against what the elements use.
     """
-    problems: list[tuple[type[ValidationError], str]] = []
-
-    def bad(msg: str, cls: type[ValidationError] = NetlistError) -> None:
-        problems.append((cls, f"{source}: {msg}"))
-
     if not isinstance(data, Mapping):
         raise NetlistError(f"{source}: a netlist is a table, got {type(data).__name__}")
-    for k in sorted(set(data) - TOP_KEYS):
-        bad(f"unknown top-level key {k!r}; allowed: {', '.join(sorted(TOP_KEYS))}")
-    version = data.get("format_version", FORMAT_VERSION)
-    if isinstance(version, bool) or version != FORMAT_VERSION:
-        raise NetlistError(f"{source}: format_version = {version!r} is not supported; this "
-                           f"lgraph reads format_version = {FORMAT_VERSION} (write that, or omit "
-                           "the key)")
-    name = str(data.get("name", Path(source).stem))
-    graph = LinearGraph(name)
-    params, quantities = _parameters(data.get("parameters", {}), bad)
-    inputs = data.get("inputs", [])
-    if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
-        bad(f"inputs must be a list of names, got {inputs!r}")
-        inputs = []
-
-    elements = data.get("element", [])
-    if not isinstance(elements, list):
-        bad("[[element]] must be an array of tables")
-        elements = []
-    if not elements:
-        bad("no [[element]] entries; a netlist needs at least one element")
+    r = _Reading(source)
+    name, inputs, elements = _header(data, r)
+    graph = r.graph = LinearGraph(name)
+    params, quantities = _parameters(data.get("parameters", {}), r.bad)
     limit = LIMITS["elements"]
-    kinds = None
-
-    def registered():
-        nonlocal kinds
-        if kinds is None:
-            kinds = component_kinds()
-        return kinds
-
     try:
-        elements, sub_disps, origin, pending = expand(data, elements, bad, registered, limit)
+        elements, sub_disps, r.origin, r.pending = expand(data, elements, r.bad,
+                                                          r.registered, limit)
     except NetlistError as exc:
         raise NetlistError(f"{source}: {exc}") from None
     if elements is None:  # a subsystem uses itself: nothing can be built
-        raise_collected(problems)
+        raise_collected(r.problems)
     if len(elements) > limit:  # a bound on the work: refused before anything is built
         raise NetlistError(f"{source}: {len(elements)} [[element]] entries; the limit is "
                            f"{limit} (lgraph.io.netlist.LIMITS['elements'])")
     _bound_expressions(elements, source)
-    # pending: nodes of elements (and instances) that could not be built
-    maybe_used: set[str] = set()  # names in the fields of those elements
     for i, spec in enumerate(elements):
-        where = f"element #{i + 1}"
-        if not isinstance(spec, Mapping):
-            bad(f"{where} must be a table")
-            continue
-        before = len(problems)
-        if len(graph.elements) > limit:
-            raise NetlistError(f"{source}: the elements up to {where} expand to "
-                               f"{len(graph.elements)} graph elements; the limit is {limit} "
-                               "(lgraph.io.netlist.LIMITS['elements'])")
-        label = f"element {spec.get('name', where)!r}"
-        if spec.get("name") in origin:
-            label = f"{origin[spec['name']]} ({label})"
-        kind = spec.get("kind")
-        if isinstance(kind, str) and "." in kind:
-            _add_component(graph, spec, kind, registered(), label, bad)
-            if len(problems) > before:
-                _remember(spec, pending, maybe_used)
-            continue
-        for k in sorted(set(spec) - ELEMENT_KEYS):
-            bad(f"{label}: unknown key {k!r}; allowed: {', '.join(sorted(ELEMENT_KEYS))}",
-                NetlistError)
-        missing = [k for k in ("name", "kind", "domain", "nodes") if k not in spec]
-        if missing:
-            bad(f"{label}: missing {', '.join(missing)}")
-            _remember(spec, pending, maybe_used)
-            continue
-        if kind not in KINDS:
-            bad(f"{label}: unknown kind {kind!r}; use one of {', '.join(KINDS)} or a "
-                "component kind such as 'hydraulic.Orifice'", ElementError)
-            _remember(spec, pending, maybe_used)
-            continue
-        try:
-            graph.add_element(spec["name"], kind, spec["domain"], spec["nodes"],
-                              spec.get("value"), law=spec.get("law"),
-                              admittance=spec.get("admittance"),
-                              info={"description": str(spec["description"])}
-                              if "description" in spec else None)
-        except LGraphError as exc:
-            inside = f"{origin[spec['name']]}: " if spec["name"] in origin else ""
-            problems.extend((type(exc), f"{source}: {inside}{p}") for p in exc.problems)
-        if len(problems) > before:
-            _remember(spec, pending, maybe_used)
+        _element(r, i, spec, limit)
+    _displacements(r, data, sub_disps)
+    graph.declare_inputs(*[n for n in inputs if n not in r.maybe_used])
+    _formulation_options(graph, data, r.bad, r.problems, source)
+    _names(r, data.get("names", {}))
+    units = _parameter_units(elements, params.keys() | quantities.keys(), r.kinds, r.bad)
+    _check_parameters(r, params, quantities, units)
+    r.problems += [(cls, f"{source}: {p}") for cls, p in graph.problems(pending=r.pending)]
+    raise_collected(r.problems)
+    return Netlist(name, graph, params, str(data.get("description", "")), units)
 
+
+@dataclass
+class _Reading:
+    """What the stages of :func:`parse` share: the problems found so far, the graph being
+    built, the component kinds (looked up once, when first needed) and the elements that
+    could not be built (their nodes and names cause no follow-up errors)."""
+
+    source: str
+    problems: list[tuple[type[ValidationError], str]] = field(default_factory=list)
+    graph: Any = None
+    kinds: dict[str, Any] | None = None
+    origin: dict[str, str] = field(default_factory=dict)
+    pending: set[str] = field(default_factory=set)
+    maybe_used: set[str] = field(default_factory=set)  # names in the fields of those
+
+    def bad(self, msg: str, cls: type[ValidationError] = NetlistError) -> None:
+        self.problems.append((cls, f"{self.source}: {msg}"))
+
+    def registered(self) -> dict[str, Any]:
+        if self.kinds is None:
+            self.kinds = component_kinds()
+        return self.kinds
+
+    def add(self, exc: LGraphError, inside: str = "") -> None:
+        self.problems.extend((type(exc), f"{self.source}: {inside}{p}") for p in exc.problems)
+
+
+def _header(data: Mapping[str, Any], r: _Reading) -> tuple[str, list[str], list[Any]]:
+    """The netlist's name, inputs and element list, with the top-level keys checked."""
+    for k in sorted(set(data) - TOP_KEYS):
+        r.bad(f"unknown top-level key {k!r}; allowed: {', '.join(sorted(TOP_KEYS))}")
+    version = data.get("format_version", FORMAT_VERSION)
+    if isinstance(version, bool) or version != FORMAT_VERSION:
+        raise NetlistError(f"{r.source}: format_version = {version!r} is not supported; this "
+                           f"lgraph reads format_version = {FORMAT_VERSION} (write that, or omit "
+                           "the key)")
+    name = str(data.get("name", Path(r.source).stem))
+    inputs = data.get("inputs", [])
+    if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
+        r.bad(f"inputs must be a list of names, got {inputs!r}")
+        inputs = []
+    elements = data.get("element", [])
+    if not isinstance(elements, list):
+        r.bad("[[element]] must be an array of tables")
+        elements = []
+    if not elements:
+        r.bad("no [[element]] entries; a netlist needs at least one element")
+    return name, inputs, elements
+
+
+def _element(r: _Reading, i: int, spec: Any, limit: int) -> None:
+    """Add one (expanded) element to the graph, or note what is wrong with it."""
+    where = f"element #{i + 1}"
+    if not isinstance(spec, Mapping):
+        r.bad(f"{where} must be a table")
+        return
+    before = len(r.problems)
+    if len(r.graph.elements) > limit:
+        raise NetlistError(f"{r.source}: the elements up to {where} expand to "
+                           f"{len(r.graph.elements)} graph elements; the limit is {limit} "
+                           "(lgraph.io.netlist.LIMITS['elements'])")
+    label = f"element {spec.get('name', where)!r}"
+    if spec.get("name") in r.origin:
+        label = f"{r.origin[spec['name']]} ({label})"
+    kind = spec.get("kind")
+    if isinstance(kind, str) and "." in kind:
+        _add_component(r.graph, spec, kind, r.registered(), label, r.bad)
+    elif _plain_element_problem(r, spec, kind, label):
+        pass
+    else:
+        try:
+            r.graph.add_element(spec["name"], kind, spec["domain"], spec["nodes"],
+                                spec.get("value"), law=spec.get("law"),
+                                admittance=spec.get("admittance"),
+                                info={"description": str(spec["description"])}
+                                if "description" in spec else None)
+        except LGraphError as exc:
+            r.add(exc, f"{r.origin[spec['name']]}: " if spec["name"] in r.origin else "")
+    if len(r.problems) > before:
+        _remember(spec, r.pending, r.maybe_used)
+
+
+def _plain_element_problem(r: _Reading, spec: Mapping[str, Any], kind: Any, label: str) -> bool:
+    """Report the unknown keys, missing fields and unknown kind of a plain element; True if
+    it cannot be built."""
+    for k in sorted(set(spec) - ELEMENT_KEYS):
+        r.bad(f"{label}: unknown key {k!r}; allowed: {', '.join(sorted(ELEMENT_KEYS))}",
+              NetlistError)
+    missing = [k for k in ("name", "kind", "domain", "nodes") if k not in spec]
+    if missing:
+        r.bad(f"{label}: missing {', '.join(missing)}")
+        return True
+    if kind not in KINDS:
+        r.bad(f"{label}: unknown kind {kind!r}; use one of {', '.join(KINDS)} or a "
+              "component kind such as 'hydraulic.Orifice'", ElementError)
+        return True
+    return False
+
+
+def _displacements(r: _Reading, data: Mapping[str, Any], sub_disps: list[Any]) -> None:
+    """``[[displacement]]`` entries, the netlist's own and those of its subsystems."""
     disps = data.get("displacement", [])
     disps = [*disps, *sub_disps] if isinstance(disps, list) else disps
     for i, spec in enumerate(disps if isinstance(disps, list) else []):
         label = f"displacement {spec.get('name', i + 1)!r}" if isinstance(spec, Mapping) else ""
         if not isinstance(spec, Mapping) or not {"name", "domain", "nodes"} <= set(spec):
-            bad(f"displacement #{i + 1} needs name, domain and nodes")
+            r.bad(f"displacement #{i + 1} needs name, domain and nodes")
             continue
         for k in sorted(set(spec) - DISPLACEMENT_KEYS):
-            bad(f"{label}: unknown key {k!r}")
+            r.bad(f"{label}: unknown key {k!r}")
         try:
-            graph.add_displacement(spec["name"], spec["domain"], spec["nodes"])
+            r.graph.add_displacement(spec["name"], spec["domain"], spec["nodes"])
         except LGraphError as exc:
-            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
-    graph.declare_inputs(*[n for n in inputs if n not in maybe_used])
-    _formulation_options(graph, data, bad, problems, source)
-    names = data.get("names", {})
-    if not isinstance(names, Mapping) or not all(isinstance(v, str) for v in names.values()):
-        bad(f"[names] must be a table of derived name = \"new name\", got {names!r}")
-    else:
-        try:
-            graph.name_variables(names)
-        except LGraphError as exc:
-            problems.extend((type(exc), f"{source}: {p}") for p in exc.problems)
+            r.add(exc)
 
-    units = _parameter_units(elements, params.keys() | quantities.keys(), kinds, bad)
+
+def _names(r: _Reading, names: Any) -> None:
+    """``[names]``: the user's names for derived variables."""
+    if not isinstance(names, Mapping) or not all(isinstance(v, str) for v in names.values()):
+        r.bad(f"[names] must be a table of derived name = \"new name\", got {names!r}")
+        return
+    try:
+        r.graph.name_variables(names)
+    except LGraphError as exc:
+        r.add(exc)
+
+
+def _check_parameters(r: _Reading, params: dict[str, Any], quantities: Mapping[str, str],
+                      units: Mapping[str, str]) -> None:
+    """Read the parameters given with units (now that the units the elements expect are
+    known), then refuse names that clash and parameters no element uses."""
     for k, text in quantities.items():
         try:
             params[k] = parse_number(text, unit=units.get(k))
         except ValueProblem as exc:
-            bad(f"parameter {k!r}: {exc}", ElementError)
-    used = {s.name for s in graph.symbols()}
-    clashes = {p: name_clashes(graph, [p], "parameter") for p in params}
+            r.bad(f"parameter {k!r}: {exc}", ElementError)
+    used = {s.name for s in r.graph.symbols()}
+    clashes = {p: name_clashes(r.graph, [p], "parameter") for p in params}
     for p in params:
         for msg in clashes[p]:
-            bad(msg, ElementError)
-        if p not in used and p not in maybe_used and not clashes[p]:
-            bad(f"parameter {p!r} is not used by any element; remove it or fix its name")
-    for msg in violations(graph.constraints, params):
-        bad(msg, ElementError)
-    problems += [(cls, f"{source}: {p}") for cls, p in graph.problems(pending=pending)]
-    raise_collected(problems)
-    return Netlist(name, graph, params, str(data.get("description", "")), units)
+            r.bad(msg, ElementError)
+        if p not in used and p not in r.maybe_used and not clashes[p]:
+            r.bad(f"parameter {p!r} is not used by any element; remove it or fix its name")
+    for msg in violations(r.graph.constraints, params):
+        r.bad(msg, ElementError)
 
 
 def _formulation_options(graph, data, bad, problems, source) -> None:
