@@ -69,9 +69,7 @@ from __future__ import annotations
 
 import math
 import numbers
-import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import sympy as sp
@@ -90,173 +88,19 @@ from lgraph.expressions.parser import (
 
 __all__ = ["INSTANCE_KEYS", "SUBSYSTEM_KEYS", "Subsystem", "expand"]
 
-SUBSYSTEM_KEYS = {"name", "description", "ports", "parameters", "required", "element",
-                  "displacement"}
-INSTANCE_KEYS = {"name", "subsystem", "nodes", "description"}
-_DISPLACEMENT_KEYS = {"name", "domain", "nodes", "description"}
-_NOT_PARAMETERS = {"name", "kind", "domain", "nodes", "description"}  # fields never substituted
-_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-_RESERVED = {"t", "pi", "across", "through", REFERENCE}
-
-Bad = Callable[..., None]
-
-
-@dataclass
-class Subsystem:
-    """A ``[[subsystem]]`` definition as read (before any instance is expanded)."""
-
-    name: str
-    ports: list[str]
-    defaults: dict[str, Any]  # name -> default as written (required ones absent)
-    order: list[str]  # every parameter, in order
-    elements: list[Any]
-    displacements: list[Any]
-    description: str = ""
-    uses: set[str] = field(default_factory=set)
-
-
-def _read(raw: Any, bad: Bad) -> dict[str, Subsystem]:
-    if not isinstance(raw, list):
-        bad("[[subsystem]] must be an array of tables")
-        return {}
-    found: list[str] = []
-
-    def bad(msg: str, _bad=bad) -> None:
-        found.append(msg)
-        _bad(msg)
-
-    out: dict[str, Subsystem] = {}
-    for i, spec in enumerate(raw):
-        if not isinstance(spec, Mapping) or not isinstance(spec.get("name"), str):
-            bad(f"subsystem #{i + 1} must be a table with a name")
-            continue
-        name = spec["name"]
-        where = f"subsystem {name!r}"
-        n0 = len(found)
-        if not _IDENT.fullmatch(name):
-            bad(f"{where}: the name must be letters, digits and '_', starting with a letter")
-        if name in out:
-            bad(f"{where} is defined twice; give each subsystem its own name")
-        for k in sorted(set(spec) - SUBSYSTEM_KEYS):
-            bad(f"{where}: unknown key {k!r}; allowed: {', '.join(sorted(SUBSYSTEM_KEYS))}")
-        ports = spec.get("ports", [])
-        if not isinstance(ports, list) or not all(isinstance(p, str) for p in ports):
-            bad(f"{where}: ports must be a list of node names, got {ports!r}")
-            ports = []
-        for p in ports:
-            if p == REFERENCE or "@" in p or "." in p or not p:
-                bad(f"{where}: port {p!r} is not allowed ('ground' is everywhere the "
-                    "reference node; ports have no '@' or '.')")
-        if len(set(ports)) != len(ports):
-            bad(f"{where}: a port is listed twice in {ports!r}")
-        params = spec.get("parameters", {})
-        required = spec.get("required", [])
-        if not isinstance(params, Mapping):
-            bad(f"{where}: parameters must be a table of name = default")
-            params = {}
-        if not isinstance(required, list) or not all(isinstance(r, str) for r in required):
-            bad(f"{where}: required must be a list of parameter names")
-            required = []
-        order = [*map(str, params), *required]
-        for p in order:
-            if not _IDENT.fullmatch(p) or p in _RESERVED or p in INSTANCE_KEYS | {"kind"}:
-                bad(f"{where}: {p!r} cannot be a parameter name (names are identifiers; "
-                    f"{', '.join(sorted(_RESERVED | INSTANCE_KEYS | {'kind'}))} are taken)")
-        for p in sorted({p for p in order if order.count(p) > 1}):
-            bad(f"{where}: parameter {p!r} is both given a default and listed as required")
-        elements = spec.get("element", [])
-        disps = spec.get("displacement", [])
-        if not isinstance(elements, list) or not elements:
-            bad(f"{where}: needs at least one [[subsystem.element]]")
-            elements = []
-        if not isinstance(disps, list):
-            bad(f"{where}: [[subsystem.displacement]] must be an array of tables")
-            disps = []
-        tokens = {t for e in elements if isinstance(e, Mapping) for k, v in e.items()
-                  if k not in _NOT_PARAMETERS | {"subsystem"} for t in _tokens(v)}
-        for p in order:
-            if p not in tokens and not any(p in _tokens(params.get(q)) for q in order if q != p):
-                bad(f"{where}: parameter {p!r} is not used by any of its elements; remove it "
-                    "or fix its name")
-        for msg in _dotted_nodes(where, elements, disps):
-            bad(msg)
-        for d in disps:
-            if isinstance(d, Mapping) and d.get("name") in order:
-                bad(f"{where}: displacement {d['name']!r} has the name of one of its "
-                    "parameters; rename one of them")
-        if len(found) > n0:
-            continue
-        sub = Subsystem(name, list(ports), dict(params), order, elements, disps,
-                        str(spec.get("description", "")))
-        sub.uses = {e["subsystem"] for e in elements
-                    if isinstance(e, Mapping) and isinstance(e.get("subsystem"), str)}
-        for e in elements:
-            if isinstance(e, Mapping) and "subsystem" in e and not isinstance(e["subsystem"],
-                                                                                str):
-                bad(f"{where}: element {e.get('name')!r}: subsystem must be a subsystem's "
-                    f"name, got {e['subsystem']!r}")
-        out[name] = sub
-    return out
-
-
-def _dotted_nodes(where: str, elements: list[Any], disps: Any) -> list[str]:
-    """Internal node names with a '.': flattened, ``b.m`` of this subsystem and node ``m`` of
-    its instance ``b`` would both be ``<instance>.b.m`` (one node where two were meant)."""
-    instances = {e.get("name"): e.get("subsystem") for e in elements
-                 if isinstance(e, Mapping) and "subsystem" in e}
-    out = []
-    tables = [("element", e) for e in elements] + [
-        ("displacement", d) for d in (disps if isinstance(disps, list) else [])]
-    for what, e in tables:
-        if not isinstance(e, Mapping):
-            continue
-        for n in sorted(x for x in _leaves(e.get("nodes")) if "." in x):
-            head, _, tail = n.partition(".")
-            clash = (f"the node {tail!r} of its instance {head!r} (subsystem "
-                     f"{instances[head]!r})" if head in instances else
-                     f"a node {tail!r} of an instance named {head!r}")
-            out.append(f"{where}: {what} {e.get('name')!r}: node {n!r} has a '.', which "
-                       f"separates an instance from its nodes once flattened: it would be the "
-                       f"same node as {clash}; rename it without '.' (e.g. "
-                       f"{n.replace('.', '_')!r})")
-    return out
-
-
-def _cycles(subs: dict[str, Subsystem], bad: Bad) -> bool:
-    """Report every subsystem that uses itself, directly or through others."""
-    import networkx as nx
-
-    g = nx.DiGraph()
-    g.add_nodes_from(subs)
-    g.add_edges_from((s.name, u) for s in subs.values() for u in s.uses if u in subs)
-    found = False
-    # one cycle per strongly connected component (enumerating every cycle could take
-    # exponential time on a hostile file)
-    for comp in sorted(sorted(c) for c in nx.strongly_connected_components(g)
-                        if len(c) > 1 or g.has_edge(next(iter(c)), next(iter(c)))):
-        found = True
-        sg, u0 = g.subgraph(comp), comp[0]  # a shortest cycle through the first name
-        cyc = min(([u0, *nx.shortest_path(sg, v, u0)[:-1]] for v in sorted(sg.successors(u0))),
-                  key=len)
-        path = " -> ".join(f"{n!r}" for n in [*cyc, cyc[0]])
-        bad(f"subsystem {cyc[0]!r} uses itself ({path}); a subsystem cannot contain itself")
-    return found
-
-
-def _sizes(subs: dict[str, Subsystem]) -> dict[str, int]:
-    """Flattened element count of each subsystem (no cycles)."""
-    memo: dict[str, int] = {}
-
-    def size(n: str) -> int:
-        if n not in memo:
-            memo[n] = sum(size(e["subsystem"]) if isinstance(e, Mapping) and isinstance(
-                e.get("subsystem"), str) and e["subsystem"] in subs else 1
-                for e in subs[n].elements)
-        return memo[n]
-
-    for n in subs:
-        size(n)
-    return memo
+from lgraph.io.subsystem_defs import (
+    _DISPLACEMENT_KEYS,
+    _IDENT,
+    _NOT_PARAMETERS,
+    INSTANCE_KEYS,
+    SUBSYSTEM_KEYS,
+    Bad,
+    Subsystem,
+    _cycles,
+    _leaves,
+    _read,
+    _sizes,
+)
 
 
 class _Scope:
@@ -358,25 +202,7 @@ class _Expander:
                             f"{sub.name!r} are {', '.join(sub.order) or 'none'}")
         connected = {p: nodes_of(n)  # in the enclosing scope's terms
                      for p, n in self._ports(spec.get("nodes"), sub, label, problems).items()}
-        raw: dict[str, Any] = {}
-        for p in sub.order:
-            v = args.get(p, sub.defaults.get(p))
-            if v is None:
-                problems.append(f"{label}: parameter {p!r} has no default; give it "
-                                f"({p} = ...)")
-                continue
-            if isinstance(v, bool) or not isinstance(v, str | numbers.Real) or (
-                    isinstance(v, float) and not math.isfinite(v)):
-                problems.append(f"{label}: parameter {p!r} must be a finite number or an "
-                                f"expression, got {v!r}")
-                continue
-            try:
-                if p in args:  # an argument is in the enclosing scope
-                    raw[p] = resolve(v, f"{label}: parameter {p!r}")
-                else:  # a default may use earlier parameters and netlist names
-                    raw[p] = self._default(v, p, sub, raw, label)
-            except ValueProblem as exc:
-                problems.append(str(exc))
+        raw = self._arguments(sub, args, label, resolve, problems)
         for msg in problems:
             self.bad(msg, ElementError)
         if problems:
@@ -407,37 +233,71 @@ class _Expander:
                     not _IDENT.fullmatch(el["name"]):
                 self.bad(f"{what}: an element is a table with a name (letters, digits and '_', "
                          "starting with a letter)")
-                continue
-            if "subsystem" in el:
+            elif "subsystem" in el:
                 out += self.instance(
                     el, path=here, prefix=f"{prefix}{name}_",
                     resolve=lambda v, w, s=scope: s.field(v, w), nodes_of=node)
-                continue
-            flat = {}
-            try:
-                for k, v in el.items():
-                    if k == "nodes":
-                        flat[k] = node(v)
-                    elif k in _NOT_PARAMETERS:
-                        flat[k] = v
-                    else:
-                        flat[k] = scope.field(v, f"{what}, {k}")
-            except ValueProblem as exc:
-                self.bad(str(exc), ElementError)
-                self.pending |= _leaves(node(el.get("nodes", [])))
-                continue
-            flat["name"] = fn = f"{prefix}{name}_{el['name']}"
-            mine = f"element {el['name']!r} of instance {path + name!r}"
-            if fn in self.taken:
-                self.bad(f"{what}: its name in the netlist, {fn!r}, is also {self.taken[fn]}; "
-                         "rename one of them", ElementError)
-                continue
-            self.taken[fn] = mine
-            if "kind" in el and "." not in str(el["kind"]):
-                flat.setdefault("description", f"{mine} (subsystem {sub.name!r})")
-            self.origin[fn] = what
-            out.append(flat)
+            else:
+                flat = self._element(el, what, sub, scope, node, path=path, prefix=prefix,
+                                     name=name)
+                if flat is not None:
+                    out.append(flat)
         return out
+
+    def _arguments(self, sub: Subsystem, args: Mapping[str, Any], label: str,
+                   resolve: Callable[[Any, str], Any], problems: list[str]) -> dict[str, Any]:
+        """Every parameter's value: the instance's argument (read in the enclosing scope) or
+        the subsystem's default (which may use earlier parameters and netlist names)."""
+        raw: dict[str, Any] = {}
+        for p in sub.order:
+            v = args.get(p, sub.defaults.get(p))
+            if v is None:
+                problems.append(f"{label}: parameter {p!r} has no default; give it "
+                                f"({p} = ...)")
+                continue
+            if isinstance(v, bool) or not isinstance(v, str | numbers.Real) or (
+                    isinstance(v, float) and not math.isfinite(v)):
+                problems.append(f"{label}: parameter {p!r} must be a finite number or an "
+                                f"expression, got {v!r}")
+                continue
+            try:
+                if p in args:  # an argument is in the enclosing scope
+                    raw[p] = resolve(v, f"{label}: parameter {p!r}")
+                else:  # a default may use earlier parameters and netlist names
+                    raw[p] = self._default(v, p, sub, raw, label)
+            except ValueProblem as exc:
+                problems.append(str(exc))
+        return raw
+
+    def _element(self, el: Mapping[str, Any], what: str, sub: Subsystem, scope: _Scope,
+                 node: Callable[[Any], Any], *, path: str, prefix: str,
+                 name: str) -> dict[str, Any] | None:
+        """One element of an instance, flattened: its nodes mapped, its fields read in the
+        instance's scope, its name made unique; None (reported) if it cannot be."""
+        flat = {}
+        try:
+            for k, v in el.items():
+                if k == "nodes":
+                    flat[k] = node(v)
+                elif k in _NOT_PARAMETERS:
+                    flat[k] = v
+                else:
+                    flat[k] = scope.field(v, f"{what}, {k}")
+        except ValueProblem as exc:
+            self.bad(str(exc), ElementError)
+            self.pending |= _leaves(node(el.get("nodes", [])))
+            return None
+        flat["name"] = fn = f"{prefix}{name}_{el['name']}"
+        mine = f"element {el['name']!r} of instance {path + name!r}"
+        if fn in self.taken:
+            self.bad(f"{what}: its name in the netlist, {fn!r}, is also {self.taken[fn]}; "
+                     "rename one of them", ElementError)
+            return None
+        self.taken[fn] = mine
+        if "kind" in el and "." not in str(el["kind"]):
+            flat.setdefault("description", f"{mine} (subsystem {sub.name!r})")
+        self.origin[fn] = what
+        return flat
 
     def _ports(self, nodes: Any, sub: Subsystem, label: str, problems: list[str]
                ) -> dict[str, str]:
@@ -582,16 +442,3 @@ def _check_substitution(e: sp.Expr, sub: dict, what: str) -> None:
         raise ValueProblem(f"{what}: with the arguments substituted, a Min or Max has "
                            f"{arguments} arguments (nested ones merged); the limit is "
                            f"{LIMITS['arguments']} (lgraph.expressions.LIMITS['arguments'])")
-
-
-def _tokens(v: Any) -> set[str]:
-    """The names written in a field (strings, nested lists and tables)."""
-    return {t for leaf in _leaves(v) for t in _IDENT.findall(leaf)}
-
-
-def _leaves(v: Any) -> set[str]:
-    if isinstance(v, Mapping):
-        return set().union(*(_leaves(x) for x in v.values())) if v else set()
-    if isinstance(v, list | tuple):
-        return set().union(*(_leaves(x) for x in v)) if v else set()
-    return {str(v)} if isinstance(v, str) else set()
