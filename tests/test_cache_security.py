@@ -181,8 +181,8 @@ def test_one_changed_byte_of_a_closed_loop_entry_is_refused_and_recomputed(cache
 
     def run():
         d, vals = pd_loop()
-        cl = d.build()
-        return cl, list(cl.compile(vals, backend="python").model.rhs(0.3, x))
+        m = d.build().compile(vals, backend="python")  # m.cached: the spec came from disk
+        return m, list(m.model.rhs(0.3, x))
 
     cl, want = run()
     assert not cl.cached
@@ -452,10 +452,10 @@ READ_ONLY = textwrap.dedent("""
     d, vals = pd_loop()
     cl = d.build()
     m = cl.compile(vals, backend="python")  # stored: loaded
-    assert cl.cached
+    assert m.cached
     cl = d.build()
     m = cl.compile(vals, backend="python", transition=2e3)  # new: compiled, not stored
-    assert not cl.cached
+    assert not m.cached
     print(json.dumps(list(m.model.rhs(0.3, [0.1, -0.2, 0.3]))))
 """)
 

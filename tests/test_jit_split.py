@@ -204,7 +204,7 @@ def test_backend_choice_without_and_with_numba(monkeypatch):
         assert compile(eqs, sparse=True).backend == "numba"
         assert compile(eqs, sparse=True, backend="numba").backend == "numba"
     monkeypatch.setattr(jit, "available", lambda: False)
-    with pytest.raises(CompileError, match=r"pip install 'lgraph\[fast\]'"):
+    with pytest.raises(CompileError, match=r"pip install 'lgraph-dynamics\[fast\]'"):
         compile(eqs, sparse=True, backend="numba")
     monkeypatch.setenv(jit.ENV, "python")
     assert compile(eqs, sparse=True).backend == "python"

@@ -115,7 +115,7 @@ def test_backend_choice_and_messages(monkeypatch):
     with pytest.raises(lgraph.numerics.ParameterError, match="backend 'C'"):
         compile(eqs, BRIDGE, backend="C")
     monkeypatch.setattr(jit, "available", lambda: False)
-    with pytest.raises(CompileError, match=r"pip install 'lgraph\[fast\]'"):
+    with pytest.raises(CompileError, match=r"pip install 'lgraph-dynamics\[fast\]'"):
         compile(eqs, BRIDGE, backend="numba")
     assert compile(eqs, BRIDGE).backend == "python"
 
