@@ -51,6 +51,7 @@ def test_sharp_step(scale):
     assert s.breakpoints == ()
 
 
+@pytest.mark.slow
 def test_small_simulation_table_sparse_equals_dense(scale, capsys):
     lines = scale.simulate_ratio(40, 0.02, 120.0, rise=0.005, methods=("Radau", "BDF"))
     text = "\n".join(lines)

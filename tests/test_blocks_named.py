@@ -143,6 +143,7 @@ def run_child(env_dir):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_second_process_hits_the_cache_and_gives_identical_results(tmp_path):
     first, second = run_child(tmp_path), run_child(tmp_path)
     assert not first["cached"] and second["cached"]

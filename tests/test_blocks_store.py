@@ -135,6 +135,7 @@ CHILD = textwrap.dedent('''
 ''')
 
 
+@pytest.mark.slow
 def test_closed_loop_cache_key_does_not_depend_on_string_hashing():
     """The order of a closed loop's named outputs (hence its generated code and cache key) is
     the same in every process: otherwise the cache never hits in a second process."""

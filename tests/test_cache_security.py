@@ -369,6 +369,7 @@ def test_numba_module_race_never_imports_a_planted_module(cache, tmp_path, owner
     assert got == [7] * 300
 
 
+@pytest.mark.slow
 def test_numba_modules_are_executed_from_the_checked_text_and_numba_still_caches(cache):
     """The generated module is executed from the text read through the checked descriptor
     (its ``__file__`` is the checked path), and numba's ``cache=True`` still writes its cache
@@ -460,6 +461,7 @@ READ_ONLY = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _read_only_mount_works(), reason="needs a private mount namespace")
 def test_a_read_only_cache_is_used_without_writing_with_one_warning(cache):
     assert store.remember("ro", ("old",), lambda: (sp.Symbol("x") + 1) ** 2)
@@ -483,6 +485,7 @@ def test_a_read_only_cache_is_used_without_writing_with_one_warning(cache):
     assert json.loads(r.stdout.strip().splitlines()[-1]) == want
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _read_only_mount_works(), reason="needs a private mount namespace")
 def test_numba_backend_on_a_read_only_cache_runs_in_memory_with_one_warning(cache, tmp_path):
     pytest.importorskip("numba")

@@ -8,6 +8,7 @@ tuples), on random arguments of every form (plain ones built directly, the other
 sympy).
 """
 
+import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -94,6 +95,7 @@ def show(*exprs) -> str:
     return "\n".join(out)
 
 
+@pytest.mark.slow
 @settings(max_examples=1500, deadline=None)
 @given(st.lists(terms(), max_size=6))
 def test_add_builds_sympys_sum(args):
@@ -102,6 +104,7 @@ def test_add_builds_sympys_sum(args):
     assert same_tree(got, want), show(args, got, want)
 
 
+@pytest.mark.slow
 @settings(max_examples=1500, deadline=None)
 @given(st.lists(factors(), max_size=6))
 def test_mul_builds_sympys_product(args):

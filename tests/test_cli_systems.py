@@ -105,6 +105,7 @@ def test_simulate_a_system_starts_at_its_operating_point(capsys, tmp_path):
     assert float(last[x_p]) == pytest.approx(0.1, abs=1e-6)  # held at rest by the bias current
 
 
+@pytest.mark.slow
 def test_compare_paper_json_and_errors(capsys, tmp_path, shared_comparison):
     out_file = tmp_path / "cmp.json"
     code, _, err = run(capsys, "compare-paper", "servo", "--format", "json", "--output",

@@ -112,6 +112,7 @@ RUNNABLE = [p for p in PAGES if any(b.page == p for b in ALL)]
 PAGE_NEEDS = {"README.md": ("matplotlib", "pandas"), "sweeps.md": ("matplotlib", "pandas")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", [
     pytest.param(p, marks=pytest.mark.needs_extra(*PAGE_NEEDS[p.name])) if p.name in PAGE_NEEDS
     else p for p in RUNNABLE], ids=[p.name for p in RUNNABLE])

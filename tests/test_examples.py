@@ -44,6 +44,7 @@ def test_every_example_is_covered_here():
     assert set(gallery.names()) == set(FIGURES) | SCRIPTS
 
 
+@pytest.mark.slow
 @pytest.mark.needs_extra("matplotlib")
 @pytest.mark.parametrize("name", sorted(FIGURES))
 def test_netlist_example_draws_its_figures(name, tmp_path, capsys):

@@ -61,6 +61,7 @@ def models(request):
     return request.param, nb, py, dense, scale, uscale
 
 
+@pytest.mark.slow
 @numba_missing
 def test_compiled_split_equals_python_split_and_unsplit(models):
     case, nb, py, dense, scale, uscale = models
@@ -168,6 +169,7 @@ def test_fallback_solves_and_errors_are_python_s():
     assert str(errors["python"]) == str(errors["numba"])
 
 
+@pytest.mark.slow
 @numba_missing
 def test_parameters_after_compile_pickling_and_the_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("LGRAPH_CACHE_DIR", str(tmp_path))

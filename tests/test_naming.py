@@ -231,6 +231,7 @@ value = "C"
 """
 
 
+@pytest.mark.slow
 def test_netlist_names_table_reaches_the_command_line(tmp_path):
     f = tmp_path / "tank.toml"
     f.write_text(NETLIST)

@@ -61,6 +61,7 @@ sys.stdout.buffer.write(pickle.dumps((model.backend, model.parameters, out)))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["python", pytest.param("numba", marks=numba_missing)])
 def test_pickled_model_simulates_identically_in_another_process(backend):
     eqs = orifice_pair().formulate()
@@ -90,6 +91,7 @@ def rc_equations():
     return g.formulate()
 
 
+@pytest.mark.slow
 def test_compiled_code_lives_as_long_as_its_equations():
     eqs = rc_equations()
     first = compile(eqs, {"R": 1.0, "C": 2.0})
@@ -135,6 +137,7 @@ def test_compiled_code_lives_as_long_as_its_equations():
     assert spec() is None
 
 
+@pytest.mark.slow
 def test_compiling_fresh_equations_keeps_memory_flat():
     """Memory traced by tracemalloc after 50 and after 200 compiles of fresh equations (each
     compiled, evaluated and dropped) differs by less than 1% of one kept model per compile."""

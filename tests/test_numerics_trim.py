@@ -498,6 +498,7 @@ def test_trim_component_servo_at_its_nominal_point(switching):
     assert np.max(np.abs(res["v_cyl_M"])) < 1e-9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("switching", ["smooth", "piecewise"])
 def test_trim_paper_servo_with_lines_at_its_nominal_point(switching):
     """The paper's servo from components (supply line R-C-I, return line I-C-R), states under

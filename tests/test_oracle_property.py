@@ -247,6 +247,7 @@ def _domains(element: dict[str, Any]) -> list[str]:
     return [d] if isinstance(d, str) else list(d)
 
 
+@pytest.mark.slow
 def test_random_networks_match_tableau_oracle():
     COUNTS.clear()
     _check_random_network()

@@ -25,6 +25,7 @@ def _command_backend():
     mp.undo()
 
 
+@pytest.mark.slow
 @pytest.mark.needs_extra("matplotlib")
 def test_cli_reproduce_fig5a_writes_png_and_the_fixed_json(tmp_path, capsys):
     assert main(["reproduce", "fig5a", "--out", str(tmp_path)]) == 0
@@ -42,6 +43,7 @@ def test_cli_reproduce_unknown_figure_names_the_known_ones(tmp_path, capsys):
     assert "fig9" in err and "fig5a" in err and "fig6b" in err
 
 
+@pytest.mark.slow
 @pytest.mark.needs_extra("matplotlib")
 def test_model_based_beats_pd_in_every_case_of_fig6a_and_every_frequency_of_fig6b(tmp_path):
     a = json.loads(json.dumps(fig6a(tmp_path)["metrics"]))

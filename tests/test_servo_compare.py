@@ -82,6 +82,7 @@ def test_a_wrong_left_hand_side_is_found_from_the_right_side(views):
     assert "P_X is not a variable of the model" in f.reason and "dP_CL1/dt" in f.reason
 
 
+@pytest.mark.slow
 def test_assumptions_select_the_controllers_view_and_the_branch(views):
     """Eq. (20) holds only with P_p = P_s, P_T = 0 and on the stated branch of the current."""
     right = ("(G_RPA*sqrt(P_s - P_1) - G_RPB*sqrt(P_1))*A_1/C_1 "
@@ -102,6 +103,7 @@ def findings(views):
     return servo_memo.compare(views)  # as compare(views), computed once per process
 
 
+@pytest.mark.slow
 def test_one_finding_per_printed_equation_with_reasons(findings):
     assert [f.equation for f in findings] == [e.number for e in PRINTED]
     assert [e.number for e in PRINTED] == [str(n) for n in range(5, 22)]
@@ -113,6 +115,7 @@ def test_one_finding_per_printed_equation_with_reasons(findings):
             assert f.difference == "0"
 
 
+@pytest.mark.slow
 def test_the_comparison_does_not_depend_on_the_random_points(views, findings):
     again = compare(views, seed=12345)
     assert [(f.equation, f.status) for f in again] == [(f.equation, f.status) for f in findings]

@@ -128,6 +128,7 @@ def test_oracle_networks(name):
     assert_equal_matrices(eqs, nl.parameters)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mapping=strategies.networks())
 def test_random_networks(mapping):

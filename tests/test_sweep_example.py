@@ -45,6 +45,7 @@ def by_hand(kind, M_L, theta_deg, f, *, beliefs="plant"):
     return np.sqrt(np.mean(e**2)), np.max(np.abs(e))
 
 
+@pytest.mark.slow
 def test_sweep_numbers_equal_direct_closed_loop_runs(example, quick):
     for kind, t in quick.items():
         assert len(t) == 8 and t.parameters == ("M_L", "theta_deg", "f")

@@ -85,6 +85,7 @@ def _gone(pids, seconds=5.0):
     return left
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_a_parallel_sweep_at_once_and_leaves_no_worker(tmp_path):
     db = tmp_path / "s.sqlite"
     proc, workers = _start(tmp_path, db)
@@ -101,6 +102,7 @@ def test_ctrl_c_stops_a_parallel_sweep_at_once_and_leaves_no_worker(tmp_path):
     assert set(t["status"]) == {"ok"}
 
 
+@pytest.mark.slow
 def test_a_sigkilled_sweep_leaves_no_worker_and_its_store_resumes(tmp_path):
     db = tmp_path / "s.sqlite"
     proc, workers = _start(tmp_path, db)

@@ -203,6 +203,7 @@ assert set(t["status"]) == {{"ok"}}, t.rows
 """
 
 
+@pytest.mark.slow
 def test_two_studies_starting_together_on_a_new_store_both_work(tmp_path):
     for trial in range(4):
         folder = tmp_path / f"t{trial}"

@@ -46,6 +46,7 @@ def test_netlist_loads_without_a_shadowing_folder(folder):
     assert r.stdout.strip() == "n"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("init", [True, False], ids=["package", "namespace"])
 def test_own_components_folder_is_the_users_own(folder, init):
     own = folder / "components"
