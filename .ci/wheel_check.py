@@ -5,8 +5,10 @@ README's commands run as printed.
 
 Steps (each failure exits non-zero with what failed):
 
-1. build the wheel (``pip wheel --no-deps``) from a clean copy of the source tree (no stale
-   ``build/`` folder can leak into it), or take the one given with ``--wheel``;
+1. build the wheel (``pip wheel --no-deps``) from ``git archive HEAD`` of the repository (the
+   committed tree, as a clone has it; a plain copy of the tree outside git), so no stale
+   ``build/`` folder or uncommitted file can leak into it; or take the one given with
+   ``--wheel``;
 2. make a fresh virtual environment and give it lgraph's dependencies (the ``all`` extra) by
    linking the distributions already installed in the environment that runs this script (no
    download, and not ``--system-site-packages``, through which an editable lgraph would leak
@@ -77,7 +79,13 @@ def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
 
 def build_wheel(work: Path) -> Path:
     src = work / "src"
-    shutil.copytree(ROOT, src, ignore=_IGNORE)
+    if (ROOT / ".git").exists():  # what a clone holds: the committed tree (git archive HEAD)
+        src.mkdir()
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "HEAD"],
+                                 capture_output=True, check=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(src)], input=archive, check=True)
+    else:
+        shutil.copytree(ROOT, src, ignore=_IGNORE)
     run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(work / "dist"),
          str(src)])
     wheels = list((work / "dist").glob("lgraph_dynamics-*.whl"))
@@ -111,17 +119,18 @@ def dependency_closure(wheel_dist: metadata.Distribution) -> list[metadata.Distr
     A requirement whose distribution is not installed here is left to the install step (which
     then fails: nothing is downloaded), unless an environment marker excludes it."""
     installed = {_norm(d.metadata["Name"]): d for d in metadata.distributions()}
-    todo, seen, out = [("lgraph", set(EXTRAS))], set(), []
+    own = _norm(wheel_dist.metadata["Name"])  # lgraph-dynamics: the `all` extra names it too
+    todo, seen, out = [(own, set(EXTRAS))], set(), []
     while todo:
         name, extras = todo.pop()
         key = (_norm(name), frozenset(extras))
         if key in seen:
             continue
         seen.add(key)
-        dist = wheel_dist if _norm(name) == "lgraph" else installed.get(_norm(name))
+        dist = wheel_dist if _norm(name) == own else installed.get(_norm(name))
         if dist is None:
             continue
-        if _norm(name) != "lgraph" and dist not in out:
+        if _norm(name) != own and dist not in out:
             out.append(dist)
         todo += _requirements(dist, extras)
     return out
