@@ -6,8 +6,10 @@ command line consume it. Its parts: :mod:`lgraph.equations.variables` (``State``
 ``Output``, ``AlgebraicBlock``), :mod:`lgraph.equations.intermediates` (``Definition``),
 :mod:`lgraph.equations.derivation` (the records of "show your work"),
 :mod:`lgraph.equations.matrices` with :mod:`lgraph.equations.linear` and
-:mod:`lgraph.equations.sparse_sympy` (the linear matrices ``A, B, C, D, E``) and
-:mod:`lgraph.equations.naming` (renaming variables).
+:mod:`lgraph.equations.sparse_sympy` (the linear matrices ``A, B, C, D, E``),
+:mod:`lgraph.equations.naming` (renaming variables) and :mod:`lgraph.equations.sympy_fast`
+(the guarded private sympy parts behind the fast sums, products and sparse matrices, with
+their fallback to sympy's public constructors).
 
 Layer: above the foundation, expressions and display (``docs/architecture.md``, "Layers").
 

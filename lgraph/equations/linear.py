@@ -22,7 +22,8 @@ from __future__ import annotations
 from collections.abc import Collection
 
 import sympy as sp
-from sympy.core.mul import _mulsort
+
+from lgraph.equations import sympy_fast
 
 __all__ = ["Nonlinear", "linear_form", "split_linear"]
 
@@ -192,10 +193,7 @@ def _times(scale: sp.Expr, e: sp.Expr) -> sp.Expr:
     coeff, factors = a[0] * b[0], [*a[1].values(), *b[1].values()]
     if not factors:
         return coeff
-    _mulsort(factors)
-    if coeff is not sp.S.One:
-        factors.insert(0, coeff)
-    return factors[0] if len(factors) == 1 else sp.Mul._from_args(factors, True)
+    return sympy_fast.mul_sorted(factors, coeff)
 
 
 def _special_float(e: sp.Expr) -> bool:

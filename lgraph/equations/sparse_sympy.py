@@ -8,8 +8,9 @@ of ``to_matrices()``. The order it settles on is known in advance: entries group
 ``_node_count``) and, within a group, by position ``(row, column)``, because the
 positions are distinct and come first in the sort key. :func:`immutable_sparse` sorts by exactly
 that and assembles the same object sympy would (same arguments in the same order, so the same
-hash, the same internal ``DomainMatrix``); with a sympy whose internals differ from the ones
-relied upon, it falls back to the plain constructor.
+hash, the same internal ``DomainMatrix``) through :mod:`lgraph.equations.sympy_fast`; with a
+sympy whose internals differ from the ones relied upon, that falls back to the plain
+constructor.
 
 Examples
 --------
@@ -29,22 +30,10 @@ from collections.abc import Mapping
 
 import sympy as sp
 from sympy.core.basic import Basic
-from sympy.core.sympify import _sympify
+
+from lgraph.equations import sympy_fast
 
 __all__ = ["immutable_sparse"]
-
-try:  # the pieces of sympy's constructor used below (sympy >= 1.9)
-    from sympy.core.sorting import _node_count
-
-    _CLS = sp.ImmutableSparseMatrix
-    _TO_REP = _CLS._smat_to_DomainMatrix
-    _FAST = callable(_TO_REP) and hasattr(_CLS, "_fromrep")
-except (ImportError, AttributeError):  # pragma: no cover - older or reorganised sympy
-    _FAST = False
-
-
-def _first(pair):
-    return pair[0]
 
 
 def immutable_sparse(rows: int, cols: int,
@@ -78,36 +67,7 @@ def immutable_sparse(rows: int, cols: int,
         if not (0 <= i < rows and 0 <= j < cols):
             raise ValueError(f"entry {(i, j)} is outside a {rows} x {cols} matrix")
         if not isinstance(v, Basic):  # a Python number; never text (strict: refuses str)
-            v = _sympify(v)
+            v = sympy_fast.sympify_strict(v)
         if v:  # as sympy's constructor; its DomainMatrix then drops what is != 0
             smat[i, j] = v
-    if not _FAST:  # pragma: no cover
-        return sp.ImmutableSparseMatrix(rows, cols, smat)
-    # sympy: rep = _smat_to_DomainMatrix(...); _fromrep(rep) builds
-    # Basic.__new__(cls, Integer(rows), Integer(cols), Dict(rep.to_sympy().to_dok()))
-    rep = _TO_REP(rows, cols, smat)
-    dok = rep.to_sympy().to_dok()
-    Tup, Int = sp.Tuple, sp.Integer
-    columns: dict[int, sp.Integer] = {}
-    keyed = []
-    row, zi = None, None
-    for i, j in sorted(dok):
-        if i != row:
-            row, zi = i, Int(i)
-        zj = columns.get(j)
-        if zj is None:
-            zj = columns[j] = Int(j)
-        v = dok[i, j]
-        # _nodes of the item Tuple((i, j), v) is 4 + _node_count(v)
-        keyed.append((_node_count(v), Tup(Tup(zi, zj, sympify=False), v, sympify=False)))
-    # Dict sorts its items with sympy.ordered: by _nodes, then (ties) by default_sort_key,
-    # whose first distinct component here is the position; the sort is stable, and the
-    # entries are in position order already
-    keyed.sort(key=_first)
-    items = [item for _, item in keyed]
-    d = Basic.__new__(sp.Dict, *items)
-    d.elements = frozenset(items)
-    d._dict = dict(items)
-    obj = Basic.__new__(_CLS, sp.Integer(rows), sp.Integer(cols), d)
-    obj._rows, obj._cols, obj._rep = rows, cols, rep
-    return obj
+    return sympy_fast.sparse_matrix(rows, cols, smat)

@@ -31,9 +31,9 @@ True
 from __future__ import annotations
 
 import sympy as sp
-from sympy.core.add import _addsort
-from sympy.core.mul import _mulsort
 from sympy.core.parameters import global_parameters
+
+from lgraph.equations import sympy_fast
 
 __all__ = ["add", "free_symbols", "insert_numbers", "inverse", "mul", "non_finite", "replace"]
 
@@ -60,7 +60,7 @@ def add(terms) -> sp.Expr:
     products (a number times the rest), with no two terms alike (``2*x`` and ``3*x`` would
     combine), all commutative; a nested sum is opened as sympy opens it.
     """
-    if not (global_parameters.evaluate and global_parameters.distribute):
+    if not (sympy_fast.TREES and global_parameters.evaluate and global_parameters.distribute):
         return _Add(*terms)
     seq = [a for a in terms if a is not _ZERO]
     n = len(seq)
@@ -72,7 +72,7 @@ def add(terms) -> sp.Expr:
             a, b = b, a
         if a.is_Rational:
             if b.is_Mul and b.is_commutative:
-                return _Add._from_args([a, b], True)
+                return sympy_fast.add_sorted([b], a)
             return _Add(*terms)
     coeff = _ZERO
     out: list = []
@@ -97,7 +97,7 @@ def add(terms) -> sp.Expr:
             elif not _plain_number(c):
                 return _Add(*terms)
             elif s.is_Mul:
-                term = s._new_rawargs(*((c, *s.args)))
+                term = sympy_fast.mul_raw(s, (c, *s.args))
             elif s.is_Add:
                 term = _Mul(c, s, evaluate=False)
             elif (type(s) in _SYMBOLS or (type(s) is _Pow and type(s.base) in _SYMBOLS)) \
@@ -117,10 +117,7 @@ def add(terms) -> sp.Expr:
         out.append(term)
     if not out or (coeff is not _ZERO and not _plain_number(coeff)):
         return _Add(*terms)
-    _addsort(out)
-    if coeff is not _ZERO:
-        out.insert(0, coeff)
-    return _Add._from_args(out, True)
+    return sympy_fast.add_sorted(out, coeff)
 
 
 def mul(factors) -> sp.Expr:
@@ -131,7 +128,7 @@ def mul(factors) -> sp.Expr:
     distributed); nested products are opened as sympy opens them, the numbers multiplied in
     the order sympy multiplies them.
     """
-    if not (global_parameters.evaluate and global_parameters.distribute):
+    if not (sympy_fast.TREES and global_parameters.evaluate and global_parameters.distribute):
         return _Mul(*factors)
     seq = [a for a in factors if a is not _ONE]
     n = len(seq)
@@ -172,10 +169,7 @@ def mul(factors) -> sp.Expr:
         out.append(o)
     if (numbers and sums) or not _plain_number(coeff):
         return _Mul(*factors)
-    _mulsort(out)
-    if coeff is not _ONE:
-        out.insert(0, coeff)
-    return _Mul._from_args(out, True)
+    return sympy_fast.mul_sorted(out, coeff)
 
 
 def inverse(x: sp.Expr) -> sp.Expr:
