@@ -124,3 +124,54 @@ def test_draw_command_errors(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     assert main(["draw", str(EXAMPLE), "--out", str(tmp_path / "g.svg")]) == 2
     assert "lgraph-dynamics[plot]" in capsys.readouterr().err
+
+
+def _rc_chain(sections: int) -> lgraph.LinearGraph:
+    """A source and ``sections`` R-C sections: ``2 * sections + 1`` elements in one part."""
+    g = lgraph.LinearGraph(f"rc chain {sections}")
+    g.add_across_source("Vs", "electrical", ("n0", "ground"), "V_s")
+    for k in range(1, sections + 1):
+        g.add_D(f"R{k}", "electrical", (f"n{k - 1}", f"n{k}"), "R")
+        g.add_A(f"C{k}", "electrical", (f"n{k}", "ground"), "C")
+    return g
+
+
+def test_a_large_graph_is_refused_by_kamada_kawai_and_drawn_planar_in_seconds(tmp_path, capsys):
+    """1,001 elements: the default layout (which took 106 s) refuses at once, naming the size,
+    its limit and the layouts that scale; ``--layout planar`` draws it within a guard."""
+    import subprocess
+    import time
+
+    path = tmp_path / "chain.toml"
+    path.write_text(_rc_chain(500).to_netlist(parameters={"R": 1.0, "C": 1e-3}),
+                    encoding="utf-8")
+    out = tmp_path / "chain.svg"
+    start = time.perf_counter()
+    assert main(["draw", str(path), "--out", str(out)]) == 2
+    assert time.perf_counter() - start < 10
+    err = capsys.readouterr().err
+    assert "kamada_kawai layout is limited to 200 layout nodes" in err
+    assert "1,002" in err and "--layout planar" in err and "subsystem" in err
+    assert not out.exists()
+    run = subprocess.run([sys.executable, "-m", "lgraph", "draw", str(path), "--out", str(out),
+                          "--layout", "planar"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=60, check=False)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert out.read_text(encoding="utf-8").count(">R500<") == 1
+
+
+def test_more_elements_than_a_picture_holds_are_refused_for_every_layout():
+    g = _rc_chain(draw.LIMITS["elements"] // 2)  # one element over the limit
+    assert len(g.elements) == draw.LIMITS["elements"] + 1
+    for layout in draw.LAYOUTS:
+        with pytest.raises(draw.DrawError, match=r"it has 1,201 elements, more than the "
+                           r"1,200 .*draw a subsystem"):
+            draw.draw(g, layout=layout)
+
+
+def test_spring_layout_bounded_in_nodes(monkeypatch):
+    monkeypatch.setitem(draw.LIMITS, "spring", 30)
+    with pytest.raises(draw.DrawError, match=r"spring layout is limited to 30 layout nodes "
+                       r"and the graph has 32 .*layout='planar'"):
+        draw.draw(_rc_chain(15), layout="spring")
+    assert draw.draw(_rc_chain(14), layout="spring") is not None

@@ -326,7 +326,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="picture to write: .svg, .png or .pdf (needs matplotlib)")
     d.add_argument("--layout", default="kamada_kawai",
                    choices=("kamada_kawai", "spring", "planar", "spectral"),
-                   help="networkx layout of the nodes (default kamada_kawai)")
+                   help="networkx layout of the nodes (default kamada_kawai, up to 200 "
+                   "nodes; planar or spectral for larger graphs, up to 1,200 elements)")
     d.set_defaults(func=cmd_draw)
     y = sub.add_parser("systems", help="list the prebuilt systems, one line each")
     y.set_defaults(func=cmd_systems)

@@ -34,7 +34,7 @@ from lgraph.kinds import Kind
 if TYPE_CHECKING:  # pragma: no cover
     from lgraph.graph.linear_graph import LinearGraph
 
-__all__ = ["KIND_COLOURS", "LAYOUTS", "draw", "save", "svg"]
+__all__ = ["KIND_COLOURS", "LAYOUTS", "LIMITS", "draw", "save", "svg"]
 
 #: Colour of each element kind.
 KIND_COLOURS = {
@@ -51,6 +51,15 @@ _LEGEND = {Kind.A: "A-type (C, mass, inertia)", Kind.T: "T-type (L, inertance, s
            Kind.THROUGH_SOURCE: "through source", Kind.TRANSFORMER: "transformer",
            Kind.GYRATOR: "gyrator"}
 LAYOUTS = ("kamada_kawai", "spring", "planar", "spectral")
+
+#: Bounds on the work of one picture (measured on an RC chain, 2 cores): ``elements`` for
+#: every layout (matplotlib's drawing and writing: about 10 s at 1,000 elements, 30 s at
+#: 2,000; the labels overlap long before); ``kamada_kawai`` in layout nodes of one connected
+#: part (its time grows with the cube: 7 s at 200, 44 s at 400, minutes at 1,000) and
+#: ``spring`` in layout nodes (7 s at 1,000, 15 s at 1,400). ``planar`` and ``spectral``
+#: take about a second at 1,000 nodes.
+LIMITS = {"elements": 1_200, "kamada_kawai": 200, "spring": 1_200}
+_FAST_LAYOUTS = "use layout='planar' or 'spectral' (lgraph draw --layout planar)"
 
 
 class DrawError(LGraphError):
@@ -108,6 +117,7 @@ def _positions(lg, layout: str, seed: int):
         raise DrawError(f"unknown layout {layout!r}; use one of {', '.join(LAYOUTS)}")
     if lg.number_of_nodes() == 0:
         return {}
+    _check_layout_size(lg, layout)
     if layout == "spring":
         return nx.spring_layout(lg, seed=seed)
     if layout == "spectral" and lg.number_of_nodes() > 2:
@@ -129,6 +139,33 @@ def _positions(lg, layout: str, seed: int):
             pos[k] = (v[0] - min(xs) + x0, v[1])
         x0 += width + 0.6
     return pos
+
+
+def _check_layout_size(lg, layout: str) -> None:
+    """Refuse a layout whose time grows too fast for the size of ``lg`` (``LIMITS``)."""
+    if layout == "kamada_kawai":
+        size = max(len(part) for part in nx.connected_components(lg))
+        what = "a connected part of the graph has"
+    elif layout == "spring":
+        size, what = lg.number_of_nodes(), "the graph has"
+    else:
+        return
+    limit = LIMITS[layout]
+    if size > limit:
+        raise DrawError(f"the {layout} layout is limited to {limit:,} layout nodes and {what} "
+                        f"{size:,} (its nodes, plus one ground mark per grounded element "
+                        f"end): it would take minutes; {_FAST_LAYOUTS}, which take seconds "
+                        f"up to {LIMITS['elements']:,} elements, or draw a subsystem")
+
+
+def _check_size(graph: LinearGraph) -> None:
+    """Refuse a graph with more elements than a picture can show (``LIMITS["elements"]``)."""
+    n, limit = len(graph.elements), LIMITS["elements"]
+    if n > limit:
+        raise DrawError(f"cannot draw {graph.name!r}: it has {n:,} elements, more than the "
+                        f"{limit:,} one picture is limited to (drawing would take minutes and "
+                        "the labels would overlap); draw a subsystem instead (a netlist of one "
+                        "part of the model)")
 
 
 def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "kamada_kawai", seed: int = 1,
@@ -154,9 +191,11 @@ def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "kamada_kawai", se
     Raises
     ------
     DrawError
-        If matplotlib is missing or the layout is unknown.
+        If matplotlib is missing, the layout is unknown, or the graph is larger than
+        :data:`LIMITS` allows (for every layout, or for the chosen one).
     """
     Figure = _matplotlib()
+    _check_size(graph)
     from matplotlib.lines import Line2D
     from matplotlib.patches import FancyArrowPatch
 
