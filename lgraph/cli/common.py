@@ -15,11 +15,12 @@ Examples
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 
 from lgraph.errors import LGraphError
 
-__all__ = ["LIMITS", "CLIError", "writable", "write_text"]
+__all__ = ["LIMITS", "CLIError", "cannot_write", "how_to_fix", "writable", "write_text"]
 
 #: Bounds on the work one command may ask for: output times per simulation (``--points``) and
 #: the points of one sweep (a grid's product, or ``--samples``).
@@ -42,11 +43,36 @@ def writable(path: str | None, option: str) -> None:
         raise CLIError(f"{option} {path!r} is a folder; give a file name")
 
 
+#: What to do about an OS error, by its ``errno`` (the user's environment, not lgraph).
+_FIXES = {
+    errno.EROFS: "the file system is read-only: write to a folder on another one",
+    errno.EACCES: "no permission: write to a folder you can write, or change its permissions",
+    errno.EPERM: "not permitted: write to a folder you can write",
+    errno.ENOSPC: "the disk is full: free space, or write to another disk",
+    errno.EDQUOT: "the disk quota is used up: free space, or write to another disk",
+    errno.ENOENT: "a folder on the way does not exist: create it, or write elsewhere",
+    errno.ENOTDIR: "a part of the path is a file, not a folder: correct the path",
+    errno.EISDIR: "it is a folder: give a file name",
+    errno.EEXIST: "a file of that name is in the way: remove it, or choose another name",
+}
+
+
+def how_to_fix(exc: OSError) -> str:
+    """What the user can do about ``exc`` (an error of the file system or the network)."""
+    return _FIXES.get(exc.errno, "check the path and the disk, or write elsewhere")
+
+
+def cannot_write(option: str, path: str, exc: OSError) -> CLIError:
+    """The :class:`CLIError` for an OS error while writing ``path`` (given with ``option``):
+    the option, the path, the reason and what to do."""
+    return CLIError(f"{option} {path!r}: cannot write: {exc.strerror or exc}; {how_to_fix(exc)}")
+
+
 def write_text(path: str, text: str, option: str) -> None:
     """Write ``text`` to ``path`` (UTF-8); an OS error becomes a :class:`CLIError` naming the
-    option and the reason."""
+    option, the reason and the fix."""
     try:
         with open(path, "w", encoding="utf-8") as f:
             f.write(text)
     except OSError as exc:
-        raise CLIError(f"{option} {path!r}: cannot write: {exc.strerror}") from None
+        raise cannot_write(option, path, exc) from None

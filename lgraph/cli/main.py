@@ -14,8 +14,9 @@ import os
 import sys
 import traceback
 from collections.abc import Sequence
+from pathlib import Path
 
-from lgraph.cli.common import LIMITS, CLIError, writable, write_text
+from lgraph.cli.common import LIMITS, CLIError, cannot_write, how_to_fix, writable, write_text
 from lgraph.errors import LGraphError
 
 __all__ = ["main"]
@@ -157,7 +158,9 @@ def cmd_simulate(args) -> int:
         fig = res.plot()
         try:
             fig.savefig(args.plot)
-        except (OSError, ValueError) as exc:  # ValueError: a format matplotlib cannot write
+        except OSError as exc:
+            raise cannot_write("--plot", args.plot, exc) from None
+        except ValueError as exc:  # a format matplotlib cannot write
             raise CLIError(f"--plot {args.plot!r}: cannot write: {exc}") from None
         print(f"wrote the plot of the states to {args.plot}", file=sys.stderr)
     return 0
@@ -175,7 +178,9 @@ def cmd_draw(args) -> int:
     nl = _target(args)
     try:
         draw.save(nl.graph(), args.out, layout=args.layout)
-    except (OSError, ValueError) as exc:  # ValueError: a format matplotlib cannot write
+    except OSError as exc:
+        raise cannot_write("--out", args.out, exc) from None
+    except ValueError as exc:  # a format matplotlib cannot write
         raise CLIError(f"--out {args.out!r}: cannot write: {exc}") from None
     print(f"wrote the graph of {nl.graph().name!r} to {args.out}", file=sys.stderr)
     return 0
@@ -248,7 +253,13 @@ _FILE_HELP = "a netlist file (TOML) or the name of a prebuilt system (lgraph sys
 def cmd_reproduce(args) -> int:
     from lgraph.cli.reproduce import run
 
-    return run(args.figure, args.out)
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise CLIError(f"--out {args.out!r} is a file, not a folder: give a folder to write "
+                       "the figures into (it is created if it does not exist)")
+    try:
+        return run(args.figure, args.out)
+    except OSError as exc:
+        raise cannot_write("--out", exc.filename or args.out, exc) from None
 
 
 def _add_set(parser) -> None:
@@ -395,6 +406,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INPUT
     except BrokenPipeError:  # pragma: no cover - e.g. piped into head
         return 0
+    except OSError as exc:  # the file system or the network: the user's environment
+        where = repr(exc.filename) if exc.filename else type(exc).__name__
+        print(f"lgraph: {where}: {exc.strerror or exc}; {how_to_fix(exc)} (a problem of the "
+              "environment, not of lgraph)", file=sys.stderr)
+        return EXIT_INPUT
     except KeyboardInterrupt:  # Ctrl-C: one line, the shell's code for SIGINT
         print("lgraph: interrupted (a sweep with a store keeps its finished points: run "
               "the same command again to resume)", file=sys.stderr)

@@ -161,7 +161,13 @@ def cmd_sweep(args) -> int:
         except ImportError:
             raise CLIError("--scheduler needs dask.distributed: pip install "
                            "'lgraph-dynamics[distributed]'") from None
-        client = Client(args.scheduler)
+        try:
+            client = Client(args.scheduler)
+        except (OSError, ValueError, TypeError) as exc:  # unreachable, or not an address
+            raise CLIError(f"--scheduler {args.scheduler!r}: cannot connect to a Dask scheduler "
+                           f"({type(exc).__name__}: {exc}); give the address the scheduler "
+                           "prints (tcp://HOST:8786) and check that it runs, or drop "
+                           "--scheduler to run on this machine") from None
         executor = client.get_executor()
     try:
         if args.grid:

@@ -81,17 +81,23 @@ def write(name: str, folder: str | Path = ".", *, force: bool = False) -> Path:
     Raises
     ------
     GalleryError
-        Unknown example, missing folder, or a different file already there.
+        Unknown example, missing folder, a different file already there, or a file that
+        cannot be read or written (read-only or full file system, no permission).
     """
     src = text(name)
     dest = Path(folder) / filename(name)
     if not dest.parent.is_dir():
         raise GalleryError(f"cannot write {str(dest)!r}: folder {str(dest.parent)!r} does not "
                            "exist; create it first")
-    if dest.exists() and not force:
-        if dest.read_text(encoding="utf-8") == src:
-            return dest
-        raise GalleryError(f"{str(dest)!r} exists and differs from example {name!r}; "
-                           "use --force (force=True) to overwrite it")
-    dest.write_text(src, encoding="utf-8")
+    try:
+        if dest.exists() and not force:
+            # a file that is not UTF-8 text differs (it cannot be the example)
+            if dest.read_text(encoding="utf-8", errors="replace") == src:
+                return dest
+            raise GalleryError(f"{str(dest)!r} exists and differs from example {name!r}; "
+                               "use --force (force=True) to overwrite it")
+        dest.write_text(src, encoding="utf-8")
+    except OSError as exc:
+        raise GalleryError(f"cannot write {str(dest)!r}: {exc.strerror or exc}; write into "
+                           "another folder (--out FOLDER) that exists and you can write") from None
     return dest
