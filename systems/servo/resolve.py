@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+from sympy.functions.elementary.hyperbolic import HyperbolicFunction
+from sympy.functions.elementary.trigonometric import TrigonometricFunction
 
 from lgraph import parse_value
 from lgraph.systems.servo.modelview import ModelView
@@ -212,7 +214,28 @@ def simplified(e: sp.Expr) -> sp.Expr:
         return e
     n = sp.count_ops(e)
     if n <= 25:
-        return sp.simplify(e)
+        return simplify_opaque(e)
     if n <= 60:
         e = sp.cancel(sp.together(e))
     return sp.factor_terms(e)
+
+
+def simplify_opaque(e: sp.Expr) -> sp.Expr:
+    """``sympy.simplify`` with every trigonometric and hyperbolic call (``tanh(v_p/v_s)``,
+    ``sin(theta)``) held as an opaque function of the same name, put back afterwards.
+
+    ``simplify``'s ``trigsimp`` is what costs on these terms (Eq. (12)'s ``tanh`` term took
+    8 s in a factorisation over the Gaussian rationals); the printed equations want no
+    identity between two such calls. The stand-in is an undefined function of the same name
+    and arity: it sorts and counts exactly as the call it stands for, so every other step of
+    ``simplify`` (its argument simplification, sign choices and length comparisons) takes the
+    same path and gives the same result.
+    """
+    kinds = {type(c) for c in e.atoms(TrigonometricFunction, HyperbolicFunction)}
+    if not kinds:
+        return sp.simplify(e)
+    hold = {k: sp.Function(k.__name__, nargs=tuple(k.nargs)) for k in kinds}
+    back = {v: k for k, v in hold.items()}
+    held = e.replace(lambda x: type(x) in hold, lambda x: hold[type(x)](*x.args))
+    out = sp.simplify(held)
+    return out.replace(lambda x: type(x) in back, lambda x: back[type(x)](*x.args))
