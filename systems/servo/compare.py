@@ -32,6 +32,7 @@ from typing import Any
 import sympy as sp
 
 from lgraph import parse_value
+from lgraph.progress import logger
 from lgraph.systems.servo.modelview import ModelView
 from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
 from lgraph.systems.servo.reading import (
@@ -270,8 +271,11 @@ def compare(views: Mapping[str, ModelView], *,
         One per printed equation, in order.
     """
     definition = next((e for e in equations if e.number == "19"), None)
-    return [compare_equation(e, views, definition=definition, seed=seed + 17 * k)
-            for k, e in enumerate(equations)]
+    out = []
+    for k, e in enumerate(equations):
+        logger.info("compare-paper: Eq. (%s), %d of %d", e.number, k + 1, len(equations))
+        out.append(compare_equation(e, views, definition=definition, seed=seed + 17 * k))
+    return out
 
 
 def findings_to_json(system: str, findings: Sequence[Finding]) -> dict[str, Any]:

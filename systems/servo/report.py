@@ -11,9 +11,11 @@ nominal operating point with its modes. Regenerate it with::
 from __future__ import annotations
 
 import json
+import time
 
 import sympy as sp
 
+from lgraph.progress import logger
 from lgraph.systems.servo.compare import Finding, compare, findings_to_json
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.views import model_views
@@ -37,15 +39,27 @@ def compare_paper(variant: str = "servo", params: ServoParameters | None = None,
     -------
     str
     """
+    start = time.perf_counter()
+
+    def step(line: str) -> None:
+        logger.info("compare-paper %s: [%5.1f s] %s", variant, time.perf_counter() - start,
+                    line)
+
+    step("deriving the model views (memoised after the first run)")
     views = model_views(params, variant=variant)
+    step("comparing the printed equations with the derived model")
     findings = compare(views)
     if fmt == "json":
-        return json.dumps(findings_to_json(variant, findings), indent=2)
-    if fmt == "markdown":
+        text = json.dumps(findings_to_json(variant, findings), indent=2)
+    elif fmt == "markdown":
         from lgraph.systems.servo.document import document
 
-        return document(variant, views, findings, params or ServoParameters())
-    return _text(variant, findings)
+        step("writing the Markdown document (derived gains, operating point, modes)")
+        text = document(variant, views, findings, params or ServoParameters())
+    else:
+        text = _text(variant, findings)
+    step("done")
+    return text
 
 
 def _text(variant: str, findings: list[Finding]) -> str:
