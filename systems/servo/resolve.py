@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -149,17 +150,27 @@ def _on_branch(expr: sp.Expr, ctx: Context) -> sp.Expr:
     probes = [lo + (hi - lo) * f for f in (0.01, 0.3, 0.7, 0.99)]
     vals = {sp.Symbol(k): sp.Float(v) for k, v in ctx.view.values.items()}
 
+    known = {i, *vals}
+    seen: dict[tuple[sp.Expr, float], float] = {}
+
+    def value(a: sp.Expr, x: float) -> float:
+        """``a`` at the current ``x`` (each piece and probe evaluated once: the traversal below
+        meets the same pieces again after every replacement)."""
+        if (a, x) not in seen:
+            seen[a, x] = float(a.xreplace(vals).xreplace({i: x}))
+        return seen[a, x]
+
     def pick(e):
-        if not isinstance(e, (sp.Min, sp.Max)) or e.free_symbols - {i} - set(vals):
+        if not isinstance(e, (sp.Min, sp.Max)) or e.free_symbols - known:
             return None
         args = list(e.args)
         for a in args:
             others = [b for b in args if b is not a]
             ok = True
             for x in probes:
-                va = float(a.xreplace(vals).xreplace({i: x}))
+                va = value(a, x)
                 for b in others:
-                    vb = float(b.xreplace(vals).xreplace({i: x}))
+                    vb = value(b, x)
                     if (isinstance(e, sp.Min) and va > vb) or (isinstance(e, sp.Max) and va < vb):
                         ok = False
             if ok:
@@ -221,21 +232,33 @@ def simplified(e: sp.Expr) -> sp.Expr:
 
 
 def simplify_opaque(e: sp.Expr) -> sp.Expr:
-    """``sympy.simplify`` with every trigonometric and hyperbolic call (``tanh(v_p/v_s)``,
-    ``sin(theta)``) held as an opaque function of the same name, put back afterwards.
+    """``sympy.simplify`` with every trigonometric, hyperbolic, ``Min`` and ``Max`` call
+    (``tanh(v_p/v_s)``, ``sin(theta)``, the valve's clipped opening) held as an opaque function
+    of the same name, put back afterwards.
 
     ``simplify``'s ``trigsimp`` is what costs on these terms (Eq. (12)'s ``tanh`` term took
-    8 s in a factorisation over the Gaussian rationals); the printed equations want no
-    identity between two such calls. The stand-in is an undefined function of the same name
-    and arity: it sorts and counts exactly as the call it stands for, so every other step of
-    ``simplify`` (its argument simplification, sign choices and length comparisons) takes the
-    same path and gives the same result.
+    8 s in a factorisation over the Gaussian rationals), and rebuilding nested ``Min``/``Max``
+    while it walks the expression compares their arguments pairwise; the printed equations want
+    no identity between two such calls. The stand-in is an undefined function of the same name
+    and sort key, so it counts and sorts as the call it stands for and every other step of
+    ``simplify`` (argument simplification, sign choices, length comparisons) takes the same
+    path. The result is the same expression; its printed form can differ where ``trigsimp``'s
+    factorisation would have pulled a sign out (Eq. (12)'s derived line: ``(A_1*P_1 - ...)/M_p``
+    instead of ``-(-A_1*P_1 + ...)/M_p``).
     """
-    kinds = {type(c) for c in e.atoms(TrigonometricFunction, HyperbolicFunction)}
+    kinds = {type(c) for c in e.atoms(TrigonometricFunction, HyperbolicFunction, sp.Min, sp.Max)}
     if not kinds:
         return sp.simplify(e)
-    hold = {k: sp.Function(k.__name__, nargs=tuple(k.nargs)) for k in kinds}
+    hold = {k: sp.Function(k.__name__, class_key=_class_key(k)) for k in kinds}
     back = {v: k for k, v in hold.items()}
     held = e.replace(lambda x: type(x) in hold, lambda x: hold[type(x)](*x.args))
     out = sp.simplify(held)
     return out.replace(lambda x: type(x) in back, lambda x: back[type(x)](*x.args))
+
+
+@functools.cache
+def _class_key(kind: type) -> classmethod:
+    """The sort key of ``kind``, for a stand-in class (one object per kind, so sympy's cache of
+    undefined functions returns the same stand-in each time)."""
+    key = kind.class_key()
+    return classmethod(lambda cls: key)
