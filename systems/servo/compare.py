@@ -51,6 +51,7 @@ from lgraph.systems.servo.resolve import (
     meaning_expr,
     resolve,
     simplified,
+    size,
     to_model,
     vanishes,
 )
@@ -108,7 +109,7 @@ def _line(left_text: str, right_text: str, eq: PrintedEquation, ctx: Context,
     notes = list(ctx.notes)
     diff = simplified(lm - rm)
     derived = simplified(rm if lm.is_Symbol else lm)
-    holds = diff == 0 or vanishes(lm - rm, abs(lm) + abs(rm), ctx, seed)
+    holds = diff == 0 or vanishes(lm - rm, size(lm) + size(rm), ctx, seed)
     out.update(derived=f"{show(left)} = {derived}", difference="0" if holds else str(diff),
                derived_expr=(displayed(left), derived))
     if holds:
@@ -238,7 +239,7 @@ def _defining_line(left: str, right: str, ctx: Context, seed: int) -> dict[str, 
         return {**out, "status": "not comparable", "derived": "", "difference": "",
                 "reason": str(exc)}
     diff = simplified(lm - rm)
-    holds = diff == 0 or vanishes(lm - rm, abs(lm) + abs(rm), ctx, seed)
+    holds = diff == 0 or vanishes(lm - rm, size(lm) + size(rm), ctx, seed)
     out["derived"] = f"d(F_p) + A_p*v_p = {simplified(lm)}"
     out["derived_expr"] = (displayed(lp), simplified(lm))
     out["difference"] = "0" if holds else str(diff)

@@ -17,7 +17,14 @@ from lgraph.systems.servo.reading import (
     rename_apps,
     show,
 )
-from lgraph.systems.servo.resolve import Context, close_gain, resolve, simplified, vanishes
+from lgraph.systems.servo.resolve import (
+    Context,
+    close_gain,
+    resolve,
+    simplified,
+    size,
+    vanishes,
+)
 
 
 def _units(p: Printed) -> dict[str, str]:
@@ -70,7 +77,7 @@ def unknown_name(name: str, left: Printed, right: Printed, ctx: Context,
     lhs_apps = [a for n, a in left.apps.values() if n == TIME_DERIVATIVE]
     if rm is not None and lhs_apps and show(lhs_apps[0][0]) == name:
         for s, f in zip(eqs.state_symbols, eqs.rhs, strict=True):
-            if vanishes(rm - f, abs(rm) + abs(f), ctx, seed):
+            if vanishes(rm - f, size(rm) + size(f), ctx, seed):
                 return {"status": "differs", "derived": f"d({s.name}) = {simplified(f)}",
                         "derived_expr": (sp.Derivative(s, sp.Symbol("t")), simplified(f)),
                         "difference": f"left side names {name}, the derived equation {s.name}",
@@ -93,7 +100,7 @@ def explain(left: Printed, right: Printed, ctx: Context, seed: int,
             d = close_gain(lm - rm, ctx)
         except (UnknownSymbol, NotComparable):
             return False
-        return vanishes(d, abs(d + rm) + abs(rm), ctx, seed)
+        return vanishes(d, size(d + rm) + size(rm), ctx, seed)
 
     base = right
     if units:  # a unit repair first: a symbol in place of its inverse

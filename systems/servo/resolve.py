@@ -193,7 +193,14 @@ def _on_branch(expr: sp.Expr, ctx: Context) -> sp.Expr:
 def magnitude(e: sp.Expr) -> sp.Expr:
     """The size of the terms that cancel in ``e``: every sum replaced by the sum of the
     absolute values of its terms (the scale of the rounding error of evaluating ``e``)."""
-    return e.replace(lambda x: x.is_Add, lambda x: sp.Add(*[sp.Abs(a) for a in x.args]))
+    return e.replace(lambda x: x.is_Add, lambda x: sp.Add(*[size(a) for a in x.args]))
+
+
+def size(e: sp.Expr) -> sp.Expr:
+    """``|e|`` for a numerical scale, left unevaluated: sympy's ``Abs`` otherwise tries to
+    settle the sign of the whole expression, about a second of a ``compare-paper`` run for a
+    value the scale does not need."""
+    return sp.Abs(e, evaluate=False)
 
 
 def vanishes(diff: sp.Expr, scale: sp.Expr, ctx: Context, seed: int) -> bool:
