@@ -32,6 +32,7 @@ from typing import Any
 import sympy as sp
 
 from lgraph import parse_value
+from lgraph.progress import logger
 from lgraph.systems.servo.modelview import ModelView
 from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
 from lgraph.systems.servo.reading import (
@@ -50,6 +51,7 @@ from lgraph.systems.servo.resolve import (
     meaning_expr,
     resolve,
     simplified,
+    size,
     to_model,
     vanishes,
 )
@@ -107,7 +109,7 @@ def _line(left_text: str, right_text: str, eq: PrintedEquation, ctx: Context,
     notes = list(ctx.notes)
     diff = simplified(lm - rm)
     derived = simplified(rm if lm.is_Symbol else lm)
-    holds = diff == 0 or vanishes(lm - rm, abs(lm) + abs(rm), ctx, seed)
+    holds = diff == 0 or vanishes(lm - rm, size(lm) + size(rm), ctx, seed)
     out.update(derived=f"{show(left)} = {derived}", difference="0" if holds else str(diff),
                derived_expr=(displayed(left), derived))
     if holds:
@@ -237,7 +239,7 @@ def _defining_line(left: str, right: str, ctx: Context, seed: int) -> dict[str, 
         return {**out, "status": "not comparable", "derived": "", "difference": "",
                 "reason": str(exc)}
     diff = simplified(lm - rm)
-    holds = diff == 0 or vanishes(lm - rm, abs(lm) + abs(rm), ctx, seed)
+    holds = diff == 0 or vanishes(lm - rm, size(lm) + size(rm), ctx, seed)
     out["derived"] = f"d(F_p) + A_p*v_p = {simplified(lm)}"
     out["derived_expr"] = (displayed(lp), simplified(lm))
     out["difference"] = "0" if holds else str(diff)
@@ -270,8 +272,11 @@ def compare(views: Mapping[str, ModelView], *,
         One per printed equation, in order.
     """
     definition = next((e for e in equations if e.number == "19"), None)
-    return [compare_equation(e, views, definition=definition, seed=seed + 17 * k)
-            for k, e in enumerate(equations)]
+    out = []
+    for k, e in enumerate(equations):
+        logger.info("compare-paper: Eq. (%s), %d of %d", e.number, k + 1, len(equations))
+        out.append(compare_equation(e, views, definition=definition, seed=seed + 17 * k))
+    return out
 
 
 def findings_to_json(system: str, findings: Sequence[Finding]) -> dict[str, Any]:
