@@ -11,12 +11,16 @@ subfolder of one root:
 Cache entries are code or pickles, and loading either can run code, so a cache is reached only
 through :func:`open_folder`, which never trusts a path between a check and a use:
 
-- it walks the folder chain from ``/`` with descriptor-relative opens (``O_NOFOLLOW``,
-  ``dir_fd=``), so what is checked is what is used. Every ancestor must be owned by the user or
-  by root and writable by nobody else, except a root-owned sticky folder such as ``/tmp``
-  (there nobody can rename or remove what the user owns). The cache root and the cache folder
-  must be the user's own with mode 0700 (a folder the user owns is made 0700; a missing one is
-  created 0700);
+- it walks the folder chain from ``/`` one component at a time with descriptor-relative
+  opens (``O_NOFOLLOW``, ``dir_fd=``), so what is checked is what is used. A symbolic link on
+  the way is followed by the walk itself, only if the user or root owns it (its folder has
+  passed the check), and its target is walked and checked in turn; the path kept is the
+  resolved one, with no link in it. Every ancestor must be owned by the user or by root and
+  writable by nobody else, except a root-owned sticky folder such as ``/tmp`` (there nobody
+  can rename or remove what the user owns) and a folder of the user's that only the user's
+  private group can also write (``umask 002``). The cache root and the cache folders must be
+  the user's own with mode 0700: missing ones are created 0700, lgraph's own cache folders
+  are made 0700, and a looser cache root (or ``/``) is refused, never changed;
 - files are opened with ``O_NOFOLLOW`` relative to the checked folder, and the opened
   descriptor is checked (``fstat``: a regular file of the user's, mode 0600) before its bytes
   are read; what is loaded is exactly those bytes;
@@ -95,17 +99,36 @@ class _Refused(Exception):
     """A folder of the chain that must not be used (the message says why)."""
 
 
+def _private_group(gid: int) -> bool:
+    """True for the user's private group (umask 002 systems: a group named like the user,
+    the user's primary group, with no other members)."""
+    try:
+        import grp
+        import pwd
+
+        user = pwd.getpwuid(os.getuid()).pw_name
+        group = grp.getgrgid(gid)
+    except (ImportError, KeyError, OSError):
+        return False
+    return gid == os.getgid() and group.gr_name == user and set(group.gr_mem) <= {user}
+
+
 def _check_ancestor(st: os.stat_result, shown: str) -> None:
     uid = _uid()
     if uid is None:
         return
     if st.st_uid not in (0, uid):
         raise _Refused(f"{shown!r} above it is owned by another user")
-    if st.st_mode & 0o022 and not (st.st_mode & stat.S_ISVTX and st.st_uid == 0):
+    loose = st.st_mode & 0o022
+    if loose == 0o020 and st.st_uid == uid and _private_group(st.st_gid):
+        return  # group-writable, but the group is the user alone (umask 002)
+    if loose and not (st.st_mode & stat.S_ISVTX and st.st_uid == 0):
         raise _Refused(f"{shown!r} above it can be written by other users")
 
 
-def _check_own(fd: int, st: os.stat_result, shown: str) -> None:
+def _check_own(fd: int, st: os.stat_result, shown: str, fix: bool) -> None:
+    """The folder must be the user's with mode 0700; a looser one is made 0700 only when
+    ``fix`` (a folder lgraph made or one of its own cache folders), else refused."""
     uid = _uid()
     if uid is None:
         return
@@ -114,6 +137,9 @@ def _check_own(fd: int, st: os.stat_result, shown: str) -> None:
     if st.st_mode & 0o077:
         if st.st_mode & stat.S_ISVTX:
             raise _Refused("it is a shared (sticky) folder")
+        if not fix:
+            raise _Refused(f"it can be read or written by other users (run `chmod 700 "
+                           f"{shown}` or choose another {ENV})")
         try:
             os.fchmod(fd, 0o700)
         except OSError as exc:
@@ -122,43 +148,94 @@ def _check_own(fd: int, st: os.stat_result, shown: str) -> None:
 
 def _enter(parent: int, name: str, create: bool) -> int:
     """Open the folder ``name`` in ``parent`` without following a link (created if missing)."""
+    return _enter_new(parent, name, create)[0]
+
+
+def _enter_new(parent: int, name: str, create: bool) -> tuple[int, bool]:
+    """:func:`_enter`, and whether this call created the folder."""
     try:
-        return os.open(name, _DIR, dir_fd=parent)
+        return os.open(name, _DIR, dir_fd=parent), False
     except FileNotFoundError:
         if not create:
             raise
+    made = True
     try:
         os.mkdir(name, 0o700, dir_fd=parent)
     except FileExistsError:
-        pass  # made by another process meanwhile: checked like any other
-    return os.open(name, _DIR, dir_fd=parent)
+        made = False  # made by another process meanwhile: checked like any other
+    return os.open(name, _DIR, dir_fd=parent), made
 
 
-def _walk(path: Path) -> int:
-    """A descriptor of the folder ``path``, walked from ``/`` (symbolic links resolved first,
-    then none followed): its ancestors must pass :func:`_check_ancestor`, the folder itself
-    :func:`_check_own`."""
-    parts = Path(os.path.realpath(os.path.abspath(path))).parts
-    own_from = len(parts) - 1
-    fd = os.open(parts[0], _DIR)
+#: How many symbolic links a configured path may go through.
+MAX_LINKS = 40
+
+
+def _link(parent: int, name: str, shown: str) -> str | None:
+    """The target of ``name`` in the checked folder ``parent`` if it is a symbolic link the
+    user or root owns; None if it is not a link; refused if it is someone else's link."""
     try:
-        _check_ancestor(os.fstat(fd), parts[0])
-        for i, name in enumerate(parts[1:], start=1):
-            shown = str(Path(*parts[: i + 1]))
+        st = os.stat(name, dir_fd=parent, follow_symlinks=False)
+    except FileNotFoundError:
+        return None
+    if not stat.S_ISLNK(st.st_mode):
+        return None
+    uid = _uid()
+    if uid is not None and st.st_uid not in (0, uid):
+        raise _Refused(f"{shown!r} is a symbolic link owned by another user")
+    return os.readlink(name, dir_fd=parent)
+
+
+def _walk(path: Path, fix: bool = False) -> tuple[int, Path]:
+    """A descriptor of the folder ``path`` and its resolved path, walked from ``/`` one
+    component at a time without following a link: a symbolic link on the way is followed by
+    the walk itself (its target walked and checked in turn) only if the user or root owns it
+    and its folder passed the check. The folders above must pass :func:`_check_ancestor`,
+    the folder itself :func:`_check_own` (made 0700 if lgraph created it, or if ``fix``)."""
+    todo = list(reversed(Path(os.path.abspath(path)).parts[1:]))
+    done: list[str] = []
+    links = 0
+    fd = os.open("/", _DIR)
+    try:
+        _check_ancestor(os.fstat(fd), "/")
+        while todo:
+            name = todo.pop()
+            shown = os.path.join("/", *done, name)
+            if name in ("", "."):
+                continue
+            if name == "..":  # walk again from / to the folder above
+                todo.extend(reversed(done[:-1]))
+                done = []
+                os.close(fd)
+                fd = os.open("/", _DIR)
+                continue
+            target = _link(fd, name, shown)
+            if target is not None:
+                links += 1
+                if links > MAX_LINKS:
+                    raise _Refused(f"{shown!r} goes through more than {MAX_LINKS} links")
+                todo.extend(reversed(Path(target).parts[1:] if os.path.isabs(target)
+                                     else Path(target).parts))
+                if os.path.isabs(target):
+                    done = []
+                    os.close(fd)
+                    fd = os.open("/", _DIR)
+                continue
             try:
-                nfd = _enter(fd, name, create=True)
+                nfd, made = _enter_new(fd, name, create=True)
             except OSError as exc:
                 if exc.errno in (errno.ELOOP, errno.ENOTDIR):
                     raise _Refused(f"{shown!r} is a symbolic link or not a folder") from exc
                 raise
             os.close(fd)
             fd = nfd
-            st = os.fstat(fd)
-            if i < own_from:
-                _check_ancestor(st, shown)
+            done.append(name)
+            if todo:
+                _check_ancestor(os.fstat(fd), shown)
             else:
-                _check_own(fd, st, shown)
-        return fd
+                _check_own(fd, os.fstat(fd), shown, fix or made)
+        if not done:
+            raise _Refused("it is '/', which is not a folder of yours")
+        return fd, Path("/", *done)
     except BaseException:
         os.close(fd)
         raise
@@ -246,7 +323,7 @@ class Folder:
         except OSError as exc:
             return _refuse(shown, self.what, _why(exc))
         try:
-            _check_own(fd, os.fstat(fd), str(shown))
+            _check_own(fd, os.fstat(fd), str(shown), True)  # one of lgraph's own folders
         except _Refused as exc:
             os.close(fd)
             return _refuse(shown, self.what, str(exc))
@@ -327,18 +404,22 @@ def open_folder(kind: str, what: str = "cache") -> Folder | None:
     ... else:
     ...     os.environ[ENV] = old
     """
-    if os.open not in os.supports_dir_fd:
-        return None  # no descriptor-relative opens (Windows): no disk cache
-    top = Path(os.path.abspath(root()))
+    top = _configured(what)
+    if top is None:
+        return None
     try:
-        rfd = _walk(top)
+        rfd, real = _walk(top)
     except _Refused as exc:
         return _refuse(top, what, str(exc))
     except OSError as exc:
         return _refuse(top, what, _why(exc))
-    parent = Folder(rfd, os.dup(rfd), top, kind, what)
+    except NotImplementedError as exc:
+        return _refuse(top, what, f"this system cannot check it safely ({exc})")
+    parent = Folder(rfd, os.dup(rfd), real, kind, what)
     try:
         return parent.sub(kind)
+    except NotImplementedError as exc:
+        return _refuse(top, what, f"this system cannot check it safely ({exc})")
     finally:
         parent.close()
 
@@ -354,16 +435,50 @@ def private(path: Path, what: str = "cache") -> bool:
     >>> private(Path(tempfile.mkdtemp()) / "x")
     True
     """
-    if os.open not in os.supports_dir_fd:
+    if not supported(what):
         return False
     path = Path(os.path.abspath(path))
     try:
-        os.close(_walk(path))
+        os.close(_walk(path, fix=True)[0])
     except _Refused as exc:
         return _refuse(path, what, str(exc)) is not None
     except OSError as exc:
         return _refuse(path, what, _why(exc)) is not None
+    except NotImplementedError as exc:
+        return _refuse(path, what, f"this system cannot check it safely ({exc})") is not None
     return True
+
+
+def supported(what: str = "cache") -> bool:
+    """True if this system has every descriptor-relative operation the caches use; else
+    False, with one warning (Windows: silently), and lgraph works without disk caches."""
+    if os.name == "nt" or not hasattr(os, "getuid"):
+        return False  # no descriptor-relative opens: no disk cache
+    # os.replace is renameat like os.rename, but CPython lists only rename as supporting it
+    fns = (os.open, os.mkdir, os.unlink, os.rename, os.link, os.stat, os.readlink)
+    missing = [f.__name__ for f in fns if f not in os.supports_dir_fd]
+    missing += [n for n in ("O_NOFOLLOW", "O_DIRECTORY") if not hasattr(os, n)]
+    if os.listdir not in os.supports_fd:
+        missing.append("listdir")
+    if missing:
+        _warn(Path("<system>"), what, "this system lacks descriptor-relative "
+              + ", ".join(missing), "working without disk caches",
+              fix="anything: the caches need a POSIX system")
+        return False
+    return True
+
+
+def _configured(what: str) -> Path | None:
+    """The absolute cache root, or None (with one warning) where there is none."""
+    if not supported(what):
+        return None
+    try:
+        return Path(os.path.abspath(root()))
+    except (RuntimeError, KeyError, OSError) as exc:
+        _warn(Path(os.environ.get(ENV, "") or "~"), what,
+              f"the home folder is not known ({exc})", "working without the cache",
+              fix="an absolute folder of yours")
+        return None
 
 
 def _read(dir_fd: int, name: str) -> bytes | None:

@@ -93,7 +93,7 @@ def test_foreign_world_writable_cache_root_is_refused_with_one_warning(cache):
 def test_an_ancestor_another_user_can_write_is_refused(tmp_path, monkeypatch, mode, owner, ok):
     above = tmp_path / "above"
     above.mkdir()
-    os.chown(above, owner, owner)
+    os.chown(above, owner, OTHER)  # a group that is not ours alone (see test_cache_walk)
     above.chmod(mode)
     monkeypatch.setenv("LGRAPH_CACHE_DIR", str(above / "cache"))
     with warnings.catch_warnings(record=True) as record:

@@ -257,6 +257,21 @@ def _load_checked(text: str, mod_name: str):
     return module
 
 
+def _drop_entries(prefix: str) -> None:
+    """Delete numba's cache entries starting with ``prefix``, through the checked folders."""
+    folder = cachedir.open_folder("numba", "numba cache")
+    if folder is None:
+        return
+    with folder:
+        pycache = folder.sub("__pycache__")
+    if pycache is None:
+        return
+    with pycache:
+        for name in pycache.names():
+            if name.startswith(prefix):
+                pycache.remove(name)
+
+
 def jit_rhs(spec):
     """The numba-compiled ``rhs(t, x, u, P, K, W, F) -> status`` of a model spec (cached;
     one compilation per spec even when threads ask at once; a failure is remembered)."""
@@ -339,9 +354,7 @@ def _compile(spec, which: str = "rhs"):
                 raise
             # a cache entry that cannot be loaded (corrupted, truncated, foreign): drop this
             # function's entries and compile afresh
-            stem = module.__name__
-            for f in (cache_dir() / "__pycache__").glob(f"{stem}.{which}-*"):
-                f.unlink(missing_ok=True)
+            _drop_entries(f"{module.__name__}.{which}-")
             fn = numba.njit(sig, cache=True, error_model="python")(fn_py)
     except Exception as exc:  # pragma: no cover - depends on numba's coverage of the code
         what = "Jacobian" if which == "jac" else "right-hand side"
