@@ -294,6 +294,8 @@ class Folder:
                 _warn(self.path, self.what, f"it cannot be written ({exc.strerror})",
                       "working without storing in it", fix="a writable folder of yours")
             return False
+        except NotImplementedError:
+            return False
         return True
 
     def writable(self) -> bool:
@@ -306,13 +308,16 @@ class Folder:
             os.unlink(name, dir_fd=self.fd)
         except FileNotFoundError:
             return True
-        except OSError:
+        except (OSError, NotImplementedError):
             return False
         return True
 
     def names(self) -> list[str]:
-        """The names of the entries of the folder."""
-        return os.listdir(self.fd)
+        """The names of the entries of the folder (none where that cannot be listed)."""
+        try:
+            return os.listdir(self.fd)
+        except NotImplementedError:
+            return []
 
     def sub(self, name: str) -> Folder | None:
         """The subfolder ``name`` (created 0700; must be the user's own), or None with a
@@ -322,6 +327,8 @@ class Folder:
             fd = _enter(self.fd, name, create=True)
         except OSError as exc:
             return _refuse(shown, self.what, _why(exc))
+        except NotImplementedError as exc:
+            return _refuse(shown, self.what, f"this system cannot check it safely ({exc})")
         try:
             _check_own(fd, os.fstat(fd), str(shown), True)  # one of lgraph's own folders
         except _Refused as exc:
@@ -339,7 +346,7 @@ class Folder:
                 continue
             try:
                 st = os.stat(n, dir_fd=self.fd, follow_symlinks=False)
-            except OSError:
+            except (OSError, NotImplementedError):
                 continue
             if not stat.S_ISREG(st.st_mode) or (uid is not None and st.st_uid != uid):
                 self.remove(n)
@@ -350,8 +357,9 @@ class Folder:
         if self._key is None:
             try:
                 self._key = _key(self.root_fd)
-            except OSError as exc:
-                _warn(self.path.parent / KEY, "cache key", _why(exc),
+            except (OSError, NotImplementedError) as exc:
+                _warn(self.path.parent / KEY, "cache key",
+                      _why(exc) if isinstance(exc, OSError) else str(exc),
                       "working without the cache")
                 return None
             if self._key is None:
@@ -484,7 +492,7 @@ def _configured(what: str) -> Path | None:
 def _read(dir_fd: int, name: str) -> bytes | None:
     try:
         fd = os.open(name, _FILE, dir_fd=dir_fd)
-    except OSError:
+    except (OSError, NotImplementedError):
         return None
     try:
         st = os.fstat(fd)

@@ -226,6 +226,24 @@ def test_not_implemented_means_no_cache(tmp_path, monkeypatch):
     assert len(_warned(record)) == 2
 
 
+def test_not_implemented_in_a_folder_operation_means_no_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("LGRAPH_CACHE_DIR", str(tmp_path / "cache"))
+    f = cachedir.open_folder("derived", "test cache")
+    assert f is not None and f.store("a", b"data")
+
+    def unsupported(*args, **kwargs):
+        raise NotImplementedError("dir_fd unavailable on this platform")
+    with f, warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        for name in ("open", "mkdir", "unlink", "replace", "listdir", "stat"):
+            monkeypatch.setattr(os, name, unsupported)
+        assert f.read("a") is None and f.load("a") is None
+        assert not f.write("b", b"x") and not f.store("b", b"x") and not f.remove("a")
+        assert f.names() == [] and f.sub("more") is None
+        f.sweep("a")
+        monkeypatch.undo()
+
+
 def test_numba_recovery_deletes_entries_through_the_checked_folder(tmp_path, monkeypatch):
     pytest.importorskip("numba")
     from lgraph.numerics import jit
