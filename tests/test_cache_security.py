@@ -335,13 +335,14 @@ def test_memo_race_swapping_the_folder_never_runs_a_planted_pickle(cache, tmp_pa
                   lambda: results.append(store.remember("race", ("a",), _square(calls))), 400,
                   OTHER if owner == "other" else -1)
     assert swaps > 10, "the racer did not run"
+    assert len(calls) > 1, "the victim never met the planted folder (the window was not hit)"
     assert not marker.exists()
     assert all(r == want for r in results)
 
 
 @needs_chown
 @pytest.mark.parametrize("owner", ["other", "us"])
-def test_numba_module_race_never_imports_a_planted_module(cache, tmp_path, owner):
+def test_numba_module_race_never_imports_a_planted_module(cache, tmp_path, owner, monkeypatch):
     from lgraph.numerics import jit
 
     pytest.importorskip("numba")
@@ -357,14 +358,24 @@ def test_numba_module_race_never_imports_a_planted_module(cache, tmp_path, owner
         f.write_text(f"open({str(marker)!r}, 'w').close()\n" + entry.read_text())
         f.chmod(0o600)
 
-    got = []
+    got, met = [], []  # met: loads that met the planted folder (refused it or rewrote it)
+    write = cachedir.Folder.write
+
+    def counted(self, name, data):
+        met.append(name)
+        return write(self, name, data)
+    monkeypatch.setattr(cachedir.Folder, "write", lambda self, name, data: counted(
+        self, name, data) if name.endswith(".py") else write(self, name, data))
 
     def victim():
-        m, _ = jit._load(src, "race")
+        m, in_file = jit._load(src, "race")
+        if not in_file:
+            met.append("refused")
         got.append(m.rhs(0, None, None, None, None, None, None))
 
     swaps = _race(cache, "numba", plant, victim, 300, OTHER if owner == "other" else -1)
     assert swaps > 10, "the racer did not run"
+    assert met, "the victim never met the planted folder (the window was not hit)"
     assert not marker.exists()
     assert got == [7] * 300
 
