@@ -1,7 +1,8 @@
 """Regenerate docs/benchmarks.md: run every benchmark script in one go and collect its table.
 
 Each script in ``benchmarks/`` (``derive.py``, ``simulate.py``, ``servo.py``,
-``intermediates.py``, ``sweep.py``, ``closedloop.py``, ``reproduce.py``, ``scale.py``) runs in
+``intermediates.py``, ``sweep.py``, ``closedloop.py``, ``reproduce.py``, ``scale.py``,
+``startup.py``) runs in
 its own process, one after the other, in this single run, so the figures on the page were
 measured side by side on the same machine under the same load. The page records, per script,
 its printed table, its wall time and its peak memory (the largest resident set of the script's
@@ -37,6 +38,7 @@ SCRIPTS = {
     "closedloop.py": [],
     "reproduce.py": ["--repeat", "5"],
     "scale.py": ["--sizes", "100", "1000", "--sim-states", "0"],
+    "startup.py": ["--repeat", "3"],
 }
 TITLES = {
     "derive.py": "Derivation time against graph size",
