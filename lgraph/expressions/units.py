@@ -44,11 +44,14 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
+from typing import TYPE_CHECKING
 
-import numpy as np
 import sympy as sp
 
 from lgraph.expressions.parser import ValueProblem
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
 
 __all__ = ["Unit", "UnitProblem", "canonical", "display_factors", "element_value_unit", "from_si",
            "known_units", "parse_unit", "to_si"]
@@ -352,6 +355,8 @@ def from_si(values, si_unit: str, display_unit: str) -> np.ndarray:
     >>> from_si([1e5, 2e5], "Pa", "bar")
     array([1., 2.])
     """
+    import numpy as np  # only here: importing a component needs no numpy
+
     given, shown = parse_unit(si_unit), parse_unit(display_unit)
     check_compatible(shown, given, f"display unit {display_unit!r}")
     return np.asarray(values, dtype=float) * (float(given.factor) / float(shown.factor))

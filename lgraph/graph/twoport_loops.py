@@ -30,8 +30,6 @@ import numbers
 import random
 from typing import TYPE_CHECKING
 
-import networkx as nx
-import numpy as np
 import sympy as sp
 from networkx.utils import UnionFind
 
@@ -40,6 +38,8 @@ from lgraph.errors import FormulationError
 from lgraph.kinds import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
     from lgraph.graph.linear_graph import LinearGraph
 
 __all__ = ["check_two_port_loops", "two_port_loop_problems"]
@@ -146,6 +146,8 @@ def _combine(*parts) -> dict[int, sp.Expr]:
 
 def _components(rows, ncols):
     """Rows and columns split into independent subsystems (connected components)."""
+    import networkx as nx
+
     g = nx.Graph()
     g.add_nodes_from(("c", j) for j in range(ncols))
     for i, row in enumerate(rows):
@@ -172,6 +174,8 @@ def _generic_null_space(rows, cols, values) -> np.ndarray:
     """Null space of the rows with the two-ports' ``values`` put in (a two-port not in
     ``values`` gets a random one), every remaining symbol at random: the smaller of two
     random points, i.e. the null space for generic values of the symbols."""
+    import numpy as np
+
     index = {c: j for j, c in enumerate(cols)}
     entries = {s for row in rows for v in row.values() for s in _expr(v).free_symbols}
     nulls = []
@@ -196,6 +200,8 @@ def _generic_null_space(rows, cols, values) -> np.ndarray:
 
 def _null_space(a: np.ndarray) -> np.ndarray:
     """Basis of the null space of ``a`` (as columns), after scaling rows and columns."""
+    import numpy as np
+
     if a.shape[0] == 0:
         return np.eye(a.shape[1])
     col = np.abs(a).max(axis=0)
@@ -211,6 +217,8 @@ def _null_space(a: np.ndarray) -> np.ndarray:
 
 
 def _message(graph, ports, edges, columns, groups, cols, null, structural) -> str:
+    import numpy as np
+
     potential, kcl, grounded = groups
     index = {c: j for j, c in enumerate(cols)}
 

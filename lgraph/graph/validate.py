@@ -7,12 +7,12 @@ from collections import defaultdict
 from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
-import networkx as nx
-
 from lgraph.domains import REFERENCE
 from lgraph.kinds import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
+    import networkx as nx
+
     from lgraph.graph.linear_graph import LinearGraph
 
 __all__ = ["edge_multigraph", "topology_problems"]
@@ -26,6 +26,8 @@ def _show(node: str) -> str:
 
 def edge_multigraph(graph: LinearGraph, *, skip_kinds: tuple[Kind, ...] = ()) -> nx.MultiGraph:
     """An undirected multigraph of the graph's edges (keys are edge ids)."""
+    import networkx as nx
+
     g = nx.MultiGraph()
     for e in graph.edges:
         g.add_node(e.a)
@@ -42,6 +44,8 @@ def topology_problems(graph: LinearGraph, *, pending: Iterable[str] = ()) -> lis
     elsewhere): problems that such an element could have resolved (a dangling node, a part
     without ground, a cutset of through sources touching it) are not reported.
     """
+    import networkx as nx
+
     problems: list[str] = []
     edges = graph.edges
     pending = {str(n) for n in pending}
@@ -98,6 +102,8 @@ def topology_problems(graph: LinearGraph, *, pending: Iterable[str] = ()) -> lis
 
 
 def _across_source_loops(graph: LinearGraph) -> list[str]:
+    import networkx as nx
+
     forest = nx.Graph()
     problems = []
     for e in graph.edges:
@@ -118,6 +124,8 @@ def _across_source_loops(graph: LinearGraph) -> list[str]:
 
 def _through_source_cutsets(graph: LinearGraph, full: nx.MultiGraph,
                             pending: set[str]) -> list[str]:
+    import networkx as nx
+
     sources = [e for e in graph.edges if e.kind is Kind.THROUGH_SOURCE]
     if not sources:
         return []
