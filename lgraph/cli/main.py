@@ -217,6 +217,14 @@ def cmd_system_command(args) -> int:
     return 0
 
 
+def cmd_parameters(args) -> int:
+    """Run ``lgraph parameters``."""
+    from lgraph.cli.parameters import render, sheet
+
+    sys.stdout.write(render(sheet(_target(args)), args.format))
+    return 0
+
+
 def cmd_components(args) -> int:
     from lgraph.cli.text import component_detail, component_list
     from lgraph.io.netlist import component_kinds
@@ -356,6 +364,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "whole document: derived beside printed equations, findings explained)")
     cp.add_argument("--output", metavar="FILE", help="file to write (default: standard output)")
     cp.set_defaults(func=cmd_system_command)
+    ps = sub.add_parser("parameters", help="the parameter sheet: every parameter with value, "
+                        "unit, description, source (and the formula of a derived value)")
+    ps.add_argument("file", help=_FILE_HELP)
+    _add_set(ps)
+    ps.add_argument("--format", choices=("text", "json", "markdown", "csv"), default="text")
+    ps.set_defaults(func=cmd_parameters)
     c = sub.add_parser("components", help="list the component kinds, or show one's parameters")
     c.add_argument("kind", nargs="?",
                    help="a kind (hydraulic.Orifice) for its ports and parameters, or a domain "

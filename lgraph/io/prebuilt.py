@@ -114,6 +114,9 @@ class PrebuiltSystem:
         ``"compare-paper"``).
     graph : callable, optional
         ``graph(settings)`` returns the :class:`lgraph.LinearGraph` (for ``lgraph draw``).
+    derived : callable, optional
+        ``derived(settings)`` returns the derived values as rows (``name``, ``value`` in SI,
+        ``unit``, ``description``, ``formula``) for ``lgraph parameters``.
     """
 
     name: str
@@ -125,6 +128,7 @@ class PrebuiltSystem:
     commands: Mapping[str, Callable[[Mapping[str, float], str], str]] = field(
         default_factory=dict)
     graph: Callable[[Mapping[str, float]], Any] | None = None
+    derived: Callable[[Mapping[str, float]], list[dict[str, Any]]] | None = None
 
     def settings(self, changes: Mapping[str, float] | None = None) -> dict[str, float]:
         """Default settings with ``changes`` applied; every problem reported at once.
@@ -233,6 +237,22 @@ class SystemPoint:
         if self.system.graph is None:
             raise SystemError_(f"system {self.system.name!r} does not provide its linear graph")
         return self.system.graph(dict(self.settings))
+
+    def sheet(self, changed: frozenset[str] | set[str] = frozenset()) -> list[dict[str, Any]]:
+        """The parameter sheet: one row per setting (``name``, ``value`` in SI, ``unit``,
+        ``description``, ``source``; ``source`` is ``"--set"`` for the names in
+        ``changed``), then one per derived value (``source`` ``"derived"`` and its
+        ``formula``) when the system declares them."""
+        rows = [{"name": p.name, "value": float(self.settings[p.name]), "unit": p.unit,
+                 "description": p.description,
+                 "source": "--set" if p.name in changed else p.source}
+                for p in self.system.parameters]
+        if self.system.derived is not None:
+            rows += [{**{k: r.get(k, "") for k in ("name", "unit", "description")},
+                      "value": float(r["value"]), "source": "derived",
+                      "formula": r.get("formula", "")}
+                     for r in self.system.derived(dict(self.settings))]
+        return rows
 
     def command(self, name: str, fmt: str = "text") -> str:
         """Run one of the system's :attr:`~PrebuiltSystem.commands`."""

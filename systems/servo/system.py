@@ -12,10 +12,12 @@ wall, the current that presses with ``F_wall``.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
+from typing import Any
 
 from lgraph.io.prebuilt import NominalPoint, PrebuiltSystem, Setting
-from lgraph.systems.servo.parameters import ServoParameters
+from lgraph.systems.servo.parameters import DERIVED, ServoParameters
 from lgraph.systems.servo.plant import servo_graph, symbolic_equations
 
 __all__ = ["SERVO", "SERVO_CONSTRAINED", "parameters_of"]
@@ -69,6 +71,22 @@ def _nominal(constrained: bool):
     return nominal
 
 
+def _derived(settings: Mapping[str, float]) -> list[dict[str, Any]]:
+    """The derived values of :class:`ServoParameters` with the unit and formula their
+    docstrings state (``Head-side piston area ``pi D^2/4`` [m^2].``)."""
+    p = parameters_of(settings)
+    rows = []
+    for name in DERIVED:
+        doc = " ".join((getattr(ServoParameters, name).__doc__ or "").split())
+        unit = re.search(r"\[([^\]]+)\]", doc)
+        formula = re.search(r"``([^`]+)``", doc)
+        description = re.split(r"``|\[", doc, maxsplit=1)[0].strip().rstrip(".:,")
+        rows.append({"name": name, "value": float(getattr(p, name)),
+                     "unit": unit.group(1) if unit else "", "description": description,
+                     "formula": formula.group(1) if formula else ""})
+    return rows
+
+
 def _compare(variant: str):
     def run(settings: Mapping[str, float], fmt: str) -> str:
         from lgraph.systems.servo.report import compare_paper
@@ -82,12 +100,12 @@ SERVO = PrebuiltSystem(
     "the paper's electrohydraulic servo (Fig. 3): supply and return lines, four-land valve "
     "bridge, single-rod cylinder, force sensor, load on an incline (10 states)",
     _equations("servo"), _settings(False), _resolve, _nominal(False),
-    {"compare-paper": _compare("servo")}, _graph("servo"),
+    {"compare-paper": _compare("servo")}, _graph("servo"), _derived,
 )
 
 SERVO_CONSTRAINED = PrebuiltSystem(
     "servo-constrained",
     "the servo with its rod pushing a fixed wall through the force sensor (9 states)",
     _equations("servo-constrained"), _settings(True), _resolve, _nominal(True),
-    {"compare-paper": _compare("servo-constrained")}, _graph("servo-constrained"),
+    {"compare-paper": _compare("servo-constrained")}, _graph("servo-constrained"), _derived,
 )
