@@ -248,8 +248,8 @@ class SystemPoint:
                  "source": "--set" if p.name in changed else p.source}
                 for p in self.system.parameters]
         if self.system.derived is not None:
-            rows += [{**{k: r.get(k, "") for k in ("name", "unit", "description")},
-                      "value": float(r["value"]), "source": "derived",
+            rows += [{"name": r["name"], "value": float(r["value"]), "unit": r.get("unit", ""),
+                      "description": r.get("description", ""), "source": "derived",
                       "formula": r.get("formula", "")}
                      for r in self.system.derived(dict(self.settings))]
         return rows
