@@ -12,7 +12,7 @@ Examples
 ...          "source": "netlist"}]
 >>> print(render(rows, "csv").strip())
 name,value,unit,description,source,formula
-R,1000.0,Ohm,resistance,netlist,
+R,1000,Ohm,resistance,netlist,
 """
 
 from __future__ import annotations

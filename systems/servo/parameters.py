@@ -145,7 +145,7 @@ class ServoParameters:
 
     @property
     def theta(self) -> float:
-        """Axis angle from the horizontal [rad]."""
+        """Axis angle from the horizontal ``theta_deg pi/180`` [rad]."""
         return math.radians(self.theta_deg)
 
     @property
@@ -206,17 +206,17 @@ class ServoParameters:
 
     @property
     def R_L2(self) -> float:
-        """Return line laminar resistance [Pa s/m^3]."""
+        """Return line laminar resistance ``128 mu L_2/(pi d_2^4)`` [Pa s/m^3]."""
         return self._line(self.L_2, self.d_2)[0]
 
     @property
     def C_L2(self) -> float:
-        """Return line capacitance [m^3/Pa]."""
+        """Return line capacitance ``A L_2/beta_line`` [m^3/Pa]."""
         return self._line(self.L_2, self.d_2)[1]
 
     @property
     def I_L2(self) -> float:
-        """Return line inertance [kg/m^4]."""
+        """Return line inertance ``rho L_2/A`` [kg/m^4]."""
         return self._line(self.L_2, self.d_2)[2]
 
     @property
