@@ -65,3 +65,21 @@ def test_motion_loop_gives_the_second_order_error_of_Eq_33_where_the_assumptions
     want = -v0 * res.t * np.exp(-10.0 * res.t)
     peak = v0 / (10 * math.e)
     assert np.max(np.abs(e - want)) < 0.05 * peak
+
+
+def test_pd_asks_the_load_cell_for_the_load_weight_only_and_holds_it_without_offset():
+    """The PD's desired force is a load-cell force: at rest the cell carries the load's weight
+    along the axis (the piston's weight is carried by the chamber pressures), so its gravity
+    term is ``M_L g sin(theta)`` of the nominal load, and the PD loop's rest on the nominal
+    plant with ``x_d = x_0`` has the rod at ``x_0`` (with the piston's weight added it rests
+    ``M_p g sin(theta) / k_p = 2.3 mm`` away)."""
+    import lgraph
+
+    p = ServoParameters()
+    v = loop_values(p, x_a=0.0)
+    assert v["F_g_nom"] == pytest.approx(p.F_gL, rel=1e-12)
+    _spec, model = compiled("pd")
+    m = model.with_parameters(v)
+    op = lgraph.steady_state(m.model, m.input_signals, x_guess=held(p, p.F_gL), hold=())
+    assert abs(op.x["x_p"] - p.x_0) < 1e-6
+    assert op.x["F_Ks"] == pytest.approx(p.F_gL, abs=1e-3)

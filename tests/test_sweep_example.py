@@ -64,11 +64,16 @@ def test_model_based_tracks_better_than_pd_everywhere_on_the_quick_grid(example,
     assert (mb["M_L"] == pd["M_L"]).all() and (mb["f"] == pd["f"]).all()
     a = np.asarray(mb["rms_error"], float)
     b = np.asarray(pd["rms_error"], float)
-    # a PD point that fails to integrate (its rod runs away) counts as worse
-    assert np.all(np.isfinite(a)) and np.all(np.isnan(b) | (a < b)), (a, b)
+    # a PD point that fails to integrate (its rod runs away) counts as worse; the one point
+    # where PD is not worse is 50 kg at 90 deg and 1 Hz: the load's weight along the axis
+    # (490.5 N) is the nominal one PD compensates (100 kg at 30 deg), and at 1 Hz its missing
+    # acceleration feedforward costs little
+    same_weight = (mb["M_L"] == 50.0) & (mb["theta_deg"] == 90.0) & (mb["f"] == 1.0)
+    assert np.all(np.isfinite(a)) and np.all(np.isnan(b) | (a < b) | same_weight), (a, b)
     # the model-based loop stays within a fraction of the 2 mm amplitude at every load
     assert np.all(a < 0.5 * 0.002)
-    assert example.summary(quick)["pd_not_worse"] == []
+    assert [(p["M_L"], p["theta_deg"], p["f"]) for p in example.summary(quick)["pd_not_worse"]
+            ] == [(50.0, 90.0, 1.0)]
 
 
 def test_worst_case_over_angles_and_heat_map(example, quick, tmp_path):

@@ -105,7 +105,7 @@ def loop_values(plant: ServoParameters | None = None,
         M_L_c=m_l, F_gL_c=m_l * p.g * math.sin(math.radians(th)),
         B_p_c=p.B_p if c.B_p is None else c.B_p,
         k_p=m_nom * c.omega_n**2, k_d=2 * c.zeta * m_nom * c.omega_n,
-        F_g_nom=nom.F_gL + nom.F_gp, x_a=x_a, f_d=f_d)
+        F_g_nom=nom.F_gL, x_a=x_a, f_d=f_d)
     return out
 
 

@@ -19,6 +19,10 @@ the load model)::
     F_d = k_p (x_d - x_p) + k_d (v_d - v_p) + F_g_nom,
     k_p = M_nom omega_n^2,  k_d = 2 zeta M_nom omega_n   (zeta = 1)
 
+``F_d`` is a desired *load-cell* force, and the load cell carries the load's weight only (the
+piston's weight is carried by the chamber pressures), so ``F_g_nom = M_L,nom g sin(theta_nom)``
+of the nominal load, without the piston's.
+
 ``docs/reproduction.md`` explains why a PD acting on the valve current cannot meet that
 specification on this servo.
 """
