@@ -17,12 +17,15 @@ the last two periods after a 1 s settling time: ``rms_error`` and ``peak_error``
 What the controller believes about the load is a choice (``beliefs``):
 
 ``"plant"``
-    the controller's load mass and angle are the plant's (as in Fig. 6a, whose cases give the
-    model-based controller the load it acts on); the PD gains stay those of the nominal load.
+    the model-based controller's load mass and angle are the plant's (as in Fig. 6a, whose
+    cases give it the load it acts on).
 ``"nominal"``
-    the controller keeps the nominal load (100 kg, 30 deg) whatever the plant carries.
+    the model-based controller keeps the nominal load (100 kg, 30 deg) whatever the plant
+    carries.
 
-The PD gains (``k_p``, ``k_d``, gravity offset) are those of the nominal load in both cases.
+The PD does not know the load: its gains (``k_p``, ``k_d``), gravity offset and acceleration
+estimate are those of the nominal load in both cases (as in Figs. 6a/6b,
+``lgraph.systems.servo.figures.motion_values``).
 The plant has no end stops: an rms error above half the stroke means the rod left the stroke
 in the simulation. A point whose integration fails is kept in the table with its error.
 
@@ -94,7 +97,8 @@ class MotionTracking:
     kind : {"model_based", "pd"}
         The motion controller.
     beliefs : {"plant", "nominal"}
-        The controller's load mass and angle: the plant's, or the nominal load's.
+        The model-based controller's load mass and angle: the plant's, or the nominal
+        load's. The PD uses the nominal load with either (it does not know the load).
 
     Examples
     --------
@@ -116,8 +120,8 @@ class MotionTracking:
     def setup(self, M_L: float, theta_deg: float, f: float) -> dict[str, Any]:
         """The run at one point: ``{"model", "t_end", "x0", "t_eval"}`` (the model with the
         point's parameter vector, the rest keyword arguments of ``simulate``)."""
-        from lgraph.systems.servo.figures import held
-        from lgraph.systems.servo.loops import ControllerSettings, loop_values
+        from lgraph.systems.servo.figures import held, motion_values
+        from lgraph.systems.servo.loops import ControllerSettings
         from lgraph.systems.servo.parameters import ServoParameters
 
         plant = ServoParameters(M_L=M_L, theta_deg=theta_deg)
@@ -125,7 +129,8 @@ class MotionTracking:
         beliefs = (None if self.beliefs == "plant" else
                    ControllerSettings(M_L=nominal.M_L, theta_deg=nominal.theta_deg))
         t_end = run_length(f)
-        values = loop_values(plant, beliefs, x_a=X_A, f_d=f)
+        # as in Figs. 6a/6b: the PD never knows the load (nominal a_hat with either beliefs)
+        values = motion_values(self.kind, plant, beliefs, x_a=X_A, f_d=f)
         return {"model": self.model.with_parameters(values), "t_end": t_end,
                 "x0": held(plant, plant.F_gL),
                 "t_eval": round(t_end * SAMPLES_PER_SECOND) + 1}

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lgraph.systems.servo import ServoParameters
-from lgraph.systems.servo.figures import STEP, crossing_time, held
+from lgraph.systems.servo.figures import FIG6A_CASES, STEP, crossing_time, held
 from lgraph.systems.servo.loops import compiled, loop_values
 
 
@@ -83,3 +83,22 @@ def test_pd_asks_the_load_cell_for_the_load_weight_only_and_holds_it_without_off
     op = lgraph.steady_state(m.model, m.input_signals, x_guess=held(p, p.F_gL), hold=())
     assert abs(op.x["x_p"] - p.x_0) < 1e-6
     assert op.x["F_Ks"] == pytest.approx(p.F_gL, abs=1e-3)
+
+
+def test_pd_uses_the_nominal_load_whatever_the_plant_carries():
+    """The PD does not know the load: in every Fig. 6a case its parameters, the acceleration
+    estimate's ``M_L_c``, ``F_gL_c`` included, are the nominal load's (100 kg, 30 deg); the
+    model-based controller's are the plant's."""
+    from lgraph.systems.servo.figures import motion_values
+
+    nominal = ServoParameters()
+    keys = ("M_L_c", "F_gL_c", "B_p_c", "k_p", "k_d", "F_g_nom", "K_F", "p_s_c")
+    want = {k: loop_values(nominal)[k] for k in keys}
+    assert want["M_L_c"] == 100.0 and want["F_gL_c"] == pytest.approx(nominal.F_gL)
+    for M_L, th in FIG6A_CASES:
+        plant = ServoParameters(M_L=M_L, theta_deg=th)
+        pd = motion_values("pd", plant, x_a=0.02, f_d=1.0)
+        assert {k: pd[k] for k in keys} == pytest.approx(want), (M_L, th)
+        assert pd["M_L"] == M_L  # the plant's own load is still the plant's
+        mb = motion_values("model_based", plant, x_a=0.02, f_d=1.0)
+        assert mb["M_L_c"] == M_L and mb["F_gL_c"] == pytest.approx(plant.F_gL)

@@ -28,14 +28,16 @@ def quick(example):
 
 
 def by_hand(kind, M_L, theta_deg, f, *, beliefs="plant"):
-    """The same run written out: plant at (M_L, theta), controller's load per ``beliefs``,
-    x_d = x_0 + 2 mm sin(2 pi f t), error over the last two periods after 1 s."""
+    """The same run written out: plant at (M_L, theta), controller's load per ``beliefs``
+    (the PD's always the nominal 100 kg at 30 deg), x_d = x_0 + 2 mm sin(2 pi f t), error over
+    the last two periods after 1 s."""
     from lgraph.systems.servo.figures import held
     from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
     from lgraph.systems.servo.parameters import ServoParameters
 
     plant = ServoParameters(M_L=M_L, theta_deg=theta_deg)
-    c = None if beliefs == "plant" else ControllerSettings(M_L=100.0, theta_deg=30.0)
+    c = (None if beliefs == "plant" and kind != "pd" else
+         ControllerSettings(M_L=100.0, theta_deg=30.0))
     model = compiled(kind)[1].with_parameters(loop_values(plant, c, x_a=0.002, f_d=f))
     t_end = 1.0 + 2.0 / f
     res = model.simulate(t_end, x0=held(plant, plant.F_gL), t_eval=round(t_end * 2000) + 1)

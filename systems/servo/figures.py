@@ -22,7 +22,7 @@ from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
 from lgraph.systems.servo.parameters import ServoParameters
 
 __all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "fig5a", "fig5b", "fig5c", "fig6a", "fig6b",
-           "held", "sine_fit"]
+           "held", "motion_values", "sine_fit"]
 
 Progress = Callable[[str], None]
 
@@ -182,6 +182,18 @@ def sine_fit(t: np.ndarray, y: np.ndarray, f: float) -> tuple[float, float]:
     return float(math.hypot(a, b)), float(math.atan2(b, a))
 
 
+def motion_values(kind: str, plant: ServoParameters, controller: ControllerSettings | None = None,
+                  *, x_a: float, f_d: float) -> dict[str, float]:
+    """The parameter values of a Fig. 6 run on ``plant``: the model-based controller knows the
+    plant's load (its model); the PD does not, and uses the nominal load (100 kg at 30 deg)
+    wherever it needs one (its acceleration estimate ``a_hat`` and the force law's
+    ``B_p a_hat``), unless ``controller`` says otherwise."""
+    if controller is None and kind == "pd":
+        nominal = ServoParameters()
+        controller = ControllerSettings(M_L=nominal.M_L, theta_deg=nominal.theta_deg)
+    return loop_values(plant, controller, x_a=x_a, f_d=f_d)
+
+
 def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end: float,
             controller: ControllerSettings | None = None, progress: Progress = _quiet):
     """One motion run with the default method (LSODA); a run LSODA gives up on (a PD loop
@@ -191,7 +203,7 @@ def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end:
     is kept up to the last output time before that; ``(spec, result, left)`` with ``left``
     the time it left the stroke, or None."""
     spec, model = compiled(kind)
-    m = model.with_parameters(loop_values(plant, controller, x_a=x_a, f_d=f_d))
+    m = model.with_parameters(motion_values(kind, plant, controller, x_a=x_a, f_d=f_d))
     x0 = held(plant, plant.F_gL)
     rate = 2000.0  # output points per second
     method = None

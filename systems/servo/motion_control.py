@@ -21,7 +21,9 @@ the load model)::
 
 ``F_d`` is a desired *load-cell* force, and the load cell carries the load's weight only (the
 piston's weight is carried by the chamber pressures), so ``F_g_nom = M_L,nom g sin(theta_nom)``
-of the nominal load, without the piston's.
+of the nominal load, without the piston's. The PD does not know the load: its acceleration
+estimate ``a_hat`` (``M_L_c``, ``F_gL_c``) is the nominal load's too
+(:func:`lgraph.systems.servo.figures.motion_values`).
 
 ``docs/reproduction.md`` explains why a PD acting on the valve current cannot meet that
 specification on this servo.
