@@ -31,9 +31,11 @@ def test_cli_reproduce_fig5a_writes_png_and_the_fixed_json(tmp_path, capsys):
     assert main(["reproduce", "fig5a", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "fig5a.png").stat().st_size > 1000
     data = json.loads((tmp_path / "fig5a.json").read_text())
-    assert set(data) == {"figure", "K_F", "tau_ideal", "tau_measured"}
+    assert set(data) == {"figure", "K_F", "tau_ideal", "tau_measured", "tau_full"}
     assert data["figure"] == "5a" and data["K_F"] == 100.0 and data["tau_ideal"] == 0.01
-    assert data["tau_measured"] == pytest.approx(0.01, rel=0.2)
+    # the printed Eq. (27) (issue 24: 11.26 ms); the law as derived, with A_p v_p / K_sv
+    assert data["tau_measured"] == pytest.approx(0.01126, rel=0.02)
+    assert data["tau_full"] == pytest.approx(0.01003, rel=0.02)
     assert "fig5a: start" in capsys.readouterr().err  # progress on stderr
 
 

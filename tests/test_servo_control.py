@@ -102,3 +102,28 @@ def test_pd_uses_the_nominal_load_whatever_the_plant_carries():
         assert pd["M_L"] == M_L  # the plant's own load is still the plant's
         mb = motion_values("model_based", plant, x_a=0.02, f_d=1.0)
         assert mb["M_L_c"] == M_L and mb["F_gL_c"] == pytest.approx(plant.F_gL)
+
+
+def _step_tau(name):
+    spec, model = compiled(name)
+    p = ServoParameters()
+    res = model.simulate(0.4, x0=held(p, STEP[0]), t_eval=4001)
+    f0, f1, ts = STEP
+    return crossing_time(res.t, res[spec.force], f0 + (1 - math.exp(-1)) * (f1 - f0), ts) - ts
+
+
+def test_fig5a_loop_runs_eq_27_as_printed_and_the_full_law_beside_it():
+    """The paper's Eq. (27) assumes the constrained rod does not move (v_p = 0) and has no
+    ``A_p v_p / K_sv`` term; the rod moves by the sensor's deflection, so the law as derived
+    keeps it. The Fig. 5a loop ("constrained") runs the printed law: no v_p in it, and on the
+    nominal full plant the 63.2 % time of the 2 -> 4 kN step is 11.26 ms (measured on an
+    independent model, issue 24) within 2 %; the derived law ("constrained-full") 10.03 ms."""
+    from lgraph.systems.servo.force_control import servo_force_law
+
+    assert _step_tau("constrained") == pytest.approx(0.01126, rel=0.02)
+    printed = servo_force_law("mbfc", velocity_term=False)
+    assert "mbfc.v_p" not in {s.name for s in printed.outputs["i"][0].free_symbols}
+    assert "v_p" not in [p.name for p in printed.input_ports]
+    full = servo_force_law("mbfc")
+    assert "mbfc.v_p" in {s.name for s in full.outputs["i"][0].free_symbols}
+    assert _step_tau("constrained-full") == pytest.approx(0.01003, rel=0.02)

@@ -78,47 +78,63 @@ def crossing_time(t: np.ndarray, y: np.ndarray, level: float, after: float) -> f
     return float(t[j - 1] + (level - y[j - 1]) * (t[j] - t[j - 1]) / (y[j] - y[j - 1]))
 
 
-def _constrained_run(progress: Progress):
-    progress("fig5: building and compiling the constrained force loop")
-    spec, model = compiled("constrained")
-    progress("fig5: simulating the constrained force step")
+def _constrained_run(progress: Progress, name: str = "constrained"):
+    """Fig. 5a-5b's step."""
+    progress(f"fig5: building and compiling the {name} force loop")
+    spec, model = compiled(name)
+    progress(f"fig5: simulating the {name} force step")
     p = ServoParameters()
     res = model.simulate(0.4, x0=held(p, STEP[0]), t_eval=4001)
     return spec, res, p
 
 
+def _tau(spec, res) -> float:
+    f0, f1, ts = STEP
+    return crossing_time(res.t, res[spec.force], f0 + (1 - math.exp(-1)) * (f1 - f0), ts) - ts
+
+
 def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict:
     """Constrained force step with ``K_F = 100`` beside the ideal first-order response.
 
-    Returns ``{"figure": "5a", "K_F": 100.0, "tau_ideal": 0.01, "tau_measured": ...}`` with
-    ``tau_measured`` the time the load-cell force takes to cover 63.2 % of the step.
+    Returns ``{"figure": "5a", "K_F": 100.0, "tau_ideal": 0.01, "tau_measured": ...,
+    "tau_full": ...}``: the time the load-cell force takes to cover 63.2 % of the step with
+    the printed Eq. (27) (``tau_measured``, the figure's law) and with the law as derived,
+    ``+ A_p v_p / K_sv`` kept (``tau_full``, drawn beside it).
     """
     spec, res, _ = _constrained_run(progress)
+    spec_full, res_full, _ = _constrained_run(progress, "constrained-full")
     K_F = float(loop_values()["K_F"])
     f0, f1, ts = STEP
     t, F = res.t, res[spec.force]
-    tau = crossing_time(t, F, f0 + (1 - math.exp(-1)) * (f1 - f0), ts) - ts
+    tau, tau_full = _tau(spec, res), _tau(spec_full, res_full)
     ideal = np.where(t < ts, f0, f1 + (f0 - f1) * np.exp(-K_F * np.clip(t - ts, 0, None)))
-    metrics = {"figure": "5a", "K_F": K_F, "tau_ideal": 1.0 / K_F, "tau_measured": tau}
+    metrics = {"figure": "5a", "K_F": K_F, "tau_ideal": 1.0 / K_F, "tau_measured": tau,
+               "tau_full": tau_full}
     fig, (a, b) = _figure(2)
     w = (t >= 0.2) & (t <= 0.4)
+    F_full = res_full[spec_full.force]
     a.plot(t[w], res["F_d.y"][w], "k--", label="desired $F_d$")
-    a.plot(t[w], F[w], label="simulated $F_s$")
+    a.plot(t[w], F[w], label="simulated $F_s$, Eq. (27) as printed")
+    a.plot(t[w], F_full[w], "-.", lw=0.9, label="with $+A_p v_p/K_{sv}$ (full derivation)")
     a.plot(t[w], ideal[w], ":", label=f"1st order, tau = {1 / K_F:g} s")
     a.set_ylabel("force [N]")
     a.legend(fontsize=8)
-    b.plot(t[w], F[w] - res["F_d.y"][w], label="$e_F = F_s - F_d$")
+    b.plot(t[w], F[w] - res["F_d.y"][w], label="$e_F = F_s - F_d$, Eq. (27)")
+    b.plot(t[w], F_full[w] - res_full["F_d.y"][w], "-.", lw=0.9,
+           label="with $+A_p v_p/K_{sv}$")
     b.plot(t[w], ideal[w] - res["F_d.y"][w], ":", label="1st order")
     b.set_ylabel("force error [N]")
     b.set_xlabel("t [s]")
     b.legend(fontsize=8)
-    a.set_title(f"Fig. 5a: constrained rod, K_F = {K_F:g}/s, tau = {tau * 1e3:.2f} ms")
+    a.set_title(f"Fig. 5a: constrained rod, K_F = {K_F:g}/s, tau = {tau * 1e3:.2f} ms "
+                f"(full law {tau_full * 1e3:.2f} ms)")
     _write(out, "fig5a", metrics, fig)
     return {"metrics": metrics, "t": t, "F_s": F, "F_d": res["F_d.y"], "ideal": ideal}
 
 
 def fig5b(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict:
-    """Chamber pressures and valve command during Fig. 5a (saturation limits drawn)."""
+    """Chamber pressures and valve command during Fig. 5a (the printed Eq. 27; saturation
+    limits drawn)."""
     spec, res, p = _constrained_run(progress)
     t, i = res.t, res[spec.command]
     metrics = {"figure": "5b", "i_N": p.i_N, "max_abs_command": float(np.max(np.abs(i))),

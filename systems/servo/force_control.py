@@ -16,7 +16,9 @@ Force law (one block, ``servo_force_law``)::
   the generated law of ``linearizing_controller`` verbatim, exact on the controller's model).
 - ``a_hat = (F_s - F_gL_hat)/M_L_hat``, the load acceleration from Newton's law and the force
   sensor (Eq. 31), enters only in free motion (``free_motion=True``, Eq. 30); against a wall
-  ``v_p = a_p = 0`` and the law is Eq. (27).
+  ``v_p = a_p = 0`` and the law is Eq. (27). The paper's Eq. (27) also drops the ``- A_p v_p``
+  of ``b`` (``v_p = 0``); ``velocity_term=False`` gives that printed law, the default keeps
+  what the derivation gives (the rod moves by the sensor's deflection, ``F/K_s``).
 - The law is ``linearizing_controller``'s own, verbatim: its ``Piecewise`` picks the branch
   whose command has that branch's sign (``u_+`` if ``u_+ > 0``, ``u_-`` if ``u_- < 0``, else
   0), then the current limit ``+-i_N``. Sensor feedback and the feedforward of Eq. (30) enter
@@ -101,7 +103,7 @@ def force_branches(model: ServoParameters | None = None, *, variant: str = "serv
 
 def servo_force_law(name: str, *, model: ServoParameters | None = None,
                     feedback: str = "sensor", free_motion: bool = False,
-                    variant: str | None = None) -> UserBlock:
+                    variant: str | None = None, velocity_term: bool = True) -> UserBlock:
     """The model-based force controller as a symbolic block.
 
     Parameters
@@ -118,6 +120,11 @@ def servo_force_law(name: str, *, model: ServoParameters | None = None,
     variant : str, optional
         Which ideal-supply servo the law is derived on (default: ``"servo"`` in free motion,
         ``"servo-constrained"`` otherwise; the valve and cylinder are the same).
+    velocity_term : bool
+        Keep the derivation's ``+ A_p v_p / K_sv`` (the ``- A_p v_p`` of ``b``, Eq. 18; default,
+        the generated law verbatim). ``False`` sets ``v_p = 0`` in the law: the printed
+        Eq. (27), which assumes the constrained rod does not move (it moves by the sensor's
+        deflection); the block then has no ``v_p`` input.
 
     Returns
     -------
@@ -143,6 +150,8 @@ def servo_force_law(name: str, *, model: ServoParameters | None = None,
     variant = variant or ("servo" if free_motion else "servo-constrained")
     law, _ = _generated(variant, model)
     s = sp.Symbol
+    if not velocity_term:
+        law = law.xreplace({s("v_p"): sp.Integer(0)})
     F_s = s("F_s")
     F_p = sp.Float(model.A_1) * s("P_1") - sp.Float(model.A_2) * s("P_2")
     y_d, y_d_dot = s("F_d"), s("F_d_rate")
@@ -155,7 +164,7 @@ def servo_force_law(name: str, *, model: ServoParameters | None = None,
     lim = sp.Float(model.i_N)
     # unevaluated: sympy would compare the large branches with the limits (seconds, no gain)
     u = sp.Min(lim, sp.Max(-lim, u, evaluate=False), evaluate=False)
-    inputs = ["F_d", "F_d_rate", "P_1", "P_2", "P_s", "x_p", "v_p"]
+    inputs = ["F_d", "F_d_rate", "P_1", "P_2", "P_s", "x_p"] + (["v_p"] if velocity_term else [])
     if feedback == "sensor" or free_motion:
         inputs.append("F_s")
     return UserBlock(name, inputs=inputs, outputs={"i": u})

@@ -129,8 +129,10 @@ def _drive(d: Diagram, law, plant) -> None:
 
 
 def _wire_law(d: Diagram, law, plant, F_s) -> None:
+    ports = {p.name for p in law.input_ports}
     for n in ("P_1", "P_2", "x_p", "v_p"):
-        d.connect(plant[n], law[n])
+        if n in ports:
+            d.connect(plant[n], law[n])
     d.connect(Constant("supply_c", "p_s_c"), law["P_s"])
     if any(p.name == "F_s" for p in law.input_ports):
         d.connect(F_s, law["F_s"])
@@ -138,7 +140,7 @@ def _wire_law(d: Diagram, law, plant, F_s) -> None:
 
 def constrained_force_loop(*, model: ServoParameters | None = None, feedback: str = "sensor",
                            ideal_supply: bool = False, step: tuple[float, float, float] = (
-                               2000.0, 4000.0, 0.2)) -> LoopSpec:
+                               2000.0, 4000.0, 0.2), velocity_term: bool = False) -> LoopSpec:
     """Eq. (27) on the constrained servo, tracking a step of desired force.
 
     Parameters
@@ -151,9 +153,13 @@ def constrained_force_loop(*, model: ServoParameters | None = None, feedback: st
         Plant without lines (the controller's own view).
     step : (initial, final, time)
         The desired force [N] before and after the step time [s].
+    velocity_term : bool
+        ``False`` (default): the printed Eq. (27), ``v_p = 0`` in the law; ``True``: the law
+        as derived, with ``+ A_p v_p / K_sv`` (see
+        :func:`~lgraph.systems.servo.force_control.servo_force_law`).
     """
-    return _remembered("constrained force loop", (model, feedback, ideal_supply, step),
-                       lambda: _constrained(model, feedback, ideal_supply, step))
+    args = (model, feedback, ideal_supply, step, velocity_term)
+    return _remembered("constrained force loop", args, lambda: _constrained(*args))
 
 
 def _remembered(kind: str, arguments: tuple, build) -> LoopSpec:
@@ -167,11 +173,11 @@ def _remembered(kind: str, arguments: tuple, build) -> LoopSpec:
     return remember(kind, arguments, make, sources=SOURCES, expect=LoopSpec)
 
 
-def _constrained(model, feedback, ideal_supply, step) -> LoopSpec:
+def _constrained(model, feedback, ideal_supply, step, velocity_term) -> LoopSpec:
     d = Diagram("constrained-force")
     plant = _plant(d, "servo-constrained", ideal_supply)
     F_s = plant.output("F_Ks + F_FS_B", name="F_s")
-    law = servo_force_law("mbfc", model=model, feedback=feedback)
+    law = servo_force_law("mbfc", model=model, feedback=feedback, velocity_term=velocity_term)
     f0, f1, ts = step
     ref = Step("F_d", f1 - f0, time=ts, initial=f0)
     d.connect(ref["y"], law["F_d"])
@@ -256,7 +262,8 @@ def backend() -> str:
 def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
     """Build and compile one of the loops once per process, with the nominal values.
 
-    ``name``: ``"constrained"`` (Figs. 5a-5b), ``"constrained-ideal"`` and
+    ``name``: ``"constrained"`` (Figs. 5a-5b, the printed Eq. 27), ``"constrained-full"``
+    (the law as derived, with ``+ A_p v_p / K_sv``), ``"constrained-ideal"`` and
     ``"constrained-pressure-ideal"`` (no lines; the latter with pressure feedback, the
     generated law verbatim), ``"free"`` (Fig. 5c; ``args``: the reference source),
     ``"model_based"``, ``"pd"`` (Fig. 6) and ``"model_based-ideal"``, ``"pd-ideal"``.
@@ -264,8 +271,10 @@ def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
     """
     if name == "constrained":
         spec = constrained_force_loop()
+    elif name == "constrained-full":
+        spec = constrained_force_loop(velocity_term=True)
     elif name == "constrained-pressure-ideal":
-        spec = constrained_force_loop(feedback="pressure", ideal_supply=True)
+        spec = constrained_force_loop(feedback="pressure", ideal_supply=True, velocity_term=True)
     elif name == "constrained-ideal":
         spec = constrained_force_loop(ideal_supply=True)
     elif name == "free":
