@@ -6,10 +6,11 @@ import cmath
 import json
 import math
 
+import numpy as np
 import pytest
 
 from lgraph.cli.main import main
-from lgraph.systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, fig6a, fig6b
+from lgraph.systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, STEP, fig5b, fig6a, fig6b
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -37,6 +38,19 @@ def test_cli_reproduce_fig5a_writes_png_and_the_fixed_json(tmp_path, capsys):
     assert data["tau_measured"] == pytest.approx(0.01126, rel=0.02)
     assert data["tau_full"] == pytest.approx(0.01003, rel=0.02)
     assert "fig5a: start" in capsys.readouterr().err  # progress on stderr
+
+
+@pytest.mark.needs_extra("matplotlib")
+def test_fig5b_starts_from_the_loops_rest_and_does_not_drift_before_the_step():
+    """Fig. 5b starts from the closed loop's equilibrium at the initial 2000 N (the chamber
+    pressures where the closed valve's leakage balances), so nothing moves before the step
+    (from an arbitrary P_2 = 20 bar the pressures drifted by 0.8 MPa in the first 0.2 s)."""
+    d = fig5b()
+    before = d["t"] < STEP[2]
+    for k in ("P_1", "P_2"):
+        assert np.ptp(d[k][before]) < 10.0, k  # Pa
+    assert np.ptp(d["i"][before]) < 1e-9  # A
+    assert d["metrics"]["max_abs_command"] > 1e-4  # the step itself still moves the valve
 
 
 def test_cli_reproduce_unknown_figure_names_the_known_ones(tmp_path, capsys):

@@ -22,7 +22,7 @@ from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
 from lgraph.systems.servo.parameters import ServoParameters
 
 __all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "fig5a", "fig5b", "fig5c", "fig6a", "fig6b",
-           "held", "motion_values", "sine_fit"]
+           "held", "motion_values", "rest", "sine_fit"]
 
 Progress = Callable[[str], None]
 
@@ -78,13 +78,23 @@ def crossing_time(t: np.ndarray, y: np.ndarray, level: float, after: float) -> f
     return float(t[j - 1] + (level - y[j - 1]) * (t[j] - t[j - 1]) / (y[j] - y[j - 1]))
 
 
+def rest(model, guess: dict[str, float]) -> dict[str, float]:
+    """The closed loop's equilibrium at ``t = 0`` (its sources at their initial values),
+    solved by :func:`lgraph.steady_state` from ``guess`` (e.g. :func:`held`): every state,
+    the chamber pressures where the valve's leakage balances, not the guess's ``P_2``."""
+    import lgraph
+
+    return dict(lgraph.steady_state(model.model, model.input_signals, x_guess=guess,
+                                    t=0.0).x)
+
+
 def _constrained_run(progress: Progress, name: str = "constrained"):
-    """Fig. 5a-5b's step."""
+    """Fig. 5a-5b's step, from the loop's rest at the initial desired force."""
     progress(f"fig5: building and compiling the {name} force loop")
     spec, model = compiled(name)
-    progress(f"fig5: simulating the {name} force step")
+    progress(f"fig5: simulating the {name} force step from rest")
     p = ServoParameters()
-    res = model.simulate(0.4, x0=held(p, STEP[0]), t_eval=4001)
+    res = model.simulate(0.4, x0=rest(model, held(p, STEP[0])), t_eval=4001)
     return spec, res, p
 
 
@@ -99,7 +109,7 @@ def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict
     Returns ``{"figure": "5a", "K_F": 100.0, "tau_ideal": 0.01, "tau_measured": ...,
     "tau_full": ...}``: the time the load-cell force takes to cover 63.2 % of the step with
     the printed Eq. (27) (``tau_measured``, the figure's law) and with the law as derived,
-    ``+ A_p v_p / K_sv`` kept (``tau_full``, drawn beside it).
+    ``+ A_p v_p / K_sv`` kept (``tau_full``, drawn beside it). Both start from the loop's rest.
     """
     spec, res, _ = _constrained_run(progress)
     spec_full, res_full, _ = _constrained_run(progress, "constrained-full")
@@ -133,12 +143,13 @@ def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict
 
 
 def fig5b(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict:
-    """Chamber pressures and valve command during Fig. 5a (the printed Eq. 27; saturation
-    limits drawn)."""
+    """Chamber pressures and valve command during Fig. 5a (the printed Eq. 27, from the loop's
+    rest at 2000 N; saturation limits drawn)."""
     spec, res, p = _constrained_run(progress)
     t, i = res.t, res[spec.command]
     metrics = {"figure": "5b", "i_N": p.i_N, "max_abs_command": float(np.max(np.abs(i))),
                "saturated_fraction": float(np.mean(np.abs(i) >= p.i_N * (1 - 1e-9))),
+               "P_1_initial": float(res["P_1"][0]), "P_2_initial": float(res["P_2"][0]),
                "P_1_final": float(res["P_1"][-1]), "P_2_final": float(res["P_2"][-1])}
     fig, (a, b) = _figure(2)
     a.plot(t, res["P_1"] / 1e5, label="$P_1$")
