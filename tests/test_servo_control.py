@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lgraph.systems.servo import ServoParameters
-from lgraph.systems.servo.figures import STEP, crossing_time, held
+from lgraph.systems.servo.figures import FIG6A_CASES, STEP, crossing_time, held
 from lgraph.systems.servo.loops import compiled, loop_values
 
 
@@ -65,3 +65,65 @@ def test_motion_loop_gives_the_second_order_error_of_Eq_33_where_the_assumptions
     want = -v0 * res.t * np.exp(-10.0 * res.t)
     peak = v0 / (10 * math.e)
     assert np.max(np.abs(e - want)) < 0.05 * peak
+
+
+def test_pd_asks_the_load_cell_for_the_load_weight_only_and_holds_it_without_offset():
+    """The PD's desired force is a load-cell force: at rest the cell carries the load's weight
+    along the axis (the piston's weight is carried by the chamber pressures), so its gravity
+    term is ``M_L g sin(theta)`` of the nominal load, and the PD loop's rest on the nominal
+    plant with ``x_d = x_0`` has the rod at ``x_0`` (with the piston's weight added it rests
+    ``M_p g sin(theta) / k_p = 2.3 mm`` away)."""
+    import lgraph
+
+    p = ServoParameters()
+    v = loop_values(p, x_a=0.0)
+    assert v["F_g_nom"] == pytest.approx(p.F_gL, rel=1e-12)
+    _spec, model = compiled("pd")
+    m = model.with_parameters(v)
+    op = lgraph.steady_state(m.model, m.input_signals, x_guess=held(p, p.F_gL), hold=())
+    assert abs(op.x["x_p"] - p.x_0) < 1e-6
+    assert op.x["F_Ks"] == pytest.approx(p.F_gL, abs=1e-3)
+
+
+def test_pd_uses_the_nominal_load_whatever_the_plant_carries():
+    """The PD does not know the load: in every Fig. 6a case its parameters, the acceleration
+    estimate's ``M_L_c``, ``F_gL_c`` included, are the nominal load's (100 kg, 30 deg); the
+    model-based controller's are the plant's."""
+    from lgraph.systems.servo.figures import motion_values
+
+    nominal = ServoParameters()
+    keys = ("M_L_c", "F_gL_c", "B_p_c", "k_p", "k_d", "F_g_nom", "K_F", "p_s_c")
+    want = {k: loop_values(nominal)[k] for k in keys}
+    assert want["M_L_c"] == 100.0 and want["F_gL_c"] == pytest.approx(nominal.F_gL)
+    for M_L, th in FIG6A_CASES:
+        plant = ServoParameters(M_L=M_L, theta_deg=th)
+        pd = motion_values("pd", plant, x_a=0.02, f_d=1.0)
+        assert {k: pd[k] for k in keys} == pytest.approx(want), (M_L, th)
+        assert pd["M_L"] == M_L  # the plant's own load is still the plant's
+        mb = motion_values("model_based", plant, x_a=0.02, f_d=1.0)
+        assert mb["M_L_c"] == M_L and mb["F_gL_c"] == pytest.approx(plant.F_gL)
+
+
+def _step_tau(name):
+    spec, model = compiled(name)
+    p = ServoParameters()
+    res = model.simulate(0.4, x0=held(p, STEP[0]), t_eval=4001)
+    f0, f1, ts = STEP
+    return crossing_time(res.t, res[spec.force], f0 + (1 - math.exp(-1)) * (f1 - f0), ts) - ts
+
+
+def test_fig5a_loop_runs_eq_27_as_printed_and_the_full_law_beside_it():
+    """The paper's Eq. (27) assumes the constrained rod does not move (v_p = 0) and has no
+    ``A_p v_p / K_sv`` term; the rod moves by the sensor's deflection, so the law as derived
+    keeps it. The Fig. 5a loop ("constrained") runs the printed law: no v_p in it, and on the
+    nominal full plant the 63.2 % time of the 2 -> 4 kN step is 11.26 ms (measured on an
+    independent model, issue 24) within 2 %; the derived law ("constrained-full") 10.03 ms."""
+    from lgraph.systems.servo.force_control import servo_force_law
+
+    assert _step_tau("constrained") == pytest.approx(0.01126, rel=0.02)
+    printed = servo_force_law("mbfc", velocity_term=False)
+    assert "mbfc.v_p" not in {s.name for s in printed.outputs["i"][0].free_symbols}
+    assert "v_p" not in [p.name for p in printed.input_ports]
+    full = servo_force_law("mbfc")
+    assert "mbfc.v_p" in {s.name for s in full.outputs["i"][0].free_symbols}
+    assert _step_tau("constrained-full") == pytest.approx(0.01003, rel=0.02)

@@ -28,14 +28,16 @@ def quick(example):
 
 
 def by_hand(kind, M_L, theta_deg, f, *, beliefs="plant"):
-    """The same run written out: plant at (M_L, theta), controller's load per ``beliefs``,
-    x_d = x_0 + 2 mm sin(2 pi f t), error over the last two periods after 1 s."""
+    """The same run written out: plant at (M_L, theta), controller's load per ``beliefs``
+    (the PD's always the nominal 100 kg at 30 deg), x_d = x_0 + 2 mm sin(2 pi f t), error over
+    the last two periods after 1 s."""
     from lgraph.systems.servo.figures import held
     from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
     from lgraph.systems.servo.parameters import ServoParameters
 
     plant = ServoParameters(M_L=M_L, theta_deg=theta_deg)
-    c = None if beliefs == "plant" else ControllerSettings(M_L=100.0, theta_deg=30.0)
+    c = (None if beliefs == "plant" and kind != "pd" else
+         ControllerSettings(M_L=100.0, theta_deg=30.0))
     model = compiled(kind)[1].with_parameters(loop_values(plant, c, x_a=0.002, f_d=f))
     t_end = 1.0 + 2.0 / f
     res = model.simulate(t_end, x0=held(plant, plant.F_gL), t_eval=round(t_end * 2000) + 1)
@@ -64,11 +66,16 @@ def test_model_based_tracks_better_than_pd_everywhere_on_the_quick_grid(example,
     assert (mb["M_L"] == pd["M_L"]).all() and (mb["f"] == pd["f"]).all()
     a = np.asarray(mb["rms_error"], float)
     b = np.asarray(pd["rms_error"], float)
-    # a PD point that fails to integrate (its rod runs away) counts as worse
-    assert np.all(np.isfinite(a)) and np.all(np.isnan(b) | (a < b)), (a, b)
+    # a PD point that fails to integrate (its rod runs away) counts as worse; the one point
+    # where PD is not worse is 50 kg at 90 deg and 1 Hz: the load's weight along the axis
+    # (490.5 N) is the nominal one PD compensates (100 kg at 30 deg), and at 1 Hz its missing
+    # acceleration feedforward costs little
+    same_weight = (mb["M_L"] == 50.0) & (mb["theta_deg"] == 90.0) & (mb["f"] == 1.0)
+    assert np.all(np.isfinite(a)) and np.all(np.isnan(b) | (a < b) | same_weight), (a, b)
     # the model-based loop stays within a fraction of the 2 mm amplitude at every load
     assert np.all(a < 0.5 * 0.002)
-    assert example.summary(quick)["pd_not_worse"] == []
+    assert [(p["M_L"], p["theta_deg"], p["f"]) for p in example.summary(quick)["pd_not_worse"]
+            ] == [(50.0, 90.0, 1.0)]
 
 
 def test_worst_case_over_angles_and_heat_map(example, quick, tmp_path):
