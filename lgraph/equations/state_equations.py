@@ -24,6 +24,7 @@ from lgraph.expressions.parser import ValueProblem, parse_value
 
 if TYPE_CHECKING:  # pragma: no cover
     from lgraph.equations.derivation import Derivation
+    from lgraph.equations.transfer import TransferFunction
 
 __all__ = ["AlgebraicBlock", "Definition", "LinearMatrices", "Output", "State", "StateEquations"]
 
@@ -215,6 +216,53 @@ class StateEquations:
         (array([[-1000.]]), array([[1000.]]))
         """
         return linear_matrices(self, values, sparse=sparse)
+
+    def transfer_function(self, input: str | sp.Symbol, output: str | sp.Symbol, *,
+                          values: Mapping[str | sp.Symbol, Any] | None = None,
+                          s: str = "s") -> TransferFunction:
+        """Return the symbolic ``G(s) = C (sI - A)^-1 (B + E s) + D + F s`` of a linear model.
+
+        From ``input`` to ``output`` (an element variable or a state), reduced to lowest terms,
+        with :meth:`~lgraph.equations.transfer.TransferFunction.poles` and
+        :meth:`~lgraph.equations.transfer.TransferFunction.zeros`. See
+        :func:`lgraph.equations.transfer.transfer_function` (which also takes a numeric
+        linearisation).
+
+        Parameters
+        ----------
+        input : str or sympy.Symbol
+            An input's name.
+        output : str or sympy.Symbol
+            An output's or a state's name.
+        values : mapping, optional
+            Parameter values substituted first.
+        s : str
+            Name of the Laplace variable.
+
+        Returns
+        -------
+        lgraph.equations.transfer.TransferFunction
+
+        Raises
+        ------
+        lgraph.equations.transfer.TransferFunctionError
+            Unknown input or output (the valid names are listed), or nonlinear equations
+            (linearise first with :func:`lgraph.numerics.linearize`).
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("series RLC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_T("L", "electrical", ("b", "c"), "L")
+        >>> _ = g.add_A("C", "electrical", ("c", "ground"), "C")
+        >>> g.formulate().transfer_function("V_s", "V_C").expr
+        1/(C*L*s**2 + C*R*s + 1)
+        """
+        from lgraph.equations.transfer import transfer_function
+
+        return transfer_function(self, input, output, values=values, s=s)
 
     # ----------------------------------------------------------- substitution
     def subs(self, values: Mapping[str | sp.Symbol, Any]) -> StateEquations:
