@@ -8,7 +8,9 @@ python-control too.
 
 from __future__ import annotations
 
+import json
 import random
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -219,6 +221,7 @@ def test_unknown_names_are_refused_with_the_valid_names():
     assert "valid inputs: V_s" in str(exc.value)
     with pytest.raises(TransferFunctionError, match="unknown output 'V_Q'") as exc:
         eqs.transfer_function("V_s", "V_Q")
+    assert "valid outputs and states:" in str(exc.value)
     for name in ("V_R", "I_L", "V_C"):
         assert name in str(exc.value)
     m = eqs.to_matrices({"R": 1, "L": 1, "C": 1})
@@ -276,3 +279,55 @@ def test_unsolvable_poles_fall_back_to_numbers():
     with pytest.raises(TransferFunctionError, match="not solvable in radicals"):
         transfer_function(sym, "u", "y").poles()
     assert len(transfer_function(sym, "u", "y").subs({"k": 1}).poles()) == 5
+
+
+# ---------------------------------------------------------------------------- command line
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "line_tank.toml"
+
+
+def _cli(capsys, *args):
+    from lgraph.cli.main import main
+
+    capsys.readouterr()
+    try:
+        code = main([str(a) for a in args])
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_cli_linearize_tf_json_is_the_linearisation_transfer_function(capsys):
+    code, out, err = _cli(capsys, "linearize", EXAMPLE, "--input", "P_s=7e6", "--format",
+                          "json", "--tf", "P_s:P_Ctank", "--tf", "P_s:Q_Iline")
+    assert code == 0, err
+    d = json.loads(out)
+    a, b, c, dd = (np.array(d[k]) for k in "ABCD")
+    assert [(t["input"], t["output"]) for t in d["transfer_functions"]] == [
+        ("P_s", "P_Ctank"), ("P_s", "Q_Iline")]
+    for t in d["transfer_functions"]:
+        num, den = np.array(t["numerator"]), np.array(t["denominator"])
+        assert den[0] == 1.0
+        j = list(d["inputs"]).index(t["input"])  # one input: the only column of B
+        row = d["outputs"].index(t["output"])
+        for s in (0.3 + 40j, -2 + 100j, 5.0):
+            want = (c[row] @ np.linalg.solve(s * np.eye(len(a)) - a, b[:, j]) + dd[row, j])
+            assert np.isclose(np.polyval(num, s) / np.polyval(den, s), want, rtol=1e-9)
+        poles = [complex(*p) for p in t["poles"]]
+        assert np.allclose(sorted(poles, key=lambda z: z.imag),
+                           sorted((complex(*e) for e in d["eigenvalues"]), key=lambda z: z.imag),
+                           rtol=1e-9)
+        assert np.allclose(np.polyval(num, [complex(*z) for z in t["zeros"]]), 0,
+                           atol=1e-9 * np.abs(num).max())
+
+
+def test_cli_linearize_tf_text_and_errors(capsys):
+    code, out, err = _cli(capsys, "linearize", EXAMPLE, "--input", "P_s=7e6", "--tf",
+                          "P_s:P_Ctank")
+    assert code == 0, err
+    assert "transfer function P_s -> P_Ctank" in out and "G(s) = (" in out
+    assert "poles [1/s]: " in out and "zeros [1/s]: none" in out
+    for spec, needle in (("P_s", "--tf expects IN:OUT"), ("P_s:nope", "unknown output 'nope'"),
+                         ("Q:P_Ctank", "unknown input 'Q'")):
+        code, out, err = _cli(capsys, "linearize", EXAMPLE, "--input", "P_s=7e6", "--tf", spec)
+        assert code == 2 and needle in err and "Traceback" not in err, (spec, err)

@@ -71,10 +71,12 @@ def cmd_linearize(args) -> int:
 
     from lgraph import numerics
 
+    specs = _tf_specs(getattr(args, "tf", None) or [])
     target, eqs, model, given = _numeric_model(args)
     op = target.operating_point(model, eqs, given)
     inputs = dict(op.u)
     lin = numerics.linearize(model, op, inputs)
+    tfs = _transfer_functions(lin, specs)
     a = np.asarray(lin.A, dtype=float).reshape(len(lin.states), len(lin.states))
     eig = np.linalg.eigvals(a) if eqs.order else np.array([])
     out = {
@@ -97,6 +99,8 @@ def cmd_linearize(args) -> int:
 
     found = modes(a, list(lin.states)) if eqs.order else []
     out["modes"] = [m.to_dict() for m in found]
+    if tfs:
+        out["transfer_functions"] = [_tf_dict(tf) for tf in tfs]
     if args.format == "json":
         print(json.dumps(out, indent=2))
         return 0
@@ -120,7 +124,57 @@ def cmd_linearize(args) -> int:
     print("outputs: " + (", ".join(lin.outputs) or "none"))
     for k, (rows, cols) in labels.items():
         print(labelled_matrix(k, out[k], rows, cols))
+    for tf, d in zip(tfs, out.get("transfer_functions", ()), strict=True):
+        print(f"transfer function {tf.input} -> {tf.output} at the operating point:")
+        num, den = (_short(e) for e in (tf.numerator, tf.denominator))
+        print(f"  G(s) = ({num}) / ({den})")
+        for what in ("poles", "zeros"):
+            roots = ", ".join(f"{re_:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}j"
+                              for re_, im in d[what])
+            print(f"  {what} [1/s]: {roots or 'none'}")
     return 0
+
+
+def _tf_specs(specs: Sequence[str]) -> list[tuple[str, str]]:
+    """``--tf IN:OUT`` options as (input, output) pairs."""
+    pairs = []
+    for spec in specs:
+        inp, sep, out = spec.partition(":")
+        if not sep or not inp.strip() or not out.strip():
+            raise CLIError(f"--tf expects IN:OUT (an input and an output or state name, "
+                           f"e.g. --tf P_s:P_Ctank), got {spec!r}")
+        pairs.append((inp.strip(), out.strip()))
+    return pairs
+
+
+def _transfer_functions(lin, specs):
+    if not specs:
+        return []
+    from lgraph.equations.transfer import transfer_function
+
+    return [transfer_function(lin, inp, out) for inp, out in specs]
+
+
+def _short(expr) -> str:
+    """A numeric polynomial with six significant digits."""
+    import sympy as sp
+
+    return sp.sstr(expr.evalf(6))
+
+
+def _tf_dict(tf) -> dict:
+    import sympy as sp
+
+    def coeffs(p):
+        return [float(c) for c in sp.Poly(p, tf.s).all_coeffs()]
+
+    def roots(rs):
+        zs = sorted((complex(r) for r in rs), key=_eig_key)
+        return [[z.real, z.imag] for z in zs]
+
+    return {"input": tf.input, "output": tf.output, "expr": str(tf.expr),
+            "numerator": coeffs(tf.numerator), "denominator": coeffs(tf.denominator),
+            "poles": roots(tf.poles()), "zeros": roots(tf.zeros())}
 
 
 def _eig_key(z):
@@ -310,6 +364,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="constant input value (repeatable); inputs not given are zero")
         if name == "linearize":
             s.add_argument("--format", choices=("text", "json"), default="text")
+            s.add_argument("--tf", action="append", default=[], metavar="IN:OUT",
+                           help="also print the transfer function G(s) from input IN to output "
+                           "or state OUT of the linearisation, with its poles and zeros "
+                           "(repeatable)")
         else:
             s.add_argument("--t-end", type=float, required=True, help="end time [s]")
             s.add_argument("--output", metavar="FILE",

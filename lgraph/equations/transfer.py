@@ -171,8 +171,9 @@ def _result(inp: str, out: str, g: sp.Expr, s: sp.Symbol) -> TransferFunction:
 
 def _names(kind: str, name: str, valid, model: str) -> None:
     if name not in valid:
+        what = "outputs and states" if kind == "output" else f"{kind}s"
         raise TransferFunctionError(
-            f"unknown {kind} {name!r} of {model}; valid {kind}s: {', '.join(valid) or 'none'}")
+            f"unknown {kind} {name!r} of {model}; valid {what}: {', '.join(valid) or 'none'}")
 
 
 def transfer_function(model: Any, input: str | sp.Symbol, output: str | sp.Symbol, *,
