@@ -331,3 +331,14 @@ def test_cli_linearize_tf_text_and_errors(capsys):
                          ("Q:P_Ctank", "unknown input 'Q'")):
         code, out, err = _cli(capsys, "linearize", EXAMPLE, "--input", "P_s=7e6", "--tf", spec)
         assert code == 2 and needle in err and "Traceback" not in err, (spec, err)
+
+
+def test_subs_reads_strings_with_the_safe_parser_and_refuses_code(tmp_path):
+    R, L, C = sp.symbols("R L C")
+    tf = series_rlc().formulate().transfer_function("V_s", "V_C")
+    half = tf.subs({"R": "1/2", "L": 1, "C": "2*1"})
+    assert sp.simplify(half.expr - tf.expr.subs({R: sp.Rational(1, 2), L: 1, C: 2})) == 0
+    marker = tmp_path / "pwned"
+    with pytest.raises(TransferFunctionError, match="parameter R"):
+        tf.subs({"R": f"__import__('os').system('touch {marker}')"})
+    assert not marker.exists()

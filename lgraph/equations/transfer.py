@@ -23,6 +23,7 @@ from typing import Any
 import sympy as sp
 
 from lgraph.errors import FormulationError
+from lgraph.expressions.parser import ValueProblem, parse_value
 
 __all__ = ["TransferFunction", "TransferFunctionError", "transfer_function"]
 
@@ -102,8 +103,14 @@ class TransferFunction:
     def subs(self, values: Mapping[str | sp.Symbol, Any]) -> TransferFunction:
         """Return ``G(s)`` with parameters replaced by ``values`` (names or symbols),
         reduced again (numeric once every coefficient is a number)."""
-        rep = {sp.Symbol(k) if isinstance(k, str) else k: sp.sympify(v)
-               for k, v in values.items()}
+        rep, bad = {}, []
+        for k, v in values.items():
+            try:  # strings are parsed by the one safe parser, never evaluated
+                rep[sp.Symbol(k) if isinstance(k, str) else k] = parse_value(v)
+            except ValueProblem as exc:
+                bad.append(f"parameter {k}: {exc}")
+        if bad:
+            raise TransferFunctionError(bad)
         num, den = (e.xreplace(rep) for e in self._exact)
         return _result(self.input, self.output, num / den, self.s)
 
@@ -135,8 +142,7 @@ def _roots(poly_expr: sp.Expr, s: sp.Symbol, numeric: bool, what: str) -> tuple[
 def _exact_number(v: Any) -> sp.Expr:
     """A matrix entry as sympy: floats as the exact decimal they print as."""
     if isinstance(v, sp.Basic):
-        return sp.sympify(v).xreplace({f: sp.Rational(repr(float(f)))
-                                       for f in v.atoms(sp.Float)})
+        return v.xreplace({f: sp.Rational(repr(float(f))) for f in v.atoms(sp.Float)})
     if isinstance(v, complex) or (hasattr(v, "imag") and v.imag):
         return sp.Rational(repr(float(v.real))) + sp.I * sp.Rational(repr(float(v.imag)))
     if isinstance(v, int | bool):
