@@ -382,15 +382,15 @@ def test_cache_dir_empty_variable_means_default(monkeypatch):
 
 @pytest.mark.skipif(not hasattr(os, "getuid"), reason="POSIX permissions")
 def test_cache_folder_is_made_private(tmp_path):
-    from lgraph.numerics import jit
+    from lgraph import cachedir
 
     shared = tmp_path / "shared"
     shared.mkdir(mode=0o777)
     os.chmod(shared, 0o777)
-    assert jit._private(shared)
+    assert cachedir.private(shared, "numba cache")
     assert shared.stat().st_mode & 0o777 == 0o700
     fresh = tmp_path / "fresh" / "numba"
-    assert jit._private(fresh)
+    assert cachedir.private(fresh, "numba cache")
     assert fresh.stat().st_mode & 0o777 == 0o700
 
 

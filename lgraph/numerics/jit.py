@@ -106,11 +106,6 @@ def cache_dir() -> Path:
     return cachedir.folder("numba")
 
 
-def _private(folder: Path) -> bool:
-    """:func:`lgraph.cachedir.private` for the numba cache."""
-    return cachedir.private(folder, "numba cache")
-
-
 def _lsolve_jit(a, b):
     """Solve the small dense system ``a x = b`` (lists) by Gaussian elimination with partial
     pivoting; a singular matrix gives NaN, so the Newton loop fails and Python takes over."""
