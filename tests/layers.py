@@ -10,6 +10,7 @@ imports through front doors and any violation.
 from __future__ import annotations
 
 import ast
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -124,7 +125,9 @@ def imports_of(path: Path, root: Path, modules: set[str]) -> list[Import]:
 
 def all_imports(root: Path) -> list[Import]:
     """Every import of every module under ``root`` (the ``lgraph`` folder)."""
-    files = sorted(root.rglob("*.py"))
+    # os.walk does not follow symbolic links: a checkout that links components/ into lgraph/
+    # (a git worktree set up for development) is scanned as the clone is
+    files = sorted(Path(d) / n for d, _, names in os.walk(root) for n in names if n.endswith(".py"))
     modules = {module_name(f, root) for f in files}
     out: list[Import] = []
     for f in files:
