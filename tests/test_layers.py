@@ -35,7 +35,8 @@ def test_every_module_is_in_a_wing():
 
 def _planted(tmp_path: Path, rel: str, code: str, *, at_top: bool) -> Path:
     copy = tmp_path / "lgraph"
-    shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT, copy, symlinks=True,
+                    ignore=shutil.ignore_patterns("__pycache__"))
     target = copy / rel
     text = target.read_text()
     if at_top:
