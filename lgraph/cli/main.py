@@ -48,7 +48,7 @@ def _target(args):
 
 
 def cmd_equations(args) -> int:
-    eqs = _target(args).equations()
+    eqs = _target(args).equations(symbolic=args.symbolic)
     if args.format == "json":
         print(json.dumps(eqs.to_dict(), indent=2))
     elif args.format == "latex":
@@ -352,6 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(e)
     e.add_argument("--format", choices=("text", "latex", "json", "markdown"), default="text",
                    help="markdown prints the step-by-step derivation report")
+    e.add_argument("--symbolic", action="store_true",
+                   help="keep the netlist's [parameters] as symbols instead of substituting "
+                   "their numbers (--set values too); a prebuilt system's equations are "
+                   "symbolic already")
     e.set_defaults(func=cmd_equations)
     for name, func, hlp in (
         ("linearize", cmd_linearize, "operating point, linear matrices and eigenvalues"),

@@ -116,11 +116,12 @@ class Target:
         return cls(name, system=system, settings=sets, point=point)
 
     # ------------------------------------------------------------------ model
-    def equations(self):
-        """Netlist: equations with the parameter values; system: the symbolic equations."""
+    def equations(self, *, symbolic: bool = False):
+        """Netlist: equations with the parameter values (``symbolic``: with the parameters
+        as symbols); system: the symbolic equations (whatever ``symbolic`` says)."""
         if self.netlist is not None:
             self._announce()
-            return self.netlist.formulate()
+            return self.netlist.formulate(symbolic=symbolic)
         return self.point.equations
 
     def _announce(self) -> None:

@@ -89,10 +89,33 @@ class Netlist:
         """This netlist as TOML text (:func:`lgraph.io.netlist.dumps`)."""
         return dumps(self)
 
-    def formulate(self):
-        """State equations with the ``[parameters]`` values substituted."""
+    def formulate(self, *, symbolic: bool = False):
+        """State equations with the ``[parameters]`` values substituted, or kept as symbols.
+
+        Parameters
+        ----------
+        symbolic : bool
+            Keep every ``[parameters]`` entry as the symbol of its name (``R1``, not
+            ``5e8``): printing, LaTeX and the derivation report then show the symbols, and a
+            ``[[definition]]`` that uses a parameter shows it as itself. Numbers written
+            literally in an element (``k = 0.05``) have no name and stay numbers.
+
+        Examples
+        --------
+        >>> from lgraph import netlist
+        >>> nl = netlist.loads(
+        ...     'name = "drain"\\n[parameters]\\nR1 = 5.0e8\\n'
+        ...     '[[element]]\\nname = "Ps"\\nkind = "across_source"\\ndomain = "hydraulic"\\n'
+        ...     'nodes = ["s", "ground"]\\nvalue = "P_s"\\n'
+        ...     '[[element]]\\nname = "Rout"\\nkind = "D"\\ndomain = "hydraulic"\\n'
+        ...     'nodes = ["s", "ground"]\\nvalue = "R1"\\n')
+        >>> nl.formulate(symbolic=True).parameters
+        (R1,)
+        >>> nl.formulate().parameters
+        ()
+        """
         eqs, values = self.parametric()
-        return eqs.subs(values)
+        return eqs if symbolic else eqs.subs(values)
 
     def parametric(self):
         """State equations with the ``[parameters]`` kept as symbols, and the values of those
