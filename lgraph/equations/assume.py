@@ -1,5 +1,5 @@
-"""Expressions under stated inequalities: ``sign``, ``Abs``, ``Heaviside``, ``Min``/``Max`` and
-``Piecewise`` conditions settled where the inequalities decide them.
+"""Expressions under stated inequalities: ``sign``, ``Abs``, ``signed_sqrt``, ``Heaviside``,
+``Min``/``Max`` and ``Piecewise`` conditions settled where the inequalities decide them.
 
 A derived law is written for every sign of its arguments (an orifice flow is
 ``sign(P_1 - P_s)*sqrt(Abs(P_1 - P_s))``); a paper states the operating region it assumes
@@ -11,6 +11,10 @@ arithmetic, no floating-point tolerance), and an argument the region does not de
 is not affine in the assumed symbols, or that changes sign inside the region) is left as it
 is. The result equals the original at every point of the region (``tests/test_assume.py``
 checks it at random points), not outside it.
+
+The laws of :mod:`lgraph.expressions.functions` written with ``sign`` and ``Abs``
+(``signed_sqrt(x) = sign(x) sqrt(|x|)``, ``signed_square``) are rewritten so when the sign of
+their argument is decided.
 
 Decisions:
 
@@ -281,10 +285,19 @@ def _step(expr: sp.Expr, region: Region) -> sp.Expr:
         if isinstance(node, Relational):
             v = _truth(node, region)
             return node if v is None else sp.true if v else sp.false
+        if _signed(node) and all(region.sign(a) is not None for a in node.args):
+            return node.rewrite(sp.Abs)  # signed_sqrt(x) -> sign(x)*sqrt(Abs(x)), settled next
         return node
 
     kinds = (sp.sign, sp.Abs, sp.Heaviside, sp.Min, sp.Max, Relational)
-    return expr.replace(lambda n: isinstance(n, kinds), settle)
+    return expr.replace(lambda n: isinstance(n, kinds) or _signed(n), settle)
+
+
+def _signed(node) -> bool:
+    """A function of lgraph's laws written with ``sign``/``Abs`` (``signed_sqrt``,
+    ``signed_square``: :mod:`lgraph.expressions.functions`)."""
+    return (isinstance(node, sp.Function) and not isinstance(node, (sp.sign, sp.Abs))
+            and hasattr(type(node), "_eval_rewrite_as_Abs"))
 
 
 def under(expr: sp.Expr, assumptions: Iterable[str | Relational] | Region, *,

@@ -387,6 +387,35 @@ class StateEquations:
                 *(o.expr for o in self.outputs), *(d.expr for d in self.definitions),
                 *(c.expr for c in self.constraints))
 
+    def under(self, assumptions) -> StateEquations:
+        """Return a copy valid where ``assumptions`` hold, with every ``sign``, ``Abs``,
+        ``Heaviside``, ``Min``/``Max`` and ``Piecewise`` condition they decide settled
+        (:func:`lgraph.equations.assume.under`; exact, not valid outside the region).
+
+        Parameters
+        ----------
+        assumptions : iterable of str or sympy relational
+            Affine inequalities on the states, inputs, parameters, algebraic unknowns or time
+            (``["0 < P_1 < P_s"]``); any other name, an equality or a contradiction is refused
+            (:class:`lgraph.equations.assume.AssumptionError`).
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("drain")
+        >>> _ = g.add_across_source("Ps", "hydraulic", ("s", "ground"), "P_s")
+        >>> _ = g.add_D("O", "hydraulic", ("s", "ground"),
+        ...             admittance="G*sign(across)*sqrt(Abs(across))")
+        >>> g.formulate().under(["P_s > 0"]).output("Q_O")
+        G*sqrt(P_s)
+        """
+        from lgraph.equations.assume import Region, parse_assumptions, under
+
+        known = {*self.state_symbols, *self.inputs, *self.parameters, *self.algebraic_symbols,
+                 *self.definition_symbols, self.time}
+        region = Region(parse_assumptions(assumptions, symbols=known))
+        return self.map(lambda e: under(e, region))
+
     # ---------------------------------------------------------------- naming
     def rename(self, mapping: Mapping[str | sp.Symbol, str]) -> StateEquations:
         """Return a copy with variables renamed to the names of one's own model.

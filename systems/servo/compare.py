@@ -32,6 +32,7 @@ from typing import Any
 import sympy as sp
 
 from lgraph import parse_value
+from lgraph.equations.assume import AssumptionError, parse_assumptions
 from lgraph.progress import logger
 from lgraph.systems.servo.modelview import ModelView
 from lgraph.systems.servo.printed import NOMENCLATURE, PRINTED, PrintedEquation
@@ -48,6 +49,7 @@ from lgraph.systems.servo.resolve import (
     K_SV,
     Context,
     close_gain,
+    compact,
     meaning_expr,
     resolve,
     simplified,
@@ -55,6 +57,7 @@ from lgraph.systems.servo.resolve import (
     to_model,
     vanishes,
 )
+from lgraph.systems.servo.terms import term_by_term
 
 __all__ = ["Finding", "ModelView", "compare", "compare_equation", "findings_to_json"]
 
@@ -108,8 +111,10 @@ def _line(left_text: str, right_text: str, eq: PrintedEquation, ctx: Context,
                 "reason": str(exc)}
     notes = list(ctx.notes)
     diff = simplified(lm - rm)
-    derived = simplified(rm if lm.is_Symbol else lm)
+    derived = simplified(compact(rm if lm.is_Symbol else lm, ctx))
     holds = diff == 0 or vanishes(lm - rm, size(lm) + size(rm), ctx, seed)
+    if ctx.region and not lm.is_Symbol:  # term by term, the derived side as their sum
+        out["terms"], derived = term_by_term(compact(rm, ctx), derived, ctx, seed)
     out.update(derived=f"{show(left)} = {derived}", difference="0" if holds else str(diff),
                derived_expr=(displayed(left), derived))
     if holds:
@@ -128,13 +133,20 @@ def _context(eq: PrintedEquation, views: Mapping[str, ModelView],
     subs: dict[sp.Symbol, sp.Expr] = {}
     branch = None
     identities = []
+    region = []
     for a in eq.assumptions:
-        if ">" in a or "<" in a:
-            name, op, value = re.match(r"\s*(\w+)\s*([<>])\s*(\S+)", a).groups()
-            if name != "i_sv" or float(value) != 0:
-                raise NotComparable(f"the condition {a!r} is not a sign of the current")
+        current = re.fullmatch(r"\s*i_sv\s*([<>])\s*0\s*", a)
+        if current:
             i_n = next(iter(views.values())).values["i_N"]
-            branch = (0.0, i_n) if op == ">" else (-i_n, 0.0)
+            branch = (0.0, i_n) if current.group(1) == ">" else (-i_n, 0.0)
+            continue
+        if ">" in a or "<" in a:  # the operating region: inequalities on model variables
+            eqs0 = next(iter(views.values())).equations
+            known = {*eqs0.state_symbols, *eqs0.inputs, *eqs0.parameters}
+            try:
+                region += parse_assumptions([a], symbols=known)
+            except AssumptionError as exc:
+                raise NotComparable(str(exc)) from None
             continue
         name, value = (x.strip() for x in a.split("="))
         model = parse_value(NOMENCLATURE[name].model)
@@ -150,7 +162,7 @@ def _context(eq: PrintedEquation, views: Mapping[str, ModelView],
         identities.append((name, value))
     chosen = None
     for view in views.values():
-        ctx = Context(view, subs, branch, definition)
+        ctx = Context(view, subs, branch, definition, region=tuple(region))
         try:
             if all(vanishes(meaning_expr(n, ctx) - to_model(parse_value(v), ctx),
                              sp.S.One, ctx, 1) for n, v in identities):
@@ -215,7 +227,8 @@ def _mirrored(eq: PrintedEquation, views, definition, ctx: Context,
         return text
 
     lo, hi = ctx.branch
-    other = Context(ctx.view, ctx.substitutions, (-hi, -lo), ctx.definition)
+    other = Context(ctx.view, ctx.substitutions, (-hi, -lo), ctx.definition,
+                    region=ctx.region)
     tag = "i_sv < 0" if hi > 0 else "i_sv > 0"
     out = []
     for k, (left, right) in enumerate(eq.lines):

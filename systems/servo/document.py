@@ -42,6 +42,22 @@ def _latex_line(line: dict) -> str:
     return rf"{sp.latex(left.xreplace(dots))} = {sp.latex(right)}"
 
 
+def _terms_table(f: Finding) -> list[str]:
+    """The lines compared term by term (under the operating region): one row per term."""
+    rows = [(ln["printed"].split(" = ")[0], t) for ln in f.lines for t in ln.get("terms", ())]
+    if not rows:
+        return []
+    out = ["Term by term (the derived side in the form that holds where the operating region's "
+           "inequalities hold, `lgraph.equations.assume.under`; each coefficient of a square "
+           "root against the printed one):", "",
+           "| line | term | printed coefficient | derived coefficient | agrees |",
+           "|---|---|---|---|---|"]
+    for left, t in rows:
+        out.append(f"| `{left}` | `{t['term']}` | `{t['printed']}` | `{t['derived']}` | "
+                   f"{'yes' if t['agrees'] else 'no'} |")
+    return [*out, ""]
+
+
 def _dotted(name: str) -> str:
     """``\\dot{P}_{CL1}`` for ``P_CL1``."""
     base, _, sub = sp.latex(sp.Symbol(name)).partition("_")
@@ -161,6 +177,7 @@ def document(variant: str, views: Mapping[str, ModelView], findings: Sequence[Fi
         if eq.assumptions:
             out += ["Under the paper's assumptions: " + ", ".join(f"`{a}`" for a in
                                                                    eq.assumptions) + ".", ""]
+        out += _terms_table(f)
         if f.reason:
             out += ["Finding: " + f.reason + ".", ""]
     gains = derived_gains(views)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import random
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -40,6 +41,21 @@ class ModelView:
     values: Mapping[str, float]
     ranges: Mapping[str, tuple[float, float]]
     _cache: dict = field(default_factory=dict, repr=False)
+
+    # ------------------------------------------------------------------ content
+    def fingerprint(self) -> str:
+        """A hash of what the comparison sees: every expression of the equations (``srepr``),
+        the extra quantities, the values and the ranges (a key for caching what is derived
+        from this view)."""
+        if "fingerprint" not in self._cache:
+            eqs = self.equations
+            h = hashlib.sha256(self.name.encode())
+            h.update(sp.srepr((eqs.state_symbols, eqs.inputs, eqs.parameters,
+                               eqs.algebraic_symbols, eqs.expressions())).encode())
+            h.update(sp.srepr(tuple(sorted(self.extra.items()))).encode())
+            h.update(repr((sorted(self.values.items()), sorted(self.ranges.items()))).encode())
+            self._cache["fingerprint"] = h.hexdigest()
+        return self._cache["fingerprint"]
 
     # ------------------------------------------------------------------ symbols
     def symbols(self) -> dict[str, sp.Expr]:

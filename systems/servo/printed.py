@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["NOMENCLATURE", "PRINTED", "Meaning", "PrintedEquation"]
+__all__ = ["NOMENCLATURE", "PRINTED", "REGION", "Meaning", "PrintedEquation"]
 
 
 @dataclass(frozen=True)
@@ -37,8 +37,10 @@ class PrintedEquation:
         cutset balance), ``"valve"`` (land conductances or resistances as functions of the
         current), ``"control"`` (the control-oriented description).
     assumptions : tuple of str
-        What the paper says it assumes for this equation, as substitutions ``"NAME = VALUE"``
-        or conditions on the current (``"i_sv > 0"``), transcribed from the text around it.
+        What the paper says it assumes for this equation, as substitutions ``"NAME = VALUE"``,
+        conditions on the current (``"i_sv > 0"``) or the operating region (affine
+        inequalities on model variables, ``"0 < P_1 < P_s"``: :data:`REGION`), transcribed
+        from the text around it.
     note : str
         The paper's own words about the equation.
     mirror : tuple of (str, str)
@@ -153,6 +155,11 @@ NOMENCLATURE: dict[str, Meaning] = {
     "K_svo": Meaning("N/s", "", "value of the servovalve gain term for i_sv = 0 (Eq. 19)"),
 }
 
+#: The operating region the paper assumes for the control-oriented model (Eqs. 20-21: the
+#: chamber pressures between tank and supply, so ``sqrt(P_s - P_1)`` is real): inequalities
+#: on model variables, under which the derived expressions are shown and compared term by term.
+REGION = ("0 < P_1 < P_s", "0 < P_2 < P_s")
+
 #: The printed Eqs. (5)-(21), in the paper's order.
 PRINTED: tuple[PrintedEquation, ...] = (
     PrintedEquation(
@@ -238,7 +245,7 @@ PRINTED: tuple[PrintedEquation, ...] = (
         (("K_sv*i_sv + K_svo", "(G_RPA*sqrt(P_s - P_1) - G_RPB*sqrt(P_1))*A_1/C_1 "
                                "+ (G_RPA*sqrt(P_2) - G_RPB*sqrt(P_s - P_2))*A_2/C_2"),),
         "control",
-        assumptions=("R_in = oo", "P_p = P_s", "P_T = 0", "i_sv > 0"),
+        assumptions=("R_in = oo", "P_p = P_s", "P_T = 0", "i_sv > 0", *REGION),
         note="Provided that the pump and tank pressures can approximate the inlet and outlet "
              "pressure of the servovalve.",
         mirror=(("K_m", "K_l"),),
@@ -254,7 +261,7 @@ PRINTED: tuple[PrintedEquation, ...] = (
          ("K_svo(P_1, P_2, P_3)", "C_Ro**(-1/2)*(A_1/C_1*(sqrt(P_s - P_1) - sqrt(P_1)) "
                    "+ A_2/C_2*(sqrt(P_2) - sqrt(P_s - P_2)))")),
         "control",
-        assumptions=("R_in = oo", "P_p = P_s", "P_T = 0", "i_sv > 0"),
+        assumptions=("R_in = oo", "P_p = P_s", "P_T = 0", "i_sv > 0", *REGION),
         note="Replacing the G_R according to Eq. (17), (20) yields (21).",
         mirror=(("K_m", "K_l"),),
     ),

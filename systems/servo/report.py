@@ -20,7 +20,7 @@ from lgraph.systems.servo.compare import Finding, compare, findings_to_json
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.views import model_views
 
-__all__ = ["compare_paper", "derived_gains"]
+__all__ = ["compare_paper", "comparison", "derived_gains"]
 
 COMMAND = "lgraph compare-paper servo --format markdown --output docs/servo-equations.md"
 
@@ -47,8 +47,7 @@ def compare_paper(variant: str = "servo", params: ServoParameters | None = None,
 
     step("deriving the model views (memoised after the first run)")
     views = model_views(params, variant=variant)
-    step("comparing the printed equations with the derived model")
-    findings = compare(views)
+    findings = comparison(views, step)
     if fmt == "json":
         text = json.dumps(findings_to_json(variant, findings), indent=2)
     elif fmt == "markdown":
@@ -60,6 +59,38 @@ def compare_paper(variant: str = "servo", params: ServoParameters | None = None,
         text = _text(variant, findings)
     step("done")
     return text
+
+
+def comparison(views, step=None) -> list[Finding]:
+    """``compare(views)``, or the findings an earlier run stored for the same model views.
+
+    The findings (with the resolved and simplified expressions they hold) are kept in the
+    private derived-data memo (:func:`lgraph.memo.remember`: HMAC-authenticated entries in
+    ``$LGRAPH_CACHE_DIR/derived``, never an unsigned pickle loaded) under a key made of the
+    fingerprint of every model view (:meth:`ModelView.fingerprint`: equations, extra
+    quantities, parameter values, ranges), the printed equations, and the versions and source
+    of lgraph, the components and this package. A changed parameter or a changed line of code
+    is another key. ``step`` (optional) is told whether the comparison ran or was loaded.
+    """
+    from lgraph.memo import remember
+    from lgraph.systems.servo.plant import SOURCES
+    from lgraph.systems.servo.printed import PRINTED
+
+    say = step or (lambda line: None)
+    ran = []
+
+    def run() -> list[Finding]:
+        ran.append(True)
+        say("comparing the printed equations with the derived model (cached for the next "
+            "run)")
+        return compare(views)
+
+    key = (tuple((name, v.fingerprint()) for name, v in sorted(views.items())), PRINTED)
+    findings = remember("servo compare-paper findings", key, run, sources=SOURCES,
+                        expect=list)
+    if not ran:
+        say("comparison loaded from the cache (same model views, parameters and lgraph)")
+    return findings
 
 
 def _text(variant: str, findings: list[Finding]) -> str:
@@ -80,24 +111,30 @@ def derived_gains(views=None) -> dict[str, dict[str, sp.Expr]]:
 
     ``y = dF_p/dt + A_p v_p`` (``F_p = A_1 P_1 - A_2 P_2``, differentiated along the derived
     equations, cross-port leakage neglected) is affine in the current on each branch; ``K_sv``
-    is its slope, ``K_sv,o`` its value at zero current.
+    is its slope, ``K_sv,o`` its value at zero current. Both are written in the form that
+    holds in the paper's operating region (:data:`~lgraph.systems.servo.printed.REGION`,
+    ``0 < P_1 < P_s``: ``sqrt(P_s - P_1)`` where the exact law has
+    ``sign(P_1 - P_s) sqrt(|P_1 - P_s|)``).
 
     Returns
     -------
     dict
         ``{"i_sv > 0": {"y": ..., "K_sv": ..., "K_svo": ...}, "i_sv < 0": {...}}``.
     """
+    from lgraph.equations.assume import parse_assumptions
+    from lgraph.systems.servo.printed import REGION
     from lgraph.systems.servo.reading import read_printed
-    from lgraph.systems.servo.resolve import Context, resolve
+    from lgraph.systems.servo.resolve import Context, compact, resolve
 
     views = views or model_views()
     view = views["ideal"]
     i = sp.Symbol("i_sv")
     n = view.values["i_N"]
+    region = tuple(parse_assumptions(REGION))
     out = {}
     for tag, branch in (("i_sv > 0", (0.0, n)), ("i_sv < 0", (-n, 0.0))):
-        ctx = Context(view, {sp.Symbol("G_in"): sp.S.Zero}, branch, None)
-        y = resolve(read_printed("d(F_p) + A_p*v_p"), ctx)
+        ctx = Context(view, {sp.Symbol("G_in"): sp.S.Zero}, branch, None, region=region)
+        y = compact(resolve(read_printed("d(F_p) + A_p*v_p"), ctx), ctx)
         slope = sp.factor_terms(sp.simplify(sp.diff(y, i)))
         out[tag] = {"y": y, "K_sv": slope, "K_svo": sp.factor_terms(sp.simplify(y - slope * i))}
     return out

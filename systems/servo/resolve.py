@@ -12,6 +12,7 @@ from sympy.functions.elementary.hyperbolic import HyperbolicFunction
 from sympy.functions.elementary.trigonometric import TrigonometricFunction
 
 from lgraph import parse_value
+from lgraph.equations.assume import Region, under
 from lgraph.systems.servo.modelview import ModelView
 from lgraph.systems.servo.printed import NOMENCLATURE
 from lgraph.systems.servo.reading import (
@@ -30,6 +31,30 @@ class Context:
     branch: tuple[float, float] | None
     definition: Printed | None  # Eq. (19)'s right side, defining K_sv i + K_svo
     notes: list[str] = field(default_factory=list)
+    #: The operating region the paper states (``0 < P_1 < P_s``), as sympy inequalities; the
+    #: derived expressions are shown under it together with the branch's sign of the current
+    region: tuple = ()
+    _region: Any = field(default=None, repr=False)
+
+
+def operating_region(ctx: Context) -> Region | None:
+    """The stated region with the branch's sign of the current (None without a stated
+    region)."""
+    if not ctx.region:
+        return None
+    if ctx._region is None:
+        i = sp.Symbol("i_sv")
+        sign = [] if ctx.branch is None else [i > 0 if ctx.branch[1] > 0 else i < 0]
+        ctx._region = Region([*ctx.region, *sign])
+    return ctx._region
+
+
+def compact(expr: sp.Expr, ctx: Context) -> sp.Expr:
+    """``expr`` in the form that holds in the operating region (``sign(P_1 - P_s)
+    sqrt(|P_1 - P_s|)`` becomes ``-sqrt(P_s - P_1)``: :func:`lgraph.equations.assume.under`);
+    unchanged without a stated region."""
+    region = operating_region(ctx)
+    return expr if region is None else under(expr, region)
 
 
 def meaning_expr(name: str, ctx: Context) -> sp.Expr:
