@@ -48,15 +48,25 @@ def _target(args):
 
 
 def cmd_equations(args) -> int:
-    eqs = _target(args).equations(symbolic=args.symbolic)
+    target = _target(args)
+    eqs = target.equations(symbolic=args.symbolic)
+    values = {}  # --symbolic on a netlist: the numbers the numeric commands substitute
+    if args.symbolic and target.netlist is not None:
+        values = target.netlist.parametric()[1]
     if args.format == "json":
-        print(json.dumps(eqs.to_dict(), indent=2))
+        d = eqs.to_dict()
+        if values:
+            d["parameter_values"] = values
+        print(json.dumps(d, indent=2))
     elif args.format == "latex":
         print(eqs.latex())
     elif args.format == "markdown":
         print(eqs.report())
     else:
         print(eqs)
+        if values:
+            print("parameter values (substituted by the numeric commands): "
+                  + ", ".join(f"{k} = {v:.6g}" for k, v in sorted(values.items())))
     return 0
 
 
@@ -354,8 +364,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="markdown prints the step-by-step derivation report")
     e.add_argument("--symbolic", action="store_true",
                    help="keep the netlist's [parameters] as symbols instead of substituting "
-                   "their numbers (--set values too); a prebuilt system's equations are "
-                   "symbolic already")
+                   "their numbers (text and json also list the values, --set ones included); "
+                   "a prebuilt system's equations are symbolic already")
     e.set_defaults(func=cmd_equations)
     for name, func, hlp in (
         ("linearize", cmd_linearize, "operating point, linear matrices and eigenvalues"),

@@ -22,7 +22,8 @@ Decisions:
   every assumption is strict (the region is then open, and a non-constant affine function
   does not reach its supremum on an open set); ``a > 0`` alike; ``a = 0`` when ``a`` is zero
   over the whole region.
-- ``a <= 0`` (for ``Min``/``Max``) when the supremum over the closed region is at most zero.
+- ``a <= 0`` (for ``Abs``, ``Min``/``Max`` and non-strict conditions) when the supremum over
+  the closed region is at most zero.
 
 Examples
 --------
@@ -274,8 +275,10 @@ def _step(expr: sp.Expr, region: Region) -> sp.Expr:
             s = region.sign(node.args[0])
             return node if s is None else sp.Integer(s)
         if isinstance(node, sp.Abs):
-            s = region.sign(node.args[0])
-            return node if s is None else s * node.args[0]
+            a = node.args[0]
+            if region.nonpositive(-a):
+                return a
+            return -a if region.nonpositive(a) else node
         if isinstance(node, sp.Heaviside):
             s = region.sign(node.args[0])
             return node if s in (None, 0) else sp.Integer(1 if s > 0 else 0)
@@ -311,8 +314,9 @@ def under(expr: sp.Expr, assumptions: Iterable[str | Relational] | Region, *,
     assumptions : iterable of str or sympy relational, or Region
         Affine inequalities (``"0 < P_1 < P_s"``, ``"i_sv > 0"``); see the module.
     symbols : iterable of symbols or names, optional
-        The known symbols (default: those of ``expr``); an assumption on another name is
-        refused.
+        The known symbols; an assumption on another name is refused. By default every
+        assumption must name at least one symbol of ``expr`` (``0 < P_1 < P_s`` for an
+        expression in ``P_1``), the others it names bound those.
 
     Returns
     -------
@@ -335,9 +339,18 @@ def under(expr: sp.Expr, assumptions: Iterable[str | Relational] | Region, *,
     """
     if isinstance(assumptions, Region):
         region = assumptions
+    elif symbols is not None:
+        region = Region(parse_assumptions(assumptions, symbols=symbols))
     else:
-        known = expr.free_symbols if symbols is None else symbols
-        region = Region(parse_assumptions(assumptions, symbols=known))
+        assumptions = list(assumptions)
+        off = [str(a) for a in assumptions
+               if not {s.name for r in _read(a)[0] for s in r.free_symbols}
+               & {s.name for s in expr.free_symbols}]
+        if off and all(_read(a)[0] for a in assumptions):
+            raise AssumptionError([f"assumption {a!r} names no symbol of the expression "
+                                   f"({', '.join(sorted(map(str, expr.free_symbols)))}); "
+                                   "pass symbols= to allow other names" for a in off])
+        region = Region(parse_assumptions(assumptions))
     out = expr
     for _ in range(8):  # settling an inner Abs can decide an outer sign
         new = _step(out, region)
