@@ -9,8 +9,10 @@ Prints a table; the baseline, measured in the same run, is formulating the hand-
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -43,13 +45,25 @@ def main(argv=None) -> int:
                 plant.symbolic_equations(variant, ideal_supply=ideal)
             label = f"derive {variant}" + (" (ideal supply)" if ideal else "")
             rows.append((label, best(derive, args.repeat)))
-    for cmd in (["equations", "servo"], ["linearize", "servo", "--format", "json"],
-                ["compare-paper", "servo", "--format", "json"]):
+    for cmd in (["equations", "servo"], ["linearize", "servo", "--format", "json"]):
         def run(cmd=cmd):
             subprocess.run([sys.executable, "-m", "lgraph", *cmd], check=True,
                            stdout=subprocess.DEVNULL)
-        rows.append(("lgraph " + " ".join(cmd) + " (new process)",
-                     best(run, 1 if cmd[0] == "compare-paper" else args.repeat)))
+        rows.append(("lgraph " + " ".join(cmd) + " (new process)", best(run, args.repeat)))
+    # compare-paper in a fresh cache folder: the first run derives and compares, the second
+    # loads the findings cached per model view (systems/servo/report.py, comparison)
+    cmd = ["compare-paper", "servo", "--format", "json"]
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "LGRAPH_CACHE_DIR": tmp}
+        outs = []
+        for label in ("first run, empty cache", "second run, cache hit"):
+            t0 = time.perf_counter()
+            outs.append(subprocess.run([sys.executable, "-m", "lgraph", *cmd], check=True,
+                                       env=env, capture_output=True).stdout)
+            rows.append((f"lgraph {' '.join(cmd)} (new process, {label})",
+                         time.perf_counter() - t0))
+        if outs[0] != outs[1]:
+            raise SystemExit("compare-paper: the cached report differs from the first one")
     width = max(len(r[0]) for r in rows)
     print(f"{'step':<{width}}  {'time [s]':>9}  {'ratio':>7}")
     for label, t in rows:

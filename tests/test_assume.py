@@ -97,7 +97,7 @@ def test_bad_assumptions_are_refused_all_at_once():
 def test_hostile_text_is_never_evaluated(tmp_path):
     marker = tmp_path / "ran"
     text = f'__import__("pathlib").Path("{marker}").touch() < 1'
-    with pytest.raises(AssumptionError, match="not allowed|cannot read"):
+    with pytest.raises(AssumptionError, match=r"not allowed|cannot read"):
         parse_assumptions([text])
     assert not marker.exists()
 

@@ -30,7 +30,8 @@ def counted(monkeypatch, tmp_path):
 
     def compare(views):
         calls.append(views)
-        return [Finding("20", "agrees", "printed", f"derived for M_L = {views['full'].values['M_L']}",
+        derived = f"derived for M_L = {views['full'].values['M_L']}"
+        return [Finding("20", "agrees", "printed", derived,
                         "0", "")]
 
     monkeypatch.setattr(report, "compare", compare)

@@ -75,10 +75,9 @@ def test_the_derived_gains_have_the_papers_eq_21_coefficients(views):
 
 
 def test_the_compact_form_equals_the_exact_law_in_the_region_only(views):
+    from lgraph.equations.assume import parse_assumptions
     from lgraph.systems.servo.reading import read_printed
     from lgraph.systems.servo.resolve import Context, compact, resolve
-
-    from lgraph.equations.assume import parse_assumptions
 
     view = views["ideal"]
     n = view.values["i_N"]
