@@ -41,14 +41,14 @@ def counted(monkeypatch, tmp_path):
 def test_a_second_run_loads_the_findings_and_a_changed_parameter_misses(counted, tmp_path):
     views = servo_memo.model_views()
     log1, log2, log3 = [], [], []
-    first = report.comparison(views, log1.append)
-    second = report.comparison(views, log2.append)
+    first = report.comparison(views, step=log1.append)
+    second = report.comparison(views, step=log2.append)
     assert len(counted) == 1 and second == first
     assert any("comparing the printed equations" in m for m in log1)
     assert log2 == ["comparison loaded from the cache (same model views, parameters and "
                     "lgraph)"]
     other = servo_memo.model_views(ServoParameters(M_L=500.0))
-    third = report.comparison(other, log3.append)
+    third = report.comparison(other, step=log3.append)
     assert len(counted) == 2 and third != first
     assert any("comparing the printed equations" in m for m in log3)
     assert list((tmp_path / "cache" / "derived").glob("*.pickle"))
@@ -67,7 +67,7 @@ def test_an_unauthenticated_entry_is_never_unpickled(counted, tmp_path):
     for e in entries:  # a forged entry: a plain pickle that would run code when loaded
         e.write_bytes(pickle.dumps(_Boom()))
     log = []
-    report.comparison(views, log.append)
+    report.comparison(views, step=log.append)
     assert not (tmp_path / "cache" / "UNPICKLED").exists()
     assert len(counted) == 2 and "loaded from the cache" not in " ".join(log)
 

@@ -9,7 +9,7 @@ a source); they are separate symbols named ``<input>_dot``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -387,7 +387,7 @@ class StateEquations:
                 *(o.expr for o in self.outputs), *(d.expr for d in self.definitions),
                 *(c.expr for c in self.constraints))
 
-    def under(self, assumptions) -> StateEquations:
+    def under(self, assumptions: Iterable[str | sp.Basic]) -> StateEquations:
         """Return a copy valid where ``assumptions`` hold, with every ``sign``, ``Abs``,
         ``Heaviside``, ``Min``/``Max`` and ``Piecewise`` condition they decide settled
         (:func:`lgraph.equations.assume.under`; exact, not valid outside the region).

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable, Mapping
 
 import sympy as sp
 
 from lgraph.progress import logger
-from lgraph.systems.servo.compare import Finding, compare, findings_to_json
+from lgraph.systems.servo.compare import Finding, ModelView, compare, findings_to_json
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.views import model_views
 
@@ -47,7 +48,7 @@ def compare_paper(variant: str = "servo", params: ServoParameters | None = None,
 
     step("deriving the model views (memoised after the first run)")
     views = model_views(params, variant=variant)
-    findings = comparison(views, step)
+    findings = comparison(views, step=step)
     if fmt == "json":
         text = json.dumps(findings_to_json(variant, findings), indent=2)
     elif fmt == "markdown":
@@ -61,7 +62,8 @@ def compare_paper(variant: str = "servo", params: ServoParameters | None = None,
     return text
 
 
-def comparison(views, step=None) -> list[Finding]:
+def comparison(views: Mapping[str, ModelView], *,
+               step: Callable[[str], None] | None = None) -> list[Finding]:
     """``compare(views)``, or the findings an earlier run stored for the same model views.
 
     The findings (with the resolved and simplified expressions they hold) are kept in the
@@ -70,7 +72,26 @@ def comparison(views, step=None) -> list[Finding]:
     fingerprint of every model view (:meth:`ModelView.fingerprint`: equations, extra
     quantities, parameter values, ranges), the printed equations, and the versions and source
     of lgraph, the components and this package. A changed parameter or a changed line of code
-    is another key. ``step`` (optional) is told whether the comparison ran or was loaded.
+    is another key.
+
+    Parameters
+    ----------
+    views : mapping
+        ``{"full": ModelView, "ideal": ModelView}`` (:func:`~lgraph.systems.servo.model_views`).
+    step : callable, optional
+        Told, as a line of text, whether the comparison runs or was loaded.
+
+    Returns
+    -------
+    list of Finding
+        As :func:`~lgraph.systems.servo.compare.compare` returns them.
+
+    Examples
+    --------
+    >>> lines = []
+    >>> findings = comparison(model_views(), step=lines.append)  # derived once, then loaded
+    >>> [f.status for f in findings if f.equation == "20"]
+    ['agrees']
     """
     from lgraph.memo import remember
     from lgraph.systems.servo.plant import SOURCES
