@@ -137,18 +137,28 @@ def derived_gains(views=None) -> dict[str, dict[str, sp.Expr]]:
     ``0 < P_1 < P_s``: ``sqrt(P_s - P_1)`` where the exact law has
     ``sign(P_1 - P_s) sqrt(|P_1 - P_s|)``).
 
+    Derived once per controller's view (its :meth:`ModelView.fingerprint`) and kept in the
+    signed derived-data memo, as :func:`comparison` keeps the findings.
+
     Returns
     -------
     dict
         ``{"i_sv > 0": {"y": ..., "K_sv": ..., "K_svo": ...}, "i_sv < 0": {...}}``.
     """
+    from lgraph.memo import remember
+    from lgraph.systems.servo.plant import SOURCES
+
+    view = (views or model_views())["ideal"]
+    return remember("servo derived gains", (view.fingerprint(),), lambda: _gains(view),
+                    sources=SOURCES, expect=dict)
+
+
+def _gains(view: ModelView) -> dict[str, dict[str, sp.Expr]]:
     from lgraph.equations.assume import parse_assumptions
     from lgraph.systems.servo.printed import REGION
     from lgraph.systems.servo.reading import read_printed
     from lgraph.systems.servo.resolve import Context, compact, resolve
 
-    views = views or model_views()
-    view = views["ideal"]
     i = sp.Symbol("i_sv")
     n = view.values["i_N"]
     region = tuple(parse_assumptions(REGION))
