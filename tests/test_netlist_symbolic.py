@@ -154,7 +154,8 @@ def test_cli_symbolic_prints_symbols_and_numeric_output_is_unchanged(tmp_path, c
     assert r"\frac{G_{1} \left(- P_{C} + P_{s}\right)}{C_{1}}" in out(
         "equations", path, "--symbolic", "--format", "latex")
     report = out("equations", path, "--symbolic", "--format", "markdown")
-    assert "G_{1} = \\frac{1}{R_{1}}" in report or "\\frac{1}{R_{1}}" in report
+    assert r"G_{1} &= \frac{1}{R_{1}}" in report
+    assert r"G_{1} &= \frac{1}{R_{1}}" not in out("equations", path, "--format", "markdown")
     plain = out("equations", path)
     assert "parameters: none" in plain and "R1" not in plain.split("parameters:")[1]
     assert math.isclose(float(plain.split("G_1 = ")[1].split()[0]), 2e-9)
