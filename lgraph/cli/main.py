@@ -34,12 +34,6 @@ EXIT_INTERNAL = 3
 #: times of one simulation, and points of one sweep (a grid's product, or --samples).
 
 
-def _inputs(pairs: Sequence[str]) -> dict[str, float]:
-    from lgraph.cli.target import name_values
-
-    return name_values(pairs, "--input", "P_s=7e6")
-
-
 def _target(args):
     from lgraph.cli.target import Target, name_values
 
@@ -61,9 +55,13 @@ def cmd_equations(args) -> int:
 
 
 def _numeric_model(args):
+    """The target, its equations and numeric model, and the constant ``--input`` values."""
+    from lgraph.cli.inputs import parse_inputs
+
     target = _target(args)
     eqs, model = target.compile(backend=getattr(args, "backend", "auto"))
-    return target, eqs, model, _inputs(args.input)
+    units = {u: eqs.input_units.get(u, "") for u in model.inputs}
+    return target, eqs, model, parse_inputs(args.input, units, signals=False).constants
 
 
 def cmd_linearize(args) -> int:
@@ -196,13 +194,16 @@ def cmd_simulate(args) -> int:
         except ImportError:
             raise CLIError("--plot needs matplotlib, which is not installed: "
                            "pip install 'lgraph-dynamics[plot]'") from None
-    target, eqs, model, given = _numeric_model(args)
+    from lgraph.cli.inputs import parse_inputs, simulation_start
+
+    target = _target(args)
+    eqs, model = target.compile(backend=args.backend)
+    given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs})
     # a prebuilt system starts at its operating point unless told otherwise
-    if args.x0 == "steady" or (args.x0 is None and target.system is not None):
-        op = target.operating_point(model, eqs, given)
-        x0, inputs = op, {**dict(op.u), **given}
-    else:
-        x0, inputs = None, target.inputs(eqs, given)
+    steady = args.x0 == "steady" or (args.x0 is None and target.system is not None)
+    x0, inputs, notes = simulation_start(target, model, eqs, given, steady=steady)
+    for line in notes:
+        print(f"lgraph: {line}", file=sys.stderr)
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=args.points)
@@ -214,14 +215,15 @@ def cmd_simulate(args) -> int:
     else:
         sys.stdout.write(text)
     if args.plot:
-        fig = res.plot()
+        fig = res.plot(*res.states, *[k for k in given.signals if k not in res.states])
         try:
             fig.savefig(args.plot)
         except OSError as exc:
             raise cannot_write("--plot", args.plot, exc) from None
         except ValueError as exc:  # a format matplotlib cannot write
             raise CLIError(f"--plot {args.plot!r}: cannot write: {exc}") from None
-        print(f"wrote the plot of the states to {args.plot}", file=sys.stderr)
+        print(f"wrote the plot of the states{' and the time-varying inputs' * bool(given.signals)}"
+              f" to {args.plot}", file=sys.stderr)
     return 0
 
 
@@ -360,8 +362,20 @@ def build_parser() -> argparse.ArgumentParser:
         s = sub.add_parser(name, help=hlp)
         s.add_argument("file", help=_FILE_HELP)
         _add_set(s)
-        s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
-                       help="constant input value (repeatable); inputs not given are zero")
+        if name == "linearize":
+            s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
+                           help="constant input value (repeatable), in SI or with a unit "
+                           "(P_s=\"70 bar\"); inputs not given are zero (a system: nominal)")
+        else:
+            s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
+                           help="input value (repeatable): a constant in SI or with a unit "
+                           "(P_s=\"70 bar\"), or a signal: step(t0, before, after), "
+                           "ramp(t0, t1, before, after), pulse(t0, width, before, after), "
+                           "sine(amplitude, frequency[, offset[, phase]]), table(FILE[, "
+                           "COLUMN]) (CSV: time and value columns, linear interpolation; units "
+                           "in the header as 'i_sv [mA]'), e.g. 'i_sv=step(0.01, 0, 2 mA)'; "
+                           "arguments may carry units. Inputs not given are zero (a system: "
+                           "nominal)")
         if name == "linearize":
             s.add_argument("--format", choices=("text", "json"), default="text")
             s.add_argument("--tf", action="append", default=[], metavar="IN:OUT",
