@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from figure_checks import legend_overlaps, png_size_and_dpi, repeated_styles
 
 from lgraph.cli.main import main
 from lgraph.systems.servo.figures import FIG6A_CASES, FIG6B_FREQUENCIES, STEP, fig5b, fig6a, fig6b
@@ -62,7 +63,11 @@ def test_cli_reproduce_unknown_figure_names_the_known_ones(tmp_path, capsys):
 @pytest.mark.slow
 @pytest.mark.needs_extra("matplotlib")
 def test_model_based_beats_pd_in_every_case_of_fig6a_and_every_frequency_of_fig6b(tmp_path):
-    a = json.loads(json.dumps(fig6a(tmp_path)["metrics"]))
+    run_6a = fig6a(tmp_path)
+    a = json.loads(json.dumps(run_6a["metrics"]))
+    width, _, dpi = png_size_and_dpi(tmp_path / "fig6a.png")  # the real figure, as written
+    assert width >= 1000 and dpi >= 149.5
+    assert legend_overlaps(run_6a["figure"]) == [] and repeated_styles(run_6a["figure"]) == []
     assert set(a) == {"figure", "cases"} and a["figure"] == "6a"
     assert [(c["M_L"], c["theta_deg"]) for c in a["cases"]] == list(FIG6A_CASES)
     left = []

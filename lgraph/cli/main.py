@@ -326,7 +326,7 @@ def cmd_reproduce(args) -> int:
         raise CLIError(f"--out {args.out!r} is a file, not a folder: give a folder to write "
                        "the figures into (it is created if it does not exist)")
     try:
-        return run(args.figure, args.out)
+        return run(args.figure, args.out, fmt=args.format)
     except OSError as exc:
         raise cannot_write("--out", exc.filename or args.out, exc) from None
 
@@ -458,6 +458,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "metrics), e.g. fig5a or all")
     r.add_argument("figure", help="a figure name (fig5a, fig5b, fig5c, fig6a, fig6b) or all")
     r.add_argument("--out", required=True, metavar="DIR", help="folder to write into")
+    r.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                   help="image format of the figures (default png, 150 dpi)")
     r.set_defaults(func=cmd_reproduce)
     return p
 

@@ -2,11 +2,14 @@
 
 Figures come from libraries through the entry-point group ``lgraph.reproductions``: each entry
 point is a mapping ``figure name -> f(out, *, progress) -> dict`` that writes
-``<name>.png`` and ``<name>.json`` into ``out``. The core never imports those libraries.
+``<name>.png`` and ``<name>.json`` into ``out``; a function that also takes ``fmt`` (one of
+:data:`FORMATS`) writes ``<name>.<fmt>`` instead of the PNG (``lgraph reproduce --format``).
+The core never imports those libraries.
 """
 
 from __future__ import annotations
 
+import inspect
 import sys
 import time
 from collections.abc import Callable, Mapping
@@ -14,10 +17,12 @@ from importlib import metadata
 
 from lgraph.errors import LGraphError
 
-__all__ = ["GROUP", "figures", "run"]
+__all__ = ["FORMATS", "GROUP", "figures", "run"]
 
 #: The entry-point group listing reproducible figures.
 GROUP = "lgraph.reproductions"
+#: Image formats of ``--format`` (the first is the default).
+FORMATS = ("png", "svg", "pdf")
 
 
 class ReproduceError(LGraphError):
@@ -48,13 +53,22 @@ def figures() -> dict[str, Callable]:
     return out
 
 
-def run(which: str, out: str) -> int:
-    """Run one figure or ``"all"``; progress and timings on stderr, files into ``out``."""
+def run(which: str, out: str, *, fmt: str = "png") -> int:
+    """Run one figure or ``"all"``, writing ``<name>.<fmt>`` and ``<name>.json`` into ``out``;
+    progress and timings on stderr."""
+    if fmt not in FORMATS:
+        raise ReproduceError(f"--format {fmt!r}: use one of {', '.join(FORMATS)}")
     table = figures()
     if which != "all" and which not in table:
         have = ", ".join(sorted(table)) or "none installed"
         raise ReproduceError(f"no figure {which!r} to reproduce (figures: {have}, or all)")
     names = sorted(table) if which == "all" else [which]
+    if fmt != "png":
+        png_only = [n for n in names if "fmt" not in inspect.signature(table[n]).parameters]
+        if png_only:
+            raise ReproduceError(f"--format {fmt}: the figure(s) {', '.join(png_only)} write "
+                                 "PNG only (their function takes no fmt); drop --format or "
+                                 "give --format png")
     start = time.perf_counter()
 
     def progress(line: str) -> None:
@@ -62,7 +76,10 @@ def run(which: str, out: str) -> int:
 
     for name in names:
         progress(f"{name}: start")
-        table[name](out, progress=progress)
-        progress(f"{name}: wrote {out}/{name}.png and {out}/{name}.json")
+        if fmt == "png":
+            table[name](out, progress=progress)
+        else:
+            table[name](out, progress=progress, fmt=fmt)
+        progress(f"{name}: wrote {out}/{name}.{fmt} and {out}/{name}.json")
     progress("done")
     return 0

@@ -1,15 +1,15 @@
-"""The paper's Figs. 5a-5c and 6a-6b reproduced: each function returns the data, writes a PNG
-and a JSON of metrics into ``out``.
+"""The paper's Figs. 5a-5c and 6a-6b reproduced: each function returns the data (and the
+matplotlib figure, key ``"figure"``), and writes the figure (``<name>.png``, or ``.svg``/``.pdf``
+with ``fmt``) and a JSON of metrics into ``out``. How they look (1,200 px wide at 150 dpi,
+legends beside the axes, one colour per case) is :mod:`lgraph.systems.servo.figure_style`.
 
 The loops are built and compiled once per process (:func:`lgraph.systems.servo.loops.compiled`);
-load
-mass, angle and frequency change by parameter values only. Progress goes to ``progress`` (a
-callable taking a line, e.g. a writer to stderr).
+load mass, angle and frequency change by parameter values only. Progress goes to ``progress``
+(a callable taking a line, e.g. a writer to stderr).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -18,11 +18,12 @@ import numpy as np
 
 from lgraph.blocks import RandomSignal
 from lgraph.numerics import RangeError, SolverError
+from lgraph.systems.servo.figure_style import case_colours, figure, legend_outside, save
 from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
 from lgraph.systems.servo.parameters import ServoParameters
 
-__all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "fig5a", "fig5b", "fig5c", "fig6a", "fig6b",
-           "held", "motion_values", "rest", "sine_fit"]
+__all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "draw_fig6a", "fig5a", "fig5b", "fig5c", "fig6a",
+           "fig6b", "held", "motion_values", "rest", "sine_fit"]
 
 Progress = Callable[[str], None]
 
@@ -36,25 +37,6 @@ STEP = (2000.0, 4000.0, 0.2)  # Fig. 5a: desired force before/after [N], step ti
 
 def _quiet(_line: str) -> None:
     pass
-
-
-def _write(out: Path | str | None, name: str, metrics: dict, fig) -> None:
-    if out is None:
-        return
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out / f"{name}.png", dpi=80)
-    (out / f"{name}.json").write_text(json.dumps(metrics, indent=2) + "\n")
-
-
-def _figure(rows: int):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(rows, 1, figsize=(7, 2.4 * rows), sharex=True, squeeze=False)
-    return fig, axes[:, 0]
 
 
 def held(p: ServoParameters, force: float, *, lines: bool = True) -> dict[str, float]:
@@ -103,7 +85,8 @@ def _tau(spec, res) -> float:
     return crossing_time(res.t, res[spec.force], f0 + (1 - math.exp(-1)) * (f1 - f0), ts) - ts
 
 
-def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict:
+def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet,
+          fmt: str = "png") -> dict:
     """Constrained force step with ``K_F = 100`` beside the ideal first-order response.
 
     Returns ``{"figure": "5a", "K_F": 100.0, "tau_ideal": 0.01, "tau_measured": ...,
@@ -120,7 +103,7 @@ def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict
     ideal = np.where(t < ts, f0, f1 + (f0 - f1) * np.exp(-K_F * np.clip(t - ts, 0, None)))
     metrics = {"figure": "5a", "K_F": K_F, "tau_ideal": 1.0 / K_F, "tau_measured": tau,
                "tau_full": tau_full}
-    fig, (a, b) = _figure(2)
+    fig, (a, b) = figure(2)
     w = (t >= 0.2) & (t <= 0.4)
     F_full = res_full[spec_full.force]
     a.plot(t[w], res["F_d.y"][w], "k--", label="desired $F_d$")
@@ -128,21 +111,23 @@ def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict
     a.plot(t[w], F_full[w], "-.", lw=0.9, label="with $+A_p v_p/K_{sv}$ (full derivation)")
     a.plot(t[w], ideal[w], ":", label=f"1st order, tau = {1 / K_F:g} s")
     a.set_ylabel("force [N]")
-    a.legend(fontsize=8)
+    legend_outside(a)
     b.plot(t[w], F[w] - res["F_d.y"][w], label="$e_F = F_s - F_d$, Eq. (27)")
     b.plot(t[w], F_full[w] - res_full["F_d.y"][w], "-.", lw=0.9,
            label="with $+A_p v_p/K_{sv}$")
     b.plot(t[w], ideal[w] - res["F_d.y"][w], ":", label="1st order")
     b.set_ylabel("force error [N]")
     b.set_xlabel("t [s]")
-    b.legend(fontsize=8)
+    legend_outside(b)
     a.set_title(f"Fig. 5a: constrained rod, K_F = {K_F:g}/s, tau = {tau * 1e3:.2f} ms "
                 f"(full law {tau_full * 1e3:.2f} ms)")
-    _write(out, "fig5a", metrics, fig)
-    return {"metrics": metrics, "t": t, "F_s": F, "F_d": res["F_d.y"], "ideal": ideal}
+    save(out, "fig5a", metrics, fig, fmt=fmt)
+    return {"metrics": metrics, "t": t, "F_s": F, "F_d": res["F_d.y"], "ideal": ideal,
+            "figure": fig}
 
 
-def fig5b(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict:
+def fig5b(out: Path | str | None = None, *, progress: Progress = _quiet,
+          fmt: str = "png") -> dict:
     """Chamber pressures and valve command during Fig. 5a (the printed Eq. 27, from the loop's
     rest at 2000 N; saturation limits drawn)."""
     spec, res, p = _constrained_run(progress)
@@ -151,24 +136,25 @@ def fig5b(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict
                "saturated_fraction": float(np.mean(np.abs(i) >= p.i_N * (1 - 1e-9))),
                "P_1_initial": float(res["P_1"][0]), "P_2_initial": float(res["P_2"][0]),
                "P_1_final": float(res["P_1"][-1]), "P_2_final": float(res["P_2"][-1])}
-    fig, (a, b) = _figure(2)
+    fig, (a, b) = figure(2)
     a.plot(t, res["P_1"] / 1e5, label="$P_1$")
     a.plot(t, res["P_2"] / 1e5, label="$P_2$")
     a.set_ylabel("pressure [bar]")
-    a.legend(fontsize=8)
+    legend_outside(a)
     b.plot(t, i * 1e3, label="command $i_{sv}$")
     for s in (1, -1):
         b.axhline(s * p.i_N * 1e3, color="r", ls=":", lw=0.8)
     b.set_ylabel("current [mA]")
     b.set_xlabel("t [s]")
-    b.legend(fontsize=8)
+    legend_outside(b)
     a.set_title("Fig. 5b: chamber pressures and valve command (limits +-i_N dotted)")
-    _write(out, "fig5b", metrics, fig)
-    return {"metrics": metrics, "t": t, "P_1": res["P_1"], "P_2": res["P_2"], "i": i}
+    save(out, "fig5b", metrics, fig, fmt=fmt)
+    return {"metrics": metrics, "t": t, "P_1": res["P_1"], "P_2": res["P_2"], "i": i,
+            "figure": fig}
 
 
 def fig5c(out: Path | str | None = None, *, progress: Progress = _quiet,
-          t_end: float = 2.0) -> dict:
+          t_end: float = 2.0, fmt: str = "png") -> dict:
     """Free motion: a band-limited random desired force (mean: the load's weight along the
     axis, 100 N rms, 1-5 Hz); ``{"figure": "5c", "rms_error": ..., "peak_error": ...}``."""
     p = ServoParameters()
@@ -183,11 +169,11 @@ def fig5c(out: Path | str | None = None, *, progress: Progress = _quiet,
     e = F - Fd
     metrics = {"figure": "5c", "rms_error": float(np.sqrt(np.mean(e**2))),
                "peak_error": float(np.max(np.abs(e))), "rms_desired": float(np.std(Fd))}
-    fig, (a, b, c) = _figure(3)
+    fig, (a, b, c) = figure(3)
     a.plot(t, Fd, "k--", label="desired $F_d$")
     a.plot(t, F, label="simulated $F_s$")
     a.set_ylabel("force [N]")
-    a.legend(fontsize=8)
+    legend_outside(a)
     b.plot(t, e)
     b.set_ylabel("$F_s - F_d$ [N]")
     c.plot(t, res[spec.command] * 1e3)
@@ -196,8 +182,8 @@ def fig5c(out: Path | str | None = None, *, progress: Progress = _quiet,
     c.set_ylabel("$i_{sv}$ [mA]")
     c.set_xlabel("t [s]")
     a.set_title(f"Fig. 5c: free motion, rms error {metrics['rms_error']:.1f} N")
-    _write(out, "fig5c", metrics, fig)
-    return {"metrics": metrics, "t": t, "F_s": F, "F_d": Fd}
+    save(out, "fig5c", metrics, fig, fmt=fmt)
+    return {"metrics": metrics, "t": t, "F_s": F, "F_d": Fd, "figure": fig}
 
 
 def sine_fit(t: np.ndarray, y: np.ndarray, f: float) -> tuple[float, float]:
@@ -255,7 +241,7 @@ def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end:
 
 
 def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
-          cases=FIG6A_CASES, t_end: float = 2.0) -> dict:
+          cases=FIG6A_CASES, t_end: float = 2.0, fmt: str = "png") -> dict:
     """Position tracking, model-based vs PD, under load mass and angle changes (1 Hz, 20 mm).
 
     The rms error is taken after the first 0.5 s (the start-up transient: the rod starts at
@@ -280,30 +266,41 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
         rows.append(case)
         data.append(runs)
     metrics = {"figure": "6a", "cases": rows}
-    fig, axes = _figure(2)
+    fig = draw_fig6a(cases, data)
+    save(out, "fig6a", metrics, fig, fmt=fmt)
+    return {"metrics": metrics, "runs": data, "figure": fig}
+
+
+def draw_fig6a(cases, data):
+    """Fig. 6a's figure from its runs: ``data[k][kind] = (t, x_d, x_p, error)`` for case
+    ``k`` of ``cases`` and ``kind`` in ``("model_based", "pd")``. Top: the nominal case;
+    bottom: every case's error, one colour per case, model-based solid and PD dotted; the
+    legends beside the axes."""
+    fig, axes = figure(2, height=2.8)
+    colours = case_colours(len(cases))
     t, xd, x, _ = data[0]["model_based"]
     axes[0].plot(t, xd * 1e3, "k--", label="desired")
-    axes[0].plot(t, x * 1e3, label="model-based")
-    axes[0].plot(data[0]["pd"][0], data[0]["pd"][2] * 1e3, label="PD")
+    axes[0].plot(t, x * 1e3, color=colours[0], label="model-based")
+    axes[0].plot(data[0]["pd"][0], data[0]["pd"][2] * 1e3, ":", color=colours[0], lw=1.6,
+                 label="PD")
     axes[0].set_ylabel("x_p [mm]")
-    axes[0].legend(fontsize=8)
-    for (M_L, th), runs in zip(cases, data, strict=True):
-        for kind, ls in (("model_based", "-"), ("pd", ":")):
+    legend_outside(axes[0])
+    for (M_L, th), runs, colour in zip(cases, data, colours, strict=True):
+        for kind, ls, lw in (("model_based", "-", 0.9), ("pd", ":", 1.4)):
             tt, *_, e = runs[kind]
-            axes[1].plot(tt, e * 1e3, ls, lw=0.9,
+            axes[1].plot(tt, e * 1e3, ls, lw=lw, color=colour,
                          label=f"{'MB' if kind == 'model_based' else 'PD'} {M_L:g} kg "
                          f"{th:g} deg")
     axes[1].set_ylim(-60, 60)  # PD runs that leave the stroke run off the axis
     axes[1].set_ylabel("error [mm] (clipped at +-60)")
     axes[1].set_xlabel("t [s]")
-    axes[1].legend(fontsize=6, ncol=2)
+    legend_outside(axes[1], fontsize=7)
     axes[0].set_title("Fig. 6a: position tracking, model-based vs PD (top: nominal load)")
-    _write(out, "fig6a", metrics, fig)
-    return {"metrics": metrics, "runs": data}
+    return fig
 
 
 def fig6b(out: Path | str | None = None, *, progress: Progress = _quiet,
-          frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002) -> dict:
+          frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002, fmt: str = "png") -> dict:
     """Tracking vs frequency (1-10 Hz, 2 mm): amplitude ratio, phase [deg] and peak error
     over the last two periods after a 1 s settling time."""
     p = ServoParameters()
@@ -326,16 +323,16 @@ def fig6b(out: Path | str | None = None, *, progress: Progress = _quiet,
             phase.append(math.degrees((px - pd_ + math.pi) % (2 * math.pi) - math.pi))
             peak.append(float(np.max(np.abs(x - xd))))
         metrics[kind] = {"amplitude_ratio": ratio, "phase_deg": phase, "peak_error": peak}
-    fig, (a, b) = _figure(2)
+    fig, (a, b) = figure(2)
     fs = metrics["frequencies_hz"]
     for kind, label in (("model_based", "model-based"), ("pd", "PD")):
         a.plot(fs, metrics[kind]["amplitude_ratio"], "o-", label=label)
         b.plot(fs, metrics[kind]["phase_deg"], "o-", label=label)
     a.axhline(1.0, color="k", lw=0.5)
     a.set_ylabel("amplitude ratio")
-    a.legend(fontsize=8)
+    legend_outside(a)
     b.set_ylabel("phase [deg]")
     b.set_xlabel("frequency [Hz]")
     a.set_title(f"Fig. 6b: tracking of x_d = x_0 + {x_a * 1e3:g} mm sin(2 pi f t)")
-    _write(out, "fig6b", metrics, fig)
-    return {"metrics": metrics}
+    save(out, "fig6b", metrics, fig, fmt=fmt)
+    return {"metrics": metrics, "figure": fig}
