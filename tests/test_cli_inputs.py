@@ -251,3 +251,22 @@ def test_the_readme_main_job_shows_the_rod_move(capsys, tmp_path, monkeypatch):
     # the position column is the time integral of the velocity column
     integral = float(np.sum(np.diff(t) * (v[1:] + v[:-1]) / 2))
     assert integral == pytest.approx(moved, rel=1e-3)
+
+
+# ---------------------------------------------------------------- long steps say so
+def test_operating_point_and_linearisation_report_their_duration(capsys, tmp_path, monkeypatch):
+    """With the delay at zero every decorated step counts as long: the command line prints
+    what it did and how long it took (lgraph.progress.slow, logger 'lgraph' on stderr)."""
+    import lgraph.progress
+
+    monkeypatch.setattr(lgraph.progress, "DELAY", 0.0)
+    assert main(["linearize", _rc(tmp_path), "--input", "V_s=1"]) == 0
+    err = capsys.readouterr().err
+    assert "lgraph: finding the operating point of 'rc': done after" in err
+    assert "lgraph: linearising 'rc': done after" in err
+    assert main(["linearize", "servo", "--format", "json"]) == 0
+    err = capsys.readouterr().err
+    assert "lgraph: trimming 'servo' (solving for i_sv): done after" in err
+    monkeypatch.setattr(lgraph.progress, "DELAY", 60.0)
+    assert main(["linearize", _rc(tmp_path), "--input", "V_s=1"]) == 0
+    assert "done after" not in capsys.readouterr().err  # quick steps stay silent

@@ -23,6 +23,7 @@ from lgraph.expressions.parser import ValueProblem, parse_value
 from lgraph.numerics.errors import InputError, SimulationError
 from lgraph.numerics.model import NumericModel
 from lgraph.numerics.symbolic import implicit_derivative, realify
+from lgraph.progress import slow
 
 __all__ = ["LinearModel", "linearize"]
 
@@ -284,6 +285,7 @@ def _symbolic(eqs: StateEquations, x0, u0, z0, parameters, outputs) -> LinearMod
     )
 
 
+@slow(lambda model, *_, **__: f"linearising {getattr(model, 'name', '?')!r}")
 def linearize(
     model: NumericModel | StateEquations,
     x0=None,

@@ -31,6 +31,7 @@ import numpy as np
 from lgraph.numerics.errors import ConvergenceError, NonFiniteError
 from lgraph.numerics.model import MATH_ERRORS, NumericModel
 from lgraph.numerics.signals import InputSet
+from lgraph.progress import slow
 
 __all__ = ["OperatingPoint", "steady_state"]
 
@@ -361,6 +362,7 @@ def _derivatives(model: NumericModel, f: np.ndarray | None, x: np.ndarray, at: n
     return ", ".join(f"d{model.states[i]}/dt = {f[i]:.3g}" for i in order)
 
 
+@slow(lambda model, *_, **__: f"finding the operating point of {getattr(model, 'name', '?')!r}")
 def steady_state(
     model: NumericModel,
     inputs: Mapping | None = None,

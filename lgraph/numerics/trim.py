@@ -40,6 +40,7 @@ from lgraph.numerics.steady import (
     _System,
     _undetermined,
 )
+from lgraph.progress import slow
 
 __all__ = ["trim"]
 
@@ -110,6 +111,8 @@ def _names(values, kind: str, allowed: Sequence[str], problems: list[str]) -> li
     return out
 
 
+@slow(lambda model, *_, solve_for=(), **__: f"trimming {getattr(model, 'name', '?')!r} "
+       f"(solving for {', '.join(solve_for)})")
 def trim(
     model: NumericModel,
     inputs: Mapping | None = None,
