@@ -270,3 +270,19 @@ def test_operating_point_and_linearisation_report_their_duration(capsys, tmp_pat
     monkeypatch.setattr(lgraph.progress, "DELAY", 60.0)
     assert main(["linearize", _rc(tmp_path), "--input", "V_s=1"]) == 0
     assert "done after" not in capsys.readouterr().err  # quick steps stay silent
+
+
+def test_sweep_inputs_take_units_and_refuse_signals(capsys, tmp_path):
+    """lgraph sweep holds its inputs constant: units as for simulate, a signal refused."""
+    out = tmp_path / "sweep.csv"
+    assert main(["sweep", _rc(tmp_path), "--input", "V_s=1500 mV", "--grid", "R=1e3,2e3",
+                 "--metric", "final:V_C", "--t-end", "0.001", "--workers", "1",
+                 "--backend", "python", "--out", str(out)]) == 0
+    rows = list(csv.DictReader(out.read_text().splitlines()))
+    for row, R in zip(rows, (1e3, 2e3), strict=True):  # V_C(1 ms) = 1.5 V (1 - exp(-t/RC))
+        assert float(row["final(V_C)"]) == pytest.approx(1.5 * (1 - math.exp(-1e-3 / (R * 1e-6))),
+                                                        rel=1e-4)
+    capsys.readouterr()
+    assert main(["sweep", _rc(tmp_path), "--input", "V_s=step(0, 0, 1)", "--grid",
+                 "R=1e3,2e3", "--metric", "final:V_C", "--t-end", "0.001"]) == 2
+    assert "a time-varying input is for lgraph simulate" in capsys.readouterr().err

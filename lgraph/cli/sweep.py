@@ -95,19 +95,21 @@ def parse_ranges(pairs: Sequence[str]) -> dict[str, tuple[float, float]]:
 
 
 def _study_target(args, metrics, options):
+    from lgraph.cli.inputs import parse_inputs
     from lgraph.cli.system_target import SystemTarget
     from lgraph.sweeps.metrics import metric_table
     from lgraph.sweeps.targets import ModelTarget
 
-    given = name_values(args.input, "--input", "P_s=7e6")
     sets = name_values(args.set, "--set", "M_L=250", quantities=True)  # units as everywhere
     target = Target.open(args.file, sets)
     table = metric_table(metrics)
+    eqs, model = target.compile(backend=args.backend)  # parameters a runtime vector: swappable
+    # constant inputs, with units as for lgraph simulate (a swept input is held constant)
+    given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs},
+                         signals=False).constants
     if target.system is not None:
-        _, model = target.compile(backend=args.backend)
         steady = args.x0 != "zero"
         return SystemTarget(target, model, table, args.t_end, given, steady, options)
-    eqs, model = target.compile(backend=args.backend)  # parameters a runtime vector: swappable
     inputs = target.inputs(eqs, given)
     opts = dict(options)
     if args.x0 == "steady":
@@ -231,7 +233,8 @@ def add_parser(sub, file_help: str, add_set) -> None:
                    "final:SIGNAL (repeatable)")
     s.add_argument("--t-end", type=float, required=True, help="simulated time per point [s]")
     s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
-                   help="constant input value (repeatable), as for lgraph simulate")
+                   help="constant input value (repeatable), in SI or with a unit "
+                   "(P_s=\"70 bar\"); time-varying inputs are for lgraph simulate")
     s.add_argument("--out", metavar="FILE", help=".csv, .json, .parquet or .sqlite (the "
                    "store; default: CSV on standard output)")
     s.add_argument("--store", metavar="FILE", help="SQLite store: rerun to resume")
