@@ -401,9 +401,9 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--atol", type=float, default=1e-9,
                            help="absolute tolerance in SI units of the states (default 1e-9)")
             s.add_argument("--plot", metavar="FILE",
-                           help="also plot the states, one panel per unit, into FILE "
-                           "(.png, .svg, .pdf; needs matplotlib: pip install "
-                           "'lgraph-dynamics[plot]')")
+                           help="also plot the states and the time-varying inputs, one "
+                           "panel per unit, into FILE (.png, .svg, .pdf by its suffix; needs "
+                           "matplotlib: pip install 'lgraph-dynamics[plot]')")
             s.add_argument("--x0", choices=("zero", "steady"), default=None,
                            help="initial state: all zero (the default for a netlist) or the "
                            "operating point (the default for a prebuilt system: its nominal "
