@@ -132,6 +132,25 @@ def test_arguments_go_through_the_safe_parser(hostile, tmp_path, monkeypatch):
     assert not (tmp_path / "pwned").exists()
 
 
+@pytest.mark.parametrize("form", ["{p}", "step({p}, 0, 1)", "sine(1, 1, {p})",
+                                  "table({p})", "ramp(0, 1, 0, {p})"])
+def test_hostile_inputs_run_nothing_on_the_command_line(form, capsys, tmp_path):
+    marker = tmp_path / "PWNED"
+    payloads = ["__import__('os').system('touch {m}')", "open('{m}', 'w')",
+                "(lambda: open('{m}', 'w'))()"]
+    for payload in payloads:
+        value = form.format(p=payload.format(m=marker))
+        code, err = _simulate(capsys, _rc(tmp_path), "--t-end", "0.001", "--input",
+                              f"V_s={value}")
+        assert code == 2 and "--input" in err, err
+        assert not marker.exists(), f"{value} ran code"
+
+
+def test_a_huge_value_is_refused_unread():
+    with pytest.raises(TargetError, match="the value is too long"):
+        parse_inputs(["u=step(" + "1, " * 100_000 + "1)"], {"u": ""})
+
+
 def test_table_reads_units_from_its_header(tmp_path):
     path = tmp_path / "i.csv"
     path.write_text("time [ms],i_sv [mA]\n0,0\n10,0\n20,4\n")

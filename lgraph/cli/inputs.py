@@ -142,7 +142,7 @@ def parse_inputs(pairs: Sequence[str] | None, units: Mapping[str, str], *,
     >>> parse_inputs(["P_s=sine(1 bar, 2 Hz, 70 bar)"], {"P_s": "Pa"}).signals["P_s"].value(0.125)
     7100000.0
     """
-    from lgraph.expressions.parser import ValueProblem, parse_number
+    from lgraph.expressions.parser import LIMITS, ValueProblem, parse_number
 
     out, problems, seen = GivenInputs(), [], set()
     names = ", ".join(units) or "none"
@@ -156,6 +156,10 @@ def parse_inputs(pairs: Sequence[str] | None, units: Mapping[str, str], *,
         if name not in units:
             problems.append(f"{option} {p!r}: unknown input {name!r}; the model's inputs are "
                             f"{names}")
+            continue
+        if len(value) > LIMITS["characters"]:
+            problems.append(f"{option} {name}=...: the value is too long ({len(value)} "
+                            f"characters; the limit is {LIMITS['characters']})")
             continue
         if name in seen:
             problems.append(f"{option} {p!r}: {name} is given twice; give each input once")
