@@ -255,6 +255,8 @@ def test_the_readme_main_job_shows_the_rod_move(capsys, tmp_path, monkeypatch):
     code = main(argv)
     err = capsys.readouterr().err
     assert code == 0, err
+    # the step starts from 0 A, not from the trimmed bias: said on stderr, not hidden
+    assert "the run starts at the nominal operating point, where i_sv = -0.000172" in err
     csv_file = tmp_path / argv[argv.index("--output") + 1]
     plot = tmp_path / argv[argv.index("--plot") + 1]
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
