@@ -180,6 +180,18 @@ def test_simulate_a_step_matches_the_rc_response(capsys, tmp_path):
     assert np.array_equal(d["V_s"], np.where(t < 1e-3, 0.0, 2.0))
 
 
+def test_steady_start_takes_the_value_before_a_step_at_zero(capsys, tmp_path):
+    """--x0 steady with a step at t0 = 0: the operating point is at the step's 'before' value
+    (V_C = 1 V), and the step acts from t = 0: V_C = 1 + (1 - exp(-t/tau))."""
+    out = tmp_path / "s.csv"
+    code, err = _simulate(capsys, _rc(tmp_path), "--t-end", "0.004", "--points", "401",
+                          "--x0", "steady", "--input", "V_s=step(0, 1, 2)", "--output",
+                          str(out))
+    assert code == 0, err
+    d = _read(out)
+    assert np.max(np.abs(d["V_C"] - (2.0 - np.exp(-d["time"] / TAU)))) < 1e-5
+
+
 def test_a_table_of_the_ramp_gives_the_ramps_response(capsys, tmp_path):
     k = 1000.0  # V/s, from t0 = 1 ms to t1 = 3 ms (0 V to 2 V)
     runs = {}

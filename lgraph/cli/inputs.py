@@ -92,6 +92,15 @@ class GivenInputs:
         """Every given input's value at ``time`` (constants and signals)."""
         return {**self.constants, **{k: float(s.value(time)) for k, s in self.signals.items()}}
 
+    def before(self, time: float) -> dict[str, float]:
+        """Every given input's value just before ``time``: a signal that jumps at ``time``
+        (one of its breakpoints) gives its left limit, so ``step(0, before, after)`` gives
+        ``before``."""
+        left = time - 1e-9 * max(1.0, abs(time))
+        return {**self.constants,
+                **{k: float(s.value(left if time in tuple(s.breakpoints) else time))
+                   for k, s in self.signals.items()}}
+
     def inputs(self) -> dict[str, Any]:
         """Constants and signals together, as :func:`lgraph.simulate` takes them."""
         return {**self.constants, **self.signals}
@@ -348,7 +357,8 @@ def simulation_start(target: Any, model: Any, eqs: Any, given: GivenInputs, *,
     """The initial state, the inputs and notes for ``lgraph simulate``.
 
     With ``steady`` the run starts at an operating point computed with every input at its
-    value at ``t = 0``. A prebuilt system whose solved input (the servo's bias current
+    value just before ``t = 0`` (:meth:`GivenInputs.before`: a step at ``t0 = 0`` starts from
+    its ``before`` value). A prebuilt system whose solved input (the servo's bias current
     ``i_sv``) is given as a signal starts at its nominal trim, as without it, and the signal
     drives it from ``t = 0``; a note says so when the signal's value at ``t = 0`` is not the
     trimmed one. Without ``steady`` the state starts at zero.
@@ -364,11 +374,11 @@ def simulation_start(target: Any, model: Any, eqs: Any, given: GivenInputs, *,
     solved = set()
     if target.system is not None and target.point.nominal is not None:
         solved = set(target.point.nominal.solve_for) & set(given.signals)
-    at0 = {k: v for k, v in given.at(0.0).items() if k not in solved}
+    at0 = {k: v for k, v in given.before(0.0).items() if k not in solved}
     op = target.operating_point(model, eqs, at0)
     notes = []
     for k in sorted(solved):
-        trimmed, start = float(op.u[k]), float(given.signals[k].value(0.0))
+        trimmed, start = float(op.u[k]), given.before(0.0)[k]
         if abs(start - trimmed) > 1e-9 * max(1.0, abs(trimmed)):
             unit = eqs.input_units.get(k, "")
             notes.append(f"{k}: the run starts at the nominal operating point, where {k} = "
