@@ -162,13 +162,13 @@ def parse_inputs(pairs: Sequence[str] | None, units: Mapping[str, str], *,
             problems.append(f"{option} {p!r}: write NAME=VALUE, e.g. {option} P_s=7e6 or "
                             f"{option} 'i_sv=step(0.01, 0, 2 mA)'")
             continue
+        if len(p) > LIMITS["characters"]:
+            problems.append(f"{option} {name[:40]}=...: the value is too long ({len(p)} "
+                            f"characters; the limit is {LIMITS['characters']})")
+            continue
         if name not in units:
             problems.append(f"{option} {p!r}: unknown input {name!r}; the model's inputs are "
                             f"{names}")
-            continue
-        if len(value) > LIMITS["characters"]:
-            problems.append(f"{option} {name}=...: the value is too long ({len(value)} "
-                            f"characters; the limit is {LIMITS['characters']})")
             continue
         if name in seen:
             problems.append(f"{option} {p!r}: {name} is given twice; give each input once")
