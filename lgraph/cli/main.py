@@ -34,12 +34,6 @@ EXIT_INTERNAL = 3
 #: times of one simulation, and points of one sweep (a grid's product, or --samples).
 
 
-def _inputs(pairs: Sequence[str]) -> dict[str, float]:
-    from lgraph.cli.target import name_values
-
-    return name_values(pairs, "--input", "P_s=7e6")
-
-
 def _target(args):
     from lgraph.cli.target import Target, name_values
 
@@ -71,9 +65,13 @@ def cmd_equations(args) -> int:
 
 
 def _numeric_model(args):
+    """The target, its equations and numeric model, and the constant ``--input`` values."""
+    from lgraph.cli.inputs import parse_inputs
+
     target = _target(args)
     eqs, model = target.compile(backend=getattr(args, "backend", "auto"))
-    return target, eqs, model, _inputs(args.input)
+    units = {u: eqs.input_units.get(u, "") for u in model.inputs}
+    return target, eqs, model, parse_inputs(args.input, units, signals=False).constants
 
 
 def cmd_linearize(args) -> int:
@@ -206,13 +204,16 @@ def cmd_simulate(args) -> int:
         except ImportError:
             raise CLIError("--plot needs matplotlib, which is not installed: "
                            "pip install 'lgraph-dynamics[plot]'") from None
-    target, eqs, model, given = _numeric_model(args)
+    from lgraph.cli.inputs import parse_inputs, simulation_start
+
+    target = _target(args)
+    eqs, model = target.compile(backend=args.backend)
+    given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs})
     # a prebuilt system starts at its operating point unless told otherwise
-    if args.x0 == "steady" or (args.x0 is None and target.system is not None):
-        op = target.operating_point(model, eqs, given)
-        x0, inputs = op, {**dict(op.u), **given}
-    else:
-        x0, inputs = None, target.inputs(eqs, given)
+    steady = args.x0 == "steady" or (args.x0 is None and target.system is not None)
+    x0, inputs, notes = simulation_start(target, model, eqs, given, steady=steady)
+    for line in notes:
+        print(f"lgraph: {line}", file=sys.stderr)
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=args.points)
@@ -224,14 +225,15 @@ def cmd_simulate(args) -> int:
     else:
         sys.stdout.write(text)
     if args.plot:
-        fig = res.plot()
+        fig = res.plot(*res.states, *[k for k in given.signals if k not in res.states])
         try:
             fig.savefig(args.plot)
         except OSError as exc:
             raise cannot_write("--plot", args.plot, exc) from None
         except ValueError as exc:  # a format matplotlib cannot write
             raise CLIError(f"--plot {args.plot!r}: cannot write: {exc}") from None
-        print(f"wrote the plot of the states to {args.plot}", file=sys.stderr)
+        print(f"wrote the plot of the states{' and the time-varying inputs' * bool(given.signals)}"
+              f" to {args.plot}", file=sys.stderr)
     return 0
 
 
@@ -334,7 +336,7 @@ def cmd_reproduce(args) -> int:
         raise CLIError(f"--out {args.out!r} is a file, not a folder: give a folder to write "
                        "the figures into (it is created if it does not exist)")
     try:
-        return run(args.figure, args.out)
+        return run(args.figure, args.out, fmt=args.format)
     except OSError as exc:
         raise cannot_write("--out", exc.filename or args.out, exc) from None
 
@@ -374,8 +376,20 @@ def build_parser() -> argparse.ArgumentParser:
         s = sub.add_parser(name, help=hlp)
         s.add_argument("file", help=_FILE_HELP)
         _add_set(s)
-        s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
-                       help="constant input value (repeatable); inputs not given are zero")
+        if name == "linearize":
+            s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
+                           help="constant input value (repeatable), in SI or with a unit "
+                           "(P_s=\"70 bar\"); inputs not given are zero (a system: nominal)")
+        else:
+            s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
+                           help="input value (repeatable): a constant in SI or with a unit "
+                           "(P_s=\"70 bar\"), or a signal: step(t0, before, after), "
+                           "ramp(t0, t1, before, after), pulse(t0, width, before, after), "
+                           "sine(amplitude, frequency[, offset[, phase]]), table(FILE[, "
+                           "COLUMN]) (CSV: time and value columns, linear interpolation; units "
+                           "in the header as 'i_sv [mA]'), e.g. 'i_sv=step(0.01, 0, 2 mA)'; "
+                           "arguments may carry units. Inputs not given are zero (a system: "
+                           "nominal)")
         if name == "linearize":
             s.add_argument("--format", choices=("text", "json"), default="text")
             s.add_argument("--tf", action="append", default=[], metavar="IN:OUT",
@@ -401,9 +415,9 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--atol", type=float, default=1e-9,
                            help="absolute tolerance in SI units of the states (default 1e-9)")
             s.add_argument("--plot", metavar="FILE",
-                           help="also plot the states, one panel per unit, into FILE "
-                           "(.png, .svg, .pdf; needs matplotlib: pip install "
-                           "'lgraph-dynamics[plot]')")
+                           help="also plot the states and the time-varying inputs, one "
+                           "panel per unit, into FILE (.png, .svg, .pdf by its suffix; needs "
+                           "matplotlib: pip install 'lgraph-dynamics[plot]')")
             s.add_argument("--x0", choices=("zero", "steady"), default=None,
                            help="initial state: all zero (the default for a netlist) or the "
                            "operating point (the default for a prebuilt system: its nominal "
@@ -458,6 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "metrics), e.g. fig5a or all")
     r.add_argument("figure", help="a figure name (fig5a, fig5b, fig5c, fig6a, fig6b) or all")
     r.add_argument("--out", required=True, metavar="DIR", help="folder to write into")
+    r.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                   help="image format of the figures (default png, 150 dpi)")
     r.set_defaults(func=cmd_reproduce)
     return p
 
