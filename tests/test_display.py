@@ -104,7 +104,9 @@ def test_symbolic_matrices_render_as_latex():
     assert r"$- \frac{1}{C R}$" in md and r"| $V_{C}$ |" in md
 
 
-def test_plot_returns_a_figure_pyplot_does_not_manage(tank):
+def test_plot_returns_a_figure_pyplot_manages_with_quantities_on_its_axes(tank):
+    # issue 25: plt.show() in a script shows what res.plot() returned, and each axis names
+    # the quantity and its unit (Jupyter still shows it once: docs/notebook_check.py)
     mpl = pytest.importorskip("matplotlib")
     mpl.use("Agg")
     import matplotlib.pyplot as plt
@@ -113,13 +115,20 @@ def test_plot_returns_a_figure_pyplot_does_not_manage(tank):
     _, eqs = tank
     res = lgraph.simulate(lgraph.compile(eqs, backend="python"), (0, 0.01),
                           inputs={"P_s": 7e6})
-    before = plt.get_fignums()
     fig = res.plot()
-    # Jupyter's inline backend shows every figure pyplot manages at the end of a cell, and the
-    # returned value once more: a figure outside pyplot is shown exactly once
-    assert isinstance(fig, Figure) and plt.get_fignums() == before
+    assert isinstance(fig, Figure) and fig.number in plt.get_fignums()
     assert [t.get_text() for a in fig.axes for t in a.get_legend().get_texts()] == [
         "Q_Iline", "P_Ctank"]
+    assert [a.get_ylabel() for a in fig.axes] == ["flow rate Q_Iline [m^3/s]",
+                                                  "pressure P_Ctank [Pa]"]
+    assert fig.axes[-1].get_xlabel() == "time [s]"
+    shown = res.plot(units="bar,L/min")
+    assert [a.get_ylabel() for a in shown.axes] == ["flow rate Q_Iline [L/min]",
+                                                    "pressure P_Ctank [bar]"]
+    line = shown.axes[1].get_lines()[0]
+    assert line.get_ydata()[-1] == pytest.approx(res["P_Ctank"][-1] / 1e5, rel=1e-14)
+    plt.close(fig)
+    plt.close(shown)
     fig2, ax = plt.subplots()
     assert res.plot("P_Ctank", ax=ax) is fig2
     plt.close(fig2)

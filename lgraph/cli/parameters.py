@@ -12,21 +12,18 @@ Examples
 ...          "source": "netlist"}]
 >>> print(render(rows, "csv").strip())
 name,value,unit,description,source,formula
-R,1000,Ohm,resistance,netlist,
+R,1000.0,Ohm,resistance,netlist,
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["COLUMNS", "render", "sheet"]
+from lgraph.display.tables import PARAMETER_COLUMNS as COLUMNS
 
-#: The columns of the sheet (``formula`` empty for primary values).
-COLUMNS = ("name", "value", "unit", "description", "source", "formula")
+__all__ = ["COLUMNS", "render", "sheet"]
 
 
 def sheet(target: Any) -> list[dict[str, Any]]:
@@ -40,27 +37,19 @@ def sheet(target: Any) -> list[dict[str, Any]]:
             for k, v in nl.parameters.items()]
 
 
-def render(rows: Sequence[Mapping[str, Any]], fmt: str) -> str:
-    """The sheet as ``text``, ``json``, ``markdown`` or ``csv``."""
+def render(rows: Sequence[Mapping[str, Any]], fmt: str, *, units: Any = None,
+           default: Any = None) -> str:
+    """The sheet as ``text``, ``json``, ``markdown`` or ``csv``.
+
+    ``json`` keeps SI (each row's ``unit`` says which); the others show the values in display
+    units (``units``, or ``default`` when it is ``None``; see
+    :func:`lgraph.expressions.display_units.display_units`), CSV as exact text.
+    """
+    from lgraph.display.tables import parameter_table
+
     if fmt == "json":
         return json.dumps([dict(r) for r in rows], indent=1) + "\n"
-    cells = [[_cell(r.get(c, "")) for c in COLUMNS] for r in rows]
+    table = parameter_table(rows, units=units, default=default, exact=fmt == "csv")
     if fmt == "csv":
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(COLUMNS)
-        w.writerows(cells)
-        return buf.getvalue()
-    if fmt == "markdown":
-        lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-        lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in cells]
-        return "\n".join(lines) + "\n"
-    widths = [max(len(c) for c in col) for col in zip(COLUMNS, *cells, strict=False)]
-    out = ["  ".join(h.ljust(w) for h, w in zip(COLUMNS, widths, strict=True)).rstrip()]
-    out += ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip()
-            for row in cells]
-    return "\n".join(out) + "\n"
-
-
-def _cell(v: Any) -> str:
-    return f"{v:.6g}" if isinstance(v, float) else str(v)
+        return table.csv()
+    return (table.markdown() if fmt == "markdown" else table.text()) + "\n"

@@ -7,9 +7,12 @@ import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from lgraph.expressions.display_units import UnitsSpec
 
 __all__ = ["ElementSignals", "SimulationResult", "SolverRecord", "VariableInfo"]
 
@@ -230,40 +233,79 @@ class SimulationResult:
         return list(cols)
 
     def _display(self, names: Sequence[str], units) -> dict[str, tuple[str, float]]:
-        from lgraph.expressions.units import display_factors
+        from lgraph.expressions.display_units import display_units
 
-        si = {n: self.info[n].unit if n in self.info else "" for n in names}
-        return display_factors(si, None if units is True else units)
+        si = {n: self.unit(n) for n in names}
+        return display_units(units).signals(si)
+
+    def unit(self, name: str) -> str:
+        """The SI unit of signal ``name`` (``"s"`` for time, ``""`` if unknown)."""
+        if name in ("t", "time"):
+            return "s"
+        return self.info[name].unit if name in self.info else ""
 
     def to_csv(self, path: str | Path | None = None, *, columns: Sequence[str] | None = None,
-               delimiter: str = ",", units: bool | Mapping[str, str] | None = None
-               ) -> str | None:
+               delimiter: str = ",", units: bool | UnitsSpec = None) -> str | None:
         """Write ``time`` then one column per state and per element variable.
 
-        ``units=True`` writes the unit in each header (``P_1 [Pa]``, ``time [s]``; a name
-        without brackets has no known unit; the name is the text before `` [``); a mapping
-        also converts to display units (``{"P_1": "bar"}`` or ``{"Pa": "bar"}``, see
-        :func:`lgraph.expressions.units.display_factors`). Returns the text when ``path`` is
-        ``None``.
+        Parameters
+        ----------
+        path : str or Path, optional
+            File to write; ``None`` returns the text.
+        columns : sequence of str, optional
+            Signals to write (default :meth:`columns`).
+        delimiter : str
+        units : bool, str, sequence, mapping or DisplayUnits, optional
+            ``True``: the SI unit in each header (``P_1 [Pa]``, ``time [s]``; a name without
+            brackets has no known unit; the name is the text before `` [``). A list of units
+            (``"bar,L/min,mm"`` or ``["bar", "L/min"]``, see
+            :func:`lgraph.expressions.display_units.display_units`) converts every signal of
+            a listed unit's dimension and heads it with that unit; the values are written as
+            the shortest decimals that read back to the SI values exactly
+            (:meth:`DisplayUnits.text <lgraph.expressions.display_units.DisplayUnits.text>`).
+            ``"si"``: as ``True``. A mapping ``{"P_1": "bar"}`` / ``{"Pa": "bar"}`` converts
+            by signal name or SI unit (:func:`lgraph.expressions.units.display_factors`).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = SimulationResult(np.array([0.0]), {"P": np.array([2.5e6])},
+        ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
+        >>> print(r.to_csv(units="bar").strip())
+        time [s],P [bar]
+        0.0,25
         """
+        from lgraph.expressions.display_units import SI, DisplayUnits, display_units
+
         cols = list(columns) if columns is not None else self.columns()
+        for c in cols:
+            self[c]
         buf = io.StringIO()
         w = csv.writer(buf, delimiter=delimiter, lineterminator="\n")
-        shown = self._display(cols, units) if units else {c: ("", 1.0) for c in cols}
-        w.writerow(["time [s]" if units else "time",
-                    *(f"{c} [{shown[c][0]}]" if shown[c][0] else c for c in cols)])
-        arrays = [self.t, *(self[c] * shown[c][1] if shown[c][1] != 1.0 else self[c]
-                            for c in cols)]
-        for row in zip(*arrays, strict=True):
-            w.writerow([repr(float(v)) for v in row])
+        du = SI if units is True or not units else display_units(units)
+        if isinstance(du, DisplayUnits) and du.by_name:
+            shown = self._display(cols, du)
+            heads = [f"{c} [{shown[c][0]}]" if shown[c][0] else c for c in cols]
+            arrays = [self[c] * shown[c][1] if shown[c][1] != 1.0 else self[c] for c in cols]
+            cells = [[repr(float(v)) for v in a] for a in arrays]
+        else:
+            heads = [du.label(c, self.unit(c)) if units else c for c in cols]
+            cells = [_column_text(du, self[c], self.unit(c)) for c in cols]
+        w.writerow(["time [s]" if units else "time", *heads])
+        for row in zip([repr(float(v)) for v in self.t], *cells, strict=True):
+            w.writerow(row)
         text = buf.getvalue()
         if path is None:
             return text
         Path(path).write_text(text)
         return None
 
-    def to_pandas(self, columns: Sequence[str] | None = None):
-        """A ``pandas.DataFrame`` indexed by time (needs the optional pandas extra)."""
+    def to_pandas(self, columns: Sequence[str] | None = None, *, units: UnitsSpec = None):
+        """A ``pandas.DataFrame`` indexed by time (needs the optional pandas extra).
+
+        ``units`` as in :meth:`to_csv` (a list such as ``"bar,L/min,mm"``, ``"si"`` or a
+        mapping) converts the columns; ``df.attrs["units"]`` names the unit of each column.
+        """
         try:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -271,25 +313,36 @@ class SimulationResult:
                 "to_pandas() needs pandas: pip install 'lgraph-dynamics[pandas]'"
             ) from exc
         cols = list(columns) if columns is not None else self.columns()
-        df = pd.DataFrame({c: self[c] for c in cols}, index=pd.Index(self.t, name="time"))
-        df.attrs["units"] = {c: self.info[c].unit for c in cols if c in self.info}
+        shown = self._display(cols, units)
+        df = pd.DataFrame({c: self[c] * shown[c][1] if shown[c][1] != 1.0 else self[c]
+                           for c in cols}, index=pd.Index(self.t, name="time"))
+        df.attrs["units"] = {c: shown[c][0] for c in cols if c in self.info}
         return df
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready payload: time, signals, units and the solver record."""
-        return {
+    def to_dict(self, *, units: UnitsSpec = None) -> dict[str, Any]:
+        """JSON-ready payload: time, signals, units and the solver record.
+
+        The values are SI and ``units`` names the SI unit of each signal (``time`` is in s);
+        with display units given (``units="bar,mm"``), ``display_units`` also names the unit
+        each signal is shown in elsewhere (CSV, plots), so a reader can convert the same way.
+        """
+        cols = self.columns()
+        out = {
             "model": self.model_name,
             "time": self.t.tolist(),
-            "signals": {c: self[c].tolist() for c in self.columns()},
-            "units": {c: self.info[c].unit for c in self.columns() if c in self.info},
+            "signals": {c: self[c].tolist() for c in cols},
+            "units": {c: self.info[c].unit for c in cols if c in self.info},
             "solver": {
                 k: (v.tolist() if isinstance(v, np.ndarray) else v)
-                for k, v in self.solver.__dict__.items()
+                for k, v in (self.solver.__dict__.items() if self.solver else ())
             },
         }
+        if units is not None:
+            shown = self._display(cols, units)
+            out["display_units"] = {c: shown[c][0] for c in cols if c in self.info}
+        return out
 
-    def plot(self, *names: str, ax=None, title: str | None = None,
-             units: Mapping[str, str] | None = None):
+    def plot(self, *names: str, ax=None, title: str | None = None, units: UnitsSpec = None):
         """Plot signals against time; one subplot per unit (matplotlib, imported lazily).
 
         Parameters
@@ -300,27 +353,42 @@ class SimulationResult:
             Draw everything there instead of one subplot per unit.
         title : str, optional
             Figure title (default: the model's name).
-        units : mapping, optional
-            Display units by signal name or SI unit, e.g. ``{"P_1": "bar"}`` or
-            ``{"Pa": "bar", "m^3/s": "L/min", "m": "mm"}`` (checked and converted by
-            :func:`lgraph.expressions.units.display_factors`).
+        units : str, sequence, mapping or DisplayUnits, optional
+            Display units as in :meth:`to_csv`: ``"bar,L/min,mm"`` for every signal of those
+            dimensions, or ``{"P_1": "bar"}`` / ``{"Pa": "bar"}``.
 
         Returns
         -------
         matplotlib.figure.Figure
-            Without ``ax``, a figure that pyplot does not manage: Jupyter shows it once (as
-            the cell's value), ``fig.savefig(...)`` writes it; to show it in a pyplot window,
-            pass ``ax`` from ``plt.subplots()``.
+            A figure pyplot manages (``plt.show()`` shows it; ``fig.savefig(...)`` writes it;
+            ``plt.close(fig)`` frees it). Each y axis names the quantity, the signals and the
+            unit (``pressure P_1, P_2 [bar]``), the x axis ``time [s]``. In Jupyter it shows
+            once, as the cell's value.
+
+        Examples
+        --------
+        >>> import matplotlib
+        >>> matplotlib.use("Agg")
+        >>> import numpy as np
+        >>> r = SimulationResult(np.array([0.0, 1.0]), {"P": np.array([1e5, 2e5])},
+        ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
+        >>> fig = r.plot(units="bar")
+        >>> fig.axes[0].get_ylabel(), fig.axes[0].get_xlabel()
+        ('pressure P [bar]', 'time [s]')
         """
         try:
-            from matplotlib.figure import Figure
+            import matplotlib.pyplot as plt
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("plot() needs matplotlib: pip install "
                               "'lgraph-dynamics[plot]'") from exc
+        from matplotlib.figure import Figure
+
+        from lgraph.expressions.display_units import quantity_name
+
         names = names or self.states
         for n in names:
             self[n]
-        shown = self._display(names, units or {})
+        shown = self._display(names, units)
         groups: dict[str, list[str]] = {}
         for n in names:  # a signal of unknown unit gets an axis of its own
             groups.setdefault(shown[n][0] or f"?{n}", []).append(n)
@@ -328,31 +396,78 @@ class SimulationResult:
             axes: Mapping[str, Any] = dict.fromkeys(groups, ax)
             fig = ax.figure
         else:
-            fig = _figure_class(Figure)(figsize=(7, 2.2 + 1.8 * len(groups)),
-                                        layout="constrained")
+            fig = plt.figure(FigureClass=_figure_class(Figure),
+                             figsize=(7, 2.2 + 1.8 * len(groups)), layout="constrained")
             axs = fig.subplots(len(groups), 1, sharex=True, squeeze=False)
             axes = {u: a for u, a in zip(groups, axs[:, 0], strict=True)}
+        labels: dict[Any, list[str]] = {}
         for unit, ns in groups.items():
             a = axes[unit]
             for n in ns:
                 a.plot(self.t, self[n] * shown[n][1], label=n)
-            a.set_ylabel("" if unit.startswith("?") else f"[{unit}]")
+            labels.setdefault(a, []).append(_axis_label(
+                quantity_name(self.unit(ns[0])), ns, "" if unit.startswith("?") else unit))
             a.legend(loc="best", fontsize="small")
             a.grid(True, alpha=0.3)
+        for a, texts in labels.items():
+            a.set_ylabel("; ".join(texts))
         last = list(axes.values())[-1]
         last.set_xlabel("time [s]")
         fig.suptitle(title or self.model_name)
         return fig
+
+    def summary(self, *, units: UnitsSpec = None) -> list[dict[str, Any]]:
+        """One row per column (:meth:`columns`): ``name``, ``kind``, ``unit`` and the
+        ``initial``, ``final``, ``min`` and ``max`` values, in display units (``units`` as
+        in :meth:`to_csv`)."""
+        cols = self.columns()
+        shown = self._display(cols, units)
+        rows = []
+        for c in cols:
+            v = self[c] * shown[c][1]
+            rows.append({"name": c, "kind": self.info[c].kind if c in self.info else "",
+                         "unit": shown[c][0], "initial": float(v[0]), "final": float(v[-1]),
+                         "min": float(v.min()), "max": float(v.max())})
+        return rows
+
+    def table(self, *, units: UnitsSpec = None):
+        """The :meth:`summary` as a table that Jupyter shows (HTML or Markdown)."""
+        from lgraph.display.tables import Table
+
+        return Table(self.summary(units=units),
+                     ("name", "kind", "unit", "initial", "final", "min", "max"),
+                     title=f"{self.model_name or 'result'}: {len(self.t)} points, t = "
+                           f"{self.t[0]:g}..{self.t[-1]:g} s")
+
+    def _repr_html_(self) -> str:
+        return self.table()._repr_html_()
+
+    def _repr_markdown_(self) -> str:
+        return self.table()._repr_markdown_()
+
+
+def _column_text(du, values: np.ndarray, si_unit: str) -> list[str]:
+    """A column's values as text in its display unit (exact round trip to SI)."""
+    if du.ratio(si_unit) == 1:
+        return [repr(float(v)) for v in values]
+    return [du.text(float(v), si_unit) for v in values]
+
+
+def _axis_label(quantity: str, names: Sequence[str], unit: str) -> str:
+    """``pressure P_1, P_2 [bar]`` (up to three names; more are in the legend)."""
+    who = ", ".join(names) if len(names) <= 3 else f"{names[0]}, ... ({len(names)} signals)"
+    head = f"{quantity} {who}" if quantity else who
+    return f"{head} [{unit}]" if unit else head
 
 
 _FIGURE: Any = None
 
 
 def _figure_class(base: type) -> type:
-    """``matplotlib.figure.Figure`` with ``_repr_png_``: Jupyter shows it once, as the cell's
-    value, also in a kernel where no pyplot backend has registered a display for figures (a
-    fresh kernel that never imported pyplot); where one has, IPython uses that one (its
-    printers registered by type come before ``_repr_png_``), so never twice."""
+    """``matplotlib.figure.Figure`` that Jupyter shows once as the cell's value: its
+    ``_ipython_display_`` (which IPython asks before any printer registered by type) shows the
+    PNG and closes the figure in pyplot, so the inline backend does not show it again at the
+    end of the cell; ``_repr_png_`` serves other front ends."""
     global _FIGURE
     if _FIGURE is None:
         class PlotFigure(base):  # type: ignore[misc, valid-type]
@@ -360,6 +475,16 @@ def _figure_class(base: type) -> type:
                 buf = io.BytesIO()
                 self.savefig(buf, format="png")
                 return buf.getvalue()
+
+            def _ipython_display_(self) -> None:
+                # shown here, as the cell's value, and then released from pyplot, so that
+                # the inline backend does not show it a second time at the end of the cell
+                from IPython.display import Image, display
+
+                display(Image(self._repr_png_()))
+                import matplotlib.pyplot as plt
+
+                plt.close(self)
 
         _FIGURE = PlotFigure
     return _FIGURE

@@ -1,0 +1,345 @@
+"""Display units: the one place that turns SI values into the units an engineer reads.
+
+lgraph computes in SI. A :class:`DisplayUnits` is a choice of units for showing values, read
+from a list such as ``"bar,L/min,mm,kN,mA"``: each entry is a unit name of
+:func:`lgraph.expressions.units.known_units` (the one table of unit names; nothing here adds
+another), applied to every quantity of that unit's dimension. A pressure in ``Pa`` shows in
+``bar``, a flow in ``m^3/s`` in ``L/min``; a velocity (``m/s``) stays in ``m/s`` unless the list
+names a velocity unit (``mm/s``). ``"si"`` (or an empty list) shows SI.
+
+Every place that shows a value goes through here: the command line's ``--units`` (text, CSV),
+``SimulationResult.to_csv`` / ``to_pandas`` / ``plot`` / its Jupyter table, the parameter
+sheets. JSON output stays in SI and says which unit each key is in.
+
+Text written by :meth:`DisplayUnits.text` is exact: it is the shortest decimal whose value,
+read back with :meth:`DisplayUnits.to_si`, gives the SI number it came from bit for bit (the
+conversion uses exact rational arithmetic on the unit factors sympy gives).
+
+Examples
+--------
+>>> du = display_units("bar,L/min,mm")
+>>> du.unit_of("Pa"), du.unit_of("m^3/s"), du.unit_of("m/s")
+('bar', 'L/min', 'm/s')
+>>> du.show(2537914.667954642, "Pa")
+'25.38 bar'
+>>> du.text(2537914.667954642, "Pa")
+'25.37914667954642'
+>>> du.to_si("25.37914667954642", "Pa") == 2537914.667954642
+True
+>>> display_units("bar,MPa")  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+lgraph.expressions.units.UnitProblem: display units 'bar,MPa': 'MPa' is a second unit of ...
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import cache
+from typing import TYPE_CHECKING, Union
+
+import sympy as sp
+
+from lgraph.expressions.units import (
+    Unit,
+    UnitProblem,
+    check_compatible,
+    display_factors,
+    format_dimension,
+    known_units,
+    parse_unit,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
+__all__ = ["SI", "DisplayUnits", "UnitsSpec", "display_units", "quantity_name"]
+
+#: What ``units=`` and ``--units`` accept: ``None`` (the default of the caller), ``"si"``, a
+#: comma-separated list, a sequence of unit names, a :class:`DisplayUnits`, or (as before) a
+#: mapping of signal names or SI units to display units.
+UnitsSpec = Union[None, str, Sequence[str], Mapping[str, str], "DisplayUnits"]
+
+#: Names of the quantities lgraph's variables are in, by their SI unit (axis labels:
+#: ``pressure P_1 [bar]``). Quantity names, not unit names: the units come from the parser.
+_QUANTITIES = {
+    "Pa": "pressure", "m^3/s": "flow rate", "m/s": "velocity", "N": "force",
+    "rad/s": "angular velocity", "N m": "torque", "V": "voltage", "A": "current",
+    "m": "position", "rad": "angle", "s": "time", "Pa s": "pressure momentum",
+    "Wb": "flux linkage", "W": "power", "m^3": "volume", "m/s^2": "acceleration",
+    "J": "energy", "kg": "mass", "K": "temperature",
+}
+
+
+def quantity_name(si_unit: str) -> str:
+    """The name of the quantity measured in ``si_unit`` (``"Pa"`` -> ``"pressure"``; ``""``
+    when lgraph does not name it).
+
+    Examples
+    --------
+    >>> quantity_name("m^3/s"), quantity_name("m^3/Pa")
+    ('flow rate', '')
+    """
+    return _QUANTITIES.get(_key(si_unit), "")
+
+
+@cache
+def _key(si_unit: str) -> str:
+    """``si_unit`` in the spelling of :data:`_QUANTITIES` when it is one of them."""
+    if si_unit in _QUANTITIES:
+        return si_unit
+    try:
+        u = parse_unit(si_unit)
+    except UnitProblem:
+        return si_unit
+    same = [k for k in _QUANTITIES
+            if parse_unit(k).dimension == u.dimension and parse_unit(k).factor == u.factor]
+    exact = [k for k in same if parse_unit(k).names == u.names]
+    if exact or same:
+        return (exact or same)[0]
+    return si_unit
+
+
+def _fraction(factor: sp.Expr) -> Fraction:
+    """An exact fraction of a rational sympy factor (a float one, ``psi``, or an irrational
+    one, ``deg``, as the fraction of its nearest float)."""
+    if isinstance(factor, sp.Rational):
+        return Fraction(int(factor.p), int(factor.q))
+    return Fraction(float(factor))
+
+
+@dataclass(frozen=True)
+class DisplayUnits:
+    """A choice of display units, one per dimension (see the module notes).
+
+    Build it with :func:`display_units`. An empty one shows SI.
+
+    Attributes
+    ----------
+    entries : tuple of Unit
+        The chosen units, as read by :func:`lgraph.expressions.units.parse_unit`.
+    by_name : dict
+        Display units by signal name or SI unit (the older ``{"P_1": "bar"}`` /
+        ``{"Pa": "bar"}`` form), checked where they are used.
+
+    Examples
+    --------
+    >>> du = display_units(["kN", "mA"])
+    >>> du.convert("N"), du.convert("A")
+    (('kN', 0.001), ('mA', 1000.0))
+    """
+
+    entries: tuple[Unit, ...] = ()
+    by_name: Mapping[str, str] = field(default_factory=dict)
+
+    @property
+    def is_si(self) -> bool:
+        """True when nothing is converted."""
+        return not self.entries and not self.by_name
+
+    @property
+    def names(self) -> list[str]:
+        """The entries as written (``["bar", "L/min"]``)."""
+        return [u.text for u in self.entries]
+
+    def __str__(self) -> str:
+        return ",".join(self.names) if self.entries else "si"
+
+    def _entry(self, si_unit: str) -> Unit | None:
+        if not si_unit or not self.entries:
+            return None
+        try:
+            si = parse_unit(si_unit)
+        except UnitProblem:
+            return None
+        for u in self.entries:
+            if u.dimension == si.dimension and si.dimension:
+                try:
+                    check_compatible(u, si, "")
+                except UnitProblem:  # Hz and rad/s share a dimension, not a meaning
+                    continue
+                return u
+        return None
+
+    def unit_of(self, si_unit: str) -> str:
+        """The unit a value in ``si_unit`` is shown in (``si_unit`` itself when no entry has
+        its dimension)."""
+        u = self._entry(si_unit)
+        return si_unit if u is None else u.text
+
+    def ratio(self, si_unit: str) -> Fraction:
+        """Exact factor from ``si_unit`` to its display unit (display = SI x ratio)."""
+        u = self._entry(si_unit)
+        if u is None:
+            return Fraction(1)
+        return _fraction(parse_unit(si_unit).factor) / _fraction(u.factor)
+
+    def convert(self, si_unit: str) -> tuple[str, float]:
+        """Display unit and SI-to-display factor of values in ``si_unit``."""
+        return self.unit_of(si_unit), float(self.ratio(si_unit))
+
+    def signals(self, si_units: Mapping[str, str]) -> dict[str, tuple[str, float]]:
+        """Display unit and factor of each named signal (``{name: SI unit}``); the
+        ``by_name`` form is checked by :func:`lgraph.expressions.units.display_factors`.
+
+        Raises
+        ------
+        UnitProblem
+            A ``by_name`` key that is no signal and no SI unit, or of the wrong dimension.
+        """
+        if self.by_name:
+            return display_factors(si_units, self.by_name)
+        return {n: self.convert(u) if u else ("", 1.0) for n, u in si_units.items()}
+
+    def values(self, values: Iterable[float], si_unit: str) -> np.ndarray:
+        """``values`` (SI, an array) in the display unit of ``si_unit`` (floats: for plots and
+        tables; :meth:`text` for exact text)."""
+        import numpy as np
+
+        v = np.asarray(values, dtype=float)
+        r = self.ratio(si_unit)
+        return v if r == 1 else v * float(r)
+
+    def value(self, value: float, si_unit: str) -> float:
+        """One SI value in the display unit of ``si_unit``."""
+        r = self.ratio(si_unit)
+        return float(value) if r == 1 else float(Fraction(float(value)) * r)
+
+    def text(self, value: float, si_unit: str) -> str:
+        """The shortest decimal text of ``value`` (SI) in the display unit of ``si_unit`` that
+        :meth:`to_si` reads back to exactly ``value``."""
+        x = float(value)
+        r = self.ratio(si_unit)
+        if r == 1 or not math.isfinite(x) or x == 0.0:
+            return repr(x)
+        quick = repr(x * float(r))
+        if float(Fraction(quick) / r) == x:
+            return quick
+        exact = Fraction(x) * r
+        for digits in range(15, 40):
+            s = f"{float(exact):.{digits}g}" if digits <= 17 else _digits(exact, digits)
+            if float(Fraction(s) / r) == x:
+                return s
+        return _digits(exact, 60)  # pragma: no cover - 40 digits always suffice
+
+    def to_si(self, text: str | float, si_unit: str) -> float:
+        """A value shown in the display unit of ``si_unit`` (as :meth:`text` wrote it) back
+        in SI, exactly."""
+        r = self.ratio(si_unit)
+        if r == 1:
+            return float(text)
+        return float(Fraction(str(text).strip()) / r)
+
+    def show(self, value: float, si_unit: str, *, digits: int = 4) -> str:
+        """``value`` (SI) with its display unit, rounded for reading: ``"25.38 bar"``."""
+        unit = self.unit_of(si_unit)
+        v = self.value(value, si_unit)
+        return f"{v:.{digits}g} {unit}".rstrip() if unit not in ("", "1") else f"{v:.{digits}g}"
+
+    def label(self, name: str, si_unit: str) -> str:
+        """A column head: ``"P_1 [bar]"`` (the name alone when the unit is not known)."""
+        unit = self.unit_of(si_unit)
+        return f"{name} [{unit}]" if unit else name
+
+
+def _digits(q: Fraction, digits: int) -> str:
+    """``q`` rounded to ``digits`` significant decimal digits, exactly (no float on the way)."""
+    from decimal import Context, Decimal
+
+    ctx = Context(prec=digits)
+    return format(ctx.divide(Decimal(q.numerator), Decimal(q.denominator)), "g")
+
+
+#: Show SI: nothing converted.
+SI = DisplayUnits()
+
+
+def display_units(spec: UnitsSpec = None, *, default: UnitsSpec = None,
+                  what: str = "display units") -> DisplayUnits:
+    """Read a choice of display units.
+
+    Parameters
+    ----------
+    spec : str, sequence of str, mapping, DisplayUnits or None
+        ``"bar,L/min,mm"`` or ``["bar", "L/min"]``: each a unit name, applied to every
+        quantity of its dimension; ``"si"`` (or ``""``): SI; ``None``: ``default``; a mapping
+        ``{"P_1": "bar"}`` / ``{"Pa": "bar"}``: by signal name or SI unit (checked where
+        used).
+    default : same as spec, optional
+        Used when ``spec`` is ``None`` (a prebuilt system's own units).
+    what : str, keyword-only
+        How the caller names the option in messages (``"--units"``).
+
+    Raises
+    ------
+    UnitProblem
+        Listing every entry that is not a known unit, is dimensionless, or is a second unit
+        of a dimension already chosen, with the valid choices.
+
+    Examples
+    --------
+    >>> str(display_units(None, default="bar,mm")), str(display_units("si", default="bar"))
+    ('bar,mm', 'si')
+    """
+    if spec is None:
+        return SI if default is None else display_units(default, what=what)
+    if isinstance(spec, DisplayUnits):
+        return spec
+    if isinstance(spec, Mapping):
+        return DisplayUnits(by_name=dict(spec))
+    if isinstance(spec, str):
+        shown = spec
+        entries = [e.strip() for e in spec.split(",")]
+    elif isinstance(spec, Sequence):
+        bad = [e for e in spec if not isinstance(e, str)]
+        if bad:
+            raise UnitProblem(f"{what}: each entry is a unit name (text), got {bad[0]!r}")
+        shown = ",".join(spec)
+        entries = [e.strip() for e in spec]
+    else:
+        raise UnitProblem(f"{what}: give a list of units such as 'bar,L/min,mm', 'si' or a "
+                          f"mapping, got {type(spec).__name__}")
+    entries = [e for e in entries if e]
+    if not entries or [e.lower() for e in entries] == ["si"]:
+        return SI
+    return DisplayUnits(tuple(_read(entries, shown, what)))
+
+
+def _read(entries: list[str], shown: str, what: str) -> list[Unit]:
+    problems: list[str] = []
+    units: list[Unit] = []
+    taken: dict[tuple, str] = {}
+    for e in entries:
+        if e.lower() == "si":
+            problems.append("'si' (SI for everything) stands alone; give it without other "
+                            "units")
+            continue
+        try:
+            u = parse_unit(e)
+        except UnitProblem as exc:
+            problems.append(f"{e!r}: {_plain(exc)}")
+            continue
+        if u.is_dimensionless:
+            problems.append(f"{e!r} is dimensionless: a display unit needs a dimension "
+                            "(bar, L/min, mm, kN, mA...)")
+            continue
+        if u.dimension in taken:
+            problems.append(f"{e!r} is a second unit of dimension "
+                            f"{format_dimension(u.dimension)} (after {taken[u.dimension]!r}); "
+                            "give one unit per dimension")
+            continue
+        taken[u.dimension] = e
+        units.append(u)
+    if problems:
+        problems.append("valid units: " + ", ".join(known_units()) + ", combined with '*', '/'"
+                        " and powers (mm/s, kN m); or 'si'")
+        raise UnitProblem(f"{what} {shown!r}: " + "; ".join(problems))
+    return units
+
+
+def _plain(exc: UnitProblem) -> str:
+    """The message of ``exc`` without its list of known units (said once, at the end)."""
+    return str(exc).split("; known units:")[0]
