@@ -48,22 +48,65 @@ def _target(args):
 
 
 def cmd_equations(args) -> int:
-    eqs = _target(args).equations()
+    from lgraph.cli.units import chosen
+
+    target = _target(args)
+    du = chosen(args, target)
+    eqs = target.equations()
     if args.format == "json":
         print(json.dumps(eqs.to_dict(), indent=2))
     elif args.format == "latex":
         print(eqs.latex())
     elif args.format == "markdown":
         print(eqs.report())
+        print(_values_markdown(target, eqs, du))
     else:
         print(eqs)
+        print(_values_text(target, eqs, du))
     return 0
 
 
+def _values(target, eqs) -> list[dict]:
+    """The parameter values the equations use (a netlist's: those it substituted), as sheet
+    rows."""
+    from lgraph.cli.parameters import sheet
+
+    rows = sheet(target)
+    if target.system is not None:
+        by = {r["name"]: r for r in rows}
+        return [{**by.get(k, {"name": k, "unit": "", "description": "", "source": ""}),
+                 "value": float(v)} for k, v in target.point.values.items()]
+    return rows
+
+
+def _values_text(target, eqs, du) -> str:
+    rows = _values(target, eqs)
+    if not rows:
+        return "parameter values: none"
+    lines = [f"parameter values ({'SI' if du.is_si else 'display units ' + str(du)}):"]
+    lines += [f"  {r['name']} = {du.show(r['value'], r.get('unit', ''), digits=6)}"
+              for r in rows]
+    return "\n".join(lines)
+
+
+def _values_markdown(target, eqs, du) -> str:
+    from lgraph.display.tables import parameter_table
+
+    rows = _values(target, eqs)
+    return ("\n## Parameter values\n\n" + parameter_table(rows, units=du).markdown()
+            if rows else "")
+
+
 def _numeric_model(args):
+    """Target, equations, compiled model, ``--input`` values and display units (``--units``
+    is checked before anything is compiled)."""
+    from lgraph.cli.units import chosen
+
     target = _target(args)
+    du = chosen(args, target)
+    given = _inputs(args.input)
     eqs, model = target.compile(backend=getattr(args, "backend", "auto"))
-    return target, eqs, model, _inputs(args.input)
+    return target, eqs, model, given, du
 
 
 def cmd_linearize(args) -> int:
@@ -71,8 +114,11 @@ def cmd_linearize(args) -> int:
 
     from lgraph import numerics
 
+    from lgraph.cli.units import operating_lines, scaled_text, variable_units
+
     specs = _tf_specs(getattr(args, "tf", None) or [])
-    target, eqs, model, given = _numeric_model(args)
+    target, eqs, model, given, du = _numeric_model(args)
+    units = variable_units(eqs)
     op = target.operating_point(model, eqs, given)
     inputs = dict(op.u)
     lin = numerics.linearize(model, op, inputs)
@@ -101,29 +147,36 @@ def cmd_linearize(args) -> int:
     out["modes"] = [m.to_dict() for m in found]
     if tfs:
         out["transfer_functions"] = [_tf_dict(tf) for tf in tfs]
+    out["units"] = {n: units.get(n, "") for n in (*lin.states, *lin.inputs, *lin.outputs)}
+    if not du.is_si:
+        out["display_units"] = {n: du.unit_of(u) for n, u in out["units"].items()}
     if args.format == "json":
         print(json.dumps(out, indent=2))
         return 0
-    print(f"operating point of {eqs.name!r} (inputs {inputs or 'none'}):")
-    for k, v in out["operating_point"].items():
-        print(f"  {k} = {v:.6g}")
+    print(f"operating point of {eqs.name!r}:")
+    print("\n".join(operating_lines(out["operating_point"], units, du)))
+    print("inputs:" if inputs else "inputs: none")
+    if inputs:
+        print("\n".join(operating_lines(inputs, units, du)))
     if solved:
-        print("solved inputs: " + ", ".join(f"{k} = {inputs[k]:.6g}" for k in solved))
+        print("solved inputs: " + ", ".join(
+            f"{k} = {du.show(inputs[k], units.get(k, ''), digits=6)}" for k in solved))
     print("eigenvalues [1/s]:")
     for re_, im in out["eigenvalues"]:
         print(f"  {re_:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}j")
     from lgraph.cli.text import mode_table
 
     print(mode_table(found))
-    from lgraph.cli.text import labelled_matrix
-
     labels = {"A": (lin.states, lin.states), "B": (lin.states, lin.inputs),
               "C": (lin.outputs, lin.states), "D": (lin.outputs, lin.inputs)}
     print("states: " + (", ".join(lin.states) or "none"))
     print("inputs: " + (", ".join(lin.inputs) or "none"))
     print("outputs: " + (", ".join(lin.outputs) or "none"))
+    if not du.is_si:
+        print(f"matrices for the variables in display units ({du}; quantities of other "
+              "dimensions in SI)")
     for k, (rows, cols) in labels.items():
-        print(labelled_matrix(k, out[k], rows, cols))
+        print(scaled_text(out[k], rows, cols, k, units, du))
     for tf, d in zip(tfs, out.get("transfer_functions", ()), strict=True):
         print(f"transfer function {tf.input} -> {tf.output} at the operating point:")
         num, den = (_short(e) for e in (tf.numerator, tf.denominator))
@@ -196,7 +249,7 @@ def cmd_simulate(args) -> int:
         except ImportError:
             raise CLIError("--plot needs matplotlib, which is not installed: "
                            "pip install 'lgraph-dynamics[plot]'") from None
-    target, eqs, model, given = _numeric_model(args)
+    target, eqs, model, given, du = _numeric_model(args)
     # a prebuilt system starts at its operating point unless told otherwise
     if args.x0 == "steady" or (args.x0 is None and target.system is not None):
         op = target.operating_point(model, eqs, given)
@@ -206,23 +259,38 @@ def cmd_simulate(args) -> int:
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=args.points)
-    text = (json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json"
-            else res.to_csv(units=True))
+    text = (json.dumps(res.to_dict(units=None if du.is_si else du), indent=1) + "\n"
+            if args.format == "json" else res.to_csv(units=True if du.is_si else du))
     if args.output:
         write_text(args.output, text, "--output")
         print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
+        print(_state_summary(res, du), file=sys.stderr)
     else:
         sys.stdout.write(text)
     if args.plot:
-        fig = res.plot()
+        fig = res.plot(units=du)
         try:
             fig.savefig(args.plot)
         except OSError as exc:
             raise cannot_write("--plot", args.plot, exc) from None
         except ValueError as exc:  # a format matplotlib cannot write
             raise CLIError(f"--plot {args.plot!r}: cannot write: {exc}") from None
+        finally:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
         print(f"wrote the plot of the states to {args.plot}", file=sys.stderr)
     return 0
+
+
+def _state_summary(res, du) -> str:
+    """The states at the start and the end of a run, in display units."""
+    lines = [f"states from t = {res.t[0]:g} s to {res.t[-1]:g} s:"]
+    for n in res.states:
+        u = res.unit(n)
+        lines.append(f"  {n}: {du.show(res[n][0], u, digits=6)} -> "
+                     f"{du.show(res[n][-1], u, digits=6)}")
+    return "\n".join(lines)
 
 
 def cmd_draw(args) -> int:
@@ -274,8 +342,10 @@ def cmd_system_command(args) -> int:
 def cmd_parameters(args) -> int:
     """Run ``lgraph parameters``."""
     from lgraph.cli.parameters import render, sheet
+    from lgraph.cli.units import chosen
 
-    sys.stdout.write(render(sheet(_target(args)), args.format))
+    target = _target(args)
+    sys.stdout.write(render(sheet(target), args.format, units=chosen(args, target)))
     return 0
 
 
@@ -343,6 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Derive, linearise and simulate the state equations of a linear-graph "
                     "netlist (TOML, see docs/netlist.md).",
     )
+    from lgraph.cli.units import add_units
     from lgraph.version import __version__
 
     p.add_argument("--version", action="version", version=f"lgraph {__version__}")
@@ -352,6 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_set(e)
     e.add_argument("--format", choices=("text", "latex", "json", "markdown"), default="text",
                    help="markdown prints the step-by-step derivation report")
+    add_units(e)
     e.set_defaults(func=cmd_equations)
     for name, func, hlp in (
         ("linearize", cmd_linearize, "operating point, linear matrices and eigenvalues"),
@@ -362,6 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
         _add_set(s)
         s.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
                        help="constant input value (repeatable); inputs not given are zero")
+        add_units(s)
         if name == "linearize":
             s.add_argument("--format", choices=("text", "json"), default="text")
             s.add_argument("--tf", action="append", default=[], metavar="IN:OUT",
@@ -426,7 +499,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "unit, description, source (and the formula of a derived value)")
     ps.add_argument("file", help=_FILE_HELP)
     _add_set(ps)
-    ps.add_argument("--format", choices=("text", "json", "markdown", "csv"), default="text")
+    ps.add_argument("--format", choices=("text", "json", "markdown", "csv"), default="text",
+                    help="text (default), markdown and csv in display units (--units); json "
+                    "in SI with each row's unit")
+    add_units(ps)
     ps.set_defaults(func=cmd_parameters)
     c = sub.add_parser("components", help="list the component kinds, or show one's parameters")
     c.add_argument("kind", nargs="?",

@@ -31,10 +31,7 @@ def sheet(target: Any) -> list[dict[str, Any]]:
     changed = set(target.settings or {})
     if target.point is not None:
         return target.point.sheet(changed)
-    nl = target.netlist
-    return [{"name": k, "value": float(v), "unit": nl.units.get(k, ""), "description": "",
-             "source": "--set" if k in changed else f"netlist {nl.name!r}"}
-            for k, v in nl.parameters.items()]
+    return target.netlist.parameter_rows(changed)
 
 
 def render(rows: Sequence[Mapping[str, Any]], fmt: str, *, units: Any = None,

@@ -26,6 +26,8 @@ Examples
 
 from __future__ import annotations
 
+import html
+
 import math
 import numbers
 import re
@@ -93,6 +95,38 @@ class Netlist:
         """State equations with the ``[parameters]`` values substituted."""
         eqs, values = self.parametric()
         return eqs.subs(values)
+
+    def parameter_rows(self, changed: frozenset[str] | set[str] = frozenset()
+                       ) -> list[dict[str, Any]]:
+        """One row per ``[parameters]`` value: ``name``, ``value`` (SI), ``unit`` (SI, empty
+        when not known), ``description``, ``source`` (``"--set"`` for names in ``changed``)."""
+        return [{"name": k, "value": float(v), "unit": self.units.get(k, ""),
+                 "description": "",
+                 "source": "--set" if k in changed else f"netlist {self.name!r}"}
+                for k, v in self.parameters.items()]
+
+    def parameter_table(self, *, units: Any = None):
+        """The parameters as a table (Jupyter shows it; ``.text()``, ``.markdown()``,
+        ``.csv()``), in display units (``units="bar,L/min"``, see
+        :func:`lgraph.expressions.display_units.display_units`; default SI).
+
+        Examples
+        --------
+        >>> from lgraph.io import gallery, netlist
+        >>> import tempfile
+        >>> nl = netlist.load(gallery.write("line_tank", tempfile.mkdtemp()))
+        >>> "<td>C_tank</td>" in nl.parameter_table()._repr_html_()
+        True
+        """
+        from lgraph.display.tables import parameter_table
+
+        return parameter_table(self.parameter_rows(), units=units,
+                               title=f"parameters of {self.name!r}")
+
+    def _repr_html_(self) -> str:
+        return (f"<p>netlist {html.escape(repr(self.name))}: "
+                f"{len(self.graph.elements)} elements</p>"
+                + self.parameter_table()._repr_html_())
 
     def parametric(self):
         """State equations with the ``[parameters]`` kept as symbols, and the values of those

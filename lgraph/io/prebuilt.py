@@ -117,6 +117,10 @@ class PrebuiltSystem:
     derived : callable, optional
         ``derived(settings)`` returns the derived values as rows (``name``, ``value`` in SI,
         ``unit``, ``description``, ``formula``) for ``lgraph parameters``.
+    display_units : tuple of str, optional
+        The units the command line shows this system's values in unless ``--units`` says
+        otherwise (``("bar", "L/min", "mm", "N", "mA")``; each applies to every quantity of
+        its dimension, see :mod:`lgraph.expressions.display_units`; ``--units si`` shows SI).
     """
 
     name: str
@@ -129,6 +133,14 @@ class PrebuiltSystem:
         default_factory=dict)
     graph: Callable[[Mapping[str, float]], Any] | None = None
     derived: Callable[[Mapping[str, float]], list[dict[str, Any]]] | None = None
+    display_units: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.display_units:  # a system's own units are checked when it is registered
+            from lgraph.expressions.display_units import display_units
+
+            display_units(list(self.display_units),
+                          what=f"display units of system {self.name!r}")
 
     def settings(self, changes: Mapping[str, float] | None = None) -> dict[str, float]:
         """Default settings with ``changes`` applied; every problem reported at once.

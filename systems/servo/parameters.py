@@ -28,9 +28,13 @@ import math
 from dataclasses import MISSING, dataclass, field, fields, replace
 from typing import Any
 
-__all__ = ["SYMBOLS", "ServoParameters"]
+__all__ = ["DISPLAY_UNITS", "SYMBOLS", "ServoParameters", "derived_rows"]
 
 _LPM = 1e-3 / 60  # m^3/s per l/min
+
+#: The units an engineer reads this servo in (its default display units: ``lgraph`` shows
+#: its values so unless ``--units`` says otherwise; ``--units si`` shows SI).
+DISPLAY_UNITS = ("bar", "L/min", "mm", "N", "mA")
 
 
 def _p(default: float, unit: str, description: str, source: str) -> Any:
@@ -277,6 +281,56 @@ class ServoParameters:
         """One row per primary field: name, default, unit, description, source."""
         return [{"name": f.name, "default": None if f.default is MISSING else f.default,
                  **f.metadata} for f in fields(cls)]
+
+    def sheet(self, *, units: Any = None):
+        """The parameter sheet: every primary value (unit, description, source) and every
+        derived one (its formula), in display units (default :data:`DISPLAY_UNITS`;
+        ``units="si"`` for SI; see :func:`lgraph.expressions.display_units.display_units`).
+
+        Returns
+        -------
+        lgraph.display.tables.Table
+            Shown as a table in Jupyter; ``.text()``, ``.markdown()``, ``.csv()``.
+
+        Examples
+        --------
+        >>> t = ServoParameters().sheet()
+        >>> [r for r in t.rows if r["name"] == "P_s"][0]["value"]
+        70.0
+        >>> "<td>bar</td>" in t._repr_html_()
+        True
+        """
+        from lgraph.display.tables import parameter_table
+
+        rows = [{"name": f.name, "value": float(getattr(self, f.name)), **f.metadata}
+                for f in fields(self)]
+        rows += [{**r, "source": "derived"} for r in derived_rows(self)]
+        return parameter_table(rows, units=units, default=list(DISPLAY_UNITS),
+                               title="servo parameters")
+
+    def _repr_html_(self) -> str:
+        return self.sheet()._repr_html_()
+
+    def _repr_markdown_(self) -> str:
+        return self.sheet()._repr_markdown_()
+
+
+def derived_rows(p: ServoParameters) -> list[dict[str, Any]]:
+    """The derived values of ``p`` with the unit and formula their docstrings state
+    (``Head-side piston area ``pi D^2/4`` [m^2].``): ``name``, ``value`` (SI), ``unit``,
+    ``description``, ``formula``."""
+    import re
+
+    rows = []
+    for name in DERIVED:
+        doc = " ".join((getattr(ServoParameters, name).__doc__ or "").split())
+        unit = re.search(r"\[([^\]]+)\]", doc)
+        formula = re.search(r"``([^`]+)``", doc)
+        description = re.split(r"``|\[", doc, maxsplit=1)[0].strip().rstrip(".:,")
+        rows.append({"name": name, "value": float(getattr(p, name)),
+                     "unit": unit.group(1) if unit else "", "description": description,
+                     "formula": formula.group(1) if formula else ""})
+    return rows
 
 
 #: Derived values, for messages.

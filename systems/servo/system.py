@@ -12,12 +12,11 @@ wall, the current that presses with ``F_wall``.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from typing import Any
 
 from lgraph.io.prebuilt import NominalPoint, PrebuiltSystem, Setting
-from lgraph.systems.servo.parameters import DERIVED, ServoParameters
+from lgraph.systems.servo.parameters import DISPLAY_UNITS, ServoParameters, derived_rows
 from lgraph.systems.servo.plant import servo_graph, symbolic_equations
 
 __all__ = ["SERVO", "SERVO_CONSTRAINED", "parameters_of"]
@@ -73,18 +72,8 @@ def _nominal(constrained: bool):
 
 def _derived(settings: Mapping[str, float]) -> list[dict[str, Any]]:
     """The derived values of :class:`ServoParameters` with the unit and formula their
-    docstrings state (``Head-side piston area ``pi D^2/4`` [m^2].``)."""
-    p = parameters_of(settings)
-    rows = []
-    for name in DERIVED:
-        doc = " ".join((getattr(ServoParameters, name).__doc__ or "").split())
-        unit = re.search(r"\[([^\]]+)\]", doc)
-        formula = re.search(r"``([^`]+)``", doc)
-        description = re.split(r"``|\[", doc, maxsplit=1)[0].strip().rstrip(".:,")
-        rows.append({"name": name, "value": float(getattr(p, name)),
-                     "unit": unit.group(1) if unit else "", "description": description,
-                     "formula": formula.group(1) if formula else ""})
-    return rows
+    docstrings state (:func:`~lgraph.systems.servo.parameters.derived_rows`)."""
+    return derived_rows(parameters_of(settings))
 
 
 def _compare(variant: str):
@@ -101,6 +90,7 @@ SERVO = PrebuiltSystem(
     "bridge, single-rod cylinder, force sensor, load on an incline (10 states)",
     _equations("servo"), _settings(False), _resolve, _nominal(False),
     {"compare-paper": _compare("servo")}, _graph("servo"), _derived,
+    display_units=DISPLAY_UNITS,
 )
 
 SERVO_CONSTRAINED = PrebuiltSystem(
@@ -108,4 +98,5 @@ SERVO_CONSTRAINED = PrebuiltSystem(
     "the servo with its rod pushing a fixed wall through the force sensor (9 states)",
     _equations("servo-constrained"), _settings(True), _resolve, _nominal(True),
     {"compare-paper": _compare("servo-constrained")}, _graph("servo-constrained"), _derived,
+    display_units=DISPLAY_UNITS,
 )
