@@ -101,8 +101,8 @@ def test_simulate_a_system_starts_at_its_operating_point(capsys, tmp_path):
     rows = csv.read_text().splitlines()
     header = rows[0].split(",")
     last = dict(zip(header, rows[-1].split(","), strict=True))
-    x_p = next(k for k in header if k.startswith("x_p"))
-    assert float(last[x_p]) == pytest.approx(0.1, abs=1e-6)  # held at rest by the bias current
+    # the servo's display units (issue 25): the rod position in mm
+    assert float(last["x_p [mm]"]) == pytest.approx(100, abs=1e-3)  # held at rest by the bias
 
 
 @pytest.mark.slow

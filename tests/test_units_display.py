@@ -76,8 +76,8 @@ def test_plot_in_display_units(res):
     pytest.importorskip("matplotlib")
     fig = res.plot("P_C", "Q_R", units={"P_C": "bar", "m^3/s": "L/min"})
     labels = sorted(ax.get_ylabel() for ax in fig.axes)
-    assert labels == ["[L/min]", "[bar]"]
-    ax = next(a for a in fig.axes if a.get_ylabel() == "[bar]")
+    assert labels == ["flow rate Q_R [L/min]", "pressure P_C [bar]"]  # quantity, name, unit
+    ax = next(a for a in fig.axes if a.get_ylabel() == "pressure P_C [bar]")
     np.testing.assert_allclose(ax.lines[0].get_ydata(), res["P_C"] / 1e5)
 
 

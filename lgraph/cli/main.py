@@ -113,7 +113,6 @@ def cmd_linearize(args) -> int:
     import numpy as np
 
     from lgraph import numerics
-
     from lgraph.cli.units import operating_lines, scaled_text, variable_units
 
     specs = _tf_specs(getattr(args, "tf", None) or [])

@@ -19,9 +19,10 @@ v  -0.004  -0.5
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from lgraph.expressions.display_units import DisplayUnits, display_units
+if TYPE_CHECKING:  # pragma: no cover
+    from lgraph.expressions.display_units import DisplayUnits
 
 __all__ = ["add_units", "chosen", "operating_lines", "scaled", "scaled_text",
            "variable_units"]
@@ -43,6 +44,7 @@ def chosen(args, target: Any = None) -> DisplayUnits:
     if system is not None and getattr(system, "display_units", ()):
         default = list(system.display_units)
     from lgraph.cli.common import CLIError
+    from lgraph.expressions.display_units import display_units
     from lgraph.expressions.units import UnitProblem
 
     try:
