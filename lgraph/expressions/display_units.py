@@ -215,15 +215,32 @@ class DisplayUnits:
         r = self.ratio(si_unit)
         if r == 1 or not math.isfinite(x) or x == 0.0:
             return repr(x)
-        quick = repr(x * float(r))
+        # first the float nearest to the exact display value (four times in five its repr
+        # reads back exactly), then more digits of the exact value until one does
+        inv = 1 / r
+        near = (x / float(inv) if inv.denominator == 1 and inv < 2**53 else
+                x * float(r) if r.denominator == 1 and r < 2**53 else float(Fraction(x) * r))
+        quick = repr(near)
         if float(Fraction(quick) / r) == x:
             return quick
         exact = Fraction(x) * r
-        for digits in range(15, 40):
-            s = f"{float(exact):.{digits}g}" if digits <= 17 else _digits(exact, digits)
+        for digits in range(17, 40):
+            s = _digits(exact, digits)
             if float(Fraction(s) / r) == x:
                 return s
         return _digits(exact, 60)  # pragma: no cover - 40 digits always suffice
+
+    def texts(self, values: Iterable[float], si_unit: str) -> list[str]:
+        """:meth:`text` of each value (a repeated value is converted once)."""
+        seen: dict[float, str] = {}
+        out = []
+        for v in values:
+            x = float(v)
+            t = seen.get(x)
+            if t is None:
+                t = seen[x] = self.text(x, si_unit)
+            out.append(t)
+        return out
 
     def to_si(self, text: str | float, si_unit: str) -> float:
         """A value shown in the display unit of ``si_unit`` (as :meth:`text` wrote it) back

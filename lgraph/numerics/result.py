@@ -450,7 +450,7 @@ def _column_text(du, values: np.ndarray, si_unit: str) -> list[str]:
     """A column's values as text in its display unit (exact round trip to SI)."""
     if du.ratio(si_unit) == 1:
         return [repr(float(v)) for v in values]
-    return [du.text(float(v), si_unit) for v in values]
+    return du.texts(values, si_unit)
 
 
 def _axis_label(quantity: str, names: Sequence[str], unit: str) -> str:
