@@ -5,7 +5,8 @@ paragraph (the RLC example) as printed, in an empty folder, then shows, one per 
 equations, the derivation report, the linear matrices, the picture of the graph and one plot of
 the simulation. The check runs it twice, in a fresh kernel and with ``%matplotlib inline``
 first, and asserts that each of those cells shows its rich output exactly once, in the expected
-format (LaTeX, Markdown, Markdown, SVG, PNG) and no second rendering, that the equations, report
+format (LaTeX, Markdown, Markdown, SVG, PNG) and no second rendering (a README block that
+plots shows its figure once: pyplot manages it), that the equations, report
 and matrices name the states and the input, that the plot's axes carry units, and that no cell
 failed.
 
@@ -97,6 +98,9 @@ def check(nb: Any) -> list[str]:
                                 f"{o.get('evalue')}")
     for cell in nb.cells[:n0]:  # the README's blocks print text, they show no rich output
         rich = [m for d in _shown(cell) for m in d if m in RICH]
+        if ".plot(" in cell.source and rich == ["image/png"]:
+            continue  # res.plot() is a figure pyplot manages (issue 25): the inline backend
+            # shows it, once, at the end of the block that made it, as any pyplot figure
         if rich:
             problems.append(f"README block shows rich output {rich}")
     for cell, (code, mime, texts) in zip(nb.cells[n0:], DISPLAYS, strict=False):

@@ -99,7 +99,7 @@ def test_pd_loop_signals_carry_units_and_plot_on_their_own_axes():
     pytest.importorskip("matplotlib").use("Agg")
     fig = res.plot("x", "r.y", "pd.u")
     labels = {a.get_ylabel(): sorted(ln.get_label() for ln in a.get_lines()) for a in fig.axes}
-    assert labels == {"[m]": ["r.y", "x"], "[N]": ["pd.u"]}
+    assert labels == {"position x, r.y [m]": ["r.y", "x"], "force pd.u [N]": ["pd.u"]}
 
 
 def test_held_signals_of_the_shell_carry_units():
