@@ -221,12 +221,12 @@ class DisplayUnits:
         near = (x / float(inv) if inv.denominator == 1 and inv < 2**53 else
                 x * float(r) if r.denominator == 1 and r < 2**53 else float(Fraction(x) * r))
         quick = repr(near)
-        if float(Fraction(quick) / r) == x:
+        if _back(quick, r) == x:
             return quick
         exact = Fraction(x) * r
         for digits in range(17, 40):
             s = _digits(exact, digits)
-            if float(Fraction(s) / r) == x:
+            if _back(s, r) == x:
                 return s
         return _digits(exact, 60)  # pragma: no cover - 40 digits always suffice
 
@@ -248,7 +248,7 @@ class DisplayUnits:
         r = self.ratio(si_unit)
         if r == 1:
             return float(text)
-        return float(Fraction(str(text).strip()) / r)
+        return _back(str(text).strip(), r)
 
     def show(self, value: float, si_unit: str, *, digits: int = 4) -> str:
         """``value`` (SI) with its display unit, rounded for reading: ``"25.38 bar"``."""
@@ -260,6 +260,19 @@ class DisplayUnits:
         """A column head: ``"P_1 [bar]"`` (the name alone when the unit is not known)."""
         unit = self.unit_of(si_unit)
         return f"{name} [{unit}]" if unit else name
+
+
+def _back(text: str, r: Fraction) -> float:
+    """The decimal ``text`` divided by ``r``, correctly rounded to a float (integer
+    arithmetic: Python's int division rounds correctly; ``Fraction`` for other text)."""
+    mant, _, exp = text.lower().partition("e")
+    whole, _, frac = mant.partition(".")
+    digits = (whole + frac).lstrip("+")
+    if not digits.lstrip("-").isdigit():
+        return float(Fraction(text) / r)
+    e = (int(exp) if exp else 0) - len(frac)
+    num, den = int(digits) * r.denominator, r.numerator
+    return num * 10**e / den if e >= 0 else num / (den * 10**-e)
 
 
 def _digits(q: Fraction, digits: int) -> str:
