@@ -46,6 +46,12 @@ def test_each_entry_applies_to_its_dimension_only():
     assert display_units(["mm/s"]).convert("m/s") == ("mm/s", 1000.0)
     # Hz and rad/s share a dimension but not a meaning: no conversion between them
     assert display_units("Hz").unit_of("rad/s") == "rad/s"
+    assert display_units("rpm").unit_of("1/s") == "1/s"
+    # angles: deg shows rad (an angle is dimensionless to the dimension check), rpm rad/s
+    angles = display_units("deg,rpm,Hz")
+    assert angles.convert("rad") == ("deg", pytest.approx(180 / np.pi, rel=1e-15))
+    assert angles.unit_of("rad/s") == "rpm" and angles.unit_of("1/s") == "Hz"
+    assert angles.unit_of("1") == "1" and angles.unit_of("m") == "m"
     assert display_units("si").is_si and display_units("").is_si and display_units(None) is SI
     assert str(display_units(None, default=("bar", "mm"))) == "bar,mm"
     assert quantity_name("Pa") == "pressure" and quantity_name("N m") == "torque"
@@ -55,6 +61,7 @@ def test_each_entry_applies_to_its_dimension_only():
     ("bar,MPa", ["'MPa' is a second unit", "after 'bar'", "valid units:", "psi"]),
     ("bar,furlong", ["'furlong'", "unknown unit", "valid units:", "mbar, psi"]),
     ("1", ["'1' is dimensionless"]),
+    ("deg,rad", ["'rad' is a second angular unit"]),
     ("si,bar", ["'si'", "stands alone"]),
     (["bar", 3], ["each entry is a unit name"]),
 ])

@@ -156,7 +156,7 @@ class DisplayUnits:
         except UnitProblem:
             return None
         for u in self.entries:
-            if u.dimension == si.dimension and si.dimension:
+            if _kind(u) == _kind(si) and _kind(si) != ((), False):
                 try:
                     check_compatible(u, si, "")
                 except UnitProblem:  # Hz and rad/s share a dimension, not a meaning
@@ -338,6 +338,16 @@ def display_units(spec: UnitsSpec = None, *, default: UnitsSpec = None,
     return DisplayUnits(tuple(_read(entries, shown, what)))
 
 
+#: Unit names that measure an angle: the dimension check cannot see them (an angle is
+#: dimensionless), so an angular unit (deg, rpm) shows angular quantities (rad, rad/s) only.
+_ANGULAR = frozenset({"rad", "deg", "rpm"})
+
+
+def _kind(u: Unit) -> tuple:
+    """What a unit measures: its dimension, and whether it is angular."""
+    return u.dimension, bool(u.names & _ANGULAR)
+
+
 def _read(entries: list[str], shown: str, what: str) -> list[Unit]:
     problems: list[str] = []
     units: list[Unit] = []
@@ -352,16 +362,17 @@ def _read(entries: list[str], shown: str, what: str) -> list[Unit]:
         except UnitProblem as exc:
             problems.append(f"{e!r}: {_plain(exc)}")
             continue
-        if u.is_dimensionless:
+        if _kind(u) == ((), False):
             problems.append(f"{e!r} is dimensionless: a display unit needs a dimension "
-                            "(bar, L/min, mm, kN, mA...)")
+                            "(bar, L/min, mm, kN, mA...) or an angle (deg)")
             continue
-        if u.dimension in taken:
-            problems.append(f"{e!r} is a second unit of dimension "
-                            f"{format_dimension(u.dimension)} (after {taken[u.dimension]!r}); "
+        if _kind(u) in taken:
+            angle = " angular" if _kind(u)[1] else ""
+            problems.append(f"{e!r} is a second{angle} unit of dimension "
+                            f"{format_dimension(u.dimension)} (after {taken[_kind(u)]!r}); "
                             "give one unit per dimension")
             continue
-        taken[u.dimension] = e
+        taken[_kind(u)] = e
         units.append(u)
     if problems:
         problems.append("valid units: " + ", ".join(known_units()) + ", combined with '*', '/'"
