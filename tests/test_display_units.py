@@ -249,3 +249,23 @@ def test_servo_parameters_and_a_netlist_show_as_tables_in_jupyter(tmp_path):
     nl = netlist.load(gallery.write("line_tank", tmp_path))
     assert "<td>R_line</td><td>4.53e+08</td>" in nl._repr_html_()
     assert "| C_tank | 2e-12 | m^3/Pa |" in nl.parameter_table(units="bar")._repr_markdown_()
+
+
+def test_sweep_csv_in_display_units_only_when_asked(capsys):
+    args = ["sweep", "servo", "--grid", "M_L=50,500", "--metric", "final:x_p", "--metric",
+            "peak:P_1", "--metric", "settling_time:x_p", "--t-end", "0.01", "--backend",
+            "python", "--workers", "1", "--points", "11"]
+    capsys.readouterr()
+    assert main([*args, "--units", "bar,mm"]) == 0
+    got = list(csv.DictReader(capsys.readouterr().out.splitlines()))
+    assert list(got[0])[:4] == ["M_L [kg]", "final(x_p) [mm]", "peak(P_1) [bar]",
+                                "settling_time(x_p) [s]"]
+    assert [float(r["M_L [kg]"]) for r in got] == [50.0, 500.0]
+    for r in got:
+        assert float(r["final(x_p) [mm]"]) == pytest.approx(100, abs=1e-6)
+    assert main(args) == 0  # without --units: the plain SI columns of the sweep's interface
+    plain = list(csv.DictReader(capsys.readouterr().out.splitlines()))
+    assert float(plain[0]["final(x_p)"]) == pytest.approx(0.1, abs=1e-9)
+    du = display_units("bar")
+    for a, b in zip(plain, got, strict=True):  # the same numbers, exactly, in bar
+        assert du.to_si(b["peak(P_1) [bar]"], "Pa") == float(a["peak(P_1)"])

@@ -102,17 +102,48 @@ def _study_target(args, metrics, options):
     given = name_values(args.input, "--input", "P_s=7e6")
     sets = name_values(args.set, "--set", "M_L=250", quantities=True)  # units as everywhere
     target = Target.open(args.file, sets)
+    du = _display(args)
     table = metric_table(metrics)
     if target.system is not None:
-        _, model = target.compile(backend=args.backend)
+        eqs, model = target.compile(backend=args.backend)
         steady = args.x0 != "zero"
-        return SystemTarget(target, model, table, args.t_end, given, steady, options)
+        return (SystemTarget(target, model, table, args.t_end, given, steady, options),
+                du, _column_units(target, eqs, table))
     eqs, model = target.compile(backend=args.backend)  # parameters a runtime vector: swappable
     inputs = target.inputs(eqs, given)
     opts = dict(options)
     if args.x0 == "steady":
         opts["x0"] = "steady"
-    return ModelTarget(model, table, args.t_end, inputs, opts)
+    return ModelTarget(model, table, args.t_end, inputs, opts), du, _column_units(target, eqs,
+                                                                                  table)
+
+
+def _display(args):
+    """``--units`` of a sweep: ``None`` when not given (the CSV keeps its plain SI columns,
+    also for a prebuilt system with display units of its own)."""
+    from lgraph.cli.units import chosen
+
+    return None if args.units is None else chosen(args)
+
+
+def _column_units(target, eqs, metrics) -> dict[str, str]:
+    """SI unit of each column a sweep may have: parameters, inputs, metrics, wall time."""
+    from lgraph.cli.units import variable_units
+    from lgraph.sweeps.metrics import SettlingTime
+
+    signals = variable_units(eqs)
+    units = dict(signals)
+    if target.system is not None:
+        units.update({p.name: p.unit for p in target.system.parameters})
+    else:
+        units.update(target.netlist.units)
+    for name, f in metrics.items():
+        if isinstance(f, SettlingTime):
+            units[name] = "s"
+        elif isinstance(getattr(f, "signal", None), str):
+            units[name] = signals.get(f.signal, "")
+    units["wall_time"] = "s"
+    return units
 
 
 def cmd_sweep(args) -> int:
@@ -145,7 +176,7 @@ def cmd_sweep(args) -> int:
     store = args.store or (args.out if suffix in STORE_SUFFIXES else None)
     options = {"t_eval": args.points, "rtol": args.rtol, "atol": args.atol,
                "method": None if args.integrator == "odeint" else args.integrator}
-    tgt = _study_target(args, args.metric, options)
+    tgt, du, units = _study_target(args, args.metric, options)
     executor: Any = "serial" if args.workers == 1 else None
     client = None
     if args.scheduler:
@@ -179,7 +210,7 @@ def cmd_sweep(args) -> int:
     finally:
         if client is not None:
             client.close()
-    _output(table, args.out, suffix)
+    _output(table, args.out, suffix, du, units)
     failed = len(table.failed)
     where = args.out or "standard output"
     print(f"lgraph: {len(table)} points ({table.computed} computed, {failed} failed) to "
@@ -190,12 +221,12 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-def _output(table, out: str | None, suffix: str) -> None:
-
+def _output(table, out: str | None, suffix: str, du=None, units=None) -> None:
+    csv_text = table.to_csv() if du is None else _csv_in_units(table, du, units or {})
     if out is None:
-        sys.stdout.write(table.to_csv())
+        sys.stdout.write(csv_text)
     elif suffix == ".csv":
-        write_text(out, table.to_csv(), "--out")
+        write_text(out, csv_text, "--out")
     elif suffix == ".json":
         data = {"parameters": list(table.parameters), "metrics": list(table.metrics),
                 "rows": [{k: (None if isinstance(v, float) and math.isnan(v) else v)
@@ -207,6 +238,27 @@ def _output(table, out: str | None, suffix: str) -> None:
         except ImportError as exc:
             raise CLIError(f"--out {out!r}: Parquet needs pandas and pyarrow ({exc}); write "
                            ".csv or .sqlite instead") from None
+
+
+def _csv_in_units(table, du, units) -> str:
+    """The table's CSV with ``name [unit]`` headers and the values in display units (exact
+    text, :meth:`lgraph.expressions.display_units.DisplayUnits.text`)."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([du.label(c, units.get(c, "")) for c in table.columns])
+    for r in table.rows:
+        row = []
+        for c in table.columns:
+            v = r.get(c, math.nan)
+            if isinstance(v, float):
+                row.append("" if math.isnan(v) else du.text(v, units.get(c, "")))
+            else:
+                row.append(str(v))
+        w.writerow(row)
+    return buf.getvalue()
 
 
 def add_parser(sub, file_help: str, add_set) -> None:
@@ -250,4 +302,8 @@ def add_parser(sub, file_help: str, add_set) -> None:
                    "(system default)")
     s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
                    help="right-hand side backend, as for lgraph simulate")
+    s.add_argument("--units", metavar="LIST", default=None,
+                   help="CSV output in display units, headed 'name [unit]' (e.g. --units "
+                   "bar,mm; 'si': SI with units in the headers); without it the CSV has plain "
+                   "SI columns; JSON, Parquet and the store stay SI")
     s.set_defaults(func=cmd_sweep)
