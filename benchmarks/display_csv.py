@@ -3,10 +3,11 @@
 ``SimulationResult.to_csv(units=...)`` writes each converted value as the shortest decimal
 that reads back to the SI value exactly (``DisplayUnits.text`` of
 :mod:`lgraph.expressions.display_units`), which costs more than ``repr`` of the SI float.
-Two results of 1,001 rows: the servo trimmed at rest for 0.05 s (``lgraph simulate servo``; its columns are nearly constant, and a repeated
-value is converted once) and a synthetic one of the same columns whose every value differs
-(the worst case). Each is written in SI (``units=True``) and in the servo's display units
-(bar, L/min, mm, N, mA), best of three; the table gives the times and their ratio.
+Two results of 1,001 rows: the servo trimmed at rest for 0.05 s (``lgraph simulate servo``;
+its columns are nearly constant, and a repeated value is converted once) and a synthetic one
+of the same columns whose every value differs (the worst case). Each is written in SI
+(``units=True``) and in the servo's display units (bar, L/min, mm, N, mA), best of three; the
+table gives the times and their ratio.
 
 Run: ``python benchmarks/display_csv.py``. Prints one table.
 """
