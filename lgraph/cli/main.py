@@ -177,7 +177,9 @@ def cmd_linearize(args) -> int:
     for k, (rows, cols) in labels.items():
         print(scaled_text(out[k], rows, cols, k, units, du))
     for tf, d in zip(tfs, out.get("transfer_functions", ()), strict=True):
-        print(f"transfer function {tf.input} -> {tf.output} at the operating point:")
+        print(f"transfer function {tf.input} -> {tf.output} at the operating point (SI: "
+              f"{tf.input} in {units.get(tf.input) or '1'}, {tf.output} in "
+              f"{units.get(tf.output) or '1'}):")
         num, den = (_short(e) for e in (tf.numerator, tf.denominator))
         print(f"  G(s) = ({num}) / ({den})")
         for what in ("poles", "zeros"):
