@@ -48,7 +48,7 @@ def _target(args):
 
 
 def cmd_equations(args) -> int:
-    from lgraph.cli.units import chosen
+    from lgraph.cli.units import chosen, values_markdown, values_text
 
     target = _target(args)
     du = chosen(args, target)
@@ -59,42 +59,11 @@ def cmd_equations(args) -> int:
         print(eqs.latex())
     elif args.format == "markdown":
         print(eqs.report())
-        print(_values_markdown(target, eqs, du))
+        print(values_markdown(target, du))
     else:
         print(eqs)
-        print(_values_text(target, eqs, du))
+        print(values_text(target, du))
     return 0
-
-
-def _values(target, eqs) -> list[dict]:
-    """The parameter values the equations use (a netlist's: those it substituted), as sheet
-    rows."""
-    from lgraph.cli.parameters import sheet
-
-    rows = sheet(target)
-    if target.system is not None:
-        by = {r["name"]: r for r in rows}
-        return [{**by.get(k, {"name": k, "unit": "", "description": "", "source": ""}),
-                 "value": float(v)} for k, v in target.point.values.items()]
-    return rows
-
-
-def _values_text(target, eqs, du) -> str:
-    rows = _values(target, eqs)
-    if not rows:
-        return "parameter values: none"
-    lines = [f"parameter values ({'SI' if du.is_si else 'display units ' + str(du)}):"]
-    lines += [f"  {r['name']} = {du.show(r['value'], r.get('unit', ''), digits=6)}"
-              for r in rows]
-    return "\n".join(lines)
-
-
-def _values_markdown(target, eqs, du) -> str:
-    from lgraph.display.tables import parameter_table
-
-    rows = _values(target, eqs)
-    return ("\n## Parameter values\n\n" + parameter_table(rows, units=du).markdown()
-            if rows else "")
 
 
 def _numeric_model(args):
@@ -265,7 +234,9 @@ def cmd_simulate(args) -> int:
     if args.output:
         write_text(args.output, text, "--output")
         print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
-        print(_state_summary(res, du), file=sys.stderr)
+        from lgraph.cli.units import state_summary
+
+        print(state_summary(res, du), file=sys.stderr)
     else:
         sys.stdout.write(text)
     if args.plot:
@@ -282,16 +253,6 @@ def cmd_simulate(args) -> int:
             plt.close(fig)
         print(f"wrote the plot of the states to {args.plot}", file=sys.stderr)
     return 0
-
-
-def _state_summary(res, du) -> str:
-    """The states at the start and the end of a run, in display units."""
-    lines = [f"states from t = {res.t[0]:g} s to {res.t[-1]:g} s:"]
-    for n in res.states:
-        u = res.unit(n)
-        lines.append(f"  {n}: {du.show(res[n][0], u, digits=6)} -> "
-                     f"{du.show(res[n][-1], u, digits=6)}")
-    return "\n".join(lines)
 
 
 def cmd_draw(args) -> int:

@@ -24,8 +24,8 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # pragma: no cover
     from lgraph.expressions.display_units import DisplayUnits
 
-__all__ = ["add_units", "chosen", "operating_lines", "scaled", "scaled_text",
-           "variable_units"]
+__all__ = ["add_units", "chosen", "operating_lines", "parameter_values", "scaled",
+           "scaled_text", "state_summary", "values_markdown", "values_text", "variable_units"]
 
 HELP = ("display units, a comma-separated list applied to every quantity of each unit's "
         "dimension, e.g. --units bar,L/min,mm,kN,mA; 'si' for SI (a prebuilt system shows "
@@ -86,3 +86,46 @@ def scaled_text(matrix: Any, rows: Sequence[str], cols: Sequence[str], name: str
     from lgraph.cli.text import labelled_matrix
 
     return labelled_matrix(name, scaled(matrix, rows, cols, units, du), rows, cols)
+
+
+def parameter_values(target: Any) -> list[dict]:
+    """The parameter values the equations use (a netlist's: those it substituted), as sheet
+    rows."""
+    from lgraph.cli.parameters import sheet
+
+    rows = sheet(target)
+    if target.system is not None:
+        by = {r["name"]: r for r in rows}
+        return [{**by.get(k, {"name": k, "unit": "", "description": "", "source": ""}),
+                 "value": float(v)} for k, v in target.point.values.items()]
+    return rows
+
+
+def values_text(target: Any, du: DisplayUnits) -> str:
+    """``parameter values (...):`` and one ``name = value unit`` line per value."""
+    rows = parameter_values(target)
+    if not rows:
+        return "parameter values: none"
+    lines = [f"parameter values ({'SI' if du.is_si else 'display units ' + str(du)}):"]
+    lines += [f"  {r['name']} = {du.show(r['value'], r.get('unit', ''), digits=6)}"
+              for r in rows]
+    return "\n".join(lines)
+
+
+def values_markdown(target: Any, du: DisplayUnits) -> str:
+    """A ``## Parameter values`` section (a Markdown table in display units)."""
+    from lgraph.display.tables import parameter_table
+
+    rows = parameter_values(target)
+    return ("\n## Parameter values\n\n" + parameter_table(rows, units=du).markdown()
+            if rows else "")
+
+
+def state_summary(res: Any, du: DisplayUnits) -> str:
+    """The states at the start and the end of a run, in display units."""
+    lines = [f"states from t = {res.t[0]:g} s to {res.t[-1]:g} s:"]
+    for n in res.states:
+        u = res.unit(n)
+        lines.append(f"  {n}: {du.show(res[n][0], u, digits=6)} -> "
+                     f"{du.show(res[n][-1], u, digits=6)}")
+    return "\n".join(lines)

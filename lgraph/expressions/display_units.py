@@ -95,8 +95,8 @@ def _key(si_unit: str) -> str:
         u = parse_unit(si_unit)
     except UnitProblem:
         return si_unit
-    same = [k for k in _QUANTITIES
-            if parse_unit(k).dimension == u.dimension and parse_unit(k).factor == u.factor]
+    same = [k for k in _QUANTITIES if _kind(parse_unit(k)) == _kind(u)
+            and parse_unit(k).factor == u.factor]
     exact = [k for k in same if parse_unit(k).names == u.names]
     if exact or same:
         return (exact or same)[0]
