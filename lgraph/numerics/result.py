@@ -273,7 +273,7 @@ class SimulationResult:
         ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
         >>> print(r.to_csv(units="bar").strip())
         time [s],P [bar]
-        0.0,25
+        0.0,25.0
         """
         from lgraph.expressions.display_units import SI, DisplayUnits, display_units
 
