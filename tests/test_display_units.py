@@ -176,6 +176,9 @@ def test_parameters_and_equations_show_display_units(tmp_path, capsys):
     assert "C_tank = 2e-12 m^3/Pa" in capsys.readouterr().out
     assert main(["equations", "servo"]) == 0
     assert "parameter values (display units bar,L/min,mm,N,mA):" in capsys.readouterr().out
+    assert main(["equations", "servo", "--format", "json"]) == 0
+    units = json.loads(capsys.readouterr().out)["units"]
+    assert units["P_1"] == "Pa" and units["x_p"] == "m" and units["i_sv"] == "A"
 
 
 def test_bad_units_are_refused_before_any_work(capsys):

@@ -54,7 +54,11 @@ def cmd_equations(args) -> int:
     du = chosen(args, target)
     eqs = target.equations()
     if args.format == "json":
-        print(json.dumps(eqs.to_dict(), indent=2))
+        from lgraph.cli.units import variable_units
+
+        out = eqs.to_dict()
+        out.setdefault("units", variable_units(eqs))  # SI unit of each state, input, output
+        print(json.dumps(out, indent=2))
     elif args.format == "latex":
         print(eqs.latex())
     elif args.format == "markdown":
