@@ -61,9 +61,15 @@ def _rc(tmp_path) -> str:
 
 
 def _read(path) -> dict[str, np.ndarray]:
+    """The CSV's columns in SI (a header ``x_p [mm]`` is converted by its unit's factor)."""
+    from lgraph.expressions.units import parse_unit
+
     rows = list(csv.reader(Path(path).read_text().splitlines()))
-    cols = {h.split(" [")[0]: np.array([float(r[k]) for r in rows[1:]])
-            for k, h in enumerate(rows[0])}
+    cols = {}
+    for k, h in enumerate(rows[0]):
+        name, _, unit = h.partition(" [")
+        factor = float(parse_unit(unit.rstrip("]")).factor) if unit else 1.0
+        cols[name] = np.array([float(r[k]) for r in rows[1:]]) * factor
     return cols
 
 

@@ -157,7 +157,10 @@ def test_cli_symbolic_prints_symbols_and_numeric_output_is_unchanged(tmp_path, c
     assert r"G_{1} &= \frac{1}{R_{1}}" in report
     assert r"G_{1} &= \frac{1}{R_{1}}" not in out("equations", path, "--format", "markdown")
     plain = out("equations", path)
-    assert "parameters: none" in plain and "R1" not in plain.split("parameters:")[1]
+    # the equations name no parameter (the values listing after them, issue 25's display
+    # units, names every netlist parameter in either mode)
+    equations = plain.split("parameters:")[1].split("parameter values")[0]
+    assert "parameters: none" in plain and "R1" not in equations
     assert math.isclose(float(plain.split("G_1 = ")[1].split()[0]), 2e-9)
     import json
 

@@ -42,45 +42,55 @@ def _target(args):
 
 
 def cmd_equations(args) -> int:
+    from lgraph.cli.units import chosen, values_markdown, values_text
+
     target = _target(args)
+    du = chosen(args, target)
     eqs = target.equations(symbolic=args.symbolic)
     values = {}  # --symbolic on a netlist: the numbers the numeric commands substitute
     if args.symbolic and target.netlist is not None:
         values = target.netlist.parametric()[1]
     if args.format == "json":
-        d = eqs.to_dict()
+        from lgraph.cli.units import variable_units
+
+        out = eqs.to_dict()
+        out.setdefault("units", variable_units(eqs))  # SI unit of each state, input, output
         if values:
-            d["parameter_values"] = values
-        print(json.dumps(d, indent=2))
+            out["parameter_values"] = values
+        print(json.dumps(out, indent=2))
     elif args.format == "latex":
         print(eqs.latex())
     elif args.format == "markdown":
         print(eqs.report())
+        print(values_markdown(target, du))
     else:
         print(eqs)
-        if values:
-            print("parameter values (substituted by the numeric commands): "
-                  + ", ".join(f"{k} = {v:.6g}" for k, v in sorted(values.items())))
+        print(values_text(target, du))
     return 0
 
 
 def _numeric_model(args):
-    """The target, its equations and numeric model, and the constant ``--input`` values."""
+    """Target, equations, compiled model, the constant ``--input`` values and display units
+    (``--units`` is checked before anything is compiled)."""
     from lgraph.cli.inputs import parse_inputs
+    from lgraph.cli.units import chosen
 
     target = _target(args)
+    du = chosen(args, target)
     eqs, model = target.compile(backend=getattr(args, "backend", "auto"))
     units = {u: eqs.input_units.get(u, "") for u in model.inputs}
-    return target, eqs, model, parse_inputs(args.input, units, signals=False).constants
+    return target, eqs, model, parse_inputs(args.input, units, signals=False).constants, du
 
 
 def cmd_linearize(args) -> int:
     import numpy as np
 
     from lgraph import numerics
+    from lgraph.cli.units import operating_lines, scaled_text, variable_units
 
     specs = _tf_specs(getattr(args, "tf", None) or [])
-    target, eqs, model, given = _numeric_model(args)
+    target, eqs, model, given, du = _numeric_model(args)
+    units = variable_units(eqs)
     op = target.operating_point(model, eqs, given)
     inputs = dict(op.u)
     lin = numerics.linearize(model, op, inputs)
@@ -109,31 +119,40 @@ def cmd_linearize(args) -> int:
     out["modes"] = [m.to_dict() for m in found]
     if tfs:
         out["transfer_functions"] = [_tf_dict(tf) for tf in tfs]
+    out["units"] = {n: units.get(n, "") for n in (*lin.states, *lin.inputs, *lin.outputs)}
+    if not du.is_si:
+        out["display_units"] = {n: du.unit_of(u) for n, u in out["units"].items()}
     if args.format == "json":
         print(json.dumps(out, indent=2))
         return 0
-    print(f"operating point of {eqs.name!r} (inputs {inputs or 'none'}):")
-    for k, v in out["operating_point"].items():
-        print(f"  {k} = {v:.6g}")
+    print(f"operating point of {eqs.name!r}:")
+    print("\n".join(operating_lines(out["operating_point"], units, du)))
+    print("inputs:" if inputs else "inputs: none")
+    if inputs:
+        print("\n".join(operating_lines(inputs, units, du)))
     if solved:
-        print("solved inputs: " + ", ".join(f"{k} = {inputs[k]:.6g}" for k in solved))
+        print("solved inputs: " + ", ".join(
+            f"{k} = {du.show(inputs[k], units.get(k, ''), digits=6)}" for k in solved))
     print("eigenvalues [1/s]:")
     for re_, im in out["eigenvalues"]:
         print(f"  {re_:.6g} {'+' if im >= 0 else '-'} {abs(im):.6g}j")
     from lgraph.cli.text import mode_table
 
     print(mode_table(found))
-    from lgraph.cli.text import labelled_matrix
-
     labels = {"A": (lin.states, lin.states), "B": (lin.states, lin.inputs),
               "C": (lin.outputs, lin.states), "D": (lin.outputs, lin.inputs)}
     print("states: " + (", ".join(lin.states) or "none"))
     print("inputs: " + (", ".join(lin.inputs) or "none"))
     print("outputs: " + (", ".join(lin.outputs) or "none"))
+    if not du.is_si:
+        print(f"matrices for the variables in display units ({du}; quantities of other "
+              "dimensions in SI)")
     for k, (rows, cols) in labels.items():
-        print(labelled_matrix(k, out[k], rows, cols))
+        print(scaled_text(out[k], rows, cols, k, units, du))
     for tf, d in zip(tfs, out.get("transfer_functions", ()), strict=True):
-        print(f"transfer function {tf.input} -> {tf.output} at the operating point:")
+        print(f"transfer function {tf.input} -> {tf.output} at the operating point (SI: "
+              f"{tf.input} in {units.get(tf.input) or '1'}, {tf.output} in "
+              f"{units.get(tf.output) or '1'}):")
         num, den = (_short(e) for e in (tf.numerator, tf.denominator))
         print(f"  G(s) = ({num}) / ({den})")
         for what in ("poles", "zeros"):
@@ -205,8 +224,10 @@ def cmd_simulate(args) -> int:
             raise CLIError("--plot needs matplotlib, which is not installed: "
                            "pip install 'lgraph-dynamics[plot]'") from None
     from lgraph.cli.inputs import parse_inputs, simulation_start
+    from lgraph.cli.units import chosen
 
     target = _target(args)
+    du = chosen(args, target)
     eqs, model = target.compile(backend=args.backend)
     given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs})
     # a prebuilt system starts at its operating point unless told otherwise
@@ -217,21 +238,29 @@ def cmd_simulate(args) -> int:
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=args.points)
-    text = (json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json"
-            else res.to_csv(units=True))
+    text = (json.dumps(res.to_dict(units=None if du.is_si else du), indent=1) + "\n"
+            if args.format == "json" else res.to_csv(units=True if du.is_si else du))
     if args.output:
         write_text(args.output, text, "--output")
         print(f"wrote {len(res.t)} rows to {args.output} ({res.solver})", file=sys.stderr)
+        from lgraph.cli.units import state_summary
+
+        print(state_summary(res, du), file=sys.stderr)
     else:
         sys.stdout.write(text)
     if args.plot:
-        fig = res.plot(*res.states, *[k for k in given.signals if k not in res.states])
+        fig = res.plot(*res.states, *[k for k in given.signals if k not in res.states],
+                       units=du)
         try:
             fig.savefig(args.plot)
         except OSError as exc:
             raise cannot_write("--plot", args.plot, exc) from None
         except ValueError as exc:  # a format matplotlib cannot write
             raise CLIError(f"--plot {args.plot!r}: cannot write: {exc}") from None
+        finally:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
         print(f"wrote the plot of the states{' and the time-varying inputs' * bool(given.signals)}"
               f" to {args.plot}", file=sys.stderr)
     return 0
@@ -286,8 +315,10 @@ def cmd_system_command(args) -> int:
 def cmd_parameters(args) -> int:
     """Run ``lgraph parameters``."""
     from lgraph.cli.parameters import render, sheet
+    from lgraph.cli.units import chosen
 
-    sys.stdout.write(render(sheet(_target(args)), args.format))
+    target = _target(args)
+    sys.stdout.write(render(sheet(target), args.format, units=chosen(args, target)))
     return 0
 
 
@@ -355,6 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Derive, linearise and simulate the state equations of a linear-graph "
                     "netlist (TOML, see docs/netlist.md).",
     )
+    from lgraph.cli.units import add_units
     from lgraph.version import __version__
 
     p.add_argument("--version", action="version", version=f"lgraph {__version__}")
@@ -368,6 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="keep the netlist's [parameters] as symbols instead of substituting "
                    "their numbers (text and json also list the values, --set ones included); "
                    "a prebuilt system's equations are symbolic already")
+    add_units(e)
     e.set_defaults(func=cmd_equations)
     for name, func, hlp in (
         ("linearize", cmd_linearize, "operating point, linear matrices and eigenvalues"),
@@ -390,6 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
                            "in the header as 'i_sv [mA]'), e.g. 'i_sv=step(0.01, 0, 2 mA)'; "
                            "arguments may carry units. Inputs not given are zero (a system: "
                            "nominal)")
+        add_units(s)
         if name == "linearize":
             s.add_argument("--format", choices=("text", "json"), default="text")
             s.add_argument("--tf", action="append", default=[], metavar="IN:OUT",
@@ -454,7 +488,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "unit, description, source (and the formula of a derived value)")
     ps.add_argument("file", help=_FILE_HELP)
     _add_set(ps)
-    ps.add_argument("--format", choices=("text", "json", "markdown", "csv"), default="text")
+    ps.add_argument("--format", choices=("text", "json", "markdown", "csv"), default="text",
+                    help="text (default), markdown and csv in display units (--units); json "
+                    "in SI with each row's unit")
+    add_units(ps)
     ps.set_defaults(func=cmd_parameters)
     c = sub.add_parser("components", help="list the component kinds, or show one's parameters")
     c.add_argument("kind", nargs="?",
