@@ -3,7 +3,10 @@
 - :func:`constrained_force_loop`: Eq. (27) on the rod pushing a wall (Figs. 5a, 5b);
 - :func:`free_force_loop`: Eq. (30) with Eq. (31) in free motion (Fig. 5c);
 - :func:`motion_loop`: Eq. (32) (``kind="model_based"``) or the PD baseline (``kind="pd"``)
-  feeding the free-motion force law (Figs. 6a, 6b).
+  feeding the free-motion force law (Figs. 6a, 6b);
+- beyond the paper, ``law="full"`` of the force loops and ``kind="model_based_full"``: the
+  force law generated from a richer view (:mod:`lgraph.systems.servo.full_control`), its
+  switches ``full_*`` parameters of the loop.
 
 Every loop's parameters are the plant's (paper names, :meth:`ServoParameters.symbol_values`),
 the supply ``p_s`` the plant sees, ``p_s_c`` the controller assumes, the gains and load
@@ -24,10 +27,11 @@ import os
 from dataclasses import dataclass
 from functools import lru_cache
 
-from lgraph.blocks import Constant, Diagram, Sine, Step
+from lgraph.blocks import Constant, Diagram, LowPass, Sine, Step
 from lgraph.blocks.closedloop import ClosedLoop, ClosedLoopModel
 from lgraph.memo import remember
 from lgraph.systems.servo.force_control import servo_force_law
+from lgraph.systems.servo.full_control import SWITCHES, full_force_law
 from lgraph.systems.servo.motion_control import model_based_motion, pd_motion
 from lgraph.systems.servo.parameters import ServoParameters
 from lgraph.systems.servo.plant import SOURCES, symbolic_equations
@@ -41,6 +45,11 @@ __all__ = [
     "loop_values",
     "motion_loop",
 ]
+
+#: Time constant of the port pressure transducers of ``model_based_full`` [s] (a bandwidth of
+#: 1.6 kHz; strain-gauge and piezoresistive transducers reach several kHz).
+TAU_PT = 1.0e-4
+
 
 @dataclass(frozen=True)
 class ControllerSettings:
@@ -105,7 +114,7 @@ def loop_values(plant: ServoParameters | None = None,
         M_L_c=m_l, F_gL_c=m_l * p.g * math.sin(math.radians(th)),
         B_p_c=p.B_p if c.B_p is None else c.B_p,
         k_p=m_nom * c.omega_n**2, k_d=2 * c.zeta * m_nom * c.omega_n,
-        F_g_nom=nom.F_gL, x_a=x_a, f_d=f_d)
+        F_g_nom=nom.F_gL, x_a=x_a, f_d=f_d, tau_Pt=TAU_PT, **dict.fromkeys(SWITCHES, 1.0))
     return out
 
 
@@ -133,6 +142,12 @@ def _wire_law(d: Diagram, law, plant, F_s) -> None:
     for n in ("P_1", "P_2", "x_p", "v_p"):
         if n in ports:
             d.connect(plant[n], law[n])
+    if "P_p" in ports:  # the valve's port pressures (chamber pressure and its land's drop),
+        # algebraic in the valve current: read through first-order transducers (tau_Pt)
+        for n, expr, start in (("P_p", "P_1 + P_R1", "p_s"), ("P_T", "P_2 - P_R3", 0.0)):
+            sensor = LowPass(f"{n}_sensor", "tau_Pt", initial=start)
+            d.connect(plant.output(expr, name=n), sensor["u"])
+            d.connect(sensor["y"], law[n])
     d.connect(Constant("supply_c", "p_s_c"), law["P_s"])
     if any(p.name == "F_s" for p in law.input_ports):
         d.connect(F_s, law["F_s"])
@@ -140,7 +155,8 @@ def _wire_law(d: Diagram, law, plant, F_s) -> None:
 
 def constrained_force_loop(*, model: ServoParameters | None = None, feedback: str = "sensor",
                            ideal_supply: bool = False, step: tuple[float, float, float] = (
-                               2000.0, 4000.0, 0.2), velocity_term: bool = False) -> LoopSpec:
+                               2000.0, 4000.0, 0.2), velocity_term: bool = False,
+                           law: str = "paper") -> LoopSpec:
     """Eq. (27) on the constrained servo, tracking a step of desired force.
 
     Parameters
@@ -157,8 +173,13 @@ def constrained_force_loop(*, model: ServoParameters | None = None, feedback: st
         ``False`` (default): the printed Eq. (27), ``v_p = 0`` in the law; ``True``: the law
         as derived, with ``+ A_p v_p / K_sv`` (see
         :func:`~lgraph.systems.servo.force_control.servo_force_law`).
+    law : {"paper", "full"}
+        ``"full"``: :func:`~lgraph.systems.servo.full_control.full_force_law` (sensor
+        feedback; ``velocity_term`` is then its switch ``full_velocity``).
     """
-    args = (model, feedback, ideal_supply, step, velocity_term)
+    _check_law(law, ideal_supply)
+    args = (model, feedback, ideal_supply, step, velocity_term) + (
+        (law,) if law != "paper" else ())
     return _remembered("constrained force loop", args, lambda: _constrained(*args))
 
 
@@ -173,11 +194,29 @@ def _remembered(kind: str, arguments: tuple, build) -> LoopSpec:
     return remember(kind, arguments, make, sources=SOURCES, expect=LoopSpec)
 
 
-def _constrained(model, feedback, ideal_supply, step, velocity_term) -> LoopSpec:
-    d = Diagram("constrained-force")
+def _check_law(law: str, ideal_supply: bool) -> None:
+    from lgraph.blocks import BlockError
+
+    if law not in ("paper", "full"):
+        raise BlockError(f"force loop: law must be 'paper' or 'full', got {law!r}")
+    if law == "full" and ideal_supply:
+        raise BlockError("force loop: law='full' measures the valve's port pressures, which "
+                         "a plant without lines (ideal_supply=True) does not have; give "
+                         "ideal_supply=False")
+
+
+def _law(law: str, model, **options):
+    if law == "full":
+        return full_force_law("mbfc", model=model,
+                              free_motion=options.get("free_motion", False))
+    return servo_force_law("mbfc", model=model, **options)
+
+
+def _constrained(model, feedback, ideal_supply, step, velocity_term, law="paper") -> LoopSpec:
+    d = Diagram("constrained-force" + ("-full" if law == "full" else ""))
     plant = _plant(d, "servo-constrained", ideal_supply)
     F_s = plant.output("F_Ks + F_FS_B", name="F_s")
-    law = servo_force_law("mbfc", model=model, feedback=feedback, velocity_term=velocity_term)
+    law = _law(law, model, feedback=feedback, velocity_term=velocity_term)
     f0, f1, ts = step
     ref = Step("F_d", f1 - f0, time=ts, initial=f0)
     d.connect(ref["y"], law["F_d"])
@@ -187,23 +226,27 @@ def _constrained(model, feedback, ideal_supply, step, velocity_term) -> LoopSpec
     return LoopSpec(d.build(), "servo.F_s", "mbfc.i")
 
 
-def free_force_loop(reference, *, model: ServoParameters | None = None) -> LoopSpec:
+def free_force_loop(reference, *, model: ServoParameters | None = None,
+                    law: str = "paper") -> LoopSpec:
     """Eq. (30) with Eq. (31) on the free servo, tracking ``reference`` (a source whose
-    ``y`` is the desired force and ``y_dot`` its derivative, e.g. a ``RandomSignal``).
+    ``y`` is the desired force and ``y_dot`` its derivative, e.g. a ``RandomSignal``);
+    ``law="full"``: the force law of ``model_based_full``.
 
     A reference with :attr:`~lgraph.blocks.numeric.SignalSource.content` (a ``RandomSignal``)
     is stored with the loop across processes; another one is built every time."""
+    _check_law(law, False)
     content = getattr(reference, "content", None)
     if content is None:
-        return _free(reference, model)
-    return _remembered("free force loop", (content, model), lambda: _free(reference, model))
+        return _free(reference, model, law)
+    key = (content, model) + ((law,) if law != "paper" else ())
+    return _remembered("free force loop", key, lambda: _free(reference, model, law))
 
 
-def _free(reference, model) -> LoopSpec:
-    d = Diagram("free-force")
+def _free(reference, model, law="paper") -> LoopSpec:
+    d = Diagram("free-force" + ("-full" if law == "full" else ""))
     plant = _plant(d, "servo", False)
     F_s = plant.output("F_Ks + F_FS_B", name="F_s")
-    law = servo_force_law("mbfc", model=model, free_motion=True)
+    law = _law(law, model, free_motion=True)
     d.connect(reference["y"], law["F_d"])
     d.connect(reference["y_dot"], law["F_d_rate"])
     _wire_law(d, law, plant, F_s)
@@ -214,11 +257,15 @@ def _free(reference, model) -> LoopSpec:
 def motion_loop(kind: str = "model_based", *, model: ServoParameters | None = None,
                 ideal_supply: bool = False) -> LoopSpec:
     """Eq. (32) or the PD baseline feeding Eq. (30), tracking
-    ``x_d = x_0 + x_a sin(2 pi f_d t)`` (``x_0`` the plant's nominal rod position)."""
-    if kind not in ("model_based", "pd"):
+    ``x_d = x_0 + x_a sin(2 pi f_d t)`` (``x_0`` the plant's nominal rod position);
+    ``kind="model_based_full"``: Eq. (32) feeding the force law of ``model_based_full``."""
+    if kind not in ("model_based", "pd", "model_based_full"):
         from lgraph.blocks import BlockError
 
-        raise BlockError(f"motion loop: kind must be 'model_based' or 'pd', got {kind!r}")
+        raise BlockError(f"motion loop: kind must be 'model_based', 'pd' or "
+                         f"'model_based_full', got {kind!r}")
+    if kind == "model_based_full":
+        _check_law("full", ideal_supply)
     return _remembered("motion loop", (kind, model, ideal_supply),
                        lambda: _motion(kind, model, ideal_supply))
 
@@ -228,8 +275,8 @@ def _motion(kind, model, ideal_supply) -> LoopSpec:
     d = Diagram(f"motion-{kind}")
     plant = _plant(d, "servo", ideal_supply)
     F_s = plant.output("F_Ks + F_FS_B", name="F_s")
-    pos = model_based_motion("pos") if kind == "model_based" else pd_motion("pos")
-    law = servo_force_law("mbfc", model=model, free_motion=True)
+    pos = pd_motion("pos") if kind == "pd" else model_based_motion("pos")
+    law = _law("full" if kind == "model_based_full" else "paper", model, free_motion=True)
     xd = Sine("x_d", "x_a", "f_d", offset=p.x_0)
     d.connect(xd["y"], pos["x_d"])
     d.connect(xd["y_dot"], pos["v_d"])
@@ -266,7 +313,9 @@ def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
     (the law as derived, with ``+ A_p v_p / K_sv``), ``"constrained-ideal"`` and
     ``"constrained-pressure-ideal"`` (no lines; the latter with pressure feedback, the
     generated law verbatim), ``"free"`` (Fig. 5c; ``args``: the reference source),
-    ``"model_based"``, ``"pd"`` (Fig. 6) and ``"model_based-ideal"``, ``"pd-ideal"``.
+    ``"model_based"``, ``"pd"`` (Fig. 6) and ``"model_based-ideal"``, ``"pd-ideal"``; beyond
+    the paper ``"constrained-model_based_full"``, ``"free-model_based_full"`` and
+    ``"model_based_full"`` (:mod:`lgraph.systems.servo.full_control`).
     Change values with :meth:`ClosedLoopModel.with_parameters` and :func:`loop_values`.
     """
     if name == "constrained":
@@ -277,9 +326,13 @@ def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
         spec = constrained_force_loop(feedback="pressure", ideal_supply=True, velocity_term=True)
     elif name == "constrained-ideal":
         spec = constrained_force_loop(ideal_supply=True)
+    elif name == "constrained-model_based_full":
+        spec = constrained_force_loop(law="full", velocity_term=True)
     elif name == "free":
         spec = free_force_loop(*args)
-    elif name in ("model_based", "pd"):
+    elif name == "free-model_based_full":
+        spec = free_force_loop(*args, law="full")
+    elif name in ("model_based", "pd", "model_based_full"):
         spec = motion_loop(name)
     elif name in ("model_based-ideal", "pd-ideal"):
         spec = motion_loop(name.split("-")[0], ideal_supply=True)

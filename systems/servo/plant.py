@@ -60,7 +60,8 @@ PAPER_NAMES = {
 
 
 def servo_graph(variant: str = "servo", *, ideal_supply: bool = False,
-                switching: str = "piecewise") -> lgraph.LinearGraph:
+                switching: str = "piecewise", measured_ports: bool = False
+                ) -> lgraph.LinearGraph:
     """The linear graph of the servo with the paper's symbols as parameters.
 
     Parameters
@@ -70,6 +71,10 @@ def servo_graph(variant: str = "servo", *, ideal_supply: bool = False,
         The controller's view: no lines, ``P_p = P_s``, ``P_T = 0``.
     switching : {"piecewise", "smooth"}
         Form of the land conductances (the paper's Eq. 17 is piecewise).
+    measured_ports : bool
+        A richer controller's view (with ``ideal_supply=True``): no lines, the valve's P and T
+        ports on pressure sources ``P_p`` and ``P_T`` (the port pressures, measured) instead
+        of ``P_s`` and the tank (:mod:`lgraph.systems.servo.full_control`).
 
     Returns
     -------
@@ -78,9 +83,16 @@ def servo_graph(variant: str = "servo", *, ideal_supply: bool = False,
     if variant not in VARIANTS:
         raise lgraph.InputError(f"unknown servo variant {variant!r}; choose one of "
                                 f"{', '.join(VARIANTS)}")
-    g = lgraph.LinearGraph(variant + ("-ideal" if ideal_supply else ""))
-    inlet, outlet = ("p", "t") if not ideal_supply else ("s", "ground")
+    if measured_ports and not ideal_supply:
+        raise lgraph.InputError("servo_graph: measured_ports=True is a controller's view "
+                                "without lines; give ideal_supply=True as well")
+    g = lgraph.LinearGraph(variant + ("-ideal" if ideal_supply else "")
+                           + ("-ports" if measured_ports else ""))
+    inlet, outlet = ("p", "t") if not ideal_supply or measured_ports else ("s", "ground")
     parts = [PressureSource("Ps", ("s", "ground"), p="P_s")]
+    if measured_ports:  # the port pressures as the controller's measured inputs
+        parts = [PressureSource("Pp", ("p", "ground"), p="P_p"),
+                 PressureSource("PT", ("t", "ground"), p="P_T")]
     if not ideal_supply:
         parts += [Line("L1", ("s", "p"), R="R_L1", C="C_L1", I="I_L1", config="RCI"),
                   Line("L2", ("t", "ground"), R="R_L2", C="C_L2", I="I_L2", config="ICR")]
@@ -112,13 +124,15 @@ SOURCES = (components, Path(__file__).parent)
 
 @lru_cache(maxsize=8)
 def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
-                       switching: str = "piecewise") -> lgraph.StateEquations:
+                       switching: str = "piecewise", measured_ports: bool = False
+                       ) -> lgraph.StateEquations:
     """The derived state equations with the paper's names (cached per variant, in memory
     and across processes: :func:`lgraph.memo.remember`).
 
     The land conductances ``G_PA``, ``G_PB`` (Eq. 17) and the land flows ``Q_R1`` ...
     ``Q_R4`` stay named intermediates (``eqs.definitions``; ``eqs.expand()`` substitutes
-    them), so the printed equations read like the paper's Eqs. (8)-(9).
+    them), so the printed equations read like the paper's Eqs. (8)-(9). ``measured_ports``:
+    see :func:`servo_graph`.
 
     Examples
     --------
@@ -127,12 +141,14 @@ def symbolic_equations(variant: str = "servo", *, ideal_supply: bool = False,
     (9, False)
     """
     def derive():
-        eqs = servo_graph(variant, ideal_supply=ideal_supply, switching=switching).formulate()
+        eqs = servo_graph(variant, ideal_supply=ideal_supply, switching=switching,
+                          measured_ports=measured_ports).formulate()
         names = ({o.symbol.name for o in eqs.outputs} | {s.name for s in eqs.states}
                  | {d.name for d in eqs.definitions})
         return eqs.rename({k: v for k, v in PAPER_NAMES.items() if k in names})
 
     # derived once per content (variant, options, the source of lgraph, the components and
     # this package), then loaded from the private disk memo (lgraph.memo)
-    return remember("servo plant equations", (variant, bool(ideal_supply), switching), derive,
+    key = (variant, bool(ideal_supply), switching) + (("ports",) if measured_ports else ())
+    return remember("servo plant equations", key, derive,
                     sources=SOURCES, expect=lgraph.StateEquations)
