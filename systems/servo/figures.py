@@ -21,8 +21,9 @@ from lgraph.numerics import RangeError, SolverError
 from lgraph.systems.servo.loops import ControllerSettings, compiled, loop_values
 from lgraph.systems.servo.parameters import ServoParameters
 
-__all__ = ["FIG6A_CASES", "FIG6B_FREQUENCIES", "fig5a", "fig5b", "fig5c", "fig6a", "fig6b",
-           "held", "motion_values", "rest", "sine_fit"]
+__all__ = ["FIG6A_CASES", "FIG6B_AMPLITUDES", "FIG6B_FREQUENCIES", "MOTION_KINDS", "fig5a",
+           "fig5b", "fig5c", "fig6a", "fig6b", "held", "motion_values", "rest", "sine_fit",
+           "tracking"]
 
 Progress = Callable[[str], None]
 
@@ -31,6 +32,11 @@ FIG6A_CASES = ((100.0, 30.0), (50.0, 30.0), (500.0, 30.0), (100.0, 0.0), (100.0,
                (500.0, 90.0))
 #: Frequencies of Fig. 6b [Hz].
 FIG6B_FREQUENCIES = tuple(float(f) for f in range(1, 11))
+#: Amplitudes of Fig. 6b [m]: the paper's case (first) and the two around it.
+FIG6B_AMPLITUDES = (0.002, 0.001, 0.004)
+#: The Fig. 6 controllers: the paper's two and, beyond the paper, ``model_based_full``.
+MOTION_KINDS = ("model_based", "pd", "model_based_full")
+_LABEL = {"model_based": "model-based", "pd": "PD", "model_based_full": "model-based full"}
 STEP = (2000.0, 4000.0, 0.2)  # Fig. 5a: desired force before/after [N], step time [s]
 
 
@@ -113,31 +119,36 @@ def fig5a(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict
     """
     spec, res, _ = _constrained_run(progress)
     spec_full, res_full, _ = _constrained_run(progress, "constrained-full")
+    spec_mbf, res_mbf, _ = _constrained_run(progress, "constrained-model_based_full")
     K_F = float(loop_values()["K_F"])
     f0, f1, ts = STEP
     t, F = res.t, res[spec.force]
     tau, tau_full = _tau(spec, res), _tau(spec_full, res_full)
+    tau_mbf = _tau(spec_mbf, res_mbf)
     ideal = np.where(t < ts, f0, f1 + (f0 - f1) * np.exp(-K_F * np.clip(t - ts, 0, None)))
     metrics = {"figure": "5a", "K_F": K_F, "tau_ideal": 1.0 / K_F, "tau_measured": tau,
-               "tau_full": tau_full}
+               "tau_full": tau_full, "model_based_full": {"tau_measured": tau_mbf}}
     fig, (a, b) = _figure(2)
     w = (t >= 0.2) & (t <= 0.4)
     F_full = res_full[spec_full.force]
     a.plot(t[w], res["F_d.y"][w], "k--", label="desired $F_d$")
     a.plot(t[w], F[w], label="simulated $F_s$, Eq. (27) as printed")
     a.plot(t[w], F_full[w], "-.", lw=0.9, label="with $+A_p v_p/K_{sv}$ (full derivation)")
+    F_mbf = res_mbf[spec_mbf.force]
+    a.plot(t[w], F_mbf[w], "--", lw=0.9, label="model_based_full")
     a.plot(t[w], ideal[w], ":", label=f"1st order, tau = {1 / K_F:g} s")
     a.set_ylabel("force [N]")
     a.legend(fontsize=8)
     b.plot(t[w], F[w] - res["F_d.y"][w], label="$e_F = F_s - F_d$, Eq. (27)")
     b.plot(t[w], F_full[w] - res_full["F_d.y"][w], "-.", lw=0.9,
            label="with $+A_p v_p/K_{sv}$")
+    b.plot(t[w], F_mbf[w] - res_mbf["F_d.y"][w], "--", lw=0.9, label="model_based_full")
     b.plot(t[w], ideal[w] - res["F_d.y"][w], ":", label="1st order")
     b.set_ylabel("force error [N]")
     b.set_xlabel("t [s]")
     b.legend(fontsize=8)
     a.set_title(f"Fig. 5a: constrained rod, K_F = {K_F:g}/s, tau = {tau * 1e3:.2f} ms "
-                f"(full law {tau_full * 1e3:.2f} ms)")
+                f"(full law {tau_full * 1e3:.2f} ms, model_based_full {tau_mbf * 1e3:.2f} ms)")
     _write(out, "fig5a", metrics, fig)
     return {"metrics": metrics, "t": t, "F_s": F, "F_d": res["F_d.y"], "ideal": ideal}
 
@@ -170,7 +181,9 @@ def fig5b(out: Path | str | None = None, *, progress: Progress = _quiet) -> dict
 def fig5c(out: Path | str | None = None, *, progress: Progress = _quiet,
           t_end: float = 2.0) -> dict:
     """Free motion: a band-limited random desired force (mean: the load's weight along the
-    axis, 100 N rms, 1-5 Hz); ``{"figure": "5c", "rms_error": ..., "peak_error": ...}``."""
+    axis, 100 N rms, 1-5 Hz); ``{"figure": "5c", "rms_error": ..., "peak_error": ...,
+    "model_based_full": {"rms_error": ..., "peak_error": ...}}`` (the paper's Eq. 30 and, beyond
+    the paper, the force law of ``model_based_full``)."""
     p = ServoParameters()
     ref = RandomSignal("F_d", rms=100.0, band=(1.0, 5.0), period=4.0, seed=5,
                        mean=p.F_gL)
@@ -183,13 +196,21 @@ def fig5c(out: Path | str | None = None, *, progress: Progress = _quiet,
     e = F - Fd
     metrics = {"figure": "5c", "rms_error": float(np.sqrt(np.mean(e**2))),
                "peak_error": float(np.max(np.abs(e))), "rms_desired": float(np.std(Fd))}
+    progress("fig5c: building, compiling and simulating the model_based_full force loop")
+    spec_f, model_f = compiled("free-model_based_full", ref)
+    res_f = model_f.simulate(t_end, x0=x0, t_eval=int(t_end * 1000) + 1)
+    e_f = res_f[spec_f.force] - res_f["F_d.y"]
+    metrics["model_based_full"] = {"rms_error": float(np.sqrt(np.mean(e_f**2))),
+                                   "peak_error": float(np.max(np.abs(e_f)))}
     fig, (a, b, c) = _figure(3)
     a.plot(t, Fd, "k--", label="desired $F_d$")
     a.plot(t, F, label="simulated $F_s$")
     a.set_ylabel("force [N]")
     a.legend(fontsize=8)
-    b.plot(t, e)
+    b.plot(t, e, label="Eq. (30)")
+    b.plot(res_f.t, e_f, lw=0.8, label="model_based_full")
     b.set_ylabel("$F_s - F_d$ [N]")
+    b.legend(fontsize=8)
     c.plot(t, res[spec.command] * 1e3)
     for s in (1, -1):
         c.axhline(s * p.i_N * 1e3, color="r", ls=":", lw=0.8)
@@ -222,15 +243,18 @@ def motion_values(kind: str, plant: ServoParameters, controller: ControllerSetti
 
 
 def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end: float,
-            controller: ControllerSettings | None = None, progress: Progress = _quiet):
+            controller: ControllerSettings | None = None, progress: Progress = _quiet,
+            overrides: dict[str, float] | None = None):
     """One motion run with the default method (LSODA); a run LSODA gives up on (a PD loop
     whose current saturates and chatters between the valve's branches) is re-run with BDF,
     and ``progress`` says so. A run that drives the piston out of its stroke (a chamber
     volume reaches zero: the model has no end stops, :class:`~lgraph.numerics.RangeError`)
     is kept up to the last output time before that; ``(spec, result, left)`` with ``left``
-    the time it left the stroke, or None."""
+    the time it left the stroke, or None. ``overrides``: parameter values of the loop set
+    after :func:`motion_values` (one effect removed, a switch of ``model_based_full``)."""
     spec, model = compiled(kind)
-    m = model.with_parameters(motion_values(kind, plant, controller, x_a=x_a, f_d=f_d))
+    m = model.with_parameters({**motion_values(kind, plant, controller, x_a=x_a, f_d=f_d),
+                               **(overrides or {})})
     x0 = held(plant, plant.F_gL)
     rate = 2000.0  # output points per second
     method = None
@@ -256,7 +280,8 @@ def _motion(kind: str, plant: ServoParameters, *, x_a: float, f_d: float, t_end:
 
 def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
           cases=FIG6A_CASES, t_end: float = 2.0) -> dict:
-    """Position tracking, model-based vs PD, under load mass and angle changes (1 Hz, 20 mm).
+    """Position tracking, model-based vs PD (and ``model_based_full``), under load mass and
+    angle changes (1 Hz, 20 mm).
 
     The rms error is taken after the first 0.5 s (the start-up transient: the rod starts at
     rest while ``v_d(0) != 0``).
@@ -266,7 +291,7 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
         p = ServoParameters(M_L=M_L, theta_deg=th)
         case = {"M_L": M_L, "theta_deg": th}
         runs = {}
-        for kind in ("model_based", "pd"):
+        for kind in MOTION_KINDS:
             progress(f"fig6a: {kind} M_L={M_L:g} kg theta={th:g} deg")
             _spec, res, left = _motion(kind, p, x_a=0.02, f_d=1.0, t_end=t_end,
                                        progress=progress)
@@ -285,14 +310,15 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
     axes[0].plot(t, xd * 1e3, "k--", label="desired")
     axes[0].plot(t, x * 1e3, label="model-based")
     axes[0].plot(data[0]["pd"][0], data[0]["pd"][2] * 1e3, label="PD")
+    axes[0].plot(data[0]["model_based_full"][0], data[0]["model_based_full"][2] * 1e3, "--",
+                 label="model-based full")
     axes[0].set_ylabel("x_p [mm]")
     axes[0].legend(fontsize=8)
     for (M_L, th), runs in zip(cases, data, strict=True):
-        for kind, ls in (("model_based", "-"), ("pd", ":")):
+        for kind, ls, short in (("model_based", "-", "MB"), ("pd", ":", "PD"),
+                                ("model_based_full", "--", "MBF")):
             tt, *_, e = runs[kind]
-            axes[1].plot(tt, e * 1e3, ls, lw=0.9,
-                         label=f"{'MB' if kind == 'model_based' else 'PD'} {M_L:g} kg "
-                         f"{th:g} deg")
+            axes[1].plot(tt, e * 1e3, ls, lw=0.9, label=f"{short} {M_L:g} kg {th:g} deg")
     axes[1].set_ylim(-60, 60)  # PD runs that leave the stroke run off the axis
     axes[1].set_ylabel("error [mm] (clipped at +-60)")
     axes[1].set_xlabel("t [s]")
@@ -302,40 +328,71 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
     return {"metrics": metrics, "runs": data}
 
 
+def tracking(kind: str, plant: ServoParameters, *, x_a: float, frequencies=FIG6B_FREQUENCIES,
+             progress: Progress = _quiet, overrides: dict[str, float] | None = None) -> dict:
+    """Fig. 6b's measurement for one controller: ``{"amplitude_ratio", "phase_deg",
+    "peak_error", "saturated_fraction"}`` per frequency, the fundamental of ``x_p`` against
+    ``x_d`` over the last two periods after a 1 s settling time, and the fraction of that
+    window the command spends at its limit ``+-i_N`` (``overrides``: see :func:`_motion`)."""
+    ratio, phase, peak, saturated = [], [], [], []
+    for f in frequencies:
+        progress(f"fig6b: {kind} {x_a * 1e3:g} mm {f:g} Hz")
+        t_end = 1.0 + 2.0 / f
+        spec, res, left = _motion(kind, plant, x_a=x_a, f_d=f, t_end=t_end,
+                                  progress=progress, overrides=overrides)
+        if left is not None:
+            raise RangeError(f"fig6b: the {kind} run at {f:g} Hz leaves the piston's "
+                             f"stroke at t = {left:g} s; its amplitude and phase are not "
+                             "defined", time=left)
+        w = res.t >= t_end - 2.0 / f
+        t, xd, x = res.t[w], res["x_d.y"][w], res["x_p"][w]
+        ad, pd_ = sine_fit(t, xd, f)
+        ax, px = sine_fit(t, x, f)
+        ratio.append(ax / ad)
+        phase.append(math.degrees((px - pd_ + math.pi) % (2 * math.pi) - math.pi))
+        peak.append(float(np.max(np.abs(x - xd))))
+        limit = ServoParameters().i_N * (1 - 1e-9)  # the controller's limit (nominal model)
+        saturated.append(float(np.mean(np.abs(res[spec.command][w]) >= limit)))
+    return {"amplitude_ratio": ratio, "phase_deg": phase, "peak_error": peak,
+            "saturated_fraction": saturated}
+
+
 def fig6b(out: Path | str | None = None, *, progress: Progress = _quiet,
-          frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002) -> dict:
+          frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002,
+          amplitudes: tuple[float, ...] = FIG6B_AMPLITUDES[1:]) -> dict:
     """Tracking vs frequency (1-10 Hz, 2 mm): amplitude ratio, phase [deg] and peak error
-    over the last two periods after a 1 s settling time."""
+    over the last two periods after a 1 s settling time, for the three controllers
+    (:data:`MOTION_KINDS`); and at each of ``amplitudes`` [m] (default 1 and 4 mm) for the
+    two model-based ones, under ``"amplitudes"`` (``x_a`` first)."""
     p = ServoParameters()
     metrics: dict = {"figure": "6b", "frequencies_hz": [float(f) for f in frequencies]}
-    for kind in ("model_based", "pd"):
-        ratio, phase, peak = [], [], []
-        for f in frequencies:
-            progress(f"fig6b: {kind} {f:g} Hz")
-            t_end = 1.0 + 2.0 / f
-            _, res, left = _motion(kind, p, x_a=x_a, f_d=f, t_end=t_end, progress=progress)
-            if left is not None:
-                raise RangeError(f"fig6b: the {kind} run at {f:g} Hz leaves the piston's "
-                                 f"stroke at t = {left:g} s; its amplitude and phase are not "
-                                 "defined", time=left)
-            w = res.t >= t_end - 2.0 / f
-            t, xd, x = res.t[w], res["x_d.y"][w], res["x_p"][w]
-            ad, pd_ = sine_fit(t, xd, f)
-            ax, px = sine_fit(t, x, f)
-            ratio.append(ax / ad)
-            phase.append(math.degrees((px - pd_ + math.pi) % (2 * math.pi) - math.pi))
-            peak.append(float(np.max(np.abs(x - xd))))
-        metrics[kind] = {"amplitude_ratio": ratio, "phase_deg": phase, "peak_error": peak}
+    for kind in MOTION_KINDS:
+        metrics[kind] = tracking(kind, p, x_a=x_a, frequencies=frequencies, progress=progress)
+    levels = [{"x_a": x_a, **{k: metrics[k] for k in ("model_based", "model_based_full")}}]
+    for amp in (a for a in amplitudes if a != x_a):
+        levels.append({"x_a": amp, **{k: tracking(k, p, x_a=amp, frequencies=frequencies,
+                                                   progress=progress)
+                                      for k in ("model_based", "model_based_full")}})
+    metrics["amplitudes"] = levels
     fig, (a, b) = _figure(2)
     fs = metrics["frequencies_hz"]
-    for kind, label in (("model_based", "model-based"), ("pd", "PD")):
-        a.plot(fs, metrics[kind]["amplitude_ratio"], "o-", label=label)
-        b.plot(fs, metrics[kind]["phase_deg"], "o-", label=label)
+    for kind in MOTION_KINDS:
+        a.plot(fs, metrics[kind]["amplitude_ratio"], "o-", label=f"{_LABEL[kind]} "
+               f"{x_a * 1e3:g} mm")
+        b.plot(fs, metrics[kind]["phase_deg"], "o-", label=_LABEL[kind])
+    for level, ls in zip(levels[1:], ("--", ":", "-."), strict=False):
+        for kind, color in (("model_based", "C0"), ("model_based_full", "C2")):
+            a.plot(fs, level[kind]["amplitude_ratio"], ls, color=color, lw=0.9,
+                   label=f"{_LABEL[kind]} {level['x_a'] * 1e3:g} mm")
+            b.plot(fs, level[kind]["phase_deg"], ls, color=color, lw=0.9)
     a.axhline(1.0, color="k", lw=0.5)
     a.set_ylabel("amplitude ratio")
-    a.legend(fontsize=8)
+    a.legend(fontsize=6, ncol=2)
     b.set_ylabel("phase [deg]")
     b.set_xlabel("frequency [Hz]")
-    a.set_title(f"Fig. 6b: tracking of x_d = x_0 + {x_a * 1e3:g} mm sin(2 pi f t)")
+    b.legend(fontsize=8)
+    others = ", ".join(f"{lv['x_a'] * 1e3:g}" for lv in levels[1:])
+    a.set_title(f"Fig. 6b: tracking of x_d = x_0 + x_a sin(2 pi f t), x_a = {x_a * 1e3:g} mm"
+                + (f" (and {others} mm)" if others else ""))
     _write(out, "fig6b", metrics, fig)
     return {"metrics": metrics}
