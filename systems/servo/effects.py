@@ -148,6 +148,6 @@ def _plot(metrics: dict):
     b.set_ylim(0.8, 1.06)  # without the A_p v_p term the ratio is 0.01-0.03 (off the axis)
     b.set_xlabel("frequency [Hz]")
     a.set_title("Fig. 6b model-based, one effect removed at a time (top); model_based_full's "
-                "switches (bottom;\nthe cases without A_p v_p, ratio 0.01-0.03, are below the axis)",
-                fontsize=9)
+                "switches (bottom;\nthe cases without A_p v_p, ratio 0.01-0.03, are below "
+                "the axis)", fontsize=9)
     return fig
