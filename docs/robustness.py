@@ -3,7 +3,10 @@ mass x load angle x frequency, with a heat map of the tracking error.
 
 The paper varies the load mass (50-500 kg), the cylinder's angle (0-90 deg) and the
 frequency of the demanded motion (1-10 Hz) and compares its model-based motion controller
-(Eq. 32 feeding the force law, Eq. 30) with a PD controller tuned for the nominal load.
+(Eq. 32 feeding the force law, Eq. 30) with a PD controller tuned for the nominal load; a
+third controller, ``model_based_full`` (beyond the paper: Eq. 32 feeding the force law
+generated from the view with measured port pressures, Coulomb friction and piston mass,
+:mod:`lgraph.systems.servo.full_control`), runs on the same grid.
 Each point here is one run of a compiled closed loop of the prebuilt servo
 (:func:`lgraph.systems.servo.loops.compiled`, compiled once per process): the plant's load mass and
 angle and the reference frequency change only the loop's parameter vector
@@ -31,7 +34,8 @@ in the simulation. A point whose integration fails is kept in the table with its
 
 Run ``python docs/robustness.py --out DIR [--quick] [--beliefs plant|nominal]
 [--workers N] [--store FILE]``: writes ``DIR/robustness-model_based.csv`` and
-``DIR/robustness-pd.csv`` (every point), ``DIR/robustness.json`` (ranges and wall time)
+``DIR/robustness-pd.csv``, ``DIR/robustness-model_based_full.csv`` (every point),
+``DIR/robustness.json`` (ranges and wall time)
 and the heat map ``DIR/robustness.png``.
 """
 
@@ -63,7 +67,7 @@ X_A = 0.002                                             # m, amplitude of x_d (F
 SETTLE = 1.0                                            # s before the error is measured
 PERIODS = 2                                             # periods measured
 SAMPLES_PER_SECOND = 2000                               # output times (as Figs. 6a/6b)
-KINDS = ("model_based", "pd")
+KINDS = ("model_based", "pd", "model_based_full")
 OFF_STROKE = 0.1                                        # m, half the stroke
 BELIEFS = ("plant", "nominal")
 
@@ -94,8 +98,10 @@ class MotionTracking:
 
     Parameters
     ----------
-    kind : {"model_based", "pd"}
-        The motion controller.
+    kind : {"model_based", "pd", "model_based_full"}
+        The motion controller (``model_based_full``: beyond the paper, the force law
+        generated from the view with measured port pressures,
+        :mod:`lgraph.systems.servo.full_control`).
     beliefs : {"plant", "nominal"}
         The model-based controller's load mass and angle: the plant's, or the nominal
         load's. The PD uses the nominal load with either (it does not know the load).
@@ -225,7 +231,7 @@ def failed_cells(table: lgraph.SweepTable) -> np.ndarray:
                      for mi in masses])
 
 
-LABELS = {"model_based": "model-based", "pd": "PD"}
+LABELS = {"model_based": "model-based", "pd": "PD", "model_based_full": "model-based full"}
 
 
 def summary(tables: Mapping[str, lgraph.SweepTable]) -> dict[str, Any]:
@@ -241,7 +247,7 @@ def summary(tables: Mapping[str, lgraph.SweepTable]) -> dict[str, Any]:
                      "rms_max": float(np.max(rms[ok])) if ok.any() else math.nan,
                      "peak_max": float(np.nanmax(t["peak_error"])) if ok.any() else math.nan,
                      "wall_time": float(np.sum(t["wall_time"]))}
-    if set(tables) == set(KINDS):
+    if {"model_based", "pd"} <= set(tables):
         mb, pd = tables["model_based"], tables["pd"]
         a, b = np.asarray(mb["rms_error"], float), np.asarray(pd["rms_error"], float)
         out["pd_not_worse"] = [

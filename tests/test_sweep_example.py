@@ -78,6 +78,18 @@ def test_model_based_tracks_better_than_pd_everywhere_on_the_quick_grid(example,
             ] == [(50.0, 90.0, 1.0)]
 
 
+def test_model_based_full_tracks_better_than_model_based_everywhere_on_the_quick_grid(quick):
+    """Beyond the paper (issue 24): the force law generated from the view with measured port
+    pressures, Coulomb friction and piston mass beats the paper's law at every point of the
+    quick grid (the controller knows the load in both)."""
+    mb, full = quick["model_based"], quick["model_based_full"]
+    assert (mb["M_L"] == full["M_L"]).all() and (mb["f"] == full["f"]).all()
+    assert set(full["status"]) == {"ok"}, full["error"]
+    a = np.asarray(mb["rms_error"], float)
+    c = np.asarray(full["rms_error"], float)
+    assert np.all(c < a), (a, c)
+
+
 def test_worst_case_over_angles_and_heat_map(example, quick, tmp_path):
     pytest.importorskip("matplotlib")
     t = quick["model_based"]
