@@ -442,7 +442,8 @@ def build_parser() -> argparse.ArgumentParser:
     x.set_defaults(func=cmd_example)
     r = sub.add_parser("reproduce", help="regenerate a paper's figures (PNG and JSON of "
                        "metrics), e.g. fig5a or all")
-    r.add_argument("figure", help="a figure name (fig5a, fig5b, fig5c, fig6a, fig6b) or all")
+    r.add_argument("figure", help="a figure name (fig5a, fig5b, fig5c, fig6a, fig6b, "
+                   "effects) or all")
     r.add_argument("--out", required=True, metavar="DIR", help="folder to write into")
     r.set_defaults(func=cmd_reproduce)
     return p
