@@ -11,7 +11,9 @@ with the load) of:
   a finite-difference Jacobian and scipy's Radau and BDF; the largest deviation of each from
   the default run (piston position) is printed beside it;
 - the same loop on the Python backend (the numba backend must give its results to solver
-  tolerance).
+  tolerance);
+- beyond the paper, the loop of ``model_based_full`` at 10 Hz (its CPU time as a ratio of
+  the Fig. 6b loop's, same run).
 
 Target: the Fig. 6b loop at least 20 times faster than real time with the default backend.
 
@@ -95,7 +97,13 @@ def main(argv=None) -> int:
     met = f"target >= {TARGET:g}x: {'met' if T / c >= TARGET else 'NOT met'} (CPU), " \
           f"{'met' if T / w >= TARGET else 'not met'} (wall)"
     rows.append(("fig6b loop: simulate 10 Hz (LSODA, default)", w, c, T / w, T / c, met))
-    x_ref = ref["x_p"]
+    x_ref, c_mb = ref["x_p"], c
+    # beyond the paper: the loop of model_based_full (port pressure transducers, its law)
+    full = compiled("model_based_full")[1].with_parameters(vals)
+    closed(full)()
+    w, c, _ = best(closed(full), args.repeat)
+    rows.append(("model_based_full loop: simulate 10 Hz (LSODA)", w, c, T / w, T / c,
+                 f"{c / c_mb:.2f} x the fig6b loop's CPU time"))
 
     def dev(res) -> str:
         return f"max |dx_p| {np.max(np.abs(res['x_p'] - x_ref)):.1e} m"
