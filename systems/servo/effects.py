@@ -82,12 +82,30 @@ def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
             frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002) -> dict:
     """Run the study and write ``effects.json`` and ``effects.png`` into ``out``.
 
+    Parameters
+    ----------
+    out : path, optional
+        Folder to write into (``None``: write nothing).
+    progress : callable
+        Receives a line per step (``lgraph reproduce`` prints them on stderr).
+    frequencies : sequence of float
+        The Fig. 6b frequencies [Hz] (default 1-10 Hz).
+    x_a : float
+        The Fig. 6b amplitude [m] of the effect and switch runs.
+
     Returns
     -------
     dict
         ``{"figure": "effects", "frequencies_hz": [...], "x_a": ..., "fig6b": {name:
         {"description", "controller", "amplitude_ratio", "phase_deg", "peak_error"}},
         "fig5a": {name: {"description", "law", "tau"}}}``.
+
+    Examples
+    --------
+    >>> m = effects(frequencies=(3.0,))  # doctest: +SKIP
+    >>> m["fig6b"]["no_coulomb"]["amplitude_ratio"][0] > m["fig6b"]["nominal"][
+    ...     "amplitude_ratio"][0]  # doctest: +SKIP
+    True
     """
     metrics: dict = {"figure": "effects", "frequencies_hz": [float(f) for f in frequencies],
                      "x_a": x_a, "fig6b": {}, "fig5a": {}}

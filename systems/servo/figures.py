@@ -330,10 +330,39 @@ def fig6a(out: Path | str | None = None, *, progress: Progress = _quiet,
 
 def tracking(kind: str, plant: ServoParameters, *, x_a: float, frequencies=FIG6B_FREQUENCIES,
              progress: Progress = _quiet, overrides: dict[str, float] | None = None) -> dict:
-    """Fig. 6b's measurement for one controller: ``{"amplitude_ratio", "phase_deg",
-    "peak_error", "saturated_fraction"}`` per frequency, the fundamental of ``x_p`` against
-    ``x_d`` over the last two periods after a 1 s settling time, and the fraction of that
-    window the command spends at its limit ``+-i_N`` (``overrides``: see :func:`_motion`)."""
+    """Fig. 6b's measurement for one controller at one amplitude.
+
+    Parameters
+    ----------
+    kind : {"model_based", "pd", "model_based_full"}
+        The motion controller (:data:`MOTION_KINDS`).
+    plant : ServoParameters
+        The plant's values.
+    x_a : float
+        Amplitude of ``x_d = x_0 + x_a sin(2 pi f t)`` [m].
+    frequencies : sequence of float
+        [Hz].
+    progress : callable
+        Receives a line per run.
+    overrides : dict, optional
+        Loop parameter values set after :func:`motion_values` (an effect removed, a switch of
+        ``model_based_full``).
+
+    Returns
+    -------
+    dict
+        ``{"amplitude_ratio", "phase_deg", "peak_error", "saturated_fraction"}``, one value
+        per frequency: the fundamental of ``x_p`` against ``x_d`` over the last two periods
+        after a 1 s settling time, the peak error [m] there, and the fraction of that window
+        the command spends at its limit ``+-i_N``.
+
+    Examples
+    --------
+    >>> r = tracking("model_based_full", ServoParameters(), x_a=0.002,
+    ...              frequencies=(5.0,))  # doctest: +SKIP
+    >>> round(r["amplitude_ratio"][0], 3)  # doctest: +SKIP
+    0.999
+    """
     ratio, phase, peak, saturated = [], [], [], []
     for f in frequencies:
         progress(f"fig6b: {kind} {x_a * 1e3:g} mm {f:g} Hz")

@@ -65,6 +65,16 @@ def friction_slope(model: ServoParameters | None = None) -> sp.Expr:
     """``dF_f/dv`` at ``v = v_p`` of the piston's friction as the graph states it (element
     ``cyl_Fc``), with the controller's values of ``F_c`` and ``v_s``.
 
+    Parameters
+    ----------
+    model : ServoParameters, optional
+        The controller's values (default nominal).
+
+    Returns
+    -------
+    sympy.Expr
+        In the symbol ``v_p``.
+
     Examples
     --------
     >>> friction_slope()  # doctest: +ELLIPSIS
