@@ -102,6 +102,8 @@ def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
 
     Examples
     --------
+    >>> list(PLANT_EFFECTS)
+    ['nominal', 'no_piston_mass', 'no_sensor_damping', 'no_coulomb', 'no_line_inertance']
     >>> m = effects(frequencies=(3.0,))  # doctest: +SKIP
     >>> m["fig6b"]["no_coulomb"]["amplitude_ratio"][0] > m["fig6b"]["nominal"][
     ...     "amplitude_ratio"][0]  # doctest: +SKIP

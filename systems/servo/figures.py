@@ -223,7 +223,15 @@ def fig5c(out: Path | str | None = None, *, progress: Progress = _quiet,
 
 def sine_fit(t: np.ndarray, y: np.ndarray, f: float) -> tuple[float, float]:
     """Amplitude and phase [rad] of the ``f`` [Hz] component of ``y`` (least squares with an
-    offset)."""
+    offset).
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 1.0, 1001)
+    >>> a, ph = sine_fit(t, 2.0 + 0.5 * np.sin(2 * np.pi * 3.0 * t + 0.2), 3.0)
+    >>> round(a, 9), round(ph, 9)
+    (0.5, 0.2)
+    """
     w = 2 * math.pi * f
     basis = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
     (a, b, _), *_ = np.linalg.lstsq(basis, y, rcond=None)
