@@ -25,7 +25,6 @@ from lgraph.systems.servo.figures import (
     FIG6B_FREQUENCIES,
     STEP,
     Progress,
-    _figure,
     _quiet,
     _tau,
     held,
@@ -79,8 +78,8 @@ def _step_tau(name: str, p: ServoParameters, overrides: dict) -> float:
 
 
 def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
-            frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002) -> dict:
-    """Run the study and write ``effects.json`` and ``effects.png`` into ``out``.
+            frequencies=FIG6B_FREQUENCIES, x_a: float = 0.002, fmt: str = "png") -> dict:
+    """Run the study and write ``effects.json`` and ``effects.<fmt>`` into ``out``.
 
     Parameters
     ----------
@@ -92,6 +91,8 @@ def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
         The Fig. 6b frequencies [Hz] (default 1-10 Hz).
     x_a : float
         The Fig. 6b amplitude [m] of the effect and switch runs.
+    fmt : str
+        Image format of the plot (matplotlib's, e.g. ``"png"``, ``"svg"``, ``"pdf"``).
 
     Returns
     -------
@@ -148,12 +149,17 @@ def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "effects.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        _plot(metrics).savefig(out / "effects.png", dpi=80)
+        _plot(metrics).savefig(out / f"effects.{fmt}", format=fmt, dpi=80)
     return metrics
 
 
 def _plot(metrics: dict):
-    fig, (a, b) = _figure(2)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 4.8), sharex=True)
     fs = metrics["frequencies_hz"]
     rows = metrics["fig6b"]
     mb = [k for k, r in rows.items() if r["controller"] == "model_based"] + ["ports_measured"]
