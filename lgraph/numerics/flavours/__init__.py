@@ -5,12 +5,13 @@
 Examples
 --------
 >>> sorted(FLAVOURS)
-['numba', 'numpy', 'python']
+['c99', 'numba', 'numpy', 'python']
 """
 
 from __future__ import annotations
 
 from lgraph.numerics.flavours.base import Emitter
+from lgraph.numerics.flavours.c99 import CEmitter
 from lgraph.numerics.flavours.numba_jit import NumbaEmitter
 from lgraph.numerics.flavours.numpy_vector import NumpyEmitter
 from lgraph.numerics.flavours.python_scalar import PythonEmitter
@@ -22,4 +23,5 @@ FLAVOURS: dict[str, type[Emitter]] = {
     "python": PythonEmitter,
     "numpy": NumpyEmitter,
     "numba": NumbaEmitter,
+    "c99": CEmitter,
 }
