@@ -331,10 +331,9 @@ class CEmitter(Emitter):
         if closed:
             self.two_root_start(zs[0], [pr.doprint(e) for e in closed])
         body.append(f"{I4}_cv = 0;")
-        body.append(f"{I4}for (_it = 0; _it < LG_MAXIT; ++_it) {{")
-        ind = I8
+        loop, ind = self.loop_open()
         self.temps(inner, ind)
-        fail = f"return {b + 1};"
+        fail = self.fail(b)
         if n == 1:
             z = zs[0]
             self.local("_r"), self.local("_d"), self.local("_s"), self.local("_sc")
@@ -372,8 +371,7 @@ class CEmitter(Emitter):
             body.append(f"{ind}_cv = 1;")
             body += [f"{ind}_cv = _cv && fabs(_sv[{i}]) <= LG_RTOL*fabs({z}) && "
                      f"LG_RTOL*fabs({z}) < INFINITY;" for i, z in enumerate(zs)]
-        body.append(f"{I4}}}")
-        body.append(f"{I4}if (_it == LG_MAXIT) {fail}")
+        self.loop_close(step, zs, redo, loop)
         if self.predict:
             body.append(f"{I4}if (_zdt != 0.0) {{")
             body += [f"{I8}{ln};" for ln in w.store_slopes(zs)]
@@ -383,6 +381,18 @@ class CEmitter(Emitter):
         else:
             body.append(f"{I4}{w.zt} = NAN;")
         body += [f"{I4}{ln};" for ln in w.store(zs)]
+
+    # ------------------------------------------------------------------ hooks
+    def loop_open(self) -> tuple[str, str]:
+        self.body.append(f"{I4}for (_it = 0; _it < LG_MAXIT; ++_it) {{")
+        return I4, I8
+
+    def fail(self, block: int) -> str:
+        return f"return {block + 1};"
+
+    def loop_close(self, step, zs, redo, loop) -> None:
+        self.body.append(f"{loop}}}")
+        self.body.append(f"{loop}if (_it == LG_MAXIT) {self.fail(step.index)}")
 
     def two_root_start(self, z: str, coeffs: list[str]) -> None:
         """:func:`lgraph.numerics.warmcode.two_root_start` in C."""
