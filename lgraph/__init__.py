@@ -4,8 +4,8 @@ The pipeline is ``LinearGraph`` -> ``NormalTree`` -> ``StateEquations`` (-> nume
 wings of the package follow it (``docs/architecture.md``): :mod:`lgraph.expressions`,
 :mod:`lgraph.display`, :mod:`lgraph.equations`, :mod:`lgraph.graph`,
 :mod:`lgraph.formulation`, :mod:`lgraph.io`, :mod:`lgraph.numerics`, :mod:`lgraph.blocks`,
-:mod:`lgraph.sweeps`, :mod:`lgraph.cli`, over a small foundation (errors, kinds, domains,
-constraints, progress, collector, cache folders, memo).
+:mod:`lgraph.sweeps`, :mod:`lgraph.export`, :mod:`lgraph.cli`, over a small foundation
+(errors, kinds, domains, constraints, progress, collector, cache folders, memo).
 
 This face is lazy (PEP 562): a name is imported from its wing when it is first used, so
 ``import lgraph`` (and importing a component) loads neither scipy nor the numerics.
@@ -95,6 +95,8 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     "SweepError": ("lgraph.sweeps", "SweepError"),
     "SweepTable": ("lgraph.sweeps", "SweepTable"),
     "sweep": ("lgraph.sweeps", "sweep"),
+    # export
+    "export_fmu": ("lgraph.export", "export_fmu"),
 }
 
 __all__ = [
@@ -142,6 +144,7 @@ __all__ = [
     "across",
     "blocks",
     "compile",
+    "export_fmu",
     "formulate",
     "functions",
     "linearize",
@@ -192,6 +195,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
         TopologyError,
         ValidationError,
     )
+    from lgraph.export import export_fmu
     from lgraph.expressions import functions
     from lgraph.expressions.parser import ACROSS as across
     from lgraph.expressions.parser import THROUGH as through

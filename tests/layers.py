@@ -16,7 +16,7 @@ from pathlib import Path
 
 #: The wings, lowest first. A module-level import goes to its own wing or a lower one.
 LAYERS = ("foundation", "expressions", "display", "equations", "graph", "formulation", "io",
-          "numerics", "blocks", "sweeps", "cli", "face")
+          "numerics", "blocks", "sweeps", "export", "cli", "face")
 
 #: Top-level modules of the foundation (everything else at the top level is a wing).
 FOUNDATION = {"errors", "kinds", "domains", "constraints", "progress", "collector", "cachedir",

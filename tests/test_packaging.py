@@ -55,7 +55,7 @@ def test_license_matches_metadata():
 def test_all_extra_covers_the_optional_test_dependencies():
     extras = PYPROJECT["project"]["optional-dependencies"]
     name = PYPROJECT["project"]["name"]
-    assert extras["all"] == [f"{name}[plot,control,pandas,fast,progress]"]
+    assert extras["all"] == [f"{name}[plot,control,pandas,fast,progress,fmi]"]
     assert not any(d.startswith("ruff") for d in extras["test"])
     assert any(d.startswith("ruff") for d in extras["dev"])
 

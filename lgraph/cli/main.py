@@ -1,4 +1,5 @@
-"""The ``lgraph`` command line: equations, linearize, simulate, sweep, draw, components, example.
+"""The ``lgraph`` command line: equations, linearize, simulate, sweep, export, draw, components,
+example.
 
 Every error caused by input (a bad netlist, a missing parameter value, an unknown input, a
 solver failure) ends with a non-zero exit and the collected message on stderr, never a
@@ -401,6 +402,9 @@ def build_parser() -> argparse.ArgumentParser:
     from lgraph.cli.sweep import add_parser as add_sweep
 
     add_sweep(sub, _FILE_HELP, _add_set)
+    from lgraph.cli.export import add_parser as add_export
+
+    add_export(sub, _FILE_HELP, _add_set)
     d = sub.add_parser("draw", help="draw the linear graph (normal tree bold, links dashed)")
     d.add_argument("file", help=_FILE_HELP)
     _add_set(d)

@@ -41,7 +41,7 @@ from typing import Any
 
 from lgraph.errors import LGraphError
 
-__all__ = ["ExportError", "ExportedFMU", "KINDS", "export_fmu", "find_compiler", "platform_dir"]
+__all__ = ["KINDS", "ExportError", "ExportedFMU", "export_fmu", "find_compiler", "platform_dir"]
 
 #: ``kind`` -> the FMI interfaces the FMU provides
 KINDS = {"me": ("me",), "cs": ("cs",), "both": ("me", "cs")}
@@ -138,7 +138,8 @@ def _values(what: str, given, names, problems) -> list[float]:
     given = dict(given or {})
     unknown = sorted(set(given) - set(names))
     if unknown:
-        problems.append(f"{what}: {', '.join(unknown)} not in the model ({', '.join(names) or 'none'})")
+        problems.append(f"{what}: {', '.join(unknown)} not in the model (it has "
+                        f"{', '.join(names) or 'none'})")
     out = []
     for n in names:
         v = given.get(n, 0.0)
