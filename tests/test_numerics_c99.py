@@ -67,19 +67,27 @@ def test_c_equals_numba_and_python_at_random_states(name, tmp_path):
     rng = np.random.default_rng(7)
     run = model.new_run()
     Wc, Wn = np.array(src.warm_start), np.array(src.warm_start)  # carried along (predictor)
-    ok = 0
+    ok = fallbacks = 0
     for k in range(40):
         x = x0 * (1 + 0.05 * rng.standard_normal(n)) + 1e-3 * rng.standard_normal(n)
         u = u0 * (1 + 0.05 * rng.standard_normal(u0.size))
         t = 0.01 * k
         Fc, Fn = np.empty(max(1, n)), np.empty(n)
         sc, sn = lib.lgm_rhs(t, x, u, P, K, Wc, Fc), jr(t, x, u, P, model._K, Wn, Fn)
-        assert sc == sn, f"status C {sc}, numba {sn}"
-        if sc:
+        try:
+            fp = run.rhs(t, x, u)  # Python: Newton, then its fallback solver
+        except Exception:  # the Python code refuses this state too (no root, a math error)
+            assert sc != 0, "C evaluated a state the Python code refuses"
+            Wn[:] = Wc
             continue
+        assert sc == 0, f"status {sc} where the Python code solves the blocks"
         ok += 1
+        assert _rel(Fc[:n], fp) <= 1e-12
+        if sn:  # numba hands this call to Python's fallback; C has its own: same root
+            fallbacks += 1
+            Wn[:] = Wc
+            continue
         assert _rel(Fc[:n], Fn) <= 1e-12
-        assert _rel(Fc[:n], run.rhs(t, x, u)) <= 1e-12
         Jc, Jn = np.empty(max(1, n * n)), np.empty((n, n))
         assert lib.lgm_jac(t, x, u, P, K, Wc, Jc) == jj(t, x, u, P, model._K, Wn, Jn) == 0
         assert _rel(Jc[: n * n], Jn) <= 1e-12
@@ -94,7 +102,9 @@ def test_c_equals_numba_and_python_at_random_states(name, tmp_path):
         want = np.array([y[o] for o in src.outputs], dtype=float)
         scale = np.max(np.abs(want)) if ny else 0.0
         assert np.all(np.abs(Yc[:ny] - want) <= 1e-12 * np.maximum(np.abs(want), 1e-3 * scale))
-    assert ok >= 10, f"only {ok} of 40 random states evaluated"
+        Wn[:] = Wc
+    print(f"{name}: {ok} states, {fallbacks} through the fallback solver")
+    assert ok >= 30, f"only {ok} of 40 random states evaluated"
 
 
 def test_namer_gives_only_safe_c_identifiers():
@@ -115,11 +125,11 @@ _RUNTIME_WORDS = set(re.findall(r"\b[A-Za-z_][A-Za-z0-9_]*\b", __import__(
 _FIXED = _RUNTIME_WORDS | {"LGM_N_STATES", "LGM_N_INPUTS", "LGM_N_PARAMETERS", "LGM_N_OUTPUTS",
                            "LGM_N_ALGEBRAIC", "LGM_N_CONSTANTS", "LGM_N_WARM", "lgm_warm_start",
                            "lgm_prepare", "lgm_rhs", "lgm_jac", "lgm_outputs", "lgm_algebraic",
-                           "void", "t", "x", "u", "P", "K", "W", "F",
+                           "void", "t", "x", "u", "P", "K", "W", "F", "c", "zb", "zp",
                            *(name for name, _ in _C_FUNCTIONS.values())}
 #: the emitter's own locals (lgraph/numerics/flavours/c99.py)
-_INTERNAL = re.compile(r"_(?:e|it|cv|r|d|s|sc|zdt|c|rv|sv|jv|mv|lj|lm|lw|lc|ls|lx|"
-                       r"rt_[A-Za-z0-9]+|f\d+|j\d+_\d+)\Z")
+_INTERNAL = re.compile(r"_(?:e|it|cv|fb|e0|fbuf|zp|zf|cx|r|d|s|sc|zdt|c|rv|sv|jv|mv|lj|lm|"
+                       r"lw|lc|ls|lx|rt_[A-Za-z0-9]+|f\d+|j\d+_\d+)\Z")
 _TOKEN = re.compile(r"\s+|/\*[^*]*\*/|\d+\.\d*(?:e[-+]?\d+)?|\d+(?:e[-+]?\d+)?|"
                     r"[A-Za-z_][A-Za-z0-9_]*|&&|\|\||[-+*/]=|[<>=!]=|\+\+|[-+*/%<>=!?:;,.&|(){}\[\]]")
 

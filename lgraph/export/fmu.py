@@ -194,7 +194,7 @@ def export_fmu(model_or_equations: Any, path: str | os.PathLike, *,
     --------
     See the module docstring; ``lgraph export fmu servo --out servo.fmu`` from the command line.
     """
-    from lgraph.export.model_description import Variables, model_description
+    from lgraph.export.model_description import Variables, model_description, per_second
     from lgraph.numerics.ccode import c_source
     from lgraph.numerics.printer import ScalarPrinter
 
@@ -218,6 +218,7 @@ def export_fmu(model_or_equations: Any, path: str | os.PathLike, *,
     us = _values("inputs", u0, src.inputs, problems)
     if problems:
         raise ExportError(problems)
+    n_in = len(src.inputs) - len(src.derivative_of)
     values = model.parameters
     ps = [float(values[p]) for p in src.parameters]
     units = dict(parameter_units or {})
@@ -231,8 +232,12 @@ def export_fmu(model_or_equations: Any, path: str | os.PathLike, *,
     outputs = [o for o in outputs if not (o[0] in seen or seen.add(o[0]))]
     variables = Variables(
         states=[(n, state_units.get(n, ""), v) for n, v in zip(src.states, xs, strict=True)],
-        inputs=[(n, str(input_units.get(n, "") or ""), v)
-                for n, v in zip(src.inputs, us, strict=True)],
+        inputs=[(n, str(input_units.get(n, "") or ""), v, "input")
+                for n, v in zip(src.inputs[:n_in], us, strict=False)]
+        + [(n, per_second(str(input_units.get(of, "") or "")), v,
+            f"time derivative of the input {of}: FMI 2 passes no input derivatives, give it "
+            "with the input") for n, of, v in zip(src.inputs[n_in:], src.derivative_of,
+                                                 us[n_in:], strict=True)],
         parameters=[(n, units.get(n, ""), v, descs.get(n, ""))
                     for n, v in zip(src.parameters, ps, strict=True)],
         outputs=outputs, state_outputs=frozenset(set(src.outputs) & set(src.states)))

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from lgraph.version import __version__
 
-__all__ = ["Variables", "base_units", "model_description"]
+__all__ = ["Variables", "base_units", "model_description", "per_second"]
 
 _BASE = {"mass": "kg", "length": "m", "time": "s", "current": "A", "temperature": "K",
          "amount_of_substance": "mol", "luminous_intensity": "cd"}
@@ -48,7 +48,8 @@ def base_units(unit: str) -> dict[str, int] | None:
     return out
 
 
-def _per_second(unit: str) -> str:
+def per_second(unit: str) -> str:
+    """The unit of a time derivative of a quantity in ``unit`` (``"Pa"`` -> ``"Pa/s"``)."""
     from lgraph.expressions.units import canonical
 
     if not unit or unit == "1":
@@ -64,7 +65,7 @@ class Variables:
     """What the XML lists, in value-reference order (names are lgraph's)."""
 
     states: Sequence[tuple[str, str, float]]  # name, unit, start
-    inputs: Sequence[tuple[str, str, float]]
+    inputs: Sequence[tuple[str, str, float, str]]  # name, unit, start, description
     parameters: Sequence[tuple[str, str, float, str]]  # name, unit, start, description
     outputs: Sequence[tuple[str, str, int]]  # name, unit, index into the C output vector
     state_outputs: frozenset[str]  # states that are element variables too
@@ -130,14 +131,14 @@ def model_description(v: Variables, *, model_name: str, identifier: str, guid: s
             out_index.append(k)
     for i, (name, unit, _) in enumerate(v.states):
         real = {"derivative": str(state_index[i])}
-        _unit_attr(real, _per_second(unit), units)
+        _unit_attr(real, per_second(unit), units)
         der_index.append(var(f"der({name})", {"causality": "local", "variability": "continuous",
                                               "initial": "calculated"}, real,
                              f"time derivative of {name}"))
-    for name, unit, start in v.inputs:
+    for name, unit, start, desc in v.inputs:
         real = {"start": repr(float(start))}
         _unit_attr(real, unit, units)
-        var(name, {"causality": "input", "variability": "continuous"}, real, "input")
+        var(name, {"causality": "input", "variability": "continuous"}, real, desc)
     for name, unit, start, desc in v.parameters:
         real = {"start": repr(float(start))}
         _unit_attr(real, unit, units)

@@ -64,7 +64,10 @@ class CSource:
     text : str
         The C99 source.
     states, inputs, parameters, outputs, algebraic : tuple of str
-        lgraph's names, in the order of ``x``, ``u``, ``P``, the outputs and the unknowns.
+        lgraph's names, in the order of ``x``, ``u`` (inputs, then the input derivatives the
+        equations use), ``P``, the outputs and the unknowns.
+    derivative_of : tuple of str
+        For each input derivative (the last entries of ``inputs``), the input it belongs to.
     n_constants, n_warm : int
         Sizes of ``K`` and ``W``.
     warm_start : tuple of float
@@ -83,6 +86,7 @@ class CSource:
     n_warm: int
     warm_start: tuple[float, ...]
     identifiers: tuple[str, ...] = ()
+    derivative_of: tuple[str, ...] = ()
 
 
 class CNamer(Namer):
@@ -134,7 +138,8 @@ def c_source(model) -> CSource:
     ----------
     model : NumericModel
         Compiled dense (a model compiled sparse is refused: compile it with
-        ``sparse=False``). Its equations must not use input derivatives.
+        ``sparse=False``). Input derivatives the equations use follow the inputs in ``u``
+        (:attr:`CSource.inputs`, as the model's input vector has them).
 
     Returns
     -------
@@ -147,14 +152,12 @@ def c_source(model) -> CSource:
     if spec.split:
         problems.append(f"{spec.name!r} is compiled sparse (linear split); compile it with "
                         "sparse=False for C code")
-    if spec.input_derivatives:
-        problems.append(f"{spec.name!r} uses input derivatives "
-                        f"({', '.join(spec.input_derivatives)}), which C code cannot be given")
     if problems:
         raise CompileError(problems)
     sy = spec.symbols
     num = sy["real"]
-    xs, us, zs, ps = list(sy["x"]), list(sy["u"]), list(sy["z"]), list(sy["p"])
+    # u: the inputs, then the derivatives of those the equations differentiate
+    xs, us, zs, ps = list(sy["x"]), [*sy["u"], *sy["ud"]], list(sy["z"]), list(sy["p"])
     namer = CNamer()
     namer.names[num.time] = "t"
     for prefix, syms in (("x_", xs), ("u_", us), ("z_", zs), ("p_", ps)):
@@ -167,6 +170,17 @@ def c_source(model) -> CSource:
     prologue = [_LOADS]
     n = len(xs)
     outs = list(num.outputs)
+    for step in newton:  # the residual functions the fallback solvers call
+        if step.solution is not None:
+            continue
+        pro = ["const double t = c->t;",
+               "const double *x = c->x, *u = c->u, *P = c->P, *K = c->K, *zp = c->zp;",
+               "(void)t; (void)x; (void)u; (void)P; (void)K; (void)zp;", _LOADS]
+        pro += [f"const double {names[z]} = zb[{i}];" for i, z in enumerate(step.unknowns)]
+        pro += [f"const double {names[z]} = zp[{i}]; (void){names[z]};"
+                for i, z in enumerate(step.earlier)]
+        mod.add_function(f"lgm_g{step.index}", "const lg_ctx *c, const double *zb, double *F",
+                         pro, [], step.residual_exprs())
     mod.add_function("lgm_rhs", _ARGS, prologue, newton, list(num.rhs), finite_check="_",
                      predict=True)
     dsteps, dfdx = implicit_derivative(blocks_sym, num.rhs, xs)
@@ -205,7 +219,8 @@ def c_source(model) -> CSource:
         states=tuple(s.name for s in xs), inputs=tuple(u.name for u in us),
         parameters=tuple(p.name for p in ps), outputs=tuple(o.symbol.name for o in outs),
         algebraic=tuple(z.name for z in zs), n_constants=len(consts), n_warm=lay.size,
-        warm_start=start, identifiers=tuple(sorted(set(names.values()) - {"t"})))
+        warm_start=start, identifiers=tuple(sorted(set(names.values()) - {"t"})),
+        derivative_of=tuple(spec.inputs[i] for i in spec.derivative_of))
 
 
 def _comment(name: str) -> str:

@@ -42,7 +42,7 @@ C_RESERVED = frozenset("""
 auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union
 unsigned void volatile while _Bool _Complex _Imaginary
-t x u P K W F e main errno NAN INFINITY HUGE_VAL
+t x u P K W F e c zb zp main errno NAN INFINITY HUGE_VAL
 sin cos tan asin acos atan atan2 sinh cosh tanh asinh acosh atanh exp exp2 expm1 log log2
 log10 log1p sqrt cbrt pow fabs floor ceil round trunc fmod fmin fmax copysign erf erfc tgamma
 lgamma hypot isfinite isnan isinf signbit nan
@@ -257,11 +257,11 @@ class CEmitter(Emitter):
         head, rest = lines[:1 + len(prologue)], lines[1 + len(prologue):]
         scalars = sorted(k for k, v in self.decl.items() if v == 0)
         arrays = sorted(k for k, v in self.decl.items() if v > 0)
-        decl = [f"{I4}int _e = 0, _it = 0, _cv = 0;"]
+        decl = [f"{I4}int _e = 0, _it = 0, _cv = 0, _fb = 0, _e0 = 0;"]
         decl += [f"{I4}double {' = 0.0, '.join(scalars[i:i + 6])} = 0.0;"
                  for i in range(0, len(scalars), 6)]
         decl += [f"{I4}double {a}[{self.decl[a]}];" for a in arrays]
-        decl += [f"{I4}(void)_e; (void)_it; (void)_cv;"]
+        decl += [f"{I4}(void)_e; (void)_it; (void)_cv; (void)_fb; (void)_e0;"]
         return [*head, *decl, *rest[:-1], "}", ""]
 
     def header(self, name, args, prologue) -> None:
@@ -330,7 +330,7 @@ class CEmitter(Emitter):
                 body.append(f"{I4}}}")
         if closed:
             self.two_root_start(zs[0], [pr.doprint(e) for e in closed])
-        body.append(f"{I4}_cv = 0;")
+        body.append(f"{I4}_cv = 0; _fb = 0; _e0 = _e; _e = 0;")
         loop, ind = self.loop_open()
         self.temps(inner, ind)
         fail = self.fail(b)
@@ -388,11 +388,39 @@ class CEmitter(Emitter):
         return I4, I8
 
     def fail(self, block: int) -> str:
-        return f"return {block + 1};"
+        return "{ _fb = 1; break; }"
 
     def loop_close(self, step, zs, redo, loop) -> None:
-        self.body.append(f"{loop}}}")
-        self.body.append(f"{loop}if (_it == LG_MAXIT) {self.fail(step.index)}")
+        """After the loop: a failed iteration (no usable slope, no convergence in
+        ``LG_MAXIT`` iterations, a math error inside) goes to the fallback solver of the
+        runtime (``lg_fallback1``/``lg_fallbackn`` over the block's residual function
+        ``lgm_g<b>``, from the warm start in ``W``) as the Python flavour's does; if that
+        fails too, the function returns ``b + 1``. The temporaries needed later are then
+        recomputed at the fallback's root."""
+        body, b, n = self.body, step.index, len(zs)
+        earlier = [self.names[z] for z in step.earlier]
+        off = self.layout.offsets[b]
+        body.append(f"{loop}}}")
+        body.append(f"{loop}if (_fb || _it == LG_MAXIT || _e) {{")
+        self.local("_fbuf", 3 * n * n + 10 * n)
+        body.append(f"{loop}    lg_ctx _cx;")
+        if earlier:
+            self.local("_zp", len(earlier))
+            body += [f"{loop}    _zp[{i}] = {z};" for i, z in enumerate(earlier)]
+        body.append(f"{loop}    _cx.t = t; _cx.x = x; _cx.u = u; _cx.P = P; _cx.K = K; "
+                    f"_cx.zp = {'_zp' if earlier else '0'};")
+        if n == 1:
+            body.append(f"{loop}    if (lg_fallback1(lgm_g{b}, &_cx, W[{off}], &{zs[0]}, _fbuf)) "
+                        f"return {b + 1};")
+        else:
+            self.local("_zf", n)
+            body.append(f"{loop}    if (lg_fallbackn(lgm_g{b}, &_cx, {n}, W + {off}, _zf, _fbuf)) "
+                        f"return {b + 1};")
+            body += [f"{loop}    {z} = _zf[{i}];" for i, z in enumerate(zs)]
+        body.append(f"{loop}    _e = 0;")
+        self.temps(redo, loop + I4)
+        body.append(f"{loop}}}")
+        body.append(f"{loop}_e |= _e0;")
 
     def two_root_start(self, z: str, coeffs: list[str]) -> None:
         """:func:`lgraph.numerics.warmcode.two_root_start` in C."""

@@ -248,4 +248,153 @@ static void lg_lsolve_m(int n, int k, const double *a, const double *mm, double 
         for (i = 0; i < n; ++i) x[i * k + j] = s[i];
     }
 }
+
+/* ---- the fallback solvers of lgraph.numerics.blocks.BlockSolver, for a block whose Newton
+   iteration failed: a scalar block is bracketed by doubling steps from its warm start and
+   solved by Brent's method (scipy.optimize.brentq's algorithm, xtol 1e-300, rtol 4 eps, 500
+   iterations); a larger block by Newton with a backtracking line search on the scaled
+   residual norm (lgraph's last resort there, MINPACK hybr, is not in C: the block fails) */
+typedef struct { double t; const double *x, *u, *P, *K, *zp; } lg_ctx;
+/* residuals, their Jacobian (row-major) and their scales of a block at z into out */
+typedef int (*lg_gfun)(const lg_ctx *c, const double *z, double *out);
+
+static double lg_res1(lg_gfun g, const lg_ctx *c, double z, double *buf) {
+    return g(c, &z, buf) ? NAN : buf[0];
+}
+
+static int lg_brent(lg_gfun g, const lg_ctx *c, double xa, double xb, double fpre, double fcur,
+                    double *root, double *buf) {
+    double xpre = xa, xcur = xb, xblk = 0.0, fblk = 0.0, spre = 0.0, scur = 0.0, sbis, delta;
+    double stry, dpre, dblk;
+    const double xtol = 1e-300, rtol = 4 * 2.220446049250313e-16;
+    int i;
+    if (fpre == 0.0) { *root = xpre; return 0; }
+    if (fcur == 0.0) { *root = xcur; return 0; }
+    for (i = 0; i < 500; ++i) {
+        if (fpre != 0.0 && fcur != 0.0 && (signbit(fpre) != signbit(fcur))) {
+            xblk = xpre;
+            fblk = fpre;
+            spre = scur = xcur - xpre;
+        }
+        if (fabs(fblk) < fabs(fcur)) {
+            xpre = xcur; xcur = xblk; xblk = xpre;
+            fpre = fcur; fcur = fblk; fblk = fpre;
+        }
+        delta = (xtol + rtol * fabs(xcur)) / 2;
+        sbis = (xblk - xcur) / 2;
+        if (fcur == 0.0 || fabs(sbis) < delta) { *root = xcur; return 0; }
+        if (fabs(spre) > delta && fabs(fcur) < fabs(fpre)) {
+            if (xpre == xblk) {
+                stry = -fcur * (xcur - xpre) / (fcur - fpre);
+            } else {
+                dpre = (fpre - fcur) / (xpre - xcur);
+                dblk = (fblk - fcur) / (xblk - xcur);
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre));
+            }
+            if (2 * fabs(stry) < lg_min2(fabs(spre), 3 * fabs(sbis) - delta)) {
+                spre = scur;
+                scur = stry;
+            } else {
+                spre = sbis;
+                scur = sbis;
+            }
+        } else {
+            spre = sbis;
+            scur = sbis;
+        }
+        xpre = xcur;
+        fpre = fcur;
+        if (fabs(scur) > delta) xcur += scur;
+        else xcur += (sbis > 0 ? delta : -delta);
+        fcur = lg_res1(g, c, xcur, buf);
+    }
+    return 1;
+}
+
+/* the root of a scalar block into *z (0), or 1; z0: its warm start; buf: 3 doubles */
+static int lg_fallback1(lg_gfun g, const lg_ctx *c, double z0, double *z, double *buf) {
+    double r0, d0, h, dirs[2], a, fa, step, bz, fb;
+    int k, it;
+    if (!lg_finite(z0)) z0 = 0.0;
+    r0 = lg_res1(g, c, z0, buf);
+    if (r0 == 0.0) { *z = z0; return 0; }
+    if (!lg_finite(r0)) {
+        z0 = 0.0;
+        r0 = lg_res1(g, c, z0, buf);
+        if (!lg_finite(r0)) return 1;
+    }
+    d0 = g(c, &z0, buf) ? NAN : buf[1];
+    if (lg_finite(d0) && d0 != 0.0) {
+        h = fabs(r0 / d0);
+        dirs[0] = -copysign(1.0, r0 / d0);
+        dirs[1] = copysign(1.0, r0 / d0);
+    } else {
+        h = 0.0;
+        dirs[0] = 1.0;
+        dirs[1] = -1.0;
+    }
+    h = lg_max2(lg_max2(h, 1e-9 * fabs(z0)), 1e-300);
+    for (k = 0; k < 2; ++k) {
+        a = z0; fa = r0; step = h;
+        for (it = 0; it < 2100; ++it) {
+            bz = z0 + dirs[k] * step;
+            fb = lg_res1(g, c, bz, buf);
+            if (!lg_finite(fb)) break;
+            if (fb == 0.0) { *z = bz; return 0; }
+            if ((fa < 0.0) != (fb < 0.0))
+                return a < bz ? lg_brent(g, c, a, bz, fa, fb, z, buf)
+                              : lg_brent(g, c, bz, a, fb, fa, z, buf);
+            a = bz; fa = fb;
+            step *= 2.0;
+            if (fabs(step) > 1e300) break;
+        }
+    }
+    return 1;
+}
+
+static double lg_scaled_norm(int n, const double *r, const double *sc) {
+    double m = 0.0;
+    int i;
+    for (i = 0; i < n; ++i) {
+        double v = fabs(r[i]) / (fabs(sc[i]) + 1e-300);
+        if (v > m || v != v) m = v;
+    }
+    return m;
+}
+
+/* the root of an n-unknown block into z (0), or 1; z0: its warm start; buf: at least
+   3 n (n + 2) + 4 n doubles */
+static int lg_fallbackn(lg_gfun g, const lg_ctx *c, int n, const double *z0, double *z,
+                        double *buf) {
+    int m = n + n * n + n, i, it, ok;
+    double *got = buf, *tg = got + m, *step = tg + m, *trial = step + n, *work = trial + n;
+    double norm, lam, rel;
+    for (i = 0; i < n; ++i) z[i] = lg_finite(z0[i]) ? z0[i] : 0.0;
+    ok = g(c, z, got) == 0;
+    if (!ok) {
+        for (i = 0; i < n; ++i) z[i] = 0.0;
+        if (g(c, z, got) != 0) return 1;
+    }
+    for (it = 0; it < 100; ++it) {
+        norm = lg_scaled_norm(n, got, got + n + n * n);
+        if (norm <= 1e-13) return 0;
+        lg_lsolve(n, got + n, got, work, step);
+        if (!(fabs(step[0]) < INFINITY)) return 1;
+        lam = 1.0;
+        while (lam > 1e-10) {
+            for (i = 0; i < n; ++i) trial[i] = z[i] - lam * step[i];
+            if (g(c, trial, tg) == 0 && lg_scaled_norm(n, tg, tg + n + n * n) < norm) {
+                for (i = 0; i < n; ++i) z[i] = trial[i];
+                for (i = 0; i < m; ++i) got[i] = tg[i];
+                break;
+            }
+            lam *= 0.5;
+        }
+        if (!(lam > 1e-10)) return 1;
+        rel = 0.0;
+        for (i = 0; i < n; ++i) rel = lg_max2(rel, fabs(step[i]) * lam / (fabs(z[i]) + 1e-300));
+        if (rel < 1e-13) return 0;
+    }
+    return 1;
+}
 """.replace("@RRES@", repr(RRES)).replace("@RTOL@", repr(RTOL)).replace("@MAXIT@", str(MAXIT))
