@@ -40,12 +40,10 @@ def base_units(unit: str) -> dict[str, int] | None:
         dim = parse_unit(unit).dimension
     except (UnitProblem, ValueError):
         return None
-    out = {}
-    for name, exp in dim:
-        if name not in _BASE or not exp.is_integer:
-            return None
-        out[_BASE[name]] = int(exp)
-    return out
+    got = dict(dim)
+    if any(name not in _BASE or not exp.is_integer for name, exp in dim):
+        return None
+    return {sym: int(got[name]) for name, sym in _BASE.items() if name in got}
 
 
 def per_second(unit: str) -> str:
