@@ -221,6 +221,56 @@ class SimulationResult:
         return replace(self, data=data, info=meta)
 
     # ------------------------------------------------------------------ export
+    def to_control(self, *, outputs: Sequence[str] | None = None):
+        """The run as a python-control ``TimeResponseData`` (optional extra ``control``).
+
+        Parameters
+        ----------
+        outputs : sequence of str, optional
+            The output signals (default: every element variable, :attr:`outputs`; the
+            states when there are none).
+
+        Returns
+        -------
+        control.TimeResponseData
+            Time, outputs, states and inputs (one row per signal), labelled with lgraph's
+            names; ``sysname`` the model's name, ``params`` its parameter values.
+
+        Examples
+        --------
+        >>> import lgraph
+        >>> g = lgraph.LinearGraph("RC")
+        >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+        >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+        >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+        >>> m = lgraph.compile(g.formulate(), {"R": 1e3, "C": 1e-6})
+        >>> resp = lgraph.simulate(m, 5e-3, inputs={"V_s": 1.0}).to_control()  # doctest: +SKIP
+        >>> resp.state_labels, resp.input_labels  # doctest: +SKIP
+        (['V_C'], ['V_s'])
+        """
+        try:
+            import control
+        except ImportError:
+            raise ImportError("to_control needs python-control: pip install "
+                              "'lgraph-dynamics[control]' (or control)") from None
+        names = list(outputs) if outputs is not None else list(self.outputs or self.states)
+        missing = [n for n in names if n not in self.data]
+        if missing:
+            raise KeyError(f"to_control: no signal {', '.join(map(repr, missing))} in the "
+                           f"result; see .names")
+
+        def rows(keys):
+            return np.array([self.data[k] for k in keys], dtype=float).reshape(
+                len(keys), len(self.t))
+
+        return control.TimeResponseData(
+            np.asarray(self.t, dtype=float), rows(names),
+            states=rows(list(self.states)), inputs=rows(list(self.inputs)),
+            output_labels=names, state_labels=list(self.states),
+            input_labels=list(self.inputs), sysname=self.model_name or None,
+            params=dict(self.parameters), success=bool(getattr(self.solver, "success", True)),
+            message=getattr(self.solver, "message", None))
+
     def columns(self) -> list[str]:
         """CSV column order: states, then element variables (not repeated), then algebraic
         unknowns and inputs that are not element variables."""
