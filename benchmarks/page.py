@@ -2,7 +2,7 @@
 
 Each script in ``benchmarks/`` (``derive.py``, ``simulate.py``, ``servo.py``,
 ``intermediates.py``, ``sweep.py``, ``closedloop.py``, ``reproduce.py``, ``scale.py``,
-``startup.py``) runs in
+``startup.py``, ``export.py``) runs in
 its own process, one after the other, in this single run, so the figures on the page were
 measured side by side on the same machine under the same load. The page records, per script,
 its printed table, its wall time and its peak memory (the largest resident set of the script's
@@ -39,6 +39,7 @@ SCRIPTS = {
     "reproduce.py": ["--repeat", "5"],
     "scale.py": ["--sizes", "100", "1000", "--sim-states", "0"],
     "startup.py": ["--repeat", "3"],
+    "export.py": ["--calls", "20000", "--repeat", "3"],
 }
 TITLES = {
     "derive.py": "Derivation time against graph size",
@@ -49,6 +50,7 @@ TITLES = {
     "closedloop.py": "The paper's closed loops: build and compile, cold and cached",
     "reproduce.py": "The fig6b closed loop against the open-loop plant: times real time",
     "scale.py": "Large models: formulate, matrices, compile, sparse simulation",
+    "export.py": "The servo as an FMU: right-hand side per call, export time",
 }
 
 
