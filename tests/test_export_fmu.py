@@ -225,6 +225,25 @@ def test_random_oracle_networks_validate(tmp_path):
     assert len(done) == 20
 
 
+@needs_cc
+def test_failures_reach_the_fmi_logger_and_status(servo):
+    from fmpy import simulate_fmu
+    from fmpy.fmi1 import FMICallException
+
+    path = servo[0]
+    for start, status, category, text in (
+            # no valve conductance at all: the bridge nodes have no root
+            ({"G_0": 0.0, "K_m": 0.0, "K_l": 0.0}, 2, "logStatusDiscard", "algebraic block 0"),
+            ({"x_p": float("nan")}, 3, "logStatusError", "non-finite")):
+        got = []
+        with pytest.raises(FMICallException) as exc:
+            simulate_fmu(str(path), stop_time=0.01, start_values=start,
+                         logger=lambda *a, got=got: got.append(a))
+        assert exc.value.status == status
+        logged = [(a[2], a[3].decode(), a[4].decode()) for a in got]
+        assert any(s == status and c == category and text in m for s, c, m in logged), logged
+
+
 def test_without_a_compiler_the_fmu_has_sources_and_one_line(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))  # no cc, no gcc
     path = tmp_path / "lt.fmu"

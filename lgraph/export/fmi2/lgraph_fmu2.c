@@ -67,9 +67,10 @@ static fmi2Status lg_report(Inst *c, int st, const char *fn, double t) {
     char text[400];
     if (st == 0) return fmi2OK;
     if (st > 0)
-        snprintf(text, sizeof text, "%s at t = %.17g: algebraic block %d did not converge "
-                 "(Newton, %d iterations from its warm start); reduce the step or check the "
-                 "parameter values", fn, t, st - 1, LG_MAXIT);
+        snprintf(text, sizeof text, "%s at t = %.17g: algebraic block %d (lgraph equations "
+                 "lists the blocks) has no root found: Newton (%d iterations from its warm "
+                 "start) and the fallback solver failed; check the parameter values and the "
+                 "states", fn, t, st - 1, LG_MAXIT);
     else
         snprintf(text, sizeof text, "%s at t = %.17g: %s", fn, t, lg_what(st));
     lg_logmsg(c, st > 0 ? fmi2Discard : fmi2Error, st > 0 ? "logStatusDiscard" : "logStatusError",
