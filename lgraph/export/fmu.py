@@ -261,7 +261,7 @@ def export_fmu(model_or_equations: Any, path: str | os.PathLike, *,
     xml = model_description(variables, model_name=model.name, identifier=identifier,
                             guid=guid, description=description or f"lgraph model {model.name}",
                             kinds=kinds)
-    here = files("lgraph.export") / "fmi2"
+    here = files("lgraph.export.fmi2")
     sources = {"model.c": body.encode("ascii")}
     for f in (*_HEADERS, *_WRAPPER):
         sources[f] = (here / f).read_bytes()
