@@ -74,7 +74,6 @@ def main() -> None:
 
     from lgraph.cli.target import Target
     from lgraph.export import export_fmu
-    from lgraph.numerics.ccode import c_source
     from lgraph.numerics.jit import jit_rhs
 
     cc = shutil.which("cc") or shutil.which("gcc")
@@ -97,7 +96,7 @@ def main() -> None:
                  _best(lambda: jr(0.0, x, u, P, K, W, F), a.calls, a.repeat)))
 
     tmp = Path(tempfile.mkdtemp(prefix="lgraph-bench-"))
-    src = c_source(model)
+    src = model.c_source()
     (tmp / "model.c").write_text(src.text)
     (tmp / "bench.c").write_text(HARNESS)
     subprocess.run([cc, "-std=c99", "-O2", "-fPIC", "-shared", "-I", str(tmp), "-o",

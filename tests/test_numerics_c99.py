@@ -20,7 +20,7 @@ import pytest
 
 from lgraph.cli.target import Target
 from lgraph.io import gallery
-from lgraph.numerics.ccode import CNamer, c_source
+from lgraph.numerics.ccode import CNamer
 from lgraph.numerics.errors import CompileError
 from lgraph.numerics.flavours.c99 import _C_FUNCTIONS, c_safe
 
@@ -43,7 +43,7 @@ def _rel(a, b) -> float:
 def _setup(name, tmp_path):
     t = Target.open(name)
     eqs, model = t.compile()
-    src = c_source(model)
+    src = model.c_source()
     lib = c_util.build(src.text, tmp_path)
     P = np.array(model._P, dtype=float)
     K = np.empty(max(1, src.n_constants))
@@ -175,7 +175,7 @@ def test_hostile_corpus_cannot_inject_c(tmp_path):
     seen = 0
     for stem, model in _hostile_models():
         try:
-            src = c_source(model)
+            src = model.c_source()
         except CompileError:  # a clear refusal (e.g. input derivatives)
             continue
         seen += 1
@@ -200,7 +200,7 @@ def test_unusual_names_reach_c_only_mangled(tmp_path):
     _ = g.add_D("R", "electrical", ("a", "b"), sp.Symbol("R_α") * sp.Symbol("int"))
     _ = g.add_A("C", "electrical", ("b", "ground"), sp.Symbol("C_ü"))
     model = compile_model(g.formulate(), {"R_α": 1e3, "int": 2.0, "C_ü": 1e-6})
-    src = c_source(model)
+    src = model.c_source()
     assert all(c_safe(nm) for nm in src.identifiers)
     assert not _foreign_tokens(src.text, set(src.identifiers))
     assert "*/ #define" not in src.text and not re.search(r"[^\x00-\x7f]", src.text)

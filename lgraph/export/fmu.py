@@ -1,7 +1,7 @@
 """Export a compiled model as an FMI 2.0 FMU (:func:`export_fmu`).
 
 The FMU holds ``modelDescription.xml`` (:mod:`lgraph.export.model_description`), the C
-sources (the model's generated C99 code, :func:`lgraph.numerics.ccode.c_source`, with its start
+sources (the model's generated C99 code, ``model.c_source()``, with its start
 values and GUID; the FMI 2 function set ``lgraph_fmu2.c`` and, for co-simulation, the ROS2
 solver ``lgraph_ros2.c``; the standard's headers with their BSD licence) and, when a C
 compiler is found (``cc``, else ``gcc``), a binary for this platform. Without a compiler the
@@ -127,7 +127,7 @@ def _model(model_or_equations, parameters):
         raise ExportError(f"export_fmu needs a NumericModel or StateEquations, not "
                           f"{type(model_or_equations).__name__}")
     model = model_or_equations
-    if model._spec.split:  # the C flavour is generated from the dense form
+    if model.linear_split is not None:  # the C flavour is generated from the dense form
         model = numerics.compile(model.equations, model.parameters, sparse=False)
     if parameters:
         model = model.with_parameters(dict(parameters))
@@ -195,7 +195,6 @@ def export_fmu(model_or_equations: Any, path: str | os.PathLike, *,
     See the module docstring; ``lgraph export fmu servo --out servo.fmu`` from the command line.
     """
     from lgraph.export.model_description import Variables, model_description, per_second
-    from lgraph.numerics.ccode import c_source
     from lgraph.numerics.printer import ScalarPrinter
 
     problems = []
@@ -210,7 +209,7 @@ def export_fmu(model_or_equations: Any, path: str | os.PathLike, *,
     if problems:
         raise ExportError(problems)
     model = _model(model_or_equations, parameters)
-    src = c_source(model)
+    src = model.c_source()
     x0, u0 = start, inputs
     if start is not None and hasattr(start, "x") and hasattr(start, "u"):
         x0, u0 = dict(start.x), {**dict(start.u), **dict(inputs or {})}

@@ -102,6 +102,7 @@ class NumericModel:
         ``jac_sparse(t, x, u)`` and the ``jac`` of ``ode_functions`` return the Jacobian
         as a ``scipy.sparse.csr_array`` (Radau and BDF factor it sparse, odeint banded);
         with backend ``"numba"`` the ``ode_functions`` run compiled, the matrices as data.
+    12. C code. :meth:`c_source` is the C99 flavour (FMU export, :mod:`lgraph.export`).
 
     Attributes
     ----------
@@ -578,6 +579,12 @@ class NumericModel:
         if self._backend != "numba" or self.compiled_rhs() is None:
             return None
         return jit.jit_jac_or_none(self._spec)
+
+    def c_source(self):
+        """The C99 flavour of the model's code (:func:`lgraph.numerics.ccode.c_source`)."""
+        from lgraph.numerics.ccode import c_source
+
+        return c_source(self._spec, self._new_run().W)
 
 
 def _restore(spec, values, z, backend) -> NumericModel:

@@ -27,7 +27,7 @@ import sympy as sp
 from lgraph.expressions import functions as lf
 from lgraph.numerics.errors import CompileError
 from lgraph.numerics.flavours.base import Emitter
-from lgraph.numerics.printer import JitPrinter, _band
+from lgraph.numerics.printer import _FUNCTIONS, JitPrinter, _band
 from lgraph.numerics.steps import Assign, LinSolve, Newton
 from lgraph.numerics.warmcode import WarmText
 
@@ -208,12 +208,13 @@ class CPrinter(JitPrinter):
         if isinstance(e, sp.log):
             args = [self.doprint(a) for a in e.args]
             return f"lg_log(&_e, {args[0]}, {args[1] if len(args) > 1 else '0.0'})"
-        got = super()._call(e)
-        if got is None:
+        if not isinstance(e, sp.Function):
             return None
-        if not isinstance(e, sp.Function) or self._inlined(e) is not None:
+        got = self._inlined(e)
+        if got is not None:
             return got
-        name = got[: got.index("(")]
+        name = _FUNCTIONS.get(type(e)) or next(
+            (n for cls, n in _FUNCTIONS.items() if isinstance(e, cls)), None)
         if name not in _C_FUNCTIONS:
             raise CompileError(f"function {type(e).__name__} in {e} has no C implementation")
         cname, checked = _C_FUNCTIONS[name]
