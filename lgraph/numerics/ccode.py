@@ -15,6 +15,9 @@ double *W, double *F)``
     the model's outputs (every element's across and through variable) into ``F``;
 ``int lgm_algebraic(...)``
     the algebraic unknowns into ``F``;
+``int lgm_g<b>(const lg_ctx *c, const double *zb, double *F)``
+    block ``b``'s residuals, Jacobian and scales at ``zb`` (what the fallback solvers of the
+    runtime call when Newton fails);
 
 all with the numba flavour's statuses and warm starts ``W``
 (:class:`lgraph.numerics.warmcode.WarmLayout`), plus the static helpers they call and
