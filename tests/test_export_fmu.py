@@ -25,7 +25,7 @@ import pytest
 from lgraph.cli.main import main
 from lgraph.cli.target import Target
 from lgraph.export import ExportError, export_fmu
-from lgraph.export.fmu import find_compiler
+from lgraph.export.fmu import find_compiler, platform_dir
 from lgraph.io import gallery
 from lgraph.numerics import simulate
 
@@ -81,8 +81,8 @@ def test_servo_fmu_validates_and_names_lgraphs_variables(servo):
     from fmpy import read_model_description
 
     path, out, model, op = servo
-    assert out.strip() == f"{path}: FMI 2.0 Model Exchange and Co-Simulation FMU (servo, " \
-                          "binary for linux64)" or "binary for" in out
+    assert out.strip() == (f"{path}: FMI 2.0 Model Exchange and Co-Simulation FMU (servo, "
+                           f"binary for {platform_dir()[0]})")
     assert _validate(path) == []
     md = read_model_description(str(path))
     by = {v.name: v for v in md.modelVariables}
@@ -101,7 +101,8 @@ def test_servo_fmu_validates_and_names_lgraphs_variables(servo):
     with zipfile.ZipFile(path) as zf:
         names = zf.namelist()
     assert {"sources/model.c", "sources/lgraph_fmu2.c", "sources/fmi2Functions.h",
-            "sources/LICENSE.txt", "binaries/linux64/servo.so"} <= set(names)
+            "sources/LICENSE.txt", f"binaries/{platform_dir()[0]}/servo{platform_dir()[1]}"
+            } <= set(names)
 
 
 def _lgraph_step(model, op, t_end, **params):
@@ -144,7 +145,6 @@ def test_servo_m_l_through_the_fmu_equals_set(servo):
 
 
 @needs_cc
-@pytest.mark.slow
 def test_servo_cs_step_equals_lgraph_simulate(servo):
     path, _, model, op = servo
     t_end = 0.05
