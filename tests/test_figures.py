@@ -65,22 +65,23 @@ def _fig6a_like_runs(cases):
     data = []
     for k, _ in enumerate(cases):
         runs = {}
-        for kind, scale in (("model_based", 0.002), ("pd", 0.055)):
+        for kind, scale in (("model_based", 0.002), ("pd", 0.055), ("model_based_full", 0.0004)):
             e = scale * np.sin(2 * math.pi * (t + k / 7)) * (1 + 0.05 * k)
             runs[kind] = (t, xd, xd + e, e)
         data.append(runs)
     return data
 
 
-def test_fig6a_twelve_entry_legend_covers_no_data_and_cases_have_their_own_colour():
+def test_fig6a_legend_of_every_run_covers_no_data_and_cases_have_their_own_colour():
+    """Six cases, three controllers each (the paper's two and model_based_full): 18 entries."""
     from matplotlib.colors import to_rgba
 
-    from lgraph.systems.servo.figures import FIG6A_CASES, draw_fig6a
+    from lgraph.systems.servo.figures import FIG6A_CASES, MOTION_KINDS, draw_fig6a
 
     fig = draw_fig6a(FIG6A_CASES, _fig6a_like_runs(FIG6A_CASES))
     errors = fig.axes[1]
     labels = [t.get_text() for t in errors.get_legend().get_texts()]
-    assert len(labels) == 12
+    assert len(labels) == len(MOTION_KINDS) * len(FIG6A_CASES) == 18
     assert legend_overlaps(fig) == []
     assert repeated_styles(fig) == []
     colour = {}
