@@ -224,7 +224,8 @@ class ClosedLoop:
                  x0: Any = None, inputs: Mapping[str, Any] | None = None, t_eval: Any = None,
                  method: Any = None, rtol: float = 1e-6, atol: Any = 1e-9,
                  max_step: float | None = None, first_step: float | None = None,
-                 jacobian: bool = True, progress: bool | None = None) -> SimulationResult:
+                 jacobian: bool = True, progress: bool | None = None,
+                 engine: str = "scipy") -> SimulationResult:
         """``compile(parameters, ...).simulate(t_span, ...)``: the options of :meth:`compile`
         and of :meth:`ClosedLoopModel.simulate` (``parameters`` are compiled in)."""
         model = self.compile(parameters, regularize=regularize, transition=transition,
@@ -232,7 +233,8 @@ class ClosedLoop:
                              backend=backend, cache=cache)
         return model.simulate(t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                               rtol=rtol, atol=atol, max_step=max_step,
-                              first_step=first_step, jacobian=jacobian, progress=progress)
+                              first_step=first_step, jacobian=jacobian, progress=progress,
+                              engine=engine)
 
 
 def _transition(value: object) -> float:
@@ -377,7 +379,8 @@ class ClosedLoopModel:
                  atol: Any = 1e-9, max_step: float | None = None,
                  first_step: float | None = None,
                  parameters: Mapping[str | sp.Symbol, float] | None = None,
-                 jacobian: bool = True, progress: bool | None = None) -> SimulationResult:
+                 jacobian: bool = True, progress: bool | None = None,
+                 engine: str = "scipy") -> SimulationResult:
         """Simulate the closed loop (the options of :func:`lgraph.numerics.simulate`).
 
         Parameters
@@ -404,6 +407,11 @@ class ClosedLoopModel:
         progress : bool or None
             Show how far the simulated time has come (standard error): ``None`` for runs
             longer than about 2 s, ``True`` always, ``False`` never.
+        engine : {"scipy", "compiled"}
+            As :func:`lgraph.numerics.simulate`: ``"compiled"`` integrates a loop of
+            continuous (symbolic) blocks in compiled code, the controller inside the same
+            kernel as the plant. Loops with discrete or Python blocks run segment-wise by
+            ``"scipy"`` (a one-line warning says so).
 
         Returns
         -------
@@ -430,10 +438,18 @@ class ClosedLoopModel:
             return self.with_parameters(parameters).simulate(
                 t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method, rtol=rtol,
                 atol=atol, max_step=max_step, first_step=first_step, jacobian=jacobian,
-                progress=progress)
+                progress=progress, engine=engine)
         if not self.closed_loop.symbolic or not self.model.n_states:
             if isinstance(x0, str):
                 raise InputError("x0='steady' needs a loop of symbolic blocks only; give values")
+            if engine == "compiled":
+                from lgraph.numerics import compiled
+
+                compiled.note([f"closed loop {self.name!r} has discrete or Python blocks "
+                               "(segment-wise integration is not compiled yet)"])
+            elif engine != "scipy":
+                raise InputError(f"engine={engine!r}: use 'scipy' (the default) or "
+                                 "'compiled'")
             return run_shell(self, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                              rtol=rtol, atol=atol, max_step=max_step, first_step=first_step,
                              jacobian=jacobian, progress=progress)
@@ -448,6 +464,7 @@ class ClosedLoopModel:
         start = x0 if isinstance(x0, str) else self.initial_vector(x0)
         res = _simulate(self.model, t_span, x0=start, inputs=mapping, t_eval=t_eval,
                         method=method, rtol=rtol, atol=atol, max_step=max_step,
-                        first_step=first_step, jacobian=jacobian, progress=progress)
+                        first_step=first_step, jacobian=jacobian, progress=progress,
+                        engine=engine)
         asm = self.closed_loop.assembly
         return add_signals(res, asm.extra_signals, asm.units)

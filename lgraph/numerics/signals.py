@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 
 from lgraph.numerics.errors import InputError
 
-__all__ = ["Constant", "FunctionSignal", "InputSet", "Signal", "as_signal"]
+__all__ = ["Constant", "FunctionSignal", "InputSet", "Signal", "as_signal", "symbolic_form"]
 
 _H = 2e-6
 
@@ -113,6 +113,32 @@ def as_signal(spec, name: str = "input") -> Signal:
         f"input {name}: cannot use {spec!r}; give a number, a callable of t, a pair "
         "(value(t), derivative(t)) or an object with value(t) and derivative(t) methods"
     )
+
+
+def symbolic_form(signal):
+    """The signal as a sympy expression of time ``t`` (of
+    :mod:`lgraph.equations.state_equations`), or ``None`` where it has none (a Python
+    callable): a :class:`Constant`, or an object with an ``expr`` attribute that is a sympy
+    expression of ``t`` alone (the sources of :mod:`lgraph.blocks.sources`). What the compiled
+    engine (:mod:`lgraph.numerics.compiled`) evaluates inside the compiled code.
+
+    Examples
+    --------
+    >>> symbolic_form(Constant(2.0))
+    2.00000000000000
+    >>> symbolic_form(FunctionSignal(lambda t: t)) is None
+    True
+    """
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+
+    if isinstance(signal, Constant):
+        return sp.Float(signal.constant)
+    expr = getattr(signal, "expr", None)
+    if isinstance(expr, sp.Expr) and expr.free_symbols <= {T}:
+        return expr
+    return None
 
 
 class InputSet:

@@ -127,6 +127,7 @@ def simulate(
     parameters: Mapping[str, float] | None = None,
     jacobian: bool = True,
     progress: bool | None = None,
+    engine: str = "scipy",
 ) -> SimulationResult:
     """Integrate a compiled model over ``t_span``.
 
@@ -163,6 +164,14 @@ def simulate(
         Show how far the simulated time has come (output times reached, on standard error;
         :mod:`lgraph.numerics.sim_progress`): ``None`` for runs longer than about 2 s,
         ``True`` always, ``False`` never.
+    engine : {"scipy", "compiled"}
+        ``"scipy"`` (default): the integrators above, called from Python at every step.
+        ``"compiled"``: numbalsoda's C++ LSODA calling the numba kernels with no Python
+        between steps (:mod:`lgraph.numerics.compiled`; a model compiled with
+        ``backend="numba"``, inputs that are constants or symbolic sources). Runs it cannot
+        take (Python callable inputs, ``max_step``...) go to ``"scipy"`` with a one-line
+        warning; a run it cannot finish (a kernel status, an LSODA failure) is done again by
+        ``"scipy"``, which reports failures as usual.
 
     Returns
     -------
@@ -186,6 +195,8 @@ def simulate(
             "lgraph.numerics.compile(equations, parameters) first"
         )
     check_option(progress)
+    if engine not in ("scipy", "compiled"):
+        raise SimulationError(f"engine={engine!r}: use 'scipy' (the default) or 'compiled'")
     model.compiled_rhs()  # backend "auto": a model numba cannot compile switches to Python
     # a run owns its state (the blocks' warm starts): runs of one model from several threads
     # give the numbers of serial runs
@@ -198,6 +209,19 @@ def simulate(
     if bad:
         raise InputError(f"initial state is not finite: {', '.join(bad)}")
     at = _atol(model, atol)
+    handed = ""
+    if engine == "compiled":
+        from lgraph.numerics import compiled
+
+        why = compiled.unsupported(model, inp, method=method, max_step=max_step,
+                                   first_step=first_step, jacobian=jacobian)
+        if why:
+            compiled.note(why)
+        else:
+            done = _compiled_run(compiled, run, te, y0, inp, (t0, tf), rtol, at)
+            if not isinstance(done, str):
+                return done
+            handed = f"; the compiled engine handed the run to odeint: {done}"
     recorder = GridRecorder(run.warm_values, te)
     fun, dfun = run.ode_functions(inp, recorder, reuse=method in (None, "odeint"))
 
@@ -217,8 +241,30 @@ def simulate(
     start = _time.perf_counter()
     result = _assemble(run, te, Y, inp, recorder.guesses(len(model.algebraic)))
     out_time = _time.perf_counter() - start
+    if handed:
+        rec["message"] = f"{rec['message']}{handed}"
     result = replace(result, solver=SolverRecord(**rec, wall_time=wall, output_time=out_time,
                                                  rtol=rtol, atol=at))
+    check_constraints(model, result)
+    return result
+
+
+def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
+    """A run by the compiled engine: the result, or why it handed the run back (a string)."""
+    model = run.model
+    cr = compiled.prepare(model, inp, at)
+    D = cr.data(model, run, at)
+    start = _time.perf_counter()
+    Y, why = cr.integrate(D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at)
+    wall = _time.perf_counter() - start
+    if Y is None:
+        return why
+    run.W[:] = D[cr.layout["ow"]:]  # the warm starts where the run ended
+    start = _time.perf_counter()
+    result = _assemble(run, te, Y, inp)
+    out_time = _time.perf_counter() - start
+    result = replace(result, solver=SolverRecord(**compiled.record(D[1]), wall_time=wall,
+                                                 output_time=out_time, rtol=rtol, atol=at))
     check_constraints(model, result)
     return result
 

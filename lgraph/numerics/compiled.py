@@ -1,0 +1,307 @@
+"""The compiled integration path: LSODA in C++ calling the numba kernels, no Python per step.
+
+``simulate(model, ..., engine="compiled")`` integrates a model compiled with
+``backend="numba"`` by the LSODA of `numbalsoda <https://github.com/Nicholaswogan/numbalsoda>`_
+(a C++ port of LSODA, optional extra ``compiled``), which calls a numba ``cfunc`` made here
+for the model and its inputs: the cfunc evaluates the built-in signal sources (constants and
+every signal with a symbolic form, :func:`lgraph.numerics.signals.symbolic_form`: the sources
+of :mod:`lgraph.blocks.sources` and hence the closed loops with continuous controllers, whose
+references are symbolic), calls the model's compiled right-hand side
+(:func:`lgraph.numerics.jit.jit_rhs`) and returns. Python runs once per segment between
+breakpoints of the inputs (LSODA restarts there, as ``solve_ivp`` does), never per step.
+
+What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
+
+- stiff-safe default: LSODA switches between Adams and BDF by itself, as odeint does;
+- the Jacobian: numbalsoda's LSODA takes none (it differences the right-hand side inside
+  the C++ loop, ``n + 1`` compiled calls per Jacobian); the analytic Jacobian is what the
+  scipy engines use;
+- tolerances: ``rtol`` and ``atol`` as given; a vector ``atol`` (numbalsoda takes one number)
+  is applied exactly by integrating the states scaled by their own ``atol`` (``z = x / atol``
+  with ``atol = 1``: LSODA's error weights ``rtol |z_i| + 1`` are ``(rtol |x_i| + atol_i) /
+  atol_i``, the same test);
+- outputs on the requested grid (LSODA's own interpolation, as odeint), range constraints
+  (checked on the result, :mod:`lgraph.numerics.ranges`);
+- failures: where the compiled kernel returns a status (a block that needs the Python
+  fallback solver, a non-finite value) or LSODA gives up, the run is done again by today's
+  path, which gives the same numbers and the same reports naming time and state
+  (:mod:`lgraph.numerics.diagnose`); the solver record says so.
+
+What is not compiled (and goes to today's path, with a one-line warning): Python callable
+inputs, models compiled sparse (the linear split) and options numbalsoda has no equivalent
+for (``max_step``, ``first_step``, a ``method``, ``jacobian=False``).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+import itertools
+import math
+import threading
+import warnings
+from typing import Any
+
+import numpy as np
+
+from lgraph.numerics.errors import SimulationError
+
+__all__ = ["ENGINES", "CompiledRun", "available", "prepare", "unsupported"]
+
+#: Values of ``simulate(..., engine=...)``.
+ENGINES = ("scipy", "compiled")
+
+#: Maximum LSODA steps between two output times (as :data:`lgraph.numerics.integrator.MXSTEP`).
+MXSTEP = 1_000_000
+
+_LOCK = threading.Lock()
+
+
+def available() -> bool:
+    """True if numbalsoda is installed (the optional extra ``compiled``)."""
+    return importlib.util.find_spec("numbalsoda") is not None
+
+
+def unsupported(model, inputs, *, method, max_step, first_step, jacobian) -> list[str]:
+    """Why ``model`` with these inputs and options cannot take the compiled path (empty: it
+    can). ``inputs`` is the run's :class:`~lgraph.numerics.signals.InputSet`."""
+    from lgraph.numerics.signals import symbolic_form
+
+    why = []
+    if not available():
+        why.append("numbalsoda is not installed (pip install 'lgraph-dynamics[compiled]')")
+    if model.backend != "numba" or model.compiled_rhs() is None:
+        why.append(f"model {model.name!r} is not compiled with numba "
+                   "(compile(..., backend='numba'))")
+    if model.linear_split is not None:
+        why.append(f"model {model.name!r} is compiled sparse (the linear split has no "
+                   "compiled-engine kernel yet; compile(..., sparse=False))")
+    for opt, val in (("method", method), ("max_step", max_step), ("first_step", first_step)):
+        if val is not None and not (opt == "method" and isinstance(val, str)
+                                    and val.lower() == "odeint"):
+            why.append(f"option {opt}={val!r} has no equivalent in numbalsoda's LSODA")
+    if not jacobian:
+        why.append("option jacobian=False: numbalsoda's LSODA always differences")
+    python_inputs = [n for n, s in zip(inputs.names, inputs.signals, strict=True)
+                     if symbolic_form(s) is None]
+    if python_inputs:
+        why.append("inputs given as Python callables: " + ", ".join(python_inputs)
+                   + " (give lgraph.blocks sources such as Step or Sine to compile them)")
+    return why
+
+
+def _input_source(inputs) -> tuple[str, list[float]]:
+    """The generated ``_u(t, U)`` that fills the time-varying inputs (and input
+    derivatives), and the values of the constant ones (``nan`` where ``_u`` writes)."""
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+    from lgraph.numerics.printer import JitPrinter
+    from lgraph.numerics.signals import symbolic_form
+
+    forms = [symbolic_form(s) for s in inputs.signals]
+    exprs = forms + [sp.diff(forms[i], T) for i in inputs.derivative_of]
+    pr = JitPrinter({T: "t"})
+    lines, const = ["def _u(t, U):"], []
+    for k, e in enumerate(exprs):
+        e = e.replace(sp.DiracDelta, lambda *a: sp.S.Zero)  # as the sources' own derivatives
+        if e.free_symbols:
+            lines.append(f"    U[{k}] = {pr.doprint(e)}")
+            const.append(math.nan)
+        else:
+            const.append(float(e))
+    lines.append("    return 0")
+    return "\n".join(lines) + "\n", const
+
+
+_TEMPLATE = '''
+# kernel: {kernel}
+import numpy as _np
+from numba import carray as _carray
+
+_kern = None  # the model's compiled right-hand side, set before compilation
+
+
+{inputs}
+
+def _f(t, z, dz, data):
+    D = _carray(data, ({nd},))
+    F = _carray(dz, ({n},))
+    Z = _carray(z, ({n},))
+    x = D[{ox}:{ox_end}]
+    for i in range({n}):
+        x[i] = Z[i]{scale_in}
+    U = D[{ou}:{ou_end}]
+    _u(t, U)
+    D[1] += 1.0
+    st = -1
+    try:
+        st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
+    except Exception:
+        st = -1
+    if st != 0:
+        if D[0] == 0.0:
+            D[0] = st
+            D[2] = t
+        for i in range({n}):
+            F[i] = _np.nan
+    {scale_out}
+'''
+
+
+class CompiledRun:
+    """One model, input layout and tolerance layout made into a cfunc for numbalsoda.
+
+    Made by :func:`prepare` (cached per compiled model and layout). The data vector ``D``
+    the cfunc reads holds, in order: status, right-hand-side calls, failure time, the
+    absolute tolerances (scaled runs), the state scratch, inputs, parameters, constants and
+    warm starts.
+    """
+
+    def __init__(self, model, inputs, scaled: bool):
+        import numba
+        from numbalsoda import lsoda_sig
+
+        from lgraph.numerics import jit
+
+        n = model.n_states
+        nu = len(model.inputs) + len(model.input_derivatives)
+        nP, nK = len(model.parameter_vector), len(model.derived_constants)
+        nW = len(model.new_run().W)
+        oa = 3
+        ox = oa + n
+        ou = ox + n
+        op = ou + nu
+        ok = op + nP
+        ow = ok + nK
+        nd = ow + nW
+        src_u, self.constant_inputs = _input_source(inputs)
+        kernel = model.compiled_rhs()
+        spec = model._spec
+        mod_name = spec.cache["jit_module"][0].__name__
+        text = _TEMPLATE.format(
+            kernel=mod_name, inputs=src_u, nd=nd, n=n, ox=ox, ox_end=ox + n, ou=ou,
+            ou_end=ou + nu, op=op, op_end=op + nP, ok=ok, ok_end=ok + nK, ow=ow, ow_end=nd,
+            scale_in=f" * D[{oa} + i]" if scaled else "",
+            scale_out=(f"else:\n        for i in range({n}):\n            F[i] /= D[{oa} + i]"
+                       if scaled else ""))
+        module, in_file = jit._load(text, f"{model.name} (compiled engine)")
+        module._kern = kernel
+        njit_u = numba.njit(cache=in_file, error_model="python")(module._u)
+        module._u = njit_u
+        self.cfunc = numba.cfunc(lsoda_sig, cache=in_file, error_model="python")(module._f)
+        self.address = self.cfunc.address
+        self.layout = dict(n=n, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
+        self.scaled = scaled
+
+    def data(self, model, run, atol) -> np.ndarray:
+        """A fresh data vector for one run of ``model`` (its parameter values) and ``run``'s
+        warm starts."""
+        L = self.layout
+        D = np.zeros(L["nd"])
+        if self.scaled:
+            D[L["oa"]: L["oa"] + L["n"]] = atol
+        D[L["ou"]: L["ou"] + L["nu"]] = self.constant_inputs
+        D[L["op"]: L["ok"]] = model.parameter_vector
+        D[L["ok"]: L["ow"]] = model.derived_constants
+        D[L["ow"]:] = run.W
+        return D
+
+    def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
+                  atol) -> tuple[np.ndarray | None, str]:
+        """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
+        a kernel status or an LSODA failure)."""
+        L = self.layout
+        t0, tf = float(t_span[0]), float(t_span[1])
+        eps = 1e-12 * max(1.0, abs(tf))
+        a_scalar = 1.0 if self.scaled else float(atol)
+        scale = np.asarray(atol, dtype=float) if self.scaled else None
+        y = np.array(y0, dtype=float)
+        z = y / scale if self.scaled else y.copy()
+        edges = [t0, *(b for b in breakpoints if t0 + eps < b < tf - eps), tf]
+        rows = []
+        drive = _driver()
+        for i, (a, b) in enumerate(itertools.pairwise(edges)):
+            last = i == len(edges) - 2
+            pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
+            inner = [float(p) for p in pts if a + eps < p < b - eps]
+            times = np.array([a, *inner, b], dtype=float)
+            usol, ok = drive(self.address, z, times, D, float(rtol), a_scalar, MXSTEP)
+            if D[0] != 0.0:
+                status = int(D[0])
+                what = ("a non-finite value or a math error" if status < 0 else
+                        f"algebraic block {status - 1} needs the fallback solver")
+                return None, (f"the compiled kernel reported {what} at t = {D[2]:.9g} s")
+            if not ok or not np.all(np.isfinite(usol[-1])):
+                reached = int(np.sum(np.all(np.isfinite(usol), axis=1)))
+                return None, ("numbalsoda's LSODA stopped after output time "
+                              f"{times[max(reached - 1, 0)]:.9g} s")
+            seg = usol * scale if self.scaled else usol
+            for p in pts:
+                if p <= a + eps:
+                    rows.append(seg[0])
+                elif p >= b - eps:
+                    rows.append(seg[-1])
+                else:
+                    rows.append(seg[1 + inner.index(float(p))])
+            z = usol[-1].copy()
+        Y = np.array(rows, dtype=float).reshape(len(te), L["n"])
+        return Y, ""
+
+
+@functools.cache
+def _driver():
+    """The numba-compiled loop around numbalsoda's C++ LSODA (output rows preset to NaN, so
+    the rows it did not reach are recognisable)."""
+    import numba
+    from numbalsoda.driver import lsoda_wrapper
+
+    @numba.njit
+    def drive(address, z0, times, D, rtol, atol, mxstep):
+        usol = np.full((len(times), len(z0)), np.nan)
+        ok = np.zeros(1, np.int32)
+        u0 = z0.copy()
+        lsoda_wrapper(address, len(u0), u0.ctypes.data, D.ctypes.data, len(times),
+                      times.ctypes.data, usol.ctypes.data, rtol, atol, mxstep, ok.ctypes.data)
+        return usol, ok[0] == 1
+
+    return drive
+
+
+def prepare(model, inputs, atol) -> CompiledRun:
+    """The :class:`CompiledRun` of ``model`` for these inputs and tolerances (made once per
+    compiled model, input forms and scalar-or-vector ``atol``; parameter values and constant
+    input values are data, so sweeps over them reuse it)."""
+    from lgraph.numerics.signals import symbolic_form
+
+    scaled = np.ndim(atol) != 0
+    forms = tuple(str(symbolic_form(s)) if not hasattr(s, "constant") else "const"
+                  for s in inputs.signals)
+    key = ("compiled_engine", forms, tuple(inputs.derivative_of), scaled)
+    cache = model._spec.cache
+    hit = cache.get(key)
+    if hit is None:
+        with _LOCK:
+            hit = cache.get(key)
+            if hit is None:
+                try:
+                    hit = CompiledRun(model, inputs, scaled)
+                except Exception as exc:  # numba's coverage of the generated input code
+                    raise SimulationError(
+                        f"the compiled engine cannot compile {model.name!r} with these "
+                        f"inputs: {exc}; use engine='scipy'") from exc
+                cache[key] = hit
+    return hit
+
+
+def note(reasons: list[str]) -> None:
+    """The one-line warning of a run that goes to today's path."""
+    warnings.warn("engine='compiled' runs this with engine='scipy': " + "; ".join(reasons),
+                  RuntimeWarning, stacklevel=3)
+
+
+def record(counts: Any) -> dict[str, Any]:
+    """The solver record's counts of a compiled run (numbalsoda reports no step counts)."""
+    return dict(method="numbalsoda LSODA (compiled)", success=True,
+                message="ok (steps, Jacobians and LU counts are not reported by numbalsoda)",
+                n_steps=-1, n_rhs=int(counts), n_jac=-1, n_lu=-1, stiff_fraction=None)
