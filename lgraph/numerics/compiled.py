@@ -24,7 +24,7 @@ What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
   (checked on the result, :mod:`lgraph.numerics.ranges`);
 - failures: where the compiled kernel returns a status (a block that needs the Python
   fallback solver, a non-finite value) or LSODA gives up, the run is done again by today's
-  path, which gives the same numbers and the same reports naming time and state
+  path (after a status the cfunc returns zero derivatives, so LSODA finishes at once), which gives the same numbers and the same reports naming time and state
   (:mod:`lgraph.numerics.diagnose`); the solver record says so.
 
 What is not compiled (and goes to today's path, with a one-line warning): Python callable
@@ -131,20 +131,23 @@ def _f(t, z, dz, data):
     x = D[{ox}:{ox_end}]
     for i in range({n}):
         x[i] = Z[i]{scale_in}
+    if D[0] != 0.0:  # the run is handed back: let LSODA finish at once
+        for i in range({n}):
+            F[i] = 0.0
+        return
     U = D[{ou}:{ou_end}]
-    _u(t, U)
     D[1] += 1.0
     st = -1
     try:
+        _u(t, U)
         st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
     except Exception:
         st = -1
     if st != 0:
-        if D[0] == 0.0:
-            D[0] = st
-            D[2] = t
+        D[0] = st
+        D[2] = t
         for i in range({n}):
-            F[i] = _np.nan
+            F[i] = 0.0
     {scale_out}
 '''
 
@@ -187,7 +190,9 @@ class CompiledRun:
                        if scaled else ""))
         module, in_file = jit._load(text, f"{model.name} (compiled engine)")
         module._kern = kernel
-        njit_u = numba.njit(cache=in_file, error_model="python")(module._u)
+        # numpy's error model: a division by zero in an input gives inf, which the kernel's
+        # finite check reports (status -1)
+        njit_u = numba.njit(cache=in_file, error_model="numpy")(module._u)
         module._u = njit_u
         self.cfunc = numba.cfunc(lsoda_sig, cache=in_file, error_model="python")(module._f)
         self.address = self.cfunc.address

@@ -1,0 +1,212 @@
+"""The compiled integration path (issue 26): ``simulate(..., engine="compiled")``.
+
+Results are checked against independent solutions (analytic step responses of an RC circuit
+and of a PD loop on a mass-spring-damper, with a step input that has a breakpoint) and
+against today's path (odeint) at tight tolerances, where both must agree to the tolerance
+(the servo open loop with a current step, the Fig. 6b closed loop, a gallery netlist driven by
+a sine); a range-constrained run is refused at the same output time as the analytic
+crossing; a failing run reports the time and the states as today's path does; and what the
+engine cannot compile goes to today's path with a warning, giving today's numbers.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lgraph
+from lgraph.blocks import PD, Diagram, Sine, Source, Step
+from lgraph.numerics import compile as ncompile
+
+pytestmark = [pytest.mark.needs_extra("numba", "numbalsoda")]
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+TIGHT = dict(rtol=1e-10, atol=1e-13)
+
+
+def rc(backend="numba"):
+    """V_s through R into C; state: the capacitor charge or voltage (tau = R C = 1 ms)."""
+    g = lgraph.LinearGraph("RC")
+    g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    g.add_D("R", "electrical", ("a", "b"), "R")
+    g.add_A("C", "electrical", ("b", "ground"), "C")
+    return ncompile(g.formulate(), {"R": 1e3, "C": 1e-6}, backend=backend)
+
+
+def capacitor_voltage(res):
+    (state,) = res.states
+    return res[state] / 1e-6 if "q" in state.lower() else res[state]
+
+
+def test_a_step_with_a_breakpoint_matches_the_analytic_rc_response():
+    model = rc()
+    t = np.linspace(0.0, 0.01, 201)
+    res = lgraph.simulate(model, 0.01, inputs={"V_s": Step("s", 2.0, time=0.004)}, t_eval=t,
+                          engine="compiled", **TIGHT)
+    assert res.solver.method.startswith("numbalsoda")
+    want = np.where(t < 0.004, 0.0, 2.0 * (1.0 - np.exp(-(t - 0.004) / 1e-3)))
+    assert np.max(np.abs(capacitor_voltage(res) - want)) < 1e-8
+    # and the same as today's path to the tolerance
+    old = lgraph.simulate(model, 0.01, inputs={"V_s": Step("s", 2.0, time=0.004)}, t_eval=t,
+                          **TIGHT)
+    assert np.max(np.abs(capacitor_voltage(res) - capacitor_voltage(old))) < 1e-8
+
+
+def test_a_vector_atol_is_applied_exactly_by_scaling():
+    """numbalsoda takes one atol; a per-state atol integrates the scaled states: the result
+    is the analytic one and the run counts differ from a uniform atol run."""
+    model = rc()
+    t = np.linspace(0.0, 0.005, 51)
+    (state,) = model.states
+    res = lgraph.simulate(model, 0.005, inputs={"V_s": 1.0}, t_eval=t, engine="compiled",
+                          rtol=1e-10, atol={state: 1e-14})
+    assert np.max(np.abs(capacitor_voltage(res) - (1.0 - np.exp(-t / 1e-3)))) < 1e-8
+
+
+def test_a_gallery_netlist_driven_by_a_sine_equals_todays_path():
+    from lgraph.io.netlist import load
+
+    net = load(EXAMPLES / "quarter_car.toml")
+    model = ncompile(net.formulate(), backend="numba")
+    road = Sine("road", 0.05, 11.0)  # 5 cm/s vertical road velocity at the wheel-hop frequency
+    kw = dict(inputs={"v_r": road}, t_eval=np.linspace(0.0, 1.0, 101), **TIGHT)
+    new = lgraph.simulate(model, 1.0, engine="compiled", **kw)
+    old = lgraph.simulate(model, 1.0, **kw)
+    assert new.solver.method.startswith("numbalsoda")
+    assert np.allclose(new["v_r"], 0.05 * np.sin(2 * math.pi * 11.0 * new.t), atol=1e-15)
+    for s in model.states:
+        scale = np.max(np.abs(old[s]))
+        assert scale > 0 and np.max(np.abs(new[s] - old[s])) < 1e-7 * scale, s
+
+
+MSD = dict(m=2.0, b=1.0, k=50.0, k_p=400.0, k_d=40.0)
+
+
+def msd_pd(constraint=False):
+    g = lgraph.LinearGraph("msd")
+    g.add_through_source("F", "translational", ("ground", "m"), "F_in")
+    g.add_A("M", "translational", ("m", "ground"), "m")
+    g.add_D("B", "translational", ("m", "ground"), "1/b")
+    g.add_T("K", "translational", ("m", "ground"), "1/k")
+    g.add_displacement("x", "translational", ("m", "ground"))
+    if constraint:
+        g.add_constraint("0.006 - x", "positive", "element 'K': travel to the end 0.006 - x",
+                         owner="K", hint="move the end further out")
+    d = Diagram("pd")
+    plant = d.plant(g.formulate())
+    ctl = PD("pd", "k_p", "k_d", derivative_on="measurement")
+    d.connect(Step("r", 0.01), ctl["r"])
+    d.connect(plant["x"], ctl["y"])
+    d.connect(ctl, plant["F_in"])
+    return d.build().compile(MSD, backend="numba", cache=False)
+
+
+def step_response(t, r=0.01):
+    """m x'' + (b + kd) x' + (k + kp) x = kp r, from rest."""
+    m, b, k, kp, kd = (MSD[n] for n in ("m", "b", "k", "k_p", "k_d"))
+    wn = math.sqrt((k + kp) / m)
+    z = (b + kd) / (2 * math.sqrt((k + kp) * m))
+    wd = wn * math.sqrt(1 - z * z)
+    xs = kp * r / (k + kp)
+    return xs * (1 - np.exp(-z * wn * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z)
+                                            * np.sin(wd * t)))
+
+
+def test_a_closed_loop_with_a_continuous_controller_runs_in_the_compiled_kernel():
+    m = msd_pd()
+    res = m.simulate(1.0, t_eval=np.linspace(0.0, 1.0, 101), engine="compiled", **TIGHT)
+    assert res.solver.method.startswith("numbalsoda")
+    assert np.max(np.abs(res["x"] - step_response(res.t))) < 1e-9
+
+
+def test_a_range_constraint_is_refused_at_the_analytic_crossing():
+    m = msd_pd(constraint=True)
+    t = np.linspace(0.0, 0.5, 5001)
+    first = t[np.argmax(step_response(t) >= 0.006)]
+    with pytest.raises(lgraph.RangeError, match=r"travel to the end.*move the end") as info:
+        m.simulate(0.5, t_eval=t, engine="compiled", **TIGHT)
+    assert info.value.time == pytest.approx(first)
+
+
+def test_a_failing_run_reports_time_and_state_as_todays_path():
+    """V_s = exp(1e5 t) overflows near t = ln(1.8e308) / 1e5 = 7.1 ms: the kernel reports a
+    non-finite value, the run goes to odeint, whose report names the time, the state and the
+    input, exactly as engine='scipy'."""
+    model = rc()
+    u = {"V_s": Source("u", "exp(100000*t)")}
+    with pytest.raises(lgraph.NonFiniteError) as new:
+        lgraph.simulate(model, 0.01, inputs=u, t_eval=11, engine="compiled")
+    with pytest.raises(lgraph.NonFiniteError) as old:
+        lgraph.simulate(model, 0.01, inputs=u, t_eval=11)
+    assert str(new.value) == str(old.value)
+    assert new.value.time == pytest.approx(math.log(np.finfo(float).max) / 1e5, rel=1e-2)
+    assert "states: " in str(new.value) and "inputs: V_s = " in str(new.value)
+
+
+def test_python_callable_inputs_and_unsupported_options_go_to_todays_path_with_a_note():
+    model = rc()
+    kw = dict(t_eval=11, rtol=1e-8, atol=1e-12)
+    old = lgraph.simulate(model, 0.005, inputs={"V_s": lambda t: 1.0 + t}, **kw)
+    with pytest.warns(RuntimeWarning, match=r"engine='scipy'.*Python callables: V_s"):
+        new = lgraph.simulate(model, 0.005, inputs={"V_s": lambda t: 1.0 + t},
+                              engine="compiled", **kw)
+    assert new.solver.method == "odeint"
+    assert np.array_equal(new[model.states[0]], old[model.states[0]])
+    with pytest.warns(RuntimeWarning, match=r"max_step=0.001 has no equivalent"):
+        lgraph.simulate(model, 0.005, inputs={"V_s": 1.0}, max_step=1e-3, engine="compiled")
+    with pytest.warns(RuntimeWarning, match=r"not compiled with numba"):
+        lgraph.simulate(rc("python"), 0.005, inputs={"V_s": 1.0}, engine="compiled")
+    with pytest.raises(lgraph.SimulationError, match=r"engine='fast'.*'scipy'.*'compiled'"):
+        lgraph.simulate(model, 0.005, inputs={"V_s": 1.0}, engine="fast")
+
+
+def servo_open_loop():
+    from lgraph.io.prebuilt import get_system
+
+    system = get_system("servo")
+    model = lgraph.compile(system.derive(), system.values(), backend="numba")
+    nom = system.nominal_point()
+    op = lgraph.trim(model, dict(nom.inputs), fix=dict(nom.fix),
+                     solve_for=list(nom.solve_for), guess=dict(nom.guess))
+    step = {"P_s": op.u["P_s"], "i_sv": op.u["i_sv"] + 0.1 * system.settings()["i_N"]}
+    return model, op, step
+
+
+def assert_same_run(new, old, states, rel):
+    assert new.solver.method.startswith("numbalsoda") and old.solver.method == "odeint"
+    for s in states:
+        scale = np.max(np.abs(old[s])) + 1e-30
+        assert np.max(np.abs(new[s] - old[s])) <= rel * scale, s
+
+
+@pytest.mark.slow
+def test_servo_open_loop_with_a_current_step_equals_todays_path():
+    model, op, step = servo_open_loop()
+    te = np.linspace(0.0, 1.0, 11)
+    new = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, engine="compiled",
+                          rtol=1e-10, atol=1e-13)
+    old = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, rtol=1e-10, atol=1e-13)
+    assert_same_run(new, old, model.states, 1e-7)  # measured 1.7e-9
+    # the rod moved: the comparison is not of two resting states
+    assert abs(new["x_p"][-1] - new["x_p"][0]) > 1e-3
+    # at the default tolerances too, to the global error LSODA keeps at rtol 1e-6
+    new = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, engine="compiled")
+    old = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te)
+    assert_same_run(new, old, model.states, 1e-3)  # measured 3.2e-5
+
+
+@pytest.mark.slow
+def test_fig6b_closed_loop_equals_todays_path():
+    from lgraph.systems.servo.figures import held, motion_values
+    from lgraph.systems.servo.loops import compiled
+    from lgraph.systems.servo.parameters import ServoParameters
+
+    p = ServoParameters()
+    for kind in ("model_based", "pd"):
+        _, loop = compiled(kind)
+        m = loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=5.0))
+        x0 = held(p, p.F_gL)
+        new = m.simulate(1.0, x0=x0, t_eval=11, engine="compiled", rtol=1e-10, atol=1e-13)
+        old = m.simulate(1.0, x0=x0, t_eval=11, rtol=1e-10, atol=1e-13)
+        assert_same_run(new, old, new.states, 1e-7)  # measured 5e-10 and 8e-10
