@@ -19,7 +19,9 @@ import lgraph
 from lgraph.blocks import PD, Diagram, Sine, Source, Step
 from lgraph.numerics import compile as ncompile
 
-pytestmark = [pytest.mark.needs_extra("numba", "numbalsoda")]
+pytestmark = [pytest.mark.needs_extra("numba", "numbalsoda"),
+              # a run the compiled engine hands to odeint warns: an error here
+              pytest.mark.filterwarnings("error:engine='compiled':RuntimeWarning")]
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 TIGHT = dict(rtol=1e-10, atol=1e-13)
@@ -199,12 +201,13 @@ def test_servo_open_loop_with_a_current_step_equals_todays_path():
 @pytest.mark.slow
 def test_fig6b_closed_loop_equals_todays_path():
     from lgraph.systems.servo.figures import held, motion_values
-    from lgraph.systems.servo.loops import compiled
+    from lgraph.systems.servo.loops import loop_values, motion_loop
     from lgraph.systems.servo.parameters import ServoParameters
 
     p = ServoParameters()
     for kind in ("model_based", "pd"):
-        _, loop = compiled(kind)
+        loop = motion_loop(kind).closed_loop.compile(loop_values(), ignore_unknown=True,
+                                                     backend="numba")
         m = loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=5.0))
         x0 = held(p, p.F_gL)
         new = m.simulate(1.0, x0=x0, t_eval=11, engine="compiled", rtol=1e-10, atol=1e-13)

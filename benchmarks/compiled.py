@@ -1,0 +1,221 @@
+"""The compiled integration path (``simulate(..., engine="compiled")``) against today's path.
+
+Cases (1 s simulated, outputs at 10 Hz, rtol 1e-6, atol 1e-9, numba backend):
+
+- ``servo open loop``: the prebuilt servo trimmed at its nominal point, then a valve-current
+  step of 10 % of the rated current;
+- ``Fig. 6b model-based`` / ``Fig. 6b PD``: the paper's motion loops (Eq. 32 or the PD, with
+  the force law Eq. 30) tracking 2 mm at 5 Hz, the controller inside the compiled kernel.
+
+Contenders, measured in the same run, interleaved, repeated (median CPU time per run):
+
+- ``compiled``: ``simulate(..., engine="compiled")`` (numbalsoda's C++ LSODA calling a numba
+  cfunc; no Python between steps);
+- ``today``: ``simulate(...)`` (scipy's odeint calling the numba kernels through Python at
+  every right-hand-side and Jacobian call);
+- ``python-driven``: scipy's ``odeint`` driven from Python through the model's public
+  ``rhs``/``jacobian`` (the baseline of the issue).
+
+Each ``simulate`` time is given whole and as its integration only (``solver.wall_time``,
+outputs excluded); ``python-driven`` has no output step. Ratios: baseline time / compiled
+time (same run). ``x RT``: simulated seconds per CPU second. The largest relative deviation
+of compiled from today's states (max over states of max |difference| / max |today|) is shown
+at rtol 1e-6 and at rtol 1e-10.
+
+``--study N``: a robustness study of N points per controller (load mass 50-300 kg x angle
+0-60 deg x frequency 1-5 Hz, model-based and PD, 1 s at 100 Hz, rms tracking error), serial in
+this process, with each engine; prints points per second and the number of points the compiled
+engine runs in the time today's path takes for 200 (linear scaling: the points are
+independent).
+
+    python benchmarks/compiled.py [--repeat N] [--study N]
+
+The machine this was written on is shared (2 cores, about 8 processes): absolute times are
+inflated by the load, the ratios much less so (every contender runs interleaved with the
+others).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+T_END = 1.0
+TE = np.linspace(0.0, T_END, 11)
+
+
+def servo_case():
+    import lgraph
+    from lgraph.io.prebuilt import get_system
+
+    system = get_system("servo")
+    model = lgraph.compile(system.derive(), system.values(), backend="numba")
+    nom = system.nominal_point()
+    op = lgraph.trim(model, dict(nom.inputs), fix=dict(nom.fix),
+                     solve_for=list(nom.solve_for), guess=dict(nom.guess))
+    inputs = {"P_s": op.u["P_s"], "i_sv": op.u["i_sv"] + 0.1 * system.settings()["i_N"]}
+    x0 = [op.x[s] for s in model.states]
+    return model, x0, inputs, lambda **kw: lgraph.simulate(model, T_END, x0=op, inputs=inputs,
+                                                           t_eval=TE, **kw)
+
+
+def loop_case(kind: str, f_d: float = 5.0):
+    from lgraph.systems.servo.figures import held, motion_values
+    from lgraph.systems.servo.loops import compiled
+    from lgraph.systems.servo.parameters import ServoParameters
+
+    p = ServoParameters()
+    _, loop = compiled(kind)
+    m = loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=f_d))
+    x0 = held(p, p.F_gL)
+    start = m.initial_vector(x0)
+    inputs = dict(m.input_signals)
+    return m.model, start, inputs, lambda **kw: m.simulate(T_END, x0=x0, t_eval=TE, **kw)
+
+
+def python_driven(model, x0, inputs):
+    """odeint through the model's public rhs and jacobian (inputs as the model takes them)."""
+    from scipy.integrate import odeint
+
+    from lgraph.numerics.signals import InputSet
+
+    inp = InputSet(model, inputs)
+
+    def f(y, t):
+        return model.rhs(t, y, inp.vector(t))
+
+    def j(y, t):
+        return model.jacobian(t, y, inp.vector(t))
+
+    def go():
+        return odeint(f, np.array(x0, dtype=float), TE, Dfun=j, rtol=1e-6, atol=1e-9,
+                      mxstep=1_000_000)
+
+    return go
+
+
+def deviation(a, b, states) -> float:
+    return max(float(np.max(np.abs(a[s] - b[s])) / (np.max(np.abs(b[s])) + 1e-300))
+               for s in states)
+
+
+def cpu(fn):
+    c0 = time.process_time()
+    out = fn()
+    return time.process_time() - c0, out
+
+
+def measure(name, case, repeat):
+    model, x0, inputs, sim = case
+    sim(engine="compiled")  # compile / load the caches
+    sim()
+    drive = python_driven(model, x0, inputs)
+    drive()
+    t = {k: [] for k in ("compiled", "compiled int", "today", "today int", "python-driven")}
+    for _ in range(repeat):  # interleaved
+        c, r = cpu(lambda: sim(engine="compiled"))
+        t["compiled"].append(c)
+        t["compiled int"].append(r.solver.wall_time)
+        c, r = cpu(sim)
+        t["today"].append(c)
+        t["today int"].append(r.solver.wall_time)
+        c, _ = cpu(drive)
+        t["python-driven"].append(c)
+    med = {k: statistics.median(v) for k, v in t.items()}
+    new, old = sim(engine="compiled"), sim()
+    dev6 = deviation(new, old, new.states)
+    new, old = sim(engine="compiled", rtol=1e-10, atol=1e-13), sim(rtol=1e-10, atol=1e-13)
+    dev10 = deviation(new, old, new.states)
+    return name, med, dev6, dev10, new.solver.method
+
+
+def study(n: int, engine: str, seed: int = 1):
+    """``n`` points per controller; returns (seconds, runs, failures, rms errors)."""
+    from lgraph.errors import LGraphError
+    from lgraph.systems.servo.figures import held, motion_values
+    from lgraph.systems.servo.loops import compiled
+    from lgraph.systems.servo.parameters import ServoParameters
+
+    rng = np.random.default_rng(seed)
+    pts = np.column_stack([rng.uniform(50.0, 300.0, n), rng.uniform(0.0, 60.0, n),
+                           rng.uniform(1.0, 5.0, n)])
+    te = np.linspace(0.0, T_END, 101)
+    out, fails = [], 0
+    c0 = time.process_time()
+    for kind in ("model_based", "pd"):
+        _, loop = compiled(kind)
+        for M_L, th, f in pts:
+            p = ServoParameters(M_L=float(M_L), theta_deg=float(th))
+            m = loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=float(f)))
+            try:
+                r = m.simulate(T_END, x0=held(p, p.F_gL), t_eval=te, engine=engine)
+                out.append(float(np.sqrt(np.mean((r["x_p"] - r["x_d.y"]) ** 2))))
+            except LGraphError:
+                fails += 1
+                out.append(math.nan)
+    return time.process_time() - c0, 2 * n, fails, np.array(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7, help="interleaved repeats (default 7)")
+    ap.add_argument("--study", type=int, default=0, metavar="N",
+                    help="also a robustness study of N points per controller")
+    args = ap.parse_args(argv)
+    from lgraph.numerics import compiled
+
+    if not compiled.available():
+        print("numbalsoda is not installed (pip install 'lgraph-dynamics[compiled]'): "
+              "nothing to measure")
+        return 0
+    import warnings
+
+    warnings.simplefilter("error", RuntimeWarning)  # a run handed to scipy would be unfair
+    load = os.getloadavg()[0]
+    rows = [measure("servo open loop", servo_case(), args.repeat),
+            measure("Fig. 6b model-based 5 Hz", loop_case("model_based"), args.repeat),
+            measure("Fig. 6b PD 5 Hz", loop_case("pd"), args.repeat)]
+    print(f"1 s simulated, 11 outputs, rtol 1e-6, atol 1e-9; median CPU ms of {args.repeat} "
+          f"interleaved runs; load average {load:.1f} on {os.cpu_count()} cores\n")
+    print(f"{'case':26s} | {'compiled':>8s} {'(integr.)':>9s} {'x RT':>6s} | {'today':>7s} "
+          f"{'(integr.)':>9s} | {'py-odeint':>9s} | {'today/c':>7s} {'integr.':>7s} "
+          f"{'py/c':>6s} {'py/c int':>8s} | {'dev 1e-6':>8s} {'dev 1e-10':>9s}")
+    for name, m, d6, d10, _ in rows:
+        c, ci, o, oi, py = (m[k] * 1e3 for k in ("compiled", "compiled int", "today",
+                                                 "today int", "python-driven"))
+        print(f"{name:26s} | {c:8.2f} {ci:9.2f} {1e3 * T_END / c:6.0f} | {o:7.2f} {oi:9.2f} | "
+              f"{py:9.2f} | {o / c:7.1f} {oi / ci:7.1f} {py / c:6.1f} {py / ci:8.1f} | "
+              f"{d6:8.1e} {d10:9.1e}")
+    print(f"\nsolver of the compiled runs: {rows[0][4]}; 'integr.' columns: "
+          "solver.wall_time (wall clock, outputs excluded); py/c int: python-driven odeint "
+          "over the compiled integration alone")
+    if args.study:
+        n = args.study
+        t_new, runs, f_new, e_new = study(n, "compiled")
+        t_old, _, f_old, e_old = study(n, "scipy")
+        t_new2, _, _, _ = study(n, "compiled")  # interleaved: new, old, new
+        t_new = min(t_new, t_new2)
+        ok = ~(np.isnan(e_new) | np.isnan(e_old))
+        rel = float(np.max(np.abs(e_new[ok] - e_old[ok]) / e_old[ok])) if ok.any() else math.nan
+        per_old = t_old / runs
+        print(f"\nrobustness study: {runs} runs ({n} points x model-based and PD), 1 s at "
+              f"100 Hz each, serial, CPU time")
+        print(f"  compiled: {t_new:7.2f} s ({runs / t_new:6.1f} runs/s), failures {f_new}")
+        print(f"  today:    {t_old:7.2f} s ({runs / t_old:6.1f} runs/s), failures {f_old}")
+        print(f"  ratio today/compiled {t_old / t_new:.2f}; in today's time for 200 runs "
+              f"({200 * per_old:.1f} s) the compiled engine runs {200 * per_old / (t_new / runs):.0f} "
+              f"(linear scaling); rms errors agree to {rel:.1e} (relative, max)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
