@@ -16,15 +16,18 @@ Contenders, measured in the same run, interleaved, repeated (median CPU time per
 - ``python-driven``: scipy's ``odeint`` driven from Python through the model's public
   ``rhs``/``jacobian`` (the baseline of the issue).
 
-Each ``simulate`` time is given whole and as its integration only (``solver.wall_time``,
-outputs excluded); ``python-driven`` has no output step. Ratios: baseline time / compiled
+Each engine's time is given for the whole ``simulate`` call and for its integration alone
+(the compiled LSODA call; today's ``integrate`` over the numba functions), all CPU time;
+``python-driven`` is an integration alone (no output step). Ratios: baseline time / compiled
 time (same run). ``x RT``: simulated seconds per CPU second. The largest relative deviation
 of compiled from today's states (max over states of max |difference| / max |today|) is shown
 at rtol 1e-6 and at rtol 1e-10.
 
-``--study N``: a robustness study of N points per controller (load mass 50-300 kg x angle
-0-60 deg x frequency 1-5 Hz, model-based and PD, 1 s at 100 Hz, rms tracking error), serial in
-this process, with each engine; prints points per second and the number of points the compiled
+``--study N``: the robustness study of ``docs/robustness.py`` (model-based and PD, its runs:
+1 s settling plus two periods, 2000 outputs per second, rms tracking error) at N random points
+per controller over load mass 50-500 kg x angle 0-90 deg x frequency 1-10 Hz, serial in this
+process, with each engine (compiled, today, compiled again; the better compiled time is
+kept); prints points per second and the number of points the compiled
 engine runs in the time today's path takes for 200 (linear scaling: the points are
 independent).
 
@@ -114,22 +117,46 @@ def cpu(fn):
     return time.process_time() - c0, out
 
 
+def integration_only(model, x0, inputs):
+    """The two integrations alone, without ``simulate``'s set-up and output step: the
+    compiled engine's LSODA call and today's ``integrate`` over the numba functions."""
+    from lgraph.numerics import compiled
+    from lgraph.numerics.integrator import integrate
+    from lgraph.numerics.signals import InputSet
+
+    inp = InputSet(model, inputs)
+    cr = compiled.prepare(model, inp, 1e-9)
+    y0 = np.array(x0, dtype=float)
+
+    def new():
+        D = cr.data(model, model.new_run(), 1e-9)
+        Y, why = cr.integrate(D, y0, TE, (0.0, T_END), inp.breakpoints, rtol=1e-6, atol=1e-9)
+        assert Y is not None, why
+        return Y
+
+    def old():
+        fun, dfun = model.new_run().ode_functions(inp, None, reuse=True)
+        return integrate(fun, dfun, y0, TE, t_span=(0.0, T_END), rtol=1e-6, atol=1e-9,
+                         breakpoints=inp.breakpoints, names=model.states)[0]
+
+    return new, old
+
+
 def measure(name, case, repeat):
     model, x0, inputs, sim = case
     sim(engine="compiled")  # compile / load the caches
     sim()
     drive = python_driven(model, x0, inputs)
-    drive()
+    new_int, old_int = integration_only(model, x0, inputs)
+    for fn in (drive, new_int, old_int):
+        fn()
     t = {k: [] for k in ("compiled", "compiled int", "today", "today int", "python-driven")}
     for _ in range(repeat):  # interleaved
-        c, r = cpu(lambda: sim(engine="compiled"))
-        t["compiled"].append(c)
-        t["compiled int"].append(r.solver.wall_time)
-        c, r = cpu(sim)
-        t["today"].append(c)
-        t["today int"].append(r.solver.wall_time)
-        c, _ = cpu(drive)
-        t["python-driven"].append(c)
+        t["compiled"].append(cpu(lambda: sim(engine="compiled"))[0])
+        t["compiled int"].append(cpu(new_int)[0])
+        t["today"].append(cpu(sim)[0])
+        t["today int"].append(cpu(old_int)[0])
+        t["python-driven"].append(cpu(drive)[0])
     med = {k: statistics.median(v) for k, v in t.items()}
     new, old = sim(engine="compiled"), sim()
     dev6 = deviation(new, old, new.states)
@@ -139,27 +166,26 @@ def measure(name, case, repeat):
 
 
 def study(n: int, engine: str, seed: int = 1):
-    """``n`` points per controller; returns (seconds, runs, failures, rms errors)."""
+    """``n`` points per controller of the robustness study of ``docs/robustness.py`` (its
+    runs: 1 s settling plus two periods, 2000 outputs per second, rms error over the last
+    two periods); the points drawn uniformly over load mass 50-500 kg x angle 0-90 deg x
+    frequency 1-10 Hz. Returns (CPU seconds, runs, failures, rms errors)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs"))
+    import robustness
+
     from lgraph.errors import LGraphError
-    from lgraph.systems.servo.figures import held, motion_values
-    from lgraph.systems.servo.loops import compiled
-    from lgraph.systems.servo.parameters import ServoParameters
 
     rng = np.random.default_rng(seed)
-    pts = np.column_stack([rng.uniform(50.0, 300.0, n), rng.uniform(0.0, 60.0, n),
-                           rng.uniform(1.0, 5.0, n)])
-    te = np.linspace(0.0, T_END, 101)
+    pts = np.column_stack([rng.uniform(50.0, 500.0, n), rng.uniform(0.0, 90.0, n),
+                           rng.uniform(1.0, 10.0, n)])
     out, fails = [], 0
+    targets = [robustness.MotionTracking(kind, engine=engine) for kind in robustness.KINDS]
     c0 = time.process_time()
-    for kind in ("model_based", "pd"):
-        _, loop = compiled(kind)
+    for target in targets:
         for M_L, th, f in pts:
-            p = ServoParameters(M_L=float(M_L), theta_deg=float(th))
-            m = loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=float(f)))
             try:
-                r = m.simulate(T_END, x0=held(p, p.F_gL), t_eval=te, engine=engine)
-                out.append(float(np.sqrt(np.mean((r["x_p"] - r["x_d.y"]) ** 2))))
-            except LGraphError:
+                out.append(target(M_L=float(M_L), theta_deg=float(th), f=float(f))["rms_error"])
+            except LGraphError:  # the rod leaves its stroke, LSODA gives up: as the sweep
                 fails += 1
                 out.append(math.nan)
     return time.process_time() - c0, 2 * n, fails, np.array(out)
@@ -195,9 +221,9 @@ def main(argv=None) -> int:
         print(f"{name:26s} | {c:8.2f} {ci:9.2f} {1e3 * T_END / c:6.0f} | {o:7.2f} {oi:9.2f} | "
               f"{py:9.2f} | {o / c:7.1f} {oi / ci:7.1f} {py / c:6.1f} {py / ci:8.1f} | "
               f"{d6:8.1e} {d10:9.1e}")
-    print(f"\nsolver of the compiled runs: {rows[0][4]}; 'integr.' columns: "
-          "solver.wall_time (wall clock, outputs excluded); py/c int: python-driven odeint "
-          "over the compiled integration alone")
+    print(f"\nsolver of the compiled runs: {rows[0][4]}; '(integr.)': the integration alone "
+          "(CPU; no set-up, no output step); 'integr.' ratio: today's integration / the "
+          "compiled one; py/c int: python-driven odeint / the compiled integration")
     if args.study:
         n = args.study
         t_new, runs, f_new, e_new = study(n, "compiled")
@@ -207,12 +233,13 @@ def main(argv=None) -> int:
         ok = ~(np.isnan(e_new) | np.isnan(e_old))
         rel = float(np.max(np.abs(e_new[ok] - e_old[ok]) / e_old[ok])) if ok.any() else math.nan
         per_old = t_old / runs
-        print(f"\nrobustness study: {runs} runs ({n} points x model-based and PD), 1 s at "
-              f"100 Hz each, serial, CPU time")
+        in_200 = 200 * per_old / (t_new / runs)
+        print(f"\nrobustness study (docs/robustness.py's runs): {runs} runs ({n} points x "
+              "model-based and PD), serial in this process, CPU time")
         print(f"  compiled: {t_new:7.2f} s ({runs / t_new:6.1f} runs/s), failures {f_new}")
         print(f"  today:    {t_old:7.2f} s ({runs / t_old:6.1f} runs/s), failures {f_old}")
         print(f"  ratio today/compiled {t_old / t_new:.2f}; in today's time for 200 runs "
-              f"({200 * per_old:.1f} s) the compiled engine runs {200 * per_old / (t_new / runs):.0f} "
+              f"({200 * per_old:.1f} s) the compiled engine runs {in_200:.0f} "
               f"(linear scaling); rms errors agree to {rel:.1e} (relative, max)")
     return 0
 

@@ -30,7 +30,8 @@ The plant has no end stops: an rms error above half the stroke means the rod lef
 in the simulation. A point whose integration fails is kept in the table with its error.
 
 Run ``python docs/robustness.py --out DIR [--quick] [--beliefs plant|nominal]
-[--workers N] [--store FILE]``: writes ``DIR/robustness-model_based.csv`` and
+[--workers N] [--store FILE] [--engine scipy|compiled]``: writes
+``DIR/robustness-model_based.csv`` and
 ``DIR/robustness-pd.csv`` (every point), ``DIR/robustness.json`` (ranges and wall time)
 and the heat map ``DIR/robustness.png``.
 """
@@ -99,6 +100,9 @@ class MotionTracking:
     beliefs : {"plant", "nominal"}
         The model-based controller's load mass and angle: the plant's, or the nominal
         load's. The PD uses the nominal load with either (it does not know the load).
+    engine : {"scipy", "compiled"}
+        The integration path of ``simulate`` (``"compiled"``: no Python between steps,
+        :mod:`lgraph.numerics.compiled`).
 
     Examples
     --------
@@ -107,14 +111,14 @@ class MotionTracking:
     0.000213
     """
 
-    def __init__(self, kind: str, *, beliefs: str = "plant"):
+    def __init__(self, kind: str, *, beliefs: str = "plant", engine: str = "scipy"):
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
         if beliefs not in BELIEFS:
             raise ValueError(f"beliefs must be one of {BELIEFS}, got {beliefs!r}")
         from lgraph.systems.servo.loops import compiled
 
-        self.kind, self.beliefs = kind, beliefs
+        self.kind, self.beliefs, self.engine = kind, beliefs, engine
         self.model = compiled(kind)[1]
 
     def setup(self, M_L: float, theta_deg: float, f: float) -> dict[str, Any]:
@@ -137,19 +141,22 @@ class MotionTracking:
 
     def __call__(self, *, M_L: float, theta_deg: float, f: float) -> dict[str, float]:
         run = self.setup(M_L, theta_deg, f)
-        res = run["model"].simulate(run["t_end"], x0=run["x0"], t_eval=run["t_eval"])
+        res = run["model"].simulate(run["t_end"], x0=run["x0"], t_eval=run["t_eval"],
+                                    engine=self.engine)
         return tracking_errors(res.t, res["x_p"], res["x_d.y"], f)
 
 
 def study(kind: str, *, beliefs: str = "plant", masses: Sequence[float] = MASSES,
           angles: Sequence[float] = ANGLES, frequencies: Sequence[float] = FREQUENCIES,
           executor: Executor | str | None = None, workers: int | None = None,
-          store: str | Path | None = None, progress: bool = True) -> lgraph.SweepTable:
+          store: str | Path | None = None, progress: bool = True,
+          engine: str = "scipy") -> lgraph.SweepTable:
     """Every combination of plant load mass ``M_L`` [kg], angle ``theta_deg`` [deg] and
     frequency ``f`` [Hz] for one controller; failed points are kept with their error."""
     grid = {"M_L": [float(m) for m in masses], "theta_deg": [float(a) for a in angles],
             "f": [float(v) for v in frequencies]}
-    return lgraph.sweep(MotionTracking(kind, beliefs=beliefs), grid=grid, executor=executor,
+    return lgraph.sweep(MotionTracking(kind, beliefs=beliefs, engine=engine), grid=grid,
+                        executor=executor,
                         workers=workers, store=store, progress=progress)
 
 
@@ -259,6 +266,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="the controller's load: the plant's (as Fig. 6a) or the nominal one")
     ap.add_argument("--workers", type=int, default=None, help="processes (1: this one)")
     ap.add_argument("--store", help="SQLite store prefix (rerun to resume)")
+    ap.add_argument("--engine", choices=("scipy", "compiled"), default="scipy",
+                    help="integration path (compiled: numbalsoda, extra 'compiled')")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -267,7 +276,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for kind in KINDS:
         store = f"{args.store}-{kind}-{args.beliefs}.sqlite" if args.store else None
         tables[kind] = study(kind, beliefs=args.beliefs, workers=args.workers, store=store,
-                             executor="serial" if args.workers == 1 else None, **grid)
+                             executor="serial" if args.workers == 1 else None,
+                             engine=args.engine, **grid)
     wall = time.perf_counter() - start
     for kind, t in tables.items():
         t.to_csv(out / f"robustness-{kind}.csv")

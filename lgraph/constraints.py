@@ -73,6 +73,9 @@ class Constraint:
         (by symbol name) and violates the constraint; ``None`` otherwise."""
         e = self.expr
         given = ""
+        plain = values.get(e.name) if values and e.is_Symbol else None
+        if isinstance(plain, float):  # one symbol given a float: no substitution needed
+            return self._judge(float(plain), f"{e} = {plain!r}")
         if values:
             rep = {s: values[s.name] for s in e.free_symbols if s.name in values}
             if not rep:
@@ -86,6 +89,11 @@ class Constraint:
             v = float(e)
         except (TypeError, ValueError, OverflowError):
             return f"{self.what} is not a real number ({given or e})"
+        return self._judge(v, given)
+
+    def _judge(self, v: float, given: str) -> str | None:
+        """The problem with the value ``v`` of the quantity (``given``: the substitution
+        that gave it, for the message), or ``None``."""
         if not math.isfinite(v):
             return f"{self.what} must be finite, got {given or v}"
         test, phrase = CONSTRAINTS[self.kind]

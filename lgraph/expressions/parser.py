@@ -190,6 +190,8 @@ def parse_number(value: object, *, unit: str | None = None) -> float:
     >>> parse_number("2.5 MPa", unit="Pa")
     2500000.0
     """
+    if isinstance(value, float) and math.isfinite(value):  # (numpy floats too) nothing to read
+        return float(value)
     e = parse_value(value, unit=unit)
     if not e.is_number:
         names = ", ".join(sorted(str(s) for s in e.free_symbols))

@@ -24,7 +24,8 @@ What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
   (checked on the result, :mod:`lgraph.numerics.ranges`);
 - failures: where the compiled kernel returns a status (a block that needs the Python
   fallback solver, a non-finite value) or LSODA gives up, the run is done again by today's
-  path (after a status the cfunc returns zero derivatives, so LSODA finishes at once), which gives the same numbers and the same reports naming time and state
+  path (after a status the cfunc returns zero derivatives, so LSODA finishes at once),
+  which gives the same numbers and the same reports naming time and state
   (:mod:`lgraph.numerics.diagnose`); the solver record says so.
 
 What is not compiled (and goes to today's path, with a one-line warning): Python callable
@@ -149,6 +150,23 @@ def _f(t, z, dz, data):
         for i in range({n}):
             F[i] = 0.0
     {scale_out}
+
+
+def _grid(te, Y, D, G):
+    """The algebraic unknowns at the output points (``G``, NaN where the kernel fails): the
+    warm starts after a kernel call there are the block solutions."""
+    U = D[{ou}:{ou_end}]
+    F = _np.empty({n})
+    for k in range(len(te)):
+        t = te[k]
+        st = -1
+        try:
+            _u(t, U)
+            st = _kern(t, Y[k], U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
+        except Exception:
+            st = -1
+        for j in range({nz}):
+            G[k, j] = D[{ow} + j] if st == 0 else _np.nan
 '''
 
 
@@ -184,7 +202,8 @@ class CompiledRun:
         mod_name = spec.cache["jit_module"][0].__name__
         text = _TEMPLATE.format(
             kernel=mod_name, inputs=src_u, nd=nd, n=n, ox=ox, ox_end=ox + n, ou=ou,
-            ou_end=ou + nu, op=op, op_end=op + nP, ok=ok, ok_end=ok + nK, ow=ow, ow_end=nd,
+            ou_end=ou + nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
+            ok_end=ok + nK, ow=ow, ow_end=nd,
             scale_in=f" * D[{oa} + i]" if scaled else "",
             scale_out=(f"else:\n        for i in range({n}):\n            F[i] /= D[{oa} + i]"
                        if scaled else ""))
@@ -195,6 +214,8 @@ class CompiledRun:
         njit_u = numba.njit(cache=in_file, error_model="numpy")(module._u)
         module._u = njit_u
         self.cfunc = numba.cfunc(lsoda_sig, cache=in_file, error_model="python")(module._f)
+        self._grid = numba.njit(cache=in_file, error_model="python")(module._grid)
+        self.nz = len(model.algebraic)
         self.address = self.cfunc.address
         self.layout = dict(n=n, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
         self.scaled = scaled
@@ -211,6 +232,16 @@ class CompiledRun:
         D[L["ok"]: L["ow"]] = model.derived_constants
         D[L["ow"]:] = run.W
         return D
+
+    def guesses(self, D: np.ndarray, te: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """The algebraic unknowns at the output points by the compiled kernel (``len(te) x
+        n_z``, NaN where it fails): the starting values of the output step, which checks and
+        polishes them (:func:`lgraph.numerics.grid.solve_on_grid`) as it does the recorded
+        guesses of today's path."""
+        G = np.empty((len(te), self.nz))
+        if self.nz:
+            self._grid(np.ascontiguousarray(te, dtype=float), np.ascontiguousarray(Y), D, G)
+        return G
 
     def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
                   atol) -> tuple[np.ndarray | None, str]:
@@ -242,13 +273,11 @@ class CompiledRun:
                 return None, ("numbalsoda's LSODA stopped after output time "
                               f"{times[max(reached - 1, 0)]:.9g} s")
             seg = usol * scale if self.scaled else usol
-            for p in pts:
-                if p <= a + eps:
-                    rows.append(seg[0])
-                elif p >= b - eps:
-                    rows.append(seg[-1])
-                else:
-                    rows.append(seg[1 + inner.index(float(p))])
+            # points within rounding of an edge are the edge's state; the others are inner
+            # points, in order
+            where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps, len(times) - 1, -1))
+            where[where < 0] = 1 + np.arange(len(inner))
+            rows.extend(seg[where])
             z = usol[-1].copy()
         Y = np.array(rows, dtype=float).reshape(len(te), L["n"])
         return Y, ""

@@ -58,7 +58,7 @@ def check_constraints(model, result) -> None:
             except (NameError, TypeError, ValueError):  # a function numpy does not know
                 continue
             test, phrase = CONSTRAINTS[c.kind]
-            bad = [k for k, v in enumerate(vals) if not (np.isfinite(v) and test(float(v)))]
+            bad = _failing(vals, test)
             if bad:
                 k = bad[0]
                 owners.add(c.owner)
@@ -70,3 +70,17 @@ def check_constraints(model, result) -> None:
                                 + (f"; {c.hint}" if c.hint else ""))
     if problems:
         raise RangeError(problems, time=first)
+
+
+def _failing(vals: np.ndarray, test) -> list[int]:
+    """Indices where ``vals`` is not finite or fails ``test`` (applied to the whole array
+    when it is a plain comparison, else value by value)."""
+    finite = np.isfinite(vals)
+    try:
+        with np.errstate(all="ignore"):
+            ok = np.asarray(test(vals))
+    except (TypeError, ValueError):  # a chained comparison: not for arrays
+        ok = None
+    if ok is None or ok.shape != vals.shape or ok.dtype != bool:
+        return [k for k, v in enumerate(vals) if not (finite[k] and test(float(v)))]
+    return np.flatnonzero(~(finite & ok)).tolist()

@@ -259,9 +259,10 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
     wall = _time.perf_counter() - start
     if Y is None:
         return why
-    run.W[:] = D[cr.layout["ow"]:]  # the warm starts where the run ended
     start = _time.perf_counter()
-    result = _assemble(run, te, Y, inp)
+    guess = cr.guesses(D, te, Y)
+    run.W[:] = D[cr.layout["ow"]:]  # the warm starts where the run ended
+    result = _assemble(run, te, Y, inp, guess)
     out_time = _time.perf_counter() - start
     result = replace(result, solver=SolverRecord(**compiled.record(D[1]), wall_time=wall,
                                                  output_time=out_time, rtol=rtol, atol=at))
