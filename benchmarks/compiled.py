@@ -31,7 +31,7 @@ kept); prints points per second and the number of points the compiled
 engine runs in the time today's path takes for 200 (linear scaling: the points are
 independent).
 
-    python benchmarks/compiled.py [--repeat N] [--study N]
+    python benchmarks/compiled.py [--repeat N] [--study N [--main DIR]]
 
 The machine this was written on is shared (2 cores, about 8 processes): absolute times are
 inflated by the load, the ratios much less so (every contender runs interleaved with the
@@ -178,17 +178,56 @@ def study(n: int, engine: str, seed: int = 1):
     rng = np.random.default_rng(seed)
     pts = np.column_stack([rng.uniform(50.0, 500.0, n), rng.uniform(0.0, 90.0, n),
                            rng.uniform(1.0, 10.0, n)])
-    out, fails = [], 0
+    out, fails, each = [], 0, []
     targets = [robustness.MotionTracking(kind, engine=engine) for kind in robustness.KINDS]
-    c0 = time.process_time()
     for target in targets:
         for M_L, th, f in pts:
+            c0 = time.process_time()
             try:
                 out.append(target(M_L=float(M_L), theta_deg=float(th), f=float(f))["rms_error"])
             except LGraphError:  # the rod leaves its stroke, LSODA gives up: as the sweep
                 fails += 1
                 out.append(math.nan)
-    return time.process_time() - c0, 2 * n, fails, np.array(out)
+            each.append(time.process_time() - c0)
+    return np.array(each), 2 * n, fails, np.array(out)
+
+
+MAIN_CHILD = r'''
+import json, math, sys, time
+import numpy as np
+sys.path.insert(0, sys.argv[1] + "/docs")
+import robustness
+from lgraph.errors import LGraphError
+n, seed = int(sys.argv[2]), int(sys.argv[3])
+rng = np.random.default_rng(seed)
+pts = np.column_stack([rng.uniform(50.0, 500.0, n), rng.uniform(0.0, 90.0, n),
+                       rng.uniform(1.0, 10.0, n)])
+targets = [robustness.MotionTracking(kind) for kind in robustness.KINDS]
+out, fails, each = [], 0, []
+for target in targets:
+    for M_L, th, f in pts:
+        c0 = time.process_time()
+        try:
+            out.append(target(M_L=float(M_L), theta_deg=float(th), f=float(f))["rms_error"])
+        except LGraphError:
+            fails += 1
+            out.append(math.nan)
+        each.append(time.process_time() - c0)
+print(json.dumps({"each": each, "fails": fails, "rms": out}))
+'''
+
+
+def study_checkout(folder: str, n: int, seed: int = 1):
+    """:func:`study` with today's engine in another checkout (e.g. ``main``, before this
+    engine and the speed-ups of the parameter and range checks), in a new process."""
+    import json
+    import subprocess
+
+    env = {**os.environ, "PYTHONPATH": folder}
+    r = subprocess.run([sys.executable, "-c", MAIN_CHILD, folder, str(n), str(seed)],
+                       capture_output=True, text=True, env=env, check=True, cwd=folder)
+    d = json.loads(r.stdout.strip().splitlines()[-1])
+    return np.array(d["each"]), 2 * n, d["fails"], np.array(d["rms"], dtype=float)
 
 
 def main(argv=None) -> int:
@@ -196,6 +235,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=7, help="interleaved repeats (default 7)")
     ap.add_argument("--study", type=int, default=0, metavar="N",
                     help="also a robustness study of N points per controller")
+    ap.add_argument("--main", metavar="DIR", help="with --study: also today's engine in "
+                    "the checkout DIR (e.g. main; its lgraph/components and lgraph/systems "
+                    "as in a source checkout), in a new process")
     args = ap.parse_args(argv)
     from lgraph.numerics import compiled
 
@@ -226,21 +268,35 @@ def main(argv=None) -> int:
           "compiled one; py/c int: python-driven odeint / the compiled integration")
     if args.study:
         n = args.study
-        t_new, runs, f_new, e_new = study(n, "compiled")
-        t_old, _, f_old, e_old = study(n, "scipy")
-        t_new2, _, _, _ = study(n, "compiled")  # interleaved: new, old, new
-        t_new = min(t_new, t_new2)
+        each_new, runs, f_new, e_new = study(n, "compiled")
+        each_old, _, f_old, e_old = study(n, "scipy")
+        each_new = np.minimum(each_new, study(n, "compiled")[0])  # interleaved: new, old, new
         ok = ~(np.isnan(e_new) | np.isnan(e_old))
         rel = float(np.max(np.abs(e_new[ok] - e_old[ok]) / e_old[ok])) if ok.any() else math.nan
-        per_old = t_old / runs
-        in_200 = 200 * per_old / (t_new / runs)
+        t_new, t_old = float(each_new.sum()), float(each_old.sum())
         print(f"\nrobustness study (docs/robustness.py's runs): {runs} runs ({n} points x "
               "model-based and PD), serial in this process, CPU time")
-        print(f"  compiled: {t_new:7.2f} s ({runs / t_new:6.1f} runs/s), failures {f_new}")
-        print(f"  today:    {t_old:7.2f} s ({runs / t_old:6.1f} runs/s), failures {f_old}")
-        print(f"  ratio today/compiled {t_old / t_new:.2f}; in today's time for 200 runs "
-              f"({200 * per_old:.1f} s) the compiled engine runs {in_200:.0f} "
-              f"(linear scaling); rms errors agree to {rel:.1e} (relative, max)")
+        print(f"  compiled: {t_new:7.2f} s ({runs / t_new:6.1f} runs/s), failures {f_new}; "
+              f"on the {int(ok.sum())} runs both finish: {each_new[ok].sum():.2f} s")
+        print(f"  today:    {t_old:7.2f} s ({runs / t_old:6.1f} runs/s), failures {f_old}; "
+              f"on the {int(ok.sum())} runs both finish: {each_old[ok].sum():.2f} s")
+        print(f"  ratio today/compiled {t_old / t_new:.2f} (all runs), "
+              f"{each_old[ok].sum() / each_new[ok].sum():.2f} (runs both finish); in today's "
+              f"time for 200 runs the compiled engine runs {200 * t_old / t_new:.0f} (linear "
+              f"scaling); rms errors agree to {rel:.1e} (relative, max)")
+        if args.main:
+            each_main, _, f_main, e_main = study_checkout(args.main, n)
+            t_main = float(each_main.sum())
+            ok = ~(np.isnan(e_new) | np.isnan(e_main))
+            rel = float(np.max(np.abs(e_new[ok] - e_main[ok]) / e_main[ok]))
+            print(f"  {args.main}: {t_main:7.2f} s ({runs / t_main:6.1f} runs/s), failures "
+                  f"{f_main}; ratio {args.main}/compiled {t_main / t_new:.2f}: in its time for "
+                  f"200 runs the compiled engine runs {200 * t_main / t_new:.0f}; rms errors "
+                  f"agree to {rel:.1e}")
+            both = ok & ~np.isnan(e_main)
+            print(f"  on the {int(both.sum())} runs all finish: {args.main} "
+                  f"{each_main[both].sum():.2f} s, compiled {each_new[both].sum():.2f} s, ratio "
+                  f"{each_main[both].sum() / each_new[both].sum():.2f}")
     return 0
 
 

@@ -39,6 +39,7 @@ SCRIPTS = {
     "reproduce.py": ["--repeat", "5"],
     "scale.py": ["--sizes", "100", "1000", "--sim-states", "0"],
     "startup.py": ["--repeat", "3"],
+    "compiled.py": ["--repeat", "3"],
 }
 TITLES = {
     "derive.py": "Derivation time against graph size",
@@ -49,6 +50,7 @@ TITLES = {
     "closedloop.py": "The paper's closed loops: build and compile, cold and cached",
     "reproduce.py": "The fig6b closed loop against the open-loop plant: times real time",
     "scale.py": "Large models: formulate, matrices, compile, sparse simulation",
+    "compiled.py": "The compiled integration path against today's and a Python-driven odeint",
 }
 
 

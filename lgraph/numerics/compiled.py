@@ -152,9 +152,9 @@ def _f(t, z, dz, data):
     {scale_out}
 
 
-def _grid(te, Y, D, G):
-    """The algebraic unknowns at the output points (``G``, NaN where the kernel fails): the
-    warm starts after a kernel call there are the block solutions."""
+def _grid(te, Y, D, G, UG):
+    """The algebraic unknowns (``G``, NaN where the kernel fails: the warm starts after a
+    kernel call are the block solutions) and the inputs (``UG``) at the output points."""
     U = D[{ou}:{ou_end}]
     F = _np.empty({n})
     for k in range(len(te)):
@@ -167,6 +167,8 @@ def _grid(te, Y, D, G):
             st = -1
         for j in range({nz}):
             G[k, j] = D[{ow} + j] if st == 0 else _np.nan
+        for j in range({nu}):
+            UG[k, j] = U[j]
 '''
 
 
@@ -202,7 +204,7 @@ class CompiledRun:
         mod_name = spec.cache["jit_module"][0].__name__
         text = _TEMPLATE.format(
             kernel=mod_name, inputs=src_u, nd=nd, n=n, ox=ox, ox_end=ox + n, ou=ou,
-            ou_end=ou + nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
+            ou_end=ou + nu, nu=nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
             ok_end=ok + nK, ow=ow, ow_end=nd,
             scale_in=f" * D[{oa} + i]" if scaled else "",
             scale_out=(f"else:\n        for i in range({n}):\n            F[i] /= D[{oa} + i]"
@@ -233,15 +235,17 @@ class CompiledRun:
         D[L["ow"]:] = run.W
         return D
 
-    def guesses(self, D: np.ndarray, te: np.ndarray, Y: np.ndarray) -> np.ndarray:
-        """The algebraic unknowns at the output points by the compiled kernel (``len(te) x
-        n_z``, NaN where it fails): the starting values of the output step, which checks and
-        polishes them (:func:`lgraph.numerics.grid.solve_on_grid`) as it does the recorded
-        guesses of today's path."""
+    def on_grid(self, D: np.ndarray, te: np.ndarray, Y: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """``(Z, U)``: the algebraic unknowns (``len(te) x n_z``, NaN where the kernel
+        fails) and the inputs (then the input derivatives) at the output points, by the
+        compiled code. The kernel's block solutions meet the convergence test of the output
+        step (:func:`lgraph.numerics.grid.solve_on_grid`, the same ``RRES``); rows with NaN
+        are solved there."""
         G = np.empty((len(te), self.nz))
-        if self.nz:
-            self._grid(np.ascontiguousarray(te, dtype=float), np.ascontiguousarray(Y), D, G)
-        return G
+        UG = np.empty((len(te), self.layout["nu"]))
+        self._grid(np.ascontiguousarray(te, dtype=float), np.ascontiguousarray(Y), D, G, UG)
+        return G, UG
 
     def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
                   atol) -> tuple[np.ndarray | None, str]:

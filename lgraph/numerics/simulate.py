@@ -260,9 +260,9 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
     if Y is None:
         return why
     start = _time.perf_counter()
-    guess = cr.guesses(D, te, Y)
+    Z, U = cr.on_grid(D, te, Y)
     run.W[:] = D[cr.layout["ow"]:]  # the warm starts where the run ended
-    result = _assemble(run, te, Y, inp, guess)
+    result = _assemble(run, te, Y, inp, Z, U=U, solved=bool(np.all(np.isfinite(Z))))
     out_time = _time.perf_counter() - start
     result = replace(result, solver=SolverRecord(**compiled.record(D[1]), wall_time=wall,
                                                  output_time=out_time, rtol=rtol, atol=at))
@@ -272,12 +272,17 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
 
 # ---------------------------------------------------------------------------- integrators
 def _assemble(run: Run, te: np.ndarray, Y: np.ndarray, inp: InputSet,
-              guess: np.ndarray | None = None) -> SimulationResult:
+              guess: np.ndarray | None = None, *, U: np.ndarray | None = None,
+              solved: bool = False) -> SimulationResult:
+    """The result from the states on the grid; ``guess``: the algebraic unknowns to start
+    from (``solved``: they are the solutions, as the compiled engine's are); ``U``: the
+    inputs on the grid where they are known."""
     model = run.model
     n = len(te)
-    U = (np.tile(np.asarray(inp.constant, dtype=float), (n, 1)) if inp.constant is not None
-         else np.array([inp.vector(float(ti)) for ti in te], dtype=float).reshape(n, -1))
-    Z = run.algebraic_on_grid(te, Y, U, guess)
+    if U is None:
+        U = (np.tile(np.asarray(inp.constant, dtype=float), (n, 1)) if inp.constant is not None
+             else np.array([inp.vector(float(ti)) for ti in te], dtype=float).reshape(n, -1))
+    Z = guess if solved else run.algebraic_on_grid(te, Y, U, guess)
     Yout = model.outputs_on_grid(te, Y, U, Z)
     data: dict[str, np.ndarray] = {}
     info: dict[str, VariableInfo] = {}
