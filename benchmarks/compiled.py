@@ -130,7 +130,7 @@ def integration_only(model, x0, inputs):
 
     def new():
         D = cr.data(model, model.new_run(), 1e-9)
-        Y, why = cr.integrate(D, y0, TE, (0.0, T_END), inp.breakpoints, rtol=1e-6, atol=1e-9)
+        Y, why, _ = cr.integrate(D, y0, TE, (0.0, T_END), inp.breakpoints, rtol=1e-6, atol=1e-9)
         assert Y is not None, why
         return Y
 

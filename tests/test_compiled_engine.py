@@ -190,6 +190,8 @@ def test_servo_open_loop_with_a_current_step_equals_todays_path():
                           rtol=1e-10, atol=1e-13)
     old = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, rtol=1e-10, atol=1e-13)
     assert_same_run(new, old, model.states, 1e-7)  # measured 1.7e-9
+    # the algebraic unknowns on the grid come from the compiled kernel: the same solutions
+    assert_same_run(new, old, model.algebraic, 1e-7)
     # the rod moved: the comparison is not of two resting states
     assert abs(new["x_p"][-1] - new["x_p"][0]) > 1e-3
     # at the default tolerances too, to the global error LSODA keeps at rtol 1e-6

@@ -91,16 +91,19 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian) -> lis
     return why
 
 
-def _input_source(inputs) -> tuple[str, list[float]]:
+def _input_source(inputs, held=()) -> tuple[str, list[float]]:
     """The generated ``_u(t, U)`` that fills the time-varying inputs (and input
-    derivatives), and the values of the constant ones (``nan`` where ``_u`` writes)."""
+    derivatives), and the values of the constant ones (``nan`` where ``_u`` writes, and for
+    the ``held`` inputs, which the caller sets before each segment)."""
     import sympy as sp
 
     from lgraph.equations.state_equations import t as T
     from lgraph.numerics.printer import JitPrinter
     from lgraph.numerics.signals import symbolic_form
 
-    forms = [symbolic_form(s) for s in inputs.signals]
+    forms = [sp.nan if k in held else symbolic_form(s) for k, s in enumerate(inputs.signals)]
+    if any(i in held for i in inputs.derivative_of):  # pragma: no cover - never requested
+        raise SimulationError("a held input has no derivative")
     exprs = forms + [sp.diff(forms[i], T) for i in inputs.derivative_of]
     pr = JitPrinter({T: "t"})
     lines, const = ["def _u(t, U):"], []
@@ -108,6 +111,8 @@ def _input_source(inputs) -> tuple[str, list[float]]:
         e = e.replace(sp.DiracDelta, lambda *a: sp.S.Zero)  # as the sources' own derivatives
         if e.free_symbols:
             lines.append(f"    U[{k}] = {pr.doprint(e)}")
+            const.append(math.nan)
+        elif e is sp.nan:
             const.append(math.nan)
         else:
             const.append(float(e))
@@ -127,15 +132,16 @@ _kern = None  # the model's compiled right-hand side, set before compilation
 
 def _f(t, z, dz, data):
     D = _carray(data, ({nd},))
-    F = _carray(dz, ({n},))
-    Z = _carray(z, ({n},))
-    x = D[{ox}:{ox_end}]
-    for i in range({n}):
-        x[i] = Z[i]{scale_in}
+    dZ = _carray(dz, ({m},))
+    Z = _carray(z, ({m},))
     if D[0] != 0.0:  # the run is handed back: let LSODA finish at once
-        for i in range({n}):
-            F[i] = 0.0
+        for i in range({m}):
+            dZ[i] = 0.0
         return
+    x = D[{ox}:{ox_end}]
+    F = D[{of}:{of_end}]
+    for i in range({m}):
+        x[i] = Z[i]{scale_in}
     U = D[{ou}:{ou_end}]
     D[1] += 1.0
     st = -1
@@ -147,9 +153,11 @@ def _f(t, z, dz, data):
     if st != 0:
         D[0] = st
         D[2] = t
-        for i in range({n}):
-            F[i] = 0.0
-    {scale_out}
+        for i in range({m}):
+            dZ[i] = 0.0
+    else:
+        for i in range({m}):
+            dZ[i] = F[i]{scale_out}
 
 
 def _grid(te, Y, D, G, UG):
@@ -181,34 +189,37 @@ class CompiledRun:
     warm starts.
     """
 
-    def __init__(self, model, inputs, scaled: bool):
+    def __init__(self, model, inputs, scaled: bool, integrated: int | None = None,
+                 held: tuple[int, ...] = ()):
         import numba
         from numbalsoda import lsoda_sig
 
         from lgraph.numerics import jit
 
         n = model.n_states
+        m = n if integrated is None else int(integrated)
         nu = len(model.inputs) + len(model.input_derivatives)
         nP, nK = len(model.parameter_vector), len(model.derived_constants)
         nW = len(model.new_run().W)
         oa = 3
-        ox = oa + n
-        ou = ox + n
+        ox = oa + m
+        of = ox + n
+        ou = of + n
         op = ou + nu
         ok = op + nP
         ow = ok + nK
         nd = ow + nW
-        src_u, self.constant_inputs = _input_source(inputs)
+        src_u, self.constant_inputs = _input_source(inputs, held)
         kernel = model.compiled_rhs()
         spec = model._spec
         mod_name = spec.cache["jit_module"][0].__name__
         text = _TEMPLATE.format(
-            kernel=mod_name, inputs=src_u, nd=nd, n=n, ox=ox, ox_end=ox + n, ou=ou,
+            kernel=mod_name, inputs=src_u, nd=nd, n=n, m=m, ox=ox, ox_end=ox + n, of=of,
+            of_end=of + n, ou=ou,
             ou_end=ou + nu, nu=nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
             ok_end=ok + nK, ow=ow, ow_end=nd,
             scale_in=f" * D[{oa} + i]" if scaled else "",
-            scale_out=(f"else:\n        for i in range({n}):\n            F[i] /= D[{oa} + i]"
-                       if scaled else ""))
+            scale_out=f" / D[{oa} + i]" if scaled else "")
         module, in_file = jit._load(text, f"{model.name} (compiled engine)")
         module._kern = kernel
         # numpy's error model: a division by zero in an input gives inf, which the kernel's
@@ -219,7 +230,7 @@ class CompiledRun:
         self._grid = numba.njit(cache=in_file, error_model="python")(module._grid)
         self.nz = len(model.algebraic)
         self.address = self.cfunc.address
-        self.layout = dict(n=n, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
+        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
         self.scaled = scaled
 
     def data(self, model, run, atol) -> np.ndarray:
@@ -228,7 +239,7 @@ class CompiledRun:
         L = self.layout
         D = np.zeros(L["nd"])
         if self.scaled:
-            D[L["oa"]: L["oa"] + L["n"]] = atol
+            D[L["oa"]: L["oa"] + L["m"]] = atol
         D[L["ou"]: L["ou"] + L["nu"]] = self.constant_inputs
         D[L["op"]: L["ok"]] = model.parameter_vector
         D[L["ok"]: L["ow"]] = model.derived_constants
@@ -248,9 +259,9 @@ class CompiledRun:
         return G, UG
 
     def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
-                  atol) -> tuple[np.ndarray | None, str]:
+                  atol) -> tuple[np.ndarray | None, str, np.ndarray | None]:
         """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
-        a kernel status or an LSODA failure)."""
+        a kernel status or an LSODA failure), and the state at ``t_span[1]``."""
         L = self.layout
         t0, tf = float(t_span[0]), float(t_span[1])
         eps = 1e-12 * max(1.0, abs(tf))
@@ -271,11 +282,11 @@ class CompiledRun:
                 status = int(D[0])
                 what = ("a non-finite value or a math error" if status < 0 else
                         f"algebraic block {status - 1} needs the fallback solver")
-                return None, (f"the compiled kernel reported {what} at t = {D[2]:.9g} s")
+                return None, f"the compiled kernel reported {what} at t = {D[2]:.9g} s", None
             if not ok or not np.all(np.isfinite(usol[-1])):
                 reached = int(np.sum(np.all(np.isfinite(usol), axis=1)))
                 return None, ("numbalsoda's LSODA stopped after output time "
-                              f"{times[max(reached - 1, 0)]:.9g} s")
+                              f"{times[max(reached - 1, 0)]:.9g} s"), None
             seg = usol * scale if self.scaled else usol
             # points within rounding of an edge are the edge's state; the others are inner
             # points, in order
@@ -283,8 +294,8 @@ class CompiledRun:
             where[where < 0] = 1 + np.arange(len(inner))
             rows.extend(seg[where])
             z = usol[-1].copy()
-        Y = np.array(rows, dtype=float).reshape(len(te), L["n"])
-        return Y, ""
+        Y = np.array(rows, dtype=float).reshape(len(te), L["m"])
+        return Y, "", (z * scale if self.scaled else z)
 
 
 @functools.cache
@@ -306,16 +317,21 @@ def _driver():
     return drive
 
 
-def prepare(model, inputs, atol) -> CompiledRun:
+def prepare(model, inputs, atol, *, integrated: int | None = None,
+            held: tuple[int, ...] = ()) -> CompiledRun:
     """The :class:`CompiledRun` of ``model`` for these inputs and tolerances (made once per
     compiled model, input forms and scalar-or-vector ``atol``; parameter values and constant
-    input values are data, so sweeps over them reuse it)."""
+    input values are data, so sweeps over them reuse it). ``integrated``: integrate only the
+    first that many states (the others are zero: a closed loop's probes); ``held``: inputs
+    set by the caller before each segment (a closed loop's held outputs)."""
     from lgraph.numerics.signals import symbolic_form
 
     scaled = np.ndim(atol) != 0
-    forms = tuple(str(symbolic_form(s)) if not hasattr(s, "constant") else "const"
-                  for s in inputs.signals)
-    key = ("compiled_engine", forms, tuple(inputs.derivative_of), scaled)
+    forms = []
+    for k, sig in enumerate(inputs.signals):
+        e = None if k in held else symbolic_form(sig)
+        forms.append("held" if k in held else "const" if not e.free_symbols else str(e))
+    key = ("compiled_engine", tuple(forms), tuple(inputs.derivative_of), scaled, integrated)
     cache = model._spec.cache
     hit = cache.get(key)
     if hit is None:
@@ -323,7 +339,7 @@ def prepare(model, inputs, atol) -> CompiledRun:
             hit = cache.get(key)
             if hit is None:
                 try:
-                    hit = CompiledRun(model, inputs, scaled)
+                    hit = CompiledRun(model, inputs, scaled, integrated, tuple(held))
                 except Exception as exc:  # numba's coverage of the generated input code
                     raise SimulationError(
                         f"the compiled engine cannot compile {model.name!r} with these "

@@ -255,7 +255,7 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
     cr = compiled.prepare(model, inp, at)
     D = cr.data(model, run, at)
     start = _time.perf_counter()
-    Y, why = cr.integrate(D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at)
+    Y, why, _ = cr.integrate(D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at)
     wall = _time.perf_counter() - start
     if Y is None:
         return why
