@@ -215,3 +215,33 @@ def test_fig6b_closed_loop_equals_todays_path():
         new = m.simulate(1.0, x0=x0, t_eval=11, engine="compiled", rtol=1e-10, atol=1e-13)
         old = m.simulate(1.0, x0=x0, t_eval=11, rtol=1e-10, atol=1e-13)
         assert_same_run(new, old, new.states, 1e-7)  # measured 5e-10 and 8e-10
+
+
+def test_a_discrete_controller_runs_segment_wise_in_compiled_code():
+    """A 1 kHz discrete PD (zero-order hold) on the mass-spring-damper: each segment between
+    samples by the compiled engine, the sampling in Python; the samples are the sampled-data
+    recursion of the continuous plant, as with today's path."""
+    from lgraph.blocks import DiscretePID
+
+    g = lgraph.LinearGraph("msd")
+    g.add_through_source("F", "translational", ("ground", "m"), "F_in")
+    g.add_A("M", "translational", ("m", "ground"), "m")
+    g.add_D("B", "translational", ("m", "ground"), "1/b")
+    g.add_T("K", "translational", ("m", "ground"), "1/k")
+    g.add_displacement("x", "translational", ("m", "ground"))
+    d = Diagram("dpd")
+    plant = d.plant(g.formulate())
+    ctl = DiscretePID("pd", "k_p", kd="k_d", sample_time=1e-3, derivative_on="measurement")
+    d.connect(Step("r", 0.01), ctl["r"])
+    d.connect(plant["x"], ctl["y"])
+    d.connect(ctl, plant["F_in"])
+    m = d.build().compile(MSD, backend="numba", cache=False, ignore_unknown=True)
+    t = np.linspace(0.0, 0.2, 201)
+    new = m.simulate(0.2, t_eval=t, engine="compiled", **TIGHT)
+    old = m.simulate(0.2, t_eval=t, **TIGHT)
+    assert new.solver.method.startswith("numbalsoda") and old.solver.method == "odeint"
+    assert new.solver.message.endswith("200 segments")
+    assert np.max(np.abs(new["x"] - old["x"])) < 1e-9 * np.max(np.abs(old["x"]))
+    assert np.allclose(new["pd.u"], old["pd.u"], rtol=1e-7, atol=1e-9)
+    # the held output is piecewise constant: the plant's input jumps only at the samples
+    assert np.max(np.abs(old["x"])) > 1e-3

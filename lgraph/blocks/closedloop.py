@@ -410,8 +410,9 @@ class ClosedLoopModel:
         engine : {"scipy", "compiled"}
             As :func:`lgraph.numerics.simulate`: ``"compiled"`` integrates a loop of
             continuous (symbolic) blocks in compiled code, the controller inside the same
-            kernel as the plant. Loops with discrete or Python blocks run segment-wise by
-            ``"scipy"`` (a one-line warning says so).
+            kernel as the plant. Loops with discrete blocks run segment-wise, each segment
+            in compiled code; loops with Python blocks by ``"scipy"`` (a one-line warning
+            says so).
 
         Returns
         -------
@@ -442,17 +443,9 @@ class ClosedLoopModel:
         if not self.closed_loop.symbolic or not self.model.n_states:
             if isinstance(x0, str):
                 raise InputError("x0='steady' needs a loop of symbolic blocks only; give values")
-            if engine == "compiled":
-                from lgraph.numerics import compiled
-
-                compiled.note([f"closed loop {self.name!r} has discrete or Python blocks "
-                               "(segment-wise integration is not compiled yet)"])
-            elif engine != "scipy":
-                raise InputError(f"engine={engine!r}: use 'scipy' (the default) or "
-                                 "'compiled'")
             return run_shell(self, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                              rtol=rtol, atol=atol, max_step=max_step, first_step=first_step,
-                             jacobian=jacobian, progress=progress)
+                             jacobian=jacobian, progress=progress, engine=engine)
         mapping = dict(self.input_signals)
         given = {str(k): v for k, v in (inputs or {}).items()}
         ext = set(self.closed_loop.external_inputs)

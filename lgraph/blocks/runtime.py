@@ -226,15 +226,40 @@ class _Shell:
         return [v for b in self.discrete for v in self.dstate[b.name]]
 
 
+def _compiled_segment(clm, sh: _Shell, atol_v, options: dict):
+    """The compiled engine's segment solver for this run, or None (with the one-line note)
+    where it cannot take it."""
+    from lgraph.numerics import compiled
+
+    held = tuple(k for k, s in enumerate(sh.inset.signals) if isinstance(s, Slot))
+    why = compiled.unsupported(clm.model, sh.inset, held=held, **options)
+    if sh.python:
+        why.append(f"closed loop {clm.name!r} has Python blocks")
+    if why:
+        compiled.note(why)
+        return None
+    cr = compiled.prepare(clm.model, sh.inset, atol_v, integrated=sh.nc, held=held)
+    D = cr.data(clm.model, sh.run, atol_v)
+    return compiled.shell_segment(cr, D, [(k, sh.inset.signals[k]) for k in held])
+
+
 def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
               first_step=None, jacobian: bool = True,
-              progress: bool | None = None) -> SimulationResult:
-    """Simulate a closed loop with discrete or Python blocks (see the module notes)."""
+              progress: bool | None = None, engine: str = "scipy") -> SimulationResult:
+    """Simulate a closed loop with discrete or Python blocks (see the module notes);
+    ``engine="compiled"``: each segment by the compiled engine
+    (:mod:`lgraph.numerics.compiled`), the sampling in Python between segments."""
     check_option(progress)
     sh = _Shell(clm, inputs)
     t0, tf, te = time_grid(t_span, t_eval)
     y = np.array(clm.initial_vector(x0, sh), dtype=float)
     atol_v = clm.tolerance_vector(atol, sh)
+    segment = None
+    if engine == "compiled":
+        segment = _compiled_segment(clm, sh, atol_v, dict(
+            method=method, max_step=max_step, first_step=first_step, jacobian=jacobian))
+    elif engine != "scipy":
+        raise InputError(f"engine={engine!r}: use 'scipy' (the default) or 'compiled'")
     acting = dict(sample_instants(sh.discrete, t0, tf))
     keys = sorted(acting)
     rows_u, rows_d = [], []
@@ -250,15 +275,29 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
         rows_d.append(sh.discrete_row())
 
     start = _time.perf_counter()
-    with tracked(sh.rhs, te, progress=progress,
-                 description=f"simulating {clm.name!r} to t = {tf:g} s") as rhs:
-        Y, rec = integrate(rhs, sh.jac_discrete if jacobian and not sh.python else None, y, te,
-                           t_span=(t0, tf), method=method, rtol=rtol, atol=atol_v,
-                           max_step=max_step, first_step=first_step,
-                           breakpoints=sh.inset.breakpoints, instants=keys,
-                           at_instant=at_instant, at_output=at_output,
-                           names=clm.state_names(sh))
+    try:
+        with tracked(sh.rhs, te, progress=progress,
+                     description=f"simulating {clm.name!r} to t = {tf:g} s") as rhs:
+            Y, rec = integrate(rhs, sh.jac_discrete if jacobian and not sh.python else None,
+                               y, te, t_span=(t0, tf), method=method, rtol=rtol,
+                               atol=atol_v, max_step=max_step, first_step=first_step,
+                               breakpoints=sh.inset.breakpoints, instants=keys,
+                               at_instant=at_instant, at_output=at_output,
+                               names=clm.state_names(sh), segment=segment)
+    except Exception as exc:
+        from lgraph.numerics.compiled import HandBack
+
+        if not isinstance(exc, HandBack):
+            raise
+        res = run_shell(clm, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
+                        rtol=rtol, atol=atol, max_step=max_step, first_step=first_step,
+                        jacobian=jacobian, progress=progress)
+        message = (f"{res.solver.message}; the compiled engine handed the run to odeint: "
+                   f"{exc.args[0]}")
+        return replace(res, solver=replace(res.solver, message=message))
     wall = _time.perf_counter() - start
+    if segment is not None:
+        rec.update(method="numbalsoda LSODA (compiled)", n_steps=-1, n_jac=-1, n_lu=-1)
     start = _time.perf_counter()
     res = _assemble(clm, sh, np.asarray(te, dtype=float), Y, np.array(rows_u),
                     np.array(rows_d))

@@ -47,7 +47,8 @@ import numpy as np
 
 from lgraph.numerics.errors import SimulationError
 
-__all__ = ["ENGINES", "CompiledRun", "available", "prepare", "unsupported"]
+__all__ = ["ENGINES", "CompiledRun", "HandBack", "available", "prepare", "shell_segment",
+           "unsupported"]
 
 #: Values of ``simulate(..., engine=...)``.
 ENGINES = ("scipy", "compiled")
@@ -63,9 +64,11 @@ def available() -> bool:
     return importlib.util.find_spec("numbalsoda") is not None
 
 
-def unsupported(model, inputs, *, method, max_step, first_step, jacobian) -> list[str]:
+def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
+                held: tuple[int, ...] = ()) -> list[str]:
     """Why ``model`` with these inputs and options cannot take the compiled path (empty: it
-    can). ``inputs`` is the run's :class:`~lgraph.numerics.signals.InputSet`."""
+    can). ``inputs`` is the run's :class:`~lgraph.numerics.signals.InputSet`; ``held``: the
+    indices of inputs the caller sets per segment."""
     from lgraph.numerics.signals import symbolic_form
 
     why = []
@@ -83,8 +86,9 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian) -> lis
             why.append(f"option {opt}={val!r} has no equivalent in numbalsoda's LSODA")
     if not jacobian:
         why.append("option jacobian=False: numbalsoda's LSODA always differences")
-    python_inputs = [n for n, s in zip(inputs.names, inputs.signals, strict=True)
-                     if symbolic_form(s) is None]
+    python_inputs = [n for k, (n, s) in enumerate(zip(inputs.names, inputs.signals,
+                                                      strict=True))
+                     if k not in held and symbolic_form(s) is None]
     if python_inputs:
         why.append("inputs given as Python callables: " + ", ".join(python_inputs)
                    + " (give lgraph.blocks sources such as Step or Sine to compile them)")
@@ -346,6 +350,30 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
                         f"inputs: {exc}; use engine='scipy'") from exc
                 cache[key] = hit
     return hit
+
+
+class HandBack(Exception):  # noqa: N818  (not an error: a run goes to today's path)
+    """Raised by a compiled segment that cannot finish (its reason is ``args[0]``)."""
+
+
+def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]]):
+    """A segment solver for :func:`lgraph.numerics.integrator.integrate` (its ``segment``)
+    by ``cr``: the held inputs (``(index, slot)``; ``slot.v`` the value) are copied into
+    ``D`` at the start of each segment; :class:`HandBack` where it cannot finish."""
+    ou = cr.layout["ou"]
+
+    def solve(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max_step,
+              first_step, counts, names, y0, **_):
+        for k, slot in held:
+            D[ou + k] = slot.v
+        Y, why, y_end = cr.integrate(D, y, np.asarray(pts, dtype=float), (a, b), tcrit,
+                                     rtol=rtol, atol=atol)
+        if Y is None:
+            raise HandBack(why)
+        counts["n_rhs"] = int(D[1])
+        return Y, y_end, ""
+
+    return solve
 
 
 def note(reasons: list[str]) -> None:

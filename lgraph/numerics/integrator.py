@@ -46,6 +46,7 @@ def integrate(
     names: Sequence[str] | None = None,
     sparse_jac: bool = False,
     band: tuple[int, int] | None = None,
+    segment: Callable | None = None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Integrate ``y' = fun(t, y)`` over ``t_span`` in segments; the states at ``t_eval``.
 
@@ -88,6 +89,9 @@ def integrate(
     band : (int, int), optional
         ``(ml, mu)``, the lower and upper bandwidth of ``jac``: odeint (LSODA) gets the
         Jacobian in banded form (banded LU).
+    segment : callable, optional
+        A solver of one segment in place of odeint's, with its signature (the compiled
+        engine's, :func:`lgraph.numerics.compiled.shell_segment`).
 
     Returns
     -------
@@ -126,6 +130,8 @@ def integrate(
     solve = _odeint_segment if method is None or (
         isinstance(method, str) and method.lower() == "odeint") else _ivp_segment
     cls = None if solve is _odeint_segment else _solver_class(method)
+    if segment is not None:
+        solve, cls = segment, None
     jac, jac_options = _solver_jacobian(jac, cls, sparse_jac, band)
     counts = {"n_steps": 0, "n_rhs": 0, "n_jac": 0, "n_lu": 0, "stiff": 0, "lsoda": 0}
     rows: list[np.ndarray] = []
