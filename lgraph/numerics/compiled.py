@@ -352,7 +352,7 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
     return hit
 
 
-class HandBack(Exception):  # noqa: N818  (not an error: a run goes to today's path)
+class HandBack(Exception):
     """Raised by a compiled segment that cannot finish (its reason is ``args[0]``)."""
 
 
