@@ -205,7 +205,8 @@ def cmd_simulate(args) -> int:
         x0, inputs = None, target.inputs(eqs, given)
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
                             method=None if args.method == "odeint" else args.method,
-                            rtol=args.rtol, atol=args.atol, t_eval=args.points)
+                            rtol=args.rtol, atol=args.atol, t_eval=args.points,
+                            engine=args.engine)
     text = (json.dumps(res.to_dict(), indent=1) + "\n" if args.format == "json"
             else res.to_csv(units=True))
     if args.output:
@@ -397,6 +398,10 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
                            help="right-hand side: auto (default: Python unless "
                            "LGRAPH_BACKEND says numba), python, or numba")
+            s.add_argument("--engine", choices=("scipy", "compiled"), default="scipy",
+                           help="integration path: scipy (default) or compiled (no Python "
+                           "between steps; needs --backend numba and "
+                           "lgraph-dynamics[compiled])")
         s.set_defaults(func=func)
     from lgraph.cli.sweep import add_parser as add_sweep
 

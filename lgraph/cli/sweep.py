@@ -145,6 +145,8 @@ def cmd_sweep(args) -> int:
     store = args.store or (args.out if suffix in STORE_SUFFIXES else None)
     options = {"t_eval": args.points, "rtol": args.rtol, "atol": args.atol,
                "method": None if args.integrator == "odeint" else args.integrator}
+    if args.engine != "scipy":  # only when asked: the options of a study stay as they were
+        options["engine"] = args.engine
     tgt = _study_target(args, args.metric, options)
     executor: Any = "serial" if args.workers == 1 else None
     client = None
@@ -250,4 +252,6 @@ def add_parser(sub, file_help: str, add_set) -> None:
                    "(system default)")
     s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
                    help="right-hand side backend, as for lgraph simulate")
+    s.add_argument("--engine", choices=("scipy", "compiled"), default="scipy",
+                   help="integration path, as for lgraph simulate")
     s.set_defaults(func=cmd_sweep)

@@ -196,9 +196,13 @@ class CompiledRun:
     def __init__(self, model, inputs, scaled: bool, integrated: int | None = None,
                  held: tuple[int, ...] = ()):
         import numba
-        from numbalsoda import lsoda_sig
 
         from lgraph.numerics import jit
+
+        # numbalsoda's lsoda_sig: void(t, u*, du*, data*)
+        lsoda_sig = numba.types.void(numba.types.double, numba.types.CPointer(numba.types.double),
+                                     numba.types.CPointer(numba.types.double),
+                                     numba.types.CPointer(numba.types.double))
 
         n = model.n_states
         m = n if integrated is None else int(integrated)
@@ -281,7 +285,8 @@ class CompiledRun:
             pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
             inner = [float(p) for p in pts if a + eps < p < b - eps]
             times = np.array([a, *inner, b], dtype=float)
-            usol, ok = drive(self.address, z, times, D, float(rtol), a_scalar, MXSTEP)
+            usol, ok = drive(self.address, np.ascontiguousarray(z, dtype=float), times, D,
+                             float(rtol), a_scalar, MXSTEP)
             if D[0] != 0.0:
                 status = int(D[0])
                 what = ("a non-finite value or a math error" if status < 0 else
@@ -304,19 +309,31 @@ class CompiledRun:
 
 @functools.cache
 def _driver():
-    """The numba-compiled loop around numbalsoda's C++ LSODA (output rows preset to NaN, so
-    the rows it did not reach are recognisable)."""
-    import numba
-    from numbalsoda.driver import lsoda_wrapper
+    """The call of numbalsoda's C++ LSODA through ctypes (once per segment: nothing to
+    compile), output rows preset to NaN so the rows it did not reach are recognisable."""
+    import ctypes as ct
+    import platform
+    from pathlib import Path
 
-    @numba.njit
+    # the library numbalsoda.driver loads, loaded here: importing numbalsoda compiles its
+    # own numba solvers (about 4 s of CPU), none of which this path uses
+    folder = Path(importlib.util.find_spec("numbalsoda").origin).parent
+    name = {"Windows": "liblsoda.dll", "Darwin": "liblsoda.dylib"}.get(platform.system(),
+                                                                       "liblsoda.so")
+    lsoda_wrapper = ct.CDLL(str(folder / name)).lsoda_wrapper
+    lsoda_wrapper.argtypes = [ct.c_void_p, ct.c_int, ct.c_void_p, ct.c_void_p, ct.c_int,
+                              ct.c_void_p, ct.c_void_p, ct.c_double, ct.c_double, ct.c_int,
+                              ct.c_void_p]
+    lsoda_wrapper.restype = None
+
     def drive(address, z0, times, D, rtol, atol, mxstep):
         usol = np.full((len(times), len(z0)), np.nan)
         ok = np.zeros(1, np.int32)
-        u0 = z0.copy()
+        u0 = np.array(z0, dtype=float)
         lsoda_wrapper(address, len(u0), u0.ctypes.data, D.ctypes.data, len(times),
-                      times.ctypes.data, usol.ctypes.data, rtol, atol, mxstep, ok.ctypes.data)
-        return usol, ok[0] == 1
+                      times.ctypes.data, usol.ctypes.data, rtol, atol, mxstep,
+                      ok.ctypes.data)
+        return usol, bool(ok[0] == 1)
 
     return drive
 
@@ -339,6 +356,7 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
     cache = model._spec.cache
     hit = cache.get(key)
     if hit is None:
+        _driver()
         with _LOCK:
             hit = cache.get(key)
             if hit is None:
