@@ -21,7 +21,9 @@ What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
   with ``atol = 1``: LSODA's error weights ``rtol |z_i| + 1`` are ``(rtol |x_i| + atol_i) /
   atol_i``, the same test);
 - outputs on the requested grid (LSODA's own interpolation, as odeint), range constraints
-  (checked on the result, :mod:`lgraph.numerics.ranges`);
+  (checked on the result, :mod:`lgraph.numerics.ranges`, and inside the cfunc: a run that
+  leaves a declared range stops there and goes to today's path, which reports it as today;
+  without this a piston past its end stalls LSODA for up to a million steps);
 - failures: where the compiled kernel returns a status (a block that needs the Python
   fallback solver, a non-finite value) or LSODA gives up, the run is done again by today's
   path (after a status the cfunc returns zero derivatives, so LSODA finishes at once),
@@ -124,6 +126,38 @@ def _input_source(inputs, held=()) -> tuple[str, list[float]]:
     return "\n".join(lines) + "\n", const
 
 
+#: A declared range in generated code: the test of its value ``v``.
+_RANGE_TESTS = {"positive": "v > 0.0", "nonnegative": "v >= 0.0", "nonzero": "v != 0.0",
+                "fraction": "0.0 < v <= 1.0"}
+
+
+def _range_source(model) -> str:
+    """The generated ``_inside(t, x, U, P)``: False once a declared range constraint of the
+    run fails (a chamber volume at zero), so the compiled run stops there and goes to
+    today's path, whose report is the usual one. Constraints of other variables than the
+    states, inputs, parameters and time are checked on the result only, as today."""
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+    from lgraph.numerics.printer import JitPrinter
+
+    names = {T.name: "t"}
+    names.update({s: f"x[{i}]" for i, s in enumerate(model.states)})
+    names.update({u: f"U[{j}]" for j, u in enumerate(model.inputs)})
+    names.update({p: f"P[{k}]" for k, p in enumerate(model.parameter_names)})
+    lines = ["def _inside(t, x, U, P):"]
+    for c, used, _fn in model.run_constraints:
+        if c.kind not in _RANGE_TESTS or not set(used) <= set(names):
+            continue
+        table = {s: names[s.name] for s in c.expr.free_symbols}
+        code = JitPrinter({sp.Symbol(s.name): v for s, v in table.items()}).doprint(
+            c.expr.xreplace({s: sp.Symbol(s.name) for s in c.expr.free_symbols}))
+        lines += [f"    v = {code}", f"    if not ({_RANGE_TESTS[c.kind]}):",
+                  "        return False"]
+    lines.append("    return True")
+    return "\n".join(lines) + "\n"
+
+
 _TEMPLATE = '''
 # kernel: {kernel}
 import numpy as _np
@@ -133,6 +167,8 @@ _kern = None  # the model's compiled right-hand side, set before compilation
 
 
 {inputs}
+
+{ranges}
 
 def _f(t, z, dz, data):
     D = _carray(data, ({nd},))
@@ -154,6 +190,8 @@ def _f(t, z, dz, data):
         st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
     except Exception:
         st = -1
+    if st == 0 and not _inside(t, x, U, D[{op}:{op_end}]):
+        st = -2
     if st != 0:
         D[0] = st
         D[2] = t
@@ -222,8 +260,8 @@ class CompiledRun:
         spec = model._spec
         mod_name = spec.cache["jit_module"][0].__name__
         text = _TEMPLATE.format(
-            kernel=mod_name, inputs=src_u, nd=nd, n=n, m=m, ox=ox, ox_end=ox + n, of=of,
-            of_end=of + n, ou=ou,
+            kernel=mod_name, inputs=src_u, ranges=_range_source(model), nd=nd, n=n, m=m,
+            ox=ox, ox_end=ox + n, of=of, of_end=of + n, ou=ou,
             ou_end=ou + nu, nu=nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
             ok_end=ok + nK, ow=ow, ow_end=nd,
             scale_in=f" * D[{oa} + i]" if scaled else "",
@@ -234,6 +272,7 @@ class CompiledRun:
         # finite check reports (status -1)
         njit_u = numba.njit(cache=in_file, error_model="numpy")(module._u)
         module._u = njit_u
+        module._inside = numba.njit(cache=in_file, error_model="numpy")(module._inside)
         self.cfunc = numba.cfunc(lsoda_sig, cache=in_file, error_model="python")(module._f)
         self._grid = numba.njit(cache=in_file, error_model="python")(module._grid)
         self.nz = len(model.algebraic)
@@ -289,7 +328,8 @@ class CompiledRun:
                              float(rtol), a_scalar, MXSTEP)
             if D[0] != 0.0:
                 status = int(D[0])
-                what = ("a non-finite value or a math error" if status < 0 else
+                what = ("a declared range left" if status == -2 else
+                        "a non-finite value or a math error" if status < 0 else
                         f"algebraic block {status - 1} needs the fallback solver")
                 return None, f"the compiled kernel reported {what} at t = {D[2]:.9g} s", None
             if not ok or not np.all(np.isfinite(usol[-1])):
