@@ -245,3 +245,24 @@ def test_a_discrete_controller_runs_segment_wise_in_compiled_code():
     assert np.allclose(new["pd.u"], old["pd.u"], rtol=1e-7, atol=1e-9)
     # the held output is piecewise constant: the plant's input jumps only at the samples
     assert np.max(np.abs(old["x"])) > 1e-3
+
+
+def test_the_simulate_command_takes_the_engine_option(tmp_path, capsys):
+    import json
+
+    from lgraph.cli import main
+
+    out = {}
+    for engine in ("compiled", "scipy"):
+        path = tmp_path / f"{engine}.json"
+        assert main(["simulate", str(EXAMPLES / "quarter_car.toml"), "--t-end", "0.5",
+                     "--input", "v_r=0.1", "--points", "6", "--backend", "numba",
+                     "--engine", engine, "--rtol", "1e-10", "--atol", "1e-13", "--format",
+                     "json", "--output", str(path)]) == 0
+        out[engine] = json.loads(path.read_text())
+    assert out["compiled"]["solver"]["method"].startswith("numbalsoda")
+    assert out["scipy"]["solver"]["method"] == "odeint"
+    for name, values in out["scipy"]["signals"].items():
+        scale = max(abs(v) for v in values) or 1.0
+        assert np.allclose(out["compiled"]["signals"][name], values, rtol=0,
+                           atol=1e-7 * scale), name
