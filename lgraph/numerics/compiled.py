@@ -38,6 +38,7 @@ for (``max_step``, ``first_step``, a ``method``, ``jacobian=False``).
 from __future__ import annotations
 
 import functools
+import hashlib
 import importlib.util
 import itertools
 import math
@@ -257,8 +258,8 @@ class CompiledRun:
         nd = ow + nW
         src_u, self.constant_inputs = _input_source(inputs, held)
         kernel = model.compiled_rhs()
-        spec = model._spec
-        mod_name = spec.cache["jit_module"][0].__name__
+        # the generated text names the kernel's equations (its module is cached by its text)
+        mod_name = hashlib.sha256(model.source.encode()).hexdigest()[:24]
         text = _TEMPLATE.format(
             kernel=mod_name, inputs=src_u, ranges=_range_source(model), nd=nd, n=n, m=m,
             ox=ox, ox_end=ox + n, of=of, of_end=of + n, ou=ou,
@@ -393,7 +394,7 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
         e = None if k in held else symbolic_form(sig)
         forms.append("held" if k in held else "const" if not e.free_symbols else str(e))
     key = ("compiled_engine", tuple(forms), tuple(inputs.derivative_of), scaled, integrated)
-    cache = model._spec.cache
+    cache = model.compiled_cache
     hit = cache.get(key)
     if hit is None:
         _driver()

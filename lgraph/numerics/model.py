@@ -88,7 +88,8 @@ class NumericModel:
        parameter vector, ``K`` the derived constants, ``W`` a run's warm starts, ``F`` the
        result; a nonzero status hands the call to the Python code), or ``None``;
        :meth:`compiled_jac` the same for the Jacobian (split models:
-       :mod:`lgraph.numerics.jit_split`).
+       :mod:`lgraph.numerics.jit_split`); :attr:`compiled_cache`, a dict shared by every
+       model of one compilation, holds code built on them (the compiled engine's cfuncs).
     9. Diagnostics. :attr:`fallback_calls` counts the robust block solves after Newton gave
        way; :meth:`math_error` turns a math exception at a point into a
        :class:`~lgraph.numerics.errors.NonFiniteError` that names the point.
@@ -397,6 +398,11 @@ class NumericModel:
     @property
     def source(self) -> str:
         return self._spec.scalar_source
+
+    @property
+    def compiled_cache(self) -> dict:
+        """A dict shared by every model of one compilation (item 8 of the contract)."""
+        return self._spec.cache
 
     @property
     def n_states(self) -> int:
