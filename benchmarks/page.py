@@ -2,7 +2,7 @@
 
 Each script in ``benchmarks/`` (``derive.py``, ``simulate.py``, ``servo.py``,
 ``intermediates.py``, ``sweep.py``, ``closedloop.py``, ``reproduce.py``, ``scale.py``,
-``startup.py``, ``display_csv.py``, ``export.py``) runs in
+``startup.py``, ``display_csv.py``, ``export.py``, ``compiled.py``) runs in
 its own process, one after the other, in this single run, so the figures on the page were
 measured side by side on the same machine under the same load. The page records, per script,
 its printed table, its wall time and its peak memory (the largest resident set of the script's
@@ -41,6 +41,7 @@ SCRIPTS = {
     "startup.py": ["--repeat", "3"],
     "display_csv.py": [],
     "export.py": ["--calls", "20000", "--repeat", "3"],
+    "compiled.py": ["--repeat", "3"],
 }
 TITLES = {
     "derive.py": "Derivation time against graph size",
@@ -53,6 +54,7 @@ TITLES = {
     "scale.py": "Large models: formulate, matrices, compile, sparse simulation",
     "display_csv.py": "CSV in display units against CSV in SI",
     "export.py": "The servo as an FMU: right-hand side per call, export time",
+    "compiled.py": "The compiled integration path against today's and a Python-driven odeint",
 }
 
 

@@ -178,6 +178,8 @@ def cmd_sweep(args) -> int:
     store = args.store or (args.out if suffix in STORE_SUFFIXES else None)
     options = {"t_eval": args.points, "rtol": args.rtol, "atol": args.atol,
                "method": None if args.integrator == "odeint" else args.integrator}
+    if args.engine != "scipy":  # only when asked: the options of a study stay as they were
+        options["engine"] = args.engine
     tgt, du, units = _study_target(args, args.metric, options)
     executor: Any = "serial" if args.workers == 1 else None
     client = None
@@ -309,4 +311,6 @@ def add_parser(sub, file_help: str, add_set) -> None:
                    help="CSV output in display units, headed 'name [unit]' (e.g. --units "
                    "bar,mm; 'si': SI with units in the headers); without it the CSV has plain "
                    "SI columns; JSON, Parquet and the store stay SI")
+    s.add_argument("--engine", choices=("scipy", "compiled"), default="scipy",
+                   help="integration path, as for lgraph simulate")
     s.set_defaults(func=cmd_sweep)

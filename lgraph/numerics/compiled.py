@@ -1,0 +1,448 @@
+"""The compiled integration path: LSODA in C++ calling the numba kernels, no Python per step.
+
+``simulate(model, ..., engine="compiled")`` integrates a model compiled with
+``backend="numba"`` by the LSODA of `numbalsoda <https://github.com/Nicholaswogan/numbalsoda>`_
+(a C++ port of LSODA, optional extra ``compiled``), which calls a numba ``cfunc`` made here
+for the model and its inputs: the cfunc evaluates the built-in signal sources (constants and
+every signal with a symbolic form, :func:`lgraph.numerics.signals.symbolic_form`: the sources
+of :mod:`lgraph.blocks.sources` and hence the closed loops with continuous controllers, whose
+references are symbolic), calls the model's compiled right-hand side
+(:func:`lgraph.numerics.jit.jit_rhs`) and returns. Python runs once per segment between
+breakpoints of the inputs (LSODA restarts there, as ``solve_ivp`` does), never per step.
+
+What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
+
+- stiff-safe default: LSODA switches between Adams and BDF by itself, as odeint does;
+- the Jacobian: numbalsoda's LSODA takes none (it differences the right-hand side inside
+  the C++ loop, ``n + 1`` compiled calls per Jacobian); the analytic Jacobian is what the
+  scipy engines use;
+- tolerances: ``rtol`` and ``atol`` as given; a vector ``atol`` (numbalsoda takes one number)
+  is applied exactly by integrating the states scaled by their own ``atol`` (``z = x / atol``
+  with ``atol = 1``: LSODA's error weights ``rtol |z_i| + 1`` are ``(rtol |x_i| + atol_i) /
+  atol_i``, the same test);
+- outputs on the requested grid (LSODA's own interpolation, as odeint), range constraints
+  (checked on the result, :mod:`lgraph.numerics.ranges`, and inside the cfunc: a run that
+  leaves a declared range stops there and goes to today's path, which reports it as today;
+  without this a piston past its end stalls LSODA for up to a million steps);
+- failures: where the compiled kernel returns a status (a block that needs the Python
+  fallback solver, a non-finite value) or LSODA gives up, the run is done again by today's
+  path (after a status the cfunc returns zero derivatives, so LSODA finishes at once),
+  which gives the same numbers and the same reports naming time and state
+  (:mod:`lgraph.numerics.diagnose`); the solver record says so.
+
+What is not compiled (and goes to today's path, with a one-line warning): Python callable
+inputs, models compiled sparse (the linear split) and options numbalsoda has no equivalent
+for (``max_step``, ``first_step``, a ``method``, ``jacobian=False``).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.util
+import itertools
+import math
+import threading
+import warnings
+from typing import Any
+
+import numpy as np
+
+from lgraph.numerics.errors import SimulationError
+
+__all__ = ["ENGINES", "CompiledRun", "HandBack", "available", "prepare", "shell_segment",
+           "unsupported"]
+
+#: Values of ``simulate(..., engine=...)``.
+ENGINES = ("scipy", "compiled")
+
+#: Maximum LSODA steps between two output times (as :data:`lgraph.numerics.integrator.MXSTEP`).
+MXSTEP = 1_000_000
+
+_LOCK = threading.Lock()
+
+
+def available() -> bool:
+    """True if numbalsoda is installed (the optional extra ``compiled``)."""
+    return importlib.util.find_spec("numbalsoda") is not None
+
+
+def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
+                held: tuple[int, ...] = ()) -> list[str]:
+    """Why ``model`` with these inputs and options cannot take the compiled path (empty: it
+    can). ``inputs`` is the run's :class:`~lgraph.numerics.signals.InputSet`; ``held``: the
+    indices of inputs the caller sets per segment."""
+    from lgraph.numerics.signals import symbolic_form
+
+    why = []
+    if not available():
+        why.append("numbalsoda is not installed (pip install 'lgraph-dynamics[compiled]')")
+    if model.backend != "numba" or model.compiled_rhs() is None:
+        why.append(f"model {model.name!r} is not compiled with numba "
+                   "(compile(..., backend='numba'))")
+    if model.linear_split is not None:
+        why.append(f"model {model.name!r} is compiled sparse (the linear split has no "
+                   "compiled-engine kernel yet; compile(..., sparse=False))")
+    for opt, val in (("method", method), ("max_step", max_step), ("first_step", first_step)):
+        if val is not None and not (opt == "method" and isinstance(val, str)
+                                    and val.lower() == "odeint"):
+            why.append(f"option {opt}={val!r} has no equivalent in numbalsoda's LSODA")
+    if not jacobian:
+        why.append("option jacobian=False: numbalsoda's LSODA always differences")
+    python_inputs = [n for k, (n, s) in enumerate(zip(inputs.names, inputs.signals,
+                                                      strict=True))
+                     if k not in held and symbolic_form(s) is None]
+    if python_inputs:
+        why.append("inputs given as Python callables: " + ", ".join(python_inputs)
+                   + " (give lgraph.blocks sources such as Step or Sine to compile them)")
+    return why
+
+
+def _input_source(inputs, held=()) -> tuple[str, list[float]]:
+    """The generated ``_u(t, U)`` that fills the time-varying inputs (and input
+    derivatives), and the values of the constant ones (``nan`` where ``_u`` writes, and for
+    the ``held`` inputs, which the caller sets before each segment)."""
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+    from lgraph.numerics.printer import JitPrinter
+    from lgraph.numerics.signals import symbolic_form
+
+    forms = [sp.nan if k in held else symbolic_form(s) for k, s in enumerate(inputs.signals)]
+    if any(i in held for i in inputs.derivative_of):  # pragma: no cover - never requested
+        raise SimulationError("a held input has no derivative")
+    exprs = forms + [sp.diff(forms[i], T) for i in inputs.derivative_of]
+    pr = JitPrinter({T: "t"})
+    lines, const = ["def _u(t, U):"], []
+    for k, e in enumerate(exprs):
+        e = e.replace(sp.DiracDelta, lambda *a: sp.S.Zero)  # as the sources' own derivatives
+        if e.free_symbols:
+            lines.append(f"    U[{k}] = {pr.doprint(e)}")
+            const.append(math.nan)
+        elif e is sp.nan:
+            const.append(math.nan)
+        else:
+            const.append(float(e))
+    lines.append("    return 0")
+    return "\n".join(lines) + "\n", const
+
+
+#: A declared range in generated code: the test of its value ``v``.
+_RANGE_TESTS = {"positive": "v > 0.0", "nonnegative": "v >= 0.0", "nonzero": "v != 0.0",
+                "fraction": "0.0 < v <= 1.0"}
+
+
+def _range_source(model) -> str:
+    """The generated ``_inside(t, x, U, P)``: False once a declared range constraint of the
+    run fails (a chamber volume at zero), so the compiled run stops there and goes to
+    today's path, whose report is the usual one. Constraints of other variables than the
+    states, inputs, parameters and time are checked on the result only, as today."""
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+    from lgraph.numerics.printer import JitPrinter
+
+    names = {T.name: "t"}
+    names.update({s: f"x[{i}]" for i, s in enumerate(model.states)})
+    names.update({u: f"U[{j}]" for j, u in enumerate(model.inputs)})
+    names.update({p: f"P[{k}]" for k, p in enumerate(model.parameter_names)})
+    lines = ["def _inside(t, x, U, P):"]
+    for c, used, _fn in model.run_constraints:
+        if c.kind not in _RANGE_TESTS or not set(used) <= set(names):
+            continue
+        table = {s: names[s.name] for s in c.expr.free_symbols}
+        code = JitPrinter({sp.Symbol(s.name): v for s, v in table.items()}).doprint(
+            c.expr.xreplace({s: sp.Symbol(s.name) for s in c.expr.free_symbols}))
+        lines += [f"    v = {code}", f"    if not ({_RANGE_TESTS[c.kind]}):",
+                  "        return False"]
+    lines.append("    return True")
+    return "\n".join(lines) + "\n"
+
+
+_TEMPLATE = '''
+# kernel: {kernel}
+import numpy as _np
+from numba import carray as _carray
+
+_kern = None  # the model's compiled right-hand side, set before compilation
+
+
+{inputs}
+
+{ranges}
+
+def _f(t, z, dz, data):
+    D = _carray(data, ({nd},))
+    dZ = _carray(dz, ({m},))
+    Z = _carray(z, ({m},))
+    if D[0] != 0.0:  # the run is handed back: let LSODA finish at once
+        for i in range({m}):
+            dZ[i] = 0.0
+        return
+    x = D[{ox}:{ox_end}]
+    F = D[{of}:{of_end}]
+    for i in range({m}):
+        x[i] = Z[i]{scale_in}
+    U = D[{ou}:{ou_end}]
+    D[1] += 1.0
+    st = -1
+    try:
+        _u(t, U)
+        st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
+    except Exception:
+        st = -1
+    if st == 0 and not _inside(t, x, U, D[{op}:{op_end}]):
+        st = -2
+    if st != 0:
+        D[0] = st
+        D[2] = t
+        for i in range({m}):
+            dZ[i] = 0.0
+    else:
+        for i in range({m}):
+            dZ[i] = F[i]{scale_out}
+
+
+def _grid(te, Y, D, G, UG):
+    """The algebraic unknowns (``G``, NaN where the kernel fails: the warm starts after a
+    kernel call are the block solutions) and the inputs (``UG``) at the output points."""
+    U = D[{ou}:{ou_end}]
+    F = _np.empty({n})
+    for k in range(len(te)):
+        t = te[k]
+        st = -1
+        try:
+            _u(t, U)
+            st = _kern(t, Y[k], U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
+        except Exception:
+            st = -1
+        for j in range({nz}):
+            G[k, j] = D[{ow} + j] if st == 0 else _np.nan
+        for j in range({nu}):
+            UG[k, j] = U[j]
+'''
+
+
+class CompiledRun:
+    """One model, input layout and tolerance layout made into a cfunc for numbalsoda.
+
+    Made by :func:`prepare` (cached per compiled model and layout). The data vector ``D``
+    the cfunc reads holds, in order: status, right-hand-side calls, failure time, the
+    absolute tolerances (scaled runs), the state scratch, inputs, parameters, constants and
+    warm starts.
+    """
+
+    def __init__(self, model, inputs, scaled: bool, integrated: int | None = None,
+                 held: tuple[int, ...] = ()):
+        import numba
+
+        from lgraph.numerics import jit
+
+        # numbalsoda's lsoda_sig: void(t, u*, du*, data*)
+        lsoda_sig = numba.types.void(numba.types.double, numba.types.CPointer(numba.types.double),
+                                     numba.types.CPointer(numba.types.double),
+                                     numba.types.CPointer(numba.types.double))
+
+        n = model.n_states
+        m = n if integrated is None else int(integrated)
+        nu = len(model.inputs) + len(model.input_derivatives)
+        nP, nK = len(model.parameter_vector), len(model.derived_constants)
+        nW = len(model.new_run().W)
+        oa = 3
+        ox = oa + m
+        of = ox + n
+        ou = of + n
+        op = ou + nu
+        ok = op + nP
+        ow = ok + nK
+        nd = ow + nW
+        src_u, self.constant_inputs = _input_source(inputs, held)
+        kernel = model.compiled_rhs()
+        # the generated text names the kernel's equations (its module is cached by its text)
+        mod_name = hashlib.sha256(model.source.encode()).hexdigest()[:24]
+        text = _TEMPLATE.format(
+            kernel=mod_name, inputs=src_u, ranges=_range_source(model), nd=nd, n=n, m=m,
+            ox=ox, ox_end=ox + n, of=of, of_end=of + n, ou=ou,
+            ou_end=ou + nu, nu=nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
+            ok_end=ok + nK, ow=ow, ow_end=nd,
+            scale_in=f" * D[{oa} + i]" if scaled else "",
+            scale_out=f" / D[{oa} + i]" if scaled else "")
+        module, in_file = jit._load(text, f"{model.name} (compiled engine)")
+        module._kern = kernel
+        # numpy's error model: a division by zero in an input gives inf, which the kernel's
+        # finite check reports (status -1)
+        njit_u = numba.njit(cache=in_file, error_model="numpy")(module._u)
+        module._u = njit_u
+        module._inside = numba.njit(cache=in_file, error_model="numpy")(module._inside)
+        self.cfunc = numba.cfunc(lsoda_sig, cache=in_file, error_model="python")(module._f)
+        self._grid = numba.njit(cache=in_file, error_model="python")(module._grid)
+        self.nz = len(model.algebraic)
+        self.address = self.cfunc.address
+        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
+        self.scaled = scaled
+
+    def data(self, model, run, atol) -> np.ndarray:
+        """A fresh data vector for one run of ``model`` (its parameter values) and ``run``'s
+        warm starts."""
+        L = self.layout
+        D = np.zeros(L["nd"])
+        if self.scaled:
+            D[L["oa"]: L["oa"] + L["m"]] = atol
+        D[L["ou"]: L["ou"] + L["nu"]] = self.constant_inputs
+        D[L["op"]: L["ok"]] = model.parameter_vector
+        D[L["ok"]: L["ow"]] = model.derived_constants
+        D[L["ow"]:] = run.W
+        return D
+
+    def on_grid(self, D: np.ndarray, te: np.ndarray, Y: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """``(Z, U)``: the algebraic unknowns (``len(te) x n_z``, NaN where the kernel
+        fails) and the inputs (then the input derivatives) at the output points, by the
+        compiled code. The kernel's block solutions meet the convergence test of the output
+        step (:func:`lgraph.numerics.grid.solve_on_grid`, the same ``RRES``); rows with NaN
+        are solved there."""
+        G = np.empty((len(te), self.nz))
+        UG = np.empty((len(te), self.layout["nu"]))
+        self._grid(np.ascontiguousarray(te, dtype=float), np.ascontiguousarray(Y), D, G, UG)
+        return G, UG
+
+    def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
+                  atol) -> tuple[np.ndarray | None, str, np.ndarray | None]:
+        """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
+        a kernel status or an LSODA failure), and the state at ``t_span[1]``."""
+        L = self.layout
+        t0, tf = float(t_span[0]), float(t_span[1])
+        eps = 1e-12 * max(1.0, abs(tf))
+        a_scalar = 1.0 if self.scaled else float(atol)
+        scale = np.asarray(atol, dtype=float) if self.scaled else None
+        y = np.array(y0, dtype=float)
+        z = y / scale if self.scaled else y.copy()
+        edges = [t0, *(b for b in breakpoints if t0 + eps < b < tf - eps), tf]
+        rows = []
+        drive = _driver()
+        for i, (a, b) in enumerate(itertools.pairwise(edges)):
+            last = i == len(edges) - 2
+            pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
+            inner = [float(p) for p in pts if a + eps < p < b - eps]
+            times = np.array([a, *inner, b], dtype=float)
+            usol, ok = drive(self.address, np.ascontiguousarray(z, dtype=float), times, D,
+                             float(rtol), a_scalar, MXSTEP)
+            if D[0] != 0.0:
+                status = int(D[0])
+                what = ("a declared range left" if status == -2 else
+                        "a non-finite value or a math error" if status < 0 else
+                        f"algebraic block {status - 1} needs the fallback solver")
+                return None, f"the compiled kernel reported {what} at t = {D[2]:.9g} s", None
+            if not ok or not np.all(np.isfinite(usol[-1])):
+                reached = int(np.sum(np.all(np.isfinite(usol), axis=1)))
+                return None, ("numbalsoda's LSODA stopped after output time "
+                              f"{times[max(reached - 1, 0)]:.9g} s"), None
+            seg = usol * scale if self.scaled else usol
+            # points within rounding of an edge are the edge's state; the others are inner
+            # points, in order
+            where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps, len(times) - 1, -1))
+            where[where < 0] = 1 + np.arange(len(inner))
+            rows.extend(seg[where])
+            z = usol[-1].copy()
+        Y = np.array(rows, dtype=float).reshape(len(te), L["m"])
+        return Y, "", (z * scale if self.scaled else z)
+
+
+@functools.cache
+def _driver():
+    """The call of numbalsoda's C++ LSODA through ctypes (once per segment: nothing to
+    compile), output rows preset to NaN so the rows it did not reach are recognisable."""
+    import ctypes as ct
+    import platform
+    from pathlib import Path
+
+    # the library numbalsoda.driver loads, loaded here: importing numbalsoda compiles its
+    # own numba solvers (about 4 s of CPU), none of which this path uses
+    folder = Path(importlib.util.find_spec("numbalsoda").origin).parent
+    name = {"Windows": "liblsoda.dll", "Darwin": "liblsoda.dylib"}.get(platform.system(),
+                                                                       "liblsoda.so")
+    lsoda_wrapper = ct.CDLL(str(folder / name)).lsoda_wrapper
+    lsoda_wrapper.argtypes = [ct.c_void_p, ct.c_int, ct.c_void_p, ct.c_void_p, ct.c_int,
+                              ct.c_void_p, ct.c_void_p, ct.c_double, ct.c_double, ct.c_int,
+                              ct.c_void_p]
+    lsoda_wrapper.restype = None
+
+    def drive(address, z0, times, D, rtol, atol, mxstep):
+        usol = np.full((len(times), len(z0)), np.nan)
+        ok = np.zeros(1, np.int32)
+        u0 = np.array(z0, dtype=float)
+        lsoda_wrapper(address, len(u0), u0.ctypes.data, D.ctypes.data, len(times),
+                      times.ctypes.data, usol.ctypes.data, rtol, atol, mxstep,
+                      ok.ctypes.data)
+        return usol, bool(ok[0] == 1)
+
+    return drive
+
+
+def prepare(model, inputs, atol, *, integrated: int | None = None,
+            held: tuple[int, ...] = ()) -> CompiledRun:
+    """The :class:`CompiledRun` of ``model`` for these inputs and tolerances (made once per
+    compiled model, input forms and scalar-or-vector ``atol``; parameter values and constant
+    input values are data, so sweeps over them reuse it). ``integrated``: integrate only the
+    first that many states (the others are zero: a closed loop's probes); ``held``: inputs
+    set by the caller before each segment (a closed loop's held outputs)."""
+    from lgraph.numerics.signals import symbolic_form
+
+    scaled = np.ndim(atol) != 0
+    forms = []
+    for k, sig in enumerate(inputs.signals):
+        e = None if k in held else symbolic_form(sig)
+        forms.append("held" if k in held else "const" if not e.free_symbols else str(e))
+    key = ("compiled_engine", tuple(forms), tuple(inputs.derivative_of), scaled, integrated)
+    cache = model.compiled_cache
+    hit = cache.get(key)
+    if hit is None:
+        _driver()
+        with _LOCK:
+            hit = cache.get(key)
+            if hit is None:
+                try:
+                    hit = CompiledRun(model, inputs, scaled, integrated, tuple(held))
+                except Exception as exc:  # numba's coverage of the generated input code
+                    raise SimulationError(
+                        f"the compiled engine cannot compile {model.name!r} with these "
+                        f"inputs: {exc}; use engine='scipy'") from exc
+                cache[key] = hit
+    return hit
+
+
+class HandBack(Exception):
+    """Raised by a compiled segment that cannot finish (its reason is ``args[0]``)."""
+
+
+def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]]):
+    """A segment solver for :func:`lgraph.numerics.integrator.integrate` (its ``segment``)
+    by ``cr``: the held inputs (``(index, slot)``; ``slot.v`` the value) are copied into
+    ``D`` at the start of each segment; :class:`HandBack` where it cannot finish."""
+    ou = cr.layout["ou"]
+
+    def solve(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max_step,
+              first_step, counts, names, y0, **_):
+        for k, slot in held:
+            D[ou + k] = slot.v
+        Y, why, y_end = cr.integrate(D, y, np.asarray(pts, dtype=float), (a, b), tcrit,
+                                     rtol=rtol, atol=atol)
+        if Y is None:
+            raise HandBack(why)
+        counts["n_rhs"] = int(D[1])
+        return Y, y_end, ""
+
+    return solve
+
+
+def note(reasons: list[str]) -> None:
+    """The one-line warning of a run that goes to today's path."""
+    warnings.warn("engine='compiled' runs this with engine='scipy': " + "; ".join(reasons),
+                  RuntimeWarning, stacklevel=3)
+
+
+def record(counts: Any) -> dict[str, Any]:
+    """The solver record's counts of a compiled run (numbalsoda reports no step counts)."""
+    return dict(method="numbalsoda LSODA (compiled)", success=True,
+                message="ok (steps, Jacobians and LU counts are not reported by numbalsoda)",
+                n_steps=-1, n_rhs=int(counts), n_jac=-1, n_lu=-1, stiff_fraction=None)
