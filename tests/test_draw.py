@@ -137,8 +137,9 @@ def _rc_chain(sections: int) -> lgraph.LinearGraph:
 
 
 def test_a_large_graph_is_refused_by_kamada_kawai_and_drawn_planar_in_seconds(tmp_path, capsys):
-    """1,001 elements: the default layout (which took 106 s) refuses at once, naming the size,
-    its limit and the layouts that scale; ``--layout planar`` draws it within a guard."""
+    """1,001 elements: the default layout (which took 106 s) refuses at once, naming the size
+    (501 nodes and one ground), its limit and the layouts that scale; ``--layout planar``
+    draws it within a guard."""
     import subprocess
     import time
 
@@ -151,7 +152,7 @@ def test_a_large_graph_is_refused_by_kamada_kawai_and_drawn_planar_in_seconds(tm
     assert time.perf_counter() - start < 10
     err = capsys.readouterr().err
     assert "kamada_kawai layout is limited to 200 layout nodes" in err
-    assert "1,002" in err and "--layout planar" in err and "subsystem" in err
+    assert "has 502 " in err and "--layout planar" in err and "subsystem" in err
     assert not out.exists()
     run = subprocess.run([sys.executable, "-m", "lgraph", "draw", str(path), "--out", str(out),
                           "--layout", "planar"], cwd=ROOT, capture_output=True, text=True,
@@ -172,6 +173,6 @@ def test_more_elements_than_a_picture_holds_are_refused_for_every_layout():
 def test_spring_layout_bounded_in_nodes(monkeypatch):
     monkeypatch.setitem(draw.LIMITS, "spring", 30)
     with pytest.raises(draw.DrawError, match=r"spring layout is limited to 30 layout nodes "
-                       r"and the graph has 32 .*layout='planar'"):
-        draw.draw(_rc_chain(15), layout="spring")
-    assert draw.draw(_rc_chain(14), layout="spring") is not None
+                       r"and the graph has 31 .*layout='planar'"):
+        draw.draw(_rc_chain(29), layout="spring")  # 30 nodes and one ground
+    assert draw.draw(_rc_chain(28), layout="spring") is not None

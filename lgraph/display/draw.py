@@ -1,11 +1,18 @@
-"""Pictures of a linear graph (matplotlib, the optional ``plot`` extra; layouts from networkx).
+"""Pictures of a linear graph (matplotlib, the optional ``plot`` extra).
 
-Nodes are dots labelled by name; each reference node (``ground``) is drawn as a small triangle
-next to every element that touches it, so the picture is not a star around one hub. Every edge
-is an arrow ``a -> b`` (the element's orientation: across = v_a - v_b, through flows a -> b)
-labelled by its element and coloured by element kind; normal-tree branches are drawn bold and
-solid, links thin and dashed. The two ports of a transformer or gyrator are joined by a dotted
-line through the element's label (a coupled pair).
+Every domain has one ``ground`` node (a grey triangle), so the loops closed through ground are
+seen as loops, and each domain is drawn inside its own labelled box. Every edge is an arrow
+``a -> b`` (the element's orientation: across = v_a - v_b, through flows a -> b) labelled by
+its element and coloured by element kind; normal-tree branches are drawn bold and solid, links
+thin and dashed; elements in parallel between the same two nodes are separate arcs. The two
+ports of a transformer or gyrator are joined by a dotted line through the element's label (a
+coupled pair). The legend has an entry for every line style and marker used.
+
+Positions come from Graphviz ``dot`` when the ``dot`` program is installed (the tree then
+hangs from each domain's ground, links drawn around it), else from networkx
+(:mod:`lgraph.display.layouts`). Labels are placed so that no two overlap
+(:mod:`lgraph.display.labels`): a label that finds no free place spreads the picture and the
+labels are placed again.
 
 Examples
 --------
@@ -25,45 +32,27 @@ import io
 from collections import defaultdict
 from typing import TYPE_CHECKING, Any
 
-import networkx as nx
-
-from lgraph.domains import REFERENCE
-from lgraph.errors import LGraphError
+from lgraph.display import dot
+from lgraph.display.labels import Placer, box_at
+from lgraph.display.layouts import LAYOUTS, LIMITS, DrawError, check_size, engine, positions
+from lgraph.display.scene import Scene, is_ground, node_label, scene
 from lgraph.kinds import Kind
 
 if TYPE_CHECKING:  # pragma: no cover
     from lgraph.graph.linear_graph import LinearGraph
 
-__all__ = ["KIND_COLOURS", "LAYOUTS", "LIMITS", "draw", "save", "svg"]
+__all__ = ["KIND_COLOURS", "LAYOUTS", "LIMITS", "DrawError", "draw", "save", "svg"]
 
 #: Colour of each element kind.
-KIND_COLOURS = {
-    Kind.A: "#1f77b4",               # capacitance, mass, inertia
-    Kind.T: "#2ca02c",               # inertance, inductance, spring
-    Kind.D: "#d62728",               # resistance, orifice, damper
-    Kind.ACROSS_SOURCE: "#9467bd",
-    Kind.THROUGH_SOURCE: "#8c564b",
-    Kind.TRANSFORMER: "#ff7f0e",
-    Kind.GYRATOR: "#e377c2",
-}
+KIND_COLOURS = {Kind(k): v for k, v in dot.COLOURS.items()}
 _LEGEND = {Kind.A: "A-type (C, mass, inertia)", Kind.T: "T-type (L, inertance, spring)",
            Kind.D: "D-type (resistance, orifice, damper)", Kind.ACROSS_SOURCE: "across source",
            Kind.THROUGH_SOURCE: "through source", Kind.TRANSFORMER: "transformer",
            Kind.GYRATOR: "gyrator"}
-LAYOUTS = ("kamada_kawai", "spring", "planar", "spectral")
-
-#: Bounds on the work of one picture (measured on an RC chain, 2 cores): ``elements`` for
-#: every layout (matplotlib's drawing and writing: about 10 s at 1,000 elements, 30 s at
-#: 2,000; the labels overlap long before); ``kamada_kawai`` in layout nodes of one connected
-#: part (its time grows with the cube: 7 s at 200, 44 s at 400, minutes at 1,000) and
-#: ``spring`` in layout nodes (7 s at 1,000, 15 s at 1,400). ``planar`` and ``spectral``
-#: take about a second at 1,000 nodes.
-LIMITS = {"elements": 1_200, "kamada_kawai": 200, "spring": 1_200}
-_FAST_LAYOUTS = "use layout='planar' or 'spectral' (lgraph draw --layout planar)"
-
-
-class DrawError(LGraphError):
-    """The graph cannot be drawn as asked (unknown layout, matplotlib missing)."""
+_FONT = 9          # points, every label
+_NODE_OFFSET = 0.05  # inches between a node's dot and its name
+_MAX_INCHES = 40.0   # the picture is not spread beyond this (a huge graph's labels may meet)
+_PAD = 0.03          # inches of white around a label's text
 
 
 def _matplotlib():
@@ -76,99 +65,207 @@ def _matplotlib():
     return Figure
 
 
-def _tree(graph: LinearGraph):
-    try:
-        return graph.normal_tree(), ""
-    except LGraphError as exc:
-        return None, f"no normal tree ({exc.problems[0] if exc.problems else exc})"
+class _Sizes:
+    """Text sizes in inches, measured once with matplotlib's Agg renderer."""
+
+    def __init__(self) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        self.fig = Figure(dpi=100)
+        self.renderer = FigureCanvasAgg(self.fig).get_renderer()
+        self.cache: dict[tuple[str, str], tuple[float, float]] = {}
+
+    def __call__(self, text: str, weight: str = "normal") -> tuple[float, float]:
+        key = (text, weight)
+        if key not in self.cache:
+            t = self.fig.text(0, 0, text, fontsize=_FONT, fontweight=weight)
+            b = t.get_window_extent(self.renderer)
+            t.remove()
+            self.cache[key] = (b.width / 100 + 2 * _PAD, b.height / 100 + 2 * _PAD)
+        return self.cache[key]
 
 
-def _layout_graph(graph: LinearGraph):
-    """Layout nodes: real nodes, plus one reference node per edge end that touches ground."""
-    lg = nx.Graph()
-    ends: dict[tuple[str, str], tuple[str, str]] = {}
-    grounds = {}
-    for el in graph.elements:
-        for e in el.edges:
-            keys = []
-            for node in (e.a, e.b):
-                if node.startswith(f"{REFERENCE}@"):
-                    key = f"{node}#{e.id}"
-                    grounds[key] = node.split("@", 1)[1]
-                else:
-                    key = node
-                keys.append(key)
-                lg.add_node(key)
-            ends[(e.id, "ab")] = (keys[0], keys[1])
-            lg.add_edge(keys[0], keys[1])
-        if el.is_two_port:  # keep the two domains of a transducer side by side
-            (a1, b1), (a2, b2) = ends[(el.edges[0].id, "ab")], ends[(el.edges[1].id, "ab")]
-            lg.add_edge(a1, a2)
-            lg.add_edge(b1, b2)
-    for d in graph.displacements:
-        for n in (d.a, d.b):
-            if not n.startswith(f"{REFERENCE}@"):
-                lg.add_node(n)
-    return lg, ends, grounds
+def _bezier(points, t: float) -> tuple[float, float]:
+    """Point at ``t`` in [0, 1] of a Graphviz spline (cubic pieces, the tip dropped)."""
+    pts = points[:-1] if (len(points) - 1) % 3 else points
+    pieces = max((len(pts) - 1) // 3, 1)
+    k = min(int(t * pieces), pieces - 1)
+    u = t * pieces - k
+    p0, p1, p2, p3 = (pts[min(3 * k + i, len(pts) - 1)] for i in range(4))
+    a, b, c, d = (1 - u) ** 3, 3 * u * (1 - u) ** 2, 3 * u * u * (1 - u), u ** 3
+    return (a * p0[0] + b * p1[0] + c * p2[0] + d * p3[0],
+            a * p0[1] + b * p1[1] + c * p2[1] + d * p3[1])
 
 
-def _positions(lg, layout: str, seed: int):
-    if layout not in LAYOUTS:
-        raise DrawError(f"unknown layout {layout!r}; use one of {', '.join(LAYOUTS)}")
-    if lg.number_of_nodes() == 0:
-        return {}
-    _check_layout_size(lg, layout)
-    if layout == "spring":
-        return nx.spring_layout(lg, seed=seed)
-    if layout == "spectral" and lg.number_of_nodes() > 2:
-        return nx.spectral_layout(lg)
-    if layout == "planar":
-        ok, _ = nx.check_planarity(lg)
-        if not ok:
-            raise DrawError("the graph is not planar; use layout='kamada_kawai' or 'spring'")
-        return nx.planar_layout(lg)
-    # Kamada-Kawai per connected part, parts side by side
-    pos, x0 = {}, 0.0
-    for part in sorted(nx.connected_components(lg), key=len, reverse=True):
-        sub = lg.subgraph(part)
-        p = (nx.kamada_kawai_layout(sub) if len(part) > 2
-             else nx.spring_layout(sub, seed=seed))
-        xs = [v[0] for v in p.values()]
-        width = (max(xs) - min(xs)) or 0.5
-        for k, v in p.items():
-            pos[k] = (v[0] - min(xs) + x0, v[1])
-        x0 += width + 0.6
-    return pos
+def _arc(pa, pb, rad: float, t: float) -> tuple[float, float]:
+    """Point at ``t`` of matplotlib's ``arc3`` curve from ``pa`` to ``pb``."""
+    (x1, y1), (x2, y2) = pa, pb
+    cx, cy = (x1 + x2) / 2 + rad * (y2 - y1), (y1 + y2) / 2 - rad * (x2 - x1)
+    a, b, c = (1 - t) ** 2, 2 * t * (1 - t), t * t
+    return a * x1 + b * cx + c * x2, a * y1 + b * cy + c * y2
 
 
-def _check_layout_size(lg, layout: str) -> None:
-    """Refuse a layout whose time grows too fast for the size of ``lg`` (``LIMITS``)."""
-    if layout == "kamada_kawai":
-        size = max(len(part) for part in nx.connected_components(lg))
-        what = "a connected part of the graph has"
-    elif layout == "spring":
-        size, what = lg.number_of_nodes(), "the graph has"
+_ALONG = (0.5, 0.42, 0.58, 0.34, 0.66, 0.27, 0.73, 0.2, 0.8)
+_FINE = tuple(sorted((k / 20 for k in range(2, 19)), key=lambda t: abs(t - 0.5)))
+
+
+class _Plan:
+    """Where everything goes, in inches, for one spread of the layout."""
+
+    def __init__(self, s: Scene, pos, paths, hints, node_hints, sizes: _Sizes) -> None:
+        self.s, self.pos, self.paths, self.sizes = s, pos, paths, sizes
+        self.rads: dict[str, float] = {}
+        self.curve: dict[str, Any] = {}
+        count: dict[frozenset, int] = defaultdict(int)
+        for e in s.edges:
+            if paths is not None:
+                pts = paths[e.id]
+                self.curve[e.id] = lambda t, pts=pts: _bezier(pts, t)
+                continue
+            pair = frozenset((e.a, e.b))
+            k = count[pair]
+            count[pair] += 1
+            rad = 0.0 if k == 0 else (0.3 * ((k + 1) // 2)) * (1 if k % 2 else -1)
+            if e.a > e.b:
+                rad = -rad  # the same bend side whatever the orientation
+            self.rads[e.id] = rad
+            pa, pb = pos[e.a], pos[e.b]
+            self.curve[e.id] = lambda t, pa=pa, pb=pb, rad=rad: _arc(pa, pb, rad, t)
+        p = Placer()
+        for key, (x, y) in pos.items():  # the node marks
+            p.add(box_at((x, y), (0.16, 0.16) if is_ground(key) else (0.09, 0.09)))
+        self.nodes: dict[str, tuple[tuple[float, float], str]] = {}
+        for key, (x, y) in pos.items():
+            text = node_label(key)
+            w, h = sizes(text)
+            if is_ground(key):
+                cands = [(x, y - 0.1 - h / 2), (x + 0.1 + w / 2, y), (x - 0.1 - w / 2, y),
+                         (x, y + 0.1 + h / 2)]
+                if key in node_hints:
+                    cands.insert(1, node_hints[key])
+            else:
+                o = _NODE_OFFSET
+                cands = [(x, y + o + h / 2), (x, y - o - h / 2), (x + o + w / 2, y),
+                         (x - o - w / 2, y), (x + o + w / 2, y + o + h / 2),
+                         (x - o - w / 2, y + o + h / 2), (x + o + w / 2, y - o - h / 2),
+                         (x - o - w / 2, y - o - h / 2)]
+                if key in node_hints:
+                    cands.insert(1, node_hints[key])
+            xy = p.place(cands, (w, h))
+            above = xy == cands[0] and not is_ground(key)
+            # the name just above its dot is anchored at its bottom, _NODE_OFFSET over the dot
+            self.nodes[key] = (xy, text, ((x, y + _NODE_OFFSET), "bottom") if above
+                               else (xy, "center"))
+        self.labels: dict[str, tuple[float, float]] = {}
+        for e in s.edges:
+            cands = ([hints[e.id]] if e.id in hints else []) + [self.curve[e.id](t)
+                                                                 for t in _ALONG]
+            self.labels[e.id] = p.place(cands, sizes(e.label))
+        self.couplings: dict[str, tuple[tuple[float, float], str]] = {}
+        for c in s.couplings:
+            (x1, y1), (x2, y2) = (self.labels[k] for k in c.edges)
+            text = f"{c.element} ({c.kind})"
+            h = sizes(text, "bold")[1]
+            cands = [(x1 + t * (x2 - x1), y1 + t * (y2 - y1) + dy) for dy in (0, h, -h)
+                     for t in _FINE]
+            self.couplings[c.element] = (p.place(cands, sizes(text, "bold")), text)
+        self.boxes: dict[str, tuple[float, float, float, float]] = {}
+        self.titles: dict[str, tuple[float, float]] = {}
+        for domain in s.domains:
+            self.boxes[domain] = b = self._domain_box(domain)
+            w, h = sizes(domain, "bold")
+            cands = [(b[0] + w / 2 + 0.05, b[3] + h / 2), (b[2] - w / 2 - 0.05, b[3] + h / 2),
+                     (b[0] + w / 2 + 0.05, b[1] - h / 2), (b[2] - w / 2 - 0.05, b[1] - h / 2)]
+            self.titles[domain] = p.place(cands, (w, h))
+        self.collisions = p.collisions
+        self.placer = p
+
+    def _domain_box(self, domain: str):
+        xs, ys = [], []
+        for key, d in self.s.nodes.items():
+            if d == domain:
+                xs.append(self.pos[key][0])
+                ys.append(self.pos[key][1])
+                (cx, cy), text, _ = self.nodes[key]
+                w, h = self.sizes(text)
+                xs += [cx - w / 2, cx + w / 2]
+                ys += [cy - h / 2, cy + h / 2]
+        for e in self.s.edges:
+            if e.domain == domain:
+                for t in (0.25, 0.5, 0.75):
+                    x, y = self.curve[e.id](t)
+                    xs.append(x)
+                    ys.append(y)
+                (cx, cy), (w, h) = self.labels[e.id], self.sizes(e.label)
+                xs += [cx - w / 2, cx + w / 2]
+                ys += [cy - h / 2, cy + h / 2]
+        m = 0.12
+        return (min(xs) - m, min(ys) - m, max(xs) + m, max(ys) + m)
+
+    def extent(self):
+        xs, ys = [], []
+        for b in self.placer.boxes + list(self.boxes.values()):
+            xs += [b[0], b[2]]
+            ys += [b[1], b[3]]
+        return min(xs) - 0.15, min(ys) - 0.15, max(xs) + 0.15, max(ys) + 0.15
+
+
+def _spread(pos, paths, hints, node_hints, f: float):
+    def sc(p):
+        return (p[0] * f, p[1] * f)
+
+    return ({k: sc(v) for k, v in pos.items()},
+            None if paths is None else {k: [sc(p) for p in v] for k, v in paths.items()},
+            {k: sc(v) for k, v in hints.items()}, {k: sc(v) for k, v in node_hints.items()})
+
+
+def _plan(s: Scene, layout: str, seed: int) -> _Plan:
+    how = engine(s, layout)
+    check_size(s, how)
+    if how in dot.ENGINES:
+        try:
+            gl = dot.layout(s, engine=how)
+        except dot.GraphvizError as exc:
+            raise DrawError(str(exc)) from None
+        state = (gl.nodes, gl.paths, gl.labels, gl.node_labels)
     else:
-        return
-    limit = LIMITS[layout]
-    if size > limit:
-        raise DrawError(f"the {layout} layout is limited to {limit:,} layout nodes and {what} "
-                        f"{size:,} (its nodes, plus one ground mark per grounded element "
-                        f"end): it would take minutes; {_FAST_LAYOUTS}, which take seconds "
-                        f"up to {LIMITS['elements']:,} elements, or draw a subsystem")
+        state = (positions(s, how, seed=seed), None, {}, {})
+    sizes = _Sizes()
+    plan = _Plan(s, *state, sizes)
+    while plan.collisions:
+        x0, y0, x1, y1 = plan.extent()
+        if max(x1 - x0, y1 - y0) * 1.25 > _MAX_INCHES:
+            break
+        state = _spread(*state, 1.25)
+        plan = _Plan(s, *state, sizes)
+    return plan
 
 
-def _check_size(graph: LinearGraph) -> None:
-    """Refuse a graph with more elements than a picture can show (``LIMITS["elements"]``)."""
-    n, limit = len(graph.elements), LIMITS["elements"]
-    if n > limit:
-        raise DrawError(f"cannot draw {graph.name!r}: it has {n:,} elements, more than the "
-                        f"{limit:,} one picture is limited to (drawing would take minutes and "
-                        "the labels would overlap); draw a subsystem instead (a netlist of one "
-                        "part of the model)")
+def _legend_handles(s: Scene):
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import FancyBboxPatch
+
+    kinds = list(dict.fromkeys(Kind(e.kind) for e in s.edges))
+    handles = [Line2D([], [], color=KIND_COLOURS[k], lw=2.5, label=_LEGEND[k]) for k in kinds]
+    if any(e.branch is not None for e in s.edges):
+        handles += [Line2D([], [], color="0.3", lw=2.8, label="tree branch"),
+                    Line2D([], [], color="0.3", lw=1.3, ls=(0, (5, 3)), label="link")]
+    if s.couplings:
+        handles.append(Line2D([], [], color="0.3", lw=1.5, ls=":",
+                              label="two-port coupling (its two ports)"))
+    if s.grounds:
+        handles.append(Line2D([], [], ls="none", marker="v", ms=9, color="0.35",
+                              label="ground (one per domain)"))
+    if any(not is_ground(k) for k in s.nodes):
+        handles.append(Line2D([], [], ls="none", marker="o", ms=6, color="black", label="node"))
+    if s.domains:
+        handles.append(FancyBboxPatch((0, 0), 1, 1, boxstyle="round,pad=0.1", fc="0.97",
+                                      ec="0.6", label="domain"))
+    return handles
 
 
-def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "kamada_kawai", seed: int = 1,
+def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "auto", seed: int = 1,
          title: str | None = None):
     """Draw ``graph`` (see the module docstring for what is shown).
 
@@ -176,9 +273,10 @@ def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "kamada_kawai", se
     ----------
     graph : LinearGraph
     ax : matplotlib Axes, optional
-        Draw there; default: a new figure that pyplot does not manage (shown once in Jupyter).
-    layout : {"kamada_kawai", "spring", "planar", "spectral"}
-        networkx layout of the nodes.
+        Draw there; default: a new figure, sized to the graph, that pyplot does not manage
+        (shown once in Jupyter).
+    layout : {"auto", "dot", "neato", "kamada_kawai", "spring", "planar", "spectral"}
+        ``auto``: Graphviz ``dot`` when it is installed, else networkx's Kamada-Kawai.
     seed : int
         Seed of the spring layout (reproducible pictures).
     title : str, optional
@@ -191,91 +289,121 @@ def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "kamada_kawai", se
     Raises
     ------
     DrawError
-        If matplotlib is missing, the layout is unknown, or the graph is larger than
-        :data:`LIMITS` allows (for every layout, or for the chosen one).
+        If matplotlib (or, for ``dot``/``neato``, Graphviz) is missing, the layout is unknown,
+        or the graph is larger than :data:`LIMITS` allows.
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> g = lgraph.LinearGraph("R")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "ground"), "R")
+    >>> sorted(t.get_text() for t in draw(g, layout="spring").axes[0].texts)
+    ['R', 'Vs', 'a', 'electrical', 'ground']
     """
     Figure = _matplotlib()
-    _check_size(graph)
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import FancyArrowPatch
-
-    lg, ends, grounds = _layout_graph(graph)
-    pos = _positions(lg, layout, seed)
-    tree, why = _tree(graph)
-    if ax is None:
-        n = max(lg.number_of_nodes(), 4)
-        size = min(4.0 + 0.45 * n, 16.0)
-        fig = Figure(figsize=(size, size * 0.75), layout="constrained")
-        ax = fig.add_subplot()
-    fig = ax.figure
-    ax.set_axis_off()
-    ax.set_aspect("equal", adjustable="datalim")
-
-    count: dict[frozenset, int] = defaultdict(int)
-    label_at: dict[str, list[tuple[float, float]]] = defaultdict(list)
-    for el in graph.elements:
-        colour = KIND_COLOURS[el.kind]
-        for e in el.edges:
-            ka, kb = ends[(e.id, "ab")]
-            (xa, ya), (xb, yb) = pos[ka], pos[kb]
-            pair = frozenset((ka, kb))
-            k = count[pair]
-            count[pair] += 1
-            rad = 0.0 if k == 0 else (0.25 * ((k + 1) // 2)) * (1 if k % 2 else -1)
-            if ka > kb:
-                rad = -rad  # same bend side whatever the orientation
-            branch = tree is not None and tree.is_branch(e.id)
-            ax.add_patch(FancyArrowPatch(
-                (xa, ya), (xb, yb), arrowstyle="-|>", mutation_scale=14,
-                connectionstyle=f"arc3,rad={rad}", shrinkA=7, shrinkB=7, color=colour,
-                lw=2.8 if branch or tree is None else 1.3,
-                linestyle="-" if branch or tree is None else (0, (5, 3)), zorder=2))
-            mx, my = (xa + xb) / 2, (ya + yb) / 2
-            dx, dy = xb - xa, yb - ya
-            mx, my = mx - rad * dy / 2 * 1.0, my + rad * dx / 2 * 1.0
-            label = e.id if el.is_two_port else el.name
-            ax.text(mx, my, label, color=colour, fontsize=9, ha="center", va="center",
-                    zorder=4, bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none",
-                                        alpha=0.85), gid=f"edge-{e.id}")
-            label_at[el.name].append((mx, my))
-        if el.is_two_port:
-            (x1, y1), (x2, y2) = label_at[el.name]
-            ax.plot([x1, x2], [y1, y2], ls=":", lw=1.5, color=colour, zorder=1)
-            ax.text((x1 + x2) / 2, (y1 + y2) / 2, f"{el.name} ({el.kind})", color=colour,
-                    fontsize=9, fontweight="bold", ha="center", va="center", zorder=4,
-                    bbox=dict(boxstyle="round,pad=0.2", fc="white", ec=colour, lw=0.8),
-                    gid=f"twoport-{el.name}")
-    for key, (x, y) in pos.items():
-        if key in grounds:
-            ax.plot([x], [y], marker="v", ms=9, color="0.35", zorder=3)
-            ax.text(x, y - 0.06, "ground", fontsize=7, color="0.35", ha="center", va="top")
-        else:
-            ax.plot([x], [y], marker="o", ms=7, color="black", zorder=3)
-            ax.text(x, y + 0.05, key, fontsize=9, ha="center", va="bottom", zorder=5)
-    kinds = list(dict.fromkeys(el.kind for el in graph.elements))
-    handles = [Line2D([], [], color=KIND_COLOURS[k], lw=2.5, label=_LEGEND[k]) for k in kinds]
-    if tree is not None:
-        handles += [Line2D([], [], color="0.3", lw=2.8, label="tree branch"),
-                    Line2D([], [], color="0.3", lw=1.3, ls=(0, (5, 3)), label="link")]
-    if handles:
+    s = scene(graph)
+    plan = _plan(s, layout, seed)
+    x0, y0, x1, y1 = plan.extent()
+    w, h = max(x1 - x0, 2.5), max(y1 - y0, 1.5)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    x0, x1, y0, y1 = cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2
+    handles = _legend_handles(s)
+    head = 0.55 if (title or s.why) and "\n" in (title or s.why or "\n") else 0.4
+    own = ax is None
+    if own:
+        legend_w = 2.9
+        fig = Figure(figsize=(w + legend_w, max(h + head, 0.25 * len(handles) + head)))
+        fw, fh = fig.get_size_inches()
+        ax = fig.add_axes((0, (fh - head - h) / fh, w / fw, h / fh))
+        fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(w / fw, 1 - head / fh),
+                   fontsize=8, frameon=False)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+    else:
+        fig = ax.figure
+        ax.set_aspect("equal", adjustable="datalim")
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8,
                   frameon=False)
-    ax.set_title(title or (graph.name + (f"\n{why}" if why else "")), fontsize=10)
-    ax.autoscale_view()
+    ax.set_axis_off()
+    _paint(ax, s, plan)
+    ax.set_title(title or (s.name + (f"\n{s.why}" if s.why else "")), fontsize=10)
+    if not own:
+        ax.autoscale_view()
     return fig
 
 
-def save(graph: LinearGraph, path, *, layout: str = "kamada_kawai", seed: int = 1) -> None:
-    """Draw ``graph`` into a file; the format follows the suffix (``.svg``, ``.png``, ``.pdf``).
-    SVG keeps text as text (searchable, selectable)."""
+def _text(ax, xy, text, **kw):
+    ax.text(xy[0], xy[1], text, fontsize=_FONT, ha="center", va="center", **kw)
+
+
+def _paint(ax, s: Scene, plan: _Plan) -> None:
+    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+    from matplotlib.path import Path
+
+    white = dict(boxstyle=f"square,pad={_PAD * 72 / _FONT:.3f}", fc="white", ec="none",
+                 alpha=0.9)
+    for domain, (bx0, by0, bx1, by1) in plan.boxes.items():
+        ax.add_patch(FancyBboxPatch((bx0, by0), bx1 - bx0, by1 - by0,
+                                    boxstyle="round,pad=0,rounding_size=0.12", fc="0.97",
+                                    ec="0.6", lw=0.8, zorder=0))
+        _text(ax, plan.titles[domain], domain, color="0.35", fontweight="bold", zorder=5)
+    for e in s.edges:
+        colour = KIND_COLOURS[Kind(e.kind)]
+        style = dict(arrowstyle="-|>", mutation_scale=14, color=colour, zorder=2,
+                     lw=1.3 if e.branch is False else 2.8,
+                     linestyle=(0, (5, 3)) if e.branch is False else "-")
+        if plan.paths is not None:
+            pts = plan.paths[e.id]
+            codes = [Path.MOVETO] + [Path.CURVE4] * (len(pts) - 2) + [Path.LINETO]
+            if (len(pts) - 2) % 3:  # no tip point: the spline ends at the node
+                codes = [Path.MOVETO] + [Path.CURVE4] * (len(pts) - 1)
+            ax.add_patch(FancyArrowPatch(path=Path(pts, codes), **style))
+        else:
+            ax.add_patch(FancyArrowPatch(plan.pos[e.a], plan.pos[e.b], shrinkA=7, shrinkB=7,
+                                         connectionstyle=f"arc3,rad={plan.rads[e.id]}",
+                                         **style))
+        _text(ax, plan.labels[e.id], e.label, color=colour, zorder=4, bbox=white,
+              gid=f"edge-{e.id}")
+    for c in s.couplings:
+        (x1, y1), (x2, y2) = (plan.labels[k] for k in c.edges)
+        colour = KIND_COLOURS[Kind(c.kind)]
+        ax.plot([x1, x2], [y1, y2], ls=":", lw=1.5, color=colour, zorder=1)
+        xy, text = plan.couplings[c.element]
+        _text(ax, xy, text, color=colour, fontweight="bold", zorder=4,
+              bbox=dict(white, ec=colour, lw=0.8), gid=f"twoport-{c.element}")
+    for key, (x, y) in plan.pos.items():
+        _, text, (xy, va) = plan.nodes[key]
+        if is_ground(key):
+            ax.plot([x], [y], marker="v", ms=11, color="0.35", zorder=6)
+            _text(ax, xy, text, color="0.35", zorder=5, bbox=white)
+        else:
+            ax.plot([x], [y], marker="o", ms=7, color="black", zorder=6)
+            ax.text(xy[0], xy[1], text, fontsize=_FONT, ha="center", va=va, zorder=5,
+                    bbox=white)
+
+
+def save(graph: LinearGraph, path, *, layout: str = "auto", seed: int = 1,
+         format: str | None = None) -> None:
+    """Draw ``graph`` into a file at 150 dpi; the format is ``format`` or follows the suffix
+    (``.svg``, ``.png``, ``.pdf``). SVG keeps text as text (searchable, selectable).
+
+    Examples
+    --------
+    >>> import lgraph
+    >>> g = lgraph.LinearGraph("R")
+    >>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    >>> _ = g.add_D("R", "electrical", ("a", "ground"), "R")
+    >>> save(g, "r.svg")  # doctest: +SKIP
+    """
     fig = draw(graph, layout=layout, seed=seed)
     import matplotlib
 
     with matplotlib.rc_context({"svg.fonttype": "none"}):
-        fig.savefig(path)
+        fig.savefig(path, dpi=150, format=format)
 
 
-def svg(graph: LinearGraph, *, layout: str = "kamada_kawai", seed: int = 1) -> str:
+def svg(graph: LinearGraph, *, layout: str = "auto", seed: int = 1) -> str:
     """The picture as SVG text (labels kept as ``<text>``)."""
     fig = draw(graph, layout=layout, seed=seed)
     import matplotlib

@@ -394,17 +394,19 @@ class LinearGraph(FormulationOptions):
 
         return Report(graph_markdown(self))
 
-    def draw(self, ax=None, *, layout: str = "kamada_kawai", seed: int = 1,
+    def draw(self, ax=None, *, layout: str = "auto", seed: int = 1,
              title: str | None = None):
-        """Draw the graph: oriented edges labelled by element, coloured by kind, normal tree
-        bold, links dashed, two-ports as coupled pairs (needs matplotlib,
-        ``lgraph-dynamics[plot]``).
+        """Draw the graph: one ground per domain, domains boxed, oriented edges labelled by
+        element, coloured by kind, normal tree bold, links dashed, two-ports as coupled pairs
+        (needs matplotlib, ``lgraph-dynamics[plot]``; laid out by Graphviz when installed).
 
         Parameters
         ----------
         ax : matplotlib Axes, optional
             Draw there; default: a new figure outside pyplot (shown once in Jupyter).
-        layout : {"kamada_kawai", "spring", "planar", "spectral"}
+        layout : {"auto", "dot", "neato", "kamada_kawai", "spring", "planar", "spectral"}
+            ``auto``: Graphviz ``dot`` when installed, else Kamada-Kawai
+            (:mod:`lgraph.display.draw`).
         seed : int
             Seed of the spring layout.
         title : str, optional
