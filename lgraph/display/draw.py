@@ -74,12 +74,13 @@ class _Sizes:
 
         self.fig = Figure(dpi=100)
         self.renderer = FigureCanvasAgg(self.fig).get_renderer()
-        self.cache: dict[tuple[str, str], tuple[float, float]] = {}
+        self.cache: dict[tuple[str, str, float], tuple[float, float]] = {}
 
-    def __call__(self, text: str, weight: str = "normal") -> tuple[float, float]:
-        key = (text, weight)
+    def __call__(self, text: str, weight: str = "normal", size: float = _FONT
+                 ) -> tuple[float, float]:
+        key = (text, weight, size)
         if key not in self.cache:
-            t = self.fig.text(0, 0, text, fontsize=_FONT, fontweight=weight)
+            t = self.fig.text(0, 0, text, fontsize=size, fontweight=weight)
             b = t.get_window_extent(self.renderer)
             t.remove()
             self.cache[key] = (b.width / 100 + 2 * _PAD, b.height / 100 + 2 * _PAD)
@@ -305,11 +306,13 @@ def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "auto", seed: int 
     s = scene(graph)
     plan = _plan(s, layout, seed)
     x0, y0, x1, y1 = plan.extent()
-    w, h = max(x1 - x0, 2.5), max(y1 - y0, 1.5)
+    heading = title or (s.name + (f"\n{s.why}" if s.why else ""))
+    title_w, title_h = plan.sizes(heading, size=10)
+    w, h = max(x1 - x0, 2.5, title_w + 0.2), max(y1 - y0, 1.5)
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     x0, x1, y0, y1 = cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2
     handles = _legend_handles(s)
-    head = 0.55 if (title or s.why) and "\n" in (title or s.why or "\n") else 0.4
+    head = title_h + 0.2
     own = ax is None
     if own:
         legend_w = 2.9
@@ -327,7 +330,7 @@ def draw(graph: LinearGraph, ax: Any = None, *, layout: str = "auto", seed: int 
                   frameon=False)
     ax.set_axis_off()
     _paint(ax, s, plan)
-    ax.set_title(title or (s.name + (f"\n{s.why}" if s.why else "")), fontsize=10)
+    ax.set_title(heading, fontsize=10)
     if not own:
         ax.autoscale_view()
     return fig
