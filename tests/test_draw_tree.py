@@ -87,7 +87,7 @@ def test_png_has_no_overlapping_labels_and_one_ground_per_domain(graph, layout):
     texts = [t for t in ax.texts if t.get_text()]
     shown = {t.get_text() for t in texts}
     assert {e.id if e.port else e.element for e in graph.edges} <= shown
-    boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in texts + [ax.title]]
+    boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in [*texts, ax.title]]
     fb = fig.bbox
     for i, (name, b) in enumerate(boxes):
         assert fb.x0 <= b.x0 and b.x1 <= fb.x1 and fb.y0 <= b.y0 and b.y1 <= fb.y1, name

@@ -38,8 +38,11 @@ EDGE = 1.7
 #: 2,000; the labels overlap long before); ``kamada_kawai`` in layout nodes of one connected
 #: part (its time grows with the cube: 7 s at 200, 44 s at 400, minutes at 1,000) and
 #: ``spring`` in layout nodes (7 s at 1,000, 15 s at 1,400). ``planar`` and ``spectral``
-#: take about a second at 1,000 nodes. ``dot`` is the largest graph ``auto`` gives to
-#: Graphviz (``benchmarks/draw_layouts.py`` times it).
+#: take about a second at 1,000 nodes. ``dot`` is the largest graph (in layout nodes) that
+#: ``auto`` gives to Graphviz: the same as ``kamada_kawai``'s, so that ``auto`` takes the same
+#: graphs whether Graphviz is installed or not (Graphviz itself is not the bound: it laid out
+#: a 200-node RC ladder in 0.17 s and the whole picture took 3.7 s against Kamada-Kawai's
+#: 22 s, on a loaded 2-core machine, ``python benchmarks/draw_layouts.py --repeat 1``).
 LIMITS = {"elements": 1_200, "kamada_kawai": 200, "spring": 1_200, "dot": 200}
 _FAST_LAYOUTS = "use layout='planar' or 'spectral' (lgraph draw --layout planar)"
 
