@@ -22,17 +22,29 @@ from lgraph.display.scene import scene
 
 matplotlib.use("Agg")
 
-TARGETS = ["servo"] + [n for n in gallery.names() if gallery.filename(n).endswith(".toml")]
+#: The servo, every netlist of the gallery, and the water-hammer script's netlist (4 sections;
+#: servo_modes.py draws on the servo).
+TARGETS = (["servo", "water_hammer"]
+           + [n for n in gallery.names() if gallery.filename(n).endswith(".toml")])
 LAYOUTS = ["kamada_kawai", pytest.param("dot", marks=pytest.mark.skipif(
     not dot.available(), reason="needs Graphviz's dot program (apt-get install graphviz)"))]
 needs_pydot = pytest.mark.needs_extra("pydot")
 
 
+def water_hammer_netlist(sections: int = 4) -> str:
+    from lgraph.examples import water_hammer as w
+
+    return w.NETLIST.format(length=w.LENGTH, bore=w.BORE, rho=w.RHO, mu=w.MU, beta=w.BETA,
+                            sections=sections)
+
+
 def _graph(name):
-    if name == "servo":
-        return Target.open("servo", {}).graph()
     from lgraph.io import netlist
 
+    if name == "servo":
+        return Target.open("servo", {}).graph()
+    if name == "water_hammer":
+        return netlist.loads(water_hammer_netlist()).graph
     return netlist.loads(gallery.text(name)).graph
 
 

@@ -158,7 +158,7 @@ def to_dot(s: Scene, *, for_layout: bool = False, engine: str = "dot") -> str:
                     tail, head = e.b, e.a
                     attrs.append(("dir", "back"))
                 attrs.append(("weight", 4))
-            else:
+            elif e.branch is False:  # without a normal tree every edge sets the ranks
                 attrs.append(("constraint", "false"))
         out.append(f"  {_q(tail)} -> {_q(head)} {_attrs(attrs)};")
     if for_layout:

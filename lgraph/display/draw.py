@@ -205,10 +205,12 @@ class _Plan:
         return (min(xs) - m, min(ys) - m, max(xs) + m, max(ys) + m)
 
     def extent(self):
-        xs, ys = [], []
-        for b in self.placer.boxes + list(self.boxes.values()):
-            xs += [b[0], b[2]]
-            ys += [b[1], b[3]]
+        """The box around everything placed (an empty graph: a unit square)."""
+        boxes = self.placer.boxes + list(self.boxes.values())
+        if not boxes:
+            return 0.0, 0.0, 1.0, 1.0
+        xs = [v for b in boxes for v in (b[0], b[2])]
+        ys = [v for b in boxes for v in (b[1], b[3])]
         return min(xs) - 0.15, min(ys) - 0.15, max(xs) + 0.15, max(ys) + 0.15
 
 
