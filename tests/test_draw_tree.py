@@ -202,3 +202,14 @@ def test_dot_layout_without_graphviz_is_a_clear_error(monkeypatch):
     # auto falls back to the networkx layout
     fig = draw.draw(g)
     assert {t.get_text() for t in fig.axes[0].texts} >= {"Ps", "Rline", "Iline", "Ctank"}
+
+
+def test_draw_into_given_axes_keeps_its_figure():
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 5))
+    ax = fig.add_subplot()
+    g = _graph("quarter_car")
+    assert draw.draw(g, ax, layout="kamada_kawai") is fig
+    assert {t.get_text() for t in ax.texts} >= {e.element for e in g.edges}
+    assert ax.get_legend() is not None and not fig.legends
