@@ -53,6 +53,7 @@ _FONT = 9          # points, every label
 _NODE_OFFSET = 0.05  # inches between a node's dot and its name
 _MAX_INCHES = 40.0   # the picture is not spread beyond this (a huge graph's labels may meet)
 _PAD = 0.03          # inches of white around a label's text
+_SPREADS = 5         # times the picture is spread by a quarter to make room for its labels
 
 
 def _matplotlib():
@@ -133,44 +134,16 @@ class _Plan:
             self.rads[e.id] = rad
             pa, pb = pos[e.a], pos[e.b]
             self.curve[e.id] = lambda t, pa=pa, pb=pb, rad=rad: _arc(pa, pb, rad, t)
-        p = Placer()
+        p = self.placer = Placer()
         for key, (x, y) in pos.items():  # the node marks
             p.add(box_at((x, y), (0.16, 0.16) if is_ground(key) else (0.09, 0.09)))
-        self.nodes: dict[str, tuple[tuple[float, float], str]] = {}
-        for key, (x, y) in pos.items():
-            text = node_label(key)
-            w, h = sizes(text)
-            if is_ground(key):
-                cands = [(x, y - 0.1 - h / 2), (x + 0.1 + w / 2, y), (x - 0.1 - w / 2, y),
-                         (x, y + 0.1 + h / 2)]
-                if key in node_hints:
-                    cands.insert(1, node_hints[key])
-            else:
-                o = _NODE_OFFSET
-                cands = [(x, y + o + h / 2), (x, y - o - h / 2), (x + o + w / 2, y),
-                         (x - o - w / 2, y), (x + o + w / 2, y + o + h / 2),
-                         (x - o - w / 2, y + o + h / 2), (x + o + w / 2, y - o - h / 2),
-                         (x - o - w / 2, y - o - h / 2)]
-                if key in node_hints:
-                    cands.insert(1, node_hints[key])
-            xy = p.place(cands, (w, h))
-            above = xy == cands[0] and not is_ground(key)
-            # the name just above its dot is anchored at its bottom, _NODE_OFFSET over the dot
-            self.nodes[key] = (xy, text, ((x, y + _NODE_OFFSET), "bottom") if above
-                               else (xy, "center"))
+        self.nodes = {key: self._node(key, node_hints.get(key)) for key in pos}
         self.labels: dict[str, tuple[float, float]] = {}
         for e in s.edges:
             cands = ([hints[e.id]] if e.id in hints else []) + [self.curve[e.id](t)
                                                                  for t in _ALONG]
             self.labels[e.id] = p.place(cands, sizes(e.label))
-        self.couplings: dict[str, tuple[tuple[float, float], str]] = {}
-        for c in s.couplings:
-            (x1, y1), (x2, y2) = (self.labels[k] for k in c.edges)
-            text = f"{c.element} ({c.kind})"
-            h = sizes(text, "bold")[1]
-            cands = [(x1 + t * (x2 - x1), y1 + t * (y2 - y1) + dy) for dy in (0, h, -h)
-                     for t in _FINE]
-            self.couplings[c.element] = (p.place(cands, sizes(text, "bold")), text)
+        self.couplings = {c.element: self._coupling(c) for c in s.couplings}
         self.boxes: dict[str, tuple[float, float, float, float]] = {}
         self.titles: dict[str, tuple[float, float]] = {}
         for domain in s.domains:
@@ -180,7 +153,35 @@ class _Plan:
                      (b[0] + w / 2 + 0.05, b[1] - h / 2), (b[2] - w / 2 - 0.05, b[1] - h / 2)]
             self.titles[domain] = p.place(cands, (w, h))
         self.collisions = p.collisions
-        self.placer = p
+
+    def _node(self, key: str, hint):
+        """A node's name: (centre, text, (where it is drawn, its vertical alignment))."""
+        (x, y), text = self.pos[key], node_label(key)
+        w, h = self.sizes(text)
+        if is_ground(key):
+            cands = [(x, y - 0.1 - h / 2), (x + 0.1 + w / 2, y), (x - 0.1 - w / 2, y),
+                     (x, y + 0.1 + h / 2)]
+        else:
+            o = _NODE_OFFSET
+            cands = [(x + dx * (o + w / 2), y + dy * (o + h / 2))
+                     for dx, dy in ((0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (-1, 1), (1, -1),
+                                    (-1, -1))]
+        if hint is not None:  # Graphviz's place, second choice
+            cands.insert(1, hint)
+        xy = self.placer.place(cands, (w, h))
+        if xy == cands[0] and not is_ground(key):
+            # the name just above its dot is anchored at its bottom, _NODE_OFFSET over the dot
+            return xy, text, ((x, y + _NODE_OFFSET), "bottom")
+        return xy, text, (xy, "center")
+
+    def _coupling(self, c):
+        """A two-port's label on the dotted line between its ports' labels: (centre, text)."""
+        (x1, y1), (x2, y2) = (self.labels[k] for k in c.edges)
+        text = f"{c.element} ({c.kind})"
+        size = self.sizes(text, "bold")
+        cands = [(x1 + t * (x2 - x1), y1 + t * (y2 - y1) + dy)
+                 for dy in (0, size[1], -size[1]) for t in _FINE]
+        return self.placer.place(cands, size), text
 
     def _domain_box(self, domain: str):
         xs, ys = [], []
@@ -236,7 +237,9 @@ def _plan(s: Scene, layout: str, seed: int) -> _Plan:
         state = (positions(s, how, seed=seed), None, {}, {})
     sizes = _Sizes()
     plan = _Plan(s, *state, sizes)
-    while plan.collisions:
+    for _ in range(_SPREADS):
+        if not plan.collisions:
+            break
         x0, y0, x1, y1 = plan.extent()
         if max(x1 - x0, y1 - y0) * 1.25 > _MAX_INCHES:
             break

@@ -1,10 +1,11 @@
 """Placing text labels so that no two overlap (plain geometry in inches, no matplotlib).
 
 Each label has candidate places, best first; :class:`Placer` takes the first candidate whose
-box meets no box placed before it, or, when every candidate meets one, the candidate with the
-least overlap (and counts it in :attr:`Placer.collisions`, so the caller can spread the picture
-and try again). Boxes are found through a grid of cells, so placing ``n`` labels costs about
-``n`` times the number of candidates.
+box meets no box placed before it, or, when every candidate meets one, the first candidate
+(and counts it in :attr:`Placer.collisions`, so the caller can spread the picture and try
+again; searching for the least covered place instead took 45 s for a 1,000-element graph
+against 9 s, on a loaded machine). Boxes are found through a grid of cells, so placing ``n``
+labels costs about ``n`` times the number of candidates times the boxes near each.
 
 Examples
 --------
@@ -63,16 +64,13 @@ class Placer:
             for j in range(math.floor(b[1] / c), math.floor(b[3] / c) + 1):
                 yield i, j
 
-    def cost(self, b: Box) -> float:
-        """Total area ``b`` shares with the boxes placed so far."""
-        seen: set[int] = set()
-        total = 0.0
+    def free(self, b: Box) -> bool:
+        """True if ``b`` meets no box placed so far (stops at the first it meets)."""
         for cell in self._cells(b):
             for k in self._grid.get(cell, ()):
-                if k not in seen:
-                    seen.add(k)
-                    total += overlap(b, self.boxes[k])
-        return total
+                if overlap(b, self.boxes[k]) > 0.0:
+                    return False
+        return True
 
     def add(self, b: Box) -> None:
         """Hold ``b`` as taken (a label placed, or something labels must not cover)."""
@@ -84,16 +82,11 @@ class Placer:
     def place(self, candidates: Sequence[tuple[float, float]], size: tuple[float, float]
               ) -> tuple[float, float]:
         """The first free place among ``candidates`` (box centres) for a box of ``size``,
-        taken; else the least covered one (counted in :attr:`collisions`)."""
-        best, best_cost = candidates[0], math.inf
+        taken; else the first one (counted in :attr:`collisions`)."""
         for c in candidates:
-            cost = self.cost(box_at(c, size))
-            if cost == 0.0:
-                best, best_cost = c, 0.0
-                break
-            if cost < best_cost:
-                best, best_cost = c, cost
-        if best_cost > 0.0:
-            self.collisions += 1
-        self.add(box_at(best, size))
-        return best
+            if self.free(box_at(c, size)):
+                self.add(box_at(c, size))
+                return c
+        self.collisions += 1
+        self.add(box_at(candidates[0], size))
+        return candidates[0]
