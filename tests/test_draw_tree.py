@@ -213,3 +213,12 @@ def test_draw_into_given_axes_keeps_its_figure():
     assert draw.draw(g, ax, layout="kamada_kawai") is fig
     assert {t.get_text() for t in ax.texts} >= {e.element for e in g.edges}
     assert ax.get_legend() is not None and not fig.legends
+
+
+def test_the_command_offers_every_layout_of_the_library():
+    from lgraph.cli.main import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.choices and "draw" in a.choices)
+    (layout,) = [a for a in sub.choices["draw"]._actions if a.dest == "layout"]
+    assert tuple(layout.choices) == draw.LAYOUTS and layout.default == "auto"
