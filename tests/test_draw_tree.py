@@ -6,6 +6,8 @@ Graphviz layout. Run on the servo and on every netlist of the gallery."""
 import io
 
 import pytest
+import strategies
+from hypothesis import HealthCheck, given, settings
 
 pytest.importorskip("matplotlib")
 
@@ -222,3 +224,43 @@ def test_the_command_offers_every_layout_of_the_library():
     sub = next(a for a in parser._actions if a.choices and "draw" in a.choices)
     (layout,) = [a for a in sub.choices["draw"]._actions if a.dest == "layout"]
     assert tuple(layout.choices) == draw.LAYOUTS and layout.default == "auto"
+
+
+@needs_pydot
+@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck),
+          derandomize=True)  # the same networks on every run
+@given(strategies.networks(max_domains=3, max_edges=12))
+def test_random_networks_write_dot_with_one_ground_per_domain_and_every_edge_once(mapping):
+    import pydot
+
+    from lgraph.io import netlist
+
+    g = netlist.parse(mapping).graph
+    tree = g.normal_tree()
+    (parsed,) = pydot.graph_from_dot_data(dot.graph_dot(g))
+    grounds = [n.get_name().strip('"') for sub in parsed.get_subgraphs()
+               for n in sub.get_nodes() if n.get("ground") == '"true"']
+    assert sorted(grounds) == sorted(f"ground@{d}" for d in _domains(g))
+    edges = {e.get("id").strip('"'): e for e in parsed.get_edges()}
+    assert len(edges) == len(parsed.get_edges()) == len(g.edges)
+    for e in g.edges:
+        assert edges[e.id].get("tree").strip('"') == ("branch" if tree.is_branch(e.id)
+                                                      else "link")
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck),
+          derandomize=True)
+@given(strategies.networks(max_domains=2, max_edges=9))
+def test_random_networks_draw_without_overlapping_labels(mapping):
+    from lgraph.io import netlist
+
+    g = netlist.parse(mapping).graph
+    fig = draw.draw(g, layout="kamada_kawai")
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    ax = fig.axes[0]
+    boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in [*ax.texts, ax.title]]
+    for i, (name, b) in enumerate(boxes):
+        for other, c in boxes[:i]:
+            w = min(b.x1, c.x1) - max(b.x0, c.x0)
+            h = min(b.y1, c.y1) - max(b.y0, c.y0)
+            assert not (w > 0 and h > 0), f"labels {name!r} and {other!r} overlap"
