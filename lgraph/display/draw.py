@@ -109,6 +109,16 @@ def _arc(pa, pb, rad: float, t: float) -> tuple[float, float]:
 
 
 _ALONG = (0.5, 0.42, 0.58, 0.34, 0.66, 0.27, 0.73, 0.2, 0.8)
+_AROUND = ((0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (-1, 1), (1, -1), (-1, -1))
+
+
+def _ring(centre, size, *, rings: int = 3):
+    """Places around ``centre`` for a box of ``size``, ring after ring (the last resort of a
+    label whose own places are all taken, e.g. the two ports of a two-port on one pair of
+    nodes)."""
+    (x, y), (w, h) = centre, size
+    return [(x + dx * k * (w + 0.04), y + dy * k * (h + 0.04))
+            for k in range(1, rings + 1) for dx, dy in _AROUND]
 _FINE = tuple(sorted((k / 20 for k in range(2, 19)), key=lambda t: abs(t - 0.5)))
 
 
@@ -142,7 +152,8 @@ class _Plan:
         for e in s.edges:
             cands = ([hints[e.id]] if e.id in hints else []) + [self.curve[e.id](t)
                                                                  for t in _ALONG]
-            self.labels[e.id] = p.place(cands, sizes(e.label))
+            size = sizes(e.label)
+            self.labels[e.id] = p.place(cands + _ring(cands[0], size), size)
         self.couplings = {c.element: self._coupling(c) for c in s.couplings}
         self.boxes: dict[str, tuple[float, float, float, float]] = {}
         self.titles: dict[str, tuple[float, float]] = {}
@@ -181,7 +192,7 @@ class _Plan:
         size = self.sizes(text, "bold")
         cands = [(x1 + t * (x2 - x1), y1 + t * (y2 - y1) + dy)
                  for dy in (0, size[1], -size[1]) for t in _FINE]
-        return self.placer.place(cands, size), text
+        return self.placer.place(cands + _ring(cands[0], size), size), text
 
     def _domain_box(self, domain: str):
         xs, ys = [], []
