@@ -17,7 +17,7 @@ os.environ.setdefault("LGRAPH_BACKEND", "python")
 EXTRAS = {"matplotlib": "plot", "pandas": "pandas", "control": "control", "numba": "fast",
           "threadpoolctl": "fast", "tqdm": "progress", "distributed": "distributed",
           "pyarrow": "parquet", "nbformat": "notebook", "nbclient": "notebook", "fmpy": "fmi",
-          "numbalsoda": "compiled"}
+          "numbalsoda": "compiled", "pydot": "test"}
 
 
 def pytest_configure(config):
