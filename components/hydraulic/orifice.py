@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from itertools import pairwise
 
-import numpy as np
 import sympy as sp
 
 from lgraph import Kind, across, through
@@ -259,6 +258,8 @@ class PolynomialOrifice(ModulatedOrifice):
             input: str = "u", p_tr: float | None = None) -> PolynomialOrifice:
         """Least-squares polynomial fit of measured conductances ``G`` [m^3/(s Pa^0.5)] at
         inputs ``u`` (``numpy.polynomial.polynomial.polyfit``)."""
+        import numpy as np  # here, not at the top: importing a component stays numpy-free
+
         uu, gg = np.asarray(u, dtype=float), np.asarray(G, dtype=float)
         if uu.shape != gg.shape or uu.size <= degree:
             raise ValueError(f"{cls.kind} {name!r}: need more than degree = {degree} points "

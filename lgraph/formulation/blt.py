@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import networkx as nx
 import sympy as sp
 
 from lgraph.errors import FormulationError
@@ -138,6 +137,8 @@ def solve_blocks(equations: list[Equation], unknowns: list[sp.Symbol], *,
     FormulationError
         If the system is structurally singular; names the elements involved.
     """
+    import networkx as nx  # here, not at the top: loading a remembered derivation needs none
+
     uset = set(unknowns)
     rank = {u: k for k, u in enumerate(unknowns)}
     if len(equations) != len(unknowns):

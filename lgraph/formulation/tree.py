@@ -27,10 +27,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-import networkx as nx
-from networkx.algorithms.tree.mst import EdgePartition, kruskal_mst_edges
-from networkx.utils import UnionFind
-
 from lgraph.collector import collector_paused
 from lgraph.domains import REFERENCE
 from lgraph.errors import FormulationError
@@ -285,6 +281,8 @@ def _check_preferences(graph, edges, tree: set[str], preference: Mapping[str, bo
 
 
 def _tree_size(nodes, edges, excluded) -> int:
+    import networkx as nx  # in the functions that use it: unpickling a tree needs no networkx
+
     g = nx.MultiGraph()
     g.add_nodes_from(nodes)
     g.add_edges_from((e.a, e.b) for e in edges.values() if e.id not in excluded)
@@ -292,6 +290,8 @@ def _tree_size(nodes, edges, excluded) -> int:
 
 
 def _acyclic(ids, edges) -> bool:
+    from networkx.utils import UnionFind
+
     uf = UnionFind()
     for eid in sorted(ids):
         e = edges[eid]
@@ -325,6 +325,9 @@ _D_FORM_COST = {"impedance": -1, "both": 0, "admittance": 1}
 
 
 def _kruskal(nodes, edges, weight, forced_in, forced_out) -> set[str]:
+    import networkx as nx
+    from networkx.algorithms.tree.mst import EdgePartition, kruskal_mst_edges
+
     g = nx.MultiGraph()
     g.add_nodes_from(nodes)
     for eid, e in sorted(edges.items()):

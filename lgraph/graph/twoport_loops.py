@@ -31,7 +31,6 @@ import random
 from typing import TYPE_CHECKING
 
 import sympy as sp
-from networkx.utils import UnionFind
 
 from lgraph.domains import REFERENCE
 from lgraph.errors import FormulationError
@@ -76,6 +75,8 @@ def two_port_loop_problems(graph: LinearGraph) -> list[str]:
     ports = [el for el in graph.elements if el.is_two_port]
     if not ports:
         return []
+    from networkx.utils import UnionFind  # here: importing the module needs no networkx
+
     potential, kcl = UnionFind(), UnionFind()  # equal potentials; one through balance
     for e in graph.edges:
         if e.kind.is_two_port or e.kind is Kind.THROUGH_SOURCE:

@@ -33,7 +33,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy as sp
-from scipy import sparse as sps
 
 from lgraph.equations.linear import split_linear
 
@@ -296,6 +295,8 @@ def integrator_jacobian(jac, kind: str, band: tuple[int, int] | None = None):
     """
     if jac is None or kind == "sparse":
         return jac, {}
+    from scipy import sparse as sps  # here, not at the top: importing lgraph.numerics stays light
+
     if kind == "odeint" and band is not None:
         ml, mu = band
         log.debug("odeint gets a banded Jacobian (ml=%d, mu=%d)", ml, mu)

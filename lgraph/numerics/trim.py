@@ -25,7 +25,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-import scipy.optimize as so
 import sympy as sp
 
 from lgraph.numerics.errors import ConvergenceError, InputError
@@ -428,6 +427,8 @@ def _nested(model, t, x, u, free, fi, ui, rows, jxu, at, rtol, max_iter):
             got = outer(np.asarray(v, dtype=float))
             return np.zeros((len(ui), len(ui))) if got is None else got[1]
 
+        import scipy.optimize as so  # here, not at the top: importing lgraph.numerics stays light
+
         sol = so.root(fun, v0, jac=jac, method="hybr")
         v, ok = np.asarray(sol.x, dtype=float), bool(sol.success)
         note = "" if ok else f"scipy.optimize.root on the inputs: {sol.message}"
@@ -438,6 +439,8 @@ def _nested(model, t, x, u, free, fi, ui, rows, jxu, at, rtol, max_iter):
 
 def _bracket_and_solve(outer, v0: float, names: list[str]) -> tuple[float, bool, str]:
     """One input: a sign change of the fixed state's derivative, then Brent's method."""
+    import scipy.optimize as so
+
     got = outer(np.array([v0]))
     if got is None:
         return v0, False, f"the free states do not settle at {names[0]} = {v0:g}"
