@@ -8,20 +8,24 @@ few runs without tracing; peak memory is measured with ``tracemalloc`` in a sepa
 Targets (issue 2): N = 100 under 1 s, N = 1000 under 10 s, growth exponent <= 1.2 (log-log
 slope of time between the two largest sizes).
 
-If ``lcapy`` or ``BondGraphTools`` is importable, an RLC ladder of 20 and 40 states is also
-derived by it and by lgraph, and the time ratio is printed.
+If ``lcapy`` or ``BondGraphTools`` is importable, an RLC ladder of 20 and 40 states (20 with
+``--quick``) is also derived by it and by lgraph (``benchmarks/peers.py``): each peer's
+equations are first checked against lgraph's (the script stops on a mismatch), then every
+contender is timed the same way, cold (import and first derivation in a fresh process) and
+warm (further derivations in that process), in interleaved rounds; the table gives medians
+and the ratios to lgraph.
 
 Usage::
 
     python benchmarks/derive.py            # N = 10, 100, 1000
-    python benchmarks/derive.py --quick    # N = 10, 100
+    python benchmarks/derive.py --quick    # N = 10, 100; peers at 20 states
+    python benchmarks/derive.py --no-peers # the fluid line only
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
-import importlib.util
 import math
 import sys
 import time
@@ -56,14 +60,11 @@ def fluid_line(n: int, *, numeric: bool) -> lgraph.LinearGraph:
 
 
 def rlc_ladder(states: int) -> lgraph.LinearGraph:
-    """Voltage source, then ``states // 2`` rungs of series R, series L, shunt C."""
-    g = lgraph.LinearGraph(f"RLC ladder {states}")
-    g.add_across_source("Vs", "electrical", ("n0", "ground"), sp.Symbol("V_s"))
-    for k in range(1, states // 2 + 1):
-        g.add_D(f"R{k}", "electrical", (f"n{k - 1}", f"a{k}"), sp.Symbol(f"R{k}"))
-        g.add_T(f"L{k}", "electrical", (f"a{k}", f"n{k}"), sp.Symbol(f"L{k}"))
-        g.add_A(f"C{k}", "electrical", (f"n{k}", "ground"), sp.Symbol(f"C{k}"))
-    return g
+    """Voltage source, then ``states // 2`` rungs of series R, series L, shunt C
+    (``benchmarks/peers.py``, where lcapy and BondGraphTools build the same circuit)."""
+    from peers import ladder_graph
+
+    return ladder_graph(states)
 
 
 def time_call(fn, *, repeat: int) -> float:
@@ -109,60 +110,22 @@ def exponent(rows: list[dict], kind: str) -> float:
 
 
 # ------------------------------------------------------------------ other tools (optional)
-def lcapy_ladder(states: int) -> None:
-    from lcapy import Circuit
+def compare_tools(sizes=(20, 40), *, rounds: int = 3, warm: int = 3) -> list[str]:
+    """lgraph, lcapy and BondGraphTools on the RLC ladder (``benchmarks/peers.py``): each
+    peer's equations checked against lgraph's, then all timed alike (cold in a fresh process
+    and warm, interleaved rounds); the table's lines. Raises ``peers.Mismatch`` if a peer's
+    equations differ from lgraph's."""
+    import peers
 
-    lines = ["Vs n0 0 {V_s}"]
-    for k in range(1, states // 2 + 1):
-        lines += [f"R{k} n{k - 1} a{k}", f"L{k} a{k} n{k}", f"C{k} n{k} 0"]
-    Circuit("\n".join(lines)).ss.A  # noqa: B018 - forces the state-space derivation
-
-
-def bgt_ladder(states: int) -> None:
-    import BondGraphTools as bgt
-
-    model = bgt.new(name="ladder")
-    se = bgt.new("Se", name="Vs")
-    prev = bgt.new("1")
-    bgt.add(model, se, prev)
-    bgt.connect(se, prev)
-    for k in range(1, states // 2 + 1):
-        r, ind = bgt.new("R", name=f"R{k}", value=1.0), bgt.new("I", name=f"L{k}", value=1.0)
-        zero, c = bgt.new("0"), bgt.new("C", name=f"C{k}", value=1.0)
-        one = bgt.new("1")
-        bgt.add(model, r, ind, zero, c, one)
-        bgt.connect(prev, r)
-        bgt.connect(prev, ind)
-        bgt.connect(prev, zero)
-        bgt.connect(zero, c)
-        bgt.connect(zero, one)
-        prev = one
-    model.constitutive_relations  # noqa: B018 - forces the derivation
-
-
-def compare_tools() -> list[str]:
-    out = []
-    tools = {"lcapy": lcapy_ladder, "BondGraphTools": bgt_ladder}
-    for name, fn in tools.items():
-        if importlib.util.find_spec(name) is None:
-            out.append(f"{name}: not installed (no comparison)")
-            continue
-        for states in (20, 40):
-            ours = time_call(lambda s=states: rlc_ladder(s).formulate(), repeat=3)
-            try:
-                theirs = time_call(lambda s=states, f=fn: f(s), repeat=1)
-            except Exception as exc:  # a foreign tool's failure is a result, not a crash
-                out.append(f"{name}, RLC ladder {states} states: failed ({type(exc).__name__}: "
-                           f"{exc}); lgraph {ours:.3f} s")
-                continue
-            out.append(f"{name}, RLC ladder {states} states: {theirs:.3f} s vs lgraph "
-                       f"{ours:.3f} s -> ratio {theirs / ours:.1f}x")
-    return out
+    return peers.timings(sizes, rounds=rounds, warm=warm)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="only N = 10 and 100")
+    parser.add_argument("--quick", action="store_true",
+                        help="only N = 10 and 100; the peers at 20 states, 2 warm calls")
+    parser.add_argument("--no-peers", action="store_true",
+                        help="skip the comparison with lcapy and BondGraphTools")
     args = parser.parse_args(argv)
     sizes = (10, 100) if args.quick else (10, 100, 1000)
 
@@ -183,8 +146,10 @@ def main(argv: list[str] | None = None) -> int:
         verdict = "ok" if k <= MAX_EXPONENT else "MISSED"
         print(f"growth exponent ({kind}, N={lo}..{hi}): {k:.2f}  (target <= {MAX_EXPONENT}: "
               f"{verdict})")
-    for line in compare_tools():
-        print(line)
+    if not args.no_peers:
+        print()
+        for line in (compare_tools((20,), rounds=3, warm=2) if args.quick else compare_tools()):
+            print(line, flush=True)
     return 0
 
 

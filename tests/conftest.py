@@ -16,7 +16,8 @@ os.environ.setdefault("LGRAPH_BACKEND", "python")
 #: Optional module -> the extra of pyproject.toml that brings it.
 EXTRAS = {"matplotlib": "plot", "pandas": "pandas", "control": "control", "numba": "fast",
           "threadpoolctl": "fast", "tqdm": "progress", "distributed": "distributed",
-          "pyarrow": "parquet", "nbformat": "notebook", "nbclient": "notebook"}
+          "pyarrow": "parquet", "nbformat": "notebook", "nbclient": "notebook",
+          "lcapy": "bench", "BondGraphTools": "bench"}
 
 
 def pytest_configure(config):
