@@ -2,7 +2,7 @@
 
 Each script in ``benchmarks/`` (``derive.py``, ``simulate.py``, ``servo.py``,
 ``intermediates.py``, ``sweep.py``, ``closedloop.py``, ``reproduce.py``, ``scale.py``,
-``startup.py``) runs in
+``startup.py``; ``derive.py`` runs ``peers.py``) runs in
 its own process, one after the other, in this single run, so the figures on the page were
 measured side by side on the same machine under the same load. The page records, per script,
 its printed table, its wall time and its peak memory (the largest resident set of the script's
@@ -37,9 +37,11 @@ SCRIPTS = {
     "sweep.py": ["--quick"],
     "closedloop.py": [],
     "reproduce.py": ["--repeat", "5"],
-    "scale.py": ["--sizes", "100", "1000", "--sim-states", "0"],
+    "scale.py": ["--sizes", "100", "1000", "--sim-states", "0", "--no-peers"],
     "startup.py": ["--repeat", "3"],
 }
+#: Options of a full run (the peers run once, in derive.py, not again in scale.py).
+FULL = {"scale.py": ["--no-peers"]}
 TITLES = {
     "derive.py": "Derivation time against graph size",
     "simulate.py": "Simulation against the same model written by hand in numpy",
@@ -49,6 +51,7 @@ TITLES = {
     "closedloop.py": "The paper's closed loops: build and compile, cold and cached",
     "reproduce.py": "The fig6b closed loop against the open-loop plant: times real time",
     "scale.py": "Large models: formulate, matrices, compile, sparse simulation",
+    "startup.py": "Start-up: what a command waits for before it answers",
 }
 
 
@@ -92,7 +95,11 @@ def page(quick: bool, only: list[str] | None = None) -> str:
         "script prints its own baseline, measured in the same run, and its ratios against "
         "it. Regenerate the page with the same command (about as long as the wall times "
         "below add up to). The peers' columns (lcapy, BondGraphTools) and the Dask rows "
-        "need the optional extras: `pip install -e \".[all,distributed,bench]\"`.",
+        "need the optional extras: `pip install -e \".[all,distributed,bench]\"`. The "
+        "peers (`benchmarks/peers.py`, run by `derive.py`) derive the RLC ladder after "
+        "their equations were checked against lgraph's, state by state, and every "
+        "contender is timed alike: cold (import and first derivation in a fresh process) "
+        "and warm, in interleaved rounds.",
         "",
         f"- date: {_dt.datetime.now(_dt.UTC).strftime('%Y-%m-%d %H:%M UTC')}",
         f"- machine: {platform.machine()}, {os.cpu_count()} CPUs, {platform.system()} "
@@ -110,7 +117,7 @@ def page(quick: bool, only: list[str] | None = None) -> str:
     for script, quick_opts in SCRIPTS.items():
         if only and script not in only:
             continue
-        opts = quick_opts if quick else []
+        opts = quick_opts if quick else FULL.get(script, [])
         r = run(script, opts)
         peak = f"{r['peak']:.0f} MiB"
         cmd = " ".join(["python", f"benchmarks/{script}", *opts])
