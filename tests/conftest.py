@@ -17,7 +17,7 @@ os.environ.setdefault("LGRAPH_BACKEND", "python")
 EXTRAS = {"matplotlib": "plot", "pandas": "pandas", "control": "control", "numba": "fast",
           "threadpoolctl": "fast", "tqdm": "progress", "distributed": "distributed",
           "pyarrow": "parquet", "nbformat": "notebook", "nbclient": "notebook", "fmpy": "fmi",
-          "numbalsoda": "compiled", "pydot": "test"}
+          "numbalsoda": "compiled", "pydot": "test", "lcapy": "bench", "BondGraphTools": "bench"}
 
 
 def pytest_configure(config):
