@@ -23,10 +23,23 @@ def cache(tmp_path, monkeypatch):
     return tmp_path / "derived"
 
 
+def _tree(e):
+    """The expression tree node by node: a symbol by its name and its full assumptions
+    (``assumptions0``), every other node by its class and children. ``srepr`` also records how
+    a symbol was first spelt (``Symbol('x')`` or ``Symbol('x', commutative=True)``, the same
+    symbol), which sympy's cache passes from one equal tree to another, so it depends on what
+    ran before in the process."""
+    if isinstance(e, sp.Symbol):
+        return ("Symbol", e.name, tuple(sorted(e.assumptions0.items())))
+    if not e.args:
+        return (type(e).__name__, sp.srepr(e))
+    return (type(e).__name__, tuple(_tree(a) for a in e.args))
+
+
 def _fields(eqs):
-    return [sp.srepr(e) for e in (*eqs.rhs, *(o.expr for o in eqs.outputs),
-                                  *(d.expr for d in eqs.definitions),
-                                  *(r for b in eqs.algebraic for r in b.residuals))]
+    return [_tree(e) for e in (*eqs.rhs, *(o.expr for o in eqs.outputs),
+                               *(d.expr for d in eqs.definitions),
+                               *(r for b in eqs.algebraic for r in b.residuals))]
 
 
 def test_fast_pickle_rebuilds_the_same_expression_trees():
