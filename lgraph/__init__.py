@@ -96,6 +96,7 @@ _EXPORTS: dict[str, tuple[str, str | None]] = {
     "SweepTable": ("lgraph.sweeps", "SweepTable"),
     "sweep": ("lgraph.sweeps", "sweep"),
     # export
+    "export_c": ("lgraph.export", "export_c"),
     "export_fmu": ("lgraph.export", "export_fmu"),
 }
 
@@ -144,6 +145,7 @@ __all__ = [
     "across",
     "blocks",
     "compile",
+    "export_c",
     "export_fmu",
     "formulate",
     "functions",
@@ -195,7 +197,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, eagerly
         TopologyError,
         ValidationError,
     )
-    from lgraph.export import export_fmu
+    from lgraph.export import export_c, export_fmu
     from lgraph.expressions import functions
     from lgraph.expressions.parser import ACROSS as across
     from lgraph.expressions.parser import THROUGH as through

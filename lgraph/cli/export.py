@@ -8,8 +8,13 @@ rest (``--x0 steady``: its steady state; ``--input`` sets input start values). E
 parameter stays tunable in the FMU. Without a C compiler the FMU carries its sources only and
 the command says so in one line (exit 0).
 
-Each kind of export is one subcommand of ``export`` (:data:`EXPORTS`); ``lgraph export c``
-can be added beside ``fmu``.
+``lgraph export c TARGET [--controller NAME ...] --out DIR [--set NAME=VALUE ...]`` writes the
+controllers a prebuilt system declares as C99, one header and source each
+(:func:`lgraph.export.export_c`): without ``--controller``, every declared one. ``--set`` takes
+the system's settings (the controller's model, e.g. ``M_L``) and the controllers' parameters
+(the default values in the generated struct initialiser, e.g. ``K_F``).
+
+Each kind of export is one subcommand of ``export`` (:data:`EXPORTS`).
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from collections.abc import Callable
 
 from lgraph.cli.common import CLIError, writable
 
-__all__ = ["EXPORTS", "add_parser", "cmd_export_fmu"]
+__all__ = ["EXPORTS", "add_parser", "cmd_export_c", "cmd_export_fmu"]
 
 
 def _units_and_descriptions(target) -> tuple[dict[str, str], dict[str, str]]:
@@ -70,18 +75,53 @@ def cmd_export_fmu(args) -> int:
     return 0
 
 
+def cmd_export_c(args) -> int:
+    """``lgraph export c``."""
+    import os
+
+    from lgraph.cli.target import Target, name_values
+    from lgraph.export import export_c
+
+    sets = name_values(args.set, "--set", "K_F=200", quantities=True)
+    target = None
+    if not (os.path.exists(args.file) or args.file.endswith((".toml", ".TOML"))
+            or os.sep in args.file):
+        from lgraph.io.prebuilt import get_system
+
+        system = get_system(args.file)
+        own = {p.name for p in system.parameters}
+        target = Target.open(args.file, {k: v for k, v in sets.items() if k in own})
+        defaults = {k: v for k, v in sets.items() if k not in own}
+    if target is None or target.system is None:
+        from lgraph.io.prebuilt import systems
+
+        have = "; ".join(f"{n} ({', '.join(s.controllers)})" for n, s in systems().items()
+                         if s.controllers) or "none installed"
+        raise CLIError(f"{args.file!r}: a netlist declares no controllers; the prebuilt "
+                       f"systems that do: {have}")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise CLIError(f"--out {args.out!r}: not a folder; give the folder to write the "
+                       "headers and sources into")
+    out = export_c(target.system, args.out, controllers=args.controller,
+                   settings=target.settings, defaults=defaults)
+    print(out.message)
+    return 0
+
+
 #: export subcommand -> (function, help)
 EXPORTS: dict[str, tuple[Callable, str]] = {
     "fmu": (cmd_export_fmu, "an FMI 2.0 FMU (Model Exchange and/or Co-Simulation) with C "
                             "sources and a binary for this platform"),
+    "c": (cmd_export_c, "a prebuilt system's controllers as C99 (one header and source each, "
+                        "only <math.h>)"),
 }
 
 
 def add_parser(sub, file_help: str, add_set: Callable) -> None:
     """Add ``export`` and its subcommands to the ``lgraph`` parser's ``sub``."""
     e = sub.add_parser("export", help="export a netlist or prebuilt system for other tools "
-                       "(an FMU)")
-    kinds = e.add_subparsers(dest="export", required=True, metavar="{fmu}")
+                       "(an FMU, C controllers)")
+    kinds = e.add_subparsers(dest="export", required=True, metavar="{fmu,c}")
     f = kinds.add_parser("fmu", help=EXPORTS["fmu"][1])
     f.add_argument("file", help=file_help)
     add_set(f)
@@ -96,3 +136,10 @@ def add_parser(sub, file_help: str, add_set: Callable) -> None:
                    help="initial state: zero (a netlist's default) or the operating point (a "
                    "prebuilt system's default: its nominal trim)")
     f.set_defaults(func=EXPORTS["fmu"][0])
+    c = kinds.add_parser("c", help=EXPORTS["c"][1])
+    c.add_argument("file", help="a prebuilt system's name (a system that declares controllers)")
+    add_set(c)
+    c.add_argument("--controller", action="append", default=None, metavar="NAME",
+                   help="a declared controller (repeatable; default: every one)")
+    c.add_argument("--out", required=True, metavar="DIR", help="the folder to write into")
+    c.set_defaults(func=EXPORTS["c"][0])

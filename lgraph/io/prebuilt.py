@@ -121,6 +121,9 @@ class PrebuiltSystem:
         The units the command line shows this system's values in unless ``--units`` says
         otherwise (``("bar", "L/min", "mm", "N", "mA")``; each applies to every quantity of
         its dimension, see :mod:`lgraph.expressions.display_units`; ``--units si`` shows SI).
+    controllers : mapping, optional
+        The control laws the system provides, name -> :class:`~lgraph.io.controllers.Controller`
+        (``lgraph export c``).
     """
 
     name: str
@@ -134,6 +137,7 @@ class PrebuiltSystem:
     graph: Callable[[Mapping[str, float]], Any] | None = None
     derived: Callable[[Mapping[str, float]], list[dict[str, Any]]] | None = None
     display_units: tuple[str, ...] = ()
+    controllers: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.display_units:  # a system's own units are checked when it is registered
@@ -265,6 +269,22 @@ class SystemPoint:
                       "formula": r.get("formula", "")}
                      for r in self.system.derived(dict(self.settings))]
         return rows
+
+    def controller(self, name: str):
+        """The :class:`~lgraph.io.controllers.ControllerLaw` of the declared controller
+        ``name`` at these settings.
+
+        Raises
+        ------
+        SystemError_
+            If the system declares no such controller (the message lists those it declares).
+        """
+        declared = self.system.controllers
+        if name not in declared:
+            have = ", ".join(declared) or "none"
+            raise SystemError_(f"system {self.system.name!r} has no controller {name!r} "
+                               f"(declared controllers: {have})")
+        return declared[name].law(dict(self.settings))
 
     def command(self, name: str, fmt: str = "text") -> str:
         """Run one of the system's :attr:`~PrebuiltSystem.commands`."""

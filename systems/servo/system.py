@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from lgraph.io.prebuilt import NominalPoint, PrebuiltSystem, Setting
+from lgraph.systems.servo.controllers import CONSTRAINED_CONTROLLERS, CONTROLLERS
 from lgraph.systems.servo.parameters import DISPLAY_UNITS, ServoParameters, derived_rows
 from lgraph.systems.servo.plant import servo_graph, symbolic_equations
 
@@ -90,7 +91,7 @@ SERVO = PrebuiltSystem(
     "bridge, single-rod cylinder, force sensor, load on an incline (10 states)",
     _equations("servo"), _settings(False), _resolve, _nominal(False),
     {"compare-paper": _compare("servo")}, _graph("servo"), _derived,
-    display_units=DISPLAY_UNITS,
+    display_units=DISPLAY_UNITS, controllers=CONTROLLERS,
 )
 
 SERVO_CONSTRAINED = PrebuiltSystem(
@@ -98,5 +99,5 @@ SERVO_CONSTRAINED = PrebuiltSystem(
     "the servo with its rod pushing a fixed wall through the force sensor (9 states)",
     _equations("servo-constrained"), _settings(True), _resolve, _nominal(True),
     {"compare-paper": _compare("servo-constrained")}, _graph("servo-constrained"), _derived,
-    display_units=DISPLAY_UNITS,
+    display_units=DISPLAY_UNITS, controllers=CONSTRAINED_CONTROLLERS,
 )
