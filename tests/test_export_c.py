@@ -45,14 +45,14 @@ def build(cc, folder: Path):
                        capture_output=True, text=True, check=False)
     assert r.returncode == 0, r.stderr[:4000]
     lib = ctypes.CDLL(str(lib_path))
-    P, I, O = _struct(cc.parameters), _struct(cc.inputs), _struct(cc.outputs)
+    Prm, Inp, Out = _struct(cc.parameters), _struct(cc.inputs), _struct(cc.outputs)
     law = getattr(lib, f"{cc.prefix}_law")
     law.restype = ctypes.c_int
-    law.argtypes = [ctypes.POINTER(P), ctypes.POINTER(I), ctypes.POINTER(O)]
+    law.argtypes = [ctypes.POINTER(Prm), ctypes.POINTER(Inp), ctypes.POINTER(Out)]
     default = getattr(lib, f"{cc.prefix}_params_default")
-    default.restype = P
+    default.restype = Prm
     default.argtypes = []
-    return law, default, P, I, O
+    return law, default, Prm, Inp, Out
 
 
 @pytest.fixture(scope="module")
@@ -119,9 +119,9 @@ def _reference(name: str):
 def test_c_law_equals_python_law_at_random_points(exported, name, tmp_path):
     from lgraph.systems.servo.loops import loop_values
 
-    folder, out = exported
+    _, out = exported
     cc = out.controllers[name]
-    law, default, P, I, O = build(cc, tmp_path)
+    law, default, Prm, Inp, Out = build(cc, tmp_path)
     d = default()
     values = loop_values()
     for pname, field in cc.parameters:  # the struct initialiser holds the loops' values
@@ -135,9 +135,9 @@ def test_c_law_equals_python_law_at_random_points(exported, name, tmp_path):
         for s in ("full_ports", "full_velocity", "full_coulomb", "full_piston_mass"):
             if s in prm:
                 prm[s] = float(rng.integers(0, 2)) if k % 2 else 1.0
-        y = O()
-        status = law(P(*(prm[pn] for pn, _ in cc.parameters)),
-                     I(*(v[n] for n, _ in cc.inputs)), ctypes.byref(y))
+        y = Out()
+        status = law(Prm(*(prm[pn] for pn, _ in cc.parameters)),
+                     Inp(*(v[n] for n, _ in cc.inputs)), ctypes.byref(y))
         assert status == 0, (k, status)
         exp = ref({**v, **prm})
         for oname, field in cc.outputs:
@@ -161,18 +161,18 @@ def test_c_law_equals_python_law_at_random_points(exported, name, tmp_path):
 def test_math_error_is_a_status_not_a_crash(exported, tmp_path):
     _, out = exported
     cc = out.controllers["force"]
-    law, default, P, I, O = build(cc, tmp_path)
+    law, default, _, Inp, Out = build(cc, tmp_path)
     v = next(_points(np.random.default_rng(1), 1))
-    y = O()
+    y = Out()
     y.i = 123.0
     # a chamber pressure of NaN (a failed sensor) is refused: the limiter would pass it
-    status = law(ctypes.byref(default()), I(*(math.nan if n == "P_1" else v[n]
+    status = law(ctypes.byref(default()), Inp(*(math.nan if n == "P_1" else v[n]
                                               for n, _ in cc.inputs)), ctypes.byref(y))
     assert status in (-1, -2) and y.i == 123.0
 
 
 def test_header_documents_units_and_source(exported):
-    folder, out = exported
+    folder, _ = exported
     h = (folder / "servo_force.h").read_text()
     assert "Eq. (27)" in h and "P_1 [Pa]" in h and "K_F [1/s]" in h and "i [A]" in h
     assert "servo_force_params servo_force_params_default(void);" in h
@@ -258,17 +258,17 @@ def test_hostile_names_cannot_inject_c(tmp_path):
         code = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
         assert "PWNED" not in code and "evil" not in code and "??" not in text
         assert "\\" not in text and not re.search(r"[^\x00-\x7f]", text)
-    law_fn, default, P, I, O = build(cc, tmp_path)
-    y = O()
+    law_fn, default, _, Inp, Out = build(cc, tmp_path)
+    y = Out()
     v = [float(k + 1) for k in range(len(ins))]
-    assert law_fn(ctypes.byref(default()), I(*v), ctypes.byref(y)) == 0
+    assert law_fn(ctypes.byref(default()), Inp(*v), ctypes.byref(y)) == 0
     total = sum((k + 1) * x for k, x in enumerate(v)) + sum(
         (len(ins) + k + 1) * 2.0 for k in range(len(pars)))
     assert getattr(y, cc.outputs[0][1]) == pytest.approx(math.sqrt(total) + v[0], rel=1e-15)
 
 
 def test_generated_servo_code_has_only_known_tokens(exported):
-    folder, out = exported
+    _, out = exported
     for cc in out.controllers.values():
         names = {f for _, f in (*cc.parameters, *cc.inputs, *cc.outputs)}
         names |= {cc.prefix, "prm", "in", "out", "d", "_e",
@@ -289,14 +289,14 @@ def test_c_force_law_in_the_loop_reproduces_fig5a(exported, tmp_path):
 
     _, out = exported
     cc = out.controllers["force"]
-    law, default, P, I, O = build(cc, tmp_path)
-    prm, y = default(), O()
+    law, default, _, Inp, Out = build(cc, tmp_path)
+    prm, y = default(), Out()
     names = [n for n, _ in cc.inputs]
     calls = [0]
 
     def c_law(t, x, u):
         calls[0] += 1
-        assert law(ctypes.byref(prm), I(*u), ctypes.byref(y)) == 0
+        assert law(ctypes.byref(prm), Inp(*u), ctypes.byref(y)) == 0
         return [y.i]
 
     d = Diagram("constrained-force-c")
@@ -312,8 +312,12 @@ def test_c_force_law_in_the_loop_reproduces_fig5a(exported, tmp_path):
     model_c = d.build().compile(loop_values(), ignore_unknown=True, backend="python")
     p = ServoParameters()
     tol = {"rtol": 1e-9, "atol": 1e-12}
-    res_py = model_py.simulate(0.4, x0=rest(model_py, held(p, f0)), t_eval=4001, **tol)
-    res_c = model_c.simulate(0.4, x0=rest(model_c, held(p, f0)), t_eval=4001, **tol)
+    # the Python loop's rest is the C loop's too (the laws agree to 1e-12; lgraph's
+    # steady_state does not evaluate a FunctionBlock, which only the closed loop's run does)
+    x0 = rest(model_py, held(p, f0))
+    assert model_c.state_names() == model_py.state_names()
+    res_py = model_py.simulate(0.4, x0=x0, t_eval=4001, **tol)
+    res_c = model_c.simulate(0.4, x0=x0, t_eval=4001, **tol)
     tau_py, tau_c = _tau(spec_py, res_py), _tau(spec_py, res_c)
     F_py, F_c = res_py[spec_py.force], res_c[spec_py.force]
     dF = float(np.max(np.abs(F_c - F_py)) / np.max(np.abs(F_py)))
