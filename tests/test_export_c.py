@@ -83,15 +83,17 @@ def _points(rng, n: int):
     from lgraph.systems.servo.parameters import ServoParameters
 
     p = ServoParameters()
-    for _ in range(n):
+    for k in range(n):
         u = rng.uniform
         x_p = u(0.1, 0.9) * p.stroke
         F_s = u(-4000.0, 6000.0)
+        big = 1e4 if k % 20 == 0 else 1.0  # one point in 20 drives the current limit
         yield {"P_1": u(0.05, 0.95) * p.P_s, "P_2": u(0.05, 0.95) * p.P_s,
                "P_s": p.P_s * u(0.9, 1.1), "P_p": p.P_s * u(0.9, 1.0), "P_T": p.P_s * u(0, 0.05),
-               "x_p": x_p, "v_p": u(-0.05, 0.05), "F_s": F_s, "F_d": F_s + u(-200.0, 200.0),
-               "F_d_rate": u(-2e4, 2e4), "x_d": x_p + u(-1e-3, 1e-3), "v_d": u(-0.05, 0.05),
-               "a_d": u(-1.0, 1.0), "a_d_dot": u(-10.0, 10.0)}
+               "x_p": x_p, "v_p": u(-0.05, 0.05), "F_s": F_s,
+               "F_d": F_s + big * u(-200.0, 200.0), "F_d_rate": big * u(-2e4, 2e4),
+               "x_d": x_p + u(-1e-3, 1e-3), "v_d": u(-0.05, 0.05),
+               "a_d": big * u(-1.0, 1.0), "a_d_dot": 100 * big * u(-10.0, 10.0)}
 
 
 def _reference(name: str):
@@ -155,7 +157,7 @@ def test_c_law_equals_python_law_at_random_points(exported, name, tmp_path):
               f"({int(np.sum(np.abs(w) >= floor))} of 1000 points above the floor), "
               f"{inside} inside the current limit")
         assert rel.max() <= 1e-12, oname
-    assert inside >= 500  # most points test the law, not its limiter
+    assert 500 <= inside <= 990  # most points test the law, some its limiter
 
 
 def test_math_error_is_a_status_not_a_crash(exported, tmp_path):
