@@ -192,6 +192,14 @@ def test_unknown_controller_lists_the_declared_ones(tmp_path):
         export_c("servo", tmp_path, controllers=["nope"])
     with pytest.raises(ExportError, match="K_X"):
         export_c("servo", tmp_path, controllers=["force"], defaults={"K_X": 1.0})
+    law = ControllerLaw("u = k e", (LawVariable("u", "A", "command",
+                                                expression=sp.sympify("k*e")),),
+                        (LawVariable("e", "N", "error"),), (LawVariable("k", "A/N", "gain",
+                                                                          default=2.0),))
+    with pytest.raises(ExportError, match="settings apply to a prebuilt system"):
+        export_c(law, tmp_path, settings={"M_L": 1.0})
+    assert export_c(law, tmp_path, name="demo", defaults={"k": 3.0}).controllers[
+        "demo"].defaults == (3.0,)
 
 
 def test_cli_export_c_writes_the_pair_and_sets_defaults(tmp_path, capsys):
@@ -329,3 +337,16 @@ def test_c_force_law_in_the_loop_reproduces_fig5a(exported, tmp_path):
     assert abs(tau_c - tau_py) <= 1e-6 * tau_py
     assert dF <= 1e-6
     assert 0.009 < tau_py < 0.012  # the figure's first-order response, tau near 1/K_F
+
+
+def test_incomplete_law_is_refused_with_every_problem():
+    from lgraph.io.controllers import ControllerError
+
+    law = ControllerLaw("bad", (LawVariable("u", "A", "command", expression=sp.sympify(
+        "k*e + z")),), (LawVariable("e", "N", "error"), LawVariable("e", "N", "again")),
+        (LawVariable("k", "A/N", "gain"),))
+    with pytest.raises(ControllerError) as info:
+        c_controller(law, "bad")
+    text = str(info.value)
+    assert "declared more than once: e" in text and "'k' needs a finite default" in text
+    assert "undeclared names z" in text

@@ -334,6 +334,11 @@ def export_c(target, out: str | Path, *, controllers: Sequence[str] | None = Non
     from lgraph.io.prebuilt import PrebuiltSystem, get_system
 
     if isinstance(target, ControllerLaw):
+        given = [o for o, v in (("controllers", controllers), ("settings", settings)) if v]
+        if given:
+            raise ExportError(f"export_c: {' and '.join(given)} apply to a prebuilt system's "
+                              "controllers, not to a ControllerLaw given directly (its "
+                              "parameters' defaults: defaults=)")
         laws = {name or "controller": target}
         prefixes = {n: n for n in laws}
         what, also = "a control law", ()
@@ -342,6 +347,9 @@ def export_c(target, out: str | Path, *, controllers: Sequence[str] | None = Non
         if not isinstance(system, PrebuiltSystem):
             raise ExportError(f"export_c: target must be a prebuilt system, its name or a "
                               f"ControllerLaw, got {type(target).__name__}")
+        if name is not None:
+            raise ExportError("export_c: name= names a ControllerLaw given directly; a "
+                              "system's controllers are named <system>_<controller>")
         declared = system.controllers
         if not declared:
             raise ExportError(f"system {system.name!r} declares no controllers")
