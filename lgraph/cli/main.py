@@ -36,10 +36,9 @@ EXIT_INTERNAL = 3
 
 
 def _target(args):
-    from lgraph.cli.target import Target, name_values
+    from lgraph.cli.target import open_target
 
-    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250",
-                                              quantities=True))
+    return open_target(args)
 
 
 def cmd_equations(args) -> int:
@@ -268,52 +267,6 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-_DOT_SUFFIXES = (".dot", ".gv")
-
-
-def _draw_format(args) -> str:
-    """``--format``, or what the suffix of ``--out`` says (``.dot``/``.gv``: DOT)."""
-    if args.format:
-        return args.format
-    if args.out is None:
-        raise CLIError("lgraph draw needs --out FILE for a picture (.svg, .png or .pdf), or "
-                       "--format dot to print the graph as Graphviz DOT")
-    return "dot" if args.out.lower().endswith(_DOT_SUFFIXES) else "picture"
-
-
-def cmd_draw(args) -> int:
-    from lgraph.display import dot, draw
-
-    writable(args.out, "--out")
-    fmt = _draw_format(args)
-    if fmt == "dot":
-        graph = _target(args).graph()
-        text = dot.graph_dot(graph)
-        if args.out is None:
-            sys.stdout.write(text)
-            return 0
-        write_text(args.out, text, "--out")
-        print(f"wrote the graph of {graph.name!r} as DOT to {args.out}", file=sys.stderr)
-        return 0
-    if args.out is None:
-        raise CLIError(f"lgraph draw --format {fmt} needs --out FILE (the picture to write)")
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise CLIError("lgraph draw needs matplotlib, which is not installed: "
-                       "pip install 'lgraph-dynamics[plot]'") from None
-    nl = _target(args)
-    try:
-        draw.save(nl.graph(), args.out, layout=args.layout,
-                  format=None if fmt == "picture" else fmt)
-    except OSError as exc:
-        raise cannot_write("--out", args.out, exc) from None
-    except ValueError as exc:  # a format matplotlib cannot write
-        raise CLIError(f"--out {args.out!r}: cannot write: {exc}") from None
-    print(f"wrote the graph of {nl.graph().name!r} to {args.out}", file=sys.stderr)
-    return 0
-
-
 def cmd_systems(args) -> int:
     from lgraph.io.prebuilt import systems
 
@@ -498,23 +451,9 @@ def build_parser() -> argparse.ArgumentParser:
     from lgraph.cli.export import add_parser as add_export
 
     add_export(sub, _FILE_HELP, _add_set)
-    d = sub.add_parser("draw", help="draw the linear graph (one ground per domain, normal "
-                       "tree bold, links dashed), or write it as Graphviz DOT")
-    d.add_argument("file", help=_FILE_HELP)
-    _add_set(d)
-    d.add_argument("--out", metavar="FILE",
-                   help="file to write: a picture (.svg, .png or .pdf; needs matplotlib) or "
-                   "DOT (.dot, .gv); with --format dot and no --out, DOT goes to stdout")
-    d.add_argument("--format", choices=("png", "svg", "pdf", "dot"),
-                   help="what to write (default: from the suffix of --out)")
-    d.add_argument("--layout", default="auto",
-                   choices=("auto", "dot", "neato", "kamada_kawai", "spring", "planar",
-                            "spectral"),
-                   help="layout of the nodes: auto (default: Graphviz dot when installed and "
-                   "the graph has up to 200 nodes, else kamada_kawai), Graphviz dot or neato, "
-                   "or a networkx layout (kamada_kawai up to 200 nodes; planar or spectral "
-                   "for larger graphs, up to 1,200 elements)")
-    d.set_defaults(func=cmd_draw)
+    from lgraph.cli.draw import add_parser as add_draw
+
+    add_draw(sub, _FILE_HELP, _add_set)
     y = sub.add_parser("systems", help="list the prebuilt systems, one line each")
     y.set_defaults(func=cmd_systems)
     cp = sub.add_parser("compare-paper", help="hold a prebuilt system's printed equations "

@@ -18,7 +18,7 @@ from lgraph.errors import LGraphError
 #: Element count from which the command says how long deriving the equations will take.
 LARGE = 1000
 
-__all__ = ["Target", "TargetError", "name_values"]
+__all__ = ["Target", "TargetError", "name_values", "open_target"]
 
 
 class TargetError(LGraphError):
@@ -199,3 +199,10 @@ def _with_parameters(nl, sets: Mapping[str, float]):
     if problems:
         raise TargetError(problems)
     return replace(nl, parameters=params)
+
+
+def open_target(args) -> Target:
+    """The command's ``file`` (a netlist or a prebuilt system's name) with its ``--set`` values
+    (units allowed), as every command opens it."""
+    return Target.open(args.file, name_values(getattr(args, "set", None), "--set", "M_L=250",
+                                              quantities=True))
