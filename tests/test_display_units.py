@@ -52,7 +52,7 @@ def test_each_entry_applies_to_its_dimension_only():
     assert angles.convert("rad") == ("deg", pytest.approx(180 / np.pi, rel=1e-15))
     assert angles.unit_of("rad/s") == "rpm" and angles.unit_of("1/s") == "Hz"
     assert angles.unit_of("1") == "1" and angles.unit_of("m") == "m"
-    assert display_units("si").is_si and display_units("").is_si and display_units(None) is SI
+    assert display_units("si").is_si and display_units(None) is SI
     assert str(display_units(None, default=("bar", "mm"))) == "bar,mm"
     assert quantity_name("Pa") == "pressure" and quantity_name("N m") == "torque"
 

@@ -130,14 +130,21 @@ def parameter_table(rows: Sequence[Mapping[str, Any]], *, units: Any = None,
     >>> print(parameter_table(rows, units="bar").text())
     name  value  unit  description  source     formula
     P_s   70     bar   supply       catalogue
+    >>> print(parameter_table(rows, units={"Pa": "MPa"}).text())
+    name  value  unit  description  source     formula
+    P_s   7      MPa   supply       catalogue
     """
     from lgraph.expressions.display_units import display_units
 
     du = display_units(units, default=default)
+    if du.by_name:  # the mapping form: every key a parameter or an SI unit, of its dimension
+        du.signals({str(r.get("name", "")): r.get("unit", "") or "" for r in rows})
     out = []
     for r in rows:
         si = r.get("unit", "") or ""
+        n = str(r.get("name", ""))
         v = r.get("value")
-        shown = (du.text(v, si) if exact else du.value(v, si)) if isinstance(v, float) else v
-        out.append({**r, "value": shown, "unit": du.unit_of(si)})
+        shown = ((du.text(v, si, name=n) if exact else du.value(v, si, name=n))
+                 if isinstance(v, float) else v)
+        out.append({**r, "value": shown, "unit": du.unit_of(si, name=n)})
     return Table(out, PARAMETER_COLUMNS, title=title)

@@ -5,7 +5,8 @@ from a list such as ``"bar,L/min,mm,kN,mA"``: each entry is a unit name of
 :func:`lgraph.expressions.units.known_units` (the one table of unit names; nothing here adds
 another), applied to every quantity of that unit's dimension. A pressure in ``Pa`` shows in
 ``bar``, a flow in ``m^3/s`` in ``L/min``; a velocity (``m/s``) stays in ``m/s`` unless the list
-names a velocity unit (``mm/s``). ``"si"`` (or an empty list) shows SI.
+names a velocity unit (``mm/s``). ``"si"`` shows SI. A torque (``N m``) and an energy
+(``J``) share a dimension and are told apart by the unit's names, as angles are.
 
 Every place that shows a value goes through here: the command line's ``--units`` (text, CSV),
 ``SimulationResult.to_csv`` / ``to_pandas`` / ``plot`` / its Jupyter table, the parameter
@@ -148,15 +149,19 @@ class DisplayUnits:
     def __str__(self) -> str:
         return ",".join(self.names) if self.entries else "si"
 
-    def _entry(self, si_unit: str) -> Unit | None:
-        if not si_unit or not self.entries:
+    def _entry(self, si_unit: str, name: str = "") -> Unit | None:
+        if not si_unit:
+            return None
+        if self.by_name:
+            return self._mapped(si_unit, name)
+        if not self.entries:
             return None
         try:
             si = parse_unit(si_unit)
         except UnitProblem:
             return None
         for u in self.entries:
-            if _kind(u) == _kind(si) and _kind(si) != ((), False):
+            if _kind(u) == _kind(si) and _kind(si)[:2] != ((), False):
                 try:
                     check_compatible(u, si, "")
                 except UnitProblem:  # Hz and rad/s share a dimension, not a meaning
@@ -164,22 +169,50 @@ class DisplayUnits:
                 return u
         return None
 
-    def unit_of(self, si_unit: str) -> str:
+    def _mapped(self, si_unit: str, name: str) -> Unit | None:
+        """The ``by_name`` unit of signal ``name`` (its own entry first, then its SI
+        unit's), checked against ``si_unit``."""
+        shown = self.by_name.get(name) if name else None
+        key = name
+        if shown is None:
+            key = next((k for k in self.by_name if k == si_unit or _same(k, si_unit)), "")
+            shown = self.by_name.get(key) if key else None
+        if shown is None:
+            return None
+        u = parse_unit(shown)
+        check_compatible(u, parse_unit(si_unit), f"display unit {shown!r} of {key!r} "
+                         f"(a value in {si_unit})")
+        return u
+
+    def unit_of(self, si_unit: str, *, name: str = "") -> str:
         """The unit a value in ``si_unit`` is shown in (``si_unit`` itself when no entry has
-        its dimension)."""
-        u = self._entry(si_unit)
+        its dimension); ``name``: the signal's name, for the mapping form.
+
+        Examples
+        --------
+        >>> display_units({"P_s": "bar"}).unit_of("Pa", name="P_s")
+        'bar'
+        """
+        u = self._entry(si_unit, name)
         return si_unit if u is None else u.text
 
-    def ratio(self, si_unit: str) -> Fraction:
-        """Exact factor from ``si_unit`` to its display unit (display = SI x ratio)."""
-        u = self._entry(si_unit)
+    def ratio(self, si_unit: str, *, name: str = "") -> Fraction:
+        """Exact factor from ``si_unit`` to its display unit (display = SI x ratio).
+
+        Examples
+        --------
+        >>> display_units("bar").ratio("Pa"), display_units({"Pa": "mbar"}).ratio("Pa")
+        (Fraction(1, 100000), Fraction(1, 100))
+        """
+        u = self._entry(si_unit, name)
         if u is None:
             return Fraction(1)
         return _fraction(parse_unit(si_unit).factor) / _fraction(u.factor)
 
-    def convert(self, si_unit: str) -> tuple[str, float]:
+    def convert(self, si_unit: str, *, name: str = "") -> tuple[str, float]:
         """Display unit and SI-to-display factor of values in ``si_unit``."""
-        return self.unit_of(si_unit), float(self.ratio(si_unit))
+        return (self.unit_of(si_unit, name=name),
+                float(self.ratio(si_unit, name=name)))
 
     def signals(self, si_units: Mapping[str, str]) -> dict[str, tuple[str, float]]:
         """Display unit and factor of each named signal (``{name: SI unit}``); the
@@ -194,25 +227,38 @@ class DisplayUnits:
             return display_factors(si_units, self.by_name)
         return {n: self.convert(u) if u else ("", 1.0) for n, u in si_units.items()}
 
-    def values(self, values: Iterable[float], si_unit: str) -> np.ndarray:
+    def values(self, values: Iterable[float], si_unit: str, *,
+               name: str = "") -> np.ndarray:
         """``values`` (SI, an array) in the display unit of ``si_unit`` (floats: for plots and
-        tables; :meth:`text` for exact text)."""
+        tables; :meth:`text` for exact text).
+
+        Examples
+        --------
+        >>> display_units("mm").values([0.001, 0.02], "m").tolist()
+        [1.0, 20.0]
+        """
         import numpy as np
 
         v = np.asarray(values, dtype=float)
-        r = self.ratio(si_unit)
+        r = self.ratio(si_unit, name=name)
         return v if r == 1 else v * float(r)
 
-    def value(self, value: float, si_unit: str) -> float:
-        """One SI value in the display unit of ``si_unit``."""
-        r = self.ratio(si_unit)
+    def value(self, value: float, si_unit: str, *, name: str = "") -> float:
+        """One SI value in the display unit of ``si_unit``.
+
+        Examples
+        --------
+        >>> display_units("kN").value(4000.0, "N")
+        4.0
+        """
+        r = self.ratio(si_unit, name=name)
         return float(value) if r == 1 else float(Fraction(float(value)) * r)
 
-    def text(self, value: float, si_unit: str) -> str:
+    def text(self, value: float, si_unit: str, *, name: str = "") -> str:
         """The shortest decimal text of ``value`` (SI) in the display unit of ``si_unit`` that
         :meth:`to_si` reads back to exactly ``value``."""
         x = float(value)
-        r = self.ratio(si_unit)
+        r = self.ratio(si_unit, name=name)
         if r == 1 or not math.isfinite(x) or x == 0.0:
             return repr(x)
         # first the float nearest to the exact display value (four times in five its repr
@@ -230,35 +276,47 @@ class DisplayUnits:
                 return s
         return _digits(exact, 60)  # pragma: no cover - 40 digits always suffice
 
-    def texts(self, values: Iterable[float], si_unit: str) -> list[str]:
-        """:meth:`text` of each value (a repeated value is converted once)."""
+    def texts(self, values: Iterable[float], si_unit: str, *, name: str = "") -> list[str]:
+        """:meth:`text` of each value (a repeated value is converted once).
+
+        Examples
+        --------
+        >>> display_units("mA").texts([0.04, 0.04, -0.0], "A")
+        ['40.0', '40.0', '-0.0']
+        """
         seen: dict[float, str] = {}
         out = []
         for v in values:
             x = float(v)
             t = seen.get(x)
             if t is None:
-                t = seen[x] = self.text(x, si_unit)
+                t = seen[x] = self.text(x, si_unit, name=name)
             out.append(t)
         return out
 
-    def to_si(self, text: str | float, si_unit: str) -> float:
+    def to_si(self, text: str | float, si_unit: str, *, name: str = "") -> float:
         """A value shown in the display unit of ``si_unit`` (as :meth:`text` wrote it) back
-        in SI, exactly."""
-        r = self.ratio(si_unit)
+        in SI, exactly (the sign of a zero kept)."""
+        r = self.ratio(si_unit, name=name)
         if r == 1:
             return float(text)
         return _back(str(text).strip(), r)
 
-    def show(self, value: float, si_unit: str, *, digits: int = 4) -> str:
+    def show(self, value: float, si_unit: str, *, digits: int = 4, name: str = "") -> str:
         """``value`` (SI) with its display unit, rounded for reading: ``"25.38 bar"``."""
-        unit = self.unit_of(si_unit)
-        v = self.value(value, si_unit)
+        unit = self.unit_of(si_unit, name=name)
+        v = self.value(value, si_unit, name=name)
         return f"{v:.{digits}g} {unit}".rstrip() if unit not in ("", "1") else f"{v:.{digits}g}"
 
     def label(self, name: str, si_unit: str) -> str:
-        """A column head: ``"P_1 [bar]"`` (the name alone when the unit is not known)."""
-        unit = self.unit_of(si_unit)
+        """A column head: ``"P_1 [bar]"`` (the name alone when the unit is not known).
+
+        Examples
+        --------
+        >>> display_units("bar").label("P_1", "Pa"), display_units("si").label("t", "s")
+        ('P_1 [bar]', 't [s]')
+        """
+        unit = self.unit_of(si_unit, name=name)
         return f"{name} [{unit}]" if unit else name
 
 
@@ -272,7 +330,8 @@ def _back(text: str, r: Fraction) -> float:
         return float(Fraction(text) / r)
     e = (int(exp) if exp else 0) - len(frac)
     num, den = int(digits) * r.denominator, r.numerator
-    return num * 10**e / den if e >= 0 else num / (den * 10**-e)
+    x = num * 10**e / den if e >= 0 else num / (den * 10**-e)
+    return -0.0 if x == 0 and digits.startswith("-") else x
 
 
 def _digits(q: Fraction, digits: int) -> str:
@@ -295,7 +354,7 @@ def display_units(spec: UnitsSpec = None, *, default: UnitsSpec = None,
     ----------
     spec : str, sequence of str, mapping, DisplayUnits or None
         ``"bar,L/min,mm"`` or ``["bar", "L/min"]``: each a unit name, applied to every
-        quantity of its dimension; ``"si"`` (or ``""``): SI; ``None``: ``default``; a mapping
+        quantity of its dimension; ``"si"``: SI (an empty list or entry is refused); ``None``: ``default``; a mapping
         ``{"P_1": "bar"}`` / ``{"Pa": "bar"}``: by signal name or SI unit (checked where
         used).
     default : same as spec, optional
@@ -332,8 +391,11 @@ def display_units(spec: UnitsSpec = None, *, default: UnitsSpec = None,
     else:
         raise UnitProblem(f"{what}: give a list of units such as 'bar,L/min,mm', 'si' or a "
                           f"mapping, got {type(spec).__name__}")
-    entries = [e for e in entries if e]
-    if not entries or [e.lower() for e in entries] == ["si"]:
+    if not entries or any(not e for e in entries):
+        raise UnitProblem(f"{what} {shown!r}: an empty entry (nothing between commas, or "
+                          "nothing at all) is no unit; give unit names such as "
+                          "'bar,L/min,mm', or 'si' for SI")
+    if [e.lower() for e in entries] == ["si"]:
         return SI
     return DisplayUnits(tuple(_read(entries, shown, what)))
 
@@ -344,8 +406,30 @@ _ANGULAR = frozenset({"rad", "deg", "rpm"})
 
 
 def _kind(u: Unit) -> tuple:
-    """What a unit measures: its dimension, and whether it is angular."""
-    return u.dimension, bool(u.names & _ANGULAR)
+    """What a unit measures: its dimension, whether it is angular, and whether it is a
+    torque (a force unit times a length, ``N m``, ``mN m``) rather than an energy (``J``)."""
+    return u.dimension, bool(u.names & _ANGULAR), _torque(u)
+
+
+@cache
+def _force_dimension() -> tuple:
+    return parse_unit("N").dimension
+
+
+def _torque(u: Unit) -> bool:
+    """True for a unit of energy's dimension written as a force times a length."""
+    if u.dimension != parse_unit("J").dimension:
+        return False
+    return any(parse_unit(n).dimension == _force_dimension() for n in u.names)
+
+
+def _same(a: str, b: str) -> bool:
+    """True when unit texts ``a`` and ``b`` name the same unit (same kind and factor)."""
+    try:
+        ua, ub = parse_unit(a), parse_unit(b)
+    except UnitProblem:
+        return False
+    return _kind(ua) == _kind(ub) and ua.factor == ub.factor
 
 
 def _read(entries: list[str], shown: str, what: str) -> list[Unit]:
@@ -362,9 +446,12 @@ def _read(entries: list[str], shown: str, what: str) -> list[Unit]:
         except UnitProblem as exc:
             problems.append(f"{e!r}: {_plain(exc)}")
             continue
-        if _kind(u) == ((), False):
+        if _kind(u)[:2] == ((), False):
             problems.append(f"{e!r} is dimensionless: a display unit needs a dimension "
                             "(bar, L/min, mm, kN, mA...) or an angle (deg)")
+            continue
+        if _kind(u) in taken and _same(taken[_kind(u)], e):
+            problems.append(f"{e!r} is given twice; give each unit once")
             continue
         if _kind(u) in taken:
             angle = " angular" if _kind(u)[1] else ""
