@@ -56,7 +56,7 @@ def test_torque_and_energy_are_different_kinds():
 
 @pytest.mark.parametrize("spec", ["bar,,mm", ",", " ", "", "bar,", []])
 def test_empty_entries_are_refused(spec):
-    with pytest.raises(UnitProblem, match="empty entry.*'si' for SI"):
+    with pytest.raises(UnitProblem, match=r"empty entry.*'si' for SI"):
         display_units(spec, what="--units")
 
 

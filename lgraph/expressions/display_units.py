@@ -354,9 +354,9 @@ def display_units(spec: UnitsSpec = None, *, default: UnitsSpec = None,
     ----------
     spec : str, sequence of str, mapping, DisplayUnits or None
         ``"bar,L/min,mm"`` or ``["bar", "L/min"]``: each a unit name, applied to every
-        quantity of its dimension; ``"si"``: SI (an empty list or entry is refused); ``None``: ``default``; a mapping
-        ``{"P_1": "bar"}`` / ``{"Pa": "bar"}``: by signal name or SI unit (checked where
-        used).
+        quantity of its dimension; ``"si"``: SI (an empty list or entry is refused);
+        ``None``: ``default``; a mapping ``{"P_1": "bar"}`` / ``{"Pa": "bar"}``: by signal
+        name or SI unit (checked where used).
     default : same as spec, optional
         Used when ``spec`` is ``None`` (a prebuilt system's own units).
     what : str, keyword-only
