@@ -206,7 +206,7 @@ def test_cli_plot_labels_its_axes_with_quantities_in_display_units(tmp_path, mon
     assert main(["simulate", "servo", "--t-end", "0.001", "--points", "3", "--plot",
                  str(tmp_path / "p.png"), "--output", str(tmp_path / "s.csv")]) == 0
     labels = [y for y, _ in seen[0]]
-    assert "pressure P_CL1, ... (4 signals) [bar]" in labels
+    assert "pressure [bar]" in labels  # four pressures: the legend names them
     assert "position x_p [mm]" in labels and "force F_Ks [N]" in labels
     assert seen[0][-1][1] == "time [s]"
 

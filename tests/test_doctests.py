@@ -39,7 +39,7 @@ def test_every_collected_module_checks_an_output():
 
 
 #: Modules whose examples draw (matplotlib, the ``plot`` extra).
-MODULE_NEEDS = {"lgraph.display.draw": ("matplotlib",), "lgraph.numerics.result": ("matplotlib",)}
+MODULE_NEEDS = {"lgraph.display.draw": ("matplotlib",), "lgraph.numerics.result": ("matplotlib", "pandas")}
 
 
 @pytest.mark.parametrize("name", [

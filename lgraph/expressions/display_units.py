@@ -59,10 +59,11 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["SI", "DisplayUnits", "UnitsSpec", "display_units", "quantity_name"]
 
-#: What ``units=`` and ``--units`` accept: ``None`` (the default of the caller), ``"si"``, a
+#: What ``units=`` and ``--units`` accept: ``None`` (the default of the caller), ``"si"``
+#: (or ``True``: SI with the units said), a
 #: comma-separated list, a sequence of unit names, a :class:`DisplayUnits`, or (as before) a
 #: mapping of signal names or SI units to display units.
-UnitsSpec = Union[None, str, Sequence[str], Mapping[str, str], "DisplayUnits"]
+UnitsSpec = Union[None, bool, str, Sequence[str], Mapping[str, str], "DisplayUnits"]
 
 #: Names of the quantities lgraph's variables are in, by their SI unit (axis labels:
 #: ``pressure P_1 [bar]``). Quantity names, not unit names: the units come from the parser.
@@ -354,7 +355,8 @@ def display_units(spec: UnitsSpec = None, *, default: UnitsSpec = None,
     ----------
     spec : str, sequence of str, mapping, DisplayUnits or None
         ``"bar,L/min,mm"`` or ``["bar", "L/min"]``: each a unit name, applied to every
-        quantity of its dimension; ``"si"``: SI (an empty list or entry is refused);
+        quantity of its dimension; ``"si"`` or ``True``: SI (an empty list or entry is
+        refused);
         ``None``: ``default``; a mapping ``{"P_1": "bar"}`` / ``{"Pa": "bar"}``: by signal
         name or SI unit (checked where used).
     default : same as spec, optional
@@ -375,6 +377,8 @@ def display_units(spec: UnitsSpec = None, *, default: UnitsSpec = None,
     """
     if spec is None:
         return SI if default is None else display_units(default, what=what)
+    if isinstance(spec, bool):  # SI (``True``: with the units said, as ``to_csv`` does)
+        return SI
     if isinstance(spec, DisplayUnits):
         return spec
     if isinstance(spec, Mapping):

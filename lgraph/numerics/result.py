@@ -247,8 +247,8 @@ class SimulationResult:
         >>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
         >>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
         >>> m = lgraph.compile(g.formulate(), {"R": 1e3, "C": 1e-6})
-        >>> resp = lgraph.simulate(m, 5e-3, inputs={"V_s": 1.0}).to_control()  # doctest: +SKIP
-        >>> resp.state_labels, resp.input_labels  # doctest: +SKIP
+        >>> resp = lgraph.simulate(m, 5e-3, inputs={"V_s": 1.0}).to_control()
+        >>> resp.state_labels, resp.input_labels
         (['V_C'], ['V_s'])
         """
         try:
@@ -289,7 +289,16 @@ class SimulationResult:
         return display_units(units).signals(si)
 
     def unit(self, name: str) -> str:
-        """The SI unit of signal ``name`` (``"s"`` for time, ``""`` if unknown)."""
+        """The SI unit of signal ``name`` (``"s"`` for time, ``""`` if unknown).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = SimulationResult(np.array([0.0]), {"P": np.array([2.5e6])},
+        ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
+        >>> r.unit("P"), r.unit("time")
+        ('Pa', 's')
+        """
         if name in ("t", "time"):
             return "s"
         return self.info[name].unit if name in self.info else ""
@@ -312,8 +321,9 @@ class SimulationResult:
             :func:`lgraph.expressions.display_units.display_units`) converts every signal of
             a listed unit's dimension and heads it with that unit; the values are written as
             the shortest decimals that read back to the SI values exactly
-            (:meth:`DisplayUnits.text <lgraph.expressions.display_units.DisplayUnits.text>`).
-            ``"si"``: as ``True``. A mapping ``{"P_1": "bar"}`` / ``{"Pa": "bar"}`` converts
+            (:meth:`DisplayUnits.text <lgraph.expressions.display_units.DisplayUnits.text>`);
+            a time unit in the list (``"ms,bar"``) heads and converts the time column
+            (``time [ms]``), which stays ``time [s]`` otherwise. ``"si"``: as ``True``. A mapping ``{"P_1": "bar"}`` / ``{"Pa": "bar"}`` converts
             by signal name or SI unit (:func:`lgraph.expressions.units.display_factors`).
 
         Examples
@@ -334,15 +344,20 @@ class SimulationResult:
         w = csv.writer(buf, delimiter=delimiter, lineterminator="\n")
         du = SI if units is True or not units else display_units(units)
         if isinstance(du, DisplayUnits) and du.by_name:
-            shown = self._display(cols, du)
-            heads = [f"{c} [{shown[c][0]}]" if shown[c][0] else c for c in cols]
+            shown = self._display([*cols, "time"], du)
+            heads = [f"{c} [{shown[c][0]}]" if shown[c][0] else c for c in [*cols, "time"]]
             arrays = [self[c] * shown[c][1] if shown[c][1] != 1.0 else self[c] for c in cols]
             cells = [[repr(float(v)) for v in a] for a in arrays]
+            tf = shown["time"][1]
+            time_head, heads = heads[-1], heads[:-1]
+            times = [repr(float(v)) for v in (self.t * tf if tf != 1.0 else self.t)]
         else:
             heads = [du.label(c, self.unit(c)) if units else c for c in cols]
             cells = [_column_text(du, self[c], self.unit(c)) for c in cols]
-        w.writerow(["time [s]" if units else "time", *heads])
-        for row in zip([repr(float(v)) for v in self.t], *cells, strict=True):
+            time_head = du.label("time", "s") if units else "time"
+            times = _column_text(du, self.t, "s")
+        w.writerow([time_head, *heads])
+        for row in zip(times, *cells, strict=True):
             w.writerow(row)
         text = buf.getvalue()
         if path is None:
@@ -353,8 +368,18 @@ class SimulationResult:
     def to_pandas(self, columns: Sequence[str] | None = None, *, units: UnitsSpec = None):
         """A ``pandas.DataFrame`` indexed by time (needs the optional pandas extra).
 
-        ``units`` as in :meth:`to_csv` (a list such as ``"bar,L/min,mm"``, ``"si"`` or a
-        mapping) converts the columns; ``df.attrs["units"]`` names the unit of each column.
+        ``units`` as in :meth:`to_csv` (a list such as ``"bar,L/min,mm"``, ``"si"``,
+        ``True`` (SI, as ``"si"``) or a mapping) converts the columns; ``df.attrs["units"]``
+        names the unit of each column. The index is the time in s.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = SimulationResult(np.array([0.0]), {"P": np.array([2.5e6])},
+        ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
+        >>> df = r.to_pandas(units="bar")
+        >>> round(float(df["P"].iloc[0]), 12), df.attrs["units"]
+        (25.0, {'P': 'bar'})
         """
         try:
             import pandas as pd
@@ -375,6 +400,15 @@ class SimulationResult:
         The values are SI and ``units`` names the SI unit of each signal (``time`` is in s);
         with display units given (``units="bar,mm"``), ``display_units`` also names the unit
         each signal is shown in elsewhere (CSV, plots), so a reader can convert the same way.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = SimulationResult(np.array([0.0]), {"P": np.array([2.5e6])},
+        ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
+        >>> d = r.to_dict(units="bar")
+        >>> d["signals"], d["units"], d["display_units"]
+        ({'P': [2500000.0]}, {'P': 'Pa'}, {'P': 'bar'})
         """
         cols = self.columns()
         out = {
@@ -412,7 +446,9 @@ class SimulationResult:
         matplotlib.figure.Figure
             A figure pyplot manages (``plt.show()`` shows it; ``fig.savefig(...)`` writes it;
             ``plt.close(fig)`` frees it). Each y axis names the quantity, the signals and the
-            unit (``pressure P_1, P_2 [bar]``), the x axis ``time [s]``. In Jupyter it shows
+            unit (``pressure P_1, P_2 [bar]``; with more than two signals ``pressure [bar]``,
+            the legend naming them), the x axis ``time [s]`` (or the display unit of time
+            given in ``units``, ``time [ms]``). In Jupyter it shows
             once, as the cell's value.
 
         Examples
@@ -438,7 +474,7 @@ class SimulationResult:
         names = names or self.states
         for n in names:
             self[n]
-        shown = self._display(names, units)
+        shown = self._display([*names, "time"], units)
         groups: dict[str, list[str]] = {}
         for n in names:  # a signal of unknown unit gets an axis of its own
             groups.setdefault(shown[n][0] or f"?{n}", []).append(n)
@@ -454,7 +490,7 @@ class SimulationResult:
         for unit, ns in groups.items():
             a = axes[unit]
             for n in ns:
-                a.plot(self.t, self[n] * shown[n][1], label=n)
+                a.plot(self.t * shown["time"][1], self[n] * shown[n][1], label=n)
             labels.setdefault(a, []).append(_axis_label(
                 quantity_name(self.unit(ns[0])), ns, "" if unit.startswith("?") else unit))
             a.legend(loc="best", fontsize="small")
@@ -462,14 +498,24 @@ class SimulationResult:
         for a, texts in labels.items():
             a.set_ylabel("; ".join(texts))
         last = list(axes.values())[-1]
-        last.set_xlabel("time [s]")
+        last.set_xlabel(f"time [{shown['time'][0]}]")
         fig.suptitle(title or self.model_name)
         return fig
 
     def summary(self, *, units: UnitsSpec = None) -> list[dict[str, Any]]:
         """One row per column (:meth:`columns`): ``name``, ``kind``, ``unit`` and the
         ``initial``, ``final``, ``min`` and ``max`` values, in display units (``units`` as
-        in :meth:`to_csv`)."""
+        in :meth:`to_csv`).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = SimulationResult(np.array([0.0, 1.0]), {"P": np.array([1e5, 2e5])},
+        ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
+        >>> row = r.summary(units="bar")[0]
+        >>> row["unit"], row["initial"], row["max"]
+        ('bar', 1.0, 2.0)
+        """
         cols = self.columns()
         shown = self._display(cols, units)
         rows = []
@@ -481,7 +527,17 @@ class SimulationResult:
         return rows
 
     def table(self, *, units: UnitsSpec = None):
-        """The :meth:`summary` as a table that Jupyter shows (HTML or Markdown)."""
+        """The :meth:`summary` as a table that Jupyter shows (HTML or Markdown).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = SimulationResult(np.array([0.0, 1.0]), {"P": np.array([1e5, 2e5])},
+        ...                      {"P": VariableInfo("P", "state", "Pa")}, None, states=("P",))
+        >>> print(r.table(units="bar").text())
+        name  kind   unit  initial  final  min  max
+        P     state  bar   1        2      1    2
+        """
         from lgraph.display.tables import Table
 
         return Table(self.summary(units=units),
@@ -504,9 +560,13 @@ def _column_text(du, values: np.ndarray, si_unit: str) -> list[str]:
 
 
 def _axis_label(quantity: str, names: Sequence[str], unit: str) -> str:
-    """``pressure P_1, P_2 [bar]`` (up to three names; more are in the legend)."""
-    who = ", ".join(names) if len(names) <= 3 else f"{names[0]}, ... ({len(names)} signals)"
-    head = f"{quantity} {who}" if quantity else who
+    """``pressure P_1, P_2 [bar]`` (up to two names; with more, ``pressure [bar]``: the
+    legend names them, and a longer label would not fit its panel)."""
+    if len(names) > 2:
+        head = quantity or f"{len(names)} signals"
+    else:
+        who = ", ".join(names)
+        head = f"{quantity} {who}" if quantity else who
     return f"{head} [{unit}]" if unit else head
 
 
