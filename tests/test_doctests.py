@@ -38,8 +38,9 @@ def test_every_collected_module_checks_an_output():
     assert [n for n in CORE if not checked(n)] == []
 
 
-#: Modules whose examples draw (matplotlib, the ``plot`` extra).
-MODULE_NEEDS = {"lgraph.display.draw": ("matplotlib",), "lgraph.numerics.result": ("matplotlib", "pandas")}
+#: Modules whose examples draw (matplotlib, the ``plot`` extra) or build a DataFrame (pandas).
+MODULE_NEEDS = {"lgraph.display.draw": ("matplotlib",),
+                "lgraph.numerics.result": ("matplotlib", "pandas")}
 
 
 @pytest.mark.parametrize("name", [
