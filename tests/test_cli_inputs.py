@@ -274,7 +274,8 @@ def test_the_readme_main_job_shows_the_rod_move(capsys, tmp_path, monkeypatch):
     err = capsys.readouterr().err
     assert code == 0, err
     # the step starts from 0 A, not from the trimmed bias: said on stderr, not hidden
-    assert "the run starts at the nominal operating point, where i_sv = -0.000172" in err
+    assert "the run starts at the nominal operating point, where i_sv = -0.172318 mA" in err
+    assert "is 0 mA at t = 0" in err  # in the servo's display units, not SI
     csv_file = tmp_path / argv[argv.index("--output") + 1]
     plot = tmp_path / argv[argv.index("--plot") + 1]
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -325,3 +326,14 @@ def test_sweep_inputs_take_units_and_refuse_signals(capsys, tmp_path):
     assert main(["sweep", _rc(tmp_path), "--input", "V_s=step(0, 0, 1)", "--grid",
                  "R=1e3,2e3", "--metric", "final:V_C", "--t-end", "0.001"]) == 2
     assert "a time-varying input is for lgraph simulate" in capsys.readouterr().err
+
+
+def test_a_very_long_value_without_equals_is_not_echoed():
+    from lgraph.expressions.parser import LIMITS
+
+    long = "x" * 100_000
+    with pytest.raises(TargetError) as err:
+        parse_inputs([long, "i_sv=" + "1" * (LIMITS["characters"] + 5)], {"i_sv": "A"})
+    text = str(err.value)
+    assert "the value is too long (100000 characters" in text
+    assert "i_sv" in text and len(text) < 1000  # both said once, neither echoed in full

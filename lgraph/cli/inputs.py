@@ -51,8 +51,9 @@ from pathlib import Path
 from typing import Any
 
 from lgraph.cli.target import TargetError
+from lgraph.expressions.display_units import SI, DisplayUnits
 
-__all__ = ["KINDS", "GivenInputs", "parse_inputs"]
+__all__ = ["KINDS", "GivenInputs", "parse_inputs", "simulation_start"]
 
 #: Signal kinds: name -> (argument names, how many are required, a usage example).
 KINDS: dict[str, tuple[tuple[str, ...], int, str]] = {
@@ -156,15 +157,16 @@ def parse_inputs(pairs: Sequence[str] | None, units: Mapping[str, str], *,
     out, problems, seen = GivenInputs(), [], set()
     names = ", ".join(units) or "none"
     for p in pairs or ():
+        if len(p) > LIMITS["characters"]:  # first: a long value is never echoed in full
+            head = p.partition("=")[0].strip()[:40] if "=" in p[:41] else p[:40]
+            problems.append(f"{option} {head!r}...: the value is too long ({len(p)} "
+                            f"characters; the limit is {LIMITS['characters']})")
+            continue
         name, sep, value = p.partition("=")
         name, value = name.strip(), value.strip()
         if not sep or not name or not value:
             problems.append(f"{option} {p!r}: write NAME=VALUE, e.g. {option} P_s=7e6 or "
                             f"{option} 'i_sv=step(0.01, 0, 2 mA)'")
-            continue
-        if len(p) > LIMITS["characters"]:
-            problems.append(f"{option} {name[:40]}=...: the value is too long ({len(p)} "
-                            f"characters; the limit is {LIMITS['characters']})")
             continue
         if name not in units:
             problems.append(f"{option} {p!r}: unknown input {name!r}; the model's inputs are "
@@ -353,7 +355,8 @@ def _factor(shown: str, expected: str | None) -> float:
 
 
 def simulation_start(target: Any, model: Any, eqs: Any, given: GivenInputs, *,
-                     steady: bool) -> tuple[Any, dict[str, Any], list[str]]:
+                     steady: bool, units: DisplayUnits | None = None
+                     ) -> tuple[Any, dict[str, Any], list[str]]:
     """The initial state, the inputs and notes for ``lgraph simulate``.
 
     With ``steady`` the run starts at an operating point computed with every input at its
@@ -361,7 +364,8 @@ def simulation_start(target: Any, model: Any, eqs: Any, given: GivenInputs, *,
     its ``before`` value). A prebuilt system whose solved input (the servo's bias current
     ``i_sv``) is given as a signal starts at its nominal trim, as without it, and the signal
     drives it from ``t = 0``; a note says so when the signal's value at ``t = 0`` is not the
-    trimmed one. Without ``steady`` the state starts at zero.
+    trimmed one, with its values in the display ``units`` (``lgraph simulate --units``;
+    SI when ``None``). Without ``steady`` the state starts at zero.
 
     Returns
     -------
@@ -377,12 +381,14 @@ def simulation_start(target: Any, model: Any, eqs: Any, given: GivenInputs, *,
     at0 = {k: v for k, v in given.before(0.0).items() if k not in solved}
     op = target.operating_point(model, eqs, at0)
     notes = []
+    du = SI if units is None else units
     for k in sorted(solved):
         trimmed, start = float(op.u[k]), given.before(0.0)[k]
         if abs(start - trimmed) > 1e-9 * max(1.0, abs(trimmed)):
             unit = eqs.input_units.get(k, "")
             notes.append(f"{k}: the run starts at the nominal operating point, where {k} = "
-                         f"{trimmed:.6g} {unit} holds it at rest; the given {k} = "
-                         f"{given.texts[k]} is {start:.6g} {unit} at t = 0, so the state "
+                         f"{du.show(trimmed, unit, digits=6, name=k)} holds it at rest; the "
+                         f"given {k} = {given.texts[k]} is "
+                         f"{du.show(start, unit, digits=6, name=k)} at t = 0, so the state "
                          "moves from t = 0 on")
     return op, {**dict(op.u), **given.inputs()}, notes

@@ -233,7 +233,7 @@ def cmd_simulate(args) -> int:
     given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs})
     # a prebuilt system starts at its operating point unless told otherwise
     steady = args.x0 == "steady" or (args.x0 is None and target.system is not None)
-    x0, inputs, notes = simulation_start(target, model, eqs, given, steady=steady)
+    x0, inputs, notes = simulation_start(target, model, eqs, given, steady=steady, units=du)
     for line in notes:
         print(f"lgraph: {line}", file=sys.stderr)
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,

@@ -324,7 +324,8 @@ class SimulationResult:
             (:meth:`DisplayUnits.text <lgraph.expressions.display_units.DisplayUnits.text>`);
             a time unit in the list (``"ms,bar"``) heads and converts the time column
             (``time [ms]``), which stays ``time [s]`` otherwise. ``"si"``: as ``True``. A
-            mapping ``{"P_1": "bar"}`` / ``{"Pa": "bar"}`` converts by signal name or SI unit (:func:`lgraph.expressions.units.display_factors`).
+            mapping ``{"P_1": "bar"}`` / ``{"Pa": "bar"}`` converts by signal name or SI unit
+            (:func:`lgraph.expressions.units.display_factors`).
 
         Examples
         --------
