@@ -135,3 +135,16 @@ def test_effects_put_the_deficit_on_coulomb_friction_and_the_lines():
     tau = {k: v["tau"] for k, v in m["fig5a"].items()}
     assert tau["nominal"] - 0.01 > 2e-5
     assert abs(tau["no_coulomb"] - 0.01) < 0.2 * (tau["nominal"] - 0.01)
+
+
+def test_law_full_refuses_the_options_it_would_ignore():
+    from lgraph.blocks import BlockError
+    from lgraph.systems.servo.loops import constrained_force_loop
+
+    with pytest.raises(BlockError) as err:
+        constrained_force_loop(law="full", feedback="pressure", velocity_term=True)
+    text = str(err.value)
+    assert "feedback='pressure'" in text and "velocity_term=True" in text  # both, at once
+    assert "full_velocity" in text
+    with pytest.raises(BlockError, match="ideal_supply=True.*feedback='pressure'"):
+        constrained_force_loop(law="full", feedback="pressure", ideal_supply=True)

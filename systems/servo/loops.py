@@ -175,9 +175,10 @@ def constrained_force_loop(*, model: ServoParameters | None = None, feedback: st
         :func:`~lgraph.systems.servo.force_control.servo_force_law`).
     law : {"paper", "full"}
         ``"full"``: :func:`~lgraph.systems.servo.full_control.full_force_law` (sensor
-        feedback; ``velocity_term`` is then its switch ``full_velocity``).
+        feedback; its velocity term is the loop parameter ``full_velocity``, so
+        ``feedback="pressure"`` and ``velocity_term=True`` are refused with it).
     """
-    _check_law(law, ideal_supply)
+    _check_law(law, ideal_supply, feedback=feedback, velocity_term=velocity_term)
     args = (model, feedback, ideal_supply, step, velocity_term) + (
         (law,) if law != "paper" else ())
     return _remembered("constrained force loop", args, lambda: _constrained(*args))
@@ -194,15 +195,28 @@ def _remembered(kind: str, arguments: tuple, build) -> LoopSpec:
     return remember(kind, arguments, make, sources=SOURCES, expect=LoopSpec)
 
 
-def _check_law(law: str, ideal_supply: bool) -> None:
+def _check_law(law: str, ideal_supply: bool, *, feedback: str = "sensor",
+               velocity_term: bool = False) -> None:
     from lgraph.blocks import BlockError
 
     if law not in ("paper", "full"):
         raise BlockError(f"force loop: law must be 'paper' or 'full', got {law!r}")
-    if law == "full" and ideal_supply:
-        raise BlockError("force loop: law='full' measures the valve's port pressures, which "
-                         "a plant without lines (ideal_supply=True) does not have; give "
-                         "ideal_supply=False")
+    if law != "full":
+        return
+    problems = []
+    if ideal_supply:
+        problems.append("law='full' measures the valve's port pressures, which a plant "
+                        "without lines (ideal_supply=True) does not have; give "
+                        "ideal_supply=False")
+    if feedback != "sensor":
+        problems.append(f"law='full' feeds back the force sensor; feedback={feedback!r} is "
+                        "for law='paper' (give feedback='sensor' or leave it out)")
+    if velocity_term:
+        problems.append("law='full' has its velocity term as the loop parameter "
+                        "full_velocity (on by default; set it with with_parameters); "
+                        "velocity_term=True is for law='paper' (leave it out)")
+    if problems:
+        raise BlockError("force loop: " + "; ".join(problems))
 
 
 def _law(law: str, model, **options):
@@ -327,7 +341,7 @@ def compiled(name: str, *args) -> tuple[LoopSpec, ClosedLoopModel]:
     elif name == "constrained-ideal":
         spec = constrained_force_loop(ideal_supply=True)
     elif name == "constrained-model_based_full":
-        spec = constrained_force_loop(law="full", velocity_term=True)
+        spec = constrained_force_loop(law="full")
     elif name == "free":
         spec = free_force_loop(*args)
     elif name == "free-model_based_full":
