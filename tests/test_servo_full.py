@@ -146,5 +146,5 @@ def test_law_full_refuses_the_options_it_would_ignore():
     text = str(err.value)
     assert "feedback='pressure'" in text and "velocity_term=True" in text  # both, at once
     assert "full_velocity" in text
-    with pytest.raises(BlockError, match="ideal_supply=True.*feedback='pressure'"):
+    with pytest.raises(BlockError, match=r"ideal_supply=True.*feedback='pressure'"):
         constrained_force_loop(law="full", feedback="pressure", ideal_supply=True)

@@ -9,7 +9,8 @@ or settings of the system (``lgraph systems``), or inputs (held constant). Each 
 ``lgraph simulate`` would (a prebuilt system starts at its nominal operating point, a netlist
 from rest), then the metrics are computed (see :mod:`lgraph.sweeps.metrics`).
 
-``--out`` writes ``.csv``, ``.json``, ``.parquet`` (pandas and pyarrow) or ``.sqlite``; a
+``--out`` writes ``.csv``, ``.json`` (SI values, a ``units`` map of each column's SI unit
+and, with ``--units``, ``display_units``), ``.parquet`` (pandas and pyarrow) or ``.sqlite``; a
 ``.sqlite`` output (or ``--store FILE``) is also the study's store: run the same command
 again after an interruption and only the missing points are computed.
 """
@@ -175,6 +176,11 @@ def cmd_sweep(args) -> int:
     suffix = Path(args.out).suffix.lower() if args.out else ""
     if args.out and suffix not in OUT_SUFFIXES:
         raise CLIError(f"--out {args.out!r}: write .csv, .json, .parquet or .sqlite")
+    if args.units is not None and suffix in (".parquet", *STORE_SUFFIXES):
+        raise CLIError(f"--units {args.units!r}: a {suffix} output keeps SI values (its "
+                       "columns are the store's); --units applies to CSV (standard output "
+                       "or .csv) and JSON (its display_units map): leave --units out or "
+                       "write .csv or .json")
     store = args.store or (args.out if suffix in STORE_SUFFIXES else None)
     options = {"t_eval": args.points, "rtol": args.rtol, "atol": args.atol,
                "method": None if args.integrator == "odeint" else args.integrator}
@@ -230,9 +236,14 @@ def _output(table, out: str | None, suffix: str, du=None, units=None) -> None:
     elif suffix == ".csv":
         write_text(out, csv_text, "--out")
     elif suffix == ".json":
+        si = units or {}
         data = {"parameters": list(table.parameters), "metrics": list(table.metrics),
+                "units": {c: si.get(c, "") for c in table.columns},
                 "rows": [{k: (None if isinstance(v, float) and math.isnan(v) else v)
                           for k, v in r.items()} for r in table.rows]}
+        if du is not None:  # the values stay SI; this names the unit --units shows them in
+            data["display_units"] = {c: du.unit_of(si.get(c, ""), name=c)
+                                     for c in table.columns}
         write_text(out, json.dumps(data, indent=1) + "\n", "--out")
     elif suffix == ".parquet":
         try:
@@ -308,5 +319,6 @@ def add_parser(sub, file_help: str, add_set) -> None:
     s.add_argument("--units", metavar="LIST", default=None,
                    help="CSV output in display units, headed 'name [unit]' (e.g. --units "
                    "bar,mm; 'si': SI with units in the headers); without it the CSV has plain "
-                   "SI columns; JSON, Parquet and the store stay SI")
+                   "SI columns; JSON stays SI, with a 'units' map and, with --units, a "
+                   "'display_units' map; Parquet and the store stay SI (--units refused)")
     s.set_defaults(func=cmd_sweep)
