@@ -47,6 +47,11 @@ def cmd_equations(args) -> int:
 
     target = _target(args)
     du = chosen(args, target)
+    if args.format == "latex" and getattr(args, "units", None) is not None:
+        raise CLIError(f"--units {args.units!r} with --format latex: the LaTeX equations "
+                       "carry no values to convert (their numbers stay SI); --units applies "
+                       "to text and markdown (the parameter list) and to json (a "
+                       "display_units map): leave --units out or choose another --format")
     eqs = target.equations(symbolic=args.symbolic)
     values = {}  # --symbolic on a netlist: the numbers the numeric commands substitute
     if args.symbolic and target.netlist is not None:
@@ -58,6 +63,12 @@ def cmd_equations(args) -> int:
         out.setdefault("units", variable_units(eqs))  # SI unit of each state, input, output
         if values:
             out["parameter_values"] = values
+            out["parameter_units"] = {k: target.netlist.units.get(k, "") for k in values}
+        if not du.is_si:  # the values stay SI; these name the units --units shows them in
+            out["display_units"] = {n: du.unit_of(u, name=n) for n, u in out["units"].items()}
+            if values:
+                out["parameter_display_units"] = {
+                    k: du.unit_of(u, name=k) for k, u in out["parameter_units"].items()}
         print(json.dumps(out, indent=2))
     elif args.format == "latex":
         print(eqs.latex())
