@@ -104,3 +104,47 @@ def test_the_check_finds_a_legend_over_data():
     assert legend_overlaps(fig)
     ax.plot(t, np.sin(2 * math.pi * t), color="C0", label="again")
     assert any("'again'" in m for m in repeated_styles(fig))
+
+
+def _effects_like_metrics():
+    """Metrics shaped as ``effects()`` writes them (every case name it has), with ratios that
+    fill the axes over the whole frequency span, where an inside legend must cover them."""
+    from lgraph.systems.servo.effects import PLANT_EFFECTS, SWITCH_CASES
+
+    fs = [float(f) for f in range(1, 11)]
+    top = [*PLANT_EFFECTS, "amplitude_1mm", "amplitude_4mm"]
+    rows = {k: {"controller": "model_based",
+                "amplitude_ratio": [0.9 + 0.02 * j + 0.01 * (f % 3) for f in fs]}
+            for j, k in enumerate(top)}
+    rows["ports_measured"] = {"controller": "model_based_full",
+                              "amplitude_ratio": [1.0 - 0.005 * f for f in fs]}
+    for j, k in enumerate(SWITCH_CASES):
+        rows[k] = {"controller": "model_based_full",
+                   "amplitude_ratio": [0.82 + 0.022 * j + 0.003 * (f % 4) for f in fs]}
+    return {"frequencies_hz": fs, "fig6b": rows}
+
+
+def test_effects_figure_follows_the_paper_figure_style(tmp_path):
+    """The effects figure (``lgraph reproduce effects``): 1,200 px at 150 dpi, legends beside
+    the data, a colour per case, written by figure_style.save, the pyplot backend untouched."""
+    import matplotlib
+
+    from lgraph.systems.servo.effects import _plot
+    from lgraph.systems.servo.figure_style import save
+
+    backend = matplotlib.get_backend()
+    fig = _plot(_effects_like_metrics())
+    assert matplotlib.get_backend() == backend
+    assert legend_overlaps(fig) == []
+    assert repeated_styles(fig) == []
+    assert all(len(ax.get_legend().get_texts()) >= 8 for ax in fig.axes)
+    save(tmp_path, "effects", {"figure": "effects"}, fig, fmt="png")
+    width, _height, dpi = png_size_and_dpi(tmp_path / "effects.png")
+    assert width >= 1000 and dpi is not None and dpi >= 150 - 0.5
+
+
+def test_effects_refuses_an_unknown_format_before_running():
+    from lgraph.systems.servo.effects import effects
+
+    with pytest.raises(ValueError, match="'jpeg'"):
+        effects(fmt="jpeg")

@@ -18,9 +18,9 @@ is the paper's law with the valve's port pressures measured instead of ``P_p = P
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from lgraph.systems.servo.figure_style import FORMATS, save
 from lgraph.systems.servo.figures import (
     FIG6B_FREQUENCIES,
     STEP,
@@ -91,8 +91,9 @@ def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
         The Fig. 6b frequencies [Hz] (default 1-10 Hz).
     x_a : float
         The Fig. 6b amplitude [m] of the effect and switch runs.
-    fmt : str
-        Image format of the plot (matplotlib's, e.g. ``"png"``, ``"svg"``, ``"pdf"``).
+    fmt : {"png", "svg", "pdf"}
+        Image format of the plot (:data:`lgraph.systems.servo.figure_style.FORMATS`; the
+        raster at :data:`~lgraph.systems.servo.figure_style.DPI` dpi).
 
     Returns
     -------
@@ -110,6 +111,8 @@ def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
     ...     "amplitude_ratio"][0]  # doctest: +SKIP
     True
     """
+    if fmt not in FORMATS:  # said before the runs, not after them
+        raise ValueError(f"figure format {fmt!r}: use one of {', '.join(FORMATS)}")
     metrics: dict = {"figure": "effects", "frequencies_hz": [float(f) for f in frequencies],
                      "x_a": x_a, "fig6b": {}, "fig5a": {}}
     rows = metrics["fig6b"]
@@ -146,31 +149,29 @@ def effects(out: Path | str | None = None, *, progress: Progress = _quiet,
                        "law": "constrained-model_based_full",
                        "tau": _step_tau("constrained-model_based_full", _NOMINAL, over)}
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "effects.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        _plot(metrics).savefig(out / f"effects.{fmt}", format=fmt, dpi=80)
+        save(out, "effects", metrics, _plot(metrics), fmt=fmt)
     return metrics
 
 
 def _plot(metrics: dict):
-    import matplotlib
+    """The two panels of the effects figure in the paper-figure style
+    (:mod:`lgraph.systems.servo.figure_style`: 1,200 px at 150 dpi, legends beside the axes,
+    a colour per case); a :class:`matplotlib.figure.Figure` outside pyplot (the user's
+    backend untouched, nothing left open)."""
+    from lgraph.systems.servo.figure_style import case_colours, figure, legend_outside
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 4.8), sharex=True)
+    fig, (a, b) = figure(2, height=2.6)
     fs = metrics["frequencies_hz"]
     rows = metrics["fig6b"]
     mb = [k for k, r in rows.items() if r["controller"] == "model_based"] + ["ports_measured"]
-    for k in mb:
-        a.plot(fs, rows[k]["amplitude_ratio"], "o-", ms=3, lw=0.9, label=k)
-    for k in (k for k in rows if k not in mb):
-        b.plot(fs, rows[k]["amplitude_ratio"], "o-", ms=3, lw=0.9, label=k)
-    for ax in (a, b):
+    rest = [k for k in rows if k not in mb]
+    for ax, keys in ((a, mb), (b, rest)):
+        for k, colour in zip(keys, case_colours(len(keys)), strict=True):
+            ax.plot(fs, rows[k]["amplitude_ratio"], "o-", ms=3, lw=0.9, color=colour, label=k)
         ax.axhline(1.0, color="k", lw=0.5)
         ax.set_ylabel("amplitude ratio")
-        ax.legend(fontsize=6, ncol=2)
+        ax.grid(True, alpha=0.3)
+        legend_outside(ax, fontsize=7)
     b.set_ylim(0.8, 1.06)  # without the A_p v_p term the ratio is 0.01-0.03 (off the axis)
     b.set_xlabel("frequency [Hz]")
     a.set_title("Fig. 6b model-based, one effect removed at a time (top); model_based_full's "
