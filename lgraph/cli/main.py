@@ -133,7 +133,7 @@ def cmd_linearize(args) -> int:
         out["transfer_functions"] = [_tf_dict(tf) for tf in tfs]
     out["units"] = {n: units.get(n, "") for n in (*lin.states, *lin.inputs, *lin.outputs)}
     if not du.is_si:
-        out["display_units"] = {n: du.unit_of(u) for n, u in out["units"].items()}
+        out["display_units"] = {n: du.unit_of(u, name=n) for n, u in out["units"].items()}
     if args.format == "json":
         print(json.dumps(out, indent=2))
         return 0

@@ -267,7 +267,7 @@ def _csv_in_units(table, du, units) -> str:
         for c in table.columns:
             v = r.get(c, math.nan)
             if isinstance(v, float):
-                row.append("" if math.isnan(v) else du.text(v, units.get(c, "")))
+                row.append("" if math.isnan(v) else du.text(v, units.get(c, ""), name=c))
             else:
                 row.append(str(v))
         w.writerow(row)

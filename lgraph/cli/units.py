@@ -33,12 +33,33 @@ HELP = ("display units, a comma-separated list applied to every quantity of each
 
 
 def add_units(parser) -> None:
-    """Add ``--units LIST`` to a subcommand's parser."""
+    """Add ``--units LIST`` to a subcommand's parser.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> p = argparse.ArgumentParser()
+    >>> add_units(p)
+    >>> p.parse_args(["--units", "bar,mm"]).units, p.parse_args([]).units
+    ('bar,mm', None)
+    """
     parser.add_argument("--units", metavar="LIST", default=None, help=HELP)
 
 
 def chosen(args, target: Any = None) -> DisplayUnits:
-    """The display units of a command: ``--units``, else the prebuilt system's defaults."""
+    """The display units of a command: ``--units``, else the prebuilt system's defaults.
+
+    Raises
+    ------
+    CLIError
+        A list :func:`lgraph.expressions.display_units.display_units` refuses.
+
+    Examples
+    --------
+    >>> import argparse
+    >>> str(chosen(argparse.Namespace(units="bar,mm"))), chosen(argparse.Namespace()).is_si
+    ('bar,mm', True)
+    """
     default = None
     system = getattr(target, "system", None)
     if system is not None and getattr(system, "display_units", ()):
@@ -54,7 +75,16 @@ def chosen(args, target: Any = None) -> DisplayUnits:
 
 
 def variable_units(eqs: Any) -> dict[str, str]:
-    """SI unit of every state, input and output of ``eqs`` by name."""
+    """SI unit of every state, input and output of ``eqs`` by name.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as NS
+    >>> eqs = NS(outputs=(NS(symbol=NS(name="Q_1"), unit="m^3/s"),),
+    ...          input_units={"P_s": "Pa"}, states=[NS(name="x_p", unit="m")])
+    >>> variable_units(eqs)
+    {'Q_1': 'm^3/s', 'P_s': 'Pa', 'x_p': 'm'}
+    """
     out = {o.symbol.name: o.unit for o in getattr(eqs, "outputs", ())}
     out.update(dict(getattr(eqs, "input_units", {}) or {}))
     out.update({s.name: s.unit for s in eqs.states})
@@ -63,20 +93,36 @@ def variable_units(eqs: Any) -> dict[str, str]:
 
 def operating_lines(values: Mapping[str, float], units: Mapping[str, str],
                     du: DisplayUnits) -> list[str]:
-    """``P_1 = 25.38 bar`` lines (six significant digits)."""
-    return [f"  {k} = {du.show(v, units.get(k, ''), digits=6)}" for k, v in values.items()]
+    """``P_1 = 25.38 bar`` lines (six significant digits).
+
+    Examples
+    --------
+    >>> from lgraph.expressions.display_units import display_units
+    >>> operating_lines({"P_1": 2537914.667954642}, {"P_1": "Pa"}, display_units("bar"))
+    ['  P_1 = 25.3791 bar']
+    """
+    return [f"  {k} = {du.show(v, units.get(k, ''), digits=6, name=k)}"
+            for k, v in values.items()]
 
 
 def scaled(matrix: Any, rows: Sequence[str], cols: Sequence[str], units: Mapping[str, str],
            du: DisplayUnits):
     """``matrix`` (SI) for variables in display units: entry (i, j) times the display ratio
     of row variable i over that of column variable j (``R_rows M R_cols^-1``; the
-    eigenvalues of ``A`` are unchanged)."""
+    eigenvalues of ``A`` are unchanged).
+
+    Examples
+    --------
+    >>> from lgraph.expressions.display_units import display_units
+    >>> scaled([[0.0, 1.0], [-4.0, -0.5]], ["x", "v"], ["x", "v"], {"x": "m", "v": "m/s"},
+    ...        display_units("mm")).tolist()
+    [[0.0, 1000.0], [-0.004, -0.5]]
+    """
     import numpy as np
 
     m = np.asarray(matrix, dtype=float).reshape(len(rows), len(cols))
-    r = np.array([float(du.ratio(units.get(n, ""))) for n in rows])
-    c = np.array([float(du.ratio(units.get(n, ""))) for n in cols])
+    r = np.array([float(du.ratio(units.get(n, ""), name=n)) for n in rows])
+    c = np.array([float(du.ratio(units.get(n, ""), name=n)) for n in cols])
     return m * r[:, None] / c[None, :] if len(rows) and len(cols) else m
 
 
@@ -107,7 +153,8 @@ def values_text(target: Any, du: DisplayUnits) -> str:
     if not rows:
         return "parameter values: none"
     lines = [f"parameter values ({'SI' if du.is_si else 'display units ' + str(du)}):"]
-    lines += [f"  {r['name']} = {du.show(r['value'], r.get('unit', ''), digits=6)}"
+    lines += [f"  {r['name']} = "
+              f"{du.show(r['value'], r.get('unit', ''), digits=6, name=r['name'])}"
               for r in rows]
     return "\n".join(lines)
 
@@ -122,10 +169,22 @@ def values_markdown(target: Any, du: DisplayUnits) -> str:
 
 
 def state_summary(res: Any, du: DisplayUnits) -> str:
-    """The states at the start and the end of a run, in display units."""
+    """The states at the start and the end of a run, in display units.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from lgraph.expressions.display_units import display_units
+    >>> from lgraph.numerics.result import SimulationResult, VariableInfo
+    >>> r = SimulationResult(np.array([0.0, 0.5]), {"x": np.array([0.1, 0.1049])},
+    ...                      {"x": VariableInfo("x", "state", "m")}, None, states=("x",))
+    >>> print(state_summary(r, display_units("mm")))
+    states from t = 0 s to 0.5 s:
+      x: 100 mm -> 104.9 mm
+    """
     lines = [f"states from t = {res.t[0]:g} s to {res.t[-1]:g} s:"]
     for n in res.states:
         u = res.unit(n)
-        lines.append(f"  {n}: {du.show(res[n][0], u, digits=6)} -> "
-                     f"{du.show(res[n][-1], u, digits=6)}")
+        lines.append(f"  {n}: {du.show(res[n][0], u, digits=6, name=n)} -> "
+                     f"{du.show(res[n][-1], u, digits=6, name=n)}")
     return "\n".join(lines)

@@ -36,7 +36,13 @@ PARAMETER_COLUMNS = ("name", "value", "unit", "description", "source", "formula"
 
 def cell(v: Any, *, exact: bool = False) -> str:
     """A cell's text: floats with six significant digits (``exact``: ``repr``), others
-    ``str``, ``None`` empty."""
+    ``str``, ``None`` empty.
+
+    Examples
+    --------
+    >>> cell(1 / 3), cell(1 / 3, exact=True), cell(None), cell(4)
+    ('0.333333', '0.3333333333333333', '', '4')
+    """
     if v is None:
         return ""
     if isinstance(v, float):
@@ -66,7 +72,14 @@ class Table:
         return [[cell(r.get(c), exact=exact) for c in self.columns] for r in self.rows]
 
     def text(self) -> str:
-        """Aligned columns, a header line first."""
+        """Aligned columns, a header line first.
+
+        Examples
+        --------
+        >>> print(Table([{"a": 1.5, "b": "x"}], ("a", "b")).text())
+        a    b
+        1.5  x
+        """
         cells = self._cells()
         widths = [max(len(c) for c in col) for col in zip(self.columns, *cells, strict=False)]
         lines = ["  ".join(h.ljust(w) for h, w in zip(self.columns, widths, strict=True))]
@@ -75,14 +88,29 @@ class Table:
         return "\n".join(line.rstrip() for line in lines)
 
     def markdown(self) -> str:
-        """A Markdown table (``|`` in cells escaped)."""
+        """A Markdown table (``|`` in cells escaped).
+
+        Examples
+        --------
+        >>> print(Table([{"a": "x|y"}], ("a",)).markdown())
+        | a |
+        |---|
+        | x\\|y |
+        """
         lines = ["| " + " | ".join(self.columns) + " |", "|" + "---|" * len(self.columns)]
         lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |"
                   for row in self._cells()]
         return "\n".join(lines)
 
     def csv(self) -> str:
-        """CSV with a header row; floats in full."""
+        """CSV with a header row; floats in full.
+
+        Examples
+        --------
+        >>> print(Table([{"a": 0.1 + 0.2, "b": None}], ("a", "b")).csv(), end="")
+        a,b
+        0.30000000000000004,
+        """
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.columns)
@@ -90,7 +118,13 @@ class Table:
         return buf.getvalue()
 
     def html(self) -> str:
-        """An HTML table (every cell escaped)."""
+        """An HTML table (every cell escaped).
+
+        Examples
+        --------
+        >>> Table([{"a": "<b>"}], ("a",), title="T").html()
+        '<table><caption>T</caption><thead><tr><th>a</th></tr></thead><tbody><tr><td>&lt;b&gt;</td></tr></tbody></table>'
+        """
         head = "".join(f"<th>{html.escape(c)}</th>" for c in self.columns)
         body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
                        for row in self._cells())
