@@ -52,7 +52,7 @@ def test_each_entry_applies_to_its_dimension_only():
     assert angles.convert("rad") == ("deg", pytest.approx(180 / np.pi, rel=1e-15))
     assert angles.unit_of("rad/s") == "rpm" and angles.unit_of("1/s") == "Hz"
     assert angles.unit_of("1") == "1" and angles.unit_of("m") == "m"
-    assert display_units("si").is_si and display_units("").is_si and display_units(None) is SI
+    assert display_units("si").is_si and display_units(None) is SI
     assert str(display_units(None, default=("bar", "mm"))) == "bar,mm"
     assert quantity_name("Pa") == "pressure" and quantity_name("N m") == "torque"
 
@@ -206,7 +206,7 @@ def test_cli_plot_labels_its_axes_with_quantities_in_display_units(tmp_path, mon
     assert main(["simulate", "servo", "--t-end", "0.001", "--points", "3", "--plot",
                  str(tmp_path / "p.png"), "--output", str(tmp_path / "s.csv")]) == 0
     labels = [y for y, _ in seen[0]]
-    assert "pressure P_CL1, ... (4 signals) [bar]" in labels
+    assert "pressure [bar]" in labels  # four pressures: the legend names them
     assert "position x_p [mm]" in labels and "force F_Ks [N]" in labels
     assert seen[0][-1][1] == "time [s]"
 

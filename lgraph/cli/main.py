@@ -46,6 +46,11 @@ def cmd_equations(args) -> int:
 
     target = _target(args)
     du = chosen(args, target)
+    if args.format == "latex" and getattr(args, "units", None) is not None:
+        raise CLIError(f"--units {args.units!r} with --format latex: the LaTeX equations "
+                       "carry no values to convert (their numbers stay SI); --units applies "
+                       "to text and markdown (the parameter list) and to json (a "
+                       "display_units map): leave --units out or choose another --format")
     eqs = target.equations(symbolic=args.symbolic)
     values = {}  # --symbolic on a netlist: the numbers the numeric commands substitute
     if args.symbolic and target.netlist is not None:
@@ -57,6 +62,12 @@ def cmd_equations(args) -> int:
         out.setdefault("units", variable_units(eqs))  # SI unit of each state, input, output
         if values:
             out["parameter_values"] = values
+            out["parameter_units"] = {k: target.netlist.units.get(k, "") for k in values}
+        if not du.is_si:  # the values stay SI; these name the units --units shows them in
+            out["display_units"] = {n: du.unit_of(u, name=n) for n, u in out["units"].items()}
+            if values:
+                out["parameter_display_units"] = {
+                    k: du.unit_of(u, name=k) for k, u in out["parameter_units"].items()}
         print(json.dumps(out, indent=2))
     elif args.format == "latex":
         print(eqs.latex())
@@ -121,7 +132,7 @@ def cmd_linearize(args) -> int:
         out["transfer_functions"] = [_tf_dict(tf) for tf in tfs]
     out["units"] = {n: units.get(n, "") for n in (*lin.states, *lin.inputs, *lin.outputs)}
     if not du.is_si:
-        out["display_units"] = {n: du.unit_of(u) for n, u in out["units"].items()}
+        out["display_units"] = {n: du.unit_of(u, name=n) for n, u in out["units"].items()}
     if args.format == "json":
         print(json.dumps(out, indent=2))
         return 0
@@ -232,7 +243,7 @@ def cmd_simulate(args) -> int:
     given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs})
     # a prebuilt system starts at its operating point unless told otherwise
     steady = args.x0 == "steady" or (args.x0 is None and target.system is not None)
-    x0, inputs, notes = simulation_start(target, model, eqs, given, steady=steady)
+    x0, inputs, notes = simulation_start(target, model, eqs, given, steady=steady, units=du)
     for line in notes:
         print(f"lgraph: {line}", file=sys.stderr)
     res = numerics.simulate(model, (0.0, args.t_end), inputs=inputs, x0=x0,
