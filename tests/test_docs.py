@@ -74,8 +74,10 @@ def test_there_are_blocks_and_every_skip_says_why():
     # not run: the install line (it creates a virtual environment), the test run itself (this
     # test is part of it), the trim fragment (its model is the paper's servo as the tests
     # build it) and the Dask cluster example (an optional extra; tests/test_sweep_dask.py runs
-    # it where dask is installed); adding a skip means adding it and its reason here
+    # it where dask is installed), the optional system tools (apt-get as root: .ci/run runs
+    # that line where the machine allows it); adding a skip means adding it and its reason here
     assert sorted((b.page.name, b.code.split()[0:3]) for b in skipped) == [
+        ("README.md", ["apt-get", "install", "-y"]),
         ("README.md", ["python", "-m", "pytest"]),
         ("README.md", ["python3", "-m", "venv"]),
         ("numerics.md", ["op", "=", "lgraph.trim(model,"]),
