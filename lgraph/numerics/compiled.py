@@ -21,13 +21,21 @@ What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
   with ``atol = 1``: LSODA's error weights ``rtol |z_i| + 1`` are ``(rtol |x_i| + atol_i) /
   atol_i``, the same test);
 - outputs on the requested grid (LSODA's own interpolation, as odeint), range constraints
-  (checked on the result, :mod:`lgraph.numerics.ranges`, and inside the cfunc: a run that
-  leaves a declared range stops there and goes to today's path, which reports it as today;
-  without this a piston past its end stalls LSODA for up to a million steps);
-- failures: where the compiled kernel returns a status (a block that needs the Python
-  fallback solver, a non-finite value) or LSODA gives up, the run is done again by today's
-  path (after a status the cfunc returns zero derivatives, so LSODA finishes at once),
-  which gives the same numbers and the same reports naming time and state
+  (checked on the result, :mod:`lgraph.numerics.ranges`, as today's path checks them: a run
+  that leaves a declared range goes on, as odeint does, and is refused with today's
+  :class:`~lgraph.numerics.RangeError`, every failing constraint with its first output
+  time, without running anything in Python);
+- failures: where LSODA gives up after a million steps between two output times (odeint's
+  "excess work", a piston past its end stalls it), the compiled run raises the
+  :class:`~lgraph.numerics.SolverError` today's path raises (:func:`stall_report`: the time
+  of LSODA's last call, the state at the last output time reached, the fastest-moving
+  states, what to try) with this solver's name, without rerunning anything. Only where the
+  compiled kernel returns a status (an algebraic block that needs the Python fallback
+  solver, a non-finite value or a math error: today's reports name the last algebraic
+  solution, which only the Python path has) or LSODA gives up otherwise (error-test or
+  corrector failures, numbalsoda gives no reason) is the run done again by today's path
+  (after a status the cfunc returns zero derivatives, so LSODA finishes at once), which
+  gives the same numbers and the same reports naming time and state
   (:mod:`lgraph.numerics.diagnose`); the solver record says so.
 
 What is not compiled (and goes to today's path, with a one-line warning): Python callable
@@ -50,8 +58,8 @@ import numpy as np
 
 from lgraph.numerics.errors import SimulationError
 
-__all__ = ["ENGINES", "CompiledRun", "HandBack", "available", "prepare", "shell_segment",
-           "unsupported"]
+__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "available", "prepare",
+           "shell_segment", "stall_report", "unsupported"]
 
 #: Values of ``simulate(..., engine=...)``.
 ENGINES = ("scipy", "compiled")
@@ -134,9 +142,10 @@ _RANGE_TESTS = {"positive": "v > 0.0", "nonnegative": "v >= 0.0", "nonzero": "v 
 
 def _range_source(model) -> str:
     """The generated ``_inside(t, x, U, P)``: False once a declared range constraint of the
-    run fails (a chamber volume at zero), so the compiled run stops there and goes to
-    today's path, whose report is the usual one. Constraints of other variables than the
-    states, inputs, parameters and time are checked on the result only, as today."""
+    run fails (a chamber volume at zero), so the compiled run stops there (status -2) and
+    :func:`lgraph.numerics.simulate` locates the first output time where it fails.
+    Constraints of other variables than the states, inputs, parameters and time are
+    checked on the result only, as today."""
     import sympy as sp
 
     from lgraph.equations.state_equations import t as T
@@ -185,13 +194,14 @@ def _f(t, z, dz, data):
         x[i] = Z[i]{scale_in}
     U = D[{ou}:{ou_end}]
     D[1] += 1.0
+    D[3] = t
     st = -1
     try:
         _u(t, U)
         st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
     except Exception:
         st = -1
-    if st == 0 and not _inside(t, x, U, D[{op}:{op_end}]):
+    if st == 0 and D[4] == 0.0 and not _inside(t, x, U, D[{op}:{op_end}]):
         st = -2
     if st != 0:
         D[0] = st
@@ -227,9 +237,9 @@ class CompiledRun:
     """One model, input layout and tolerance layout made into a cfunc for numbalsoda.
 
     Made by :func:`prepare` (cached per compiled model and layout). The data vector ``D``
-    the cfunc reads holds, in order: status, right-hand-side calls, failure time, the
-    absolute tolerances (scaled runs), the state scratch, inputs, parameters, constants and
-    warm starts.
+    the cfunc reads holds, in order: status, right-hand-side calls, failure time, the time
+    of the last call, the range check switch (0: on), the absolute tolerances (scaled
+    runs), the state scratch, inputs, parameters, constants and warm starts.
     """
 
     def __init__(self, model, inputs, scaled: bool, integrated: int | None = None,
@@ -248,7 +258,7 @@ class CompiledRun:
         nu = len(model.inputs) + len(model.input_derivatives)
         nP, nK = len(model.parameter_vector), len(model.derived_constants)
         nW = len(model.new_run().W)
-        oa = 3
+        oa = 5
         ox = oa + m
         of = ox + n
         ou = of + n
@@ -280,6 +290,8 @@ class CompiledRun:
         self.address = self.cfunc.address
         self.layout = dict(n=n, m=m, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
         self.scaled = scaled
+        #: The index in ``D`` of the range check switch (1.0: the cfunc does not check).
+        self.unchecked = 4
 
     def data(self, model, run, atol) -> np.ndarray:
         """A fresh data vector for one run of ``model`` (its parameter values) and ``run``'s
@@ -307,9 +319,16 @@ class CompiledRun:
         return G, UG
 
     def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
-                  atol) -> tuple[np.ndarray | None, str, np.ndarray | None]:
+                  atol, stalled: Any = None) -> tuple[np.ndarray | None, str, np.ndarray | None]:
         """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
-        a kernel status or an LSODA failure), and the state at ``t_span[1]``."""
+        a kernel status or an LSODA failure), and the state at ``t_span[1]``.
+
+        ``stalled(t, y, message)``: called (it raises the run's
+        :class:`~lgraph.numerics.SolverError`) where LSODA gives up after at least
+        :data:`MXSTEP` right-hand-side calls in a segment, the excess work odeint reports
+        (``t`` the time of the last call, ``y`` the state at the last output time reached,
+        as :func:`lgraph.numerics.integrator.integrate` reports odeint's failures); without
+        it, such a run is handed back as any other LSODA failure."""
         L = self.layout
         t0, tf = float(t_span[0]), float(t_span[1])
         eps = 1e-12 * max(1.0, abs(tf))
@@ -325,6 +344,7 @@ class CompiledRun:
             pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
             inner = [float(p) for p in pts if a + eps < p < b - eps]
             times = np.array([a, *inner, b], dtype=float)
+            calls = D[1]
             usol, ok = drive(self.address, np.ascontiguousarray(z, dtype=float), times, D,
                              float(rtol), a_scalar, MXSTEP)
             if D[0] != 0.0:
@@ -334,9 +354,17 @@ class CompiledRun:
                         f"algebraic block {status - 1} needs the fallback solver")
                 return None, f"the compiled kernel reported {what} at t = {D[2]:.9g} s", None
             if not ok or not np.all(np.isfinite(usol[-1])):
-                reached = int(np.sum(np.all(np.isfinite(usol), axis=1)))
+                reached = max(int(np.sum(np.all(np.isfinite(usol), axis=1))), 1)
+                calls = int(D[1] - calls)
+                if stalled is not None and calls >= MXSTEP:
+                    last = usol[reached - 1] * scale if self.scaled else usol[reached - 1]
+                    stalled(float(D[3]), last,
+                            f"Excess work done: {calls} right-hand-side calls in the segment "
+                            f"from t = {a:.9g} s, after output time "
+                            f"{times[reached - 1]:.9g} s (at most {MXSTEP} steps between two "
+                            "output times, as odeint's mxstep)")
                 return None, ("numbalsoda's LSODA stopped after output time "
-                              f"{times[max(reached - 1, 0)]:.9g} s"), None
+                              f"{times[reached - 1]:.9g} s"), None
             seg = usol * scale if self.scaled else usol
             # points within rounding of an edge are the edge's state; the others are inner
             # points, in order
@@ -418,7 +446,13 @@ class HandBack(Exception):
 def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]]):
     """A segment solver for :func:`lgraph.numerics.integrator.integrate` (its ``segment``)
     by ``cr``: the held inputs (``(index, slot)``; ``slot.v`` the value) are copied into
-    ``D`` at the start of each segment; :class:`HandBack` where it cannot finish."""
+    ``D`` at the start of each segment; :class:`HandBack` where it cannot finish.
+
+
+    A stall of LSODA's raises today's :class:`~lgraph.numerics.SolverError`
+    (:func:`stall_report`); a declared range left (the cfunc's check) is handed back: past
+    the crossing numbalsoda's LSODA and odeint's part (measured: one stalls where the other
+    finishes), so only today's path gives today's report there."""
     ou = cr.layout["ou"]
 
     def solve(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max_step,
@@ -426,13 +460,31 @@ def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]]):
         for k, slot in held:
             D[ou + k] = slot.v
         Y, why, y_end = cr.integrate(D, y, np.asarray(pts, dtype=float), (a, b), tcrit,
-                                     rtol=rtol, atol=atol)
+                                     rtol=rtol, atol=atol,
+                                     stalled=stall_report(fun, y0, atol, names))
         if Y is None:
             raise HandBack(why)
         counts["n_rhs"] = int(D[1])
         return Y, y_end, ""
 
     return solve
+
+
+#: The solver's name in the failure reports of compiled runs.
+METHOD = "numbalsoda LSODA (compiled)"
+
+
+def stall_report(fun, y0, atol, names):
+    """The ``stalled`` callback of :meth:`CompiledRun.integrate`: raises the
+    :class:`~lgraph.numerics.SolverError` today's path raises where odeint gives up (the
+    time, the states that blew up, the fastest-moving states by ``fun(t, y)``, what to
+    try; :func:`lgraph.numerics.integrator.failure`), with this solver's name."""
+    from lgraph.numerics.integrator import failure
+
+    def stalled(t, y, message):
+        failure(METHOD, t, y, y0, atol, message, fun, names)
+
+    return stalled
 
 
 def note(reasons: list[str]) -> None:
@@ -443,6 +495,6 @@ def note(reasons: list[str]) -> None:
 
 def record(counts: Any) -> dict[str, Any]:
     """The solver record's counts of a compiled run (numbalsoda reports no step counts)."""
-    return dict(method="numbalsoda LSODA (compiled)", success=True,
+    return dict(method=METHOD, success=True,
                 message="ok (steps, Jacobians and LU counts are not reported by numbalsoda)",
                 n_steps=-1, n_rhs=int(counts), n_jac=-1, n_lu=-1, stiff_fraction=None)

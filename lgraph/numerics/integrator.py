@@ -20,7 +20,7 @@ from lgraph.numerics.linear_split import integrator_jacobian
 from lgraph.numerics.model import MATH_ERRORS
 from lgraph.numerics.threads import blas_single_thread
 
-__all__ = ["MXSTEP", "integrate"]
+__all__ = ["MXSTEP", "failure", "integrate"]
 
 #: Maximum steps LSODA may take between two output times.
 MXSTEP = 1_000_000
@@ -217,7 +217,7 @@ def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max
     msg = str(info.get("message", ""))
     if not msg.startswith("Integration successful"):
         good, last_t = _reached(np.asarray(info.get("tcur", [])), times)
-        _failure("odeint (LSODA)", last_t, Y[good - 1], y0, atol, msg, fun, names)
+        failure("odeint (LSODA)", last_t, Y[good - 1], y0, atol, msg, fun, names)
     nst = np.asarray(info.get("nst", [0]))
     steps = np.diff(np.concatenate([[0], nst]))
     mused = np.asarray(info.get("mused", []))
@@ -308,7 +308,7 @@ def _ivp_segment(fun, jac, y, a, b, te, bps, last, *, cls, rtol, atol, max_step,
         while solver.status == "running":
             msg = solver.step() or ""
             if solver.status == "failed":
-                _failure(cls.__name__, float(solver.t), solver.y, y0, atol, msg, fun, names)
+                failure(cls.__name__, float(solver.t), solver.y, y0, atol, msg, fun, names)
             counts["n_steps"] += 1
             t_new = solver.t
             j = k
@@ -326,7 +326,22 @@ def _ivp_segment(fun, jac, y, a, b, te, bps, last, *, cls, rtol, atol, max_step,
     return Y, y, msg
 
 
-def _failure(method, t, y, y0, atol, msg, fun, names):
+def failure(method: str, t: float, y, y0, atol, msg: str, fun: Callable,
+            names: Sequence[str]) -> None:
+    """Raise the :class:`SolverError` of a solver that gave up at ``t`` (``y``: the state
+    at the last output time reached; ``y0`` and ``atol`` scale what "blew up" means;
+    ``fun(t, y)`` ranks the fastest-moving states): the report of every integration path.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> try:
+    ...     failure("odeint (LSODA)", 0.5, np.array([2.0]), [1.0], 1e-9, "Excess work done",
+    ...             lambda t, y: -1e3 * y, ["x"])
+    ... except SolverError as exc:
+    ...     print(exc.time, "fastest-moving states: x = 2" in str(exc))
+    0.5 True
+    """
     y = np.asarray(y, dtype=float)
     scale = np.abs(np.asarray(y0, dtype=float)) + np.broadcast_to(np.asarray(atol), y.shape)
     lines = [f"{method} failed at t = {t:.9g} s: {msg.strip() or 'no message'}"]

@@ -250,12 +250,41 @@ def simulate(
 
 
 def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
-    """A run by the compiled engine: the result, or why it handed the run back (a string)."""
+    """A run by the compiled engine: the result, or why it handed the run back (a string).
+
+    Where the run leaves a declared range (the cfunc's status -2 at the time of that call)
+    it is integrated again by the compiled engine with the check off, up to the first output
+    time at or after that time only, and the rows are checked as today's path checks its
+    result (:func:`check_constraints`): the same :class:`RangeError` (the constraint, its
+    first failing output time and value) without a Python integration and without going on
+    past the crossing, where a piston beyond its end can stall LSODA for a million steps. A
+    crossing the grid does not show (a trial step of LSODA's outside the range, or after the
+    last output time) is integrated to the end with the check off and refused or returned as
+    today's run would be."""
     model = run.model
     cr = compiled.prepare(model, inp, at)
+    stalled = compiled.stall_report(
+        lambda t, y: run.ode_functions(inp, None, reuse=True)[0](t, y), y0, at, model.states)
     D = cr.data(model, run, at)
     start = _time.perf_counter()
-    Y, why, _ = cr.integrate(D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at)
+    Y, why, _ = cr.integrate(D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at,
+                             stalled=stalled)
+    calls = D[1]
+    if Y is None and D[0] == -2:
+        k = int(np.searchsorted(te, D[2]))
+        sub = te[: k + 1] if k < len(te) - 1 else te
+        for grid in (sub, te) if len(sub) < len(te) else (te,):
+            D = cr.data(model, run, at)
+            D[cr.unchecked] = 1.0
+            Y, why, _ = cr.integrate(D, y0, grid, (span[0], float(grid[-1])),
+                                     inp.breakpoints, rtol=rtol, atol=at, stalled=stalled)
+            calls += D[1]
+            if Y is None:
+                return why
+            if len(grid) < len(te):  # raises the RangeError of the rows up to the crossing
+                Z, U = cr.on_grid(D, grid, Y)
+                check_constraints(model, _assemble(run, grid, Y, inp, Z, U=U,
+                                                   solved=bool(np.all(np.isfinite(Z)))))
     wall = _time.perf_counter() - start
     if Y is None:
         return why
@@ -264,7 +293,7 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
     run.W[:] = D[cr.layout["ow"]:]  # the warm starts where the run ended
     result = _assemble(run, te, Y, inp, Z, U=U, solved=bool(np.all(np.isfinite(Z))))
     out_time = _time.perf_counter() - start
-    result = replace(result, solver=SolverRecord(**compiled.record(D[1]), wall_time=wall,
+    result = replace(result, solver=SolverRecord(**compiled.record(calls), wall_time=wall,
                                                  output_time=out_time, rtol=rtol, atol=at))
     check_constraints(model, result)
     return result
