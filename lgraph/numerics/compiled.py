@@ -58,14 +58,19 @@ import numpy as np
 
 from lgraph.numerics.errors import SimulationError
 
-__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "available", "prepare",
-           "shell_segment", "stall_report", "unsupported"]
+__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "available",
+           "integrate_refusing", "prepare", "shell_segment", "stall_report", "unsupported"]
 
 #: Values of ``simulate(..., engine=...)``.
 ENGINES = ("scipy", "compiled")
 
 #: Maximum LSODA steps between two output times (as :data:`lgraph.numerics.integrator.MXSTEP`).
 MXSTEP = 1_000_000
+
+#: LSODA's step limit between output times in the compiled rerun that locates a crossing
+#: (:func:`integrate_refusing`; a stall past the crossing ends there, the full
+#: :data:`MXSTEP` only where no crossing shows before it).
+QUICK_STEPS = 20_000
 
 _LOCK = threading.Lock()
 
@@ -319,7 +324,8 @@ class CompiledRun:
         return G, UG
 
     def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
-                  atol, stalled: Any = None) -> tuple[np.ndarray | None, str, np.ndarray | None]:
+                  atol, stalled: Any = None, refuse: Any = None, mxstep: int = MXSTEP
+                  ) -> tuple[np.ndarray | None, str, np.ndarray | None]:
         """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
         a kernel status or an LSODA failure), and the state at ``t_span[1]``.
 
@@ -328,7 +334,10 @@ class CompiledRun:
         :data:`MXSTEP` right-hand-side calls in a segment, the excess work odeint reports
         (``t`` the time of the last call, ``y`` the state at the last output time reached,
         as :func:`lgraph.numerics.integrator.integrate` reports odeint's failures); without
-        it, such a run is handed back as any other LSODA failure."""
+        it, such a run is handed back as any other LSODA failure. ``refuse(t, Y)``: given
+        the output times reached and their states where LSODA gives up, before ``stalled``
+        (it raises the :class:`~lgraph.numerics.RangeError` of a run that left a declared
+        range before it stalled). ``mxstep``: LSODA's step limit between output times."""
         L = self.layout
         t0, tf = float(t_span[0]), float(t_span[1])
         eps = 1e-12 * max(1.0, abs(tf))
@@ -346,7 +355,7 @@ class CompiledRun:
             times = np.array([a, *inner, b], dtype=float)
             calls = D[1]
             usol, ok = drive(self.address, np.ascontiguousarray(z, dtype=float), times, D,
-                             float(rtol), a_scalar, MXSTEP)
+                             float(rtol), a_scalar, int(mxstep))
             if D[0] != 0.0:
                 status = int(D[0])
                 what = ("a declared range left" if status == -2 else
@@ -356,7 +365,15 @@ class CompiledRun:
             if not ok or not np.all(np.isfinite(usol[-1])):
                 reached = max(int(np.sum(np.all(np.isfinite(usol), axis=1))), 1)
                 calls = int(D[1] - calls)
-                if stalled is not None and calls >= MXSTEP:
+                if refuse is not None:
+                    seg = usol * scale if self.scaled else usol
+                    where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps,
+                                                                 len(times) - 1, -1))
+                    where[where < 0] = 1 + np.arange(len(inner))
+                    done = [*rows, *seg[where[where < reached]]]
+                    if done:
+                        refuse(te[: len(done)], np.array(done, dtype=float))
+                if stalled is not None and calls >= mxstep and mxstep == MXSTEP:
                     last = usol[reached - 1] * scale if self.scaled else usol[reached - 1]
                     stalled(float(D[3]), last,
                             f"Excess work done: {calls} right-hand-side calls in the segment "
@@ -439,32 +456,118 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
     return hit
 
 
+def integrate_refusing(cr: CompiledRun, D: np.ndarray, y0, te: np.ndarray, t_span,
+                       breakpoints, *, rtol, atol, stalled: Any, refuse: Any
+                       ) -> tuple[np.ndarray | None, str, np.ndarray | None, np.ndarray, float]:
+    """:meth:`CompiledRun.integrate` that locates a declared range left in compiled code.
+
+    Where the cfunc reports a range left (status -2 at the time ``t_c`` of that call,
+    which may be a trial point of a step LSODA would not have taken), the run is integrated
+    again from its start with the check off up to the first output time at or after
+    ``t_c`` only, and ``refuse(t, Y)`` (it raises the run's
+    :class:`~lgraph.numerics.RangeError`, :func:`lgraph.numerics.ranges.check_rows`) is
+    given the rows: where none fails (a trial point only), the run goes on from there with
+    the check on. Returns ``(Y, why, y_end, D, calls)``: ``Y`` None and ``why`` where the
+    run is handed back, ``D`` the data vector of the last pass (its warm starts), ``calls``
+    the right-hand-side calls of all passes.
+    """
+    t0, tf = float(t_span[0]), float(t_span[1])
+    Y, why, y_end = cr.integrate(D, y0, te, (t0, tf), breakpoints, rtol=rtol, atol=atol,
+                                 stalled=stalled)
+    calls = float(D[1])
+    rows: list[np.ndarray] = []
+    t_a, y, k0 = t0, np.asarray(y0, dtype=float), 0
+    while Y is None and D[0] == -2:
+        k = max(min(int(np.searchsorted(te, D[2])), len(te) - 1), k0)
+        if te[k] <= t_a and k < len(te) - 1:  # at least one output time further
+            k += 1
+        grid = te[k0: k + 1]
+        end = tf if k == len(te) - 1 else float(te[k])
+        D = _restart(D, unchecked=True)
+        before = list(rows)
+
+        def reached(t, Y, before=before):
+            refuse(te[: sum(map(len, before)) + len(Y)], np.vstack([*before, Y]))
+
+        # first with a short step limit: past the crossing a piston beyond its end stalls
+        # LSODA, and the rows up to the stall show the range left (refuse raises)
+        D0 = D
+        Yg, why, y_end = cr.integrate(D, y, grid, (t_a, end), breakpoints, rtol=rtol,
+                                      atol=atol, refuse=reached, mxstep=QUICK_STEPS)
+        calls += D[1]
+        if Yg is None and D[0] == 0.0:  # stalled short of a crossing: with the full limit
+            D = _restart(D0, unchecked=True)
+            Yg, why, y_end = cr.integrate(D, y, grid, (t_a, end), breakpoints, rtol=rtol,
+                                          atol=atol, stalled=stalled, refuse=reached)
+            calls += D[1]
+        if Yg is None:
+            return None, why, None, D, calls
+        rows.append(Yg)
+        refuse(te[: k + 1], np.vstack(rows))
+        if k == len(te) - 1:
+            return np.vstack(rows), "", y_end, D, calls
+        t_a, y, k0 = float(te[k]), y_end, k + 1  # a trial point only: on, checked
+        D = _restart(D, unchecked=False)
+        Y, why, y_end = cr.integrate(D, y, te[k0:], (t_a, tf), breakpoints, rtol=rtol,
+                                     atol=atol, stalled=stalled)
+        calls += D[1]
+    if Y is not None and rows:
+        Y = np.vstack([*rows, Y])
+    return Y, why, y_end, D, calls
+
+
+def _restart(D: np.ndarray, *, unchecked: bool) -> np.ndarray:
+    """A copy of ``D`` for a new pass: status, calls and times cleared, the warm starts and
+    held inputs kept, the range check on or off."""
+    new = D.copy()
+    new[:4] = 0.0
+    new[4] = 1.0 if unchecked else 0.0
+    return new
+
+
 class HandBack(Exception):
     """Raised by a compiled segment that cannot finish (its reason is ``args[0]``)."""
 
 
-def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]]):
+def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]], *,
+                  model: Any = None):
     """A segment solver for :func:`lgraph.numerics.integrator.integrate` (its ``segment``)
     by ``cr``: the held inputs (``(index, slot)``; ``slot.v`` the value) are copied into
     ``D`` at the start of each segment; :class:`HandBack` where it cannot finish.
 
-
     A stall of LSODA's raises today's :class:`~lgraph.numerics.SolverError`
-    (:func:`stall_report`); a declared range left (the cfunc's check) is handed back: past
-    the crossing numbalsoda's LSODA and odeint's part (measured: one stalls where the other
-    finishes), so only today's path gives today's report there."""
+    (:func:`stall_report`); a declared range left is located in compiled code
+    (:func:`integrate_refusing`) and refused with a
+    :class:`~lgraph.numerics.RangeError` by ``model``'s constraints on the segment's
+    states (:func:`lgraph.numerics.ranges.check_rows`); without ``model`` (the closed-loop
+    runtime: today's shell path checks no ranges, so neither does this) it is handed
+    back."""
+    from lgraph.numerics.ranges import check_rows
+
     ou = cr.layout["ou"]
 
     def solve(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max_step,
               first_step, counts, names, y0, **_):
         for k, slot in held:
             D[ou + k] = slot.v
-        Y, why, y_end = cr.integrate(D, y, np.asarray(pts, dtype=float), (a, b), tcrit,
-                                     rtol=rtol, atol=atol,
-                                     stalled=stall_report(fun, y0, atol, names))
+        pts = np.asarray(pts, dtype=float)
+        stalled = stall_report(fun, y0, atol, names)
+        if model is None:
+            Y, why, y_end = cr.integrate(D, y, pts, (a, b), tcrit, rtol=rtol, atol=atol,
+                                         stalled=stalled)
+            calls = D[1]
+        else:
+            before = D[1]
+            Y, why, y_end, last_D, calls = integrate_refusing(
+                cr, D, y, pts, (a, b), tcrit, rtol=rtol, atol=atol, stalled=stalled,
+                refuse=lambda t, rows: check_rows(model, t, rows, names))
+            if last_D is not D:  # the warm starts go on from the last pass
+                D[5:] = last_D[5:]
+                D[1] = before + calls
+            calls = D[1]
         if Y is None:
             raise HandBack(why)
-        counts["n_rhs"] = int(D[1])
+        counts["n_rhs"] = int(calls)
         return Y, y_end, ""
 
     return solve

@@ -47,6 +47,7 @@ def integrate(
     sparse_jac: bool = False,
     band: tuple[int, int] | None = None,
     segment: Callable | None = None,
+    refuse: Callable | None = None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Integrate ``y' = fun(t, y)`` over ``t_span`` in segments; the states at ``t_eval``.
 
@@ -92,6 +93,12 @@ def integrate(
     segment : callable, optional
         A solver of one segment in place of odeint's, with its signature (the compiled
         engine's, :func:`lgraph.numerics.compiled.shell_segment`).
+    refuse : callable, optional
+        ``refuse(t, Y)``: where odeint gives up, given the output times reached and their
+        states before the :class:`SolverError` is raised; it raises the run's
+        :class:`~lgraph.numerics.RangeError` where the run left a declared range before the
+        solver stalled (a piston past its end), the cause the report then names
+        (:func:`lgraph.numerics.ranges.check_rows`).
 
     Returns
     -------
@@ -148,9 +155,19 @@ def integrate(
             if y.size == 0:
                 Ys, y_end = np.zeros((len(pts), 0)), y
             else:
-                Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls, rtol=rtol,
-                                       atol=atol, max_step=max_step, first_step=first_step,
-                                       counts=counts, names=names, y0=y0, **jac_options)
+                try:
+                    Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls,
+                                           rtol=rtol, atol=atol, max_step=max_step,
+                                           first_step=first_step, counts=counts, names=names,
+                                           y0=y0, **jac_options)
+                except SolverError as exc:
+                    reached = getattr(exc, "rows", None)
+                    if refuse is not None and reached is not None:
+                        done = [*rows, reached]
+                        n_done = sum(len(r) for r in done)
+                        if n_done:
+                            refuse(te[:n_done], np.vstack(done))
+                    raise
             sample_end = (last and final and at_instant is not None and len(pts) > 0
                           and pts[-1] >= b - eps)
             if at_output is not None:
@@ -217,7 +234,13 @@ def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max
     msg = str(info.get("message", ""))
     if not msg.startswith("Integration successful"):
         good, last_t = _reached(np.asarray(info.get("tcur", [])), times)
-        failure("odeint (LSODA)", last_t, Y[good - 1], y0, atol, msg, fun, names)
+        try:
+            failure("odeint (LSODA)", last_t, Y[good - 1], y0, atol, msg, fun, names)
+        except SolverError as exc:  # the output points reached, for integrate's refuse
+            rows = [len(times) - 1 if i < 0 else i for i in idx]
+            n_ok = next((j for j, i in enumerate(rows) if i >= good), len(rows))
+            exc.rows = Y[rows[:n_ok]]
+            raise
     nst = np.asarray(info.get("nst", [0]))
     steps = np.diff(np.concatenate([[0], nst]))
     mused = np.asarray(info.get("mused", []))

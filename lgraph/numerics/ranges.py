@@ -10,7 +10,7 @@ import numpy as np
 from lgraph.constraints import CONSTRAINTS
 from lgraph.numerics.errors import RangeError
 
-__all__ = ["check_constraints", "constraint_functions"]
+__all__ = ["check_constraints", "check_rows", "constraint_functions"]
 
 
 def constraint_functions(spec, parameters: Set[str]) -> tuple[Any, ...]:
@@ -70,6 +70,44 @@ def check_constraints(model, result) -> None:
                                 + (f"; {c.hint}" if c.hint else ""))
     if problems:
         raise RangeError(problems, time=first)
+
+
+class _Rows:
+    """States on some output times, looked up by name as a result is (for
+    :func:`check_constraints`)."""
+
+    def __init__(self, t, Y, names):
+        self.time = np.asarray(t, dtype=float)
+        self._cols = dict(zip(names, Y.T, strict=False))
+
+    def __contains__(self, name) -> bool:
+        return name in self._cols
+
+    def __getitem__(self, name):
+        return self._cols[name]
+
+
+def check_rows(model, t, Y, names) -> None:
+    """:func:`check_constraints` on the states ``Y`` (one row per time of ``t``, one column
+    per name of ``names``) of a run that has not finished: the :class:`RangeError` of the
+    constraints of states, parameters and time that fail there (the others need the
+    result's other variables and are skipped).
+
+    Examples
+    --------
+    >>> import lgraph, numpy as np
+    >>> g = lgraph.LinearGraph("lag")
+    >>> _ = g.add_through_source("Q", "hydraulic", ("ground", "a"), "Q_in")
+    >>> _ = g.add_A("C", "hydraulic", ("a", "ground"), "C")
+    >>> g.add_constraint("P_C", "positive", "pressure P_C", owner="C")
+    >>> m = lgraph.compile(g.formulate(), {"C": 1.0})
+    >>> try:
+    ...     check_rows(m, [0.0, 1.0], np.array([[1.0], [-1.0]]), m.states)
+    ... except RangeError as exc:
+    ...     print(exc.time)
+    1.0
+    """
+    check_constraints(model, _Rows(t, np.asarray(Y, dtype=float).reshape(len(t), -1), names))
 
 
 def _failing(vals: np.ndarray, test) -> list[int]:

@@ -26,7 +26,7 @@ import numpy as np
 from lgraph.numerics.errors import InputError, NonFiniteError, SimulationError
 from lgraph.numerics.integrator import MXSTEP, _reached, integrate  # noqa: F401  (re-exported)
 from lgraph.numerics.model import NumericModel
-from lgraph.numerics.ranges import check_constraints
+from lgraph.numerics.ranges import check_constraints, check_rows
 from lgraph.numerics.result import SimulationResult, SolverRecord, VariableInfo
 from lgraph.numerics.run import Run
 from lgraph.numerics.signals import InputSet
@@ -234,7 +234,7 @@ def simulate(
                            method=method, rtol=rtol, atol=at, max_step=max_step,
                            first_step=first_step, breakpoints=inp.breakpoints,
                            names=model.states, sparse_jac=model.linear_split is not None,
-                           band=model.jacobian_band)
+                           band=model.jacobian_band, refuse=_refuse(model, inp))
     rec.pop("segments")
     wall = _time.perf_counter() - start
 
@@ -252,39 +252,20 @@ def simulate(
 def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
     """A run by the compiled engine: the result, or why it handed the run back (a string).
 
-    Where the run leaves a declared range (the cfunc's status -2 at the time of that call)
-    it is integrated again by the compiled engine with the check off, up to the first output
-    time at or after that time only, and the rows are checked as today's path checks its
-    result (:func:`check_constraints`): the same :class:`RangeError` (the constraint, its
-    first failing output time and value) without a Python integration and without going on
-    past the crossing, where a piston beyond its end can stall LSODA for a million steps. A
-    crossing the grid does not show (a trial step of LSODA's outside the range, or after the
-    last output time) is integrated to the end with the check off and refused or returned as
-    today's run would be."""
+    A run that leaves a declared range is located and refused in compiled code
+    (:func:`lgraph.numerics.compiled.integrate_refusing`): today's :class:`RangeError` (the
+    constraint, its first failing output time and value) without a Python integration and
+    without going on past the crossing, where a piston beyond its end can stall LSODA for a
+    million steps."""
     model = run.model
     cr = compiled.prepare(model, inp, at)
     stalled = compiled.stall_report(
         lambda t, y: run.ode_functions(inp, None, reuse=True)[0](t, y), y0, at, model.states)
     D = cr.data(model, run, at)
     start = _time.perf_counter()
-    Y, why, _ = cr.integrate(D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at,
-                             stalled=stalled)
-    calls = D[1]
-    if Y is None and D[0] == -2:
-        k = int(np.searchsorted(te, D[2]))
-        sub = te[: k + 1] if k < len(te) - 1 else te
-        for grid in (sub, te) if len(sub) < len(te) else (te,):
-            D = cr.data(model, run, at)
-            D[cr.unchecked] = 1.0
-            Y, why, _ = cr.integrate(D, y0, grid, (span[0], float(grid[-1])),
-                                     inp.breakpoints, rtol=rtol, atol=at, stalled=stalled)
-            calls += D[1]
-            if Y is None:
-                return why
-            if len(grid) < len(te):  # raises the RangeError of the rows up to the crossing
-                Z, U = cr.on_grid(D, grid, Y)
-                check_constraints(model, _assemble(run, grid, Y, inp, Z, U=U,
-                                                   solved=bool(np.all(np.isfinite(Z)))))
+    Y, why, _, D, calls = compiled.integrate_refusing(
+        cr, D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at, stalled=stalled,
+        refuse=_refuse(model, inp))
     wall = _time.perf_counter() - start
     if Y is None:
         return why
@@ -297,6 +278,19 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
                                                  output_time=out_time, rtol=rtol, atol=at))
     check_constraints(model, result)
     return result
+
+
+def _refuse(model: NumericModel, inp: InputSet):
+    """``refuse(t, Y)``: the :class:`RangeError` of a run's states ``Y`` at the output times
+    ``t`` reached (and the inputs there), for a run that has not finished (both engines:
+    a run stopped where it left a range, a solver that stalled past it)."""
+    names = [*model.states, *model.inputs, *model.input_derivatives]
+
+    def refuse(t, Y) -> None:
+        U = np.array([inp.vector(float(ti)) for ti in t], dtype=float).reshape(len(t), -1)
+        check_rows(model, t, np.hstack([np.asarray(Y, dtype=float), U]), names)
+
+    return refuse
 
 
 # ---------------------------------------------------------------------------- integrators
