@@ -178,18 +178,25 @@ def study(n: int, engine: str, seed: int = 1):
     rng = np.random.default_rng(seed)
     pts = np.column_stack([rng.uniform(50.0, 500.0, n), rng.uniform(0.0, 90.0, n),
                            rng.uniform(1.0, 10.0, n)])
-    out, fails, each = [], 0, []
-    targets = [robustness.MotionTracking(kind, engine=engine) for kind in robustness.KINDS]
+    out, fails, each, kinds = [], 0, [], []
+    targets = [robustness.MotionTracking(kind, engine=engine) for kind in KINDS]
     for target in targets:
         for M_L, th, f in pts:
             c0 = time.process_time()
             try:
                 out.append(target(M_L=float(M_L), theta_deg=float(th), f=float(f))["rms_error"])
-            except LGraphError:  # the rod leaves its stroke, LSODA gives up: as the sweep
+                kinds.append(("ok", math.nan))
+            except LGraphError as exc:  # the rod leaves its stroke, LSODA gives up: as the sweep
                 fails += 1
                 out.append(math.nan)
+                kinds.append((type(exc).__name__, getattr(exc, "time", None) or math.nan))
             each.append(time.process_time() - c0)
+    study.kinds = kinds
     return np.array(each), 2 * n, fails, np.array(out)
+
+
+#: The controllers of the study (docs/robustness.py's paper controllers).
+KINDS = ("model_based", "pd")
 
 
 MAIN_CHILD = r'''
@@ -202,7 +209,7 @@ n, seed = int(sys.argv[2]), int(sys.argv[3])
 rng = np.random.default_rng(seed)
 pts = np.column_stack([rng.uniform(50.0, 500.0, n), rng.uniform(0.0, 90.0, n),
                        rng.uniform(1.0, 10.0, n)])
-targets = [robustness.MotionTracking(kind) for kind in robustness.KINDS]
+targets = [robustness.MotionTracking(kind) for kind in ("model_based", "pd")]
 out, fails, each = [], 0, []
 for target in targets:
     for M_L, th, f in pts:
@@ -269,8 +276,15 @@ def main(argv=None) -> int:
     if args.study:
         n = args.study
         each_new, runs, f_new, e_new = study(n, "compiled")
+        k_new = study.kinds
         each_old, _, f_old, e_old = study(n, "scipy")
+        k_old = study.kinds
         each_new = np.minimum(each_new, study(n, "compiled")[0])  # interleaved: new, old, new
+        same = sum(a[0] == b[0] for a, b in zip(k_new, k_old, strict=True))
+        dt = [abs(a[1] - b[1]) for a, b in zip(k_new, k_old, strict=True)
+              if a[0] == b[0] != "ok"]
+        kinds_new = {k: sum(a[0] == k for a in k_new) for k in sorted({a[0] for a in k_new})}
+        kinds_old = {k: sum(a[0] == k for a in k_old) for k in sorted({a[0] for a in k_old})}
         ok = ~(np.isnan(e_new) | np.isnan(e_old))
         rel = float(np.max(np.abs(e_new[ok] - e_old[ok]) / e_old[ok])) if ok.any() else math.nan
         t_new, t_old = float(each_new.sum()), float(each_old.sum())
@@ -284,6 +298,12 @@ def main(argv=None) -> int:
               f"{each_old[ok].sum() / each_new[ok].sum():.2f} (runs both finish); in today's "
               f"time for 200 runs the compiled engine runs {200 * t_old / t_new:.0f} (linear "
               f"scaling); rms errors agree to {rel:.1e} (relative, max)")
+        failed = np.isnan(e_old) | np.isnan(e_new)
+        print(f"  outcome per point (ok or error kind) equal at {same} of {runs} runs; "
+              f"compiled {kinds_new}, today {kinds_old}; failure times of equal kinds "
+              f"differ by at most {max(dt, default=0.0):.2e} s")
+        print(f"  on the {int(failed.sum())} failing runs: compiled "
+              f"{each_new[failed].sum():.2f} s, today {each_old[failed].sum():.2f} s")
         if args.main:
             each_main, _, f_main, e_main = study_checkout(args.main, n)
             t_main = float(each_main.sum())

@@ -131,6 +131,44 @@ def test_a_range_constraint_is_refused_at_the_analytic_crossing():
     assert info.value.time == pytest.approx(first)
 
 
+def _without_odeint(monkeypatch):
+    """No Python integration may run: the compiled engine must not hand the run back."""
+    import importlib
+
+    sim = importlib.import_module("lgraph.numerics.simulate")
+
+    def refuse(*a, **k):
+        raise AssertionError("the compiled run was handed to odeint")
+
+    monkeypatch.setattr(sim, "integrate", refuse)
+
+
+def _report(exc) -> str:
+    """A RangeError's report without the values (which differ within the solver tolerance
+    near a crossing)."""
+    import re
+
+    return re.sub(r"it is \S+ at", "it is ... at", str(exc))
+
+
+def test_a_range_left_is_reported_as_today_without_a_python_rerun(monkeypatch):
+    """The compiled engine locates the crossing itself: the same constraint, the same first
+    failing output time (the analytic crossing, on the grid), the same text as today's
+    report; and no odeint call (today's path patched out for the compiled run)."""
+    m = msd_pd(constraint=True)
+    t = np.linspace(0.0, 0.5, 5001)
+    with pytest.raises(lgraph.RangeError) as old:
+        m.simulate(0.5, t_eval=t, **TIGHT)
+    with monkeypatch.context() as mp:
+        _without_odeint(mp)
+        with pytest.raises(lgraph.RangeError) as new:
+            m.simulate(0.5, t_eval=t, engine="compiled", **TIGHT)
+    first = t[np.argmax(step_response(t) >= 0.006)]
+    assert new.value.time == old.value.time == pytest.approx(first)
+    assert _report(new.value) == _report(old.value)
+    assert "travel to the end 0.006 - x must be positive" in str(new.value)
+
+
 def test_a_failing_run_reports_time_and_state_as_todays_path():
     """V_s = exp(1e5 t) overflows near t = ln(1.8e308) / 1e5 = 7.1 ms: the kernel reports a
     non-finite value, the run goes to odeint, whose report names the time, the state and the
@@ -266,3 +304,38 @@ def test_the_simulate_command_takes_the_engine_option(tmp_path, capsys):
         scale = max(abs(v) for v in values) or 1.0
         assert np.allclose(out["compiled"]["signals"][name], values, rtol=0,
                            atol=1e-7 * scale), name
+
+
+# robustness points of the servo's PD (benchmarks/compiled.py --study, seed 1): at 477 kg
+# the rod leaves the stroke (no end stops); at 3.49 Hz odeint then stalls past the crossing
+# (excess work: a SolverError before today's path named the range left) and numbalsoda's
+# LSODA stalls at other points: both engines refuse where the rod left the stroke
+SERVO_POINTS = {"M_L": [115.0, 476.89225121], "theta_deg": [40.81481005],
+                "f": [3.49202084, 7.52310947]}
+
+
+@pytest.mark.slow
+def test_the_robustness_table_is_the_same_with_both_engines(monkeypatch):
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs"))
+    import robustness
+
+    from lgraph.systems.servo.loops import loop_values, motion_loop
+
+    loop = motion_loop("pd").closed_loop.compile(loop_values(), ignore_unknown=True,
+                                                 backend="numba")
+    tables = {}
+    for engine in ("scipy", "compiled"):
+        target = robustness.MotionTracking("pd", engine=engine)
+        target.model = loop  # the numba-compiled loop (the tests' default backend is Python)
+        tables[engine] = lgraph.sweep(target, grid=SERVO_POINTS, progress=False)
+    old, new = tables["scipy"], tables["compiled"]
+    assert list(old["status"]) == list(new["status"]), list(new["error"])
+    assert "failed" in list(old["status"]) and "ok" in list(old["status"])
+    for a, b in zip(old["error"], new["error"], strict=True):
+        assert a.split(":")[0] == b.split(":")[0]
+        if a:
+            assert a.startswith("RangeError") and _report(a) == _report(b)
+    ok = np.array([s == "ok" for s in old["status"]])
+    assert np.allclose(new["rms_error"][ok], old["rms_error"][ok], rtol=1e-3)
