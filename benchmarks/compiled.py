@@ -27,9 +27,10 @@ at rtol 1e-6 and at rtol 1e-10.
 1 s settling plus two periods, 2000 outputs per second, rms tracking error) at N random points
 per controller over load mass 50-500 kg x angle 0-90 deg x frequency 1-10 Hz, serial in this
 process, with each engine (compiled, today, compiled again; the better compiled time is
-kept); prints points per second and the number of points the compiled
-engine runs in the time today's path takes for 200 (linear scaling: the points are
-independent).
+kept); prints points per second, the number of points the compiled engine runs in the time
+today's path takes for 200 (linear scaling: the points are independent), the outcome of
+each point compared (ok, or the error kind and its time: a rod that leaves its stroke is a
+RangeError with either engine) and the time spent on the failing runs.
 
     python benchmarks/compiled.py [--repeat N] [--study N [--main DIR]]
 

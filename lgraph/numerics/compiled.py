@@ -20,23 +20,32 @@ What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
   is applied exactly by integrating the states scaled by their own ``atol`` (``z = x / atol``
   with ``atol = 1``: LSODA's error weights ``rtol |z_i| + 1`` are ``(rtol |x_i| + atol_i) /
   atol_i``, the same test);
-- outputs on the requested grid (LSODA's own interpolation, as odeint), range constraints
-  (checked on the result, :mod:`lgraph.numerics.ranges`, as today's path checks them: a run
-  that leaves a declared range goes on, as odeint does, and is refused with today's
-  :class:`~lgraph.numerics.RangeError`, every failing constraint with its first output
-  time, without running anything in Python);
+- outputs on the requested grid (LSODA's own interpolation, as odeint) and range
+  constraints: the cfunc checks the declared ranges of states, inputs, parameters and time
+  at every call and stops the run at the first call outside (status -2, often a trial
+  point of a step); :func:`integrate_refusing` then integrates again with the check off,
+  up to the first output time at or after that call only (with a short step limit,
+  :data:`QUICK_STEPS`: past the crossing a piston beyond its end stalls LSODA), and refuses
+  the rows with today's :class:`~lgraph.numerics.RangeError` (the constraint, its first
+  failing output time and value, :func:`lgraph.numerics.ranges.check_rows`); no row
+  outside (a trial point only): the run goes on from there, checked. The result is checked
+  again as today's (:func:`lgraph.numerics.ranges.check_constraints`). Nothing of this runs
+  in Python but the check of the rows;
 - failures: where LSODA gives up after a million steps between two output times (odeint's
-  "excess work", a piston past its end stalls it), the compiled run raises the
-  :class:`~lgraph.numerics.SolverError` today's path raises (:func:`stall_report`: the time
-  of LSODA's last call, the state at the last output time reached, the fastest-moving
-  states, what to try) with this solver's name, without rerunning anything. Only where the
-  compiled kernel returns a status (an algebraic block that needs the Python fallback
-  solver, a non-finite value or a math error: today's reports name the last algebraic
-  solution, which only the Python path has) or LSODA gives up otherwise (error-test or
-  corrector failures, numbalsoda gives no reason) is the run done again by today's path
-  (after a status the cfunc returns zero derivatives, so LSODA finishes at once), which
-  gives the same numbers and the same reports naming time and state
-  (:mod:`lgraph.numerics.diagnose`); the solver record says so.
+  "excess work") the run raises the :class:`~lgraph.numerics.SolverError` today's path
+  raises (:func:`stall_report`: the time of LSODA's last call, the state at the last output
+  time reached, the fastest-moving states, what to try) with this solver's name, after the
+  rows reached are checked for a range left (today's path does the same:
+  :func:`lgraph.numerics.integrator.integrate`'s ``refuse``). Only where the compiled
+  kernel returns a status (an algebraic block that needs the Python fallback solver, a
+  non-finite value or a math error: today's reports name the last algebraic solution,
+  which only the Python path has) or LSODA gives up otherwise (error-test or corrector
+  failures; numbalsoda gives no reason) is the run done again by today's path (after a
+  status the cfunc returns zero derivatives, so LSODA finishes at once), which gives the
+  same numbers and the same reports naming time and state
+  (:mod:`lgraph.numerics.diagnose`); the solver record says so. Closed loops with discrete
+  blocks (:func:`shell_segment`) hand a run that leaves a range back too: today's
+  segment-wise path checks no ranges, so a compiled refusal would differ from it.
 
 What is not compiled (and goes to today's path, with a one-line warning): Python callable
 inputs, models compiled sparse (the linear split) and options numbalsoda has no equivalent
