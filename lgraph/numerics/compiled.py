@@ -65,6 +65,12 @@ from typing import Any
 
 import numpy as np
 
+from lgraph.numerics.compiled_ranges import (  # noqa: F401  (re-exported)
+    METHOD,
+    QUICK_STEPS,
+    integrate_refusing,
+    stall_report,
+)
 from lgraph.numerics.errors import SimulationError
 
 __all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "available",
@@ -75,11 +81,6 @@ ENGINES = ("scipy", "compiled")
 
 #: Maximum LSODA steps between two output times (as :data:`lgraph.numerics.integrator.MXSTEP`).
 MXSTEP = 1_000_000
-
-#: LSODA's step limit between output times in the compiled rerun that locates a crossing
-#: (:func:`integrate_refusing`; a stall past the crossing ends there, the full
-#: :data:`MXSTEP` only where no crossing shows before it).
-QUICK_STEPS = 20_000
 
 _LOCK = threading.Lock()
 
@@ -465,75 +466,6 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
     return hit
 
 
-def integrate_refusing(cr: CompiledRun, D: np.ndarray, y0, te: np.ndarray, t_span,
-                       breakpoints, *, rtol, atol, stalled: Any, refuse: Any
-                       ) -> tuple[np.ndarray | None, str, np.ndarray | None, np.ndarray, float]:
-    """:meth:`CompiledRun.integrate` that locates a declared range left in compiled code.
-
-    Where the cfunc reports a range left (status -2 at the time ``t_c`` of that call,
-    which may be a trial point of a step LSODA would not have taken), the run is integrated
-    again from its start with the check off up to the first output time at or after
-    ``t_c`` only, and ``refuse(t, Y)`` (it raises the run's
-    :class:`~lgraph.numerics.RangeError`, :func:`lgraph.numerics.ranges.check_rows`) is
-    given the rows: where none fails (a trial point only), the run goes on from there with
-    the check on. Returns ``(Y, why, y_end, D, calls)``: ``Y`` None and ``why`` where the
-    run is handed back, ``D`` the data vector of the last pass (its warm starts), ``calls``
-    the right-hand-side calls of all passes.
-    """
-    t0, tf = float(t_span[0]), float(t_span[1])
-    Y, why, y_end = cr.integrate(D, y0, te, (t0, tf), breakpoints, rtol=rtol, atol=atol,
-                                 stalled=stalled)
-    calls = float(D[1])
-    rows: list[np.ndarray] = []
-    t_a, y, k0 = t0, np.asarray(y0, dtype=float), 0
-    while Y is None and D[0] == -2:
-        k = max(min(int(np.searchsorted(te, D[2])), len(te) - 1), k0)
-        if te[k] <= t_a and k < len(te) - 1:  # at least one output time further
-            k += 1
-        grid = te[k0: k + 1]
-        end = tf if k == len(te) - 1 else float(te[k])
-        D = _restart(D, unchecked=True)
-        before = list(rows)
-
-        def reached(t, Y, before=before):
-            refuse(te[: sum(map(len, before)) + len(Y)], np.vstack([*before, Y]))
-
-        # first with a short step limit: past the crossing a piston beyond its end stalls
-        # LSODA, and the rows up to the stall show the range left (refuse raises)
-        D0 = D
-        Yg, why, y_end = cr.integrate(D, y, grid, (t_a, end), breakpoints, rtol=rtol,
-                                      atol=atol, refuse=reached, mxstep=QUICK_STEPS)
-        calls += D[1]
-        if Yg is None and D[0] == 0.0:  # stalled short of a crossing: with the full limit
-            D = _restart(D0, unchecked=True)
-            Yg, why, y_end = cr.integrate(D, y, grid, (t_a, end), breakpoints, rtol=rtol,
-                                          atol=atol, stalled=stalled, refuse=reached)
-            calls += D[1]
-        if Yg is None:
-            return None, why, None, D, calls
-        rows.append(Yg)
-        refuse(te[: k + 1], np.vstack(rows))
-        if k == len(te) - 1:
-            return np.vstack(rows), "", y_end, D, calls
-        t_a, y, k0 = float(te[k]), y_end, k + 1  # a trial point only: on, checked
-        D = _restart(D, unchecked=False)
-        Y, why, y_end = cr.integrate(D, y, te[k0:], (t_a, tf), breakpoints, rtol=rtol,
-                                     atol=atol, stalled=stalled)
-        calls += D[1]
-    if Y is not None and rows:
-        Y = np.vstack([*rows, Y])
-    return Y, why, y_end, D, calls
-
-
-def _restart(D: np.ndarray, *, unchecked: bool) -> np.ndarray:
-    """A copy of ``D`` for a new pass: status, calls and times cleared, the warm starts and
-    held inputs kept, the range check on or off."""
-    new = D.copy()
-    new[:4] = 0.0
-    new[4] = 1.0 if unchecked else 0.0
-    return new
-
-
 class HandBack(Exception):
     """Raised by a compiled segment that cannot finish (its reason is ``args[0]``)."""
 
@@ -580,23 +512,6 @@ def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]], *
         return Y, y_end, ""
 
     return solve
-
-
-#: The solver's name in the failure reports of compiled runs.
-METHOD = "numbalsoda LSODA (compiled)"
-
-
-def stall_report(fun, y0, atol, names):
-    """The ``stalled`` callback of :meth:`CompiledRun.integrate`: raises the
-    :class:`~lgraph.numerics.SolverError` today's path raises where odeint gives up (the
-    time, the states that blew up, the fastest-moving states by ``fun(t, y)``, what to
-    try; :func:`lgraph.numerics.integrator.failure`), with this solver's name."""
-    from lgraph.numerics.integrator import failure
-
-    def stalled(t, y, message):
-        failure(METHOD, t, y, y0, atol, message, fun, names)
-
-    return stalled
 
 
 def note(reasons: list[str]) -> None:
