@@ -20,15 +20,32 @@ What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
   is applied exactly by integrating the states scaled by their own ``atol`` (``z = x / atol``
   with ``atol = 1``: LSODA's error weights ``rtol |z_i| + 1`` are ``(rtol |x_i| + atol_i) /
   atol_i``, the same test);
-- outputs on the requested grid (LSODA's own interpolation, as odeint), range constraints
-  (checked on the result, :mod:`lgraph.numerics.ranges`, and inside the cfunc: a run that
-  leaves a declared range stops there and goes to today's path, which reports it as today;
-  without this a piston past its end stalls LSODA for up to a million steps);
-- failures: where the compiled kernel returns a status (a block that needs the Python
-  fallback solver, a non-finite value) or LSODA gives up, the run is done again by today's
-  path (after a status the cfunc returns zero derivatives, so LSODA finishes at once),
-  which gives the same numbers and the same reports naming time and state
-  (:mod:`lgraph.numerics.diagnose`); the solver record says so.
+- outputs on the requested grid (LSODA's own interpolation, as odeint) and range
+  constraints: the cfunc checks the declared ranges of states, inputs, parameters and time
+  at every call and stops the run at the first call outside (status -2, often a trial
+  point of a step); :func:`integrate_refusing` then integrates again with the check off,
+  up to the first output time at or after that call only (with a short step limit,
+  :data:`QUICK_STEPS`: past the crossing a piston beyond its end stalls LSODA), and refuses
+  the rows with today's :class:`~lgraph.numerics.RangeError` (the constraint, its first
+  failing output time and value, :func:`lgraph.numerics.ranges.check_rows`); no row
+  outside (a trial point only): the run goes on from there, checked. The result is checked
+  again as today's (:func:`lgraph.numerics.ranges.check_constraints`). Nothing of this runs
+  in Python but the check of the rows;
+- failures: where LSODA gives up after a million steps between two output times (odeint's
+  "excess work") the run raises the :class:`~lgraph.numerics.SolverError` today's path
+  raises (:func:`stall_report`: the time of LSODA's last call, the state at the last output
+  time reached, the fastest-moving states, what to try) with this solver's name, after the
+  rows reached are checked for a range left (today's path does the same:
+  :func:`lgraph.numerics.integrator.integrate`'s ``refuse``). Only where the compiled
+  kernel returns a status (an algebraic block that needs the Python fallback solver, a
+  non-finite value or a math error: today's reports name the last algebraic solution,
+  which only the Python path has) or LSODA gives up otherwise (error-test or corrector
+  failures; numbalsoda gives no reason) is the run done again by today's path (after a
+  status the cfunc returns zero derivatives, so LSODA finishes at once), which gives the
+  same numbers and the same reports naming time and state
+  (:mod:`lgraph.numerics.diagnose`); the solver record says so. Closed loops with discrete
+  blocks (:func:`shell_segment`) hand a run that leaves a range back too: today's
+  segment-wise path checks no ranges, so a compiled refusal would differ from it.
 
 What is not compiled (and goes to today's path, with a one-line warning): Python callable
 inputs, models compiled sparse (the linear split) and options numbalsoda has no equivalent
@@ -48,10 +65,16 @@ from typing import Any
 
 import numpy as np
 
+from lgraph.numerics.compiled_ranges import (  # noqa: F401  (re-exported)
+    METHOD,
+    QUICK_STEPS,
+    integrate_refusing,
+    stall_report,
+)
 from lgraph.numerics.errors import SimulationError
 
-__all__ = ["ENGINES", "CompiledRun", "HandBack", "available", "prepare", "shell_segment",
-           "unsupported"]
+__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "available",
+           "integrate_refusing", "prepare", "shell_segment", "stall_report", "unsupported"]
 
 #: Values of ``simulate(..., engine=...)``.
 ENGINES = ("scipy", "compiled")
@@ -134,9 +157,10 @@ _RANGE_TESTS = {"positive": "v > 0.0", "nonnegative": "v >= 0.0", "nonzero": "v 
 
 def _range_source(model) -> str:
     """The generated ``_inside(t, x, U, P)``: False once a declared range constraint of the
-    run fails (a chamber volume at zero), so the compiled run stops there and goes to
-    today's path, whose report is the usual one. Constraints of other variables than the
-    states, inputs, parameters and time are checked on the result only, as today."""
+    run fails (a chamber volume at zero), so the compiled run stops there (status -2) and
+    :func:`lgraph.numerics.simulate` locates the first output time where it fails.
+    Constraints of other variables than the states, inputs, parameters and time are
+    checked on the result only, as today."""
     import sympy as sp
 
     from lgraph.equations.state_equations import t as T
@@ -185,13 +209,14 @@ def _f(t, z, dz, data):
         x[i] = Z[i]{scale_in}
     U = D[{ou}:{ou_end}]
     D[1] += 1.0
+    D[3] = t
     st = -1
     try:
         _u(t, U)
         st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
     except Exception:
         st = -1
-    if st == 0 and not _inside(t, x, U, D[{op}:{op_end}]):
+    if st == 0 and D[4] == 0.0 and not _inside(t, x, U, D[{op}:{op_end}]):
         st = -2
     if st != 0:
         D[0] = st
@@ -227,9 +252,9 @@ class CompiledRun:
     """One model, input layout and tolerance layout made into a cfunc for numbalsoda.
 
     Made by :func:`prepare` (cached per compiled model and layout). The data vector ``D``
-    the cfunc reads holds, in order: status, right-hand-side calls, failure time, the
-    absolute tolerances (scaled runs), the state scratch, inputs, parameters, constants and
-    warm starts.
+    the cfunc reads holds, in order: status, right-hand-side calls, failure time, the time
+    of the last call, the range check switch (0: on), the absolute tolerances (scaled
+    runs), the state scratch, inputs, parameters, constants and warm starts.
     """
 
     def __init__(self, model, inputs, scaled: bool, integrated: int | None = None,
@@ -248,7 +273,7 @@ class CompiledRun:
         nu = len(model.inputs) + len(model.input_derivatives)
         nP, nK = len(model.parameter_vector), len(model.derived_constants)
         nW = len(model.new_run().W)
-        oa = 3
+        oa = 5
         ox = oa + m
         of = ox + n
         ou = of + n
@@ -280,6 +305,8 @@ class CompiledRun:
         self.address = self.cfunc.address
         self.layout = dict(n=n, m=m, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
         self.scaled = scaled
+        #: The index in ``D`` of the range check switch (1.0: the cfunc does not check).
+        self.unchecked = 4
 
     def data(self, model, run, atol) -> np.ndarray:
         """A fresh data vector for one run of ``model`` (its parameter values) and ``run``'s
@@ -307,9 +334,20 @@ class CompiledRun:
         return G, UG
 
     def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
-                  atol) -> tuple[np.ndarray | None, str, np.ndarray | None]:
+                  atol, stalled: Any = None, refuse: Any = None, mxstep: int = MXSTEP
+                  ) -> tuple[np.ndarray | None, str, np.ndarray | None]:
         """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
-        a kernel status or an LSODA failure), and the state at ``t_span[1]``."""
+        a kernel status or an LSODA failure), and the state at ``t_span[1]``.
+
+        ``stalled(t, y, message)``: called (it raises the run's
+        :class:`~lgraph.numerics.SolverError`) where LSODA gives up after at least
+        :data:`MXSTEP` right-hand-side calls in a segment, the excess work odeint reports
+        (``t`` the time of the last call, ``y`` the state at the last output time reached,
+        as :func:`lgraph.numerics.integrator.integrate` reports odeint's failures); without
+        it, such a run is handed back as any other LSODA failure. ``refuse(t, Y)``: given
+        the output times reached and their states where LSODA gives up, before ``stalled``
+        (it raises the :class:`~lgraph.numerics.RangeError` of a run that left a declared
+        range before it stalled). ``mxstep``: LSODA's step limit between output times."""
         L = self.layout
         t0, tf = float(t_span[0]), float(t_span[1])
         eps = 1e-12 * max(1.0, abs(tf))
@@ -325,8 +363,9 @@ class CompiledRun:
             pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
             inner = [float(p) for p in pts if a + eps < p < b - eps]
             times = np.array([a, *inner, b], dtype=float)
+            calls = D[1]
             usol, ok = drive(self.address, np.ascontiguousarray(z, dtype=float), times, D,
-                             float(rtol), a_scalar, MXSTEP)
+                             float(rtol), a_scalar, int(mxstep))
             if D[0] != 0.0:
                 status = int(D[0])
                 what = ("a declared range left" if status == -2 else
@@ -334,9 +373,25 @@ class CompiledRun:
                         f"algebraic block {status - 1} needs the fallback solver")
                 return None, f"the compiled kernel reported {what} at t = {D[2]:.9g} s", None
             if not ok or not np.all(np.isfinite(usol[-1])):
-                reached = int(np.sum(np.all(np.isfinite(usol), axis=1)))
+                reached = max(int(np.sum(np.all(np.isfinite(usol), axis=1))), 1)
+                calls = int(D[1] - calls)
+                if refuse is not None:
+                    seg = usol * scale if self.scaled else usol
+                    where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps,
+                                                                 len(times) - 1, -1))
+                    where[where < 0] = 1 + np.arange(len(inner))
+                    done = [*rows, *seg[where[where < reached]]]
+                    if done:
+                        refuse(te[: len(done)], np.array(done, dtype=float))
+                if stalled is not None and calls >= mxstep and mxstep == MXSTEP:
+                    last = usol[reached - 1] * scale if self.scaled else usol[reached - 1]
+                    stalled(float(D[3]), last,
+                            f"Excess work done: {calls} right-hand-side calls in the segment "
+                            f"from t = {a:.9g} s, after output time "
+                            f"{times[reached - 1]:.9g} s (at most {MXSTEP} steps between two "
+                            "output times, as odeint's mxstep)")
                 return None, ("numbalsoda's LSODA stopped after output time "
-                              f"{times[max(reached - 1, 0)]:.9g} s"), None
+                              f"{times[reached - 1]:.9g} s"), None
             seg = usol * scale if self.scaled else usol
             # points within rounding of an edge are the edge's state; the others are inner
             # points, in order
@@ -415,21 +470,45 @@ class HandBack(Exception):
     """Raised by a compiled segment that cannot finish (its reason is ``args[0]``)."""
 
 
-def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]]):
+def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]], *,
+                  model: Any = None):
     """A segment solver for :func:`lgraph.numerics.integrator.integrate` (its ``segment``)
     by ``cr``: the held inputs (``(index, slot)``; ``slot.v`` the value) are copied into
-    ``D`` at the start of each segment; :class:`HandBack` where it cannot finish."""
+    ``D`` at the start of each segment; :class:`HandBack` where it cannot finish.
+
+    A stall of LSODA's raises today's :class:`~lgraph.numerics.SolverError`
+    (:func:`stall_report`); a declared range left is located in compiled code
+    (:func:`integrate_refusing`) and refused with a
+    :class:`~lgraph.numerics.RangeError` by ``model``'s constraints on the segment's
+    states (:func:`lgraph.numerics.ranges.check_rows`); without ``model`` (the closed-loop
+    runtime: today's shell path checks no ranges, so neither does this) it is handed
+    back."""
+    from lgraph.numerics.ranges import check_rows
+
     ou = cr.layout["ou"]
 
     def solve(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max_step,
               first_step, counts, names, y0, **_):
         for k, slot in held:
             D[ou + k] = slot.v
-        Y, why, y_end = cr.integrate(D, y, np.asarray(pts, dtype=float), (a, b), tcrit,
-                                     rtol=rtol, atol=atol)
+        pts = np.asarray(pts, dtype=float)
+        stalled = stall_report(fun, y0, atol, names)
+        if model is None:
+            Y, why, y_end = cr.integrate(D, y, pts, (a, b), tcrit, rtol=rtol, atol=atol,
+                                         stalled=stalled)
+            calls = D[1]
+        else:
+            before = D[1]
+            Y, why, y_end, last_D, calls = integrate_refusing(
+                cr, D, y, pts, (a, b), tcrit, rtol=rtol, atol=atol, stalled=stalled,
+                refuse=lambda t, rows: check_rows(model, t, rows, names))
+            if last_D is not D:  # the warm starts go on from the last pass
+                D[5:] = last_D[5:]
+                D[1] = before + calls
+            calls = D[1]
         if Y is None:
             raise HandBack(why)
-        counts["n_rhs"] = int(D[1])
+        counts["n_rhs"] = int(calls)
         return Y, y_end, ""
 
     return solve
@@ -443,6 +522,6 @@ def note(reasons: list[str]) -> None:
 
 def record(counts: Any) -> dict[str, Any]:
     """The solver record's counts of a compiled run (numbalsoda reports no step counts)."""
-    return dict(method="numbalsoda LSODA (compiled)", success=True,
+    return dict(method=METHOD, success=True,
                 message="ok (steps, Jacobians and LU counts are not reported by numbalsoda)",
                 n_steps=-1, n_rhs=int(counts), n_jac=-1, n_lu=-1, stiff_fraction=None)

@@ -20,7 +20,7 @@ from lgraph.numerics.linear_split import integrator_jacobian
 from lgraph.numerics.model import MATH_ERRORS
 from lgraph.numerics.threads import blas_single_thread
 
-__all__ = ["MXSTEP", "integrate"]
+__all__ = ["MXSTEP", "failure", "integrate"]
 
 #: Maximum steps LSODA may take between two output times.
 MXSTEP = 1_000_000
@@ -47,6 +47,7 @@ def integrate(
     sparse_jac: bool = False,
     band: tuple[int, int] | None = None,
     segment: Callable | None = None,
+    refuse: Callable | None = None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Integrate ``y' = fun(t, y)`` over ``t_span`` in segments; the states at ``t_eval``.
 
@@ -92,6 +93,12 @@ def integrate(
     segment : callable, optional
         A solver of one segment in place of odeint's, with its signature (the compiled
         engine's, :func:`lgraph.numerics.compiled.shell_segment`).
+    refuse : callable, optional
+        ``refuse(t, Y)``: where odeint gives up, given the output times reached and their
+        states before the :class:`SolverError` is raised; it raises the run's
+        :class:`~lgraph.numerics.RangeError` where the run left a declared range before the
+        solver stalled (a piston past its end), the cause the report then names
+        (:func:`lgraph.numerics.ranges.check_rows`).
 
     Returns
     -------
@@ -148,9 +155,19 @@ def integrate(
             if y.size == 0:
                 Ys, y_end = np.zeros((len(pts), 0)), y
             else:
-                Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls, rtol=rtol,
-                                       atol=atol, max_step=max_step, first_step=first_step,
-                                       counts=counts, names=names, y0=y0, **jac_options)
+                try:
+                    Ys, y_end, msg = solve(fun, jac, y, a, b, pts, inner, last, cls=cls,
+                                           rtol=rtol, atol=atol, max_step=max_step,
+                                           first_step=first_step, counts=counts, names=names,
+                                           y0=y0, **jac_options)
+                except SolverError as exc:
+                    reached = getattr(exc, "rows", None)
+                    if refuse is not None and reached is not None:
+                        done = [*rows, reached]
+                        n_done = sum(len(r) for r in done)
+                        if n_done:
+                            refuse(te[:n_done], np.vstack(done))
+                    raise
             sample_end = (last and final and at_instant is not None and len(pts) > 0
                           and pts[-1] >= b - eps)
             if at_output is not None:
@@ -217,7 +234,13 @@ def _odeint_segment(fun, jac, y, a, b, pts, tcrit, last, *, cls, rtol, atol, max
     msg = str(info.get("message", ""))
     if not msg.startswith("Integration successful"):
         good, last_t = _reached(np.asarray(info.get("tcur", [])), times)
-        _failure("odeint (LSODA)", last_t, Y[good - 1], y0, atol, msg, fun, names)
+        try:
+            failure("odeint (LSODA)", last_t, Y[good - 1], y0, atol, msg, fun, names)
+        except SolverError as exc:  # the output points reached, for integrate's refuse
+            rows = [len(times) - 1 if i < 0 else i for i in idx]
+            n_ok = next((j for j, i in enumerate(rows) if i >= good), len(rows))
+            exc.rows = Y[rows[:n_ok]]
+            raise
     nst = np.asarray(info.get("nst", [0]))
     steps = np.diff(np.concatenate([[0], nst]))
     mused = np.asarray(info.get("mused", []))
@@ -308,7 +331,7 @@ def _ivp_segment(fun, jac, y, a, b, te, bps, last, *, cls, rtol, atol, max_step,
         while solver.status == "running":
             msg = solver.step() or ""
             if solver.status == "failed":
-                _failure(cls.__name__, float(solver.t), solver.y, y0, atol, msg, fun, names)
+                failure(cls.__name__, float(solver.t), solver.y, y0, atol, msg, fun, names)
             counts["n_steps"] += 1
             t_new = solver.t
             j = k
@@ -326,7 +349,22 @@ def _ivp_segment(fun, jac, y, a, b, te, bps, last, *, cls, rtol, atol, max_step,
     return Y, y, msg
 
 
-def _failure(method, t, y, y0, atol, msg, fun, names):
+def failure(method: str, t: float, y, y0, atol, msg: str, fun: Callable,
+            names: Sequence[str]) -> None:
+    """Raise the :class:`SolverError` of a solver that gave up at ``t`` (``y``: the state
+    at the last output time reached; ``y0`` and ``atol`` scale what "blew up" means;
+    ``fun(t, y)`` ranks the fastest-moving states): the report of every integration path.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> try:
+    ...     failure("odeint (LSODA)", 0.5, np.array([2.0]), [1.0], 1e-9, "Excess work done",
+    ...             lambda t, y: -1e3 * y, ["x"])
+    ... except SolverError as exc:
+    ...     print(exc.time, "fastest-moving states: x = 2" in str(exc))
+    0.5 True
+    """
     y = np.asarray(y, dtype=float)
     scale = np.abs(np.asarray(y0, dtype=float)) + np.broadcast_to(np.asarray(atol), y.shape)
     lines = [f"{method} failed at t = {t:.9g} s: {msg.strip() or 'no message'}"]

@@ -26,7 +26,7 @@ import numpy as np
 from lgraph.numerics.errors import InputError, NonFiniteError, SimulationError
 from lgraph.numerics.integrator import MXSTEP, _reached, integrate  # noqa: F401  (re-exported)
 from lgraph.numerics.model import NumericModel
-from lgraph.numerics.ranges import check_constraints
+from lgraph.numerics.ranges import check_constraints, check_rows
 from lgraph.numerics.result import SimulationResult, SolverRecord, VariableInfo
 from lgraph.numerics.run import Run
 from lgraph.numerics.signals import InputSet
@@ -234,7 +234,7 @@ def simulate(
                            method=method, rtol=rtol, atol=at, max_step=max_step,
                            first_step=first_step, breakpoints=inp.breakpoints,
                            names=model.states, sparse_jac=model.linear_split is not None,
-                           band=model.jacobian_band)
+                           band=model.jacobian_band, refuse=_refuse(model, inp))
     rec.pop("segments")
     wall = _time.perf_counter() - start
 
@@ -250,12 +250,22 @@ def simulate(
 
 
 def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
-    """A run by the compiled engine: the result, or why it handed the run back (a string)."""
+    """A run by the compiled engine: the result, or why it handed the run back (a string).
+
+    A run that leaves a declared range is located and refused in compiled code
+    (:func:`lgraph.numerics.compiled.integrate_refusing`): today's :class:`RangeError` (the
+    constraint, its first failing output time and value) without a Python integration and
+    without going on past the crossing, where a piston beyond its end can stall LSODA for a
+    million steps."""
     model = run.model
     cr = compiled.prepare(model, inp, at)
+    stalled = compiled.stall_report(
+        lambda t, y: run.ode_functions(inp, None, reuse=True)[0](t, y), y0, at, model.states)
     D = cr.data(model, run, at)
     start = _time.perf_counter()
-    Y, why, _ = cr.integrate(D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at)
+    Y, why, _, D, calls = compiled.integrate_refusing(
+        cr, D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at, stalled=stalled,
+        refuse=_refuse(model, inp))
     wall = _time.perf_counter() - start
     if Y is None:
         return why
@@ -264,10 +274,23 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
     run.W[:] = D[cr.layout["ow"]:]  # the warm starts where the run ended
     result = _assemble(run, te, Y, inp, Z, U=U, solved=bool(np.all(np.isfinite(Z))))
     out_time = _time.perf_counter() - start
-    result = replace(result, solver=SolverRecord(**compiled.record(D[1]), wall_time=wall,
+    result = replace(result, solver=SolverRecord(**compiled.record(calls), wall_time=wall,
                                                  output_time=out_time, rtol=rtol, atol=at))
     check_constraints(model, result)
     return result
+
+
+def _refuse(model: NumericModel, inp: InputSet):
+    """``refuse(t, Y)``: the :class:`RangeError` of a run's states ``Y`` at the output times
+    ``t`` reached (and the inputs there), for a run that has not finished (both engines:
+    a run stopped where it left a range, a solver that stalled past it)."""
+    names = [*model.states, *model.inputs, *model.input_derivatives]
+
+    def refuse(t, Y) -> None:
+        U = np.array([inp.vector(float(ti)) for ti in t], dtype=float).reshape(len(t), -1)
+        check_rows(model, t, np.hstack([np.asarray(Y, dtype=float), U]), names)
+
+    return refuse
 
 
 # ---------------------------------------------------------------------------- integrators
