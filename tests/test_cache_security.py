@@ -414,6 +414,7 @@ def test_numba_modules_are_executed_from_the_checked_text_and_numba_still_caches
 
 
 @needs_chown
+@pytest.mark.needs_extra("numba")
 def test_planted_numba_cache_files_are_deleted(cache):
     from lgraph.numerics import jit
 

@@ -61,6 +61,7 @@ def test_a_symbolic_link_another_user_owns_is_refused(tmp_path, monkeypatch, bel
 
 
 @needs_root
+@pytest.mark.needs_extra("numba")
 def test_numba_compiles_in_memory_behind_a_foreign_link(tmp_path, monkeypatch):
     from lgraph.numerics import jit
 
@@ -76,6 +77,7 @@ def test_numba_compiles_in_memory_behind_a_foreign_link(tmp_path, monkeypatch):
     assert len(_warned(record)) == 1
 
 
+@pytest.mark.needs_extra("numba")
 @pytest.mark.parametrize("relative", [False, True])
 def test_a_link_of_ours_is_followed_and_the_checked_path_has_no_link(tmp_path, monkeypatch,
                                                                      relative):

@@ -111,7 +111,8 @@ RUNNABLE = [p for p in PAGES if any(b.page == p for b in ALL)]
 
 
 #: Pages whose examples use optional extras (plots, tables).
-PAGE_NEEDS = {"README.md": ("matplotlib", "pandas"), "sweeps.md": ("matplotlib", "pandas")}
+PAGE_NEEDS = {"README.md": ("matplotlib", "pandas"), "sweeps.md": ("matplotlib", "pandas"),
+              "netlist.md": ("matplotlib",), "export.md": ("fmpy",)}
 
 
 @pytest.mark.slow

@@ -40,6 +40,7 @@ def test_every_collected_module_checks_an_output():
 
 #: Modules whose examples draw (matplotlib, the ``plot`` extra) or build a DataFrame (pandas).
 MODULE_NEEDS = {"lgraph.display.draw": ("matplotlib",),
+                "lgraph.systems.servo.figure_style": ("matplotlib",),
                 "lgraph.numerics.result": ("matplotlib", "pandas")}
 
 
