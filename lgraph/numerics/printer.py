@@ -310,9 +310,12 @@ class ScalarPrinter:
             num.insert(0, self.number(coeff))
         body = "*".join(num) if num else "1.0"
         if den:
-            d = den[0] if len(den) == 1 else "(" + "*".join(den) + ")"
-            body = f"{body}/{d}"
+            body = self._divide(body, den[0] if len(den) == 1 else "(" + "*".join(den) + ")")
         return f"{sign}{body}"
+
+    def _divide(self, num: str, den: str) -> str:
+        """``num / den`` in this flavour (the C flavour checks the division)."""
+        return f"{num}/{den}"
 
     def _pow(self, base, exp) -> str:
         if exp.is_Integer:

@@ -140,28 +140,8 @@ class CPrinter(JitPrinter):
                 out = f"(({self.doprint(cond)}) ? ({self.doprint(expr)}) : ({out}))"
         return out
 
-    def _mul(self, e) -> str:
-        coeff, rest = e.as_coeff_Mul()
-        num: list[str] = []
-        den: list[str] = []
-        for f in sp.Mul.make_args(rest):
-            if f.is_Pow and f.exp.is_Number and f.exp < 0:
-                den.append(self._pow(f.base, -f.exp))
-            else:
-                num.append(self.atom(f))
-        sign = ""
-        if coeff == -1:
-            sign = "-"
-        elif coeff != 1:
-            if coeff < 0:
-                sign = "-"
-                coeff = -coeff
-            num.insert(0, self.number(coeff))
-        body = "*".join(num) if num else "1.0"
-        if den:
-            d = den[0] if len(den) == 1 else "(" + "*".join(den) + ")"
-            body = f"lg_div(&_e, {body}, {d})"
-        return f"{sign}{body}"
+    def _divide(self, num: str, den: str) -> str:
+        return f"lg_div(&_e, {num}, {den})"
 
     def _pow(self, base, exp) -> str:
         if exp.is_Integer:
