@@ -99,7 +99,7 @@ def check(nb: Any) -> list[str]:
     for cell in nb.cells[:n0]:  # the README's blocks print text, they show no rich output
         rich = [m for d in _shown(cell) for m in d if m in RICH]
         if ".plot(" in cell.source and rich == ["image/png"]:
-            continue  # res.plot() is a figure pyplot manages (issue 25): the inline backend
+            continue  # res.plot() is a figure pyplot manages: the inline backend
             # shows it, once, at the end of the block that made it, as any pyplot figure
         if rich:
             problems.append(f"README block shows rich output {rich}")

@@ -184,8 +184,9 @@ def c_controller(law: ControllerLaw, prefix: str, *, origin: str = "") -> CContr
     --------
     >>> import sympy as sp
     >>> from lgraph.io.controllers import ControllerLaw, LawVariable
+    >>> k, e = sp.symbols("k e")
     >>> law = ControllerLaw("u = k e", (LawVariable("u", "A", "command",
-    ...                     expression=sp.sympify("k*e")),), (LawVariable("e", "N", "error"),),
+    ...                     expression=k * e),), (LawVariable("e", "N", "error"),),
     ...                     (LawVariable("k", "A/N", "gain", default=2.0),))
     >>> c = c_controller(law, "demo")
     >>> print(c.header.splitlines()[-7])

@@ -8,9 +8,10 @@ system's settings (``--set``), so the law's model numbers follow the settings.
 Examples
 --------
 >>> import sympy as sp
+>>> K_F, F_d, F_s = sp.symbols("K_F F_d F_s")
 >>> law = ControllerLaw(
 ...     "first-order force law", outputs=(LawVariable("i", "A", "valve current",
-...                                                    expression=sp.sympify("K_F*(F_d - F_s)")),),
+...                                                    expression=K_F * (F_d - F_s)),),
 ...     inputs=(LawVariable("F_d", "N", "desired force"), LawVariable("F_s", "N", "load cell")),
 ...     parameters=(LawVariable("K_F", "1/s", "force gain", default=100.0),))
 >>> law.check()
