@@ -7,7 +7,7 @@ Python, ``import sympy`` and ``import scipy.integrate`` (the floors lgraph stand
 lgraph.numerics``, ``lgraph --version``, ``lgraph equations servo`` (warm memo) and ``lgraph
 equations`` of the shipped ``line_tank`` netlist. The table gives each case's ratio to
 ``import sympy`` measured in the same run, the number of lgraph modules and whether scipy,
-numpy and networkx are loaded at the end of each, and the targets of issue 26 (``lgraph
+numpy and networkx are loaded at the end of each, and the start-up targets (``lgraph
 --version`` under 0.3 s, ``lgraph equations servo`` under 0.8 s, both on an idle 2-core
 machine: on a loaded one read the ratios). The commands run as the ``lgraph`` script runs them
 (``from lgraph.cli import main``), in a process whose ``PYTHONPATH`` is the code under test,
@@ -40,7 +40,7 @@ PROBE = ("import sys; print(sum(m == 'lgraph' or m.startswith('lgraph.') for m i
 #: The command line as the ``lgraph`` script runs it, then the probe.
 CLI = ("import sys\nfrom lgraph.cli import main\ntry:\n    rc = main()\nexcept SystemExit as e:\n"
        "    rc = e.code\n" + PROBE + "\nsys.exit(rc)")
-#: Case -> target wall time on an idle 2-core machine (issue 26).
+#: Case -> target wall time on an idle 2-core machine.
 TARGETS = {"lgraph --version": 0.3, "lgraph equations servo": 0.8}
 #: The cases run with the baseline's code too.
 LGRAPH_CASES = ("import lgraph", "import lgraph.numerics", "lgraph --version",
