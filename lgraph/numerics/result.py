@@ -463,45 +463,9 @@ class SimulationResult:
         >>> fig.axes[0].get_ylabel(), fig.axes[0].get_xlabel()
         ('pressure P [bar]', 'time [s]')
         """
-        try:
-            import matplotlib.pyplot as plt
-        except ImportError as exc:  # pragma: no cover - depends on the environment
-            raise ImportError("plot() needs matplotlib: pip install "
-                              "'lgraph-dynamics[plot]'") from exc
-        from matplotlib.figure import Figure
+        from lgraph.numerics.result_plot import plot_result
 
-        from lgraph.expressions.display_units import quantity_name
-
-        names = names or self.states
-        for n in names:
-            self[n]
-        shown = self._display([*names, "time"], units)
-        groups: dict[str, list[str]] = {}
-        for n in names:  # a signal of unknown unit gets an axis of its own
-            groups.setdefault(shown[n][0] or f"?{n}", []).append(n)
-        if ax is not None:
-            axes: Mapping[str, Any] = dict.fromkeys(groups, ax)
-            fig = ax.figure
-        else:
-            fig = plt.figure(FigureClass=_figure_class(Figure),
-                             figsize=(7, 2.2 + 1.8 * len(groups)), layout="constrained")
-            axs = fig.subplots(len(groups), 1, sharex=True, squeeze=False)
-            axes = {u: a for u, a in zip(groups, axs[:, 0], strict=True)}
-        labels: dict[Any, list[str]] = {}
-        for unit, ns in groups.items():
-            a = axes[unit]
-            for n in ns:
-                a.plot(self.t * shown["time"][1], self[n] * shown[n][1], label=n)
-            labels.setdefault(a, []).append(_axis_label(
-                quantity_name(self.unit(ns[0])), ns, "" if unit.startswith("?") else unit))
-            a.legend(loc="best", fontsize="small")
-            a.grid(True, alpha=0.3)
-        for a, texts in labels.items():
-            a.set_ylabel("; ".join(texts))
-        last = list(axes.values())[-1]
-        last.set_xlabel(f"time [{shown['time'][0]}]")
-        fig.suptitle(title or self.model_name)
-        return fig
+        return plot_result(self, names or self.states, ax=ax, title=title, units=units)
 
     def summary(self, *, units: UnitsSpec = None) -> list[dict[str, Any]]:
         """One row per column (:meth:`columns`): ``name``, ``kind``, ``unit`` and the
@@ -558,44 +522,3 @@ def _column_text(du, values: np.ndarray, si_unit: str) -> list[str]:
     if du.ratio(si_unit) == 1:
         return [repr(float(v)) for v in values]
     return du.texts(values, si_unit)
-
-
-def _axis_label(quantity: str, names: Sequence[str], unit: str) -> str:
-    """``pressure P_1, P_2 [bar]`` (up to two names; with more, ``pressure [bar]``: the
-    legend names them, and a longer label would not fit its panel)."""
-    if len(names) > 2:
-        head = quantity or f"{len(names)} signals"
-    else:
-        who = ", ".join(names)
-        head = f"{quantity} {who}" if quantity else who
-    return f"{head} [{unit}]" if unit else head
-
-
-_FIGURE: Any = None
-
-
-def _figure_class(base: type) -> type:
-    """``matplotlib.figure.Figure`` that Jupyter shows once as the cell's value: its
-    ``_ipython_display_`` (which IPython asks before any printer registered by type) shows the
-    PNG and closes the figure in pyplot, so the inline backend does not show it again at the
-    end of the cell; ``_repr_png_`` serves other front ends."""
-    global _FIGURE
-    if _FIGURE is None:
-        class PlotFigure(base):  # type: ignore[misc, valid-type]
-            def _repr_png_(self) -> bytes:
-                buf = io.BytesIO()
-                self.savefig(buf, format="png")
-                return buf.getvalue()
-
-            def _ipython_display_(self) -> None:
-                # shown here, as the cell's value, and then released from pyplot, so that
-                # the inline backend does not show it a second time at the end of the cell
-                from IPython.display import Image, display
-
-                display(Image(self._repr_png_()))
-                import matplotlib.pyplot as plt
-
-                plt.close(self)
-
-        _FIGURE = PlotFigure
-    return _FIGURE
