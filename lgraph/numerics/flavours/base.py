@@ -34,7 +34,7 @@ from lgraph.numerics.warmcode import WarmLayout, WarmText, two_root_start
 if TYPE_CHECKING:
     from lgraph.numerics.codegen import FunctionPlan
 
-__all__ = ["Emitter", "nested"]
+__all__ = ["Emitter", "nested", "newton_parts", "result_slots"]
 
 I4, I8, I12 = " " * 4, " " * 8, " " * 12
 
@@ -42,6 +42,25 @@ I4, I8, I12 = " " * 4, " " * 8, " " * 12
 def nested(pr: ScalarPrinter, rows) -> str:
     """``[[a, b], [c, d]]``: rows of printed expressions."""
     return "[" + ", ".join("[" + ", ".join(pr.doprint(e) for e in r) + "]" for r in rows) + "]"
+
+
+def newton_parts(n: int, exprs: Sequence) -> tuple[list, list[list], list, list]:
+    """A Newton step's expressions (as :class:`lgraph.numerics.steps.Newton` orders them) cut
+    into the residuals, the rows of their Jacobian, the scales and the closed-form parts."""
+    exprs = list(exprs)
+    return (exprs[:n], [exprs[n + i * n : n + (i + 1) * n] for i in range(n)],
+            exprs[n + n * n : n + n * n + n], exprs[n + n * n + n :])
+
+
+def result_slots(fin: Sequence, shape: tuple[int, int] | None, cell) -> list[tuple]:
+    """``(temporary, target, expression)`` per result: a vector's ``F[i]``, or a matrix's
+    nonzero entries with the target ``cell(i, j)`` of the flavour's indexing."""
+    if shape is None:
+        return [(f"_f{i}", f"F[{i}]", e) for i, e in enumerate(fin)]
+    rows, cols = shape
+    slots = [(f"_j{i}_{j}", cell(i, j), fin[i * cols + j])
+             for i in range(rows) for j in range(cols)]
+    return [s_ for s_ in slots if not s_[2].is_zero]
 
 
 class Emitter:
@@ -161,10 +180,7 @@ class Emitter:
         pr = self.printer  # the loop's own printer (its ``:=`` names count from zero)
         n = len(step.unknowns)
         zs = [names[z] for z in step.unknowns]
-        res = exprs[:n]
-        jac = [exprs[n + i * n : n + (i + 1) * n] for i in range(n)]
-        scales = exprs[n + n * n : n + n * n + n]
-        closed = exprs[n + n * n + n :]
+        res, jac, scales, closed = newton_parts(n, exprs)
         b = step.index
         w = WarmText(b, n, self.layout)
         body += [I4 + line for line in w.load(zs)]

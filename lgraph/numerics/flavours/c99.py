@@ -26,7 +26,7 @@ import sympy as sp
 
 from lgraph.expressions import functions as lf
 from lgraph.numerics.errors import CompileError
-from lgraph.numerics.flavours.base import Emitter
+from lgraph.numerics.flavours.base import Emitter, newton_parts, result_slots
 from lgraph.numerics.printer import _FUNCTIONS, JitPrinter, _band
 from lgraph.numerics.steps import Assign, LinSolve, Newton
 from lgraph.numerics.warmcode import WarmText
@@ -294,10 +294,7 @@ class CEmitter(Emitter):
         pr = self.printer
         n = len(step.unknowns)
         zs = [names[z] for z in step.unknowns]
-        res = exprs[:n]
-        jac = [exprs[n + i * n : n + (i + 1) * n] for i in range(n)]
-        scales = exprs[n + n * n : n + n * n + n]
-        closed = exprs[n + n * n + n :]
+        res, jac, scales, closed = newton_parts(n, exprs)
         b = step.index
         w = WarmText(b, n, self.layout)
         for line in w.load(zs):
@@ -445,14 +442,9 @@ class CEmitter(Emitter):
     # ------------------------------------------------------------------ the result
     def result(self, fin, shape, finite_check) -> None:
         body = self.body
-        if shape is None:
-            slots = [(f"_f{i}", f"F[{i}]", e) for i, e in enumerate(fin)]
-        else:
-            rows, cols = shape
-            slots = [(f"_j{i}_{j}", f"F[{i * cols + j}]", fin[i * cols + j])
-                     for i in range(rows) for j in range(cols)]
-            body.append(f"{I4}for (_it = 0; _it < {rows * cols}; ++_it) F[_it] = 0.0;")
-            slots = [s_ for s_ in slots if not s_[2].is_zero]
+        slots = result_slots(fin, shape, lambda i, j: f"F[{i * shape[1] + j}]")
+        if shape is not None:
+            body.append(f"{I4}for (_it = 0; _it < {shape[0] * shape[1]}; ++_it) F[_it] = 0.0;")
         for t_, _, e in slots:
             self.set(I4, t_, self.pr.doprint(e))
         body.append(f"{I4}if (_e) return LG_MATH;")

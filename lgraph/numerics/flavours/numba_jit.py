@@ -5,7 +5,7 @@ the Python code takes over for that call."""
 
 from __future__ import annotations
 
-from lgraph.numerics.flavours.base import I4, I8, Emitter
+from lgraph.numerics.flavours.base import I4, I8, Emitter, result_slots
 from lgraph.numerics.printer import JitPrinter
 from lgraph.numerics.steps import MAXIT
 
@@ -43,14 +43,9 @@ class NumbaEmitter(Emitter):
     def result(self, fin, shape, finite_check) -> None:
         # results into F (a vector, or rows x cols), status
         body = self.body
-        if shape is None:
-            slots = [(f"_f{i}", f"F[{i}]", e) for i, e in enumerate(fin)]
-        else:
-            rows, cols = shape
-            slots = [(f"_j{i}_{j}", f"F[{i}, {j}]", fin[i * cols + j])
-                     for i in range(rows) for j in range(cols)]
+        slots = result_slots(fin, shape, lambda i, j: f"F[{i}, {j}]")
+        if shape is not None:
             body.append(f"{I4}F[:, :] = 0.0")
-            slots = [s_ for s_ in slots if not s_[2].is_zero]
         tmp = [t_ for t_, _, _ in slots]
         body += [f"{I4}{t_} = {self.pr.doprint(e)}" for t_, _, e in slots]
         if finite_check:
