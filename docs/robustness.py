@@ -106,7 +106,7 @@ class MotionTracking:
     beliefs : {"plant", "nominal"}
         The model-based controller's load mass and angle: the plant's, or the nominal
         load's. The PD uses the nominal load with either (it does not know the load).
-    engine : {"scipy", "compiled"}
+    engine : {"scipy", "compiled", "cvode"}
         The integration path of ``simulate`` (``"compiled"``: no Python between steps,
         :mod:`lgraph.numerics.compiled`).
 
@@ -272,7 +272,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="the controller's load: the plant's (as Fig. 6a) or the nominal one")
     ap.add_argument("--workers", type=int, default=None, help="processes (1: this one)")
     ap.add_argument("--store", help="SQLite store prefix (rerun to resume)")
-    ap.add_argument("--engine", choices=("scipy", "compiled"), default="scipy",
+    ap.add_argument("--engine", choices=("scipy", "compiled", "cvode"), default="scipy",
                     help="integration path (compiled: numbalsoda, extra 'compiled')")
     args = ap.parse_args(argv)
     out = Path(args.out)

@@ -14,31 +14,26 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from engine_cases import (
+    EXAMPLES,
+    MSD,
+    TIGHT,
+    capacitor_voltage,
+    msd_pd,
+    rc,
+    servo_open_loop,
+    step_response,
+    without_odeint,
+)
+from engine_cases import report as _report
 
 import lgraph
-from lgraph.blocks import PD, Diagram, Sine, Source, Step
+from lgraph.blocks import Diagram, Sine, Source, Step
 from lgraph.numerics import compile as ncompile
 
 pytestmark = [pytest.mark.needs_extra("numba", "numbalsoda"),
               # a run the compiled engine hands to odeint warns: an error here
               pytest.mark.filterwarnings("error:engine='compiled':RuntimeWarning")]
-
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-TIGHT = dict(rtol=1e-10, atol=1e-13)
-
-
-def rc(backend="numba"):
-    """V_s through R into C; state: the capacitor charge or voltage (tau = R C = 1 ms)."""
-    g = lgraph.LinearGraph("RC")
-    g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
-    g.add_D("R", "electrical", ("a", "b"), "R")
-    g.add_A("C", "electrical", ("b", "ground"), "C")
-    return ncompile(g.formulate(), {"R": 1e3, "C": 1e-6}, backend=backend)
-
-
-def capacitor_voltage(res):
-    (state,) = res.states
-    return res[state] / 1e-6 if "q" in state.lower() else res[state]
 
 
 def test_a_step_with_a_breakpoint_matches_the_analytic_rc_response():
@@ -82,39 +77,6 @@ def test_a_gallery_netlist_driven_by_a_sine_equals_todays_path():
         assert scale > 0 and np.max(np.abs(new[s] - old[s])) < 1e-7 * scale, s
 
 
-MSD = dict(m=2.0, b=1.0, k=50.0, k_p=400.0, k_d=40.0)
-
-
-def msd_pd(constraint=False):
-    g = lgraph.LinearGraph("msd")
-    g.add_through_source("F", "translational", ("ground", "m"), "F_in")
-    g.add_A("M", "translational", ("m", "ground"), "m")
-    g.add_D("B", "translational", ("m", "ground"), "1/b")
-    g.add_T("K", "translational", ("m", "ground"), "1/k")
-    g.add_displacement("x", "translational", ("m", "ground"))
-    if constraint:
-        g.add_constraint("0.006 - x", "positive", "element 'K': travel to the end 0.006 - x",
-                         owner="K", hint="move the end further out")
-    d = Diagram("pd")
-    plant = d.plant(g.formulate())
-    ctl = PD("pd", "k_p", "k_d", derivative_on="measurement")
-    d.connect(Step("r", 0.01), ctl["r"])
-    d.connect(plant["x"], ctl["y"])
-    d.connect(ctl, plant["F_in"])
-    return d.build().compile(MSD, backend="numba", cache=False)
-
-
-def step_response(t, r=0.01):
-    """m x'' + (b + kd) x' + (k + kp) x = kp r, from rest."""
-    m, b, k, kp, kd = (MSD[n] for n in ("m", "b", "k", "k_p", "k_d"))
-    wn = math.sqrt((k + kp) / m)
-    z = (b + kd) / (2 * math.sqrt((k + kp) * m))
-    wd = wn * math.sqrt(1 - z * z)
-    xs = kp * r / (k + kp)
-    return xs * (1 - np.exp(-z * wn * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z)
-                                            * np.sin(wd * t)))
-
-
 def test_a_closed_loop_with_a_continuous_controller_runs_in_the_compiled_kernel():
     m = msd_pd()
     res = m.simulate(1.0, t_eval=np.linspace(0.0, 1.0, 101), engine="compiled", **TIGHT)
@@ -131,26 +93,6 @@ def test_a_range_constraint_is_refused_at_the_analytic_crossing():
     assert info.value.time == pytest.approx(first)
 
 
-def _without_odeint(monkeypatch):
-    """No Python integration may run: the compiled engine must not hand the run back."""
-    import importlib
-
-    sim = importlib.import_module("lgraph.numerics.simulate")
-
-    def refuse(*a, **k):
-        raise AssertionError("the compiled run was handed to odeint")
-
-    monkeypatch.setattr(sim, "integrate", refuse)
-
-
-def _report(exc) -> str:
-    """A RangeError's report without the values (which differ within the solver tolerance
-    near a crossing)."""
-    import re
-
-    return re.sub(r"it is \S+ at", "it is ... at", str(exc))
-
-
 def test_a_range_left_is_reported_as_today_without_a_python_rerun(monkeypatch):
     """The compiled engine locates the crossing itself: the same constraint, the same first
     failing output time (the analytic crossing, on the grid), the same text as today's
@@ -160,7 +102,7 @@ def test_a_range_left_is_reported_as_today_without_a_python_rerun(monkeypatch):
     with pytest.raises(lgraph.RangeError) as old:
         m.simulate(0.5, t_eval=t, **TIGHT)
     with monkeypatch.context() as mp:
-        _without_odeint(mp)
+        without_odeint(mp)
         with pytest.raises(lgraph.RangeError) as new:
             m.simulate(0.5, t_eval=t, engine="compiled", **TIGHT)
     first = t[np.argmax(step_response(t) >= 0.006)]
@@ -199,18 +141,6 @@ def test_python_callable_inputs_and_unsupported_options_go_to_todays_path_with_a
         lgraph.simulate(rc("python"), 0.005, inputs={"V_s": 1.0}, engine="compiled")
     with pytest.raises(lgraph.SimulationError, match=r"engine='fast'.*'scipy'.*'compiled'"):
         lgraph.simulate(model, 0.005, inputs={"V_s": 1.0}, engine="fast")
-
-
-def servo_open_loop():
-    from lgraph.io.prebuilt import get_system
-
-    system = get_system("servo")
-    model = lgraph.compile(system.derive(), system.values(), backend="numba")
-    nom = system.nominal_point()
-    op = lgraph.trim(model, dict(nom.inputs), fix=dict(nom.fix),
-                     solve_for=list(nom.solve_for), guess=dict(nom.guess))
-    step = {"P_s": op.u["P_s"], "i_sv": op.u["i_sv"] + 0.1 * system.settings()["i_N"]}
-    return model, op, step
 
 
 def assert_same_run(new, old, states, rel):

@@ -226,21 +226,23 @@ class _Shell:
         return [v for b in self.discrete for v in self.dstate[b.name]]
 
 
-def _compiled_segment(clm, sh: _Shell, atol_v, options: dict):
-    """The compiled engine's segment solver for this run, or None (with the one-line note)
-    where it cannot take it."""
-    from lgraph.numerics import compiled
+def _compiled_segment(clm, sh: _Shell, atol_v, options: dict, engine: str = "compiled"):
+    """The compiled engine's segment solver for this run and its module, or None (with the
+    one-line note) where it cannot take it."""
+    from lgraph.numerics.compiled import engine_module
 
+    compiled = engine_module(engine)
     held = tuple(k for k, s in enumerate(sh.inset.signals) if isinstance(s, Slot))
     why = compiled.unsupported(clm.model, sh.inset, held=held, **options)
     if sh.python:
         why.append(f"closed loop {clm.name!r} has Python blocks")
     if why:
-        compiled.note(why)
+        compiled.note(why, engine=engine)
         return None
     cr = compiled.prepare(clm.model, sh.inset, atol_v, integrated=sh.nc, held=held)
-    D = cr.data(clm.model, sh.run, atol_v)
-    return compiled.shell_segment(cr, D, [(k, sh.inset.signals[k]) for k in held])
+    step = {k: options[k] for k in ("max_step", "first_step", "jacobian")}
+    D = cr.data(clm.model, sh.run, atol_v, **step)
+    return compiled.shell_segment(cr, D, [(k, sh.inset.signals[k]) for k in held]), cr, D
 
 
 def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
@@ -254,12 +256,15 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
     t0, tf, te = time_grid(t_span, t_eval)
     y = np.array(clm.initial_vector(x0, sh), dtype=float)
     atol_v = clm.tolerance_vector(atol, sh)
-    segment = None
-    if engine == "compiled":
-        segment = _compiled_segment(clm, sh, atol_v, dict(
-            method=method, max_step=max_step, first_step=first_step, jacobian=jacobian))
+    segment = made = None
+    if engine in ("compiled", "cvode"):
+        made = _compiled_segment(clm, sh, atol_v, dict(
+            method=method, max_step=max_step, first_step=first_step, jacobian=jacobian),
+            engine)
+        segment = None if made is None else made[0]
     elif engine != "scipy":
-        raise InputError(f"engine={engine!r}: use 'scipy' (the default) or 'compiled'")
+        raise InputError(f"engine={engine!r}: use 'scipy' (the default), 'compiled' or "
+                         "'cvode'")
     acting = dict(sample_instants(sh.discrete, t0, tf))
     keys = sorted(acting)
     rows_u, rows_d = [], []
@@ -292,12 +297,14 @@ def run_shell(clm, t_span, *, x0, inputs, t_eval, method, rtol, atol, max_step,
         res = run_shell(clm, t_span, x0=x0, inputs=inputs, t_eval=t_eval, method=method,
                         rtol=rtol, atol=atol, max_step=max_step, first_step=first_step,
                         jacobian=jacobian, progress=progress)
-        message = (f"{res.solver.message}; the compiled engine handed the run to odeint: "
+        message = (f"{res.solver.message}; the {engine} engine handed the run to odeint: "
                    f"{exc.args[0]}")
         return replace(res, solver=replace(res.solver, message=message))
     wall = _time.perf_counter() - start
-    if segment is not None:
-        rec.update(method="numbalsoda LSODA (compiled)", n_steps=-1, n_jac=-1, n_lu=-1)
+    if made is not None:
+        _, cr, D = made
+        counts = cr.record(D, rec["n_rhs"])
+        rec.update({k: counts[k] for k in ("method", "n_steps", "n_jac", "n_lu")})
     start = _time.perf_counter()
     res = _assemble(clm, sh, np.asarray(te, dtype=float), Y, np.array(rows_u),
                     np.array(rows_d))

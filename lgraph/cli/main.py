@@ -451,10 +451,13 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--backend", choices=("auto", "python", "numba"), default="auto",
                            help="right-hand side: auto (default: Python unless "
                            "LGRAPH_BACKEND says numba), python, or numba")
-            s.add_argument("--engine", choices=("scipy", "compiled"), default="scipy",
-                           help="integration path: scipy (default) or compiled (no Python "
-                           "between steps; needs --backend numba and "
-                           "lgraph-dynamics[compiled])")
+            s.add_argument("--engine", choices=("scipy", "compiled", "cvode"),
+                           default="scipy",
+                           help="integration path: scipy (default), compiled (numbalsoda's "
+                           "LSODA over the numba kernels, no Python between steps; needs "
+                           "--backend numba and lgraph-dynamics[compiled]) or cvode "
+                           "(SUNDIALS CVODE compiled with the model's C code; needs a C "
+                           "compiler and SUNDIALS, e.g. apt install libsundials-dev)")
         s.set_defaults(func=func)
     from lgraph.cli.sweep import add_parser as add_sweep
 

@@ -323,6 +323,6 @@ def add_parser(sub, file_help: str, add_set) -> None:
                    "bar,mm; 'si': SI with units in the headers); without it the CSV has plain "
                    "SI columns; JSON stays SI, with a 'units' map and, with --units, a "
                    "'display_units' map; Parquet and the store stay SI (--units refused)")
-    s.add_argument("--engine", choices=("scipy", "compiled"), default="scipy",
+    s.add_argument("--engine", choices=("scipy", "compiled", "cvode"), default="scipy",
                    help="integration path, as for lgraph simulate")
     s.set_defaults(func=cmd_sweep)

@@ -73,11 +73,13 @@ from lgraph.numerics.compiled_ranges import (  # noqa: F401  (re-exported)
 )
 from lgraph.numerics.errors import SimulationError
 
-__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "available",
-           "integrate_refusing", "prepare", "shell_segment", "stall_report", "unsupported"]
+__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "SegmentRun", "available",
+           "engine_module", "input_exprs", "integrate_refusing", "prepare", "shell_segment",
+           "stall_report", "unsupported"]
 
-#: Values of ``simulate(..., engine=...)``.
-ENGINES = ("scipy", "compiled")
+#: Values of ``simulate(..., engine=...)``: today's path, numbalsoda's LSODA calling the
+#: numba kernels (this module), CVODE compiled with the C flavour (:mod:`lgraph.numerics.cvode`).
+ENGINES = ("scipy", "compiled", "cvode")
 
 #: Maximum LSODA steps between two output times (as :data:`lgraph.numerics.integrator.MXSTEP`).
 MXSTEP = 1_000_000
@@ -121,6 +123,22 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
     return why
 
 
+def input_exprs(inputs, held=()) -> list:
+    """The run's inputs, then the input derivatives the equations use, as sympy expressions
+    of ``t`` (``nan`` for the ``held`` inputs, which the caller sets before each segment;
+    a source's ``DiracDelta`` is zero, as the sources' own derivatives)."""
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+    from lgraph.numerics.signals import symbolic_form
+
+    forms = [sp.nan if k in held else symbolic_form(s) for k, s in enumerate(inputs.signals)]
+    if any(i in held for i in inputs.derivative_of):  # pragma: no cover - never requested
+        raise SimulationError("a held input has no derivative")
+    exprs = forms + [sp.diff(forms[i], T) for i in inputs.derivative_of]
+    return [e.replace(sp.DiracDelta, lambda *a: sp.S.Zero) for e in exprs]
+
+
 def _input_source(inputs, held=()) -> tuple[str, list[float]]:
     """The generated ``_u(t, U)`` that fills the time-varying inputs (and input
     derivatives), and the values of the constant ones (``nan`` where ``_u`` writes, and for
@@ -129,16 +147,10 @@ def _input_source(inputs, held=()) -> tuple[str, list[float]]:
 
     from lgraph.equations.state_equations import t as T
     from lgraph.numerics.printer import JitPrinter
-    from lgraph.numerics.signals import symbolic_form
 
-    forms = [sp.nan if k in held else symbolic_form(s) for k, s in enumerate(inputs.signals)]
-    if any(i in held for i in inputs.derivative_of):  # pragma: no cover - never requested
-        raise SimulationError("a held input has no derivative")
-    exprs = forms + [sp.diff(forms[i], T) for i in inputs.derivative_of]
     pr = JitPrinter({T: "t"})
     lines, const = ["def _u(t, U):"], []
-    for k, e in enumerate(exprs):
-        e = e.replace(sp.DiracDelta, lambda *a: sp.S.Zero)  # as the sources' own derivatives
+    for k, e in enumerate(input_exprs(inputs, held)):
         if e.free_symbols:
             lines.append(f"    U[{k}] = {pr.doprint(e)}")
             const.append(math.nan)
@@ -248,7 +260,99 @@ def _grid(te, Y, D, G, UG):
 '''
 
 
-class CompiledRun:
+class SegmentRun:
+    """A model's compiled run of segments: what :class:`CompiledRun` (numbalsoda) and
+    :class:`lgraph.numerics.cvode.CvodeRun` (CVODE) share. A subclass sets :attr:`layout`,
+    :attr:`scaled`, :attr:`method` and gives :meth:`_drive` (one segment)."""
+
+    #: The solver's name in reports.
+    method = METHOD
+    #: The index in ``D`` of the range check switch (1.0: the cfunc does not check).
+    unchecked = 4
+    layout: dict[str, int]
+    scaled = False
+
+    def _drive(self, z, times, D, rtol, atol, mxstep) -> tuple[np.ndarray, bool, bool | None]:
+        """``(rows, ok, stalled)`` of one segment through ``times`` (rows not reached are
+        NaN); ``stalled``: the solver's step limit was reached (None: not known)."""
+        raise NotImplementedError
+
+    def record(self, D: np.ndarray, calls: float) -> dict[str, Any]:
+        """The solver record's counts of a run whose last data vector is ``D``."""
+        return record(calls)
+
+    def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
+                  atol, stalled: Any = None, refuse: Any = None, mxstep: int = MXSTEP
+                  ) -> tuple[np.ndarray | None, str, np.ndarray | None]:
+        """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
+        a kernel status or an LSODA failure), and the state at ``t_span[1]``.
+
+        ``stalled(t, y, message)``: called (it raises the run's
+        :class:`~lgraph.numerics.SolverError`) where LSODA gives up after at least
+        :data:`MXSTEP` right-hand-side calls in a segment, the excess work odeint reports
+        (``t`` the time of the last call, ``y`` the state at the last output time reached,
+        as :func:`lgraph.numerics.integrator.integrate` reports odeint's failures); without
+        it, such a run is handed back as any other LSODA failure. ``refuse(t, Y)``: given
+        the output times reached and their states where LSODA gives up, before ``stalled``
+        (it raises the :class:`~lgraph.numerics.RangeError` of a run that left a declared
+        range before it stalled). ``mxstep``: LSODA's step limit between output times."""
+        L = self.layout
+        t0, tf = float(t_span[0]), float(t_span[1])
+        eps = 1e-12 * max(1.0, abs(tf))
+        scale = np.asarray(atol, dtype=float) if self.scaled else None
+        y = np.array(y0, dtype=float)
+        z = y / scale if self.scaled else y.copy()
+        edges = [t0, *(b for b in breakpoints if t0 + eps < b < tf - eps), tf]
+        rows = []
+        for i, (a, b) in enumerate(itertools.pairwise(edges)):
+            last = i == len(edges) - 2
+            pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
+            inner = [float(p) for p in pts if a + eps < p < b - eps]
+            times = np.array([a, *inner, b], dtype=float)
+            calls = D[1]
+            usol, ok, too_much = self._drive(np.ascontiguousarray(z, dtype=float), times, D,
+                                             float(rtol), atol, int(mxstep))
+            if D[0] != 0.0:
+                status = int(D[0])
+                what = ("a declared range left" if status == -2 else
+                        "a non-finite value or a math error" if status < 0 else
+                        f"algebraic block {status - 1} needs the fallback solver")
+                return None, f"the compiled kernel reported {what} at t = {D[2]:.9g} s", None
+            if not ok or not np.all(np.isfinite(usol[-1])):
+                reached = max(int(np.sum(np.all(np.isfinite(usol), axis=1))), 1)
+                calls = int(D[1] - calls)
+                if refuse is not None:
+                    seg = usol * scale if self.scaled else usol
+                    where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps,
+                                                                 len(times) - 1, -1))
+                    where[where < 0] = 1 + np.arange(len(inner))
+                    done = [*rows, *seg[where[where < reached]]]
+                    if done:
+                        refuse(te[: len(done)], np.array(done, dtype=float))
+                if too_much is None:
+                    too_much = calls >= mxstep
+                if stalled is not None and too_much and mxstep == MXSTEP:
+                    last = usol[reached - 1] * scale if self.scaled else usol[reached - 1]
+                    stalled(float(D[3]), last,
+                            f"Excess work done: {calls} right-hand-side calls in the segment "
+                            f"from t = {a:.9g} s, after output time "
+                            f"{times[reached - 1]:.9g} s (at most {MXSTEP} steps between two "
+                            "output times, as odeint's mxstep)")
+                return None, (f"{self.method} stopped after output time "
+                              f"{times[reached - 1]:.9g} s"), None
+            seg = usol * scale if self.scaled else usol
+            # points within rounding of an edge are the edge's state; the others are inner
+            # points, in order
+            where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps, len(times) - 1, -1))
+            where[where < 0] = 1 + np.arange(len(inner))
+            rows.extend(seg[where])
+            z = usol[-1].copy()
+        Y = np.array(rows, dtype=float).reshape(len(te), L["m"])
+        return Y, "", (z * scale if self.scaled else z)
+
+
+
+class CompiledRun(SegmentRun):
     """One model, input layout and tolerance layout made into a cfunc for numbalsoda.
 
     Made by :func:`prepare` (cached per compiled model and layout). The data vector ``D``
@@ -303,14 +407,17 @@ class CompiledRun:
         self._grid = numba.njit(cache=in_file, error_model="python")(module._grid)
         self.nz = len(model.algebraic)
         self.address = self.cfunc.address
-        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ou=ou, op=op, ok=ok, ow=ow, nd=nd)
+        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ox=ox, of=of, ou=ou, op=op, ok=ok, ow=ow,
+                           nd=nd)
         self.scaled = scaled
-        #: The index in ``D`` of the range check switch (1.0: the cfunc does not check).
-        self.unchecked = 4
 
-    def data(self, model, run, atol) -> np.ndarray:
+    def data(self, model, run, atol, *, max_step: float | None = None,
+             first_step: float | None = None, jacobian: bool = True) -> np.ndarray:
         """A fresh data vector for one run of ``model`` (its parameter values) and ``run``'s
-        warm starts."""
+        warm starts. ``max_step``, ``first_step``, ``jacobian``: numbalsoda's LSODA has
+        none of these options (:func:`unsupported` sends runs that set them to today's
+        path)."""
+        del max_step, first_step, jacobian
         L = self.layout
         D = np.zeros(L["nd"])
         if self.scaled:
@@ -333,74 +440,10 @@ class CompiledRun:
         self._grid(np.ascontiguousarray(te, dtype=float), np.ascontiguousarray(Y), D, G, UG)
         return G, UG
 
-    def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
-                  atol, stalled: Any = None, refuse: Any = None, mxstep: int = MXSTEP
-                  ) -> tuple[np.ndarray | None, str, np.ndarray | None]:
-        """States at ``te`` (``None`` and the reason where the compiled run cannot finish:
-        a kernel status or an LSODA failure), and the state at ``t_span[1]``.
-
-        ``stalled(t, y, message)``: called (it raises the run's
-        :class:`~lgraph.numerics.SolverError`) where LSODA gives up after at least
-        :data:`MXSTEP` right-hand-side calls in a segment, the excess work odeint reports
-        (``t`` the time of the last call, ``y`` the state at the last output time reached,
-        as :func:`lgraph.numerics.integrator.integrate` reports odeint's failures); without
-        it, such a run is handed back as any other LSODA failure. ``refuse(t, Y)``: given
-        the output times reached and their states where LSODA gives up, before ``stalled``
-        (it raises the :class:`~lgraph.numerics.RangeError` of a run that left a declared
-        range before it stalled). ``mxstep``: LSODA's step limit between output times."""
-        L = self.layout
-        t0, tf = float(t_span[0]), float(t_span[1])
-        eps = 1e-12 * max(1.0, abs(tf))
-        a_scalar = 1.0 if self.scaled else float(atol)
-        scale = np.asarray(atol, dtype=float) if self.scaled else None
-        y = np.array(y0, dtype=float)
-        z = y / scale if self.scaled else y.copy()
-        edges = [t0, *(b for b in breakpoints if t0 + eps < b < tf - eps), tf]
-        rows = []
-        drive = _driver()
-        for i, (a, b) in enumerate(itertools.pairwise(edges)):
-            last = i == len(edges) - 2
-            pts = te[(te >= a - eps) & ((te <= b + eps) if last else (te < b - eps))]
-            inner = [float(p) for p in pts if a + eps < p < b - eps]
-            times = np.array([a, *inner, b], dtype=float)
-            calls = D[1]
-            usol, ok = drive(self.address, np.ascontiguousarray(z, dtype=float), times, D,
-                             float(rtol), a_scalar, int(mxstep))
-            if D[0] != 0.0:
-                status = int(D[0])
-                what = ("a declared range left" if status == -2 else
-                        "a non-finite value or a math error" if status < 0 else
-                        f"algebraic block {status - 1} needs the fallback solver")
-                return None, f"the compiled kernel reported {what} at t = {D[2]:.9g} s", None
-            if not ok or not np.all(np.isfinite(usol[-1])):
-                reached = max(int(np.sum(np.all(np.isfinite(usol), axis=1))), 1)
-                calls = int(D[1] - calls)
-                if refuse is not None:
-                    seg = usol * scale if self.scaled else usol
-                    where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps,
-                                                                 len(times) - 1, -1))
-                    where[where < 0] = 1 + np.arange(len(inner))
-                    done = [*rows, *seg[where[where < reached]]]
-                    if done:
-                        refuse(te[: len(done)], np.array(done, dtype=float))
-                if stalled is not None and calls >= mxstep and mxstep == MXSTEP:
-                    last = usol[reached - 1] * scale if self.scaled else usol[reached - 1]
-                    stalled(float(D[3]), last,
-                            f"Excess work done: {calls} right-hand-side calls in the segment "
-                            f"from t = {a:.9g} s, after output time "
-                            f"{times[reached - 1]:.9g} s (at most {MXSTEP} steps between two "
-                            "output times, as odeint's mxstep)")
-                return None, ("numbalsoda's LSODA stopped after output time "
-                              f"{times[reached - 1]:.9g} s"), None
-            seg = usol * scale if self.scaled else usol
-            # points within rounding of an edge are the edge's state; the others are inner
-            # points, in order
-            where = np.where(pts <= a + eps, 0, np.where(pts >= b - eps, len(times) - 1, -1))
-            where[where < 0] = 1 + np.arange(len(inner))
-            rows.extend(seg[where])
-            z = usol[-1].copy()
-        Y = np.array(rows, dtype=float).reshape(len(te), L["m"])
-        return Y, "", (z * scale if self.scaled else z)
+    def _drive(self, z, times, D, rtol, atol, mxstep):
+        usol, ok = _driver()(self.address, z, times, D, rtol,
+                             1.0 if self.scaled else float(atol), mxstep)
+        return usol, ok, None
 
 
 @functools.cache
@@ -514,10 +557,25 @@ def shell_segment(cr: CompiledRun, D: np.ndarray, held: list[tuple[int, Any]], *
     return solve
 
 
-def note(reasons: list[str]) -> None:
+def note(reasons: list[str], *, engine: str = "compiled") -> None:
     """The one-line warning of a run that goes to today's path."""
-    warnings.warn("engine='compiled' runs this with engine='scipy': " + "; ".join(reasons),
+    warnings.warn(f"engine={engine!r} runs this with engine='scipy': " + "; ".join(reasons),
                   RuntimeWarning, stacklevel=3)
+
+
+def engine_module(engine: str):
+    """The module of a compiled engine (``"compiled"``: this one; ``"cvode"``:
+    :mod:`lgraph.numerics.cvode`): ``unsupported``, ``prepare``, ``note``, ``stall_report``,
+    ``integrate_refusing``, ``shell_segment`` and ``METHOD`` of each."""
+    if engine == "cvode":
+        from lgraph.numerics import cvode
+
+        return cvode
+    if engine == "compiled":
+        import sys
+
+        return sys.modules[__name__]
+    raise SimulationError(f"engine={engine!r}: use 'scipy', 'compiled' or 'cvode'")
 
 
 def record(counts: Any) -> dict[str, Any]:

@@ -26,11 +26,11 @@ QUICK_STEPS = 20_000
 METHOD = "numbalsoda LSODA (compiled)"
 
 
-def stall_report(fun: Any, y0: Any, atol: Any, names: Any) -> Any:
+def stall_report(fun: Any, y0: Any, atol: Any, names: Any, *, method: str = METHOD) -> Any:
     """The ``stalled`` callback of :meth:`CompiledRun.integrate`: raises the
     :class:`~lgraph.numerics.SolverError` today's path raises where odeint gives up (the
     time, the states that blew up, the fastest-moving states by ``fun(t, y)``, what to
-    try; :func:`lgraph.numerics.integrator.failure`), with this solver's name.
+    try; :func:`lgraph.numerics.integrator.failure`), with the solver's name ``method``.
 
     Examples
     --------
@@ -45,7 +45,7 @@ def stall_report(fun: Any, y0: Any, atol: Any, names: Any) -> Any:
     from lgraph.numerics.integrator import failure
 
     def stalled(t, y, message):
-        failure(METHOD, t, y, y0, atol, message, fun, names)
+        failure(method, t, y, y0, atol, message, fun, names)
 
     return stalled
 

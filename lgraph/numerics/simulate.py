@@ -164,13 +164,16 @@ def simulate(
         Show how far the simulated time has come (output times reached, on standard error;
         :mod:`lgraph.numerics.sim_progress`): ``None`` for runs longer than about 2 s,
         ``True`` always, ``False`` never.
-    engine : {"scipy", "compiled"}
+    engine : {"scipy", "compiled", "cvode"}
         ``"scipy"`` (default): the integrators above, called from Python at every step.
         ``"compiled"``: numbalsoda's C++ LSODA calling the numba kernels with no Python
         between steps (:mod:`lgraph.numerics.compiled`; a model compiled with
-        ``backend="numba"``, inputs that are constants or symbolic sources). Runs it cannot
-        take (Python callable inputs, ``max_step``...) go to ``"scipy"`` with a one-line
-        warning; a run it cannot finish (a kernel status, an LSODA failure) is done again by
+        ``backend="numba"``, inputs that are constants or symbolic sources).
+        ``"cvode"``: SUNDIALS CVODE (BDF, analytic Jacobian) compiled with the model's C
+        flavour into one library, no Python between steps (:mod:`lgraph.numerics.cvode`;
+        any backend; needs a C compiler and SUNDIALS). Runs an engine cannot take (Python
+        callable inputs, options it lacks...) go to ``"scipy"`` with a one-line warning; a
+        run it cannot finish (a kernel status, a solver failure) is done again by
         ``"scipy"``, which reports failures as usual.
 
     Returns
@@ -195,8 +198,11 @@ def simulate(
             "lgraph.numerics.compile(equations, parameters) first"
         )
     check_option(progress)
-    if engine not in ("scipy", "compiled"):
-        raise SimulationError(f"engine={engine!r}: use 'scipy' (the default) or 'compiled'")
+    from lgraph.numerics.compiled import ENGINES, engine_module
+
+    if engine not in ENGINES:
+        raise SimulationError(f"engine={engine!r}: use 'scipy' (the default), 'compiled' or "
+                              "'cvode'")
     model.compiled_rhs()  # backend "auto": a model numba cannot compile switches to Python
     # a run owns its state (the blocks' warm starts): runs of one model from several threads
     # give the numbers of serial runs
@@ -210,18 +216,19 @@ def simulate(
         raise InputError(f"initial state is not finite: {', '.join(bad)}")
     at = _atol(model, atol)
     handed = ""
-    if engine == "compiled":
-        from lgraph.numerics import compiled
-
+    if engine != "scipy":
+        compiled = engine_module(engine)
         why = compiled.unsupported(model, inp, method=method, max_step=max_step,
                                    first_step=first_step, jacobian=jacobian)
         if why:
-            compiled.note(why)
+            compiled.note(why, engine=engine)
         else:
-            done = _compiled_run(compiled, run, te, y0, inp, (t0, tf), rtol, at)
+            done = _compiled_run(compiled, run, te, y0, inp, (t0, tf), rtol, at,
+                                 dict(max_step=max_step, first_step=first_step,
+                                      jacobian=jacobian))
             if not isinstance(done, str):
                 return done
-            handed = f"; the compiled engine handed the run to odeint: {done}"
+            handed = f"; the {engine} engine handed the run to odeint: {done}"
     recorder = GridRecorder(run.warm_values, te)
     fun, dfun = run.ode_functions(inp, recorder, reuse=method in (None, "odeint"))
 
@@ -249,7 +256,7 @@ def simulate(
     return result
 
 
-def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
+def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at, options):
     """A run by the compiled engine: the result, or why it handed the run back (a string).
 
     A run that leaves a declared range is located and refused in compiled code
@@ -261,7 +268,7 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
     cr = compiled.prepare(model, inp, at)
     stalled = compiled.stall_report(
         lambda t, y: run.ode_functions(inp, None, reuse=True)[0](t, y), y0, at, model.states)
-    D = cr.data(model, run, at)
+    D = cr.data(model, run, at, **options)
     start = _time.perf_counter()
     Y, why, _, D, calls = compiled.integrate_refusing(
         cr, D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at, stalled=stalled,
@@ -271,10 +278,10 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at):
         return why
     start = _time.perf_counter()
     Z, U = cr.on_grid(D, te, Y)
-    run.W[:] = D[cr.layout["ow"]:]  # the warm starts where the run ended
+    run.W[:] = D[cr.layout["ow"]: cr.layout["nd"]]  # the warm starts where the run ended
     result = _assemble(run, te, Y, inp, Z, U=U, solved=bool(np.all(np.isfinite(Z))))
     out_time = _time.perf_counter() - start
-    result = replace(result, solver=SolverRecord(**compiled.record(calls), wall_time=wall,
+    result = replace(result, solver=SolverRecord(**cr.record(D, calls), wall_time=wall,
                                                  output_time=out_time, rtol=rtol, atol=at))
     check_constraints(model, result)
     return result

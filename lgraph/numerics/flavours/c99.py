@@ -112,6 +112,8 @@ class CPrinter(JitPrinter):
             return "1" if bool(e) else "0"
         if isinstance(e, sp.Symbol):
             got = super()._leaf(e)
+            if got == "t":  # time: the functions' argument (reserved for it alone)
+                return got
             return c_ident(got) if got is not None else None
         got = super()._leaf(e)
         return {"_nan": "NAN", "_inf": "INFINITY", "(-_inf)": "(-INFINITY)"}.get(got, got)

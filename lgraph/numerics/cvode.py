@@ -1,0 +1,284 @@
+"""The CVODE engine: the model's C99 flavour and SUNDIALS CVODE in one shared library, the
+analytic Jacobian, no Python per step.
+
+``simulate(model, ..., engine="cvode")`` generates, once per compiled model and input forms,
+a C file (:mod:`lgraph.numerics.cvode_source`): the model's C code
+(:func:`lgraph.numerics.ccode.c_source`, the code FMU export compiles), the run's
+time-varying inputs and declared ranges in C, and a driver that integrates one segment with
+CVODE (`SUNDIALS <https://computing.llnl.gov/projects/sundials>`_: variable-order BDF,
+Newton iteration, dense LU with the model's analytic Jacobian). It is compiled with the
+system C compiler, linked against the system's SUNDIALS (``libsundials-dev`` on Debian,
+``sundials`` on conda), and loaded through :mod:`lgraph.numerics.cbuild` (a private,
+authenticated cache: nothing is loaded from a path another user could write). Python runs
+once per segment between breakpoints of the inputs, never per step.
+
+What it keeps of today's path, as the numbalsoda engine (:mod:`lgraph.numerics.compiled`,
+whose segment logic, range location and failure reports it shares: :class:`CvodeRun` is a
+:class:`~lgraph.numerics.compiled.SegmentRun`): stiff-safe (BDF), the analytic Jacobian
+(``jacobian=False``: CVODE differences), ``rtol`` and a scalar or vector ``atol`` as given
+(CVODE takes a vector), ``max_step`` and ``first_step``, outputs on the requested grid (CVODE's
+interpolation), declared ranges located and refused with today's
+:class:`~lgraph.numerics.RangeError`, excess work (more than a million steps between two
+output times, odeint's ``mxstep``) as today's :class:`~lgraph.numerics.SolverError`, and
+step, right-hand-side, Jacobian and LU counts in the solver record. The C flavour solves the
+algebraic blocks as the Python code does (guarded Newton, then bracketing and Brent or
+damped Newton), so fewer runs are handed back than with numba; a run it cannot finish
+(a block that does not converge, a non-finite value, a CVODE failure other than excess
+work) is done again by today's path, which gives the same numbers and reports.
+
+Not compiled (today's path, with a one-line warning): Python callable inputs, models
+compiled sparse, a ``method``, no C compiler or no SUNDIALS headers.
+
+Examples
+--------
+>>> import lgraph
+>>> from lgraph.numerics import compile, simulate
+>>> g = lgraph.LinearGraph("RC")
+>>> _ = g.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+>>> _ = g.add_D("R", "electrical", ("a", "b"), "R")
+>>> _ = g.add_A("C", "electrical", ("b", "ground"), "C")
+>>> m = compile(g.formulate(), {"R": 1e3, "C": 1e-6})
+>>> res = simulate(m, 5e-3, inputs={"V_s": 1.0}, engine="cvode",  # doctest: +SKIP
+...                rtol=1e-9, atol=1e-12)
+>>> round(float(res["V_C"][-1]), 6), res.solver.method  # doctest: +SKIP
+(0.993262, 'SUNDIALS CVODE BDF (compiled C)')
+"""
+
+from __future__ import annotations
+
+import ctypes as ct
+import functools
+import subprocess
+import tempfile
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lgraph.numerics.compiled import (
+    SegmentRun,
+    input_exprs,
+    integrate_refusing,  # noqa: F401  (the engines' common interface)
+    note,  # noqa: F401
+    shell_segment,  # noqa: F401
+)
+from lgraph.numerics.compiled_ranges import stall_report as _stall_report
+from lgraph.numerics.errors import CompileError, SimulationError
+
+__all__ = ["METHOD", "CvodeRun", "available", "prepare", "stall_report", "unsupported"]
+
+#: The solver's name in reports.
+METHOD = "SUNDIALS CVODE BDF (compiled C)"
+
+#: CVODE's flag for more than ``mxstep`` steps before an output time.
+_TOO_MUCH_WORK = -1
+
+#: The SUNDIALS libraries the driver links.
+LIBRARIES = ("sundials_cvode", "sundials_nvecserial")
+
+_LOCK = threading.Lock()
+
+
+@functools.cache
+def _missing() -> str:
+    """Why the CVODE engine cannot build here ("" if it can): a C compiler and SUNDIALS'
+    headers and libraries (checked once per process by compiling and linking a probe)."""
+    from lgraph.numerics.cbuild import find_compiler
+
+    cc = find_compiler()
+    if cc is None:
+        return "no C compiler (cc or gcc) on the PATH"
+    probe = ("#include <cvode/cvode.h>\n#include <nvector/nvector_serial.h>\n"
+             "int main(void) { return CVodeCreate(CV_BDF, NULL) != NULL; }\n")
+    with tempfile.TemporaryDirectory(prefix="lgraph-probe-") as tmp:
+        src = Path(tmp) / "probe.c"
+        src.write_text(probe)
+        r = subprocess.run([cc, str(src), "-o", str(Path(tmp) / "probe"),
+                            *(f"-l{lib}" for lib in LIBRARIES), "-lm"],
+                           capture_output=True, text=True, check=False)
+    if r.returncode != 0:
+        return ("SUNDIALS' CVODE is not found by the C compiler (Debian: apt install "
+                "libsundials-dev; conda: conda install sundials)")
+    return ""
+
+
+def available() -> bool:
+    """True if a C compiler and SUNDIALS' CVODE (headers and libraries) are found."""
+    return not _missing()
+
+
+def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
+                held: tuple[int, ...] = ()) -> list[str]:
+    """Why ``model`` with these inputs and options cannot take the CVODE engine (empty: it
+    can); as :func:`lgraph.numerics.compiled.unsupported`. ``max_step``, ``first_step`` and
+    ``jacobian=False`` are CVODE options."""
+    from lgraph.numerics.signals import symbolic_form
+
+    del max_step, first_step, jacobian
+    why = []
+    missing = _missing()
+    if missing:
+        why.append(missing)
+    if model.linear_split is not None:
+        why.append(f"model {model.name!r} is compiled sparse (the C flavour is generated "
+                   "from the dense form; compile(..., sparse=False))")
+    if method is not None:
+        why.append(f"option method={method!r}: the CVODE engine is CVODE's BDF")
+    python_inputs = [n for k, (n, s) in enumerate(zip(inputs.names, inputs.signals,
+                                                      strict=True))
+                     if k not in held and symbolic_form(s) is None]
+    if python_inputs:
+        why.append("inputs given as Python callables: " + ", ".join(python_inputs)
+                   + " (give lgraph.blocks sources such as Step or Sine to compile them)")
+    return why
+
+
+def stall_report(fun: Any, y0: Any, atol: Any, names: Any) -> Any:
+    """:func:`lgraph.numerics.compiled_ranges.stall_report` with this solver's name."""
+    return _stall_report(fun, y0, atol, names, method=METHOD)
+
+
+class CvodeRun(SegmentRun):
+    """One model and input layout compiled with CVODE into a shared library.
+
+    Made by :func:`prepare` (cached per compiled model and input forms). Its data vector
+    ``D`` has the layout of :class:`lgraph.numerics.compiled.CompiledRun` (with the C
+    flavour's constants and warm starts), then the counts and options of
+    :data:`lgraph.numerics.cvode_source.TAIL`.
+    """
+
+    method = METHOD
+
+    def __init__(self, model, inputs, integrated: int | None = None,
+                 held: tuple[int, ...] = ()):
+        from lgraph.numerics.cbuild import shared_library
+        from lgraph.numerics.cvode_source import TAIL, cvode_text, input_code, range_code
+
+        src = model.compiled_cache.get("c_source")
+        if src is None:
+            src = model.c_source()
+            model.compiled_cache["c_source"] = src
+        if tuple(src.parameters) != tuple(model.parameter_names):  # pragma: no cover
+            raise SimulationError("internal: the C flavour's parameter order differs")
+        n = model.n_states
+        m = n if integrated is None else int(integrated)
+        nu = len(src.inputs)
+        oa = 5
+        ox = oa + m
+        of = ox + n
+        ou = of + n
+        op = ou + nu
+        ok = op + len(src.parameters)
+        ow = ok + src.n_constants
+        nd = ow + src.n_warm
+        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ox=ox, of=of, ou=ou, op=op, ok=ok, ow=ow,
+                           nd=nd)
+        self.tail = nd
+        self.nd = nd + len(TAIL)
+        self.nz = len(model.algebraic)
+        text_u, self.constant_inputs = input_code(input_exprs(inputs, held))
+        text = cvode_text(src.text, text_u, range_code(model), self.layout, nz=self.nz,
+                          n_tail_at=nd)
+        lib = shared_library(text, what=f"{model.name!r} (CVODE engine)",
+                             libraries=LIBRARIES)
+        dp, ip = ct.POINTER(ct.c_double), ct.c_int
+        self._segment = lib.lgr_segment
+        self._segment.argtypes = [dp, ip, dp, dp, ct.c_double, dp, ct.c_long, dp]
+        self._segment.restype = ip
+        self._grid = lib.lgr_grid
+        self._grid.argtypes = [ip, dp, dp, dp, dp, dp]
+        self._grid.restype = None
+        self._prepare = lib.lgr_prepare
+        self._prepare.argtypes = [dp, dp]
+        self._prepare.restype = ip
+        self.n_constants = src.n_constants
+        self.warm_size = src.n_warm
+        self.library = lib  # kept alive with the run
+
+    def data(self, model, run, atol, *, max_step: float | None = None,
+             first_step: float | None = None, jacobian: bool = True) -> np.ndarray:
+        """A fresh data vector for one run of ``model`` (its parameter values, the C
+        flavour's constants from them) and ``run``'s warm starts, with CVODE's options."""
+        from lgraph.numerics.errors import ParameterError
+
+        L = self.layout
+        D = np.zeros(self.nd)
+        D[L["ou"]: L["op"]] = self.constant_inputs
+        D[L["op"]: L["ok"]] = model.parameter_vector
+        K = np.zeros(max(self.n_constants, 1))
+        P = np.ascontiguousarray(model.parameter_vector, dtype=float)
+        if self._prepare(_ptr(P), _ptr(K)) != 0:
+            raise ParameterError(f"{model.name!r}: a constant of the parameters is not "
+                                 "defined (a math domain error in the C flavour)")
+        D[L["ok"]: L["ow"]] = K[: self.n_constants]
+        W = np.asarray(run.W, dtype=float)
+        if len(W) != self.warm_size:  # pragma: no cover - one warm layout for all flavours
+            raise SimulationError("internal: the C flavour's warm starts differ")
+        D[L["ow"]: self.tail] = W
+        D[self.tail + 4] = float(max_step or 0.0)
+        D[self.tail + 5] = float(first_step or 0.0)
+        D[self.tail + 6] = 0.0 if jacobian else 1.0
+        return D
+
+    def on_grid(self, D: np.ndarray, te: np.ndarray, Y: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """As :meth:`lgraph.numerics.compiled.CompiledRun.on_grid`, by the C code."""
+        te = np.ascontiguousarray(te, dtype=float)
+        Y = np.ascontiguousarray(Y, dtype=float)
+        G = np.empty((len(te), self.nz))
+        UG = np.empty((len(te), self.layout["nu"]))
+        self._grid(len(te), _ptr(te), _ptr(Y), _ptr(D), _ptr(G), _ptr(UG))
+        return G, UG
+
+    def _drive(self, z, times, D, rtol, atol, mxstep):
+        m = self.layout["m"]
+        usol = np.full((len(times), m), np.nan)
+        z = np.ascontiguousarray(z, dtype=float)
+        times = np.ascontiguousarray(times, dtype=float)
+        av = np.ascontiguousarray(np.broadcast_to(np.asarray(atol, dtype=float), (m,)))
+        flag = self._segment(_ptr(z), len(times), _ptr(times), _ptr(D), float(rtol), _ptr(av),
+                             int(mxstep), _ptr(usol))
+        if flag == -100:
+            raise SimulationError("CVODE could not be set up (out of memory?)")
+        return usol, flag == 0, flag == _TOO_MUCH_WORK
+
+    def record(self, D: np.ndarray, calls: float) -> dict[str, Any]:
+        """The solver record: CVODE's step, right-hand-side, Jacobian and LU counts."""
+        t = self.tail
+        return dict(method=METHOD, success=True, message="ok", n_steps=int(D[t]),
+                    n_rhs=int(calls), n_jac=int(D[t + 2]), n_lu=int(D[t + 3]),
+                    stiff_fraction=None)
+
+
+def _ptr(a: np.ndarray):
+    return a.ctypes.data_as(ct.POINTER(ct.c_double))
+
+
+def prepare(model, inputs, atol=None, *, integrated: int | None = None,
+            held: tuple[int, ...] = ()) -> CvodeRun:
+    """The :class:`CvodeRun` of ``model`` for these inputs (made once per compiled model
+    and input forms; parameter values, constant input values, tolerances and step options
+    are data). ``integrated`` and ``held``: as :func:`lgraph.numerics.compiled.prepare`."""
+    from lgraph.numerics.signals import symbolic_form
+
+    del atol  # CVODE takes the vector: one library for scalar and vector tolerances
+    forms = []
+    for k, sig in enumerate(inputs.signals):
+        e = None if k in held else symbolic_form(sig)
+        forms.append("held" if k in held else "const" if not e.free_symbols else str(e))
+    key = ("cvode_engine", tuple(forms), tuple(inputs.derivative_of), integrated)
+    cache = model.compiled_cache
+    hit = cache.get(key)
+    if hit is None:
+        with _LOCK:
+            hit = cache.get(key)
+            if hit is None:
+                try:
+                    hit = CvodeRun(model, inputs, integrated, tuple(held))
+                except CompileError as exc:
+                    raise SimulationError(
+                        f"the CVODE engine cannot compile {model.name!r}: {exc}; use "
+                        "engine='scipy'") from exc
+                cache[key] = hit
+    return hit
