@@ -36,6 +36,20 @@ pytestmark = [pytest.mark.needs_extra("numba", "numbalsoda"),
               pytest.mark.filterwarnings("error:engine='compiled':RuntimeWarning")]
 
 
+@pytest.fixture(params=["c", "numba"], autouse=True)
+def kernel_choice(request, monkeypatch):
+    """Every test with each kernel under numbalsoda's LSODA: the model's C flavour (the
+    choice where a C compiler is found) and the numba cfunc."""
+    from lgraph.numerics import cbuild, compiled
+
+    if request.param == "c" and cbuild.find_compiler() is None:
+        pytest.skip("needs a C compiler (cc or gcc) for the C kernel")
+    chosen = compiled.kernel
+    monkeypatch.setattr(compiled, "kernel", lambda model, choice="auto": chosen(
+        model, request.param if choice == "auto" else choice))
+    return request.param
+
+
 def test_a_step_with_a_breakpoint_matches_the_analytic_rc_response():
     model = rc()
     t = np.linspace(0.0, 0.01, 201)
@@ -126,7 +140,8 @@ def test_a_failing_run_reports_time_and_state_as_todays_path():
     assert "states: " in str(new.value) and "inputs: V_s = " in str(new.value)
 
 
-def test_python_callable_inputs_and_unsupported_options_go_to_todays_path_with_a_note():
+def test_python_callable_inputs_and_unsupported_options_go_to_todays_path_with_a_note(
+        kernel_choice):
     model = rc()
     kw = dict(t_eval=11, rtol=1e-8, atol=1e-12)
     old = lgraph.simulate(model, 0.005, inputs={"V_s": lambda t: 1.0 + t}, **kw)
@@ -137,8 +152,15 @@ def test_python_callable_inputs_and_unsupported_options_go_to_todays_path_with_a
     assert np.array_equal(new[model.states[0]], old[model.states[0]])
     with pytest.warns(RuntimeWarning, match=r"max_step=0.001 has no equivalent"):
         lgraph.simulate(model, 0.005, inputs={"V_s": 1.0}, max_step=1e-3, engine="compiled")
-    with pytest.warns(RuntimeWarning, match=r"not compiled with numba"):
-        lgraph.simulate(rc("python"), 0.005, inputs={"V_s": 1.0}, engine="compiled")
+    if kernel_choice == "numba":  # a Python-backend model has no numba kernel
+        with pytest.warns(RuntimeWarning, match=r"not compiled with numba"):
+            lgraph.simulate(rc("python"), 0.005, inputs={"V_s": 1.0}, engine="compiled")
+    else:  # but it has a C kernel
+        t = np.linspace(0.0, 0.005, 11)
+        res = lgraph.simulate(rc("python"), 0.005, inputs={"V_s": 1.0}, t_eval=t,
+                              engine="compiled", rtol=1e-10, atol=1e-13)
+        assert res.solver.method == "numbalsoda LSODA (compiled C)"
+        assert np.max(np.abs(capacitor_voltage(res) - (1.0 - np.exp(-t / 1e-3)))) < 1e-8
     with pytest.raises(lgraph.SimulationError, match=r"engine='fast'.*'scipy'.*'compiled'"):
         lgraph.simulate(model, 0.005, inputs={"V_s": 1.0}, engine="fast")
 
@@ -269,3 +291,19 @@ def test_the_robustness_table_is_the_same_with_both_engines(monkeypatch):
             assert a.startswith("RangeError") and _report(a) == _report(b)
     ok = np.array([s == "ok" for s in old["status"]])
     assert np.allclose(new["rms_error"][ok], old["rms_error"][ok], rtol=1e-3)
+
+
+def test_the_kernel_is_c_where_a_compiler_is_found_else_numba(monkeypatch):
+    """The choice itself (not forced by the fixture): the C kernel for a dense model where
+    ``cc``/``gcc`` is found; without a compiler the numba kernel of a numba model, and none
+    for a Python-backend model, whose run goes to today's path with the note."""
+    from lgraph.numerics import cbuild, compiled
+
+    monkeypatch.undo()  # the fixture's forced choice
+    if cbuild.find_compiler() is not None:
+        assert compiled.kernel(rc()) == "c" and compiled.kernel(rc("python")) == "c"
+    monkeypatch.setattr(cbuild, "find_compiler", lambda compiler="auto": None)
+    assert compiled.kernel(rc()) == "numba" and compiled.kernel(rc("python")) is None
+    with pytest.warns(RuntimeWarning, match=r"not compiled with numba.*no C compiler"):
+        res = lgraph.simulate(rc("python"), 0.005, inputs={"V_s": 1.0}, engine="compiled")
+    assert res.solver.method == "odeint"

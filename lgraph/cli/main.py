@@ -454,8 +454,9 @@ def build_parser() -> argparse.ArgumentParser:
             s.add_argument("--engine", choices=("scipy", "compiled", "cvode"),
                            default="scipy",
                            help="integration path: scipy (default), compiled (numbalsoda's "
-                           "LSODA over the numba kernels, no Python between steps; needs "
-                           "--backend numba and lgraph-dynamics[compiled]) or cvode "
+                           "LSODA over the model's C kernel where a C compiler is found, else "
+                           "over the numba kernel of --backend numba; no Python between "
+                           "steps; needs lgraph-dynamics[compiled]) or cvode "
                            "(SUNDIALS CVODE compiled with the model's C code; needs a C "
                            "compiler and SUNDIALS, e.g. apt install libsundials-dev)")
         s.set_defaults(func=func)

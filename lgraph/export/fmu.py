@@ -26,7 +26,6 @@ from __future__ import annotations
 import hashlib
 import os
 import re
-import shutil
 import struct
 import subprocess
 import sys
@@ -40,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from lgraph.errors import LGraphError
+from lgraph.numerics.cbuild import find_compiler
 
 __all__ = ["KINDS", "ExportError", "ExportedFMU", "export_fmu", "find_compiler", "platform_dir"]
 
@@ -76,21 +76,6 @@ class ExportedFMU:
     identifier: str
     compiled: bool
     message: str
-
-
-def find_compiler(compiler: str | None = "auto") -> str | None:
-    """The C compiler to use: ``"auto"`` finds ``cc``, else ``gcc`` on the PATH; None: none.
-
-    Examples
-    --------
-    >>> find_compiler(None) is None
-    True
-    """
-    if compiler is None:
-        return None
-    if compiler == "auto":
-        return shutil.which("cc") or shutil.which("gcc")
-    return shutil.which(compiler)
 
 
 def platform_dir() -> tuple[str, str] | None:

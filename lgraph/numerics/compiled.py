@@ -1,14 +1,18 @@
-"""The compiled integration path: LSODA in C++ calling the numba kernels, no Python per step.
+"""The compiled integration path: LSODA in C++ calling the model's compiled kernel, no Python
+per step.
 
-``simulate(model, ..., engine="compiled")`` integrates a model compiled with
-``backend="numba"`` by the LSODA of `numbalsoda <https://github.com/Nicholaswogan/numbalsoda>`_
-(a C++ port of LSODA, optional extra ``compiled``), which calls a numba ``cfunc`` made here
-for the model and its inputs: the cfunc evaluates the built-in signal sources (constants and
-every signal with a symbolic form, :func:`lgraph.numerics.signals.symbolic_form`: the sources
-of :mod:`lgraph.blocks.sources` and hence the closed loops with continuous controllers, whose
-references are symbolic), calls the model's compiled right-hand side
-(:func:`lgraph.numerics.jit.jit_rhs`) and returns. Python runs once per segment between
-breakpoints of the inputs (LSODA restarts there, as ``solve_ivp`` does), never per step.
+``simulate(model, ..., engine="compiled")`` integrates a model by the LSODA of
+`numbalsoda <https://github.com/Nicholaswogan/numbalsoda>`_ (a C++ port of LSODA, optional
+extra ``compiled``), which calls a compiled right-hand side made for the model and its
+inputs (:func:`kernel` chooses it): where a C compiler is found, the model's C flavour with
+the inputs and ranges in C (:class:`lgraph.numerics.ckernel.CLsodaRun`, any backend); else,
+for a model compiled with ``backend="numba"``, a numba ``cfunc`` made here
+(:class:`CompiledRun`). Either evaluates the built-in signal sources (constants and every
+signal with a symbolic form, :func:`lgraph.numerics.signals.symbolic_form`: the sources of
+:mod:`lgraph.blocks.sources` and hence the closed loops with continuous controllers, whose
+references are symbolic), calls the model's compiled right-hand side and returns. Python
+runs once per segment between breakpoints of the inputs (LSODA restarts there, as
+``solve_ivp`` does), never per step.
 
 What is kept of today's path (:func:`lgraph.numerics.simulate`, odeint):
 
@@ -58,7 +62,6 @@ import functools
 import hashlib
 import importlib.util
 import itertools
-import math
 import threading
 import warnings
 from typing import Any
@@ -71,10 +74,11 @@ from lgraph.numerics.compiled_ranges import (  # noqa: F401  (re-exported)
     integrate_refusing,
     stall_report,
 )
+from lgraph.numerics.compiled_source import TEMPLATE, input_source, range_source
 from lgraph.numerics.errors import SimulationError
 
 __all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "SegmentRun", "available",
-           "engine_module", "input_exprs", "integrate_refusing", "prepare", "shell_segment",
+           "engine_module", "integrate_refusing", "kernel", "prepare", "shell_segment",
            "stall_report", "unsupported"]
 
 #: Values of ``simulate(..., engine=...)``: today's path, numbalsoda's LSODA calling the
@@ -83,6 +87,9 @@ ENGINES = ("scipy", "compiled", "cvode")
 
 #: Maximum LSODA steps between two output times (as :data:`lgraph.numerics.integrator.MXSTEP`).
 MXSTEP = 1_000_000
+
+#: The environment variable that sets the compiled engine's kernel (:func:`kernel`).
+KERNEL_ENV = "LGRAPH_COMPILED_KERNEL"
 
 _LOCK = threading.Lock()
 
@@ -102,9 +109,10 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
     why = []
     if not available():
         why.append("numbalsoda is not installed (pip install 'lgraph-dynamics[compiled]')")
-    if model.backend != "numba" or model.compiled_rhs() is None:
+    if kernel(model) is None:
         why.append(f"model {model.name!r} is not compiled with numba "
-                   "(compile(..., backend='numba'))")
+                   "(compile(..., backend='numba')) and no C compiler (cc or gcc) is found "
+                   "for its C kernel")
     if model.linear_split is not None:
         why.append(f"model {model.name!r} is compiled sparse (the linear split has no "
                    "compiled-engine kernel yet; compile(..., sparse=False))")
@@ -121,143 +129,6 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
         why.append("inputs given as Python callables: " + ", ".join(python_inputs)
                    + " (give lgraph.blocks sources such as Step or Sine to compile them)")
     return why
-
-
-def input_exprs(inputs, held=()) -> list:
-    """The run's inputs, then the input derivatives the equations use, as sympy expressions
-    of ``t`` (``nan`` for the ``held`` inputs, which the caller sets before each segment;
-    a source's ``DiracDelta`` is zero, as the sources' own derivatives)."""
-    import sympy as sp
-
-    from lgraph.equations.state_equations import t as T
-    from lgraph.numerics.signals import symbolic_form
-
-    forms = [sp.nan if k in held else symbolic_form(s) for k, s in enumerate(inputs.signals)]
-    if any(i in held for i in inputs.derivative_of):  # pragma: no cover - never requested
-        raise SimulationError("a held input has no derivative")
-    exprs = forms + [sp.diff(forms[i], T) for i in inputs.derivative_of]
-    return [e.replace(sp.DiracDelta, lambda *a: sp.S.Zero) for e in exprs]
-
-
-def _input_source(inputs, held=()) -> tuple[str, list[float]]:
-    """The generated ``_u(t, U)`` that fills the time-varying inputs (and input
-    derivatives), and the values of the constant ones (``nan`` where ``_u`` writes, and for
-    the ``held`` inputs, which the caller sets before each segment)."""
-    import sympy as sp
-
-    from lgraph.equations.state_equations import t as T
-    from lgraph.numerics.printer import JitPrinter
-
-    pr = JitPrinter({T: "t"})
-    lines, const = ["def _u(t, U):"], []
-    for k, e in enumerate(input_exprs(inputs, held)):
-        if e.free_symbols:
-            lines.append(f"    U[{k}] = {pr.doprint(e)}")
-            const.append(math.nan)
-        elif e is sp.nan:
-            const.append(math.nan)
-        else:
-            const.append(float(e))
-    lines.append("    return 0")
-    return "\n".join(lines) + "\n", const
-
-
-#: A declared range in generated code: the test of its value ``v``.
-_RANGE_TESTS = {"positive": "v > 0.0", "nonnegative": "v >= 0.0", "nonzero": "v != 0.0",
-                "fraction": "0.0 < v <= 1.0"}
-
-
-def _range_source(model) -> str:
-    """The generated ``_inside(t, x, U, P)``: False once a declared range constraint of the
-    run fails (a chamber volume at zero), so the compiled run stops there (status -2) and
-    :func:`lgraph.numerics.simulate` locates the first output time where it fails.
-    Constraints of other variables than the states, inputs, parameters and time are
-    checked on the result only, as today."""
-    import sympy as sp
-
-    from lgraph.equations.state_equations import t as T
-    from lgraph.numerics.printer import JitPrinter
-
-    names = {T.name: "t"}
-    names.update({s: f"x[{i}]" for i, s in enumerate(model.states)})
-    names.update({u: f"U[{j}]" for j, u in enumerate(model.inputs)})
-    names.update({p: f"P[{k}]" for k, p in enumerate(model.parameter_names)})
-    lines = ["def _inside(t, x, U, P):"]
-    for c, used, _fn in model.run_constraints:
-        if c.kind not in _RANGE_TESTS or not set(used) <= set(names):
-            continue
-        table = {s: names[s.name] for s in c.expr.free_symbols}
-        code = JitPrinter({sp.Symbol(s.name): v for s, v in table.items()}).doprint(
-            c.expr.xreplace({s: sp.Symbol(s.name) for s in c.expr.free_symbols}))
-        lines += [f"    v = {code}", f"    if not ({_RANGE_TESTS[c.kind]}):",
-                  "        return False"]
-    lines.append("    return True")
-    return "\n".join(lines) + "\n"
-
-
-_TEMPLATE = '''
-# kernel: {kernel}
-import numpy as _np
-from numba import carray as _carray
-
-_kern = None  # the model's compiled right-hand side, set before compilation
-
-
-{inputs}
-
-{ranges}
-
-def _f(t, z, dz, data):
-    D = _carray(data, ({nd},))
-    dZ = _carray(dz, ({m},))
-    Z = _carray(z, ({m},))
-    if D[0] != 0.0:  # the run is handed back: let LSODA finish at once
-        for i in range({m}):
-            dZ[i] = 0.0
-        return
-    x = D[{ox}:{ox_end}]
-    F = D[{of}:{of_end}]
-    for i in range({m}):
-        x[i] = Z[i]{scale_in}
-    U = D[{ou}:{ou_end}]
-    D[1] += 1.0
-    D[3] = t
-    st = -1
-    try:
-        _u(t, U)
-        st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
-    except Exception:
-        st = -1
-    if st == 0 and D[4] == 0.0 and not _inside(t, x, U, D[{op}:{op_end}]):
-        st = -2
-    if st != 0:
-        D[0] = st
-        D[2] = t
-        for i in range({m}):
-            dZ[i] = 0.0
-    else:
-        for i in range({m}):
-            dZ[i] = F[i]{scale_out}
-
-
-def _grid(te, Y, D, G, UG):
-    """The algebraic unknowns (``G``, NaN where the kernel fails: the warm starts after a
-    kernel call are the block solutions) and the inputs (``UG``) at the output points."""
-    U = D[{ou}:{ou_end}]
-    F = _np.empty({n})
-    for k in range(len(te)):
-        t = te[k]
-        st = -1
-        try:
-            _u(t, U)
-            st = _kern(t, Y[k], U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
-        except Exception:
-            st = -1
-        for j in range({nz}):
-            G[k, j] = D[{ow} + j] if st == 0 else _np.nan
-        for j in range({nu}):
-            UG[k, j] = U[j]
-'''
 
 
 class SegmentRun:
@@ -385,12 +256,12 @@ class CompiledRun(SegmentRun):
         ok = op + nP
         ow = ok + nK
         nd = ow + nW
-        src_u, self.constant_inputs = _input_source(inputs, held)
+        src_u, self.constant_inputs = input_source(inputs, held)
         kernel = model.compiled_rhs()
         # the generated text names the kernel's equations (its module is cached by its text)
         mod_name = hashlib.sha256(model.source.encode()).hexdigest()[:24]
-        text = _TEMPLATE.format(
-            kernel=mod_name, inputs=src_u, ranges=_range_source(model), nd=nd, n=n, m=m,
+        text = TEMPLATE.format(
+            kernel=mod_name, inputs=src_u, ranges=range_source(model), nd=nd, n=n, m=m,
             ox=ox, ox_end=ox + n, of=of, of_end=of + n, ou=ou,
             ou_end=ou + nu, nu=nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
             ok_end=ok + nK, ow=ow, ow_end=nd,
@@ -477,21 +348,59 @@ def _driver():
     return drive
 
 
+def kernel(model, choice: str = "auto") -> str | None:
+    """The kernel numbalsoda's LSODA calls for ``model``: ``"c"`` (the model's C flavour,
+    :class:`lgraph.numerics.ckernel.CLsodaRun`) where a C compiler is found and the model is
+    compiled dense, else ``"numba"`` (the numba cfunc, :class:`CompiledRun`) for a model
+    compiled with numba; None: neither. ``choice`` ``"c"`` or ``"numba"`` asks for one
+    (None where it cannot be had).
+
+    The C kernel is preferred by measurement: per call it costs 0.10-0.20 us against the
+    numba cfunc's 0.20-0.50 us on the servo and the Fig. 6b loops (``benchmarks/compiled.py``),
+    and its algebraic blocks have the fallback solvers in C, so fewer runs are handed back.
+    The environment variable :data:`KERNEL_ENV` (``c`` or ``numba``; empty or ``auto``: the
+    choice above) sets the ``"auto"`` choice, for comparisons.
+    """
+    import os
+
+    from lgraph.numerics.cbuild import find_compiler
+
+    if choice == "auto":
+        choice = os.environ.get(KERNEL_ENV, "").strip().lower() or "auto"
+        if choice not in ("auto", "c", "numba"):
+            raise SimulationError(f"{KERNEL_ENV}={choice!r}: use 'c', 'numba' or 'auto' "
+                                  "(or leave it unset)")
+
+    c_ok = model.linear_split is None and find_compiler() is not None
+    numba_ok = model.backend == "numba" and model.compiled_rhs() is not None
+    if choice == "c" or (choice == "auto" and c_ok):
+        return "c" if c_ok else None
+    return "numba" if numba_ok else None
+
+
 def prepare(model, inputs, atol, *, integrated: int | None = None,
-            held: tuple[int, ...] = ()) -> CompiledRun:
-    """The :class:`CompiledRun` of ``model`` for these inputs and tolerances (made once per
-    compiled model, input forms and scalar-or-vector ``atol``; parameter values and constant
-    input values are data, so sweeps over them reuse it). ``integrated``: integrate only the
-    first that many states (the others are zero: a closed loop's probes); ``held``: inputs
-    set by the caller before each segment (a closed loop's held outputs)."""
+            held: tuple[int, ...] = (), kernel_choice: str = "auto") -> SegmentRun:
+    """The run of ``model`` for these inputs and tolerances under numbalsoda's LSODA (made
+    once per compiled model, kernel, input forms and scalar-or-vector ``atol``; parameter
+    values and constant input values are data, so sweeps over them reuse it): a
+    :class:`lgraph.numerics.ckernel.CLsodaRun` over the C kernel or a :class:`CompiledRun`
+    over the numba cfunc (:func:`kernel`). ``integrated``: integrate only the first that
+    many states (the others are zero: a closed loop's probes); ``held``: inputs set by the
+    caller before each segment (a closed loop's held outputs). Where the C kernel cannot be
+    built (the compiler fails), a numba model takes the numba kernel, with a warning."""
     from lgraph.numerics.signals import symbolic_form
 
+    which = kernel(model, kernel_choice)
+    if which is None:
+        raise SimulationError(f"model {model.name!r} has no {kernel_choice} kernel for the "
+                              "compiled engine (see lgraph.numerics.compiled.kernel)")
     scaled = np.ndim(atol) != 0
     forms = []
     for k, sig in enumerate(inputs.signals):
         e = None if k in held else symbolic_form(sig)
         forms.append("held" if k in held else "const" if not e.free_symbols else str(e))
-    key = ("compiled_engine", tuple(forms), tuple(inputs.derivative_of), scaled, integrated)
+    key = ("compiled_engine", which, tuple(forms), tuple(inputs.derivative_of), scaled,
+           integrated)
     cache = model.compiled_cache
     hit = cache.get(key)
     if hit is None:
@@ -499,14 +408,33 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
         with _LOCK:
             hit = cache.get(key)
             if hit is None:
-                try:
-                    hit = CompiledRun(model, inputs, scaled, integrated, tuple(held))
-                except Exception as exc:  # numba's coverage of the generated input code
-                    raise SimulationError(
-                        f"the compiled engine cannot compile {model.name!r} with these "
-                        f"inputs: {exc}; use engine='scipy'") from exc
+                hit = _make(model, inputs, scaled, integrated, tuple(held), which,
+                            kernel_choice)
                 cache[key] = hit
     return hit
+
+
+def _make(model, inputs, scaled, integrated, held, which, kernel_choice) -> SegmentRun:
+    from lgraph.numerics.errors import CompileError
+
+    if which == "c":
+        from lgraph.numerics.ckernel import CLsodaRun
+
+        try:
+            return CLsodaRun(model, inputs, scaled, integrated, held)
+        except CompileError as exc:
+            if kernel_choice == "c" or kernel(model, "numba") is None:
+                raise SimulationError(f"the compiled engine cannot build the C kernel of "
+                                      f"{model.name!r}: {exc}; use engine='scipy'") from exc
+            warnings.warn(f"the C kernel of {model.name!r} could not be built ({exc}); the "
+                          "compiled engine uses its numba kernel", RuntimeWarning,
+                          stacklevel=4)
+    try:
+        return CompiledRun(model, inputs, scaled, integrated, held)
+    except Exception as exc:  # numba's coverage of the generated input code
+        raise SimulationError(
+            f"the compiled engine cannot compile {model.name!r} with these "
+            f"inputs: {exc}; use engine='scipy'") from exc
 
 
 class HandBack(Exception):

@@ -2,7 +2,7 @@
 analytic Jacobian, no Python per step.
 
 ``simulate(model, ..., engine="cvode")`` generates, once per compiled model and input forms,
-a C file (:mod:`lgraph.numerics.cvode_source`): the model's C code
+a C file (:mod:`lgraph.numerics.ckernel_source`): the model's C code
 (:func:`lgraph.numerics.ccode.c_source`, the code FMU export compiles), the run's
 time-varying inputs and declared ranges in C, and a driver that integrates one segment with
 CVODE (`SUNDIALS <https://computing.llnl.gov/projects/sundials>`_: variable-order BDF,
@@ -56,9 +56,8 @@ from typing import Any
 
 import numpy as np
 
+from lgraph.numerics.ckernel import _DP, CKernelRun, _ptr
 from lgraph.numerics.compiled import (
-    SegmentRun,
-    input_exprs,
     integrate_refusing,  # noqa: F401  (the engines' common interface)
     note,  # noqa: F401
     shell_segment,  # noqa: F401
@@ -139,97 +138,21 @@ def stall_report(fun: Any, y0: Any, atol: Any, names: Any) -> Any:
     return _stall_report(fun, y0, atol, names, method=METHOD)
 
 
-class CvodeRun(SegmentRun):
-    """One model and input layout compiled with CVODE into a shared library.
+class CvodeRun(CKernelRun):
+    """One model and input layout compiled with CVODE into a shared library (a
+    :class:`~lgraph.numerics.ckernel.CKernelRun` with the CVODE driver).
 
-    Made by :func:`prepare` (cached per compiled model and input forms). Its data vector
-    ``D`` has the layout of :class:`lgraph.numerics.compiled.CompiledRun` (with the C
-    flavour's constants and warm starts), then the counts and options of
-    :data:`lgraph.numerics.cvode_source.TAIL`.
+    Made by :func:`prepare` (cached per compiled model and input forms).
     """
 
     method = METHOD
 
     def __init__(self, model, inputs, integrated: int | None = None,
                  held: tuple[int, ...] = ()):
-        from lgraph.numerics.cbuild import shared_library
-        from lgraph.numerics.cvode_source import TAIL, cvode_text, input_code, range_code
-
-        src = model.compiled_cache.get("c_source")
-        if src is None:
-            src = model.c_source()
-            model.compiled_cache["c_source"] = src
-        if tuple(src.parameters) != tuple(model.parameter_names):  # pragma: no cover
-            raise SimulationError("internal: the C flavour's parameter order differs")
-        n = model.n_states
-        m = n if integrated is None else int(integrated)
-        nu = len(src.inputs)
-        oa = 5
-        ox = oa + m
-        of = ox + n
-        ou = of + n
-        op = ou + nu
-        ok = op + len(src.parameters)
-        ow = ok + src.n_constants
-        nd = ow + src.n_warm
-        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ox=ox, of=of, ou=ou, op=op, ok=ok, ow=ow,
-                           nd=nd)
-        self.tail = nd
-        self.nd = nd + len(TAIL)
-        self.nz = len(model.algebraic)
-        text_u, self.constant_inputs = input_code(input_exprs(inputs, held))
-        text = cvode_text(src.text, text_u, range_code(model), self.layout, nz=self.nz,
-                          n_tail_at=nd)
-        lib = shared_library(text, what=f"{model.name!r} (CVODE engine)",
-                             libraries=LIBRARIES)
-        dp, ip = ct.POINTER(ct.c_double), ct.c_int
-        self._segment = lib.lgr_segment
-        self._segment.argtypes = [dp, ip, dp, dp, ct.c_double, dp, ct.c_long, dp]
-        self._segment.restype = ip
-        self._grid = lib.lgr_grid
-        self._grid.argtypes = [ip, dp, dp, dp, dp, dp]
-        self._grid.restype = None
-        self._prepare = lib.lgr_prepare
-        self._prepare.argtypes = [dp, dp]
-        self._prepare.restype = ip
-        self.n_constants = src.n_constants
-        self.warm_size = src.n_warm
-        self.library = lib  # kept alive with the run
-
-    def data(self, model, run, atol, *, max_step: float | None = None,
-             first_step: float | None = None, jacobian: bool = True) -> np.ndarray:
-        """A fresh data vector for one run of ``model`` (its parameter values, the C
-        flavour's constants from them) and ``run``'s warm starts, with CVODE's options."""
-        from lgraph.numerics.errors import ParameterError
-
-        L = self.layout
-        D = np.zeros(self.nd)
-        D[L["ou"]: L["op"]] = self.constant_inputs
-        D[L["op"]: L["ok"]] = model.parameter_vector
-        K = np.zeros(max(self.n_constants, 1))
-        P = np.ascontiguousarray(model.parameter_vector, dtype=float)
-        if self._prepare(_ptr(P), _ptr(K)) != 0:
-            raise ParameterError(f"{model.name!r}: a constant of the parameters is not "
-                                 "defined (a math domain error in the C flavour)")
-        D[L["ok"]: L["ow"]] = K[: self.n_constants]
-        W = np.asarray(run.W, dtype=float)
-        if len(W) != self.warm_size:  # pragma: no cover - one warm layout for all flavours
-            raise SimulationError("internal: the C flavour's warm starts differ")
-        D[L["ow"]: self.tail] = W
-        D[self.tail + 4] = float(max_step or 0.0)
-        D[self.tail + 5] = float(first_step or 0.0)
-        D[self.tail + 6] = 0.0 if jacobian else 1.0
-        return D
-
-    def on_grid(self, D: np.ndarray, te: np.ndarray, Y: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray]:
-        """As :meth:`lgraph.numerics.compiled.CompiledRun.on_grid`, by the C code."""
-        te = np.ascontiguousarray(te, dtype=float)
-        Y = np.ascontiguousarray(Y, dtype=float)
-        G = np.empty((len(te), self.nz))
-        UG = np.empty((len(te), self.layout["nu"]))
-        self._grid(len(te), _ptr(te), _ptr(Y), _ptr(D), _ptr(G), _ptr(UG))
-        return G, UG
+        super().__init__(model, inputs, integrated, held, cvode=True, libraries=LIBRARIES)
+        self._segment = self.library.lgr_segment
+        self._segment.argtypes = [_DP, ct.c_int, _DP, _DP, ct.c_double, _DP, ct.c_long, _DP]
+        self._segment.restype = ct.c_int
 
     def _drive(self, z, times, D, rtol, atol, mxstep):
         m = self.layout["m"]
@@ -249,10 +172,6 @@ class CvodeRun(SegmentRun):
         return dict(method=METHOD, success=True, message="ok", n_steps=int(D[t]),
                     n_rhs=int(calls), n_jac=int(D[t + 2]), n_lu=int(D[t + 3]),
                     stiff_fraction=None)
-
-
-def _ptr(a: np.ndarray):
-    return a.ctypes.data_as(ct.POINTER(ct.c_double))
 
 
 def prepare(model, inputs, atol=None, *, integrated: int | None = None,

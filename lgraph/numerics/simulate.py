@@ -166,9 +166,10 @@ def simulate(
         ``True`` always, ``False`` never.
     engine : {"scipy", "compiled", "cvode"}
         ``"scipy"`` (default): the integrators above, called from Python at every step.
-        ``"compiled"``: numbalsoda's C++ LSODA calling the numba kernels with no Python
-        between steps (:mod:`lgraph.numerics.compiled`; a model compiled with
-        ``backend="numba"``, inputs that are constants or symbolic sources).
+        ``"compiled"``: numbalsoda's C++ LSODA calling the model's compiled kernel with no
+        Python between steps (:mod:`lgraph.numerics.compiled`; the C kernel where a C
+        compiler is found, else the numba kernel of a model compiled with
+        ``backend="numba"``; inputs that are constants or symbolic sources).
         ``"cvode"``: SUNDIALS CVODE (BDF, analytic Jacobian) compiled with the model's C
         flavour into one library, no Python between steps (:mod:`lgraph.numerics.cvode`;
         any backend; needs a C compiler and SUNDIALS). Runs an engine cannot take (Python
