@@ -257,3 +257,39 @@ def test_a_cached_library_whose_bytes_changed_is_never_loaded(tmp_path, monkeypa
     monkeypatch.setattr(cbuild, "_LOADED", {})
     assert cbuild.shared_library(text, what="probe").lgx_answer() == 42
     assert compiled == [1]
+
+
+@pytest.mark.parametrize("with_cvode", [False, True], ids=["lsoda-kernel", "cvode-driver"])
+def test_the_generated_kernel_compiles_without_a_warning(with_cvode, tmp_path):
+    """The whole translation unit (model, inputs, ranges, entry points and the CVODE driver)
+    under ``-Wall -Wextra -Werror``, for a one-state model without algebraic unknowns and for
+    a closed loop with a range and time-varying inputs."""
+    import subprocess
+
+    import c_util
+
+    from lgraph.numerics.ckernel import CKernelRun
+    from lgraph.numerics.signals import InputSet
+
+    seen = []
+    real = __import__("lgraph.numerics.cbuild", fromlist=["shared_library"]).shared_library
+
+    def capture(text, *, what, libraries=(), include=None):
+        seen.append(text)
+        return real(text, what=what, libraries=libraries, include=include)
+
+    loop = msd_pd(constraint=True, backend="python")
+    cases = [(rc("python"), {"V_s": Sine("s", 1.0, 50.0)}), (loop.model, dict(loop.input_signals))]
+    for model, inputs in cases:
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr("lgraph.numerics.cbuild.shared_library", capture)
+            CKernelRun(model, InputSet(model, inputs), cvode=with_cvode,
+                       libraries=cvode.LIBRARIES if with_cvode else ())
+    for k, text in enumerate(seen):
+        src = tmp_path / f"k{k}.c"
+        src.write_text(text, encoding="ascii")
+        r = subprocess.run([c_util.CC, "-std=c99", "-Wall", "-Wextra", "-Werror",
+                            "-Wno-unused-function", "-Wno-unused-parameter",
+                            "-Wno-unused-const-variable", "-fsyntax-only", str(src)],
+                           capture_output=True, text=True, check=False)
+        assert r.returncode == 0, r.stderr[:3000]

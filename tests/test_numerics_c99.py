@@ -211,3 +211,26 @@ def test_unusual_names_reach_c_only_mangled(tmp_path):
     F, W = np.empty(1), np.array(src.warm_start or [0.0])
     assert lib.lgm_rhs(0.0, np.array([0.5]), np.array([1.0]), P, K, W, F) == 0
     assert F[0] == pytest.approx((1.0 - 0.5) / (2e3 * 1e-6), rel=1e-14)
+
+
+def test_c_of_equations_with_time_equals_python(tmp_path):
+    """A closed loop whose reference is a step in time puts ``t`` into the equations: the C
+    names it as the functions' argument and gives the Python right-hand side at random times
+    on both sides of the step."""
+    from engine_cases import msd_pd
+
+    model = msd_pd(backend="python").model
+    src = model.c_source()
+    assert "(t < 0.0)" in src.text  # the step of the reference, in time
+    lib = c_util.build(src.text, tmp_path)
+    P = np.array(model._P, dtype=float)
+    K = np.empty(max(1, src.n_constants))
+    assert lib.lgm_prepare(P, K) == 0
+    rng = np.random.default_rng(3)
+    W = np.array(src.warm_start)
+    u = np.zeros(max(1, len(src.inputs)))
+    for t in (-0.5, -1e-9, 0.0, 0.3, 2.0):
+        x = rng.standard_normal(model.n_states)
+        F = np.empty(model.n_states)
+        assert lib.lgm_rhs(t, x, u, P, K, W, F) == 0
+        assert _rel(F, model.rhs(t, x, u[: len(src.inputs)])) <= 1e-14
