@@ -63,6 +63,29 @@ def test_import_numerics_loads_no_scipy():
     assert r.stdout.strip() == "[]"
 
 
+def test_import_blocks_loads_no_networkx_until_a_diagram_is_closed(tmp_path):
+    """networkx is imported in the functions that sort signals (``lgraph.blocks.assemble``,
+    ``closedloop``, ``runtime``), not when ``lgraph.blocks`` is imported; closing a loop
+    (with the closed-loop memo off, so the assembly runs) reaches those imports."""
+    code = ("import sys, lgraph.blocks as b\n"
+            "print('networkx' in sys.modules)\n"
+            "d = b.Diagram('loop')\n"
+            "e, i = b.Sum('e', '+-'), b.Integrator('I')\n"
+            "d.connect(b.Constant('r', 1.0), e['u1'])\n"
+            "d.connect(i, e['u2'])\n"
+            "d.connect(e, i['u'])\n"
+            "xdot = d.build().equations.derivative('I.x')\n"
+            "print('networkx' in sys.modules, xdot)")
+    env = {**os.environ, "LGRAPH_CACHE_DIR": str(tmp_path), "LGRAPH_CLOSEDLOOP_CACHE": "0"}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT, env=env)
+    assert r.returncode == 0, r.stderr
+    before, after = r.stdout.strip().splitlines()
+    assert before == "False"
+    assert after == "True 1.0 - I.x"  # x' = r - x of the integrator in the loop
+
+
 def test_jacobians_for_the_integrators_with_scipy_sparse_imported_on_use():
     """The moved ``scipy.sparse`` import is reached: a banded Jacobian for odeint (LAPACK
     band storage, checked entry by entry) and a dense one from a sparse matrix.

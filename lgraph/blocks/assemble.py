@@ -26,9 +26,8 @@ check reports each strongly connected component with the blocks on it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import sympy as sp
 
 from lgraph.blocks.base import Block, BlockError, Exogenous, Port, SymbolicBlock
@@ -38,6 +37,9 @@ from lgraph.blocks.substitution import substitute
 from lgraph.equations.intermediates import Definition
 from lgraph.equations.state_equations import AlgebraicBlock, Output, State, StateEquations
 from lgraph.equations.state_equations import t as T
+
+if TYPE_CHECKING:  # pragma: no cover
+    import networkx as nx
 
 __all__ = ["Assembly", "ExoInput", "ShellBlock", "assemble", "substitute"]
 
@@ -91,6 +93,8 @@ def _node_name(n) -> str:
 
 class _Resolver:
     def __init__(self):
+        import networkx as nx  # here, not at the top: importing lgraph.blocks needs none
+
         self.defs: dict[sp.Symbol, sp.Expr] = {}
         self.deriv_of: dict[sp.Symbol, sp.Symbol] = {}
         self.rhs: dict[sp.Symbol, sp.Expr] = {}
@@ -440,6 +444,8 @@ def _unique(items: list[str]) -> list[str]:
 
 def _loops(g: nx.DiGraph, owner: dict[Any, str]) -> list[str]:
     """One problem per algebraic loop (strongly connected component with a cycle)."""
+    import networkx as nx
+
     out = []
     for comp in nx.strongly_connected_components(g):
         if len(comp) == 1:
@@ -481,6 +487,8 @@ def _sort_blocks(blocks: list[AlgebraicBlock],
                  through: dict[sp.Symbol, set[sp.Symbol]]) -> list[AlgebraicBlock]:
     """Algebraic blocks in dependency order (controllers may tie a block to a later one);
     ``through``: the unknowns behind each kept block output."""
+    import networkx as nx
+
     index = {z: k for k, b in enumerate(blocks) for z in b.unknowns}
     g = nx.DiGraph()
     g.add_nodes_from(range(len(blocks)))

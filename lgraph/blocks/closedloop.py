@@ -24,9 +24,8 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 import sympy as sp
 
@@ -42,6 +41,9 @@ from lgraph.numerics.loopcache import load_spec, store_spec
 from lgraph.numerics.regularize import DEFAULT_TRANSITION
 from lgraph.numerics.resolve import parameter_values
 from lgraph.numerics.result import SimulationResult
+
+if TYPE_CHECKING:  # pragma: no cover
+    import networkx as nx
 
 __all__ = ["ClosedLoop", "ClosedLoopModel"]
 
@@ -81,6 +83,8 @@ class ClosedLoop:
     """
 
     def __init__(self, diagram, assembly: Assembly):
+        import networkx as nx  # here, not at the top: importing lgraph.blocks needs none
+
         self.name = diagram.name
         self.diagram = diagram
         self.assembly = assembly

@@ -21,9 +21,8 @@ import math
 import time as _time
 from collections.abc import Mapping
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 
 from lgraph.numerics.errors import InputError, SimulationError
@@ -31,6 +30,9 @@ from lgraph.numerics.result import SimulationResult, SolverRecord, VariableInfo
 from lgraph.numerics.signals import InputSet, as_signal
 from lgraph.numerics.sim_progress import check_option, tracked
 from lgraph.numerics.simulate import integrate, time_grid
+
+if TYPE_CHECKING:  # pragma: no cover
+    import networkx as nx
 
 __all__ = ["add_signals", "run_shell", "sample_instants"]
 
@@ -84,6 +86,8 @@ def add_signals(res: SimulationResult, signals: Mapping,
 
 
 def _generations(graph: nx.DiGraph, blocks: list) -> list[list]:
+    import networkx as nx
+
     sub = graph.subgraph([b.name for b in blocks])
     by_name = {b.name: b for b in blocks}
     return [[by_name[n] for n in sorted(gen)] for gen in nx.topological_generations(sub)]
