@@ -276,15 +276,17 @@ def test_two_threads_simulating_one_model_give_the_serial_results(backend, case)
 
 # ---------------------------------------------------------------------------- the contract
 def _private_names() -> set[str]:
-    """Private attributes and methods of NumericModel and Run (from their source)."""
+    """Private attributes and methods of NumericModel (its base ModelLayout too) and Run (from
+    their source)."""
     import ast
     from pathlib import Path
 
     import lgraph.numerics.model as model_mod
+    import lgraph.numerics.model_layout as layout_mod
     import lgraph.numerics.run as run_mod
 
     names: set[str] = set()
-    for mod, cls in ((model_mod, "NumericModel"), (run_mod, "Run")):
+    for mod, cls in ((model_mod, "NumericModel"), (layout_mod, "ModelLayout"), (run_mod, "Run")):
         tree = ast.parse(Path(mod.__file__).read_text())
         (node,) = [n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == cls]
         for n in ast.walk(node):
@@ -308,7 +310,7 @@ def test_nothing_outside_the_model_reads_its_private_fields():
     private = _private_names()
     assert {"_spec", "_ns", "_P", "_K", "_own", "_fns", "_solver"} <= private
     root = Path(lgraph.__file__).parent
-    owners = {root / "numerics" / "model.py", root / "numerics" / "run.py"}
+    owners = {root / "numerics" / f for f in ("model.py", "model_layout.py", "run.py")}
     hits = []
     for path in sorted(root.rglob("*.py")):
         if path in owners:

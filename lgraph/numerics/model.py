@@ -11,12 +11,13 @@ from typing import Any
 import numpy as np
 
 from lgraph.constraints import violations
-from lgraph.numerics import diagnose, jit, vectors
+from lgraph.numerics import diagnose, jit
 from lgraph.numerics.blocks import BlockSolver
 from lgraph.numerics.derivcode import derivative_code
 from lgraph.numerics.errors import CompileError, NonFiniteError, ParameterError
 from lgraph.numerics.grid import solve_on_grid
 from lgraph.numerics.linear_split import jacobian_pattern, narrow_band
+from lgraph.numerics.model_layout import ModelLayout
 from lgraph.numerics.printer import vector_helpers
 from lgraph.numerics.resolve import parameter_values
 from lgraph.numerics.run import MATH_ERRORS, Run
@@ -36,7 +37,7 @@ def _fmt(names: Sequence[str], values: Sequence[float], limit: int = 24) -> str:
     return ", ".join(items)
 
 
-class NumericModel:
+class NumericModel(ModelLayout):
     """State equations compiled to fast scalar code.
 
     Built by :func:`lgraph.numerics.compile`. The right-hand side solves the algebraic blocks
@@ -304,10 +305,6 @@ class NumericModel:
         """Parameter values in :attr:`parameter_names` order."""
         return np.array([self._values[n] for n in self._spec.parameters], dtype=float)
 
-    @property
-    def parameter_names(self) -> tuple[str, ...]:
-        return self._spec.parameters
-
     def with_parameters(self, values: Mapping[str, float] | Sequence[float] | None = None,
                         **kwargs: float) -> NumericModel:
         """A model with some parameter values changed; shares the compiled code (no recompile).
@@ -341,61 +338,8 @@ class NumericModel:
         backend = self._requested if self._backend == "numba" else "python"
         return NumericModel(self._spec, new, _z=self._z0, backend=backend)
 
-    # ------------------------------------------------------------- metadata
-    @property
-    def name(self) -> str:
-        return self._spec.name
-
-    @property
-    def states(self) -> tuple[str, ...]:
-        return self._spec.states
-
-    @property
-    def state_units(self) -> tuple[str, ...]:
-        return self._spec.units
-
-    @property
-    def inputs(self) -> tuple[str, ...]:
-        return self._spec.inputs
-
-    @property
-    def input_derivatives(self) -> tuple[str, ...]:
-        return self._spec.input_derivatives
-
-    @property
-    def input_derivative_of(self) -> tuple[int, ...]:
-        """For each of :attr:`input_derivatives`, the index of its input in :attr:`inputs`."""
-        return self._spec.derivative_of
-
-    @property
-    def algebraic(self) -> tuple[str, ...]:
-        return self._spec.algebraic
-
-    @property
-    def outputs(self) -> tuple[str, ...]:
-        return tuple(o.symbol.name for o in self._spec.outputs)
-
-    @property
-    def output_info(self) -> tuple[Any, ...]:
-        """The :class:`lgraph.Output` records (element, variable, port, unit) in order."""
-        return self._spec.outputs
-
-    @property
-    def equations(self):
-        return self._spec.equations
-
-    @property
-    def numeric_equations(self):
-        return self._spec.numeric
-
-    @property
-    def regularized(self) -> bool:
-        return self._spec.regularized
-
-    @property
-    def transition(self) -> float | None:
-        return self._spec.transition
-
+    # ------------------------------------------------------------- compilation
+    # (names, vector order and equations: ModelLayout, lgraph/numerics/model_layout.py)
     @property
     def source(self) -> str:
         return self._spec.scalar_source
@@ -404,10 +348,6 @@ class NumericModel:
     def compiled_cache(self) -> dict:
         """A dict shared by every model of one compilation (item 8 of the contract)."""
         return self._spec.cache
-
-    @property
-    def n_states(self) -> int:
-        return len(self._spec.states)
 
     @property
     def compile_time(self) -> float:
@@ -428,22 +368,7 @@ class NumericModel:
             + f", {self._backend} right-hand side>"
         )
 
-    def state_index(self, name: str) -> int:
-        try:
-            return self._spec.states.index(name)
-        except ValueError:
-            raise KeyError(f"no state {name!r}; states are {list(self.states)}") from None
-
     # ------------------------------------------------------------- evaluation
-    def state_vector(self, x) -> list[float]:
-        """A state vector (list of floats) from a sequence or a mapping by name (others 0)."""
-        return vectors.state_vector(self, x)
-
-    def input_vector(self, u=None, t: float = 0.0) -> list[float]:
-        """Input values then input derivatives, from a mapping (name -> number or signal) or a
-        sequence (values, optionally followed by the derivatives; missing derivatives are 0)."""
-        return vectors.input_vector(self, u, t)
-
     def rhs(self, t: float, x, u=None) -> np.ndarray:
         """State derivatives ``x'`` at ``(t, x, u)``."""
         xv, uv = self.state_vector(x), self.input_vector(u, t)
