@@ -4,11 +4,11 @@ Each case is a fresh process, timed from outside (wall clock, the best and the m
 ``--repeat`` runs, the cases interleaved so that a drifting machine hits all alike): an empty
 Python, ``import sympy`` and ``import scipy.integrate`` (the floors lgraph stands on), then
 ``import lgraph``, importing a component (``lgraph.components.hydraulic``), ``import
-lgraph.numerics``, ``lgraph --version``, ``lgraph equations servo`` (warm memo) and ``lgraph
-equations`` of the shipped ``line_tank`` netlist. The table gives each case's ratio to
-``import sympy`` measured in the same run, the number of lgraph modules and whether scipy,
-numpy and networkx are loaded at the end of each, and the start-up targets (``lgraph
---version`` under 0.3 s, ``lgraph equations servo`` under 0.8 s, both on an idle 2-core
+lgraph.numerics``, ``import lgraph.blocks``, ``lgraph --version``, ``lgraph equations servo``
+(warm memo) and ``lgraph equations`` of the shipped ``line_tank`` netlist. The table gives
+each case's ratio to ``import sympy`` measured in the same run, the number of lgraph modules
+and whether scipy, numpy and networkx are loaded at the end of each, and the start-up targets
+(``lgraph --version`` under 0.3 s, ``lgraph equations servo`` under 0.8 s, both on an idle 2-core
 machine: on a loaded one read the ratios). The commands run as the ``lgraph`` script runs them
 (``from lgraph.cli import main``), in a process whose ``PYTHONPATH`` is the code under test,
 with bytecode cached as an installed package has it (a first, untimed pass of every case
@@ -43,8 +43,8 @@ CLI = ("import sys\nfrom lgraph.cli import main\ntry:\n    rc = main()\nexcept S
 #: Case -> target wall time on an idle 2-core machine.
 TARGETS = {"lgraph --version": 0.3, "lgraph equations servo": 0.8}
 #: The cases run with the baseline's code too.
-LGRAPH_CASES = ("import lgraph", "import lgraph.numerics", "lgraph --version",
-                "lgraph equations servo")
+LGRAPH_CASES = ("import lgraph", "import lgraph.numerics", "import lgraph.blocks",
+                "lgraph --version", "lgraph equations servo")
 
 
 def cases(folder: Path) -> dict[str, list[str]]:
@@ -57,6 +57,7 @@ def cases(folder: Path) -> dict[str, list[str]]:
         "import lgraph.components.hydraulic": [
             py, "-c", f"import lgraph.components.hydraulic; {PROBE}"],
         "import lgraph.numerics": [py, "-c", f"import lgraph.numerics; {PROBE}"],
+        "import lgraph.blocks": [py, "-c", f"import lgraph.blocks; {PROBE}"],
         "lgraph --version": [py, "-c", CLI, "--version"],
         "lgraph equations line_tank.toml": [py, "-c", CLI, "equations",
                                             str(folder / "line_tank.toml")],
