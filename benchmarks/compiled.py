@@ -139,13 +139,13 @@ def integration_only(model, x0, inputs):
     cv = cvode.prepare(model, inp) if WITH_CVODE else None
 
     def new_cvode():
-        D = cv.data(model, model.new_run(), 1e-9)
+        D = cv.data(model, model.new_run(), 1e-9, inputs=inp)
         Y, why, _ = cv.integrate(D, y0, TE, (0.0, T_END), inp.breakpoints, rtol=1e-6, atol=1e-9)
         assert Y is not None, why
         return Y
 
     def new():
-        D = cr.data(model, model.new_run(), 1e-9)
+        D = cr.data(model, model.new_run(), 1e-9, inputs=inp)
         Y, why, _ = cr.integrate(D, y0, TE, (0.0, T_END), inp.breakpoints, rtol=1e-6, atol=1e-9)
         assert Y is not None, why
         return Y
@@ -186,10 +186,38 @@ def kernel_calls(model, inputs, res, repeat: int = 20_000) -> dict[str, float]:
     out = {}
     for key, cr in (("numba kernel", compiled.prepare(model, inp, 1e-9)),
                     ("C kernel", cvode.prepare(model, inp))):
-        D = cr.data(model, model.new_run(), 1e-9)
+        D = cr.data(model, model.new_run(), 1e-9, inputs=inp)
         cr.on_grid(D, te[:10], Y[:10])
         out[key] = cpu(lambda cr=cr, D=D: cr.on_grid(D, te, Y))[0] / len(te)
     return out
+
+
+_FIRST_RUN = r"""
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import compiled as B
+model, x0, inputs, sim = B.servo_case()
+w0 = time.perf_counter()
+res = sim(engine="compiled")
+print(time.perf_counter() - w0, res.solver.method)
+"""
+
+
+def first_run(kernel: str) -> tuple[float, str]:
+    """Wall seconds of the first ``engine="compiled"`` run of the servo in a fresh process,
+    caches warm (run once before), with the ``kernel`` (``LGRAPH_COMPILED_KERNEL``)."""
+    import subprocess
+
+    from lgraph.numerics.compiled import KERNEL_ENV
+
+    env = {**os.environ, KERNEL_ENV: kernel}
+    here = str(Path(__file__).resolve().parent)
+    out = ""
+    for _ in range(2):  # the first fills the caches
+        out = subprocess.run([sys.executable, "-c", _FIRST_RUN, here], env=env, check=True,
+                             capture_output=True, text=True).stdout.strip().splitlines()[-1]
+    seconds, method = out.split(" ", 1)
+    return float(seconds), method
 
 
 #: Whether the CVODE engine is measured (``--no-cvode``: not; set in :func:`main`).
@@ -347,6 +375,9 @@ def main(argv=None) -> int:
           + "; ".join(f"{name}: {m['numba kernel run'] * 1e3:.2f} ms "
                       f"({m['numba kernel run'] / m['compiled']:.2f}x the C kernel's)"
                       for name, m, _ in rows))
+    firsts = [first_run(k) for k in ("c", "numba")]
+    print("first compiled run of the servo in a fresh process, caches warm (wall): "
+          + "; ".join(f"{m}: {sec:.3f} s" for sec, m in firsts))
     if WITH_CVODE:
         print(f"\n{'case':26s} | {'cvode':>7s} {'(integr.)':>9s} {'x RT':>6s} | {'today/cv':>8s} "
               f"{'py/cv':>6s} {'py/cv int':>9s} | {'cv/compiled':>11s} {'integr.':>7s} | "

@@ -95,3 +95,26 @@ def servo_open_loop(backend="numba"):
                      solve_for=list(nom.solve_for), guess=dict(nom.guess))
     step = {"P_s": op.u["P_s"], "i_sv": op.u["i_sv"] + 0.1 * system.settings()["i_N"]}
     return model, op, step
+
+
+def assert_runs_follow_their_inputs(engine: str) -> None:
+    """Runs of one model one after the other with other constant inputs and other source
+    numbers each give their own analytic RC response (the kernel is made once for the form
+    of the inputs: the numbers are data), and one kernel serves the sweep over a step's
+    amplitude and time."""
+    import lgraph
+    from lgraph.blocks import Step
+
+    model = rc("python" if engine == "cvode" else "numba")
+    t = np.linspace(0.0, 0.005, 11)
+    for v in (1.0, 2.0, -0.5):
+        res = lgraph.simulate(model, 0.005, inputs={"V_s": v}, t_eval=t, engine=engine,
+                              **TIGHT)
+        assert np.max(np.abs(capacitor_voltage(res) - v * (1.0 - np.exp(-t / 1e-3)))) < 1e-8
+    before = len(model.compiled_cache)
+    for amp, t0 in ((2.0, 0.001), (3.5, 0.002), (-1.0, 0.0015)):
+        res = lgraph.simulate(model, 0.005, inputs={"V_s": Step("s", amp, time=t0)},
+                              t_eval=t, engine=engine, **TIGHT)
+        want = np.where(t < t0, 0.0, amp * (1.0 - np.exp(-(t - t0) / 1e-3)))
+        assert np.max(np.abs(capacitor_voltage(res) - want)) < 1e-8, (amp, t0)
+    assert len(model.compiled_cache) == before + 1  # one kernel for the three steps

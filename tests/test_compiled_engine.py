@@ -18,6 +18,7 @@ from engine_cases import (
     EXAMPLES,
     MSD,
     TIGHT,
+    assert_runs_follow_their_inputs,
     capacitor_voltage,
     msd_pd,
     rc,
@@ -306,4 +307,25 @@ def test_the_kernel_is_c_where_a_compiler_is_found_else_numba(monkeypatch):
     assert compiled.kernel(rc()) == "numba" and compiled.kernel(rc("python")) is None
     with pytest.warns(RuntimeWarning, match=r"not compiled with numba.*no C compiler"):
         res = lgraph.simulate(rc("python"), 0.005, inputs={"V_s": 1.0}, engine="compiled")
+    assert res.solver.method == "odeint"
+
+
+def test_runs_with_other_input_values_follow_their_inputs():
+    assert_runs_follow_their_inputs("compiled")
+
+
+def test_an_input_the_c_kernel_cannot_print_goes_to_todays_path_with_a_note(kernel_choice):
+    """A Python-backend model has only the C kernel: an input without a C form (gamma) sends
+    the run to today's path with the note, not an error."""
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+
+    if kernel_choice != "c":
+        pytest.skip("the C kernel's case")
+    model = rc("python")
+    u = {"V_s": Source("u", sp.gamma(1 + T))}
+    with pytest.warns(RuntimeWarning, match=r"engine='compiled' runs this with "
+                      r"engine='scipy'.*C kernel of 'RC' cannot be built.*gamma"):
+        res = lgraph.simulate(model, 0.005, inputs=u, t_eval=6, engine="compiled")
     assert res.solver.method == "odeint"

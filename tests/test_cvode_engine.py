@@ -20,6 +20,7 @@ import pytest
 from engine_cases import (
     EXAMPLES,
     TIGHT,
+    assert_runs_follow_their_inputs,
     capacitor_voltage,
     msd_pd,
     rc,
@@ -269,6 +270,7 @@ def test_the_generated_kernel_compiles_without_a_warning(with_cvode, tmp_path):
     import c_util
 
     from lgraph.numerics.ckernel import CKernelRun
+    from lgraph.numerics.compiled_source import input_template
     from lgraph.numerics.signals import InputSet
 
     seen = []
@@ -283,8 +285,8 @@ def test_the_generated_kernel_compiles_without_a_warning(with_cvode, tmp_path):
     for model, inputs in cases:
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr("lgraph.numerics.cbuild.shared_library", capture)
-            CKernelRun(model, InputSet(model, inputs), cvode=with_cvode,
-                       libraries=cvode.LIBRARIES if with_cvode else ())
+            CKernelRun(model, input_template(InputSet(model, inputs)), cvode=with_cvode,
+                       libraries=cvode.libraries() if with_cvode else ())
     for k, text in enumerate(seen):
         src = tmp_path / f"k{k}.c"
         src.write_text(text, encoding="ascii")
@@ -293,3 +295,76 @@ def test_the_generated_kernel_compiles_without_a_warning(with_cvode, tmp_path):
                             "-Wno-unused-const-variable", "-fsyntax-only", str(src)],
                            capture_output=True, text=True, check=False)
         assert r.returncode == 0, r.stderr[:3000]
+
+
+def test_runs_with_other_input_values_follow_their_inputs():
+    assert_runs_follow_their_inputs("cvode")
+
+
+_TEXT_HASH = r"""
+import hashlib, sys
+sys.path.insert(0, sys.argv[1])
+from lgraph.cli.target import Target
+from lgraph.numerics.ckernel_source import range_code
+eqs, model = Target.open("servo-constrained").compile()
+print(hashlib.sha256(range_code(model).encode()).hexdigest(), range_code(model).count("rx_"))
+"""
+
+
+def test_the_generated_c_is_the_same_in_every_process():
+    """The library cache is keyed by the C text: it must not depend on Python's string-hash
+    seed (the servo's range checks read several states and parameters)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parents[1])
+    out = []
+    for seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        r = subprocess.run([sys.executable, "-c", _TEXT_HASH, root], capture_output=True,
+                           text=True, env=env, check=True)
+        out.append(r.stdout.split())
+    assert out[0] == out[1] and int(out[0][1]) >= 2
+
+
+def test_an_input_without_a_c_form_goes_to_todays_path_with_a_note():
+    import sympy as sp
+
+    from lgraph.equations.state_equations import t as T
+
+    model = rc("python")
+    u = {"V_s": Source("u", sp.gamma(1 + T))}  # no C function for gamma
+    old = lgraph.simulate(model, 0.005, inputs=u, t_eval=6)
+    with pytest.warns(RuntimeWarning, match=r"engine='cvode' runs this with engine='scipy'.*"
+                      r"cannot build 'RC'.*gamma"):
+        new = lgraph.simulate(model, 0.005, inputs=u, t_eval=6, engine="cvode")
+    assert new.solver.method == "odeint"
+    assert np.array_equal(new[model.states[0]], old[model.states[0]])
+
+
+def test_a_cached_library_that_cannot_be_loaded_is_built_again(tmp_path, monkeypatch):
+    """A cached library whose linked libraries moved cannot be loaded: it is compiled again
+    (and the new one stored), not an error."""
+    from lgraph.numerics import cbuild
+
+    monkeypatch.setenv("LGRAPH_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(cbuild, "_LOADED", {})
+    text = "int lgx_seven(void) { return 7; }\n"
+    assert cbuild.shared_library(text, what="probe").lgx_seven() == 7
+    real_load, calls = cbuild._load, []
+
+    def load(data, key):
+        calls.append(key)
+        if len(calls) == 1:
+            raise OSError("libsundials_cvode.so.6: cannot open shared object file")
+        return real_load(data, key)
+
+    compiled = []
+    real_compile = cbuild._compile
+    monkeypatch.setattr(cbuild, "_load", load)
+    monkeypatch.setattr(cbuild, "_compile", lambda *a: compiled.append(1) or real_compile(*a))
+    monkeypatch.setattr(cbuild, "_LOADED", {})
+    assert cbuild.shared_library(text, what="probe").lgx_seven() == 7
+    assert len(calls) == 2 and compiled == [1]

@@ -10,7 +10,8 @@ Two corpora, each case with its expected outcome:
   the right numbers.
 
 Payloads try to create a marker file; every case checks that it does not exist. Every case
-runs under a 10 s alarm (a bound on the work, not a speed measurement).
+runs under a 10 s CPU-time alarm (a bound on the work, not a speed measurement; a 60 s
+wall-clock alarm catches a hang that does no work).
 """
 
 from __future__ import annotations
@@ -41,23 +42,35 @@ HOSTILE = Path(__file__).parent / "hostile"
 LIMIT_S = 10
 
 
+#: The wall-clock guard against a block that hangs without working (waiting, sleeping).
+HANG_S = 60
+
+
 @contextlib.contextmanager
 def bounded(seconds: int = LIMIT_S):
-    """Fail (instead of hanging) if the block runs longer than ``seconds``."""
+    """Fail (instead of hanging) if the block uses more than ``seconds`` of CPU time (the
+    bound on the work: a loaded machine does not make it fail) or more than :data:`HANG_S`
+    of wall time."""
     if not hasattr(signal, "SIGALRM") or threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def stop(signum, frame):
-        raise TimeoutError(f"took longer than {seconds} s")
+        what = "CPU" if signum == signal.SIGPROF else "wall-clock"
+        limit = seconds if signum == signal.SIGPROF else HANG_S
+        raise TimeoutError(f"took longer than {limit} s of {what} time")
 
     old = signal.signal(signal.SIGALRM, stop)
-    signal.alarm(seconds)
+    old_prof = signal.signal(signal.SIGPROF, stop)
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    signal.alarm(HANG_S)
     try:
         yield
     finally:
         signal.alarm(0)
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.signal(signal.SIGALRM, old)
+        signal.signal(signal.SIGPROF, old_prof)
 
 
 @pytest.fixture

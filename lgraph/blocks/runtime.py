@@ -243,9 +243,15 @@ def _compiled_segment(clm, sh: _Shell, atol_v, options: dict, engine: str = "com
     if why:
         compiled.note(why, engine=engine)
         return None
-    cr = compiled.prepare(clm.model, sh.inset, atol_v, integrated=sh.nc, held=held)
+    from lgraph.numerics.compiled import KernelError
+
+    try:
+        cr = compiled.prepare(clm.model, sh.inset, atol_v, integrated=sh.nc, held=held)
+    except KernelError as exc:  # no kernel for these inputs: today's path, noted
+        compiled.note([str(exc)], engine=engine)
+        return None
     step = {k: options[k] for k in ("max_step", "first_step", "jacobian")}
-    D = cr.data(clm.model, sh.run, atol_v, **step)
+    D = cr.data(clm.model, sh.run, atol_v, inputs=sh.inset, **step)
     return compiled.shell_segment(cr, D, [(k, sh.inset.signals[k]) for k in held]), cr, D
 
 

@@ -9,9 +9,11 @@ is loaded is never a file another user could have written:
   checked, private folder chain) as an authenticated entry (:meth:`lgraph.cachedir.Folder.store`:
   an HMAC with the user's key over its name and bytes); an entry whose code does not match
   is a miss, never loaded, and is replaced;
-- the bytes are loaded from an anonymous in-memory file (Linux ``memfd_create``, opened by
-  its ``/proc/self/fd`` path), else from a fresh private temporary folder, deleted after
-  loading. Nothing is loaded from a path in the cache.
+- the bytes are loaded from an anonymous in-memory file (Linux ``memfd_create``, close on
+  exec, opened by its ``/proc/self/fd`` path), else from a fresh private temporary folder,
+  deleted after loading. Nothing is loaded from a path in the cache;
+- an entry is stored only after it loaded; a cached library the loader refuses (a library it
+  links moved or was updated) is deleted and compiled again.
 
 The cache key is the SHA-256 of the text, the compiler's path and its flags: a changed text,
 compiler or flag is a new entry. Without a usable cache the library is compiled each time.
@@ -94,7 +96,7 @@ def shared_library(text: str, *, what: str, libraries: Sequence[str] = (),
     """
     cc = find_compiler()
     if cc is None:
-        raise CompileError(f"{what}: no C compiler (cc or gcc) was found on the PATH; "
+        raise CompileError(f"no C compiler (cc or gcc) was found on the PATH for {what}; "
                            "install one (Debian: apt install gcc)")
     flags = [*FLAGS, *(f"-l{lib}" for lib in libraries), "-lm"]
     key = hashlib.sha256("\0".join([text, cc, *flags]).encode()).hexdigest()[:32]
@@ -102,10 +104,20 @@ def shared_library(text: str, *, what: str, libraries: Sequence[str] = (),
         lib = _LOADED.get(key)
         if lib is None:
             data = _cached(key)
-            if data is None:
+            if data is not None:
+                try:
+                    lib = _load(data, key)
+                except OSError:  # e.g. a library it links was moved or updated: build again
+                    _drop(key)
+            if lib is None:
                 data = _compile(text, cc, flags, what, include)
-                _store(key, data)
-            lib = _load(data, key)
+                try:
+                    lib = _load(data, key)
+                except OSError as exc:
+                    raise CompileError(f"{what} was compiled but cannot be loaded: {exc} (are "
+                                       "the libraries it links on the loader's path, "
+                                       "LD_LIBRARY_PATH?)") from exc
+                _store(key, data)  # only what loaded
             _LOADED[key] = lib
     return lib
 
@@ -120,16 +132,17 @@ def _compile(text: str, cc: str, flags: list[str], what: str, include: str | Non
             r = subprocess.run([cc, "-fsyntax-only", str(probe)], capture_output=True,
                                text=True, check=False)
             if r.returncode != 0:
-                raise CompileError(f"{what}: the header <{include}> is not found by {cc}; "
+                raise CompileError(f"the header <{include}> of {what} is not found by {cc}; "
                                    "install SUNDIALS' development files (Debian: apt install "
                                    "libsundials-dev; conda: conda install sundials)")
         r = subprocess.run([cc, *flags[:len(FLAGS)], str(src), "-o", str(out),
                             *flags[len(FLAGS):]], capture_output=True, text=True,
                            check=False)
         if r.returncode != 0:
-            lines = (r.stderr or r.stdout).strip().splitlines()[:12]
-            raise CompileError(f"{what}: {cc} could not compile the generated C:\n"
-                               + "\n".join(lines))
+            lines = (r.stderr or r.stdout).strip().splitlines()
+            first = next((ln for ln in lines if "error" in ln), lines[0] if lines else "")
+            raise CompileError(f"{cc} could not compile {what}: {first.strip()}\n"
+                               + "\n".join(lines[:12]))
         return out.read_bytes()
 
 
@@ -141,6 +154,13 @@ def _cached(key: str) -> bytes | None:
         return folder.load(f"{key}.so")
 
 
+def _drop(key: str) -> None:
+    folder = cachedir.open_folder("clib", "C library cache")
+    if folder is not None:
+        with folder:
+            folder.remove(f"{key}.so")
+
+
 def _store(key: str, data: bytes) -> None:
     folder = cachedir.open_folder("clib", "C library cache")
     if folder is not None:
@@ -149,23 +169,29 @@ def _store(key: str, data: bytes) -> None:
 
 
 def _load(data: bytes, key: str) -> ctypes.CDLL:
-    """Load the library's bytes from an anonymous file (or a private temporary folder)."""
+    """Load the library's bytes from an anonymous file (or, where that cannot be had, a
+    private temporary folder); OSError if the loader refuses it (a library it links is
+    missing)."""
     memfd = getattr(os, "memfd_create", None)
     if memfd is not None and sys.platform.startswith("linux"):
-        fd = memfd(f"lgraph-{key[:12]}", 0)
         try:
-            view = memoryview(data)
-            while view:
-                view = view[os.write(fd, view):]
-            lib = ctypes.CDLL(f"/proc/self/fd/{fd}")
-        except BaseException:
-            os.close(fd)
-            raise
-        # kept open: the loader knows a library by its path, and a closed descriptor's
-        # number (hence path) could name another library later
-        _FDS.append(fd)
-        return lib
-    with tempfile.TemporaryDirectory(prefix="lgraph-so-") as tmp:  # pragma: no cover
+            fd = memfd(f"lgraph-{key[:12]}", getattr(os, "MFD_CLOEXEC", 1))
+        except OSError:  # no memfd here (a sandbox): the folder below
+            fd = -1
+        if fd >= 0:
+            try:
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(fd, view):]
+                lib = ctypes.CDLL(f"/proc/self/fd/{fd}")
+            except OSError:  # no /proc, or a missing dependency: the folder below tells
+                os.close(fd)
+            else:
+                # kept open: the loader knows a library by its path, and a closed
+                # descriptor's number (hence path) could name another library later
+                _FDS.append(fd)
+                return lib
+    with tempfile.TemporaryDirectory(prefix="lgraph-so-") as tmp:
         path = Path(tmp) / f"lgraph-{key[:12]}.so"
         path.write_bytes(data)
         return ctypes.CDLL(str(path))

@@ -5,8 +5,9 @@ compiled into one shared library (:mod:`lgraph.numerics.ckernel_source`,
 :class:`CKernelRun` builds the library and holds what both solvers need (the data vector,
 the constants from the parameters, the algebraic unknowns on the output grid);
 :class:`CLsodaRun` gives its right-hand side to numbalsoda's LSODA (``engine="compiled"``,
-chosen over the numba kernel where a C compiler is found: the C kernel costs a half to a third
-of the numba cfunc per call, ``benchmarks/compiled.py``), and
+chosen over the numba kernel where a C compiler is found: per call the C kernel costs the
+same as the numba cfunc on the servo and less than half of it on the Fig. 6b loops,
+``benchmarks/compiled.py``), and
 :class:`lgraph.numerics.cvode.CvodeRun` integrates with CVODE inside the library
 (``engine="cvode"``).
 
@@ -56,12 +57,11 @@ class CKernelRun(SegmentRun):
     :data:`lgraph.numerics.ckernel_source.TAIL`.
     """
 
-    def __init__(self, model, inputs, integrated: int | None = None,
+    def __init__(self, model, template, integrated: int | None = None,
                  held: tuple[int, ...] = (), *, scaled: bool = False, cvode: bool = False,
                  libraries: tuple[str, ...] = ()):
         from lgraph.numerics.cbuild import shared_library
         from lgraph.numerics.ckernel_source import TAIL, input_code, kernel_text, range_code
-        from lgraph.numerics.compiled_source import input_exprs
 
         src = model.compiled_cache.get("c_source")
         if src is None:
@@ -78,18 +78,19 @@ class CKernelRun(SegmentRun):
         ou = of + n
         op = ou + nu
         ok = op + len(src.parameters)
-        ow = ok + src.n_constants
+        oc = ok + src.n_constants
+        ow = oc + len(template.values)
         nd = ow + src.n_warm
-        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ox=ox, of=of, ou=ou, op=op, ok=ok, ow=ow,
-                           nd=nd)
+        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ox=ox, of=of, ou=ou, op=op, ok=ok, oc=oc,
+                           ow=ow, nd=nd)
+        self.template, self.template_held = template, tuple(held)
         self.tail = nd
         self.nd = nd + len(TAIL)
         self.nz = len(model.algebraic)
         self.scaled = scaled
-        text_u, self.constant_inputs = input_code(input_exprs(inputs, held))
-        text = kernel_text(src.text, text_u, range_code(model), self.layout, nz=self.nz,
-                           n_tail_at=nd, cvode=cvode)
-        lib = shared_library(text, what=f"{model.name!r} (C kernel)", libraries=libraries)
+        text = kernel_text(src.text, input_code(template), range_code(model), self.layout,
+                           nz=self.nz, n_tail_at=nd, cvode=cvode)
+        lib = shared_library(text, what="the generated C", libraries=libraries)
         self._grid = lib.lgr_grid
         self._grid.argtypes = [ct.c_int, _DP, _DP, _DP, _DP, _DP]
         self._grid.restype = None
@@ -100,22 +101,23 @@ class CKernelRun(SegmentRun):
         self.warm_size = src.n_warm
         self.library = lib  # kept alive with the run
 
-    def data(self, model, run, atol, *, max_step: float | None = None,
+    def data(self, model, run, atol, *, inputs, max_step: float | None = None,
              first_step: float | None = None, jacobian: bool = True) -> np.ndarray:
         """A fresh data vector for one run of ``model`` (its parameter values, the C
-        flavour's constants from them), ``run``'s warm starts, the scale slots (``atol``
-        where the states are scaled, else 1) and CVODE's options."""
+        flavour's constants from them), ``inputs`` (this run's constant inputs and the
+        numbers of its sources), ``run``'s warm starts, the scale slots (``atol`` where the
+        states are scaled, else 1) and CVODE's options."""
         L = self.layout
         D = np.zeros(self.nd)
         D[L["oa"]: L["ox"]] = atol if self.scaled else 1.0
-        D[L["ou"]: L["op"]] = self.constant_inputs
+        self.fill_inputs(D, inputs)
         P = np.ascontiguousarray(model.parameter_vector, dtype=float)
         D[L["op"]: L["ok"]] = P
         K = np.zeros(max(self.n_constants, 1))
         if self._prepare(_ptr(P), _ptr(K)) != 0:
             raise ParameterError(f"{model.name!r}: a constant of the parameters is not "
                                  "defined (a math domain error in the C flavour)")
-        D[L["ok"]: L["ow"]] = K[: self.n_constants]
+        D[L["ok"]: L["oc"]] = K[: self.n_constants]
         W = np.asarray(run.W, dtype=float)
         if len(W) != self.warm_size:  # pragma: no cover - one warm layout for all flavours
             raise SimulationError("internal: the C flavour's warm starts differ")
@@ -144,9 +146,9 @@ class CLsodaRun(CKernelRun):
 
     method = METHOD_C
 
-    def __init__(self, model, inputs, scaled: bool, integrated: int | None = None,
+    def __init__(self, model, template, scaled: bool, integrated: int | None = None,
                  held: tuple[int, ...] = ()):
-        super().__init__(model, inputs, integrated, held, scaled=scaled)
+        super().__init__(model, template, integrated, held, scaled=scaled)
         self.address = ct.cast(self.library.lgr_lsoda_f, ct.c_void_p).value
 
     def _drive(self, z, times, D, rtol, atol, mxstep):

@@ -36,7 +36,7 @@ of the entry points are fixed text.
 
 from __future__ import annotations
 
-import math
+import re
 
 import sympy as sp
 
@@ -52,26 +52,28 @@ TAIL = ("n_steps", "n_rhs_cvode", "n_jac", "n_lu", "max_step", "first_step", "no
 _TIME = sp.Symbol("s_t")
 
 
-def input_code(exprs: list) -> tuple[str, list[float]]:
-    """``lgr_u`` filling ``U`` with the time-varying ``exprs`` (sympy expressions of ``t``;
-    ``nan`` for an input the caller sets), and the values of the constant ones (``nan``
-    where ``lgr_u`` writes or the caller sets)."""
+def input_code(template) -> str:
+    """``lgr_u`` filling ``U`` with the time-varying inputs of ``template``
+    (:class:`lgraph.numerics.compiled_source.InputTemplate`) from the time and the lifted
+    numbers ``C`` (the constant and held slots are data the caller writes)."""
     from lgraph.equations.state_equations import t as T
+    from lgraph.numerics.compiled_source import constant_symbol
 
-    pr = CPrinter({_TIME: "s_t"})
-    lines = ["static int lgr_u(double s_t, double *U) {", "    int _e = 0;"]
-    const = []
-    for k, e in enumerate(exprs):
-        e = e.xreplace({T: _TIME})
-        if e.free_symbols:
-            lines.append(f"    U[{k}] = {pr.doprint(e)};")
-            const.append(math.nan)
-        elif e is sp.nan:
-            const.append(math.nan)
-        else:
-            const.append(float(e))
-    lines += ["    (void)s_t; (void)U;", "    return _e ? LG_MATH : 0;", "}", ""]
-    return "\n".join(lines), const
+    names = {_TIME: "s_t"}
+    loads = []
+    for j in range(len(template.values)):
+        names[constant_symbol(j)] = f"ic_{j}"
+        loads.append(f"    const double ic_{j} = C[{j}];")
+    pr = CPrinter(names)
+    body = []
+    for k, e in enumerate(template.exprs):
+        if e is not None:
+            body.append(f"    U[{k}] = {pr.doprint(e.xreplace({T: _TIME}))};")
+    used = set(re.findall(r"\bic_\d+\b", "\n".join(body)))
+    lines = ["static int lgr_u(double s_t, double *U, const double *C) {", "    int _e = 0;",
+             *(ln for ln in loads if ln.split()[2] in used), *body,
+             "    (void)s_t; (void)U; (void)C;", "    return _e ? LG_MATH : 0;", "}", ""]
+    return "\n".join(lines)
 
 
 #: A declared range in generated C: the test of its value ``v``.
@@ -95,7 +97,7 @@ def range_code(model) -> str:
         if c.kind not in _TESTS or not set(used) <= set(slots):
             continue
         table = {}
-        for s in c.expr.free_symbols:
+        for s in sorted(c.expr.free_symbols, key=lambda s: s.name):
             vec, i = slots[s.name]
             if vec == "":
                 table[s] = _TIME
@@ -125,6 +127,7 @@ _CORE = r"""
 #define LGR_OU @OU@
 #define LGR_OP @OP@
 #define LGR_OK @OK@
+#define LGR_OC @OC@
 #define LGR_OW @OW@
 #define LGR_OT @OT@
 
@@ -141,7 +144,7 @@ static int lgr_eval(double t, const double *z, double *dz, double *D) {
     for (i = 0; i < LGR_M; i++) x[i] = z[i] * D[LGR_OA + i];
     D[1] += 1.0;
     D[3] = t;
-    st = lgr_u(t, U);
+    st = lgr_u(t, U, D + LGR_OC);
     if (st == 0) st = lgm_rhs(t, x, U, D + LGR_OP, D + LGR_OK, D + LGR_OW, F);
     if (st == 0) for (i = 0; i < LGR_M; i++) if (!lg_finite(F[i])) st = LG_NONFINITE;
     st = lgr_status(st);
@@ -170,7 +173,7 @@ void lgr_grid(int nt, const double *te, const double *Y, double *D, double *G, d
     int i, j, k, st;
     for (k = 0; k < nt; k++) {
         for (i = 0; i < LGR_M; i++) x[i] = Y[k * LGR_M + i];
-        st = lgr_u(te[k], U);
+        st = lgr_u(te[k], U, D + LGR_OC);
         if (st == 0) st = lgm_rhs(te[k], x, U, D + LGR_OP, D + LGR_OK, D + LGR_OW, F);
         for (j = 0; j < @NZ@; j++) G[k * @NZ@ + j] = st == 0 ? D[LGR_OW + j] : NAN;
         for (j = 0; j < @NU@; j++) UG[k * @NU@ + j] = U[j];
@@ -209,7 +212,7 @@ static int lgr_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix Jm, void *u
     (void)fy; (void)t1; (void)t2; (void)t3;
     if (D[0] != 0.0) return -1;
     for (i = 0; i < LGR_M; i++) x[i] = z[i];
-    st = lgr_u(t, U);
+    st = lgr_u(t, U, D + LGR_OC);
     if (st == 0) st = lgm_jac(t, x, U, D + LGR_OP, D + LGR_OK, D + LGR_OW, J);
     if (st == 0) for (i = 0; i < LGR_N * LGR_N; i++) if (!lg_finite(J[i])) st = LG_NONFINITE;
     if (st != 0) {
@@ -241,7 +244,11 @@ int lgr_segment(const double *z0, int nt, const double *times, double *D, double
 #else
     flag = SUNContext_Create(NULL, &ctx);
 #endif
-    if (flag != 0 || J == NULL) { free(J); return -100; }
+    if (flag != 0 || J == NULL) {
+        free(J);
+        if (ctx != NULL) SUNContext_Free(&ctx);
+        return -100;
+    }
 #if SUNDIALS_VERSION_MAJOR >= 7
     SUNContext_ClearErrHandlers(ctx);
 #endif
@@ -301,7 +308,8 @@ def kernel_text(model_c: str, inputs_c: str, ranges_c: str, layout: dict, *, nz:
     ``cvode``, the CVODE driver too (it includes SUNDIALS' headers)."""
     L = layout
     values = dict(N=L["n"], M=L["m"], OA=L["oa"], OX=L["ox"], OF=L["of"], OU=L["ou"],
-                  OP=L["op"], OK=L["ok"], OW=L["ow"], OT=n_tail_at, NZ=nz, NU=L["nu"])
+                  OP=L["op"], OK=L["ok"], OC=L["oc"], OW=L["ow"], OT=n_tail_at, NZ=nz,
+                  NU=L["nu"])
     text = _CORE + (_CVODE if cvode else "")
     for k, v in values.items():
         text = text.replace(f"@{k}@", str(int(v)))

@@ -74,10 +74,16 @@ from lgraph.numerics.compiled_ranges import (  # noqa: F401  (re-exported)
     integrate_refusing,
     stall_report,
 )
-from lgraph.numerics.compiled_source import TEMPLATE, input_source, range_source
+from lgraph.numerics.compiled_source import (
+    TEMPLATE,
+    input_source,
+    input_template,
+    range_source,
+)
 from lgraph.numerics.errors import SimulationError
 
-__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "SegmentRun", "available",
+__all__ = ["ENGINES", "METHOD", "CompiledRun", "HandBack", "KernelError", "SegmentRun",
+           "available",
            "engine_module", "integrate_refusing", "kernel", "prepare", "shell_segment",
            "stall_report", "unsupported"]
 
@@ -142,6 +148,10 @@ class SegmentRun:
     unchecked = 4
     layout: dict[str, int]
     scaled = False
+    #: The form of the inputs the kernel was made for (:func:`input_template`).
+    template: Any = None
+    #: The inputs the caller sets before each segment (a closed loop's held outputs).
+    template_held: tuple[int, ...] = ()
 
     def _drive(self, z, times, D, rtol, atol, mxstep) -> tuple[np.ndarray, bool, bool | None]:
         """``(rows, ok, stalled)`` of one segment through ``times`` (rows not reached are
@@ -151,6 +161,16 @@ class SegmentRun:
     def record(self, D: np.ndarray, calls: float) -> dict[str, Any]:
         """The solver record's counts of a run whose last data vector is ``D``."""
         return record(calls)
+
+    def fill_inputs(self, D: np.ndarray, inputs) -> None:
+        """Write this run's constant inputs and the numbers of its sources into ``D`` (the
+        kernel was made for inputs of the same form: :attr:`template`'s key)."""
+        tpl = input_template(inputs, self.template_held)
+        if tpl.key != self.template.key:  # pragma: no cover - prepare keys on the form
+            raise SimulationError("internal: the inputs' form differs from the kernel's")
+        L = self.layout
+        D[L["ou"]: L["ou"] + L["nu"]] = tpl.constants
+        D[L["oc"]: L["ow"]] = tpl.values
 
     def integrate(self, D: np.ndarray, y0, te: np.ndarray, t_span, breakpoints, *, rtol,
                   atol, stalled: Any = None, refuse: Any = None, mxstep: int = MXSTEP
@@ -232,7 +252,7 @@ class CompiledRun(SegmentRun):
     runs), the state scratch, inputs, parameters, constants and warm starts.
     """
 
-    def __init__(self, model, inputs, scaled: bool, integrated: int | None = None,
+    def __init__(self, model, template, scaled: bool, integrated: int | None = None,
                  held: tuple[int, ...] = ()):
         import numba
 
@@ -254,9 +274,11 @@ class CompiledRun(SegmentRun):
         ou = of + n
         op = ou + nu
         ok = op + nP
-        ow = ok + nK
+        oc = ok + nK
+        ow = oc + len(template.values)
         nd = ow + nW
-        src_u, self.constant_inputs = input_source(inputs, held)
+        src_u = input_source(template)
+        self.template, self.template_held = template, tuple(held)
         kernel = model.compiled_rhs()
         # the generated text names the kernel's equations (its module is cached by its text)
         mod_name = hashlib.sha256(model.source.encode()).hexdigest()[:24]
@@ -264,7 +286,7 @@ class CompiledRun(SegmentRun):
             kernel=mod_name, inputs=src_u, ranges=range_source(model), nd=nd, n=n, m=m,
             ox=ox, ox_end=ox + n, of=of, of_end=of + n, ou=ou,
             ou_end=ou + nu, nu=nu, nz=len(model.algebraic), op=op, op_end=op + nP, ok=ok,
-            ok_end=ok + nK, ow=ow, ow_end=nd,
+            ok_end=ok + nK, oc=oc, oc_end=ow, ow=ow, ow_end=nd,
             scale_in=f" * D[{oa} + i]" if scaled else "",
             scale_out=f" / D[{oa} + i]" if scaled else "")
         module, in_file = jit._load(text, f"{model.name} (compiled engine)")
@@ -278,24 +300,24 @@ class CompiledRun(SegmentRun):
         self._grid = numba.njit(cache=in_file, error_model="python")(module._grid)
         self.nz = len(model.algebraic)
         self.address = self.cfunc.address
-        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ox=ox, of=of, ou=ou, op=op, ok=ok, ow=ow,
-                           nd=nd)
+        self.layout = dict(n=n, m=m, nu=nu, oa=oa, ox=ox, of=of, ou=ou, op=op, ok=ok, oc=oc,
+                           ow=ow, nd=nd)
         self.scaled = scaled
 
-    def data(self, model, run, atol, *, max_step: float | None = None,
+    def data(self, model, run, atol, *, inputs, max_step: float | None = None,
              first_step: float | None = None, jacobian: bool = True) -> np.ndarray:
-        """A fresh data vector for one run of ``model`` (its parameter values) and ``run``'s
-        warm starts. ``max_step``, ``first_step``, ``jacobian``: numbalsoda's LSODA has
-        none of these options (:func:`unsupported` sends runs that set them to today's
-        path)."""
+        """A fresh data vector for one run of ``model`` (its parameter values), ``inputs``
+        (this run's constant inputs and the numbers of its sources) and ``run``'s warm
+        starts. ``max_step``, ``first_step``, ``jacobian``: numbalsoda's LSODA has none of
+        these options (:func:`unsupported` sends runs that set them to today's path)."""
         del max_step, first_step, jacobian
         L = self.layout
         D = np.zeros(L["nd"])
         if self.scaled:
             D[L["oa"]: L["oa"] + L["m"]] = atol
-        D[L["ou"]: L["ou"] + L["nu"]] = self.constant_inputs
+        self.fill_inputs(D, inputs)
         D[L["op"]: L["ok"]] = model.parameter_vector
-        D[L["ok"]: L["ow"]] = model.derived_constants
+        D[L["ok"]: L["oc"]] = model.derived_constants
         D[L["ow"]:] = run.W
         return D
 
@@ -355,9 +377,11 @@ def kernel(model, choice: str = "auto") -> str | None:
     compiled with numba; None: neither. ``choice`` ``"c"`` or ``"numba"`` asks for one
     (None where it cannot be had).
 
-    The C kernel is preferred by measurement: per call it costs 0.10-0.20 us against the
-    numba cfunc's 0.20-0.50 us on the servo and the Fig. 6b loops (``benchmarks/compiled.py``),
-    and its algebraic blocks have the fallback solvers in C, so fewer runs are handed back.
+    The C kernel is preferred by measurement (``benchmarks/compiled.py``): per call it costs
+    the same as the numba cfunc on the servo (0.09 us) and 0.42-0.47 of it on the Fig. 6b
+    loops, whole runs take 0-6 % less time; it needs no numba compilation of the model, and
+    its algebraic blocks have the fallback solvers in C, so fewer runs are handed back. Its
+    cost: the C text is generated once per process (0.2 s wall on the servo, cached library).
     The environment variable :data:`KERNEL_ENV` (``c`` or ``numba``; empty or ``auto``: the
     choice above) sets the ``"auto"`` choice, for comparisons.
     """
@@ -388,19 +412,14 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
     many states (the others are zero: a closed loop's probes); ``held``: inputs set by the
     caller before each segment (a closed loop's held outputs). Where the C kernel cannot be
     built (the compiler fails), a numba model takes the numba kernel, with a warning."""
-    from lgraph.numerics.signals import symbolic_form
-
     which = kernel(model, kernel_choice)
     if which is None:
         raise SimulationError(f"model {model.name!r} has no {kernel_choice} kernel for the "
                               "compiled engine (see lgraph.numerics.compiled.kernel)")
     scaled = np.ndim(atol) != 0
-    forms = []
-    for k, sig in enumerate(inputs.signals):
-        e = None if k in held else symbolic_form(sig)
-        forms.append("held" if k in held else "const" if not e.free_symbols else str(e))
-    key = ("compiled_engine", which, tuple(forms), tuple(inputs.derivative_of), scaled,
-           integrated)
+    template = input_template(inputs, held)
+    key = ("compiled_engine", which, template.key, tuple(inputs.derivative_of), scaled,
+           integrated, tuple(held))
     cache = model.compiled_cache
     hit = cache.get(key)
     if hit is None:
@@ -408,33 +427,43 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
         with _LOCK:
             hit = cache.get(key)
             if hit is None:
-                hit = _make(model, inputs, scaled, integrated, tuple(held), which,
+                hit = _make(model, template, scaled, integrated, tuple(held), which,
                             kernel_choice)
                 cache[key] = hit
     return hit
 
 
-def _make(model, inputs, scaled, integrated, held, which, kernel_choice) -> SegmentRun:
+def _make(model, template, scaled, integrated, held, which, kernel_choice) -> SegmentRun:
     from lgraph.numerics.errors import CompileError
 
     if which == "c":
         from lgraph.numerics.ckernel import CLsodaRun
 
         try:
-            return CLsodaRun(model, inputs, scaled, integrated, held)
+            return CLsodaRun(model, template, scaled, integrated, held)
         except CompileError as exc:
             if kernel_choice == "c" or kernel(model, "numba") is None:
-                raise SimulationError(f"the compiled engine cannot build the C kernel of "
-                                      f"{model.name!r}: {exc}; use engine='scipy'") from exc
-            warnings.warn(f"the C kernel of {model.name!r} could not be built ({exc}); the "
-                          "compiled engine uses its numba kernel", RuntimeWarning,
-                          stacklevel=4)
+                raise KernelError(f"the C kernel of {model.name!r} cannot be built: "
+                                  f"{_first_line(exc)}") from exc
+            warnings.warn(f"the C kernel of {model.name!r} cannot be built "
+                          f"({_first_line(exc)}); the compiled engine uses its numba kernel",
+                          RuntimeWarning, stacklevel=4)
     try:
-        return CompiledRun(model, inputs, scaled, integrated, held)
+        return CompiledRun(model, template, scaled, integrated, held)
     except Exception as exc:  # numba's coverage of the generated input code
-        raise SimulationError(
-            f"the compiled engine cannot compile {model.name!r} with these "
-            f"inputs: {exc}; use engine='scipy'") from exc
+        raise KernelError(f"the numba kernel of {model.name!r} cannot be compiled with "
+                          f"these inputs: {_first_line(exc)}") from exc
+
+
+class KernelError(SimulationError):
+    """A compiled engine cannot build the kernel of a run (the compiler fails, an input has
+    no compiled form): the run goes to today's path with a note."""
+
+
+def _first_line(exc: BaseException) -> str:
+    """The first line of an error's message (a compiler's output can be long)."""
+    lines = str(exc).strip().splitlines()
+    return (lines[0] if lines else type(exc).__name__)[:300]
 
 
 class HandBack(Exception):

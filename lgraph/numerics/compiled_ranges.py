@@ -71,7 +71,7 @@ def integrate_refusing(cr: CompiledRun, D: np.ndarray, y0, te: np.ndarray, t_spa
     :func:`lgraph.numerics.compiled.prepare`, ``refuse`` raising the run's RangeError):
 
     >>> Y, why, y_end, D, calls = integrate_refusing(  # doctest: +SKIP
-    ...     cr, cr.data(model, run, 1e-9), y0, te, (0.0, 1.0), (), rtol=1e-6, atol=1e-9,
+    ...     cr, cr.data(model, run, 1e-9, inputs=inp), y0, te, (0.0, 1.0), (), rtol=1e-6, atol=1e-9,
     ...     stalled=None, refuse=refuse)
     """
     t0, tf = float(t_span[0]), float(t_span[1])
@@ -99,7 +99,10 @@ def integrate_refusing(cr: CompiledRun, D: np.ndarray, y0, te: np.ndarray, t_spa
                                       atol=atol, refuse=reached, mxstep=QUICK_STEPS)
         calls += D[1]
         if Yg is None and D[0] == 0.0:  # stalled short of a crossing: with the full limit
-            D = _restart(D0, unchecked=True)
+            quick, D = D, _restart(D0, unchecked=True)
+            tail = getattr(cr, "tail", None)
+            if tail is not None:  # the solver's counts of the short pass are kept
+                D[tail: tail + 4] = quick[tail: tail + 4]
             Yg, why, y_end = cr.integrate(D, y, grid, (t_a, end), breakpoints, rtol=rtol,
                                           atol=atol, stalled=stalled, refuse=reached)
             calls += D[1]

@@ -8,10 +8,12 @@ inputs as expressions of time, which the CVODE engine prints in C
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from lgraph.numerics.errors import SimulationError
 
-__all__ = ["TEMPLATE", "input_exprs", "input_source", "range_source"]
+__all__ = ["TEMPLATE", "InputTemplate", "constant_symbol", "input_exprs", "input_source",
+           "input_template", "range_source"]
 
 
 def input_exprs(inputs, held=()) -> list:
@@ -30,27 +32,95 @@ def input_exprs(inputs, held=()) -> list:
     return [e.replace(sp.DiracDelta, lambda *a: sp.S.Zero) for e in exprs]
 
 
-def input_source(inputs, held=()) -> tuple[str, list[float]]:
-    """The generated ``_u(t, U)`` that fills the time-varying inputs (and input
-    derivatives), and the values of the constant ones (``nan`` where ``_u`` writes, and for
-    the ``held`` inputs, which the caller sets before each segment)."""
+@dataclass(frozen=True)
+class InputTemplate:
+    """A run's inputs as generated code sees them: the numbers of the time-varying sources
+    (their floats) lifted out as data, so runs whose sources differ only in their numbers (a
+    sweep over a step's amplitude or a sine's frequency) share one compiled kernel.
+
+    Attributes
+    ----------
+    exprs : tuple
+        Per input slot (inputs, then input derivatives): the expression of ``t`` with its
+        floats replaced by :func:`constant_symbol` ``j`` (``None`` for a constant or held
+        slot, which the generated code does not write).
+    key : tuple of str
+        What the generated code depends on: the templated expressions, ``"const"`` and
+        ``"held"``.
+    constants : tuple of float
+        The value of each constant slot (``nan`` for the others).
+    values : tuple of float
+        The lifted numbers, in the order of their symbols (the ``C`` vector).
+    """
+
+    exprs: tuple
+    key: tuple[str, ...]
+    constants: tuple[float, ...]
+    values: tuple[float, ...]
+
+
+def constant_symbol(j: int):
+    """The symbol of the ``j``-th lifted number of an :class:`InputTemplate`."""
     import sympy as sp
 
+    return sp.Symbol(f"lgc_{j}")
+
+
+def input_template(inputs, held=()) -> InputTemplate:
+    """The :class:`InputTemplate` of a run's inputs (``held``: inputs the caller sets before
+    each segment). The floats of each time-varying expression are numbered in the order of
+    a preorder walk (equal floats share one number); the key holds the templated text, so a
+    run whose inputs give the same key gives its numbers in the same order.
+
+    Examples
+    --------
+    >>> from lgraph.blocks import Step
+    >>> from lgraph.numerics.signals import Constant
+    >>> from types import SimpleNamespace
+    >>> run = SimpleNamespace(signals=[Step("s", 2.0, time=0.5), Constant(3.0)], derivative_of=())
+    >>> tpl = input_template(run)
+    >>> tpl.key, tpl.values, tpl.constants[1]
+    (('Piecewise((lgc_0, t < lgc_1), (lgc_2, True))', 'const'), (0.0, 0.5, 2.0), 3.0)
+    """
+    import sympy as sp
+
+    exprs, key, constants, values = [], [], [], []
+    for e in input_exprs(inputs, held):
+        if e is sp.nan:
+            exprs.append(None)
+            key.append("held")
+            constants.append(math.nan)
+        elif not e.free_symbols:
+            exprs.append(None)
+            key.append("const")
+            constants.append(float(e))
+        else:
+            table: dict = {}
+            for a in sp.preorder_traversal(e):
+                if isinstance(a, sp.Float) and a not in table:
+                    table[a] = constant_symbol(len(values))
+                    values.append(float(a))
+            e = e.xreplace(table)
+            exprs.append(e)
+            key.append(sp.srepr(e))
+            constants.append(math.nan)
+    return InputTemplate(tuple(exprs), tuple(key), tuple(constants), tuple(values))
+
+
+def input_source(template: InputTemplate) -> str:
+    """The generated ``_u(t, U, C)`` that fills the time-varying inputs (and input
+    derivatives) of ``template`` from the time and the lifted numbers ``C``."""
     from lgraph.equations.state_equations import t as T
     from lgraph.numerics.printer import JitPrinter
 
-    pr = JitPrinter({T: "t"})
-    lines, const = ["def _u(t, U):"], []
-    for k, e in enumerate(input_exprs(inputs, held)):
-        if e.free_symbols:
+    names = {T: "t", **{constant_symbol(j): f"C[{j}]" for j in range(len(template.values))}}
+    pr = JitPrinter(names)
+    lines = ["def _u(t, U, C):"]
+    for k, e in enumerate(template.exprs):
+        if e is not None:
             lines.append(f"    U[{k}] = {pr.doprint(e)}")
-            const.append(math.nan)
-        elif e is sp.nan:
-            const.append(math.nan)
-        else:
-            const.append(float(e))
     lines.append("    return 0")
-    return "\n".join(lines) + "\n", const
+    return "\n".join(lines) + "\n"
 
 
 #: A declared range in generated code: the test of its value ``v``.
@@ -115,7 +185,7 @@ def _f(t, z, dz, data):
     D[3] = t
     st = -1
     try:
-        _u(t, U)
+        _u(t, U, D[{oc}:{oc_end}])
         st = _kern(t, x, U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
     except Exception:
         st = -1
@@ -140,7 +210,7 @@ def _grid(te, Y, D, G, UG):
         t = te[k]
         st = -1
         try:
-            _u(t, U)
+            _u(t, U, D[{oc}:{oc_end}])
             st = _kern(t, Y[k], U, D[{op}:{op_end}], D[{ok}:{ok_end}], D[{ow}:{ow_end}], F)
         except Exception:
             st = -1

@@ -58,6 +58,8 @@ import numpy as np
 
 from lgraph.numerics.ckernel import _DP, CKernelRun, _ptr
 from lgraph.numerics.compiled import (
+    KernelError,
+    _first_line,
     integrate_refusing,  # noqa: F401  (the engines' common interface)
     note,  # noqa: F401
     shell_segment,  # noqa: F401
@@ -73,33 +75,59 @@ METHOD = "SUNDIALS CVODE BDF (compiled C)"
 #: CVODE's flag for more than ``mxstep`` steps before an output time.
 _TOO_MUCH_WORK = -1
 
-#: The SUNDIALS libraries the driver links.
+#: The SUNDIALS libraries the driver links (SUNDIALS 7 adds ``sundials_core``, found by the
+#: probe, :func:`libraries`).
 LIBRARIES = ("sundials_cvode", "sundials_nvecserial")
 
 _LOCK = threading.Lock()
 
+_PROBE = ("#include <cvode/cvode.h>\n#include <nvector/nvector_serial.h>\n"
+          "int main(void) { return CVodeCreate(CV_BDF, NULL) != NULL; }\n")
+
 
 @functools.cache
-def _missing() -> str:
-    """Why the CVODE engine cannot build here ("" if it can): a C compiler and SUNDIALS'
-    headers and libraries (checked once per process by compiling and linking a probe)."""
+def _probe() -> tuple[str, tuple[str, ...]]:
+    """``(why not, libraries)``: why the CVODE engine cannot build here ("" if it can: a
+    working C compiler, SUNDIALS' headers and libraries, checked once per process by
+    compiling and linking probes) and the libraries to link."""
     from lgraph.numerics.cbuild import find_compiler
 
     cc = find_compiler()
     if cc is None:
-        return "no C compiler (cc or gcc) on the PATH"
-    probe = ("#include <cvode/cvode.h>\n#include <nvector/nvector_serial.h>\n"
-             "int main(void) { return CVodeCreate(CV_BDF, NULL) != NULL; }\n")
-    with tempfile.TemporaryDirectory(prefix="lgraph-probe-") as tmp:
-        src = Path(tmp) / "probe.c"
-        src.write_text(probe)
-        r = subprocess.run([cc, str(src), "-o", str(Path(tmp) / "probe"),
-                            *(f"-l{lib}" for lib in LIBRARIES), "-lm"],
-                           capture_output=True, text=True, check=False)
-    if r.returncode != 0:
-        return ("SUNDIALS' CVODE is not found by the C compiler (Debian: apt install "
-                "libsundials-dev; conda: conda install sundials)")
-    return ""
+        return "no C compiler (cc or gcc) on the PATH", ()
+
+    def build(text: str, libs: tuple[str, ...]) -> str:
+        with tempfile.TemporaryDirectory(prefix="lgraph-probe-") as tmp:
+            src = Path(tmp) / "probe.c"
+            src.write_text(text)
+            r = subprocess.run([cc, str(src), "-o", str(Path(tmp) / "probe"),
+                                *(f"-l{lib}" for lib in libs), "-lm"],
+                               capture_output=True, text=True, check=False)
+        if r.returncode == 0:
+            return ""
+        lines = (r.stderr or r.stdout).strip().splitlines()
+        return next((ln for ln in lines if "error" in ln), lines[0] if lines else "").strip()
+
+    broken = build("int main(void) { return 0; }\n", ())
+    if broken:
+        return f"the C compiler {cc} does not work ({broken[:200]})", ()
+    for libs in ((*LIBRARIES, "sundials_core"), LIBRARIES):
+        why = build(_PROBE, libs)
+        if not why:
+            return "", libs
+    return (f"SUNDIALS' CVODE is not found by {cc} ({why[:200]}; Debian: apt install "
+            "libsundials-dev; conda: conda install sundials)"), ()
+
+
+def _missing() -> str:
+    """Why the CVODE engine cannot build here ("" if it can)."""
+    return _probe()[0]
+
+
+def libraries() -> tuple[str, ...]:
+    """The SUNDIALS libraries the driver links here (:data:`LIBRARIES`, with
+    ``sundials_core`` where it exists)."""
+    return _probe()[1] or LIBRARIES
 
 
 def available() -> bool:
@@ -147,9 +175,10 @@ class CvodeRun(CKernelRun):
 
     method = METHOD
 
-    def __init__(self, model, inputs, integrated: int | None = None,
+    def __init__(self, model, template, integrated: int | None = None,
                  held: tuple[int, ...] = ()):
-        super().__init__(model, inputs, integrated, held, cvode=True, libraries=LIBRARIES)
+        super().__init__(model, template, integrated, held, cvode=True,
+                         libraries=libraries())
         self._segment = self.library.lgr_segment
         self._segment.argtypes = [_DP, ct.c_int, _DP, _DP, ct.c_double, _DP, ct.c_long, _DP]
         self._segment.restype = ct.c_int
@@ -179,14 +208,11 @@ def prepare(model, inputs, atol=None, *, integrated: int | None = None,
     """The :class:`CvodeRun` of ``model`` for these inputs (made once per compiled model
     and input forms; parameter values, constant input values, tolerances and step options
     are data). ``integrated`` and ``held``: as :func:`lgraph.numerics.compiled.prepare`."""
-    from lgraph.numerics.signals import symbolic_form
+    from lgraph.numerics.compiled_source import input_template
 
     del atol  # CVODE takes the vector: one library for scalar and vector tolerances
-    forms = []
-    for k, sig in enumerate(inputs.signals):
-        e = None if k in held else symbolic_form(sig)
-        forms.append("held" if k in held else "const" if not e.free_symbols else str(e))
-    key = ("cvode_engine", tuple(forms), tuple(inputs.derivative_of), integrated)
+    template = input_template(inputs, held)
+    key = ("cvode_engine", template.key, tuple(inputs.derivative_of), integrated, tuple(held))
     cache = model.compiled_cache
     hit = cache.get(key)
     if hit is None:
@@ -194,10 +220,9 @@ def prepare(model, inputs, atol=None, *, integrated: int | None = None,
             hit = cache.get(key)
             if hit is None:
                 try:
-                    hit = CvodeRun(model, inputs, integrated, tuple(held))
+                    hit = CvodeRun(model, template, integrated, tuple(held))
                 except CompileError as exc:
-                    raise SimulationError(
-                        f"the CVODE engine cannot compile {model.name!r}: {exc}; use "
-                        "engine='scipy'") from exc
+                    raise KernelError(f"the CVODE engine cannot build {model.name!r}: "
+                                      f"{_first_line(exc)}") from exc
                 cache[key] = hit
     return hit

@@ -224,12 +224,19 @@ def simulate(
         if why:
             compiled.note(why, engine=engine)
         else:
-            done = _compiled_run(compiled, run, te, y0, inp, (t0, tf), rtol, at,
-                                 dict(max_step=max_step, first_step=first_step,
-                                      jacobian=jacobian))
-            if not isinstance(done, str):
+            from lgraph.numerics.compiled import KernelError
+
+            try:
+                done = _compiled_run(compiled, run, te, y0, inp, (t0, tf), rtol, at,
+                                     dict(max_step=max_step, first_step=first_step,
+                                          jacobian=jacobian))
+            except KernelError as exc:  # no kernel for these inputs: today's path, noted
+                compiled.note([str(exc)], engine=engine)
+                done = None
+            if isinstance(done, str):
+                handed = f"; the {engine} engine handed the run to odeint: {done}"
+            elif done is not None:
                 return done
-            handed = f"; the {engine} engine handed the run to odeint: {done}"
     recorder = GridRecorder(run.warm_values, te)
     fun, dfun = run.ode_functions(inp, recorder, reuse=method in (None, "odeint"))
 
@@ -269,7 +276,7 @@ def _compiled_run(compiled, run: Run, te, y0, inp: InputSet, span, rtol, at, opt
     cr = compiled.prepare(model, inp, at)
     stalled = compiled.stall_report(
         lambda t, y: run.ode_functions(inp, None, reuse=True)[0](t, y), y0, at, model.states)
-    D = cr.data(model, run, at, **options)
+    D = cr.data(model, run, at, inputs=inp, **options)
     start = _time.perf_counter()
     Y, why, _, D, calls = compiled.integrate_refusing(
         cr, D, y0, te, span, inp.breakpoints, rtol=rtol, atol=at, stalled=stalled,
