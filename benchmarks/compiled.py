@@ -444,6 +444,12 @@ def main(argv=None) -> int:
                   f"{200 * t_old / t_cv:.0f}; cvode/compiled {t_cv / t_new:.2f}; rms errors "
                   f"agree with today's to {rel:.1e}; outcome equal to today's at {same_cv} of "
                   f"{runs} runs: {kinds_cv}")
+            for name, each, kinds in (("cvode", each_cv, k_cv), ("compiled", each_new, k_new),
+                                      ("today", each_old, k_old)):
+                stalls = [e for e, k in zip(each, kinds, strict=True) if k[0] == "SolverError"]
+                print(f"  {name}: its {len(stalls)} SolverError runs (a million steps between "
+                      f"two outputs) took {sum(stalls):.2f} s, "
+                      f"{min(stalls, default=0):.2f}-{max(stalls, default=0):.2f} s each")
         if args.main:
             each_main, _, f_main, e_main = study_checkout(args.main, n)
             t_main = float(each_main.sum())
