@@ -79,8 +79,8 @@ def input_template(inputs, held=()) -> InputTemplate:
     >>> from types import SimpleNamespace
     >>> run = SimpleNamespace(signals=[Step("s", 2.0, time=0.5), Constant(3.0)], derivative_of=())
     >>> tpl = input_template(run)
-    >>> tpl.key, tpl.values, tpl.constants[1]
-    (('Piecewise((lgc_0, t < lgc_1), (lgc_2, True))', 'const'), (0.0, 0.5, 2.0), 3.0)
+    >>> tpl.exprs[0], tpl.values, tpl.key[1], tpl.constants[1]
+    (Piecewise((lgc_0, lgc_1 > t), (lgc_2, True)), (0.0, 0.5, 2.0), 'const', 3.0)
     """
     import sympy as sp
 
