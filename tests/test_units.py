@@ -248,3 +248,27 @@ def test_display_conversion():
     np.testing.assert_allclose(from_si([1e-3 / 60], "m^3/s", "L/min"), [1.0])
     with pytest.raises(UnitProblem, match="display unit 'mm'"):
         from_si([1.0], "Pa", "mm")
+
+
+#: compound units and their names with powers (the independent form of each)
+COMPOUND = {"m^3/(s Pa)": {"m": 3, "s": -1, "Pa": -1}, "Pa^(1/2)": {"Pa": sp.Rational(1, 2)},
+            "L/min": {"L": 1, "min": -1}, "kN*mm": {"kN": 1, "mm": 1}, "N m": {"N": 1, "m": 1},
+            "deg/s": {"deg": 1, "s": -1}, "rpm/s": {"rpm": 1, "s": -1},
+            "mA/V": {"mA": 1, "V": -1}, "kg m^2": {"kg": 1, "m": 2},
+            "uF*kOhm": {"uF": 1, "kOhm": 1}, "psi^-1": {"psi": -1}, "ms^2": {"ms": 2},
+            "W/(m kg)": {"W": 1, "m": -1, "kg": -1}}
+
+
+def test_units_composed_from_the_names_table_equal_sympys_own_conversion():
+    """``parse_unit`` composes a unit's factor and dimension from each name's (the table the
+    derived-data cache keeps); sympy.physics.units converting the whole expression at once
+    is the independent derivation."""
+    from lgraph.expressions import units as U
+
+    known = U.known_units()
+    cases = {**{n: {n: 1} for n in known}, **COMPOUND}
+    for text, powers in cases.items():
+        got = U.parse_unit(text)
+        e = sp.Mul(*(known[n] ** p for n, p in powers.items()))
+        assert sp.simplify(got.factor - U._scale(e)) == 0, text
+        assert got.dimension == U._dimension(e), text

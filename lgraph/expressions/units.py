@@ -247,7 +247,7 @@ def parse_unit(text: str) -> Unit:
             msg = "a unit is made of unit names, '*', '/', spaces and powers; calls are not allowed"
         raise UnitProblem(f"unit {shown!r}: {msg}") from None
     names = sorted(s.name[len(_CODE):] for s in e.free_symbols)
-    units = _library()
+    units = _name_table()
     unknown = [n for n in names if n not in units]
     if unknown:
         close = [n for n in units if n.lower() == unknown[0].lower()] or \
@@ -258,8 +258,39 @@ def parse_unit(text: str) -> Unit:
     e = e.replace(lambda x: x.is_Pow and x.exp.is_Float,
                   lambda x: sp.Pow(x.base, sp.Rational(str(x.exp))))
     _check_structure(e, shown)
-    q = e.xreplace({s: units[s.name[len(_CODE):]] for s in e.free_symbols})
-    return Unit(shown, _scale(q), _dimension(q), frozenset(names))
+    # a unit's SI factor and dimension follow from its names' (factor: a product of powers,
+    # dimension: a sum of multiples), so the names' table is all this needs
+    factor = e.xreplace({s: units[s.name[len(_CODE):]][0] for s in e.free_symbols})
+    dims: dict[str, sp.Rational] = {}
+    for base, ex in e.as_powers_dict().items():
+        if base.is_Symbol:
+            for d, v in units[base.name[len(_CODE):]][1]:
+                dims[d] = dims.get(d, sp.Integer(0)) + v * ex
+    dimension = tuple(sorted((d, sp.Rational(v)) for d, v in dims.items() if v != 0))
+    return Unit(shown, factor, dimension, frozenset(names))
+
+
+@cache
+def _name_table() -> dict[str, tuple[sp.Expr, Dim]]:
+    """Each unit name's SI factor and dimension (:func:`unit_table`), from the derived-data
+    cache where an earlier process stored it (:func:`lgraph.memo.remember`): importing
+    :mod:`sympy.physics.units` to compute it takes longer than the rest of most commands."""
+    from lgraph import memo
+
+    return memo.remember("unit table", (sp.__version__,), unit_table, expect=dict)
+
+
+def unit_table() -> dict[str, tuple[sp.Expr, Dim]]:
+    """Each unit name of :func:`known_units` with its SI factor and its dimension, computed
+    with :mod:`sympy.physics.units`.
+
+    Examples
+    --------
+    >>> factor, dimension = unit_table()["bar"]
+    >>> factor, dimension
+    (100000, (('length', -1), ('mass', 1), ('time', -2)))
+    """
+    return {n: (_scale(q), _dimension(q)) for n, q in _library().items()}
 
 
 def format_dimension(dim: Dim) -> str:
