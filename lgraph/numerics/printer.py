@@ -318,21 +318,40 @@ class ScalarPrinter:
         return f"{num}/{den}"
 
     def _pow(self, base, exp) -> str:
+        """``base**exp``: small integer powers of a name multiplied out, square roots, and
+        the flavour's hooks (:meth:`_multiplied`, :meth:`_int_pow`, :meth:`_reciprocal`,
+        :meth:`_sqrt`, :meth:`_real_pow`) for the rest."""
         if exp.is_Integer:
             n = int(exp)
             if n == 1:
                 return self.atom(base)
             if n < 0:
-                return f"(1.0/{self._pow(base, -exp)})"
+                return self._reciprocal(self._pow(base, -exp))
             b = self.atom(base)
-            if n <= 3 and (isinstance(base, sp.Symbol) or b.isidentifier()):
+            if self._multiplied(base, b, n):
                 return "(" + "*".join([b] * n) + ")"
-            return f"({b}**{n})"
+            return self._int_pow(base, b, n)
         if exp == sp.S.Half:
-            return f"sqrt({self.doprint(base)})"
+            return self._sqrt(self.doprint(base))
         if exp == -sp.S.Half:
-            return f"(1.0/sqrt({self.doprint(base)}))"
-        return f"_pow({self.doprint(base)}, {self.doprint(exp)})"
+            return self._reciprocal(self._sqrt(self.doprint(base)))
+        return self._real_pow(self.doprint(base), self.doprint(exp))
+
+    def _multiplied(self, base, b: str, n: int) -> bool:
+        """Whether ``b**n`` (``b`` printed from ``base``, ``n >= 2``) is written ``b*b...``."""
+        return n <= 3 and (isinstance(base, sp.Symbol) or b.isidentifier())
+
+    def _int_pow(self, base, b: str, n: int) -> str:
+        return f"({b}**{n})"
+
+    def _reciprocal(self, x: str) -> str:
+        return f"(1.0/{x})"
+
+    def _sqrt(self, x: str) -> str:
+        return f"sqrt({x})"
+
+    def _real_pow(self, b: str, e: str) -> str:
+        return f"_pow({b}, {e})"
 
     def _piecewise(self, e) -> str:
         out = "_nan"
@@ -472,15 +491,13 @@ class JitPrinter(ScalarPrinter):
         s = self.doprint(e)
         return s, s
 
-    def _pow(self, base, exp) -> str:
+    def _multiplied(self, base, b: str, n: int) -> bool:
+        return n <= 3 and b.isidentifier()
+
+    def _int_pow(self, base, b: str, n: int) -> str:
         # integer powers above 3 through pow() with a float exponent, as CPython computes
         # ``x**5`` (numba multiplies out integer literals: other rounding)
-        if exp.is_Integer and (abs(int(exp)) > 3 or not self.atom(base).isidentifier()):
-            n = int(exp)
-            if n < 0:
-                return f"(1.0/{self._pow(base, -exp)})"
-            return f"_pow({self.doprint(base)}, {float(n)!r})"
-        return super()._pow(base, exp)
+        return self._real_pow(self.doprint(base), repr(float(n)))
 
     def _inlined(self, e) -> str | None:
         f = type(e)

@@ -145,22 +145,14 @@ class CPrinter(JitPrinter):
     def _divide(self, num: str, den: str) -> str:
         return f"lg_div(&_e, {num}, {den})"
 
-    def _pow(self, base, exp) -> str:
-        if exp.is_Integer:
-            n = int(exp)
-            if n == 1:
-                return self.atom(base)
-            if n < 0:
-                return f"lg_div(&_e, 1.0, {self._pow(base, -exp)})"
-            b = self.atom(base)
-            if n <= 3 and C_IDENT.match(b):
-                return "(" + "*".join([b] * n) + ")"
-            return f"lg_pow(&_e, {self.doprint(base)}, {float(n)!r})"
-        if exp == sp.S.Half:
-            return f"lg_sqrt(&_e, {self.doprint(base)})"
-        if exp == -sp.S.Half:
-            return f"lg_div(&_e, 1.0, lg_sqrt(&_e, {self.doprint(base)}))"
-        return f"lg_pow(&_e, {self.doprint(base)}, {self.doprint(exp)})"
+    def _reciprocal(self, x: str) -> str:
+        return f"lg_div(&_e, 1.0, {x})"
+
+    def _sqrt(self, x: str) -> str:
+        return f"lg_sqrt(&_e, {x})"
+
+    def _real_pow(self, b: str, e: str) -> str:
+        return f"lg_pow(&_e, {b}, {e})"
 
     def _inlined(self, e) -> str | None:
         f = type(e)
