@@ -33,8 +33,8 @@ def capacitor_voltage(res):
     return res[state] / 1e-6 if "q" in state.lower() else res[state]
 
 
-def msd_pd(constraint=False, backend="numba"):
-    """A PD position loop on a mass-spring-damper, reference step 10 mm at t = 0 (with
+def msd_graph(constraint=False):
+    """A mass-spring-damper driven by the force ``F_in``, position ``x`` (with
     ``constraint``: the spring's travel must stay below 6 mm)."""
     g = lgraph.LinearGraph("msd")
     g.add_through_source("F", "translational", ("ground", "m"), "F_in")
@@ -45,13 +45,93 @@ def msd_pd(constraint=False, backend="numba"):
     if constraint:
         g.add_constraint("0.006 - x", "positive", "element 'K': travel to the end 0.006 - x",
                          owner="K", hint="move the end further out")
-    d = Diagram("pd")
-    plant = d.plant(g.formulate())
-    ctl = PD("pd", "k_p", "k_d", derivative_on="measurement")
+    return g
+
+
+def _position_loop(name, ctl, graph, backend, **options):
+    d = Diagram(name)
+    plant = d.plant(graph.formulate())
     d.connect(Step("r", 0.01), ctl["r"])
     d.connect(plant["x"], ctl["y"])
     d.connect(ctl, plant["F_in"])
-    return d.build().compile(MSD, backend=backend, cache=False)
+    return d.build().compile(MSD, backend=backend, cache=False, **options)
+
+
+def msd_pd(constraint=False, backend="numba"):
+    """A PD position loop on the mass-spring-damper, reference step 10 mm at t = 0."""
+    return _position_loop("pd", PD("pd", "k_p", "k_d", derivative_on="measurement"),
+                          msd_graph(constraint), backend)
+
+
+def msd_discrete_pd(backend="numba"):
+    """The same loop with a 1 kHz discrete PD (zero-order hold)."""
+    from lgraph.blocks import DiscretePID
+
+    ctl = DiscretePID("pd", "k_p", kd="k_d", sample_time=1e-3, derivative_on="measurement")
+    return _position_loop("dpd", ctl, msd_graph(), backend, ignore_unknown=True)
+
+
+def fig6b_loops(backend):
+    """The paper's Fig. 6b motion loops (model-based and PD) at 2 mm, 5 Hz, and their
+    initial state: ``(kind, loop, x0)``."""
+    from lgraph.systems.servo.figures import held, motion_values
+    from lgraph.systems.servo.loops import loop_values, motion_loop
+    from lgraph.systems.servo.parameters import ServoParameters
+
+    p = ServoParameters()
+    for kind in ("model_based", "pd"):
+        loop = motion_loop(kind).closed_loop.compile(loop_values(), ignore_unknown=True,
+                                                     backend=backend)
+        yield kind, loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=5.0)), \
+            held(p, p.F_gL)
+
+
+def assert_same_run(new, old, names, rel, method) -> None:
+    """``new`` by the solver ``method`` (a predicate of its name) and ``old`` by odeint agree
+    to ``rel`` of each variable's largest value."""
+    assert method(new.solver.method) and old.solver.method == "odeint"
+    for s in names:
+        scale = np.max(np.abs(old[s])) + 1e-30
+        assert np.max(np.abs(new[s] - old[s])) <= rel * scale, s
+
+
+def assert_range_left_as_today(engine, backend, monkeypatch) -> None:
+    """The engine locates the crossing itself: the same constraint, the same first failing
+    output time (the analytic crossing, on the grid), the same text as today's report; and
+    no odeint call (today's path patched out for the compiled run)."""
+    import pytest
+
+    m = msd_pd(constraint=True, backend=backend)
+    t = np.linspace(0.0, 0.5, 5001)
+    with pytest.raises(lgraph.RangeError) as old:
+        m.simulate(0.5, t_eval=t, **TIGHT)
+    with monkeypatch.context() as mp:
+        without_odeint(mp)
+        with pytest.raises(lgraph.RangeError) as new:
+            m.simulate(0.5, t_eval=t, engine=engine, **TIGHT)
+    first = t[np.argmax(step_response(t) >= 0.006)]
+    assert new.value.time == old.value.time == pytest.approx(first)
+    assert report(new.value) == report(old.value)
+    assert "travel to the end 0.006 - x must be positive" in str(new.value)
+
+
+def assert_failure_reported_as_today(engine, backend):
+    """V_s = exp(1e5 t) overflows near t = ln(1.8e308) / 1e5 = 7.1 ms: the kernel reports a
+    non-finite value, the run goes to odeint, whose report is today's, word for word.
+    Returns the error."""
+    import pytest
+
+    from lgraph.blocks import Source
+
+    model = rc(backend)
+    u = {"V_s": Source("u", "exp(100000*t)")}
+    with pytest.raises(lgraph.NonFiniteError) as new:
+        lgraph.simulate(model, 0.01, inputs=u, t_eval=11, engine=engine)
+    with pytest.raises(lgraph.NonFiniteError) as old:
+        lgraph.simulate(model, 0.01, inputs=u, t_eval=11)
+    assert str(new.value) == str(old.value)
+    assert new.value.time == pytest.approx(math.log(np.finfo(float).max) / 1e5, rel=1e-2)
+    return new.value
 
 
 def step_response(t, r=0.01):

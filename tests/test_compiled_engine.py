@@ -16,20 +16,23 @@ import numpy as np
 import pytest
 from engine_cases import (
     EXAMPLES,
-    MSD,
     TIGHT,
+    assert_failure_reported_as_today,
+    assert_range_left_as_today,
     assert_runs_follow_their_inputs,
+    assert_same_run,
     capacitor_voltage,
+    fig6b_loops,
+    msd_discrete_pd,
     msd_pd,
     rc,
     servo_open_loop,
     step_response,
-    without_odeint,
 )
 from engine_cases import report as _report
 
 import lgraph
-from lgraph.blocks import Diagram, Sine, Source, Step
+from lgraph.blocks import Sine, Source, Step
 from lgraph.numerics import compile as ncompile
 
 pytestmark = [pytest.mark.needs_extra("numba", "numbalsoda"),
@@ -109,36 +112,12 @@ def test_a_range_constraint_is_refused_at_the_analytic_crossing():
 
 
 def test_a_range_left_is_reported_as_today_without_a_python_rerun(monkeypatch):
-    """The compiled engine locates the crossing itself: the same constraint, the same first
-    failing output time (the analytic crossing, on the grid), the same text as today's
-    report; and no odeint call (today's path patched out for the compiled run)."""
-    m = msd_pd(constraint=True)
-    t = np.linspace(0.0, 0.5, 5001)
-    with pytest.raises(lgraph.RangeError) as old:
-        m.simulate(0.5, t_eval=t, **TIGHT)
-    with monkeypatch.context() as mp:
-        without_odeint(mp)
-        with pytest.raises(lgraph.RangeError) as new:
-            m.simulate(0.5, t_eval=t, engine="compiled", **TIGHT)
-    first = t[np.argmax(step_response(t) >= 0.006)]
-    assert new.value.time == old.value.time == pytest.approx(first)
-    assert _report(new.value) == _report(old.value)
-    assert "travel to the end 0.006 - x must be positive" in str(new.value)
+    assert_range_left_as_today("compiled", "numba", monkeypatch)
 
 
 def test_a_failing_run_reports_time_and_state_as_todays_path():
-    """V_s = exp(1e5 t) overflows near t = ln(1.8e308) / 1e5 = 7.1 ms: the kernel reports a
-    non-finite value, the run goes to odeint, whose report names the time, the state and the
-    input, exactly as engine='scipy'."""
-    model = rc()
-    u = {"V_s": Source("u", "exp(100000*t)")}
-    with pytest.raises(lgraph.NonFiniteError) as new:
-        lgraph.simulate(model, 0.01, inputs=u, t_eval=11, engine="compiled")
-    with pytest.raises(lgraph.NonFiniteError) as old:
-        lgraph.simulate(model, 0.01, inputs=u, t_eval=11)
-    assert str(new.value) == str(old.value)
-    assert new.value.time == pytest.approx(math.log(np.finfo(float).max) / 1e5, rel=1e-2)
-    assert "states: " in str(new.value) and "inputs: V_s = " in str(new.value)
+    err = str(assert_failure_reported_as_today("compiled", "numba"))
+    assert "states: " in err and "inputs: V_s = " in err
 
 
 def test_python_callable_inputs_and_unsupported_options_go_to_todays_path_with_a_note(
@@ -166,11 +145,8 @@ def test_python_callable_inputs_and_unsupported_options_go_to_todays_path_with_a
         lgraph.simulate(model, 0.005, inputs={"V_s": 1.0}, engine="fast")
 
 
-def assert_same_run(new, old, states, rel):
-    assert new.solver.method.startswith("numbalsoda") and old.solver.method == "odeint"
-    for s in states:
-        scale = np.max(np.abs(old[s])) + 1e-30
-        assert np.max(np.abs(new[s] - old[s])) <= rel * scale, s
+def _numbalsoda(method: str) -> bool:
+    return method.startswith("numbalsoda")
 
 
 @pytest.mark.slow
@@ -180,53 +156,30 @@ def test_servo_open_loop_with_a_current_step_equals_todays_path():
     new = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, engine="compiled",
                           rtol=1e-10, atol=1e-13)
     old = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, rtol=1e-10, atol=1e-13)
-    assert_same_run(new, old, model.states, 1e-7)  # measured 1.7e-9
+    assert_same_run(new, old, model.states, 1e-7, _numbalsoda)  # measured 1.7e-9
     # the algebraic unknowns on the grid come from the compiled kernel: the same solutions
-    assert_same_run(new, old, model.algebraic, 1e-7)
+    assert_same_run(new, old, model.algebraic, 1e-7, _numbalsoda)
     # the rod moved: the comparison is not of two resting states
     assert abs(new["x_p"][-1] - new["x_p"][0]) > 1e-3
     # at the default tolerances too, to the global error LSODA keeps at rtol 1e-6
     new = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, engine="compiled")
     old = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te)
-    assert_same_run(new, old, model.states, 1e-3)  # measured 3.2e-5
+    assert_same_run(new, old, model.states, 1e-3, _numbalsoda)  # measured 3.2e-5
 
 
 @pytest.mark.slow
 def test_fig6b_closed_loop_equals_todays_path():
-    from lgraph.systems.servo.figures import held, motion_values
-    from lgraph.systems.servo.loops import loop_values, motion_loop
-    from lgraph.systems.servo.parameters import ServoParameters
-
-    p = ServoParameters()
-    for kind in ("model_based", "pd"):
-        loop = motion_loop(kind).closed_loop.compile(loop_values(), ignore_unknown=True,
-                                                     backend="numba")
-        m = loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=5.0))
-        x0 = held(p, p.F_gL)
+    for _kind, m, x0 in fig6b_loops("numba"):
         new = m.simulate(1.0, x0=x0, t_eval=11, engine="compiled", rtol=1e-10, atol=1e-13)
         old = m.simulate(1.0, x0=x0, t_eval=11, rtol=1e-10, atol=1e-13)
-        assert_same_run(new, old, new.states, 1e-7)  # measured 5e-10 and 8e-10
+        assert_same_run(new, old, new.states, 1e-7, _numbalsoda)  # measured 5e-10, 8e-10
 
 
 def test_a_discrete_controller_runs_segment_wise_in_compiled_code():
     """A 1 kHz discrete PD (zero-order hold) on the mass-spring-damper: each segment between
     samples by the compiled engine, the sampling in Python; the samples are the sampled-data
     recursion of the continuous plant, as with today's path."""
-    from lgraph.blocks import DiscretePID
-
-    g = lgraph.LinearGraph("msd")
-    g.add_through_source("F", "translational", ("ground", "m"), "F_in")
-    g.add_A("M", "translational", ("m", "ground"), "m")
-    g.add_D("B", "translational", ("m", "ground"), "1/b")
-    g.add_T("K", "translational", ("m", "ground"), "1/k")
-    g.add_displacement("x", "translational", ("m", "ground"))
-    d = Diagram("dpd")
-    plant = d.plant(g.formulate())
-    ctl = DiscretePID("pd", "k_p", kd="k_d", sample_time=1e-3, derivative_on="measurement")
-    d.connect(Step("r", 0.01), ctl["r"])
-    d.connect(plant["x"], ctl["y"])
-    d.connect(ctl, plant["F_in"])
-    m = d.build().compile(MSD, backend="numba", cache=False, ignore_unknown=True)
+    m = msd_discrete_pd("numba")
     t = np.linspace(0.0, 0.2, 201)
     new = m.simulate(0.2, t_eval=t, engine="compiled", **TIGHT)
     old = m.simulate(0.2, t_eval=t, **TIGHT)

@@ -20,14 +20,17 @@ import pytest
 from engine_cases import (
     EXAMPLES,
     TIGHT,
+    assert_failure_reported_as_today,
+    assert_range_left_as_today,
     assert_runs_follow_their_inputs,
+    assert_same_run,
     capacitor_voltage,
+    fig6b_loops,
+    msd_discrete_pd,
     msd_pd,
     rc,
-    report,
     servo_open_loop,
     step_response,
-    without_odeint,
 )
 
 import lgraph
@@ -93,31 +96,11 @@ def test_a_closed_loop_with_a_continuous_controller_runs_in_the_c_kernel():
 
 
 def test_a_range_left_is_refused_at_the_crossing_as_today_without_a_python_rerun(monkeypatch):
-    m = msd_pd(constraint=True, backend="python")
-    t = np.linspace(0.0, 0.5, 5001)
-    with pytest.raises(lgraph.RangeError) as old:
-        m.simulate(0.5, t_eval=t, **TIGHT)
-    with monkeypatch.context() as mp:
-        without_odeint(mp)
-        with pytest.raises(lgraph.RangeError) as new:
-            m.simulate(0.5, t_eval=t, engine="cvode", **TIGHT)
-    first = t[np.argmax(step_response(t) >= 0.006)]
-    assert new.value.time == old.value.time == pytest.approx(first)
-    assert report(new.value) == report(old.value)
-    assert "travel to the end 0.006 - x must be positive" in str(new.value)
+    assert_range_left_as_today("cvode", "python", monkeypatch)
 
 
 def test_a_failing_run_reports_time_and_state_as_todays_path():
-    """exp(1e5 t) overflows near 7.1 ms: the C kernel reports a non-finite value, the run
-    goes to odeint, whose report is today's, word for word."""
-    model = rc("python")
-    u = {"V_s": Source("u", "exp(100000*t)")}
-    with pytest.raises(lgraph.NonFiniteError) as new:
-        lgraph.simulate(model, 0.01, inputs=u, t_eval=11, engine="cvode")
-    with pytest.raises(lgraph.NonFiniteError) as old:
-        lgraph.simulate(model, 0.01, inputs=u, t_eval=11)
-    assert str(new.value) == str(old.value)
-    assert new.value.time == pytest.approx(math.log(np.finfo(float).max) / 1e5, rel=1e-2)
+    assert_failure_reported_as_today("cvode", "python")
 
 
 def test_what_the_engine_cannot_take_goes_to_todays_path_with_a_note():
@@ -149,11 +132,8 @@ def test_step_options_and_the_jacobian_switch_are_cvode_options():
         assert np.max(np.abs(capacitor_voltage(res) - want)) < 1e-6
 
 
-def assert_same_run(new, old, names, rel):
-    assert new.solver.method == CVODE and old.solver.method == "odeint"
-    for s in names:
-        scale = np.max(np.abs(old[s])) + 1e-30
-        assert np.max(np.abs(new[s] - old[s])) <= rel * scale, s
+def _cvode(method: str) -> bool:
+    return method == CVODE
 
 
 @pytest.mark.slow
@@ -163,43 +143,20 @@ def test_servo_open_loop_with_a_current_step_equals_todays_path():
     new = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, engine="cvode",
                           rtol=1e-10, atol=1e-13)
     old = lgraph.simulate(model, 1.0, x0=op, inputs=step, t_eval=te, rtol=1e-10, atol=1e-13)
-    assert_same_run(new, old, [*model.states, *model.algebraic], 1e-7)
+    assert_same_run(new, old, [*model.states, *model.algebraic], 1e-7, _cvode)
     assert abs(new["x_p"][-1] - new["x_p"][0]) > 1e-3
 
 
 @pytest.mark.slow
 def test_fig6b_closed_loops_equal_todays_path():
-    from lgraph.systems.servo.figures import held, motion_values
-    from lgraph.systems.servo.loops import loop_values, motion_loop
-    from lgraph.systems.servo.parameters import ServoParameters
-
-    p = ServoParameters()
-    for kind in ("model_based", "pd"):
-        loop = motion_loop(kind).closed_loop.compile(loop_values(), ignore_unknown=True)
-        m = loop.with_parameters(motion_values(kind, p, x_a=0.002, f_d=5.0))
-        x0 = held(p, p.F_gL)
+    for _kind, m, x0 in fig6b_loops("python"):
         new = m.simulate(1.0, x0=x0, t_eval=11, engine="cvode", rtol=1e-10, atol=1e-13)
         old = m.simulate(1.0, x0=x0, t_eval=11, rtol=1e-10, atol=1e-13)
-        assert_same_run(new, old, new.states, 1e-7)
+        assert_same_run(new, old, new.states, 1e-7, _cvode)
 
 
 def test_a_discrete_controller_runs_segment_wise_in_c():
-    from lgraph.blocks import Diagram, DiscretePID
-
-    g = lgraph.LinearGraph("msd")
-    g.add_through_source("F", "translational", ("ground", "m"), "F_in")
-    g.add_A("M", "translational", ("m", "ground"), "m")
-    g.add_D("B", "translational", ("m", "ground"), "1/b")
-    g.add_T("K", "translational", ("m", "ground"), "1/k")
-    g.add_displacement("x", "translational", ("m", "ground"))
-    d = Diagram("dpd")
-    plant = d.plant(g.formulate())
-    ctl = DiscretePID("pd", "k_p", kd="k_d", sample_time=1e-3, derivative_on="measurement")
-    d.connect(Step("r", 0.01), ctl["r"])
-    d.connect(plant["x"], ctl["y"])
-    d.connect(ctl, plant["F_in"])
-    m = d.build().compile(dict(m=2.0, b=1.0, k=50.0, k_p=400.0, k_d=40.0), cache=False,
-                          ignore_unknown=True)
+    m = msd_discrete_pd("python")
     t = np.linspace(0.0, 0.2, 201)
     new = m.simulate(0.2, t_eval=t, engine="cvode", **TIGHT)
     old = m.simulate(0.2, t_eval=t, **TIGHT)
