@@ -183,9 +183,8 @@ def test_gallery_fmu_validates_and_equals_lgraph_simulate(name, tmp_path):
     # hose of cylinder_relief)
     res = _fmpy(path, "ModelExchange", t_end, params, outputs=model.states, rtol=1e-8,
                 points=2000)
-    for s in model.states:
-        if np.ptp(ref[s]) > 0:
-            assert np.max(np.abs(res[s] - ref[s])) <= 1e-4 * np.max(np.abs(ref[s])), s
+    for s in model.states:  # a state that stays flat must stay flat in the FMU too
+        assert np.max(np.abs(res[s] - ref[s])) <= 1e-4 * np.max(np.abs(ref[s])) + 1e-12, s
 
 
 @needs_cc
@@ -268,3 +267,20 @@ def test_bad_options_are_refused_together(tmp_path):
     assert "kind 'xx'" in msg and "fmi 3" in msg and ".fmu" in msg
     with pytest.raises(ExportError, match="no_such"):
         export_fmu(model, tmp_path / "x.fmu", start={"no_such": 1.0}, compiler=None)
+
+
+def test_input_values_take_units_as_for_simulate(tmp_path, monkeypatch):
+    """``--input 'P_s=1 bar'`` is 1e5 Pa, as ``lgraph simulate`` reads it: the two FMUs'
+    model descriptions (the inputs' start values) are the same."""
+    monkeypatch.setenv("PATH", str(tmp_path))  # sources only: no compiler needed
+    xml = {}
+    for given in ("P_s=1 bar", "P_s=1e5"):
+        path = tmp_path / f"lt{len(xml)}.fmu"
+        code, _, err = _cli("export", "fmu", str(EXAMPLES / "line_tank.toml"), "--out",
+                            str(path), "--input", given)
+        assert code == 0, err
+        with zipfile.ZipFile(path) as zf:
+            xml[given] = zf.read("modelDescription.xml")
+    assert xml["P_s=1 bar"] == xml["P_s=1e5"]
+    assert b'causality="input"' in xml["P_s=1e5"] and b'<Real start="100000.0" unit="Pa"' \
+        in xml["P_s=1e5"]

@@ -54,6 +54,7 @@ def _units_and_descriptions(target) -> tuple[dict[str, str], dict[str, str]]:
 
 def cmd_export_fmu(args) -> int:
     """``lgraph export fmu``."""
+    from lgraph.cli.inputs import parse_inputs
     from lgraph.cli.target import Target, name_values
     from lgraph.export import export_fmu
 
@@ -61,8 +62,10 @@ def cmd_export_fmu(args) -> int:
         raise CLIError(f"--out {args.out!r}: the file name must end in .fmu")
     writable(args.out, "--out")
     target = Target.open(args.file, name_values(args.set, "--set", "M_L=250", quantities=True))
-    given = name_values(args.input, "--input", "P_s=7e6")
     eqs, model = target.compile(backend="python")
+    # constant inputs, with units as for simulate (an FMU's inputs come from its importer)
+    given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs},
+                         signals=False).constants
     if args.x0 == "steady" or (args.x0 is None and target.system is not None):
         op = target.operating_point(model, eqs, given)
         start, inputs = dict(op.x), {**dict(op.u), **given}
