@@ -212,6 +212,13 @@ def test_cli_export_c_writes_the_pair_and_sets_defaults(tmp_path, capsys):
     assert "d = {250.0};" in (tmp_path / "servo_force.c").read_text()
     assert main(["export", "c", "servo", "--controller", "nope", "--out", str(tmp_path)]) != 0
     assert "declared controllers: force, position, model_based_full" in capsys.readouterr().err
+    # a value with a unit, checked against the parameter's (K_F is in 1/s)
+    assert main(["export", "c", "servo", "--controller", "force", "--out", str(tmp_path),
+                 "--set", "K_F=0.25 kHz"]) == 0
+    assert "d = {250.0};" in (tmp_path / "servo_force.c").read_text()
+    assert main(["export", "c", "servo", "--controller", "force", "--out", str(tmp_path),
+                 "--set", "K_F=2 bar"]) != 0
+    assert "expected unit is 1/s" in capsys.readouterr().err
 
 
 HOSTILE = ['a*/system("rm -rf /");/*', "P_α", "if", "__x", "_Bad", "lg_sqrt", "sqrt", "prm",

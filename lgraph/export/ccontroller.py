@@ -276,17 +276,27 @@ def _with_defaults(laws: Mapping[str, ControllerLaw], defaults: Mapping[str, flo
     import dataclasses
     import math
 
-    known = {p.name for law in laws.values() for p in law.parameters}
+    from lgraph.expressions.parser import ValueProblem, parse_number
+
+    units = {p.name: p.unit for law in laws.values() for p in law.parameters}
     problems = []
-    for k, v in defaults.items():
-        if k not in known:
+    defaults = dict(defaults)
+    for k, v in list(defaults.items()):
+        if k not in units:
             problems.append(f"--set {k}: not a parameter of the exported controllers "
-                            f"({', '.join(sorted(known)) or 'none'})"
+                            f"({', '.join(sorted(units)) or 'none'})"
                             + (f" nor a setting of the system ({', '.join(also)})" if also
                                else ""))
-        elif isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            continue
+        if isinstance(v, str):  # a number with a unit, checked against the parameter's
+            try:
+                v = defaults[k] = parse_number(v, unit=units[k] if units[k] != "1" else "")
+            except ValueProblem as exc:
+                problems.append(f"--set {k}: {exc}")
+                continue
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
             problems.append(f"--set {k}={v!r}: a controller parameter takes a finite number "
-                            "in SI units")
+                            "(in SI units, or with a unit)")
     if problems:
         raise ExportError(problems)
     return {n: dataclasses.replace(law, parameters=tuple(
