@@ -272,10 +272,8 @@ def layout(s: Scene, *, engine: str = "dot") -> Layout:
                             f"{run.stderr.strip()[-500:]}")
     data = json.loads(run.stdout)
     nodes, node_labels, paths, labels = {}, {}, {}, {}
-    names = {}
     for obj in data.get("objects", []):
         if "pos" in obj:  # a node (clusters have a bounding box instead)
-            names[obj["_gvid"]] = obj["name"]
             nodes[obj["name"]] = _point(obj["pos"])
             if "xlp" in obj:
                 node_labels[obj["name"]] = _point(obj["xlp"])

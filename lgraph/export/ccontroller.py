@@ -34,6 +34,7 @@ import sympy as sp
 from lgraph.export.fmu import ExportError
 from lgraph.io.controllers import ControllerLaw
 from lgraph.numerics.ccode import CNamer
+from lgraph.numerics.codegen import _temps
 from lgraph.numerics.flavours.c99 import CPrinter, c_ident
 from lgraph.numerics.flavours.c99_runtime import RUNTIME
 from lgraph.version import __version__
@@ -203,17 +204,8 @@ def c_controller(law: ControllerLaw, prefix: str, *, origin: str = "") -> CContr
     for e in exprs:
         for s in e.free_symbols:
             names[s] = ids[s.name]
-    k = 0
-
-    def fresh():
-        nonlocal k
-        while True:
-            d = sp.Dummy(f"q{k}")
-            names[d] = namer.add(d, "_q", str(k))
-            k += 1
-            yield d
-
-    reps, red = sp.cse(exprs, symbols=fresh(), order="none")
+    reps, red = sp.cse(exprs, symbols=_temps(namer, "_q"), order="none")
+    names.update({d: namer.names[d] for d, _ in reps})
     pr = CPrinter(names)
     body = ["    int _e = 0;"]
     body += [f"    const double {ids[v.name]} = prm->{ids[v.name]};" for v in law.parameters]

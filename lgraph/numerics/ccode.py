@@ -46,7 +46,7 @@ from types import SimpleNamespace
 
 import sympy as sp
 
-from lgraph.numerics.codegen import CodeModule, Hoister, Namer
+from lgraph.numerics.codegen import CodeModule, Hoister, Namer, _temps
 from lgraph.numerics.errors import CompileError
 from lgraph.numerics.flavours.c99 import C_RESERVED, CPrinter, c_ident, c_safe
 from lgraph.numerics.flavours.c99_runtime import RUNTIME
@@ -242,17 +242,7 @@ def _prepare(namer: CNamer, hoister: Hoister, ps: list[sp.Symbol]) -> list[str]:
     syms = [s for s, _ in hoister.constants]
     exprs = [e for _, e in hoister.constants]
     if exprs:
-        k = 0
-
-        def fresh():
-            nonlocal k
-            while True:
-                d = sp.Dummy(f"q{k}")
-                namer.add(d, "_q", str(k))
-                k += 1
-                yield d
-
-        reps, red = sp.cse(exprs, symbols=fresh(), order="none")
+        reps, red = sp.cse(exprs, symbols=_temps(namer, "_q"), order="none")
         for s, e in reps:
             lines.append(f"    const double {c_ident(names[s])} = {pr.doprint(e)};")
         for i, e in enumerate(red):
