@@ -73,29 +73,25 @@ def _attrs(pairs) -> str:
 
 
 def _tree_parents(s: Scene) -> dict[str, str]:
-    """Edge id -> the node nearer the ground along the tree branches (``a`` or ``b``)."""
-    adjacent: dict[str, list] = {}
+    """Edge id -> the node nearer the ground along the tree branches (``a`` or ``b``): the
+    breadth-first tree from each ground (then from any node not reached)."""
+    import networkx as nx
+
+    g = nx.Graph()
+    pair = {}
     for e in s.edges:
         if e.branch:
-            adjacent.setdefault(e.a, []).append(e)
-            adjacent.setdefault(e.b, []).append(e)
+            g.add_edge(e.a, e.b)
+            pair[frozenset((e.a, e.b))] = e.id
     parent: dict[str, str] = {}
     seen: set[str] = set()
-    roots = list(s.grounds) + list(s.nodes)
-    for root in roots:
-        if root in seen:
+    for root in [*s.grounds, *s.nodes]:
+        if root in seen or root not in g:
             continue
         seen.add(root)
-        queue = [root]
-        while queue:
-            n = queue.pop(0)
-            for e in adjacent.get(n, []):
-                other = e.b if n == e.a else e.a
-                if e.id in parent or other in seen:
-                    continue
-                parent[e.id] = n
-                seen.add(other)
-                queue.append(other)
+        for u, v in nx.bfs_edges(g, root):
+            parent[pair[frozenset((u, v))]] = u
+            seen.add(v)
     return parent
 
 
