@@ -39,6 +39,10 @@ def test_every_edge_is_an_arrow_with_its_label_colour_and_tree_style(rig):
     tree = rig.normal_tree()
     arrows = _arrows(fig)
     assert len(arrows) == len(rig.edges)
+    # the colour tells the kind: no two kinds of the drawing share one
+    kinds = {e.kind for e in rig.edges}
+    assert len(kinds) >= 3
+    assert len({matplotlib.colors.to_hex(draw.KIND_COLOURS[k]) for k in kinds}) == len(kinds)
     for e, arrow in zip(rig.edges, arrows, strict=True):
         label = texts[f"edge-{e.id}"]
         assert label.get_text() == (e.id if e.port else e.element)
@@ -96,6 +100,15 @@ def test_unknown_layout_and_non_planar():
     g = netlist.load(EXAMPLE).graph
     with pytest.raises(draw.DrawError, match="unknown layout"):
         g.draw(layout="circle")
+    # K5 (ground and four nodes, every pair joined by a resistor) has no planar drawing
+    k5 = lgraph.LinearGraph("k5")
+    nodes = ["ground", "a", "b", "c", "d"]
+    k5.add_across_source("Vs", "electrical", ("a", "ground"), "V_s")
+    for i, p in enumerate(nodes):
+        for q in nodes[i + 1:]:
+            k5.add_D(f"R_{p}{q}", "electrical", (p, q), "R")
+    with pytest.raises(draw.DrawError, match="not planar"):
+        k5.draw(layout="planar")
 
 
 def test_table_and_markdown_fallback(monkeypatch):
