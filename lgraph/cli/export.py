@@ -54,7 +54,7 @@ def _units_and_descriptions(target) -> tuple[dict[str, str], dict[str, str]]:
 
 def cmd_export_fmu(args) -> int:
     """``lgraph export fmu``."""
-    from lgraph.cli.inputs import parse_inputs
+    from lgraph.cli.inputs import model_input_units, parse_inputs
     from lgraph.cli.target import Target, name_values
     from lgraph.export import export_fmu
 
@@ -64,7 +64,7 @@ def cmd_export_fmu(args) -> int:
     target = Target.open(args.file, name_values(args.set, "--set", "M_L=250", quantities=True))
     eqs, model = target.compile(backend="python")
     # constant inputs, with units as for simulate (an FMU's inputs come from its importer)
-    given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs},
+    given = parse_inputs(args.input, model_input_units(eqs, model),
                          signals=False).constants
     if args.x0 == "steady" or (args.x0 is None and target.system is not None):
         op = target.operating_point(model, eqs, given)

@@ -121,6 +121,12 @@ def _split(text: str) -> list[str]:
     return [] if parts == [""] else parts
 
 
+def model_input_units(eqs: Any, model: Any) -> dict[str, str]:
+    """Every input of ``model`` with the SI unit its equations ``eqs`` declare (``""``
+    where none is known): the ``units`` of :func:`parse_inputs`."""
+    return {u: eqs.input_units.get(u, "") for u in model.inputs}
+
+
 def parse_inputs(pairs: Sequence[str] | None, units: Mapping[str, str], *,
                  option: str = "--input", signals: bool = True) -> GivenInputs:
     """Read ``NAME=VALUE`` options into constants and signals; every problem raised at once.

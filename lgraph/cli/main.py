@@ -83,13 +83,13 @@ def cmd_equations(args) -> int:
 def _numeric_model(args):
     """Target, equations, compiled model, the constant ``--input`` values and display units
     (``--units`` is checked before anything is compiled)."""
-    from lgraph.cli.inputs import parse_inputs
+    from lgraph.cli.inputs import model_input_units, parse_inputs
     from lgraph.cli.units import chosen
 
     target = _target(args)
     du = chosen(args, target)
     eqs, model = target.compile(backend=getattr(args, "backend", "auto"))
-    units = {u: eqs.input_units.get(u, "") for u in model.inputs}
+    units = model_input_units(eqs, model)
     return target, eqs, model, parse_inputs(args.input, units, signals=False).constants, du
 
 
@@ -234,13 +234,13 @@ def cmd_simulate(args) -> int:
         except ImportError:
             raise CLIError("--plot needs matplotlib, which is not installed: "
                            "pip install 'lgraph-dynamics[plot]'") from None
-    from lgraph.cli.inputs import parse_inputs, simulation_start
+    from lgraph.cli.inputs import model_input_units, parse_inputs, simulation_start
     from lgraph.cli.units import chosen
 
     target = _target(args)
     du = chosen(args, target)
     eqs, model = target.compile(backend=args.backend)
-    given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs})
+    given = parse_inputs(args.input, model_input_units(eqs, model))
     # a prebuilt system starts at its operating point unless told otherwise
     steady = args.x0 == "steady" or (args.x0 is None and target.system is not None)
     x0, inputs, notes = simulation_start(target, model, eqs, given, steady=steady, units=du)

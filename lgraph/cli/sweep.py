@@ -96,7 +96,7 @@ def parse_ranges(pairs: Sequence[str]) -> dict[str, tuple[float, float]]:
 
 
 def _study_target(args, metrics, options):
-    from lgraph.cli.inputs import parse_inputs
+    from lgraph.cli.inputs import model_input_units, parse_inputs
     from lgraph.cli.system_target import SystemTarget
     from lgraph.sweeps.metrics import metric_table
     from lgraph.sweeps.targets import ModelTarget
@@ -107,7 +107,7 @@ def _study_target(args, metrics, options):
     table = metric_table(metrics)
     eqs, model = target.compile(backend=args.backend)  # parameters a runtime vector: swappable
     # constant inputs, with units as for lgraph simulate (a swept input is held constant)
-    given = parse_inputs(args.input, {u: eqs.input_units.get(u, "") for u in model.inputs},
+    given = parse_inputs(args.input, model_input_units(eqs, model),
                          signals=False).constants
     if target.system is not None:
         steady = args.x0 != "zero"

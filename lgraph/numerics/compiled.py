@@ -110,7 +110,6 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
     """Why ``model`` with these inputs and options cannot take the compiled path (empty: it
     can). ``inputs`` is the run's :class:`~lgraph.numerics.signals.InputSet`; ``held``: the
     indices of inputs the caller sets per segment."""
-    from lgraph.numerics.signals import symbolic_form
 
     why = []
     if not available():
@@ -128,13 +127,21 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
             why.append(f"option {opt}={val!r} has no equivalent in numbalsoda's LSODA")
     if not jacobian:
         why.append("option jacobian=False: numbalsoda's LSODA always differences")
-    python_inputs = [n for k, (n, s) in enumerate(zip(inputs.names, inputs.signals,
-                                                      strict=True))
-                     if k not in held and symbolic_form(s) is None]
-    if python_inputs:
-        why.append("inputs given as Python callables: " + ", ".join(python_inputs)
-                   + " (give lgraph.blocks sources such as Step or Sine to compile them)")
+    why += callable_inputs(inputs, held)
     return why
+
+
+def callable_inputs(inputs, held: tuple[int, ...] = ()) -> list[str]:
+    """The reason (a one-item list) that ``inputs`` has inputs given as Python callables,
+    which no compiled kernel evaluates, or an empty list (``held``: inputs the caller sets)."""
+    from lgraph.numerics.signals import symbolic_form
+
+    names = [n for k, (n, s) in enumerate(zip(inputs.names, inputs.signals, strict=True))
+             if k not in held and symbolic_form(s) is None]
+    if not names:
+        return []
+    return ["inputs given as Python callables: " + ", ".join(names)
+            + " (give lgraph.blocks sources such as Step or Sine to compile them)"]
 
 
 class SegmentRun:
@@ -420,16 +427,21 @@ def prepare(model, inputs, atol, *, integrated: int | None = None,
     template = input_template(inputs, held)
     key = ("compiled_engine", which, template.key, tuple(inputs.derivative_of), scaled,
            integrated, tuple(held))
+    _driver()
+    return cached_run(model, key, lambda: _make(model, template, scaled, integrated,
+                                                tuple(held), which, kernel_choice))
+
+
+def cached_run(model, key: tuple, make: Any) -> Any:
+    """``make()`` once per compiled model and ``key`` (kept in the model's compiled cache;
+    threads asking at once build it once)."""
     cache = model.compiled_cache
     hit = cache.get(key)
     if hit is None:
-        _driver()
         with _LOCK:
             hit = cache.get(key)
             if hit is None:
-                hit = _make(model, template, scaled, integrated, tuple(held), which,
-                            kernel_choice)
-                cache[key] = hit
+                hit = cache[key] = make()
     return hit
 
 

@@ -50,7 +50,6 @@ import ctypes as ct
 import functools
 import subprocess
 import tempfile
-import threading
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +59,8 @@ from lgraph.numerics.ckernel import _DP, CKernelRun, _ptr
 from lgraph.numerics.compiled import (
     KernelError,
     _first_line,
+    cached_run,
+    callable_inputs,
     integrate_refusing,  # noqa: F401  (the engines' common interface)
     note,  # noqa: F401
     shell_segment,  # noqa: F401
@@ -78,8 +79,6 @@ _TOO_MUCH_WORK = -1
 #: The SUNDIALS libraries the driver links (SUNDIALS 7 adds ``sundials_core``, found by the
 #: probe, :func:`libraries`).
 LIBRARIES = ("sundials_cvode", "sundials_nvecserial")
-
-_LOCK = threading.Lock()
 
 _PROBE = ("#include <cvode/cvode.h>\n#include <nvector/nvector_serial.h>\n"
           "int main(void) { return CVodeCreate(CV_BDF, NULL) != NULL; }\n")
@@ -140,7 +139,6 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
     """Why ``model`` with these inputs and options cannot take the CVODE engine (empty: it
     can); as :func:`lgraph.numerics.compiled.unsupported`. ``max_step``, ``first_step`` and
     ``jacobian=False`` are CVODE options."""
-    from lgraph.numerics.signals import symbolic_form
 
     del max_step, first_step, jacobian
     why = []
@@ -152,12 +150,7 @@ def unsupported(model, inputs, *, method, max_step, first_step, jacobian,
                    "from the dense form; compile(..., sparse=False))")
     if method is not None:
         why.append(f"option method={method!r}: the CVODE engine is CVODE's BDF")
-    python_inputs = [n for k, (n, s) in enumerate(zip(inputs.names, inputs.signals,
-                                                      strict=True))
-                     if k not in held and symbolic_form(s) is None]
-    if python_inputs:
-        why.append("inputs given as Python callables: " + ", ".join(python_inputs)
-                   + " (give lgraph.blocks sources such as Step or Sine to compile them)")
+    why += callable_inputs(inputs, held)
     return why
 
 
@@ -213,16 +206,12 @@ def prepare(model, inputs, atol=None, *, integrated: int | None = None,
     del atol  # CVODE takes the vector: one library for scalar and vector tolerances
     template = input_template(inputs, held)
     key = ("cvode_engine", template.key, tuple(inputs.derivative_of), integrated, tuple(held))
-    cache = model.compiled_cache
-    hit = cache.get(key)
-    if hit is None:
-        with _LOCK:
-            hit = cache.get(key)
-            if hit is None:
-                try:
-                    hit = CvodeRun(model, template, integrated, tuple(held))
-                except CompileError as exc:
-                    raise KernelError(f"the CVODE engine cannot build {model.name!r}: "
-                                      f"{_first_line(exc)}") from exc
-                cache[key] = hit
-    return hit
+
+    def make() -> CvodeRun:
+        try:
+            return CvodeRun(model, template, integrated, tuple(held))
+        except CompileError as exc:
+            raise KernelError(f"the CVODE engine cannot build {model.name!r}: "
+                              f"{_first_line(exc)}") from exc
+
+    return cached_run(model, key, make)
