@@ -233,9 +233,9 @@ def test_the_generated_kernel_compiles_without_a_warning(with_cvode, tmp_path):
     seen = []
     real = __import__("lgraph.numerics.cbuild", fromlist=["shared_library"]).shared_library
 
-    def capture(text, *, what, libraries=(), include=None):
+    def capture(text, *, what, libraries=()):
         seen.append(text)
-        return real(text, what=what, libraries=libraries, include=include)
+        return real(text, what=what, libraries=libraries)
 
     loop = msd_pd(constraint=True, backend="python")
     cases = [(rc("python"), {"V_s": Sine("s", 1.0, 50.0)}), (loop.model, dict(loop.input_signals))]

@@ -34,7 +34,7 @@ import sympy as sp
 from lgraph.export.fmu import ExportError
 from lgraph.io.controllers import ControllerLaw
 from lgraph.numerics.ccode import CNamer
-from lgraph.numerics.codegen import _temps
+from lgraph.numerics.codegen import temporaries
 from lgraph.numerics.flavours.c99 import CPrinter, c_ident
 from lgraph.numerics.flavours.c99_runtime import RUNTIME
 from lgraph.version import __version__
@@ -204,7 +204,7 @@ def c_controller(law: ControllerLaw, prefix: str, *, origin: str = "") -> CContr
     for e in exprs:
         for s in e.free_symbols:
             names[s] = ids[s.name]
-    reps, red = sp.cse(exprs, symbols=_temps(namer, "_q"), order="none")
+    reps, red = sp.cse(exprs, symbols=temporaries(namer, "_q"), order="none")
     names.update({d: namer.names[d] for d, _ in reps})
     pr = CPrinter(names)
     body = ["    int _e = 0;"]

@@ -68,8 +68,7 @@ def find_compiler(compiler: str | None = "auto") -> str | None:
     return shutil.which(compiler)
 
 
-def shared_library(text: str, *, what: str, libraries: Sequence[str] = (),
-                   include: str | None = None) -> ctypes.CDLL:
+def shared_library(text: str, *, what: str, libraries: Sequence[str] = ()) -> ctypes.CDLL:
     """``text`` compiled into a shared library and loaded (once per process and text; from
     the cache when it holds the library).
 
@@ -81,9 +80,6 @@ def shared_library(text: str, *, what: str, libraries: Sequence[str] = (),
         What it is, for error messages (a model's name).
     libraries : sequence of str
         Libraries to link (``"sundials_cvode"`` links ``-lsundials_cvode``).
-    include : str, optional
-        A header the text includes, checked before compiling: its absence is reported with
-        what to install.
 
     Returns
     -------
@@ -110,7 +106,7 @@ def shared_library(text: str, *, what: str, libraries: Sequence[str] = (),
                 except OSError:  # e.g. a library it links was moved or updated: build again
                     _drop(key)
             if lib is None:
-                data = _compile(text, cc, flags, what, include)
+                data = _compile(text, cc, flags, what)
                 try:
                     lib = _load(data, key)
                 except OSError as exc:
@@ -122,19 +118,10 @@ def shared_library(text: str, *, what: str, libraries: Sequence[str] = (),
     return lib
 
 
-def _compile(text: str, cc: str, flags: list[str], what: str, include: str | None) -> bytes:
+def _compile(text: str, cc: str, flags: list[str], what: str) -> bytes:
     with tempfile.TemporaryDirectory(prefix="lgraph-c-") as tmp:
         src, out = Path(tmp) / "model.c", Path(tmp) / "model.so"
         src.write_text(text)
-        if include is not None:
-            probe = Path(tmp) / "probe.c"
-            probe.write_text(f"#include <{include}>\nint lgx_probe(void) {{ return 0; }}\n")
-            r = subprocess.run([cc, "-fsyntax-only", str(probe)], capture_output=True,
-                               text=True, check=False)
-            if r.returncode != 0:
-                raise CompileError(f"the header <{include}> of {what} is not found by {cc}; "
-                                   "install SUNDIALS' development files (Debian: apt install "
-                                   "libsundials-dev; conda: conda install sundials)")
         r = subprocess.run([cc, *flags[:len(FLAGS)], str(src), "-o", str(out),
                             *flags[len(FLAGS):]], capture_output=True, text=True,
                            check=False)

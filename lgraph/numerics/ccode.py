@@ -46,7 +46,7 @@ from types import SimpleNamespace
 
 import sympy as sp
 
-from lgraph.numerics.codegen import CodeModule, Hoister, Namer, _temps
+from lgraph.numerics.codegen import CodeModule, Hoister, Namer, temporaries
 from lgraph.numerics.errors import CompileError
 from lgraph.numerics.flavours.c99 import C_RESERVED, CPrinter, c_ident, c_safe
 from lgraph.numerics.flavours.c99_runtime import RUNTIME
@@ -242,7 +242,7 @@ def _prepare(namer: CNamer, hoister: Hoister, ps: list[sp.Symbol]) -> list[str]:
     syms = [s for s, _ in hoister.constants]
     exprs = [e for _, e in hoister.constants]
     if exprs:
-        reps, red = sp.cse(exprs, symbols=_temps(namer, "_q"), order="none")
+        reps, red = sp.cse(exprs, symbols=temporaries(namer, "_q"), order="none")
         for s, e in reps:
             lines.append(f"    const double {c_ident(names[s])} = {pr.doprint(e)};")
         for i, e in enumerate(red):

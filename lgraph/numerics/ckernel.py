@@ -29,7 +29,6 @@ Examples
 from __future__ import annotations
 
 import ctypes as ct
-from typing import Any
 
 import numpy as np
 
@@ -157,8 +156,3 @@ class CLsodaRun(CKernelRun):
         usol, ok = _driver()(self.address, z, times, D, rtol,
                              1.0 if self.scaled else float(atol), mxstep)
         return usol, ok, None
-
-    def record(self, D: np.ndarray, calls: float) -> dict[str, Any]:
-        from lgraph.numerics.compiled import record
-
-        return {**record(calls), "method": METHOD_C}

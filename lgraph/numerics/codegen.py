@@ -40,7 +40,8 @@ from lgraph.numerics.steps import (
 from lgraph.numerics.warmcode import WarmLayout
 
 __all__ = ["MAXIT", "RRES", "RTOL", "Assign", "CodeModule", "FunctionPlan", "Hoister",
-           "LinSolve", "Namer", "Newton", "Step", "WarmLayout", "explicit_solution"]
+           "LinSolve", "Namer", "Newton", "Step", "WarmLayout", "explicit_solution",
+           "temporaries"]
 
 
 class Namer:
@@ -219,7 +220,7 @@ class CodeModule:
         syms = [s for s, _ in self.hoister.constants]
         exprs = [e for _, e in self.hoister.constants]
         if exprs:
-            reps, red = sp.cse(exprs, symbols=_temps(self.namer, "_q"), order="none")
+            reps, red = sp.cse(exprs, symbols=temporaries(self.namer, "_q"), order="none")
             pr = self.printer
             for s, e in reps:
                 lines.append(f"    {names[s]} = {pr.doprint(e)}")
@@ -270,7 +271,7 @@ class CodeModule:
         nonzero = [i for i, e in enumerate(flat) if not (e.is_Number or e.is_Atom)]
         key = tuple(flat[i] for i in nonzero)
         if key not in self.cse_memo:
-            self.cse_memo[key] = sp.cse(list(key), symbols=_temps(self.namer, "_t"),
+            self.cse_memo[key] = sp.cse(list(key), symbols=temporaries(self.namer, "_t"),
                                         order="none")
         reps, red = self.cse_memo[key]
         for i, e in zip(nonzero, red, strict=True):
@@ -300,7 +301,7 @@ def _closure_one(s, deps, memo) -> frozenset:
     return fs
 
 
-def _temps(namer: Namer, prefix: str):
+def temporaries(namer: Namer, prefix: str):
     """Infinite generator of fresh dummies registered with ``namer``."""
     k = 0
     while True:

@@ -167,7 +167,7 @@ class SegmentRun:
 
     def record(self, D: np.ndarray, calls: float) -> dict[str, Any]:
         """The solver record's counts of a run whose last data vector is ``D``."""
-        return record(calls)
+        return {**record(calls), "method": self.method}
 
     def fill_inputs(self, D: np.ndarray, inputs) -> None:
         """Write this run's constant inputs and the numbers of its sources into ``D`` (the
